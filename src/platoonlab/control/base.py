@@ -1,0 +1,194 @@
+"""One interface for every dynamic controller, and the registry the CLI reads.
+
+A dynamic controller is a compiled *law* plus its packed parameters and initial
+state (see :mod:`platoonlab.control.asmc` for the law signature). The embedded engine
+compiles one kernel per law, the MuJoCo engine calls the same law from Python, and the
+CLI and reports see only :class:`DynamicController`.
+
+To plug in your own controller, write a law with numba's ``@njit`` and the signature
+``law(p, z, inp, dt, out)``, a pydantic config model with a ``type`` literal, and call
+:func:`register_controller`; a scenario can then name it under ``[controllers.NAME]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel
+
+from platoonlab.control import asmc, baselines
+from platoonlab.validation import NonNegFloat, PosFloat, StrictModel
+
+#: Maximum controller state length and the diagnostics written by every law.
+MAX_STATE = 8
+DIAGNOSTICS = ("s_v", "s_w", "rho_v", "rho_w")
+
+
+@dataclass(frozen=True)
+class DynamicController:
+    """A dynamic controller as every engine sees it.
+
+    Attributes
+    ----------
+    name : str
+        The label used in tables and files (the scenario's key, e.g. ``"proposed"``).
+    kind : str
+        The registered type (e.g. ``"proposed_asmc"``).
+    law : callable
+        Compiled law ``law(p, z, inp, dt, out)``.
+    params : ndarray
+        Packed parameters ``p``.
+    state0 : ndarray
+        Initial controller state ``z`` (length ≤ :data:`MAX_STATE`).
+    state_names : tuple of str
+        Names of the entries of ``z`` (for logs and plots).
+    adaptive : tuple of int
+        Indices into ``z`` that hold adaptive gains.
+    """
+
+    name: str
+    kind: str
+    law: Callable[..., None]
+    params: np.ndarray
+    state0: np.ndarray
+    state_names: tuple[str, ...]
+    adaptive: tuple[int, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if self.state0.size > MAX_STATE:
+            raise ValueError(f"controller {self.name}: state longer than {MAX_STATE}")
+
+
+# ----------------------------------------------------------------- configurations
+
+
+class ProposedGains(StrictModel):
+    """Initial adaptive gains K̂(0) of the proposed ASMC (all > 0, paper: 0.01)."""
+
+    K_v0: PosFloat = 0.01
+    K_v1: PosFloat = 0.01
+    K_w2: PosFloat = 0.01
+    K_w0: PosFloat = 0.01
+    K_w1: PosFloat = 0.01
+    K_v2: PosFloat = 0.01
+
+
+class _SlidingCommon(StrictModel):
+    phi_v: PosFloat = 0.5
+    phi_w: PosFloat = 0.1
+    lambda_v: PosFloat = 3.0
+    lambda_w: PosFloat = 2.0
+    eps_v: PosFloat = 0.05
+    eps_w: PosFloat = 0.05
+    switching: Literal["sat", "sign"] = "sat"
+    gain_floor: PosFloat = 1e-6
+
+
+class ProposedASMCConfig(_SlidingCommon):
+    """Proposed ASMC (paper eqs. force_law, torque_law); defaults are the paper's gains."""
+
+    type: Literal["proposed_asmc"] = "proposed_asmc"
+    alpha_v0: PosFloat = 2.5
+    alpha_v1: PosFloat = 2.5
+    alpha_w2: PosFloat = 3.0
+    alpha_w0: PosFloat = 5.0
+    alpha_w1: PosFloat = 5.0
+    alpha_v2: PosFloat = 1.5
+    cross_adaptation: Literal["paper", "lyapunov"] = "paper"
+    initial_gains: ProposedGains = ProposedGains()
+
+
+class StandardGains(StrictModel):
+    """Initial adaptive gains of the standard ASMC (paper: 0.01)."""
+
+    K_v: PosFloat = 0.01
+    K_w: PosFloat = 0.01
+
+
+class StandardASMCConfig(_SlidingCommon):
+    """Standard ASMC baseline (DESIGN.md §2); defaults are the paper's gains."""
+
+    type: Literal["standard_asmc"] = "standard_asmc"
+    alpha_v: PosFloat = 2.5
+    alpha_w: PosFloat = 5.0
+    initial_gains: StandardGains = StandardGains()
+
+
+class PIDConfig(StrictModel):
+    """PI control of the velocity errors (a model-free baseline, not in the paper)."""
+
+    type: Literal["pid"] = "pid"
+    kp_v: NonNegFloat = 10.0
+    ki_v: NonNegFloat = 5.0
+    kp_w: NonNegFloat = 2.0
+    ki_w: NonNegFloat = 1.0
+
+
+def _build_proposed(name: str, c: ProposedASMCConfig) -> DynamicController:
+    sw = asmc.SWITCH_SIGN if c.switching == "sign" else asmc.SWITCH_SAT
+    cross = asmc.CROSS_LYAPUNOV if c.cross_adaptation == "lyapunov" else asmc.CROSS_PAPER
+    p = [c.phi_v, c.phi_w, c.lambda_v, c.lambda_w, c.eps_v, c.eps_w, c.alpha_v0, c.alpha_v1,
+         c.alpha_w2, c.alpha_w0, c.alpha_w1, c.alpha_v2, sw, cross, c.gain_floor]  # fmt: skip
+    g = c.initial_gains
+    z = [0.0, 0.0, g.K_v0, g.K_v1, g.K_w2, g.K_w0, g.K_w1, g.K_v2]
+    return DynamicController(
+        name, c.type, asmc.proposed_asmc_law, np.array(p, float), np.array(z, float),
+        asmc.PROPOSED_STATE, adaptive=(2, 3, 4, 5, 6, 7),
+    )  # fmt: skip
+
+
+def _build_standard(name: str, c: StandardASMCConfig) -> DynamicController:
+    sw = asmc.SWITCH_SIGN if c.switching == "sign" else asmc.SWITCH_SAT
+    p = [c.phi_v, c.phi_w, c.lambda_v, c.lambda_w, c.eps_v, c.eps_w, c.alpha_v, c.alpha_w,
+         sw, c.gain_floor]  # fmt: skip
+    z = [0.0, 0.0, c.initial_gains.K_v, c.initial_gains.K_w]
+    return DynamicController(
+        name, c.type, asmc.standard_asmc_law, np.array(p, float), np.array(z, float),
+        asmc.STANDARD_STATE, adaptive=(2, 3),
+    )  # fmt: skip
+
+
+def _build_pid(name: str, c: PIDConfig) -> DynamicController:
+    p = np.array([c.kp_v, c.ki_v, c.kp_w, c.ki_w], float)
+    return DynamicController(name, c.type, baselines.pid_law, p, np.zeros(2), baselines.PID_STATE)
+
+
+@dataclass(frozen=True)
+class ControllerType:
+    """A registered controller type: its config schema and its builder."""
+
+    config: type[BaseModel]
+    build: Callable[[str, Any], DynamicController]
+    description: str
+
+
+CONTROLLER_TYPES: dict[str, ControllerType] = {
+    "proposed_asmc": ControllerType(
+        ProposedASMCConfig, _build_proposed, "the paper's ASMC with six adaptive gains"
+    ),
+    "standard_asmc": ControllerType(
+        StandardASMCConfig, _build_standard, "standard ASMC, one adaptive gain per channel"
+    ),
+    "pid": ControllerType(PIDConfig, _build_pid, "PI on velocity errors (baseline)"),
+}
+
+
+def register_controller(
+    kind: str,
+    config: type[BaseModel],
+    build: Callable[[str, Any], DynamicController],
+    description: str = "",
+) -> None:
+    """Register a user controller type under ``kind`` (the scenario's ``type`` value)."""
+    if kind in CONTROLLER_TYPES:
+        raise ValueError(f"controller type {kind!r} is already registered")
+    CONTROLLER_TYPES[kind] = ControllerType(config, build, description)
+
+
+def build_controller(name: str, config: BaseModel) -> DynamicController:
+    """Turn a validated controller config into a :class:`DynamicController`."""
+    kind = getattr(config, "type")
+    return CONTROLLER_TYPES[kind].build(name, config)

@@ -1,0 +1,27 @@
+"""Further baselines a user comparing controllers expects (DESIGN.md §2)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+PID_PARAMS = ("kp_v", "ki_v", "kp_w", "ki_w")
+PID_STATE = ("int_ev", "int_ew")
+
+
+@njit(cache=True)
+def pid_law(p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """PI control of the velocity errors: ``F = −k_p e_v − k_i ∫e_v`` (same for τ).
+
+    Not from the paper: a model-free reference point for the adaptive laws.
+    """
+    ev = inp[0]
+    ew = inp[1]
+    out[0] = -p[0] * ev - p[1] * z[0]
+    out[1] = -p[2] * ew - p[3] * z[1]
+    out[2] = ev
+    out[3] = ew
+    out[4] = 0.0
+    out[5] = 0.0
+    z[0] += ev * dt
+    z[1] += ew * dt

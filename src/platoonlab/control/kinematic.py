@@ -1,0 +1,43 @@
+"""Backstepping kinematic controller (paper §Kinematic Control Design)."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to (-π, π]."""
+    # Python's % takes the sign of the divisor: the result is in [0, 2π).
+    a = (a + math.pi) % (2.0 * math.pi)
+    if a == 0.0:
+        a = 2.0 * math.pi
+    return a - math.pi
+
+
+@njit(cache=True)
+def posture_error(
+    x: float, y: float, th: float, xr: float, yr: float, thr: float
+) -> tuple[float, float, float]:
+    """Posture error in the robot frame, paper eq. e: q_e = Rot(θ)ᵀ (q_r − q).
+
+    Returns (e1, e2, e3) with e3 wrapped to (−π, π].
+    """
+    c = math.cos(th)
+    s = math.sin(th)
+    dx = xr - x
+    dy = yr - y
+    return c * dx + s * dy, -s * dx + c * dy, wrap_angle(thr - th)
+
+
+@njit(cache=True)
+def kinematic_control(
+    e1: float, e2: float, e3: float, vd: float, wd: float, k1: float, k2: float, k3: float
+) -> tuple[float, float]:
+    """Velocity commands of the backstepping law (paper §Kinematic Control Design).
+
+    ``v_c = v_d cos e3 + k1 e1``, ``ω_c = ω_d + k2 v_d e2 + k3 v_d sin e3``.
+    """
+    return vd * math.cos(e3) + k1 * e1, wd + k2 * vd * e2 + k3 * vd * math.sin(e3)

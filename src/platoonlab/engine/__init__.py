@@ -1,0 +1,38 @@
+"""Engines: the embedded compiled engine (default) and MuJoCo contact physics.
+
+Every engine exposes ``run(world, controller, *, log=True) -> RunResult``; the CLI
+and the pipeline pick one by name through :func:`get_engine`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+
+from platoonlab.engine.result import RunResult
+from platoonlab.errors import ScenarioError
+
+#: engine name -> (module, install hint when its extra is missing)
+ENGINES: dict[str, tuple[str, str]] = {
+    "embedded": ("platoonlab.engine.embedded", ""),
+    "mujoco": ("platoonlab.engine.mujoco_engine", "pip install 'platoonlab[mujoco]'"),
+}
+
+
+def get_engine(name: str) -> Callable[..., RunResult]:
+    """The ``run`` function of the named engine, with a clear error if unavailable."""
+    if name not in ENGINES:
+        raise ScenarioError(f"engine: unknown {name!r}, accepted: {', '.join(ENGINES)}")
+    module, hint = ENGINES[name]
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name and not exc.name.startswith("platoonlab"):
+            raise ScenarioError(
+                f"engine {name!r} needs the package {exc.name!r}, which is not installed: {hint}"
+            ) from None
+        raise ScenarioError(f"engine {name!r} is not available in this version") from None
+    return mod.run
+
+
+__all__ = ["ENGINES", "RunResult", "get_engine"]

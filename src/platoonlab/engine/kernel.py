@@ -1,0 +1,531 @@
+"""The embedded engine's compiled kernel: a batch of worlds × robots, one code path.
+
+Each world is a platoon on one path. Robots are coupled only at control instants
+(a follower's reference comes from its predecessor), so a world advances as:
+
+1. at t_k = k·T_c, for each robot leader first: project it on the path, build its
+   reference (Algorithm 1), run the kinematic law and the dynamic law, convert
+   (F, τ) to saturated wheel torques (paper eq. wheeltorque), log and accumulate
+   metrics;
+2. hold the wheel torques and integrate every robot ``n_sub`` fixed steps (RK4 or
+   semi-implicit Euler) of the model of DESIGN.md §1.
+
+Worlds run in parallel (``prange``); nothing is allocated per step.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import types
+from collections.abc import Callable
+
+import numpy as np
+from numba import njit, prange
+
+from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
+from platoonlab.control.baselines import pid_law
+from platoonlab.control.kinematic import kinematic_control, posture_error
+from platoonlab.model.friction import body_friction, wheel_friction
+from platoonlab.model.terrain import bump_gradient, zone_index
+
+# Logged channels per robot and control sample.
+CHANNELS = (
+    "x", "y", "theta", "v", "omega", "x_ref", "y_ref", "theta_ref", "v_c", "omega_c",
+    "e_v", "e_omega", "F", "tau", "tau_r", "tau_l", "s_path", "s_ref", "zone",
+    "s_v", "s_w", "rho_v", "rho_w",
+    "z0", "z1", "z2", "z3", "z4", "z5", "z6", "z7",
+)  # fmt: skip
+NCH = len(CHANNELS)
+CH = {name: i for i, name in enumerate(CHANNELS)}
+_Z0 = CH["z0"]
+NZ = 8
+
+# Accumulator layout per robot: 17 scalars, then 4 per zone (+ default) and per bump:
+# (n, Σex², Σey², Σgap²).
+ACC_BASE = (
+    "n", "ex2", "ey2", "n_steady", "ex2_steady", "ey2_steady", "max_pos",
+    "effort2", "tv_torque", "prev_tau_r", "prev_tau_l",
+    "gap2", "gap_euclid2", "max_gap", "gap2_steady", "gap_euclid2_steady", "max_gap_euclid",
+)  # fmt: skip
+NACC_BASE = len(ACC_BASE)
+ACC = {name: i for i, name in enumerate(ACC_BASE)}
+
+# Divergence causes (status[w, 0]).
+OK, NONFINITE, SPEED, YAW_RATE, TRACKING = 0, 1, 2, 3, 4
+
+G, EPSF, MAXV, MAXW, MAXE, BUMPWIN = range(6)
+
+
+def n_acc(n_zones: int, n_bumps: int) -> int:
+    """Length of the accumulator row of one robot."""
+    return NACC_BASE + 4 * (n_zones + 1) + 4 * n_bumps
+
+
+@njit(cache=True)
+def _hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
+    """Counter-based uniform in [-1, 1): SplitMix64 of (seed, a, b).
+
+    Counter-based so a world's noise does not depend on batching or thread order.
+    """
+    z = seed ^ (a * np.uint64(0x9E3779B97F4A7C15)) ^ (b * np.uint64(0xBF58476D1CE4E5B9))
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return (z >> np.uint64(11)) * (1.0 / 9007199254740992.0) * 2.0 - 1.0
+
+
+@njit(cache=True)
+def _wheel_force(
+    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
+) -> tuple[float, float]:  # fmt: skip
+    """(friction, gravity-along-heading) of one wheel at contact point (xw, yw)."""
+    z = zone_index(xw, yw, zones)
+    if z >= 0:
+        mu = zones[z, 4]
+        c = zones[z, 5]
+    else:
+        mu = surf0[0]
+        c = surf0[1]
+    gx, gy = bump_gradient(xw, yw, bumps)
+    inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+    # N = (mg/2) cos β; gravity along the heading (mg/2) sin β for slope ∂h/∂s.
+    f = wheel_friction(vw, mu, c, half_mg * inv, eps)
+    return f, half_mg * (gx * cth + gy * sth) * inv
+
+
+@njit(cache=True)
+def _deriv(
+    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
+    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """Right-hand side of DESIGN.md §1: kinematics (paper eq. kin) and eq. dyn.
+
+    ``m v̇ = F − f_v − d_v − g_v``, ``J ω̇ = τ − f_ω − d_ω − g_ω`` with per-wheel
+    friction from the zone under each wheel (right wheel at −L, left at +L laterally).
+    """
+    cth = math.cos(th)
+    sth = math.sin(th)
+    fr, gr = _wheel_force(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
+                          zones, surf0, bumps, eps)  # fmt: skip
+    fl, gl = _wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
+                          zones, surf0, bumps, eps)  # fmt: skip
+    fv, fw = body_friction(fr, fl, L)
+    gv, gw = body_friction(gr, gl, L)
+    return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
+
+
+@njit(cache=True)
+def _path_point(
+    s: float, px: np.ndarray, py: np.ndarray, pth: np.ndarray, pk: np.ndarray,
+    ds: float, length: float, closed: bool, turn: float, snap: bool,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """(x, y, θ, κ) at arc length s: O(1) lookup on the uniform table, linear inside."""
+    n = px.shape[0]
+    if closed:
+        s = s % length
+    else:
+        s = min(max(s, 0.0), (n - 1) * ds)
+    u = s / ds
+    i = int(math.floor(u))
+    if i >= n:
+        i = n - 1
+    if snap:
+        return px[i], py[i], pth[i], pk[i]
+    f = u - i
+    j = i + 1
+    thj = 0.0
+    if j >= n:
+        if closed:
+            j = 0
+            thj = turn
+        else:
+            j = n - 1
+    thj += pth[j]
+    return (px[i] + f * (px[j] - px[i]), py[i] + f * (py[j] - py[i]),
+            pth[i] + f * (thj - pth[i]), pk[i] + f * (pk[j] - pk[i]))  # fmt: skip
+
+
+@njit(cache=True)
+def _project(
+    x: float, y: float, hint: int, px: np.ndarray, py: np.ndarray, ds: float,
+    closed: bool, window: int,
+) -> tuple[float, int]:  # fmt: skip
+    """Arc length of the projection of (x, y) on the path, searched near ``hint``.
+
+    A local search (±window points) keeps the projection on the branch the robot is
+    on where the figure-eight crosses itself.
+    """
+    n = px.shape[0]
+    best = hint
+    best_d = 1e300
+    for off in range(-window, window + 1):
+        i = hint + off
+        if closed:
+            i = i % n
+        elif i < 0 or i >= n:
+            continue
+        d = (px[i] - x) ** 2 + (py[i] - y) ** 2
+        if d < best_d:
+            best_d = d
+            best = i
+    # Refine on the two segments around the nearest point.
+    s_best = best * ds
+    d_best = best_d
+    for a_off in (-1, 0):
+        a = best + a_off
+        b = a + 1
+        if closed:
+            a = a % n
+            b = b % n
+        elif a < 0 or b >= n:
+            continue
+        ex = px[b] - px[a]
+        ey = py[b] - py[a]
+        seg2 = ex * ex + ey * ey
+        t = ((x - px[a]) * ex + (y - py[a]) * ey) / seg2
+        t = min(max(t, 0.0), 1.0)
+        qx = px[a] + t * ex - x
+        qy = py[a] + t * ey - y
+        d = qx * qx + qy * qy
+        if d < d_best:
+            d_best = d
+            s_best = (best + a_off + t) * ds
+    if closed:
+        s_best = s_best % (n * ds)
+    return s_best, best
+
+
+@njit(cache=True)
+def _wrap_gap(g: float, length: float, closed: bool) -> float:
+    """Wrap an arc-length difference to (−length/2, length/2] on a closed path."""
+    if closed:
+        g = g % length
+        if g > 0.5 * length:
+            g -= length
+    return g
+
+
+@njit(cache=True)
+def _region_acc(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
+    acc[base] += 1.0
+    acc[base + 1] += ex * ex
+    acc[base + 2] += ey * ey
+    acc[base + 3] += gap2
+
+
+@njit(cache=True)
+def _law(
+    kind: int, p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray
+) -> None:
+    """Dispatch to a built-in law by kind (see :data:`BUILTIN_LAWS`).
+
+    Built-ins are dispatched by an integer, not passed as functions, because numba
+    cannot cache a kernel that takes a function argument; user laws get a kernel of
+    their own from :func:`custom_kernel`.
+    """
+    if kind == 0:
+        proposed_asmc_law(p, z, inp, dt, out)
+    elif kind == 1:
+        standard_asmc_law(p, z, inp, dt, out)
+    else:
+        pid_law(p, z, inp, dt, out)
+
+
+def _run_world_py(
+    kind: int, w: int, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0, bumps,
+    dist_p, seeds, px, py, pth, pk, ds, length, closed, turn, s0, ref_mode, alg_mode,
+    integrator, dt, n_sub, n_ctrl, k_steady, log, acc, status,
+):  # fmt: skip
+    R = state0.shape[1]
+    Z = zones.shape[1]
+    B = bumps.shape[1]
+    Tc = dt * n_sub
+    st = state0[w].copy()
+    z = z0[w].copy()
+    inp = np.zeros(8)
+    out = np.zeros(6)
+    ch = np.zeros((R, 31))
+    s_ref = np.zeros(R)
+    s_proj = np.zeros(R)
+    hint = np.zeros(R, dtype=np.int64)
+    ref_idx = np.zeros(R, dtype=np.int64)
+    vc_prev = np.zeros(R)
+    wc_prev = np.zeros(R)
+    hold = np.zeros((R, 2))
+    for r in range(R):
+        hint[r] = int(round(s0[w, r] / ds)) % px.shape[0] if closed else int(round(s0[w, r] / ds))
+    window = int(1.0 / ds) + 2
+    k1 = kin_p[w, 0]
+    k2 = kin_p[w, 1]
+    k3 = kin_p[w, 2]
+    vd = kin_p[w, 3]
+    gap = plat_p[w, 0]
+    start = plat_p[w, 1]
+    grav = env_p[w, G]
+    eps = env_p[w, EPSF]
+    do_log = log.shape[2] > 0
+    zw = zones[w]
+    sw = surf0[w]
+    bw = bumps[w]
+    seed = np.uint64(seeds[w])
+    for k in range(n_ctrl + 1):
+        t = k * Tc
+        steady = k >= k_steady
+        for r in range(R):
+            x = st[r, 0]
+            y = st[r, 1]
+            th = st[r, 2]
+            v = st[r, 3]
+            om = st[r, 4]
+            # --- divergence guard on the state at this sample
+            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th)
+                    and np.isfinite(v) and np.isfinite(om)):  # fmt: skip
+                status[w, 0] = NONFINITE
+            elif abs(v) > env_p[w, MAXV]:
+                status[w, 0] = SPEED
+            elif abs(om) > env_p[w, MAXW]:
+                status[w, 0] = YAW_RATE
+            if status[w, 0] != OK:
+                status[w, 1] = r
+                status[w, 2] = k
+                return
+            sp, hint[r] = _project(x, y, hint[r], px, py, ds, closed, window)
+            s_proj[r] = sp
+            # --- reference, paper Algorithm 1 (DESIGN.md §3)
+            snap = False
+            if r == 0:
+                sr = start + vd * t
+                ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
+            else:
+                base = s_ref[r - 1] if ref_mode == 0 else s_proj[r - 1]
+                sr = base - gap
+                if alg_mode == 1:
+                    # Walk back from the predecessor's waypoint index, summing segments of
+                    # length ds, until the gap is reached: ceil(gap / ds) segments.
+                    i_pred = ref_idx[r - 1] if ref_mode == 0 else int(math.floor(base / ds))
+                    ref_idx[r] = i_pred - int(math.ceil(gap / ds - 1e-9))
+                    if closed:
+                        ref_idx[r] = ref_idx[r] % px.shape[0]
+                    sr = ref_idx[r] * ds
+                    snap = True
+            if closed:
+                sr = sr % length
+            s_ref[r] = sr
+            xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, ds, length, closed, turn, snap)
+            e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
+            ex = xr - x
+            ey = yr - y
+            epos = math.sqrt(ex * ex + ey * ey)
+            if epos > env_p[w, MAXE]:
+                status[w, 0] = TRACKING
+                status[w, 1] = r
+                status[w, 2] = k
+                return
+            vc, wc = kinematic_control(e1, e2, e3, vd, vd * kap, k1, k2, k3)
+            inp[0] = v - vc
+            inp[1] = om - wc
+            inp[2] = v
+            inp[3] = om
+            inp[4] = vc
+            inp[5] = wc
+            inp[6] = (vc - vc_prev[r]) / Tc if k > 0 else 0.0
+            inp[7] = (wc - wc_prev[r]) / Tc if k > 0 else 0.0
+            vc_prev[r] = vc
+            wc_prev[r] = wc
+            zr = z[r]
+            _law(kind, ctrl_p[w, r], zr, inp, Tc, out)
+            # --- paper eq. wheeltorque, with the motor's saturation
+            Rw = robot_p[w, r, 2]
+            L = robot_p[w, r, 3]
+            tmax = robot_p[w, r, 4]
+            tq_r = 0.5 * Rw * (out[0] + out[1] / L)
+            tq_l = 0.5 * Rw * (out[0] - out[1] / L)
+            tq_r = min(tmax, max(-tmax, tq_r))
+            tq_l = min(tmax, max(-tmax, tq_l))
+            hold[r, 0] = tq_r
+            hold[r, 1] = tq_l
+            zone = zone_index(x, y, zw)
+            c = ch[r]
+            c[0] = x
+            c[1] = y
+            c[2] = th
+            c[3] = v
+            c[4] = om
+            c[5] = xr
+            c[6] = yr
+            c[7] = thr
+            c[8] = vc
+            c[9] = wc
+            c[10] = inp[0]
+            c[11] = inp[1]
+            c[12] = (tq_r + tq_l) / Rw
+            c[13] = (tq_r - tq_l) * L / Rw
+            c[14] = tq_r
+            c[15] = tq_l
+            c[16] = sp
+            c[17] = sr
+            c[18] = zone
+            for q in range(4):
+                c[19 + q] = out[2 + q]
+            for q in range(NZ):
+                c[_Z0 + q] = zr[q] if q < zr.shape[0] else 0.0
+            if do_log:
+                log[w, r, k, :] = c
+            # --- running metrics (metrics/ reads these; see metrics.tracking)
+            a = acc[w, r]
+            a[0] += 1.0
+            a[1] += ex * ex
+            a[2] += ey * ey
+            if steady:
+                a[3] += 1.0
+                a[4] += ex * ex
+                a[5] += ey * ey
+            a[6] = max(a[6], epos)
+            a[7] += 0.5 * (tq_r * tq_r + tq_l * tq_l)
+            if k > 0:
+                a[8] += abs(tq_r - a[9]) + abs(tq_l - a[10])
+            a[9] = tq_r
+            a[10] = tq_l
+            gap2 = 0.0
+            if r > 0:
+                g_err = gap - _wrap_gap(s_proj[r - 1] - sp, length, closed)
+                e_err = gap - math.sqrt((ch[r - 1, 0] - x) ** 2 + (ch[r - 1, 1] - y) ** 2)
+                gap2 = g_err * g_err
+                a[11] += gap2
+                a[12] += e_err * e_err
+                a[13] = max(a[13], abs(g_err))
+                if steady:
+                    a[14] += gap2
+                    a[15] += e_err * e_err
+                a[16] = max(a[16], abs(e_err))
+            region = zone if zone >= 0 else Z
+            _region_acc(a, NACC_BASE + 4 * region, ex, ey, gap2)
+            for b in range(B):
+                # Near a bump: within bump_window of its axis segment.
+                dx = x - bw[b, 0]
+                dy = y - bw[b, 1]
+                along = dx * bw[b, 2] + dy * bw[b, 3]
+                if bw[b, 6] < 0.0:
+                    continue
+                along = min(max(along, -bw[b, 6]), bw[b, 6])
+                qx = dx - along * bw[b, 2]
+                qy = dy - along * bw[b, 3]
+                if qx * qx + qy * qy <= env_p[w, BUMPWIN] ** 2:
+                    _region_acc(a, NACC_BASE + 4 * (Z + 1) + 4 * b, ex, ey, gap2)
+        if k == n_ctrl:
+            break
+        # --- hold the wheel torques and integrate each robot over the period
+        for r in range(R):
+            m = robot_p[w, r, 0]
+            J = robot_p[w, r, 1]
+            Rw = robot_p[w, r, 2]
+            L = robot_p[w, r, 3]
+            force = (hold[r, 0] + hold[r, 1]) / Rw
+            torque = (hold[r, 0] - hold[r, 1]) * L / Rw
+            half_mg = 0.5 * m * grav
+            dp = dist_p[w, r]
+            nv = 0.0
+            nw = 0.0
+            if dp[5] > 0.0 or dp[6] > 0.0:
+                nv = dp[5] * _hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
+                nw = dp[6] * _hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
+            x = st[r, 0]
+            y = st[r, 1]
+            th = st[r, 2]
+            v = st[r, 3]
+            om = st[r, 4]
+            for j in range(n_sub):
+                tj = t + j * dt
+                if integrator == 0:
+                    sa = math.sin(2.0 * math.pi * dp[4] * tj)
+                    sm = math.sin(2.0 * math.pi * dp[4] * (tj + 0.5 * dt))
+                    se = math.sin(2.0 * math.pi * dp[4] * (tj + dt))
+                    a1, b1, c1, d1, e1_ = _deriv(
+                        th, v, om, x, y, force, torque, m, J, L, half_mg,
+                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps)  # fmt: skip
+                    h = 0.5 * dt
+                    a2, b2, c2, d2, e2_ = _deriv(
+                        th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
+                        torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
+                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps)  # fmt: skip
+                    a3, b3, c3, d3, e3_ = _deriv(
+                        th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
+                        torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
+                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps)  # fmt: skip
+                    a4, b4, c4, d4, e4_ = _deriv(
+                        th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
+                        force, torque, m, J, L, half_mg, dp[0] + dp[2] * se + nv,
+                        dp[1] + dp[3] * se + nw, zw, sw, bw, eps)  # fmt: skip
+                    s6 = dt / 6.0
+                    x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
+                    y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
+                    th += s6 * (c1 + 2 * c2 + 2 * c3 + c4)
+                    v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
+                    om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
+                else:
+                    sa = math.sin(2.0 * math.pi * dp[4] * tj)
+                    a1, b1, c1, d1, e1_ = _deriv(
+                        th, v, om, x, y, force, torque, m, J, L, half_mg,
+                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps)  # fmt: skip
+                    # Semi-implicit (symplectic) Euler: velocities first, then the pose.
+                    v += dt * d1
+                    om += dt * e1_
+                    th += dt * om
+                    x += dt * v * math.cos(th)
+                    y += dt * v * math.sin(th)
+            st[r, 0] = x
+            st[r, 1] = y
+            st[r, 2] = th
+            st[r, 3] = v
+            st[r, 4] = om
+
+
+_run_world = njit(cache=True)(_run_world_py)
+
+
+def _simulate_py(
+    kind, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0, bumps, dist_p,
+    seeds, px, py, pth, pk, ds, length, closed, turn, s0, ref_mode, alg_mode, integrator,
+    dt, n_sub, n_ctrl, k_steady, log, acc, status,
+):  # fmt: skip
+    """Run a batch of worlds; arrays are (worlds, robots, …). See the module docstring.
+
+    ``log`` has shape (W, R, n_ctrl + 1, NCH), or (W, R, 0, NCH) to skip time series;
+    ``acc`` (W, R, n_acc) receives the running metrics; ``status`` (W, 3) receives
+    (cause, robot, sample) of a divergence, cause 0 when the run completed.
+    """
+    for w in prange(state0.shape[0]):
+        _run_world(kind, w, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0,
+                   bumps, dist_p, seeds, px, py, pth, pk, ds, length, closed, turn, s0,
+                   ref_mode, alg_mode, integrator, dt, n_sub, n_ctrl, k_steady, log, acc,
+                   status)  # fmt: skip
+
+
+simulate = njit(cache=True, parallel=True)(_simulate_py)
+
+#: Built-in laws and the integer the kernel dispatches them by.
+BUILTIN_LAWS = {proposed_asmc_law: 0, standard_asmc_law: 1, pid_law: 2}
+
+
+@functools.cache
+def custom_kernel(law: Callable[..., None]) -> Callable[..., None]:
+    """A kernel for a user law: the same code as :func:`simulate` with ``_law`` rebound.
+
+    Not cached on disk (numba cannot cache closures over functions): the first run of
+    a process compiles it.
+    """
+
+    @njit
+    def adapter(kind, p, z, inp, dt, out):  # noqa: ANN001, ANN202
+        law(p, z, inp, dt, out)
+
+    def rebind(fn: Callable[..., None], **names: object) -> Callable[..., None]:
+        glb = dict(fn.__globals__)
+        glb.update(names)
+        return types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__)
+
+    world = njit(rebind(_run_world_py, _law=adapter))
+    return njit(parallel=True)(rebind(_simulate_py, _run_world=world))

@@ -1,0 +1,91 @@
+"""What a run returns, whatever the engine: time series and running metrics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from platoonlab.engine.kernel import CH, CHANNELS
+
+
+@dataclass
+class RunResult:
+    """One world run with one controller.
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario name.
+    controller : str
+        Controller label.
+    engine : str
+        ``"embedded"`` or ``"mujoco"``.
+    robots : list of str
+        Robot names, leader first.
+    t : ndarray, shape (K,)
+        Control instants (s).
+    log : ndarray, shape (R, K, NCH) or None
+        Channels of :data:`platoonlab.engine.kernel.CHANNELS` per robot and sample.
+    acc : ndarray, shape (R, n_acc)
+        Running metric sums (see :mod:`platoonlab.engine.kernel`).
+    zone_names : list of str
+        Friction zone names; the region after them is the default surface.
+    n_bumps : int
+        Number of bumps.
+    state_names : tuple of str
+        Names of the controller state channels z0…
+    gap : float
+        Desired gap (m).
+    duration : float
+        Simulated time (s).
+    extra : dict
+        Engine-specific series (e.g. MuJoCo slip speeds), name -> (R, K) array.
+    """
+
+    scenario: str
+    controller: str
+    engine: str
+    robots: list[str]
+    t: np.ndarray
+    log: np.ndarray | None
+    acc: np.ndarray
+    zone_names: list[str]
+    n_bumps: int
+    state_names: tuple[str, ...]
+    gap: float
+    duration: float
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def channel(self, name: str) -> np.ndarray:
+        """A logged channel as an (R, K) array (``x``, ``tau_r``, ``K_v0``, …)."""
+        if self.log is None:
+            raise ValueError("this run kept no time series (log=False)")
+        if name in self.state_names:
+            return self.log[:, :, CH["z0"] + self.state_names.index(name)]
+        if name in self.extra:
+            return self.extra[name]
+        return self.log[:, :, CH[name]]
+
+    def to_frame(self) -> pd.DataFrame:
+        """Long table: one row per robot and control sample, one column per channel."""
+        if self.log is None:
+            raise ValueError("this run kept no time series (log=False)")
+        R, K, _ = self.log.shape
+        cols = {
+            "controller": np.repeat(self.controller, R * K),
+            "robot": np.repeat(np.array(self.robots), K),
+            "t": np.tile(self.t, R),
+        }
+        for i, name in enumerate(CHANNELS):
+            if name.startswith("z"):
+                j = int(name[1:])
+                if j >= len(self.state_names):
+                    continue
+                name = self.state_names[j]
+            col = self.log[:, :, i].reshape(-1)
+            cols[name] = col.astype(np.int16) if name == "zone" else col
+        for name, arr in self.extra.items():
+            cols[name] = arr.reshape(-1)
+        return pd.DataFrame(cols)

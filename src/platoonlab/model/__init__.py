@@ -1,0 +1,5 @@
+"""Robot model: presets, wheel friction, terrain (paper §System Representation)."""
+
+from platoonlab.model.robot import PRESETS, RobotParams
+
+__all__ = ["PRESETS", "RobotParams"]

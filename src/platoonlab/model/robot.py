@@ -1,0 +1,52 @@
+"""Robot presets and the packed parameter layout used by the engines."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# Column layout of the packed (worlds, robots, ROBOT_NP) parameter array.
+MASS, INERTIA, WHEEL_RADIUS, HALF_TRACK, TORQUE_LIMIT = range(5)
+ROBOT_NP = 5
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Physical parameters of one differential-drive robot (DESIGN.md §1).
+
+    Parameters
+    ----------
+    mass : float
+        Total mass m (kg).
+    inertia : float
+        Yaw moment of inertia J about the axle centre (kg·m²).
+    wheel_radius : float
+        Wheel radius R (m).
+    half_track : float
+        Half the track width, L (m): wheel rim speeds are v ± ωL.
+    torque_limit : float
+        Saturation of each wheel torque (N·m).
+    """
+
+    mass: float
+    inertia: float
+    wheel_radius: float
+    half_track: float
+    torque_limit: float = 10.5
+
+    def packed(self) -> np.ndarray:
+        """Return the parameters as a float64 vector in the engine's layout."""
+        return np.array(
+            [self.mass, self.inertia, self.wheel_radius, self.half_track, self.torque_limit],
+            dtype=np.float64,
+        )
+
+
+# TurtleBot3 descriptions (noetic branch), totals of base, wheels and casters.
+PRESETS: dict[str, RobotParams] = {
+    "burger": RobotParams(mass=1.00, inertia=0.0045, wheel_radius=0.033, half_track=0.080),
+    "waffle": RobotParams(mass=1.55, inertia=0.019, wheel_radius=0.033, half_track=0.1435),
+    # Waffle Pi with its sensors removed and a 0.2 kg payload, as in the paper.
+    "paper": RobotParams(mass=1.64, inertia=0.024, wheel_radius=0.033, half_track=0.1435),
+}

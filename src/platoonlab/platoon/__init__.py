@@ -1,0 +1,5 @@
+"""Platoon: paths with arc length, Algorithm 1 references, gap measures."""
+
+from platoonlab.platoon.path import Path, circle, from_csv, lemniscate
+
+__all__ = ["Path", "circle", "from_csv", "lemniscate"]

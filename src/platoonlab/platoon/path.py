@@ -1,0 +1,204 @@
+"""Paths as point arrays with arc length, tangent and curvature (DESIGN.md §3).
+
+Every path is resampled to uniform arc-length spacing so that the engines look a
+point up by arc length in O(1) (index = s / ds) instead of searching.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from platoonlab.errors import ScenarioError
+
+
+@dataclass(frozen=True)
+class Path:
+    """A planar path sampled at uniform arc-length spacing.
+
+    Attributes
+    ----------
+    x, y : ndarray
+        Point coordinates (m); for a closed path the last point is not repeated.
+    heading : ndarray
+        Unwrapped tangent angle (rad) at each point.
+    curvature : ndarray
+        Signed curvature κ = dθ/ds (1/m) at each point.
+    ds : float
+        Spacing between consecutive points (m).
+    length : float
+        Total arc length (m); for a closed path it includes the closing segment.
+    closed : bool
+        Whether the path is a loop.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    curvature: np.ndarray
+    ds: float
+    length: float
+    closed: bool
+
+    @property
+    def n(self) -> int:
+        """Number of points."""
+        return int(self.x.size)
+
+    @property
+    def s(self) -> np.ndarray:
+        """Arc length (m) of each point."""
+        return np.arange(self.n) * self.ds
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The four float64 point tables the engines use."""
+        return self.x, self.y, self.heading, self.curvature
+
+    def point_at(self, s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Interpolated (x, y, heading) at arc length ``s`` (vectorised)."""
+        s = np.asarray(s, dtype=float)
+        if self.closed:
+            s = np.mod(s, self.length)
+        else:
+            s = np.clip(s, 0.0, self.length)
+        u = s / self.ds
+        i = np.minimum(np.floor(u).astype(int), self.n - 1)
+        j = (i + 1) % self.n if self.closed else np.minimum(i + 1, self.n - 1)
+        f = u - i
+        heading_j = self.heading[j] + (
+            _closing_turn(self) if self.closed else 0.0
+        ) * (j < i)
+        return (
+            self.x[i] + f * (self.x[j] - self.x[i]),
+            self.y[i] + f * (self.y[j] - self.y[i]),
+            self.heading[i] + f * (heading_j - self.heading[i]),
+        )
+
+
+def _closing_turn(path: Path) -> float:
+    """Total turning of a closed path (a multiple of 2π) for heading continuity."""
+    turn = path.heading[-1] - path.heading[0]
+    return float(2 * np.pi * np.round(turn / (2 * np.pi)))
+
+
+def from_points(
+    points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path"
+) -> Path:
+    """Build a :class:`Path` from an ``(n, 2)`` array of points.
+
+    The polyline is resampled to the largest uniform spacing not above ``spacing``;
+    the tangent comes from central differences of the resampled points and the
+    curvature from the derivative of the unwrapped tangent angle.
+
+    Raises
+    ------
+    ScenarioError
+        Fewer than two points, a repeated consecutive point, non-finite values or a
+        non-positive spacing; the message names ``field``.
+    """
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ScenarioError(f"{field}: points must be an (n, 2) list of [x, y], got shape {pts.shape}")
+    if pts.shape[0] < 2:
+        raise ScenarioError(f"{field}: a path needs at least two points, got {pts.shape[0]}")
+    if not np.all(np.isfinite(pts)):
+        raise ScenarioError(f"{field}: points must be finite numbers (found NaN or infinity)")
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise ScenarioError(f"{field}.spacing: must be a positive number of metres, got {spacing}")
+    if closed and np.allclose(pts[0], pts[-1]):
+        pts = pts[:-1]
+    seg_pts = np.vstack([pts, pts[:1]]) if closed else pts
+    seg = np.hypot(np.diff(seg_pts[:, 0]), np.diff(seg_pts[:, 1]))
+    if np.any(seg <= 1e-12):
+        k = int(np.argmax(seg <= 1e-12))
+        raise ScenarioError(
+            f"{field}: point {k + 1} repeats point {k} ({seg_pts[k, 0]:g}, {seg_pts[k, 1]:g});"
+            " consecutive points must differ"
+        )
+    if closed and pts.shape[0] < 3:
+        raise ScenarioError(f"{field}: a closed path needs at least three distinct points")
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    length = float(cum[-1])
+    n_seg = max(int(np.ceil(length / spacing)), 1 if not closed else 3)
+    ds = length / n_seg
+    n_pts = n_seg if closed else n_seg + 1
+    s = np.arange(n_pts) * ds
+    x = np.interp(s, cum, seg_pts[:, 0])
+    y = np.interp(s, cum, seg_pts[:, 1])
+    heading, curvature = _tangent_and_curvature(x, y, ds, closed)
+    return Path(x=x, y=y, heading=heading, curvature=curvature, ds=ds, length=length, closed=closed)
+
+
+def _tangent_and_curvature(
+    x: np.ndarray, y: np.ndarray, ds: float, closed: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    if closed:
+        dx = (np.roll(x, -1) - np.roll(x, 1)) / (2 * ds)
+        dy = (np.roll(y, -1) - np.roll(y, 1)) / (2 * ds)
+    else:
+        dx = np.gradient(x, ds)
+        dy = np.gradient(y, ds)
+    heading = np.unwrap(np.arctan2(dy, dx))
+    if closed:
+        turn = 2 * np.pi * np.round((heading[-1] - heading[0]) / (2 * np.pi))
+        nxt = np.append(heading[1:], heading[0] + turn)
+        prv = np.insert(heading[:-1], 0, heading[-1] - turn)
+        curvature = (nxt - prv) / (2 * ds)
+    else:
+        curvature = np.gradient(heading, ds) if x.size > 2 else np.zeros_like(x)
+    return heading, curvature
+
+
+def lemniscate(alpha: float = 10.0, spacing: float = 0.05) -> Path:
+    """Lemniscate of Bernoulli, DESIGN.md §4 (the paper's figure-eight).
+
+    ``x = α√2 cos t / (sin²t + 1)``, ``y = α√2 cos t sin t / (sin²t + 1)``, t ∈ [0, 2π),
+    in the direction of increasing t, starting at (α√2, 0).
+    """
+    if not (np.isfinite(alpha) and alpha > 0):
+        raise ScenarioError(f"path.alpha: must be a positive number of metres, got {alpha}")
+    t = np.linspace(0.0, 2 * np.pi, 200_000, endpoint=False)
+    den = np.sin(t) ** 2 + 1
+    pts = np.column_stack(
+        [alpha * np.sqrt(2) * np.cos(t) / den, alpha * np.sqrt(2) * np.cos(t) * np.sin(t) / den]
+    )
+    return from_points(pts, closed=True, spacing=spacing)
+
+
+def circle(radius: float = 5.0, spacing: float = 0.05, center: tuple[float, float] = (0, 0)) -> Path:
+    """Counter-clockwise circle starting at (cx + radius, cy)."""
+    if not (np.isfinite(radius) and radius > 0):
+        raise ScenarioError(f"path.radius: must be a positive number of metres, got {radius}")
+    t = np.linspace(0.0, 2 * np.pi, 20_000, endpoint=False)
+    pts = np.column_stack([center[0] + radius * np.cos(t), center[1] + radius * np.sin(t)])
+    return from_points(pts, closed=True, spacing=spacing)
+
+
+def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Path:
+    """Load a path from a CSV of points: two columns x, y; a header line is allowed."""
+    file = FilePath(file)
+    if not file.is_file():
+        raise ScenarioError(f"path.file: no such file {str(file)!r}")
+    try:
+        text = file.read_text().strip().splitlines()
+    except OSError as exc:
+        raise ScenarioError(f"path.file: cannot read {str(file)!r}: {exc}") from exc
+    rows = []
+    for k, line in enumerate(text):
+        cells = [c.strip() for c in line.replace(";", ",").split(",") if c.strip()]
+        if not cells:
+            continue
+        try:
+            vals = [float(c) for c in cells]
+        except ValueError:
+            if k == 0:
+                continue  # header
+            raise ScenarioError(f"path.file: line {k + 1} of {file.name} is not two numbers: {line!r}")
+        if len(vals) != 2:
+            raise ScenarioError(
+                f"path.file: line {k + 1} of {file.name} has {len(vals)} columns, expected 2 (x, y)"
+            )
+        rows.append(vals)
+    return from_points(np.array(rows).reshape(-1, 2), closed=closed, spacing=spacing, field="path.file")

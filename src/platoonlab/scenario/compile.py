@@ -1,0 +1,164 @@
+"""Turn a validated :class:`Scenario` into the packed arrays the engines consume."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from platoonlab.control.base import DynamicController, build_controller
+from platoonlab.errors import ScenarioError
+from platoonlab.model.robot import RobotParams
+from platoonlab.model.terrain import BUMP_NP, ZONE_NP
+from platoonlab.platoon import path as paths
+from platoonlab.scenario.schema import Scenario
+
+# Reference and Algorithm 1 modes, as the kernel sees them.
+REF_TARGET, REF_POSITION = 0, 1
+ALG_INTERPOLATED, ALG_INDEX = 0, 1
+
+# Disturbance vector layout per robot.
+DIST_NP = 7
+
+
+@dataclass(frozen=True)
+class CompiledScenario:
+    """Arrays of one scenario (one world) in the engines' layout.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The source scenario.
+    path : paths.Path
+        The resampled path.
+    robots : list of RobotParams
+        Resolved parameters of each robot, leader first.
+    robot_p : ndarray, shape (R, 5)
+        Packed robot parameters (see :mod:`platoonlab.model.robot`).
+    state0 : ndarray, shape (R, 5)
+        Initial state (x, y, θ, v, ω): on the path, along its tangent, at rest.
+    s0 : ndarray, shape (R,)
+        Initial arc length of each robot.
+    zones : ndarray, shape (Z, 6)
+        ``(xmin, xmax, ymin, ymax, μ, c)`` per zone.
+    surface0 : ndarray, shape (2,)
+        Default surface (μ, c).
+    bumps : ndarray, shape (B, 7)
+        ``(cx, cy, ax, ay, radius, height, half_length)`` per bump.
+    dist_p : ndarray, shape (R, 7)
+        Disturbance parameters per robot.
+    kin_p : ndarray, shape (4,)
+        ``(k1, k2, k3, v_d)``.
+    plat_p : ndarray, shape (2,)
+        ``(gap, start_s)``.
+    env_p : ndarray, shape (6,)
+        ``(g, ε_friction, max_speed, max_yaw_rate, max_tracking_error, bump_window)``.
+    """
+
+    scenario: Scenario
+    path: paths.Path
+    robots: list[RobotParams]
+    names: list[str]
+    robot_p: np.ndarray
+    state0: np.ndarray
+    s0: np.ndarray
+    zones: np.ndarray
+    zone_names: list[str]
+    surface0: np.ndarray
+    bumps: np.ndarray
+    dist_p: np.ndarray
+    kin_p: np.ndarray
+    plat_p: np.ndarray
+    env_p: np.ndarray
+    ref_mode: int
+    alg_mode: int
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots."""
+        return len(self.robots)
+
+    def controller(self, name: str) -> DynamicController:
+        """The named controller of the scenario, built for the engines."""
+        ctrls = self.scenario.controllers
+        if name not in ctrls:
+            raise ScenarioError(
+                f"controller {name!r} is not in this scenario; scenario controllers: {', '.join(ctrls)}"
+            )
+        return build_controller(name, ctrls[name])
+
+
+def build_path(scenario: Scenario, base_dir: FilePath | None = None) -> paths.Path:
+    """The scenario's path, resampled at ``path.spacing``."""
+    pc = scenario.path
+    if pc.kind == "lemniscate":
+        return paths.lemniscate(pc.alpha, pc.spacing)
+    if pc.kind == "circle":
+        return paths.circle(pc.radius, pc.spacing, pc.center)
+    if pc.kind == "points":
+        return paths.from_points(np.array(pc.points), closed=pc.closed, spacing=pc.spacing,
+                                 field="path.points")  # fmt: skip
+    file = FilePath(pc.file or "")
+    if not file.is_absolute() and base_dir is not None:
+        file = base_dir / file
+    return paths.from_csv(file, closed=pc.closed, spacing=pc.spacing)
+
+
+def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> CompiledScenario:
+    """Pack a scenario into engine arrays (one world)."""
+    path = build_path(scenario, base_dir)
+    pl = scenario.platoon
+    n = pl.n_robots
+    robots = [RobotParams(**pl.robot_params(i)) for i in range(n)]
+    s0 = pl.start_s - pl.gap * np.arange(n)
+    if not path.closed:
+        if s0[-1] < 0 or s0[0] > path.length:
+            raise ScenarioError(
+                f"platoon.start_s: on an open path of length {path.length:.2f} m the platoon of"
+                f" {n} robots {pl.gap:g} m apart needs start_s in [{pl.gap * (n - 1):g},"
+                f" {path.length:.2f}], got {pl.start_s:g}"
+            )
+    elif pl.gap * n > path.length:
+        raise ScenarioError(
+            f"platoon.gap: {n} robots {pl.gap:g} m apart do not fit on a closed path of"
+            f" length {path.length:.2f} m"
+        )
+    x0, y0, th0 = path.point_at(s0)
+    state0 = np.column_stack([x0, y0, th0, np.zeros(n), np.zeros(n)])
+
+    ar = scenario.arena
+    zones = np.array(
+        [[z.x[0], z.x[1], z.y[0], z.y[1], z.mu, z.c] for z in ar.zones], dtype=float
+    ).reshape(-1, ZONE_NP)
+    bumps = []
+    for b in ar.bumps:
+        norm = math.hypot(*b.axis)
+        bumps.append([b.center[0], b.center[1], b.axis[0] / norm, b.axis[1] / norm, b.radius,
+                      b.height, b.length / 2])  # fmt: skip
+    d = scenario.disturbance
+    dist = [d.force, d.torque, d.force_amplitude, d.torque_amplitude, d.frequency,
+            d.force_noise, d.torque_noise]  # fmt: skip
+    lim = scenario.limits
+    return CompiledScenario(
+        scenario=scenario,
+        path=path,
+        robots=robots,
+        names=pl.robot_names(),
+        robot_p=np.array([r.packed() for r in robots]),
+        state0=state0,
+        s0=np.mod(s0, path.length) if path.closed else s0,
+        zones=zones,
+        zone_names=[z.name for z in ar.zones],
+        surface0=np.array([ar.default.mu, ar.default.c]),
+        bumps=np.array(bumps, dtype=float).reshape(-1, BUMP_NP),
+        dist_p=np.tile(np.array(dist, dtype=float), (n, 1)),
+        kin_p=np.array([scenario.kinematic.k1, scenario.kinematic.k2, scenario.kinematic.k3,
+                        pl.speed]),  # fmt: skip
+        plat_p=np.array([pl.gap, pl.start_s]),
+        env_p=np.array([ar.gravity, ar.friction_smoothing, lim.max_speed, lim.max_yaw_rate,
+                        lim.max_tracking_error, ar.bump_window]),  # fmt: skip
+        ref_mode=REF_POSITION if pl.reference == "predecessor_position" else REF_TARGET,
+        alg_mode=ALG_INDEX if pl.algorithm == "index" else ALG_INTERPOLATED,
+    )

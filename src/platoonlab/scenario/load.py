@@ -1,0 +1,57 @@
+"""Loading scenarios from TOML files or built-in names, and writing them back."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+from pydantic import ValidationError
+
+from platoonlab.errors import ScenarioError
+from platoonlab.scenario.builtins import BUILTINS
+from platoonlab.scenario.schema import Scenario
+from platoonlab.validation import format_validation_error
+
+
+def validate(data: dict[str, Any], source: str = "scenario") -> Scenario:
+    """Validate a scenario mapping; raise :class:`ScenarioError` naming every bad field."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(f"{source}: {format_validation_error(exc, model=Scenario)}") from None
+
+
+def builtin(name: str) -> Scenario:
+    """A built-in scenario by name (``platoonlab scenario list``)."""
+    if name not in BUILTINS:
+        raise ScenarioError(f"unknown built-in scenario {name!r}; built-ins: {', '.join(BUILTINS)}")
+    return validate(BUILTINS[name][0](), source=name)
+
+
+def load_scenario(spec: str | Path) -> tuple[Scenario, Path | None]:
+    """Load a scenario from a TOML file or a built-in name.
+
+    Returns the scenario and the folder that relative paths in it (``path.file``) are
+    resolved against (``None`` for built-ins).
+    """
+    p = Path(spec)
+    if p.suffix.lower() == ".toml" or p.exists():
+        if not p.is_file():
+            raise ScenarioError(f"scenario file {str(p)!r} does not exist")
+        try:
+            data = tomllib.loads(p.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(f"{p.name}: not valid TOML: {exc}") from None
+        return validate(data, source=p.name), p.resolve().parent
+    if str(spec) in BUILTINS:
+        return builtin(str(spec)), None
+    raise ScenarioError(
+        f"{spec!r} is neither a scenario file nor a built-in; built-ins: {', '.join(BUILTINS)}"
+    )
+
+
+def to_toml(scenario: Scenario) -> str:
+    """The scenario as TOML a user can copy and edit (round-trips through :func:`validate`)."""
+    return tomli_w.dumps(scenario.model_dump(mode="json", exclude_none=True))

@@ -1,0 +1,81 @@
+"""Shared building blocks of the validated schemas (scenario and sweep files)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, get_args
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+#: A finite float > 0.
+PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+#: A finite float >= 0.
+NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+#: Any finite float.
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+#: A Coulomb friction coefficient in [0, 2].
+FrictionCoeff = Annotated[float, Field(ge=0, le=2, allow_inf_nan=False)]
+
+
+class StrictModel(BaseModel):
+    """A schema node that rejects unknown keys and checks assignments."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+def _accepted_keys(model: type[BaseModel] | None, loc: tuple[Any, ...]) -> list[str] | None:
+    """Field names accepted at ``loc`` (the parent of an unknown key), if known."""
+    node: Any = model
+    for part in loc:
+        if node is None or not (isinstance(node, type) and issubclass(node, BaseModel)):
+            return None
+        if isinstance(part, int):
+            continue
+        info = node.model_fields.get(part)
+        if info is None:
+            return None
+        node = _model_in(info.annotation)
+    if isinstance(node, type) and issubclass(node, BaseModel):
+        return sorted(node.model_fields)
+    return None
+
+
+def _model_in(annotation: Any) -> Any:
+    """The BaseModel class inside an annotation such as ``list[Zone]`` or ``X | None``."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in get_args(annotation):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def format_validation_error(
+    exc: ValidationError, prefix: str = "", model: type[BaseModel] | None = None
+) -> str:
+    """One line per problem: ``field.path: what is wrong (got VALUE)``.
+
+    Unknown keys list the keys accepted at that place.
+    """
+    lines = []
+    for err in exc.errors(include_url=False):
+        loc = tuple(err["loc"])
+        path = ".".join(str(p) for p in ((prefix,) if prefix else ()) + loc)
+        msg = str(err["msg"])
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+            # Validators that already name their field say so themselves.
+            if ":" in msg.split(" ")[0] or not path:
+                lines.append(msg)
+                continue
+        if err["type"] == "extra_forbidden":
+            accepted = _accepted_keys(model, loc[:-1])
+            hint = f"; accepted keys: {', '.join(accepted)}" if accepted else ""
+            lines.append(f"{path}: unknown key{hint}")
+            continue
+        value = err.get("input")
+        got = ""
+        if not isinstance(value, dict | list) and value is not None:
+            got = f" (got {value!r})"
+        lines.append(f"{path or '(top level)'}: {msg}{got}")
+    return "; ".join(lines)
