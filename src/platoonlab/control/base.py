@@ -190,5 +190,5 @@ def register_controller(
 
 def build_controller(name: str, config: BaseModel) -> DynamicController:
     """Turn a validated controller config into a :class:`DynamicController`."""
-    kind = getattr(config, "type")
+    kind = config.type
     return CONTROLLER_TYPES[kind].build(name, config)

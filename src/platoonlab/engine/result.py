@@ -79,7 +79,7 @@ class RunResult:
             "t": np.tile(self.t, R),
         }
         for i, name in enumerate(CHANNELS):
-            if name.startswith("z"):
+            if name[0] == "z" and name[1:].isdigit():
                 j = int(name[1:])
                 if j >= len(self.state_names):
                     continue

@@ -195,7 +195,9 @@ def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Pa
         except ValueError:
             if k == 0:
                 continue  # header
-            raise ScenarioError(f"path.file: line {k + 1} of {file.name} is not two numbers: {line!r}")
+            raise ScenarioError(
+                f"path.file: line {k + 1} of {file.name} is not two numbers: {line!r}"
+            ) from None
         if len(vals) != 2:
             raise ScenarioError(
                 f"path.file: line {k + 1} of {file.name} has {len(vals)} columns, expected 2 (x, y)"

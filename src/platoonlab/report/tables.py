@@ -35,7 +35,7 @@ def table1(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
 
 
 def table2(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
-    """Table II: RMS gap error (along the path) per pair and controller."""
+    """Table II: RMS gap error per pair and controller, along the path and (line) straight."""
     rows = []
     ctrls = list(metrics["controllers"])
     for i, pair in enumerate(metrics["controllers"][ctrls[0]]["pairs"]):
@@ -43,7 +43,7 @@ def table2(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
         for c in ctrls:
             row[c] = metrics["controllers"][c]["pairs"][i]["rms_gap"]
         for c in ctrls:
-            row[f"{c} (straight line)"] = metrics["controllers"][c]["pairs"][i]["rms_gap_euclid"]
+            row[f"{c} (line)"] = metrics["controllers"][c]["pairs"][i]["rms_gap_euclid"]
         if with_paper:
             for c, col in PAPER_COLUMNS.items():
                 ref = PAPER_TABLE2.get(pair["name"])

@@ -47,8 +47,9 @@ def paper() -> dict[str, Any]:
         "disturbance": {},
         "limits": {"max_speed": 20.0, "max_yaw_rate": 100.0, "max_tracking_error": 10.0},
         "controllers": {
-            "proposed": {"type": "proposed_asmc"},
+            # The paper's column order: standard, then proposed.
             "standard": {"type": "standard_asmc"},
+            "proposed": {"type": "proposed_asmc"},
         },
     }  # fmt: skip
 

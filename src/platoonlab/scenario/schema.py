@@ -16,11 +16,11 @@ from platoonlab.control.base import CONTROLLER_TYPES
 from platoonlab.model.robot import PRESETS
 from platoonlab.validation import (
     FiniteFloat,
-    format_validation_error,
     FrictionCoeff,
     NonNegFloat,
     PosFloat,
     StrictModel,
+    format_validation_error,
 )
 
 Point = tuple[FiniteFloat, FiniteFloat]

@@ -1,0 +1,61 @@
+"""What every command shares: the console, error handling and scenario loading."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from platoonlab.errors import PlatoonlabError, ScenarioError, SimulationDiverged
+from platoonlab.scenario.compile import CompiledScenario, compile_scenario
+from platoonlab.scenario.load import load_scenario
+
+console = Console(highlight=False)
+err_console = Console(stderr=True, highlight=False)
+
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+
+
+def run_app(app: typer.Typer) -> int:
+    """Run the typer app, turning platoonlab errors into one line and an exit code."""
+    warnings.filterwarnings("ignore", module="numba")
+    try:
+        app(standalone_mode=False)
+    except ScenarioError as exc:
+        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        return EXIT_BAD_INPUT
+    except SimulationDiverged as exc:
+        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        return EXIT_DIVERGED
+    except PlatoonlabError as exc:
+        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        return 1
+    except typer.Exit as exc:
+        return int(exc.exit_code)
+    except typer.Abort:
+        err_console.print("aborted")
+        return 130
+    except KeyboardInterrupt:
+        err_console.print("interrupted")
+        return 130
+    except Exception as exc:
+        # Usage errors of typer's (vendored) click carry their own message and exit code.
+        if hasattr(exc, "show") and hasattr(exc, "exit_code"):
+            exc.show()
+            return int(exc.exit_code)
+        raise
+    return 0
+
+
+def load_world(spec: str) -> CompiledScenario:
+    """Load and compile a scenario given as a TOML file or a built-in name."""
+    scenario, base = load_scenario(spec)
+    return compile_scenario(scenario, base)
+
+
+def out_dir(given: Path | None, default: str) -> Path:
+    """The output folder: the user's, or ``results/<default>``."""
+    return given if given is not None else Path("results") / default
