@@ -1,0 +1,193 @@
+"""``python -m bench``: the embedded engine against the alternatives, in one run.
+
+Same closed loop everywhere: the paper scenario with the proposed ASMC. Measured:
+
+1. the embedded engine, one world (the paper platoon, 75 s), 1 thread and all threads;
+2. the embedded engine, batches of 100, 1,000 and 10,000 worlds (10 s each, no time
+   series), 1 thread and all threads;
+3. python-control (``nlsys`` + ``input_output_response``) and ``scipy`` ``solve_ivp``
+   on the leader's closed loop (:mod:`bench.closed_loop`), 10 ms output grid;
+4. the MuJoCo engine on the paper scenario, or a minimal MuJoCo loop when the engine
+   module is absent (:mod:`bench.mujoco_loop`; labelled as such);
+
+plus compile time (cold and cached, from process start to the first step), the peak
+memory of a 10,000-world batch and the wall time of ``platoonlab paper``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import sys
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from bench import startup, workloads
+
+
+def _machine() -> dict[str, Any]:
+    import numba
+    import numpy as np
+
+    cpu = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "numba_threads": numba.config.NUMBA_NUM_THREADS,
+            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
+            "platform": platform.platform()}  # fmt: skip
+
+
+def measure(quick: bool, log: Any = print) -> dict[str, Any]:
+    """Run every measurement; return the JSON object (see the module docstring)."""
+    single_s = 10.0 if quick else 75.0
+    batch_s = 1.0 if quick else 10.0
+    sizes = (100, 1_000, 10_000)
+    ode_s = 2.0 if quick else 5.0
+    reps = 2 if quick else 5
+    res: dict[str, Any] = {"quick": quick, "machine": _machine()}
+
+    log("embedded engine, one world …")
+    res["embedded_single"] = workloads.embedded_single(single_s, reps + 2, None)
+    res["embedded_single"]["one_thread"] = workloads.embedded_single(single_s, reps + 2, 1)
+    res["embedded_batch"] = []
+    for n in sizes:
+        log(f"embedded engine, batch of {n:,} …")
+        r = 1 if n >= 10_000 else (2 if n >= 1_000 else reps)
+        row = workloads.embedded_batch(n, batch_s, r, None)
+        row["one_thread"] = workloads.embedded_batch(n, batch_s, r, 1)
+        res["embedded_batch"].append(row)
+    workloads._set_threads(None)
+    log("python-control …")
+    res["python_control"] = workloads.python_control_leader(ode_s, max(reps - 2, 1))
+    log("scipy solve_ivp …")
+    res["solve_ivp"] = workloads.solve_ivp_leader(ode_s, max(reps - 2, 1))
+    log("mujoco …")
+    res["mujoco"] = workloads.mujoco_paper(10.0 if quick else single_s, max(reps - 2, 1))
+    log("compile time (cold, cached) …")
+    res["compile"] = startup.compile_times()
+    log("memory of a 10,000-world batch …")
+    res["memory_10k"] = startup.batch_memory(10_000, 0.1)
+    log("platoonlab paper …")
+    figures = importlib.util.find_spec("platoonlab.report.plots") is not None
+    res["cli_paper"] = startup.cli_paper(figures)
+    _ratios(res)
+    res["targets"] = targets(res)
+    return res
+
+
+def _ratios(res: dict[str, Any]) -> None:
+    ref = res["embedded_single"]["robot_steps_per_s"]
+    for key in ("python_control", "solve_ivp", "mujoco"):
+        if res.get(key):
+            res[key]["embedded_speedup"] = ref / res[key]["robot_steps_per_s"]
+
+
+def targets(res: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """The issue's targets, each with the measured value and whether it is met."""
+    one = res["embedded_single"]["one_thread"]["robot_steps_per_s"]
+    batch_one = min(b["one_thread"]["robot_steps_per_s"] for b in res["embedded_batch"])
+    out = {
+        "single_one_core_msteps": {"value": one / 1e6, "target": ">= 3.5", "met": one >= 3.5e6},
+        "batch_one_core_msteps": {"value": batch_one / 1e6, "target": ">= 3.5", "met": batch_one >= 3.5e6},
+        "cached_start_s": {"value": res["compile"]["cached_s"], "target": "< 1",
+                           "met": res["compile"]["cached_s"] < 1.0},
+        "cold_compile_s": {"value": res["compile"]["cold_s"], "target": "< 10",
+                           "met": res["compile"]["cold_s"] < 10.0},
+        "batch_10k_memory_mib": {"value": res["memory_10k"]["peak_rss_mib"], "target": "< 1024",
+                                 "met": res["memory_10k"]["peak_rss_mib"] < 1024},
+    }  # fmt: skip
+    for key, goal in (("python_control", 50.0), ("solve_ivp", None), ("mujoco", 20.0)):
+        if res.get(key) and goal:
+            v = res[key]["embedded_speedup"]
+            out[f"vs_{key}"] = {"value": v, "target": f">= {goal:g}x", "met": v >= goal}
+    wall = res["cli_paper"].get("wall_s")
+    out["cli_paper_s"] = {"value": wall, "target": "< 5", "met": wall is not None and wall < 5.0}
+    return out
+
+
+def _fmt_rate(x: float) -> str:
+    return f"{x / 1e6:,.2f} M" if x >= 1e5 else f"{x / 1e3:,.1f} k"
+
+
+def table(res: dict[str, Any]) -> Table:
+    """The results as a rich table."""
+    ref = res["embedded_single"]["robot_steps_per_s"]
+    t = Table(title="platoonlab benchmark — paper closed loop, proposed ASMC", title_justify="left")
+    for col in ("workload", "threads", "simulated", "wall (s)", "robot-steps/s", "ns/robot-step",
+                "real-time ×", "vs embedded 1 world"):  # fmt: skip
+        t.add_column(col, justify="left" if col == "workload" else "right")
+
+    def add(row: dict[str, Any], threads: str | None = None) -> None:
+        sim = f"{row['worlds']:,} × {row['robots']} robots × {row['sim_s']:g} s"
+        rate = row["robot_steps_per_s"]
+        t.add_row(row["label"], threads or str(row.get("threads", 1)), sim, f"{row['wall_s']:.3f}",
+                  _fmt_rate(rate), f"{row['ns_per_robot_step']:.0f}", f"{row['real_time_factor']:,.0f}",
+                  f"{rate / ref:.2f}" if rate >= ref else f"1/{ref / rate:,.0f}")  # fmt: skip
+
+    s = res["embedded_single"]
+    add(s)
+    add(s["one_thread"])
+    for b in res["embedded_batch"]:
+        add(b)
+        add(b["one_thread"])
+    for key in ("python_control", "solve_ivp", "mujoco"):
+        if res.get(key):
+            add(res[key], "1")
+    return t
+
+
+def summary_lines(res: dict[str, Any]) -> list[str]:
+    """Compile, memory, CLI and target lines printed under the table."""
+    c, m, cli = res["compile"], res["memory_10k"], res["cli_paper"]
+    lines = [
+        f"compile: cold {c['cold_s']:.2f} s, cached {c['cached_s']:.2f} s (process start to first step)",
+        f"10,000-world batch, no time series: peak RSS {m['peak_rss_mib']:.0f} MiB "
+        f"(+{m['delta_mib']:.0f} MiB over the {m['rss_before_mib']:.0f} MiB before the call)",
+        "platoonlab paper: "
+        + (f"{cli['wall_s']:.2f} s wall (cached, figures {'on' if cli['figures'] else 'off'})"
+           if cli.get("wall_s") is not None else f"failed: {cli.get('error')}"),
+    ]  # fmt: skip
+    if res.get("mujoco"):
+        lines.append(f"mujoco row: {res['mujoco']['kind']}")
+    lines.append("targets:")
+    for k, v in res["targets"].items():
+        val = v["value"]
+        shown = "n/a" if val is None else f"{val:,.2f}"
+        lines.append(f"  {'met    ' if v['met'] else 'NOT met'}  {k}: {shown} (target {v['target']})")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``python -m bench``."""
+    ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--json", type=Path, help="write the results as one JSON object to this file")
+    ap.add_argument("--quick", action="store_true", help="shorter horizons and fewer repeats (~1 min)")
+    args = ap.parse_args(argv)
+    import warnings
+
+    warnings.filterwarnings("ignore", module="numba")
+    console = Console(highlight=False, width=max(Console().width, 150))
+    res = measure(args.quick, log=lambda s: console.print(f"[dim]{s}[/]"))
+    console.print(table(res))
+    for line in summary_lines(res):
+        console.print(line, markup=False)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(res, indent=2))
+        console.print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

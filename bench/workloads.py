@@ -1,0 +1,176 @@
+"""The timed workloads: one closed loop (paper scenario, proposed ASMC) on each tool.
+
+Every timing is the best of ``repeats`` runs after one untimed warm-up run, so compile
+and cache loading are excluded (they are reported separately, see
+:mod:`bench.startup`). A *robot-step* is one robot advanced by one 1 ms step of the
+plant, whatever the tool does internally: ``robots × simulated time / dt``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from platoonlab.control.base import DynamicController
+from platoonlab.engine import embedded
+from platoonlab.scenario import builtin
+from platoonlab.scenario.compile import CompiledScenario, compile_scenario
+
+
+def status_kib() -> dict[str, int]:
+    """The ``Vm*`` lines of /proc/self/status in KiB (VmRSS, VmHWM, …)."""
+    out: dict[str, int] = {}
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("Vm"):
+            key, val = line.split(":", 1)
+            out[key] = int(val.split()[0])
+    return out
+
+
+def paper_world(duration: float | None = None) -> CompiledScenario:
+    """The paper scenario, optionally cut to ``duration`` seconds."""
+    sc = builtin("paper")
+    if duration is not None:
+        sc = sc.model_copy(update={"timing": sc.timing.model_copy(update={"duration": duration})})
+    return compile_scenario(sc)
+
+
+def batch_worlds(n: int, duration: float) -> tuple[list[CompiledScenario], list[DynamicController]]:
+    """``n`` variants of the paper world: Q3's friction μ swept over [0.10, 0.16].
+
+    A sweep, not ``n`` copies of one world, so the batch does real, distinct work.
+    """
+    base = paper_world(duration)
+    q3 = base.zone_names.index("Q3")
+    worlds = []
+    for mu in np.linspace(0.10, 0.16, n):
+        zones = base.zones.copy()
+        zones[q3, 4] = mu
+        worlds.append(dataclasses.replace(base, zones=zones))
+    ctrl = base.controller("proposed")
+    return worlds, [ctrl] * n
+
+
+def _best(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    fn()  # warm-up, excluded
+    best, out = float("inf"), None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def _row(label: str, wall: float, robots: int, sim_s: float, dt: float, worlds: int = 1,
+         **extra: Any) -> dict[str, Any]:  # fmt: skip
+    steps = worlds * robots * sim_s / dt
+    return {"label": label, "wall_s": wall, "robot_steps": steps, "robot_steps_per_s": steps / wall,
+            "ns_per_robot_step": 1e9 * wall / steps, "real_time_factor": worlds * sim_s / wall,
+            "robots": robots, "sim_s": sim_s, "worlds": worlds, **extra}  # fmt: skip
+
+
+def _set_threads(n: int | None) -> int:
+    import numba
+
+    numba.set_num_threads(n or numba.config.NUMBA_NUM_THREADS)
+    return numba.get_num_threads()
+
+
+def embedded_single(duration: float, repeats: int, threads: int | None) -> dict[str, Any]:
+    """The paper platoon, one world, ``run(..., log=False)``; also timed with ``log=True``."""
+    n = _set_threads(threads)
+    w = paper_world(duration)
+    c = w.controller("proposed")
+    tm = w.scenario.timing
+    wall, _ = _best(lambda: embedded.run(w, c, log=False), repeats)
+    wall_log, _ = _best(lambda: embedded.run(w, c, log=True), repeats)
+    return _row("embedded, 1 world", wall, w.n_robots, tm.duration, tm.dt, threads=n, wall_s_log=wall_log)
+
+
+def embedded_batch(worlds: int, duration: float, repeats: int, threads: int | None) -> dict[str, Any]:
+    """``worlds`` paper worlds (a μ sweep) in one ``run_batch(..., log=False)`` call."""
+    n = _set_threads(threads)
+    ws, cs = batch_worlds(worlds, duration)
+    tm = ws[0].scenario.timing
+    wall, _ = _best(lambda: embedded.run_batch(ws, cs, log=False), repeats)
+    return _row(f"embedded, {worlds:,} worlds", wall, ws[0].n_robots, tm.duration, tm.dt, worlds, threads=n)
+
+
+def _ivp_kwargs() -> dict[str, float]:
+    # Tolerances for an accuracy comparable with RK4 at 1 ms on this loop.
+    return {"rtol": 1e-6, "atol": 1e-8}
+
+
+def solve_ivp_leader(duration: float, repeats: int) -> dict[str, Any]:
+    """``scipy.integrate.solve_ivp`` (RK45) on the leader's continuous closed loop."""
+    from scipy.integrate import solve_ivp
+
+    from bench.closed_loop import LeaderLoop
+
+    w = paper_world()
+    loop = LeaderLoop(w)
+    grid = np.arange(0.0, duration + 1e-9, w.scenario.timing.control_period)
+    wall, sol = _best(lambda: solve_ivp(loop.rhs, (0.0, duration), loop.x0, t_eval=grid,
+                                        **_ivp_kwargs()), repeats)  # fmt: skip
+    return _row("scipy solve_ivp (RK45), leader", wall, 1, duration, w.scenario.timing.dt,
+                nfev=int(sol.nfev), method="RK45", **_ivp_kwargs())  # fmt: skip
+
+
+def python_control_leader(duration: float, repeats: int) -> dict[str, Any]:
+    """python-control ``nlsys`` + ``input_output_response`` on the same loop and grid."""
+    import control as ct
+
+    from bench.closed_loop import N_STATES, LeaderLoop
+
+    w = paper_world()
+    loop = LeaderLoop(w)
+    calls = [0]
+
+    def upd(t: float, x: np.ndarray, u: np.ndarray, params: dict) -> np.ndarray:
+        calls[0] += 1
+        return loop.rhs(t, x)
+
+    sys_ = ct.nlsys(upd, None, inputs=0, outputs=N_STATES, states=N_STATES, dt=0, name="leader")
+    grid = np.arange(0.0, duration + 1e-9, w.scenario.timing.control_period)
+
+    def once() -> Any:
+        calls[0] = 0
+        return ct.input_output_response(sys_, grid, 0.0, loop.x0, solve_ivp_kwargs=_ivp_kwargs())
+
+    wall, _ = _best(once, repeats)
+    return _row("python-control input_output_response, leader", wall, 1, duration,
+                w.scenario.timing.dt, nfev=calls[0], method="RK45", version=ct.__version__,
+                **_ivp_kwargs())  # fmt: skip
+
+
+def mujoco_paper(duration: float, repeats: int) -> dict[str, Any] | None:
+    """The MuJoCo engine on the paper platoon, or the minimal loop when it is absent."""
+    try:
+        import mujoco
+    except ImportError:
+        return None
+    w = paper_world(duration)
+    tm = w.scenario.timing
+    try:
+        eng = importlib.import_module("platoonlab.engine.mujoco_engine")
+    except ImportError:
+        eng = None
+    if eng is not None:
+        wall, _ = _best(lambda: eng.run(w, "proposed", log=False), repeats)
+        return _row("mujoco engine", wall, w.n_robots, tm.duration, tm.dt, kind="mujoco engine",
+                    version=mujoco.__version__)  # fmt: skip
+    from bench.mujoco_loop import MinimalMujocoPlatoon
+
+    def once() -> float:
+        return MinimalMujocoPlatoon(w).run(tm.duration)
+
+    wall, rms = _best(once, repeats)
+    return _row("mujoco (minimal loop)", wall, w.n_robots, tm.duration, tm.dt,
+                kind="mujoco (minimal loop)", version=mujoco.__version__,
+                leader_rms_error_m=rms)  # fmt: skip
