@@ -429,6 +429,8 @@ def _run_world_py(
             dp = dist_p[w, r]
             nv = 0.0
             nw = 0.0
+            # Skip the sines of a zero-amplitude disturbance (0 · sin = 0, bit for bit).
+            periodic = dp[2] != 0.0 or dp[3] != 0.0
             if dp[5] > 0.0 or dp[6] > 0.0:
                 nv = dp[5] * _hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
                 nw = dp[6] * _hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
@@ -440,9 +442,9 @@ def _run_world_py(
             for j in range(n_sub):
                 tj = t + j * dt
                 if integrator == 0:
-                    sa = math.sin(2.0 * math.pi * dp[4] * tj)
-                    sm = math.sin(2.0 * math.pi * dp[4] * (tj + 0.5 * dt))
-                    se = math.sin(2.0 * math.pi * dp[4] * (tj + dt))
+                    sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
+                    sm = math.sin(2.0 * math.pi * dp[4] * (tj + 0.5 * dt)) if periodic else 0.0
+                    se = math.sin(2.0 * math.pi * dp[4] * (tj + dt)) if periodic else 0.0
                     a1, b1, c1, d1, e1_ = _deriv(
                         th, v, om, x, y, force, torque, m, J, L, half_mg,
                         dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps)  # fmt: skip
@@ -466,7 +468,7 @@ def _run_world_py(
                     v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
                     om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
                 else:
-                    sa = math.sin(2.0 * math.pi * dp[4] * tj)
+                    sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
                     a1, b1, c1, d1, e1_ = _deriv(
                         th, v, om, x, y, force, torque, m, J, L, half_mg,
                         dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps)  # fmt: skip
