@@ -89,6 +89,9 @@ def _wheel_force(
         mu = surf0[0]
         c = surf0[1]
     gx, gy = bump_gradient(xw, yw, bumps)
+    if gx == 0.0 and gy == 0.0:
+        # Flat ground (most of the time): cos β = 1 and no gravity term, without the sqrt.
+        return wheel_friction(vw, mu, c, half_mg, eps), 0.0
     inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
     # N = (mg/2) cos β; gravity along the heading (mg/2) sin β for slope ∂h/∂s.
     f = wheel_friction(vw, mu, c, half_mg * inv, eps)
