@@ -56,6 +56,15 @@ OK, NONFINITE, SPEED, YAW_RATE, TRACKING = 0, 1, 2, 3, 4
 
 G, EPSF, MAXV, MAXW, MAXE, BUMPWIN = range(6)
 
+# The wheel-force chain is inlined into _deriv at numba-IR level (inline="always"): numba
+# compiles these as separate functions that LLVM does not inline, and the calls cost ~20% of a
+# step. Same operations in the same order, so bit-identical. _deriv itself stays a call:
+# inlining its five RK4/Euler call sites too gains ~8% more but doubles the cold compile.
+_zone_index = njit(cache=True, inline="always")(zone_index.py_func)
+_bump_gradient = njit(cache=True, inline="always")(bump_gradient.py_func)
+_wheel_friction = njit(cache=True, inline="always")(wheel_friction.py_func)
+_body_friction = njit(cache=True, inline="always")(body_friction.py_func)
+
 
 def n_acc(n_zones: int, n_bumps: int) -> int:
     """Length of the accumulator row of one robot."""
@@ -75,26 +84,26 @@ def _hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
     return (z >> np.uint64(11)) * (1.0 / 9007199254740992.0) * 2.0 - 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wheel_force(
     xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
     zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
 ) -> tuple[float, float]:  # fmt: skip
     """(friction, gravity-along-heading) of one wheel at contact point (xw, yw)."""
-    z = zone_index(xw, yw, zones)
+    z = _zone_index(xw, yw, zones)
     if z >= 0:
         mu = zones[z, 4]
         c = zones[z, 5]
     else:
         mu = surf0[0]
         c = surf0[1]
-    gx, gy = bump_gradient(xw, yw, bumps)
+    gx, gy = _bump_gradient(xw, yw, bumps)
     if gx == 0.0 and gy == 0.0:
         # Flat ground (most of the time): cos β = 1 and no gravity term, without the sqrt.
-        return wheel_friction(vw, mu, c, half_mg, eps), 0.0
+        return _wheel_friction(vw, mu, c, half_mg, eps), 0.0
     inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
     # N = (mg/2) cos β; gravity along the heading (mg/2) sin β for slope ∂h/∂s.
-    f = wheel_friction(vw, mu, c, half_mg * inv, eps)
+    f = _wheel_friction(vw, mu, c, half_mg * inv, eps)
     return f, half_mg * (gx * cth + gy * sth) * inv
 
 
@@ -115,8 +124,8 @@ def _deriv(
                           zones, surf0, bumps, eps)  # fmt: skip
     fl, gl = _wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
                           zones, surf0, bumps, eps)  # fmt: skip
-    fv, fw = body_friction(fr, fl, L)
-    gv, gw = body_friction(gr, gl, L)
+    fv, fw = _body_friction(fr, fl, L)
+    gv, gw = _body_friction(gr, gl, L)
     return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
 
 
