@@ -512,7 +512,9 @@ def _simulate_py(
     (cause, robot, sample) of a divergence, cause 0 when the run completed.
     """
     for w in prange(state0.shape[0]):
-        _run_world(kind, w, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0,
+        # np.int64: the parfor types its index uint64 while typing `simulate` sees int64;
+        # without the cast _run_world compiles twice (~5 s of the cold compile).
+        _run_world(kind, np.int64(w), state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0,
                    bumps, dist_p, seeds, px, py, pth, pk, ds, length, closed, turn, s0,
                    ref_mode, alg_mode, integrator, dt, n_sub, n_ctrl, k_steady, log, acc,
                    status)  # fmt: skip
