@@ -1,0 +1,71 @@
+"""Sweep commands: ``sweep`` (run, resumable) and ``sweep-report``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from platoonlab.cli.common import console, out_dir
+
+
+def register(app: typer.Typer) -> None:
+    """Add the sweep commands to ``app``."""
+
+    @app.command("sweep")
+    def sweep_cmd(
+        sweep_file: Annotated[Path, typer.Argument(help="The sweep TOML file.")],
+        scheduler: Annotated[
+            str | None, typer.Option("--scheduler", help="Dask scheduler address (tcp://host:8786).")
+        ] = None,
+        workers: Annotated[
+            int | None, typer.Option("--workers", help="Local worker processes (default: cores; 0: serial).")
+        ] = None,
+        batch_size: Annotated[
+            int | None, typer.Option("--batch-size", min=1, help="Runs per batch (default: the file's).")
+        ] = None,
+        serial: Annotated[bool, typer.Option("--serial", help="Run in this process, without Dask.")] = False,
+        out: Annotated[Path | None, typer.Option("--out", help="Results folder.")] = None,
+    ) -> None:
+        """Run a sweep of scenario variants in batches; rerunning skips stored runs."""
+        from platoonlab.sweep import expand, read_sweep, run_sweep
+        from platoonlab.sweep.progress import SweepProgress
+
+        spec, folder = read_sweep(sweep_file)
+        with console.status("expanding and validating the sweep…"):
+            plan = expand(spec, folder)
+        target = out_dir(out, f"sweep-{spec.name}")
+        if serial or workers == 0:
+            where = "this process (serial)"
+        else:
+            where = scheduler or f"a local cluster of {workers or 'one per core'} workers"
+        console.print(f"{spec.name}: {len(plan.runs)} runs ({', '.join(plan.factor_names) or 'no factors'}"
+                      f" × controllers) → {target}/ on {where}")  # fmt: skip
+        with SweepProgress(console, spec.name) as bar:
+            res = run_sweep(plan, target, scheduler=scheduler, workers=workers, serial=serial,
+                            batch_size=batch_size, on_start=bar.start, on_batch=bar.batch)  # fmt: skip
+        console.print(f"{res.executed_runs} runs in {res.executed_batches} batches in {res.elapsed:.1f} s"
+                      f" ({res.runs_per_s:.2f} runs/s); {res.skipped} already stored")  # fmt: skip
+        if res.failed_batches:
+            from platoonlab.sweep.runner import SweepBatchesFailed
+
+            first = next(iter(res.failed_batches.items()))
+            raise SweepBatchesFailed(
+                f"{len(res.failed_batches)} batches failed after retries (rerun to retry them);"
+                f" first: {first[0]}: {first[1]}"
+            )
+
+    @app.command("sweep-report")
+    def sweep_report_cmd(
+        results: Annotated[Path, typer.Argument(help="A sweep results folder.")],
+        x: Annotated[str | None, typer.Option("--x", help="Factor on the x axis of the maps.")] = None,
+        y: Annotated[str | None, typer.Option("--y", help="Factor on the y axis of the maps.")] = None,
+        out: Annotated[Path | None, typer.Option("--out", help="Report folder (default: RESULTS).")] = None,
+    ) -> None:
+        """Summary statistics per controller, robustness maps and distributions of a sweep."""
+        from platoonlab.sweep.report import print_summary, write_report
+
+        rep = write_report(results, out or results, x=x, y=y)
+        print_summary(rep, console)
+        console.print(f"wrote {rep.html} (and sweep_summary.csv, PNG figures)")

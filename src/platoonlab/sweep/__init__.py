@@ -1,0 +1,21 @@
+"""Sweeps: thousands of scenario variants, batched, on Dask, resumable (DESIGN.md §5).
+
+>>> from platoonlab.sweep import read_sweep, expand, run_sweep, load_results
+>>> spec, folder = read_sweep("examples/sweep_q3_payload.toml")   # doctest: +SKIP
+>>> plan = expand(spec, folder)                                     # doctest: +SKIP
+>>> run_sweep(plan, "results/q3", workers=2)                        # doctest: +SKIP
+>>> df = load_results("results/q3")                                 # doctest: +SKIP
+"""
+
+from platoonlab.sweep.batches import Batch, make_batches
+from platoonlab.sweep.expand import Run, SweepPlan, expand, run_hash
+from platoonlab.sweep.runner import BatchDone, SweepOutcome, run_sweep
+from platoonlab.sweep.spec import Factor, SweepSpec, parse_sweep, read_sweep
+from platoonlab.sweep.store import load_results, stored_hashes
+from platoonlab.sweep.worker import execute_batch, flatten_metrics
+
+__all__ = [
+    "Batch", "BatchDone", "Factor", "Run", "SweepOutcome", "SweepPlan", "SweepSpec", "execute_batch",
+    "expand", "flatten_metrics", "load_results", "make_batches", "parse_sweep", "read_sweep",
+    "run_hash", "run_sweep", "stored_hashes",
+]  # fmt: skip

@@ -1,0 +1,199 @@
+"""Expand a sweep into runs: one validated scenario, controller and content hash each."""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from platoonlab.errors import ScenarioError
+from platoonlab.scenario.compile import compile_scenario
+from platoonlab.scenario.load import load_scenario, validate
+from platoonlab.sweep.paths import get_path, resolve, set_path
+from platoonlab.sweep.spec import SweepSpec
+
+
+def canonical_json(obj: Any) -> str:
+    """Deterministic JSON: sorted keys, no whitespace, floats as Python repr."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def run_hash(scenario: dict[str, Any], controller: str, engine: str) -> str:
+    """Content hash of one run: the full validated scenario, the controller and the engine."""
+    blob = canonical_json({"scenario": scenario, "controller": controller, "engine": engine})
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep.
+
+    Attributes
+    ----------
+    variant : int
+        Position of the run in the expanded sweep (0 …).
+    controller : str
+        The base scenario's controller it runs.
+    factors : dict
+        Dotted path -> value of each factor (as the validated scenario holds it).
+    scenario : dict
+        The full validated scenario (``Scenario.model_dump(mode="json")``).
+    run_hash : str
+        :func:`run_hash` of the run (its id in the results).
+    """
+
+    variant: int
+    controller: str
+    factors: dict[str, Any]
+    scenario: dict[str, Any] = field(repr=False)
+    run_hash: str = ""
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """A fully expanded and validated sweep."""
+
+    spec: SweepSpec
+    base: dict[str, Any]
+    base_dir: str | None
+    factor_values: dict[str, list[Any]]
+    runs: list[Run]
+
+    @property
+    def factor_names(self) -> list[str]:
+        """The factor columns of the results (dotted paths), in sweep-file order."""
+        return list(self.factor_values)
+
+    def to_json(self) -> dict[str, Any]:
+        """The expanded sweep as written to ``DIR/sweep.json``."""
+        return {
+            "spec": self.spec.model_dump(mode="json"),
+            "base": self.base,
+            "base_dir": self.base_dir,
+            "factors": self.factor_values,
+            "runs": [
+                {"variant": r.variant, "controller": r.controller, "run_hash": r.run_hash,
+                 "factors": r.factors}
+                for r in self.runs
+            ],
+        }  # fmt: skip
+
+
+def _load_base(spec: SweepSpec, folder: Path | None) -> tuple[dict[str, Any], str | None]:
+    ref = spec.base
+    p = Path(ref)
+    if folder is not None and not p.is_absolute() and (p.suffix.lower() == ".toml" or (folder / p).exists()):
+        p = folder / p
+        ref = str(p)
+    try:
+        scenario, base_dir = load_scenario(ref)
+    except ScenarioError as exc:
+        raise ScenarioError(f"base: {exc}") from None
+    return scenario.model_dump(mode="json"), str(base_dir) if base_dir else None
+
+
+def _axes(spec: SweepSpec, base: dict[str, Any]) -> tuple[list[list[str]], list[list[list[Any]]]]:
+    """Axes of the cartesian product: names and zipped value lists of each."""
+    names: list[list[str]] = []
+    values: list[list[list[Any]]] = []
+    groups: dict[str, int] = {}
+    for path, factor in spec.factors.items():
+        resolve(base, path)
+        vals = factor.expand(path, spec.seed)
+        if factor.group is None:
+            names.append([path])
+            values.append([vals])
+            continue
+        if factor.group not in groups:
+            groups[factor.group] = len(names)
+            names.append([])
+            values.append([])
+        k = groups[factor.group]
+        if values[k] and len(vals) != len(values[k][0]):
+            raise ScenarioError(
+                f"factors.{path}: group {factor.group!r} zips factors of equal length;"
+                f" {names[k][0]} has {len(values[k][0])} values, this one {len(vals)}"
+            )
+        names[k].append(path)
+        values[k].append(vals)
+    if spec.replicates > 1:
+        names.append(["seed"])
+        values.append([[base["seed"] + r for r in range(spec.replicates)]])
+    return names, values
+
+
+def _describe(assign: dict[str, Any]) -> str:
+    return ", ".join(f"{k} = {v!r}" for k, v in assign.items()) or "the base scenario"
+
+
+def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
+    """Expand and validate every run of a sweep before any work starts.
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown field path (naming the valid keys at the failing level), an
+        unknown controller, or the first variant whose scenario is invalid (naming its
+        factor values and the field).
+    """
+    base, base_dir = _load_base(spec, folder)
+    names = list(spec.controllers or base["controllers"])
+    unknown = [c for c in names if c not in base["controllers"]]
+    if unknown:
+        raise ScenarioError(
+            f"controllers: {', '.join(map(repr, unknown))} not in the base scenario; it has"
+            f" {', '.join(base['controllers'])}"
+        )
+    fixed = copy.deepcopy(base)
+    for path, value in spec.fixed.items():
+        set_path(fixed, path, value, label="fixed")
+    axis_names, axis_values = _axes(spec, fixed)
+    flat_names = [n for group in axis_names for n in group]
+    factor_values: dict[str, list[Any]] = {n: [] for n in flat_names}
+    runs: list[Run] = []
+    checked: set[str] = set()
+    seen: set[str] = set()
+    sizes = [range(len(v[0])) for v in axis_values]
+    for combo in itertools.product(*sizes):
+        assign = {
+            name: axis_values[a][j][i]
+            for a, i in enumerate(combo)
+            for j, name in enumerate(axis_names[a])
+        }
+        data = copy.deepcopy(fixed)
+        for path, value in assign.items():
+            set_path(data, path, value)
+        where = f"variant ({_describe(assign)})"
+        scenario = validate(data, source=where)
+        key = canonical_json([scenario.path.model_dump(mode="json"), scenario.platoon.n_robots,
+                              scenario.platoon.gap, scenario.platoon.start_s])  # fmt: skip
+        if key not in checked:
+            try:
+                compile_scenario(scenario, Path(base_dir) if base_dir else None)
+            except ScenarioError as exc:
+                raise ScenarioError(f"{where}: {exc}") from None
+            checked.add(key)
+        canon = scenario.model_dump(mode="json")
+        values = {name: get_path(canon, name) for name in flat_names}
+        for name, v in values.items():
+            factor_values[name].append(v)
+        for ctrl in names:
+            h = run_hash(canon, ctrl, spec.engine)
+            if h in seen:  # a repeated grid value: the same run, done once
+                continue
+            seen.add(h)
+            runs.append(Run(len(runs), ctrl, values, canon, h))
+    factor_values = {k: _unique(v) for k, v in factor_values.items()}
+    return SweepPlan(spec, base, base_dir, factor_values, runs)
+
+
+def _unique(values: list[Any]) -> list[Any]:
+    out: list[Any] = []
+    for v in values:
+        if v not in out:
+            out.append(v)
+    return out

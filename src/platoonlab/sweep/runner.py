@@ -1,0 +1,186 @@
+"""Run a sweep's batches in-process or on Dask, storing each batch as it finishes."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from platoonlab.errors import PlatoonlabError
+from platoonlab.sweep.batches import Batch, make_batches
+from platoonlab.sweep.expand import SweepPlan
+from platoonlab.sweep.store import stored_hashes, write_part, write_spec
+from platoonlab.sweep.worker import execute_batch
+
+
+@dataclass(frozen=True)
+class BatchDone:
+    """Progress report after a batch is stored."""
+
+    id: str
+    n_runs: int
+    elapsed: float
+    pid: int
+    done_runs: int
+    total_runs: int
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    total : int
+        Runs in the sweep.
+    skipped : int
+        Runs found already stored (not recomputed).
+    executed_runs, executed_batches : int
+        Runs and batches computed now.
+    failed_batches : dict
+        Batch id -> error, for batches that failed even after retries (their runs are
+        not stored; rerunning the sweep tries them again).
+    elapsed : float
+        Wall time (s).
+    """
+
+    total: int
+    skipped: int
+    executed_runs: int = 0
+    executed_batches: int = 0
+    failed_batches: dict[str, str] = field(default_factory=dict)
+    elapsed: float = 0.0
+
+    @property
+    def runs_per_s(self) -> float:
+        """Computed runs per second of wall time."""
+        return self.executed_runs / self.elapsed if self.elapsed > 0 else float("nan")
+
+
+class SweepBatchesFailed(PlatoonlabError):
+    """Some batches failed after their retries; finished ones are stored."""
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None) -> Iterator[tuple[Any, int | None]]:
+    """A Dask client (and the numba threads per task) for an address or a local cluster."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler) as client:
+            yield client, None
+        return
+    cores = os.cpu_count() or 1
+    n = workers or cores
+    with (
+        LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        yield client, max(1, cores // n)
+
+
+def _serial(batches: list[Batch], plan: SweepPlan) -> Iterator[dict[str, Any]]:
+    for b in batches:
+        yield execute_batch(b.payload(plan.spec.engine, plan.base_dir, None))
+
+
+def _dask(batches: list[Batch], plan: SweepPlan, client: Any, threads: int | None,
+          failed: dict[str, str]) -> Iterator[dict[str, Any]]:  # fmt: skip
+    from dask.distributed import as_completed
+
+    futures = [
+        client.submit(execute_batch, b.payload(plan.spec.engine, plan.base_dir, threads),
+                      key=f"platoonlab-batch-{b.id}", retries=2, pure=False)  # fmt: skip
+        for b in batches
+    ]
+    ids = {f.key: b.id for f, b in zip(futures, batches, strict=True)}
+    try:
+        for fut in as_completed(futures):
+            try:
+                yield fut.result()
+            except Exception as exc:  # noqa: BLE001 - reported, the sweep goes on
+                failed[ids[fut.key]] = f"{type(exc).__name__}: {exc}"
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+
+
+def run_sweep(
+    plan: SweepPlan,
+    out: str | Path,
+    *,
+    scheduler: str | None = None,
+    client: Any = None,
+    workers: int | None = None,
+    serial: bool = False,
+    batch_size: int | None = None,
+    threads: int | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    on_batch: Callable[[BatchDone], None] | None = None,
+) -> SweepOutcome:
+    """Run the runs of ``plan`` not yet stored in ``out``; store each batch as it ends.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        The expanded sweep (:func:`platoonlab.sweep.expand`).
+    out : path
+        Results folder (``sweep.json`` and ``runs/part-*.parquet``).
+    scheduler : str, optional
+        Address of a Dask scheduler to connect to.
+    client : dask.distributed.Client, optional
+        An existing client (used as is, not closed).
+    workers : int, optional
+        Worker processes of the local cluster (default: one per core); 0 means serial.
+    serial : bool
+        Run in this process without Dask (the reference for the distributed runs).
+    batch_size : int, optional
+        Runs per batch (default: the sweep file's ``batch_size``).
+    threads : int, optional
+        Numba threads per batch on workers (default: cores / workers locally).
+    on_start : callable, optional
+        ``on_start(pending_runs, skipped_runs)`` before the first batch.
+    on_batch : callable, optional
+        Called with a :class:`BatchDone` after each batch is stored; an exception it
+        raises stops the sweep (batches in flight are cancelled, stored ones stay).
+    """
+    t0 = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_spec(out, plan.to_json())
+    done = stored_hashes(out)
+    pending = [r for r in plan.runs if r.run_hash not in done]
+    outcome = SweepOutcome(total=len(plan.runs), skipped=len(plan.runs) - len(pending))
+    batches = make_batches(pending, batch_size or plan.spec.batch_size)
+    if on_start:
+        on_start(len(pending), outcome.skipped)
+    size = {b.id: len(b.runs) for b in batches}
+    if serial or workers == 0:
+        stream_ctx: Any = contextlib.nullcontext((None, None))
+    elif client is not None:
+        stream_ctx = contextlib.nullcontext((client, threads))
+    else:
+        stream_ctx = _client(scheduler, workers)
+    with stream_ctx as (cl, thr):
+        if cl is None:
+            stream = _serial(batches, plan)
+        else:
+            stream = _dask(batches, plan, cl, threads if threads is not None else thr,
+                           outcome.failed_batches)  # fmt: skip
+        try:
+            for res in stream:
+                write_part(out, res["id"], res["rows"])
+                outcome.executed_batches += 1
+                outcome.executed_runs += size[res["id"]]
+                if on_batch:
+                    on_batch(BatchDone(res["id"], size[res["id"]], res["elapsed"], res["pid"],
+                                       outcome.executed_runs, len(pending)))  # fmt: skip
+        finally:
+            close = getattr(stream, "close", None)
+            if close:
+                close()
+    outcome.elapsed = time.perf_counter() - t0
+    return outcome

@@ -1,0 +1,157 @@
+"""The sweep file: a base scenario, the controllers, and the factors to vary.
+
+Example (``examples/sweep_q3_payload.toml``)::
+
+    name = "q3_payload"
+    base = "paper"                       # built-in name or scenario TOML (relative to this file)
+    controllers = ["standard", "proposed"]
+
+    [fixed]                              # set in every variant
+    "timing.duration" = 75.0
+
+    [factors."arena.zones.Q3.mu"]        # a grid: values = [...] or linspace = [a, b, n]
+    linspace = [0.05, 0.25, 5]
+
+    [factors."platoon.robot.payload"]
+    values = [0.0, 0.5, 1.0, 1.5]
+
+    [factors."disturbance.force_noise"]  # a seeded random factor
+    dist = "uniform"                     # uniform (low, high), normal (mean, sigma), loguniform
+    low = 0.0
+    high = 0.5
+    n = 8
+    seed = 1
+
+Factors combine as a cartesian product; factors that share a ``group`` are zipped
+instead (equal lengths required), e.g. a joint Monte Carlo sample of several factors.
+"""
+
+from __future__ import annotations
+
+import zlib
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import tomllib
+from pydantic import Field, ValidationError, model_validator
+
+from platoonlab.errors import ScenarioError
+from platoonlab.validation import FiniteFloat, StrictModel, format_validation_error
+
+
+class Factor(StrictModel):
+    """One varied field: a grid (``values`` or ``linspace``) or a seeded distribution."""
+
+    values: list[Any] | None = None
+    linspace: tuple[FiniteFloat, FiniteFloat, int] | None = None
+    dist: Literal["uniform", "normal", "loguniform"] | None = None
+    low: FiniteFloat | None = None
+    high: FiniteFloat | None = None
+    mean: FiniteFloat | None = None
+    sigma: FiniteFloat | None = None
+    n: int | None = None
+    seed: int | None = Field(default=None, ge=0)
+    group: str | None = None
+
+    @model_validator(mode="after")
+    def _kind(self) -> Factor:
+        given = [k for k in ("values", "linspace", "dist") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "needs exactly one of values = [...], linspace = [a, b, n] or dist = 'uniform' | 'normal'"
+                f" | 'loguniform', got {', '.join(given) or 'none'}"
+            )
+        if self.values is not None and not self.values:
+            raise ValueError("empty grid (values = []); give at least one value")
+        if self.linspace is not None and self.linspace[2] < 1:
+            raise ValueError(f"empty grid (linspace n must be ≥ 1, got {self.linspace[2]})")
+        if self.dist is None:
+            extra = [k for k in ("low", "high", "mean", "sigma", "n", "seed") if getattr(self, k) is not None]
+            if extra:
+                raise ValueError(f"keys {', '.join(extra)} are only for dist factors")
+            return self
+        if self.n is None or self.n < 1:
+            raise ValueError(f"a dist factor needs n ≥ 1 samples, got n = {self.n}")
+        if self.dist in ("uniform", "loguniform"):
+            if self.low is None or self.high is None:
+                raise ValueError(f"low and high are required for dist = {self.dist!r}")
+            if not self.high > self.low:
+                raise ValueError(
+                    f"invalid distribution: high must be above low = {self.low:g}, got {self.high:g}"
+                )
+            if self.dist == "loguniform" and self.low <= 0:
+                raise ValueError(f"invalid distribution: loguniform needs low > 0, got low = {self.low:g}")
+        else:
+            if self.mean is None or self.sigma is None:
+                raise ValueError("mean and sigma are required for dist = 'normal'")
+            if self.sigma <= 0:
+                raise ValueError(f"invalid distribution: normal needs sigma > 0, got sigma = {self.sigma:g}")
+        return self
+
+    def expand(self, path: str, sweep_seed: int) -> list[Any]:
+        """The factor's values: the grid, or ``n`` seeded draws.
+
+        Without an explicit ``seed`` the draws are seeded by the sweep's ``seed`` and the
+        factor's path, so two factors never share a stream by accident.
+        """
+        if self.values is not None:
+            return list(self.values)
+        if self.linspace is not None:
+            a, b, n = self.linspace
+            return [float(v) for v in np.linspace(a, b, n)]
+        seed = self.seed if self.seed is not None else [sweep_seed, zlib.crc32(path.encode())]
+        rng = np.random.default_rng(seed)
+        if self.dist == "uniform":
+            draws = rng.uniform(self.low, self.high, self.n)
+        elif self.dist == "loguniform":
+            draws = np.exp(rng.uniform(np.log(self.low), np.log(self.high), self.n))
+        else:
+            draws = rng.normal(self.mean, self.sigma, self.n)
+        return [float(v) for v in draws]
+
+
+class SweepSpec(StrictModel):
+    """A validated sweep file."""
+
+    name: str = "sweep"
+    description: str = ""
+    base: str = "paper"
+    controllers: list[str] | None = None
+    engine: Literal["embedded"] = "embedded"
+    batch_size: int = Field(default=64, ge=1)
+    replicates: int = Field(default=1, ge=1)
+    seed: int = Field(default=0, ge=0)
+    fixed: dict[str, Any] = Field(default_factory=dict)
+    factors: dict[str, Factor] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _check(self) -> SweepSpec:
+        if self.controllers is not None and not self.controllers:
+            raise ValueError("controllers: empty; name at least one of the base scenario's controllers")
+        if self.replicates > 1 and "seed" in self.factors:
+            raise ValueError("replicates: cannot be combined with a 'seed' factor (both set the seed)")
+        both = sorted(set(self.fixed) & set(self.factors))
+        if both:
+            raise ValueError(f"fixed: {', '.join(both)} is also a factor")
+        return self
+
+
+def parse_sweep(data: dict[str, Any], source: str = "sweep") -> SweepSpec:
+    """Validate a sweep mapping; raise :class:`ScenarioError` naming the field."""
+    try:
+        return SweepSpec.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(f"{source}: {format_validation_error(exc, model=SweepSpec)}") from None
+
+
+def read_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
+    """Read and validate a sweep TOML file; return it and its folder."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError(f"sweep file {str(p)!r} does not exist")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{p.name}: not valid TOML: {exc}") from None
+    return parse_sweep(data, source=p.name), p.resolve().parent

@@ -1,0 +1,112 @@
+"""What a worker runs: one batch of scenario mappings -> one row of metrics per run.
+
+:func:`execute_batch` is a pure function of its payload (plain data in, plain data
+out), so it runs the same in-process, in a process pool or on a Dask worker.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from platoonlab.engine import embedded
+from platoonlab.metrics.tracking import summarize
+from platoonlab.scenario.compile import compile_scenario
+from platoonlab.scenario.load import validate
+
+STATUS_OK, STATUS_DIVERGED, STATUS_ERROR = "ok", "diverged", "error"
+
+
+def flatten_metrics(summary: dict[str, Any]) -> dict[str, float]:
+    """One column per metric of :func:`platoonlab.metrics.summarize`.
+
+    Robots as ``robot1.rms_x``, pairs as ``robot1-robot2.rms_gap``, regions as
+    ``zone.Q3.robot1.rms_x`` and ``bump.bump1.robot1-robot2.rms_gap`` (with their sample
+    counts ``….n``), and the aggregates ``mean_rms_x``, ``mean_rms_y``, ``mean_rms_pos``
+    (mean over robots of the RMS position error), ``mean_rms_gap``, ``max_max_pos`` and
+    ``max_max_gap``.
+    """
+    row: dict[str, float] = {}
+    for block in ("robots", "pairs"):
+        for item in summary[block]:
+            for k, v in item.items():
+                if k != "name":
+                    row[f"{item['name']}.{k}"] = float(v)
+    for region, prefix in (("zones", "zone"), ("bumps", "bump")):
+        for label, sub in summary[region].items():
+            for item in sub["robots"] + sub["pairs"]:
+                for k, v in item.items():
+                    if k != "name":
+                        row[f"{prefix}.{label}.{item['name']}.{k}"] = float(v)
+    robots, pairs = summary["robots"], summary["pairs"]
+    row["mean_rms_x"] = float(np.mean([r["rms_x"] for r in robots]))
+    row["mean_rms_y"] = float(np.mean([r["rms_y"] for r in robots]))
+    row["mean_rms_pos"] = float(np.mean([np.hypot(r["rms_x"], r["rms_y"]) for r in robots]))
+    row["max_max_pos"] = float(np.max([r["max_pos"] for r in robots]))
+    row["mean_rms_gap"] = float(np.mean([p["rms_gap"] for p in pairs])) if pairs else float("nan")
+    row["max_max_gap"] = float(np.max([p["max_gap"] for p in pairs])) if pairs else float("nan")
+    return row
+
+
+def _row(run: dict[str, Any], engine: str, status: str, message: str) -> dict[str, Any]:
+    row = {"run_hash": run["run_hash"], "variant": run["variant"]}
+    row.update(run["factors"])
+    row.update(controller=run["controller"], engine=engine, status=status, message=message)
+    return row
+
+
+def _set_threads(threads: int | None) -> None:
+    if threads is None:
+        return
+    import numba
+
+    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+
+
+def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
+    """Run one batch (see :meth:`platoonlab.sweep.batches.Batch.payload`).
+
+    Runs that fail to compile and worlds that diverge become rows with status
+    ``error`` / ``diverged`` and a message; they never fail the batch.
+
+    Returns
+    -------
+    dict
+        ``id``, ``rows`` (one dict per run, in payload order), ``elapsed`` (s), ``pid``.
+    """
+    t0 = time.perf_counter()
+    _set_threads(payload.get("threads"))
+    engine = payload["engine"]
+    base_dir = Path(payload["base_dir"]) if payload.get("base_dir") else None
+    rows: list[dict[str, Any] | None] = [None] * len(payload["runs"])
+    worlds, ctrls, slots = [], [], []
+    for i, run in enumerate(payload["runs"]):
+        try:
+            world = compile_scenario(validate(run["scenario"]), base_dir)
+            ctrls.append(world.controller(run["controller"]))
+            worlds.append(world)
+            slots.append(i)
+        except Exception as exc:  # noqa: BLE001 - recorded as a failed run
+            rows[i] = _row(run, engine, STATUS_ERROR, f"{type(exc).__name__}: {exc}")
+    if worlds:
+        try:
+            results = embedded.run_batch(worlds, ctrls, log=False, raise_on_divergence=False)
+        except Exception as exc:  # noqa: BLE001 - recorded as failed runs
+            for i in slots:
+                rows[i] = _row(payload["runs"][i], engine, STATUS_ERROR, f"{type(exc).__name__}: {exc}")
+            results = []
+        for i, world, res in zip(slots, worlds, results, strict=False):
+            div = res.extra.get("diverged")
+            status, message = STATUS_OK, ""
+            if div is not None:
+                status = STATUS_DIVERGED
+                period = world.scenario.timing.control_period
+                message = str(embedded._diverged(world, np.asarray(div), period))
+            row = _row(payload["runs"][i], engine, status, message)
+            row.update(flatten_metrics(summarize(res)))
+            rows[i] = row
+    return {"id": payload["id"], "rows": rows, "elapsed": time.perf_counter() - t0, "pid": os.getpid()}
