@@ -77,7 +77,7 @@ def _client(scheduler: str | None, workers: int | None) -> Iterator[tuple[Any, i
     cores = os.cpu_count() or 1
     n = workers or cores
     with (
-        LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster,
         Client(cluster) as client,
     ):
         yield client, max(1, cores // n)

@@ -1,0 +1,249 @@
+"""Sweeps: expansion, bad files, and a real Dask LocalCluster (serial equality, killed
+worker, interrupted and resumed sweeps)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pytest
+
+from platoonlab.errors import ScenarioError
+from platoonlab.sweep import expand, load_results, parse_sweep, run_sweep, stored_hashes
+from platoonlab.sweep import runner as runner_mod
+
+distributed = pytest.importorskip("dask.distributed")
+
+SHORT = {"timing.duration": 2.0, "timing.steady_after": 1.0}
+
+
+def spec(factors: dict[str, Any], **kw: Any) -> Any:
+    """A sweep over paper-short cut to 2 s."""
+    data = {"name": "t", "base": "paper-short", "fixed": dict(SHORT), "factors": factors} | kw
+    return parse_sweep(data)
+
+
+def plan_of(factors: dict[str, Any], **kw: Any) -> Any:
+    return expand(spec(factors, **kw))
+
+
+GRID = {"arena.zones.Q3.mu": {"values": [0.1, 0.2, 0.3]}, "platoon.robot.payload": {"linspace": [0, 0.2, 3]}}
+
+
+def assert_same(a: pd.DataFrame, b: pd.DataFrame) -> None:
+    pd.testing.assert_frame_equal(a.reset_index(drop=True), b.reset_index(drop=True), check_exact=True)
+
+
+@pytest.fixture(scope="module")
+def client() -> Any:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 dashboard_address=":0") as cluster,  # fmt: skip
+        distributed.Client(cluster) as cl,
+    ):
+        yield cl
+
+
+@pytest.fixture(scope="module")
+def grid_serial(tmp_path_factory: pytest.TempPathFactory) -> pd.DataFrame:
+    out = tmp_path_factory.mktemp("serial")
+    run_sweep(plan_of(GRID, batch_size=4), out, serial=True)
+    return load_results(out)
+
+
+# ---------------------------------------------------------------- (e) expansion
+
+
+def test_grid_counts_and_columns(grid_serial: pd.DataFrame) -> None:
+    plan = plan_of(GRID)
+    assert len(plan.runs) == 3 * 3 * 2
+    assert plan.factor_values["platoon.robot.payload"] == [0.0, 0.1, 0.2]
+    assert len({r.run_hash for r in plan.runs}) == len(plan.runs)
+    df = grid_serial
+    assert len(df) == 18 and (df["status"] == "ok").all()
+    for col in ("run_hash", "variant", "arena.zones.Q3.mu", "platoon.robot.payload", "controller",
+                "engine", "status", "message", "robot1.rms_x", "robot2.rms_y_steady", "robot3.chattering",
+                "robot1-robot2.rms_gap", "robot2-robot3.max_gap_euclid", "zone.Q3.robot1.rms_x",
+                "zone.default.robot1-robot2.rms_gap", "bump.bump1.robot2.rms_y", "mean_rms_x",
+                "mean_rms_y", "mean_rms_gap"):  # fmt: skip
+        assert col in df.columns, col
+    assert set(df["controller"]) == {"standard", "proposed"}
+
+
+def test_name_and_index_address_the_same_field() -> None:
+    by_name = plan_of({"arena.zones.Q3.mu": {"values": [0.2]}})
+    by_index = plan_of({"arena.zones.2.mu": {"values": [0.2]}})
+    assert [r.run_hash for r in by_name.runs] == [r.run_hash for r in by_index.runs]
+    assert by_name.runs[0].scenario["arena"]["zones"][2]["mu"] == 0.2
+
+
+def test_distributions_are_seeded_and_reproducible() -> None:
+    f = {"platoon.speed": {"dist": "uniform", "low": 1.0, "high": 2.0, "n": 5, "seed": 7},
+         "disturbance.force_noise": {"dist": "loguniform", "low": 0.01, "high": 1.0, "n": 4},
+         "platoon.gap": {"dist": "normal", "mean": 1.0, "sigma": 0.05, "n": 2}}  # fmt: skip
+    a, b = plan_of(f, controllers=["proposed"]), plan_of(f, controllers=["proposed"])
+    assert len(a.runs) == 5 * 4 * 2
+    assert [r.run_hash for r in a.runs] == [r.run_hash for r in b.runs]
+    speeds = a.factor_values["platoon.speed"]
+    assert len(speeds) == 5 and all(1.0 <= v < 2.0 for v in speeds)
+    assert all(0.01 <= v <= 1.0 for v in a.factor_values["disturbance.force_noise"])
+    f["platoon.speed"]["seed"] = 8
+    assert plan_of(f).factor_values["platoon.speed"] != speeds
+    # a different sweep seed changes the factors that have no seed of their own
+    c = plan_of(f, seed=1)
+    assert c.factor_values["platoon.speed"] == plan_of(f).factor_values["platoon.speed"]
+    assert c.factor_values["platoon.gap"] != a.factor_values["platoon.gap"]
+
+
+def test_groups_zip_and_replicates_set_seeds() -> None:
+    f = {"platoon.speed": {"values": [1.0, 1.5, 2.0], "group": "g"},
+         "platoon.gap": {"values": [0.8, 1.0, 1.2], "group": "g"},
+         "arena.zones.Q3.mu": {"values": [0.1, 0.2]}}  # fmt: skip
+    plan = plan_of(f, controllers=["standard"], replicates=3)
+    assert len(plan.runs) == 3 * 2 * 3
+    pairs = {(r.factors["platoon.speed"], r.factors["platoon.gap"]) for r in plan.runs}
+    assert pairs == {(1.0, 0.8), (1.5, 1.0), (2.0, 1.2)}
+    assert plan.factor_values["seed"] == [0, 1, 2]
+
+
+# ---------------------------------------------------------------- (d) bad files
+
+
+@pytest.mark.parametrize(
+    ("factors", "kw", "needle"),
+    [
+        ({"arena.zones.Q3.muu": {"values": [0.1]}}, {}, "arena.zones.Q3.muu: unknown key 'muu'"),
+        ({"arena.zones.Q9.mu": {"values": [0.1]}}, {}, "Q1, Q2, Q3, Q4"),
+        ({"platoon.robott.payload": {"values": [0.1]}}, {}, "valid keys: algorithm, gap"),
+        ({"platoon.robot.payload": {"values": []}}, {}, "platoon.robot.payload: empty grid"),
+        ({"platoon.robot.payload": {"linspace": [0, 1, 0]}}, {}, "platoon.robot.payload: empty grid"),
+        ({"platoon.speed": {"dist": "loguniform", "low": 0.0, "high": 1.0, "n": 3}}, {},
+         "platoon.speed: invalid distribution: loguniform needs low > 0"),
+        ({"platoon.speed": {"dist": "normal", "mean": 1.0, "sigma": 0.0, "n": 3}}, {},
+         "platoon.speed: invalid distribution: normal needs sigma > 0"),
+        ({"platoon.speed": {"dist": "uniform", "low": 2.0, "high": 1.0, "n": 3}}, {},
+         "high must be above low"),
+        ({"arena.zones.Q3.mu": {"values": [0.1, 3.0]}}, {}, "arena.zones.Q3.mu = 3.0"),
+        ({"platoon.gap": {"values": [1.0, 50.0]}}, {}, "platoon.gap"),
+        ({"platoon.speed": {"values": [1.0]}}, {"controllers": ["nope"]}, "controllers: 'nope'"),
+        ({"platoon.speed": {"values": [1.0], "n": 3}}, {}, "only for dist factors"),
+        ({"platoon": {"values": [1.0]}}, {}, "factors.platoon: is a table"),
+    ],
+)  # fmt: skip
+def test_bad_sweeps_fail_before_any_work(factors: dict, kw: dict, needle: str, tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError) as err:
+        run_sweep(expand(spec(factors, **kw)), tmp_path / "out", serial=True)
+    assert needle in str(err.value)
+    assert "\n" not in str(err.value)
+    assert not (tmp_path / "out").exists()
+
+
+def test_invalid_variant_names_its_values_and_field() -> None:
+    with pytest.raises(ScenarioError, match=r"platoon\.robot\.payload = -1\.0.*platoon\.robot\.payload"):
+        plan_of({"arena.zones.Q3.mu": {"values": [0.1]}, "platoon.robot.payload": {"values": [0.0, -1.0]}})
+
+
+def test_unknown_top_level_key() -> None:
+    with pytest.raises(ScenarioError, match="factor: unknown key"):
+        parse_sweep({"base": "paper", "factor": {}})
+
+
+def test_cli_bad_file_exits_2(tmp_path: Path) -> None:
+    f = tmp_path / "bad.toml"
+    f.write_text('base = "paper-short"\n[factors."arena.zones.Q3.mu"]\nvalues = []\n')
+    proc = subprocess.run(
+        [sys.executable, "-c", "from platoonlab.cli import main; main()", "sweep", str(f), "--serial",
+         "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    assert "arena.zones.Q3.mu: empty grid" in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_diverged_runs_are_rows_not_crashes(tmp_path: Path) -> None:
+    plan = plan_of({"limits.max_tracking_error": {"values": [1e-4, 10.0]}}, controllers=["proposed"])
+    run_sweep(plan, tmp_path, serial=True)
+    df = load_results(tmp_path)
+    assert list(df["status"]) == ["diverged", "ok"]
+    assert "max_tracking_error" in df["message"].iloc[0] and df["message"].iloc[1] == ""
+
+
+# ---------------------------------------------------------------- (a)(b)(c) Dask
+
+
+def test_dask_equals_serial(client: Any, grid_serial: pd.DataFrame, tmp_path: Path) -> None:
+    res = run_sweep(plan_of(GRID), tmp_path, client=client, batch_size=4)
+    assert res.executed_runs == 18 and not res.failed_batches
+    assert_same(load_results(tmp_path), grid_serial)
+    assert len(list((tmp_path / "runs").glob("part-*.parquet"))) == res.executed_batches == 6
+
+
+def test_killed_worker_loses_no_run(tmp_path: Path) -> None:
+    factors = {"arena.zones.Q3.mu": {"values": [0.1, 0.2, 0.3]},
+               "platoon.robot.payload": {"values": [0.0, 0.2]}}  # fmt: skip
+    kw = {"fixed": {"timing.duration": 30.0}, "batch_size": 2}
+    plan = expand(spec(factors, **kw))
+    run_sweep(plan, tmp_path / "serial", serial=True)
+    killed: list[int] = []
+    pids: list[int] = []
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                 dashboard_address=":0") as cluster,  # fmt: skip
+        distributed.Client(cluster) as cl,
+    ):
+
+        def kill_one(done: Any) -> None:
+            pids.append(done.pid)
+            if killed:
+                return
+            busy = [w for w, keys in cl.processing().items() if keys]
+            if busy:  # SIGKILL the worker process while it holds batches
+                pid = cl.run(os.getpid, workers=[busy[0]])[busy[0]]
+                killed.append(pid)
+                os.kill(pid, signal.SIGKILL)
+
+        res = run_sweep(plan, tmp_path / "dask", client=cl, on_batch=kill_one)
+    assert killed, "no worker was busy when the first batch finished"
+    assert killed[0] not in pids[1:]  # its batches were retried elsewhere
+    assert not res.failed_batches and res.executed_runs == len(plan.runs)
+    assert_same(load_results(tmp_path / "dask"), load_results(tmp_path / "serial"))
+
+
+def test_interrupted_sweep_resumes_without_recomputing(
+    client: Any, grid_serial: pd.DataFrame, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    plan = plan_of(GRID, batch_size=2)
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_two(done: Any) -> None:
+        if done.done_runs >= 4:
+            raise Stop
+
+    with pytest.raises(Stop):
+        run_sweep(plan, tmp_path, client=client, on_batch=stop_after_two)
+    stored = stored_hashes(tmp_path)
+    assert len(stored) == 4 and len(list((tmp_path / "runs").glob("*.parquet"))) == 2
+
+    executed: list[str] = []
+    real = runner_mod.execute_batch
+
+    def counting(payload: dict[str, Any]) -> dict[str, Any]:
+        executed.extend(r["run_hash"] for r in payload["runs"])
+        return real(payload)
+
+    monkeypatch.setattr(runner_mod, "execute_batch", counting)
+    res = run_sweep(plan, tmp_path, serial=True)
+    assert res.skipped == 4 and res.executed_runs == 14
+    assert not set(executed) & stored and len(executed) == 14
+    assert_same(load_results(tmp_path), grid_serial)
+    # a third run finds everything stored and does nothing
+    again = run_sweep(plan, tmp_path, client=client)
+    assert again.executed_batches == 0 and again.skipped == 18
