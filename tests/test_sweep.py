@@ -247,3 +247,25 @@ def test_interrupted_sweep_resumes_without_recomputing(
     # a third run finds everything stored and does nothing
     again = run_sweep(plan, tmp_path, client=client)
     assert again.executed_batches == 0 and again.skipped == 18
+
+
+# ---------------------------------------------------------------- report
+
+
+def test_report_writes_tables_figures_and_html(tmp_path: Path) -> None:
+    from platoonlab.sweep.report import write_report
+
+    plan = plan_of(GRID | {"limits.max_tracking_error": {"values": [1e-4, 10.0]}})
+    run_sweep(plan, tmp_path, serial=True)
+    rep = write_report(tmp_path)
+    assert rep.axes == ("arena.zones.Q3.mu", "platoon.robot.payload")
+    assert set(rep.summary["controller"]) == {"standard", "proposed"}
+    worst = rep.summary.query("controller == 'proposed' and metric == 'mean_rms_gap'").iloc[0]
+    assert worst["runs_ok"] == 9 and worst["runs_failed"] == 9
+    assert "arena.zones.Q3.mu = " in worst["worst_case"]
+    for name in ("sweep_summary.csv", "map_mean_rms_gap.png", "map_mean_rms_pos.png", "distributions.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    page = (tmp_path / "sweep_report.html").read_text()
+    assert page.count("data:image/png;base64,") == 3
+    with pytest.raises(ScenarioError, match="--x: 'nope' is not a factor"):
+        write_report(tmp_path, x="nope")

@@ -1,0 +1,219 @@
+"""``platoonlab sweep-report``: statistics per controller, robustness maps, distributions.
+
+Figures use matplotlib's object API (:class:`matplotlib.figure.Figure`), never pyplot's
+global state; the HTML report embeds them as base64 PNGs.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.colors import TwoSlopeNorm
+from matplotlib.figure import Figure
+from rich.console import Console
+from rich.table import Table
+
+from platoonlab.errors import ScenarioError
+from platoonlab.io import atomic_write_bytes
+from platoonlab.sweep.store import load_results, read_spec
+
+#: Metrics summarised per controller: column -> label.
+METRICS = {
+    "mean_rms_pos": "mean RMS tracking error (m)",
+    "mean_rms_x": "mean RMS x error (m)",
+    "mean_rms_y": "mean RMS y error (m)",
+    "mean_rms_gap": "mean RMS gap error (m)",
+    "max_max_gap": "max gap error (m)",
+}
+MAP_METRICS = ("mean_rms_gap", "mean_rms_pos")
+
+
+@dataclass
+class SweepReport:
+    """What :func:`write_report` produced."""
+
+    summary: pd.DataFrame
+    status: pd.DataFrame
+    figures: dict[str, Path] = field(default_factory=dict)
+    html: Path | None = None
+    axes: tuple[str, str] | None = None
+
+
+def factor_columns(results: Path, df: pd.DataFrame) -> list[str]:
+    """The sweep's factor columns (from ``sweep.json``, else inferred)."""
+    spec = read_spec(results)
+    if spec is not None:
+        return [f for f in spec["factors"] if f in df.columns]
+    fixed = {"run_hash", "variant", "controller", "engine", "status", "message"}
+    return [c for c in df.columns if c not in fixed and "." in c and not c.startswith(("zone.", "bump."))
+            and not c.split(".")[0].startswith("robot")]  # fmt: skip
+
+
+def _describe(row: pd.Series, factors: list[str]) -> str:
+    return ", ".join(f"{f} = {row[f]:.4g}" if isinstance(row[f], float) else f"{f} = {row[f]}"
+                     for f in factors)  # fmt: skip
+
+
+def summary_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
+    """Per controller and metric: runs, mean, std, min, max and the worst case's factors."""
+    rows = []
+    for ctrl, sub in df.groupby("controller", sort=False):
+        ok = sub[sub["status"] == "ok"]
+        for col, label in METRICS.items():
+            if col not in ok.columns or ok[col].isna().all():
+                continue
+            vals = ok[col]
+            worst = ok.loc[vals.idxmax()]
+            rows.append({"controller": ctrl, "metric": col, "label": label, "runs_ok": len(ok),
+                         "runs_failed": len(sub) - len(ok), "mean": vals.mean(), "std": vals.std(ddof=1),
+                         "min": vals.min(), "max": vals.max(),
+                         "worst_case": _describe(worst, factors)})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def status_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Run counts per controller and status."""
+    return df.pivot_table(index="controller", columns="status", values="run_hash", aggfunc="count",
+                          fill_value=0, sort=False)  # fmt: skip
+
+
+def map_axes(df: pd.DataFrame, factors: list[str], x: str | None, y: str | None) -> tuple[str, str] | None:
+    """The two factors of the robustness maps: the given ones or the first two numeric ones."""
+    numeric = [f for f in factors if pd.api.types.is_numeric_dtype(df[f]) and df[f].nunique() > 1]
+    for given, name in ((x, "--x"), (y, "--y")):
+        if given is not None and given not in factors:
+            raise ScenarioError(
+                f"{name}: {given!r} is not a factor of this sweep; factors: {', '.join(factors)}"
+            )
+    chosen = [a for a in (x, y) if a is not None]
+    chosen += [f for f in numeric if f not in chosen][: 2 - len(chosen)]
+    return (chosen[0], chosen[1]) if len(chosen) == 2 else None
+
+
+def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
+    """Heatmaps of ``metric`` over ``x`` × ``y`` (mean over the other factors), one panel per
+    controller and one per ratio to the first controller; blank cells have no finished run."""
+    ctrls = list(dict.fromkeys(df["controller"]))
+    ok = df[df["status"] == "ok"]
+    xs, ys = sorted(df[x].unique()), sorted(df[y].unique())
+    grids = {
+        c: ok[ok["controller"] == c].pivot_table(index=y, columns=x, values=metric, aggfunc="mean")
+        .reindex(index=ys, columns=xs).to_numpy(float)
+        for c in ctrls
+    }  # fmt: skip
+    panels = [(c, grids[c], "viridis", None) for c in ctrls]
+    for c in ctrls[1:]:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = grids[c] / grids[ctrls[0]]
+        fin = ratio[np.isfinite(ratio)]
+        lo, hi = (min(fin.min(), 0.99), max(fin.max(), 1.01)) if fin.size else (0.5, 2.0)
+        panels.append((f"{c} / {ctrls[0]}", ratio, "RdBu_r", TwoSlopeNorm(1.0, lo, hi)))
+    fig = Figure(figsize=(4.2 * len(panels), 3.6), layout="constrained")
+    axs = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (title, grid, cmap, norm) in zip(axs, panels, strict=True):
+        im = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cmap, norm=norm)
+        ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys])
+        ax.set_xlabel(x)
+        ax.set_ylabel(y)
+        ax.set_title(title)
+        if len(xs) * len(ys) <= 100:
+            for (i, j), v in np.ndenumerate(grid):
+                if np.isfinite(v):
+                    ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=7, color="k",
+                            bbox={"boxstyle": "round,pad=0.1", "fc": "w", "alpha": 0.5, "lw": 0})  # fmt: skip
+        fig.colorbar(im, ax=ax, shrink=0.85)
+    fig.suptitle(f"{METRICS.get(metric, metric)} over {x} × {y}"
+                 " (mean over the other factors; blank: no finished run)")  # fmt: skip
+    return fig
+
+
+def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", "mean_rms_gap")) -> Figure:
+    """Histogram and box plot of RMS errors per controller (finished runs only)."""
+    ok = df[df["status"] == "ok"]
+    ctrls = list(dict.fromkeys(df["controller"]))
+    fig = Figure(figsize=(10, 3.4 * len(metrics)), layout="constrained")
+    axs = fig.subplots(len(metrics), 2, squeeze=False)
+    for row, m in zip(axs, metrics, strict=True):
+        data = [ok.loc[ok["controller"] == c, m].dropna().to_numpy() for c in ctrls]
+        for c, d in zip(ctrls, data, strict=True):
+            if d.size:
+                row[0].hist(d, bins=min(30, max(5, d.size // 3)), alpha=0.55, label=c)
+        row[0].set_xlabel(METRICS.get(m, m))
+        row[0].set_ylabel("runs")
+        row[0].legend()
+        row[1].boxplot([d if d.size else [np.nan] for d in data], tick_labels=ctrls)
+        row[1].set_ylabel(METRICS.get(m, m))
+    return fig
+
+
+def _png(fig: Figure) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
+
+
+def _html(title: str, tables: dict[str, pd.DataFrame], images: dict[str, bytes], notes: list[str]) -> str:
+    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
+             "<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;"
+             "font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}"
+             "img{max-width:100%}</style></head><body>", f"<h1>{html.escape(title)}</h1>"]  # fmt: skip
+    parts += [f"<p>{html.escape(n)}</p>" for n in notes]
+    for name, df in tables.items():
+        parts.append(f"<h2>{html.escape(name)}</h2>")
+        parts.append(df.to_html(float_format=lambda v: f"{v:.4g}", border=0))
+    for name, data in images.items():
+        b64 = base64.b64encode(data).decode()
+        label = html.escape(name)
+        parts.append(f"<h2>{label}</h2><img alt='{label}' src='data:image/png;base64,{b64}'>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def write_report(results: str | Path, out: str | Path | None = None, *, x: str | None = None,
+                 y: str | None = None) -> SweepReport:  # fmt: skip
+    """Write ``sweep_summary.csv``, ``sweep_status.csv``, PNG figures and ``sweep_report.html``."""
+    results = Path(results)
+    out = Path(out) if out is not None else results
+    df = load_results(results)
+    factors = factor_columns(results, df)
+    rep = SweepReport(summary_table(df, factors), status_table(df))
+    atomic_write_bytes(out / "sweep_summary.csv", rep.summary.to_csv(index=False).encode())
+    atomic_write_bytes(out / "sweep_status.csv", rep.status.to_csv().encode())
+    images: dict[str, bytes] = {}
+    notes = [f"{len(df)} runs; factors: {', '.join(factors) or 'none'}."]
+    rep.axes = map_axes(df, factors, x, y)
+    if rep.axes is not None:
+        for m in MAP_METRICS:
+            images[f"robustness map: {m}"] = _png(robustness_map(df, *rep.axes, m))
+            rep.figures[f"map_{m}"] = out / f"map_{m}.png"
+    else:
+        notes.append("No robustness maps: they need two numeric factors with at least two values each.")
+    images["distributions of RMS errors"] = _png(distributions(df))
+    rep.figures["distributions"] = out / "distributions.png"
+    for (_name, data), path in zip(images.items(), rep.figures.values(), strict=True):
+        atomic_write_bytes(path, data)
+    title = f"Sweep report: {(read_spec(results) or {}).get('spec', {}).get('name', results.name)}"
+    rep.html = out / "sweep_report.html"
+    tables = {"summary per controller": rep.summary.drop(columns="label"), "runs by status": rep.status}
+    atomic_write_bytes(rep.html, _html(title, tables, images, notes).encode())
+    return rep
+
+
+def print_summary(rep: SweepReport, console: Console) -> None:
+    """The summary as rich tables, one per controller."""
+    console.print(rep.status.to_string())
+    for ctrl, sub in rep.summary.groupby("controller", sort=False):
+        t = Table(title=f"{ctrl}: {int(sub['runs_ok'].iloc[0])} finished, {int(sub['runs_failed'].iloc[0])}"
+                  " failed", title_justify="left")  # fmt: skip
+        for col in ("metric", "mean", "std", "min", "max", "worst_case"):
+            t.add_column(col, justify="left" if col in ("metric", "worst_case") else "right")
+        for _, r in sub.iterrows():
+            t.add_row(r["label"], *[f"{r[c]:.4g}" for c in ("mean", "std", "min", "max")], r["worst_case"])
+        console.print(t)
