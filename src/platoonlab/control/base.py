@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import BaseModel
 
 from platoonlab.control import asmc, baselines
-from platoonlab.validation import NonNegFloat, PosFloat, StrictModel
+from platoonlab.validation import FiniteFloat, NonNegFloat, PosFloat, StrictModel
 
 #: Maximum controller state length and the diagnostics written by every law.
 MAX_STATE = 8
@@ -127,6 +127,14 @@ class PIDConfig(StrictModel):
     ki_w: NonNegFloat = 1.0
 
 
+class ConstantConfig(StrictModel):
+    """Open-loop constant body force and torque (identification, tests)."""
+
+    type: Literal["constant"] = "constant"
+    force: FiniteFloat = 0.0
+    torque: FiniteFloat = 0.0
+
+
 def _build_proposed(name: str, c: ProposedASMCConfig) -> DynamicController:
     sw = asmc.SWITCH_SIGN if c.switching == "sign" else asmc.SWITCH_SAT
     cross = asmc.CROSS_LYAPUNOV if c.cross_adaptation == "lyapunov" else asmc.CROSS_PAPER
@@ -156,6 +164,11 @@ def _build_pid(name: str, c: PIDConfig) -> DynamicController:
     return DynamicController(name, c.type, baselines.pid_law, p, np.zeros(2), baselines.PID_STATE)
 
 
+def _build_constant(name: str, c: ConstantConfig) -> DynamicController:
+    p = np.array([c.force, c.torque], float)
+    return DynamicController(name, c.type, baselines.constant_law, p, np.zeros(0), ())
+
+
 @dataclass(frozen=True)
 class ControllerType:
     """A registered controller type: its config schema and its builder."""
@@ -173,6 +186,7 @@ CONTROLLER_TYPES: dict[str, ControllerType] = {
         StandardASMCConfig, _build_standard, "standard ASMC, one adaptive gain per channel"
     ),
     "pid": ControllerType(PIDConfig, _build_pid, "PI on velocity errors (baseline)"),
+    "constant": ControllerType(ConstantConfig, _build_constant, "open-loop constant F and tau"),
 }
 
 

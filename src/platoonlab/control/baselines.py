@@ -25,3 +25,16 @@ def pid_law(p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.nd
     out[5] = 0.0
     z[0] += ev * dt
     z[1] += ew * dt
+
+CONSTANT_PARAMS = ("force", "torque")
+
+
+@njit(cache=True)
+def constant_law(p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """Open loop: a constant body force F and torque τ (for identification and tests)."""
+    out[0] = p[0]
+    out[1] = p[1]
+    out[2] = 0.0
+    out[3] = 0.0
+    out[4] = 0.0
+    out[5] = 0.0

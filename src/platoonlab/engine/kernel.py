@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit, prange
 
 from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
-from platoonlab.control.baselines import pid_law
+from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.control.kinematic import kinematic_control, posture_error
 from platoonlab.model.friction import body_friction, wheel_friction
 from platoonlab.model.terrain import bump_gradient, zone_index
@@ -230,8 +230,10 @@ def _law(
         proposed_asmc_law(p, z, inp, dt, out)
     elif kind == 1:
         standard_asmc_law(p, z, inp, dt, out)
-    else:
+    elif kind == 2:
         pid_law(p, z, inp, dt, out)
+    else:
+        constant_law(p, z, inp, dt, out)
 
 
 def _run_world_py(
@@ -336,6 +338,10 @@ def _run_world_py(
             vc_prev[r] = vc
             wc_prev[r] = wc
             zr = z[r]
+            c = ch[r]
+            # Log the controller state used at t_k (before the law updates it).
+            for q in range(NZ):
+                c[_Z0 + q] = zr[q]
             _law(kind, ctrl_p[w, r], zr, inp, Tc, out)
             # --- paper eq. wheeltorque, with the motor's saturation
             Rw = robot_p[w, r, 2]
@@ -348,7 +354,6 @@ def _run_world_py(
             hold[r, 0] = tq_r
             hold[r, 1] = tq_l
             zone = zone_index(x, y, zw)
-            c = ch[r]
             c[0] = x
             c[1] = y
             c[2] = th
@@ -370,8 +375,6 @@ def _run_world_py(
             c[18] = zone
             for q in range(4):
                 c[19 + q] = out[2 + q]
-            for q in range(NZ):
-                c[_Z0 + q] = zr[q] if q < zr.shape[0] else 0.0
             if do_log:
                 log[w, r, k, :] = c
             # --- running metrics (metrics/ reads these; see metrics.tracking)
@@ -507,7 +510,7 @@ def _simulate_py(
 simulate = njit(cache=True, parallel=True)(_simulate_py)
 
 #: Built-in laws and the integer the kernel dispatches them by.
-BUILTIN_LAWS = {proposed_asmc_law: 0, standard_asmc_law: 1, pid_law: 2}
+BUILTIN_LAWS = {proposed_asmc_law: 0, standard_asmc_law: 1, pid_law: 2, constant_law: 3}
 
 
 @functools.cache

@@ -1,0 +1,105 @@
+"""Paths and the references of paper Algorithm 1 (DESIGN.md §3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import scenario_dict, world_from
+
+from platoonlab.engine import embedded
+from platoonlab.errors import ScenarioError
+from platoonlab.platoon.path import circle, from_csv, from_points, lemniscate
+
+
+def test_lemniscate_length_and_start() -> None:
+    p = lemniscate(10.0, 0.05)
+    assert p.length == pytest.approx(74.16, abs=0.05)
+    assert p.ds <= 0.05
+    assert (p.x[0], p.y[0]) == pytest.approx((10 * math.sqrt(2), 0.0), abs=1e-9)
+    # direction of increasing t: from (14.14, 0) towards +y
+    assert p.y[5] > 0 and p.heading[0] == pytest.approx(math.pi / 2, abs=1e-3)
+    # tightest turn of the figure-eight: radius about 4.7 m
+    assert 1 / np.max(np.abs(p.curvature)) == pytest.approx(4.71, abs=0.05)
+
+
+def test_circle_geometry() -> None:
+    p = circle(5.0, 0.05)
+    assert p.length == pytest.approx(2 * math.pi * 5.0, rel=1e-6)
+    assert np.allclose(p.curvature, 0.2, atol=1e-4)
+
+
+def test_csv_path(tmp_path) -> None:
+    f = tmp_path / "p.csv"
+    f.write_text("x,y\n0,0\n3,0\n3,4\n")
+    p = from_csv(f, closed=False, spacing=0.05)
+    assert p.length == pytest.approx(7.0)
+    x, y, th = p.point_at(5.0)
+    assert (float(x), float(y)) == pytest.approx((3.0, 2.0))
+
+
+@pytest.mark.parametrize(
+    ("points", "match"),
+    [([[0, 0]], "at least two points"), ([[0, 0], [1, 1], [1, 1], [2, 0]], "repeats point"),
+     ([[0, 0], [float("nan"), 1]], "finite")],
+)  # fmt: skip
+def test_bad_paths_are_rejected(points, match) -> None:
+    with pytest.raises(ScenarioError, match=match):
+        from_points(np.array(points, float), closed=False)
+
+
+def _reference_world(**changes):
+    return world_from(scenario_dict("paper", timing__duration=6.0, **changes))
+
+
+def test_followers_references_are_exactly_one_gap_apart_along_the_path() -> None:
+    world = _reference_world()
+    res = embedded.run(world, "proposed")
+    s_ref = res.channel("s_ref")
+    L = world.path.length
+    for r in (1, 2):
+        d = np.mod(s_ref[r - 1] - s_ref[r], L)
+        assert np.max(np.abs(d - 1.0)) < 1e-9
+    # and the reference points themselves lie on the path 1 m of arc apart
+    assert np.allclose(res.channel("x_ref")[0, 0], world.path.x[0])
+
+
+def _algorithm1(cx, cy, index_leader, gap):
+    """Paper Algorithm 1, literally: walk back from the leader's index."""
+    d, i = 0.0, index_leader
+    n = len(cx)
+    while d < gap:
+        d += math.hypot(cx[i % n] - cx[(i - 1) % n], cy[i % n] - cy[(i - 1) % n])
+        i -= 1
+    return i % n
+
+
+def test_index_stepping_matches_the_literal_algorithm() -> None:
+    world = _reference_world(platoon__algorithm="index")
+    res = embedded.run(world, "proposed")
+    p = world.path
+    s_ref = res.channel("s_ref")
+    for k in range(0, res.t.size, 37):
+        lead_idx = int(math.floor(s_ref[0, k] / p.ds + 1e-9)) % p.n
+        i1 = _algorithm1(p.x, p.y, lead_idx, 1.0)
+        i2 = _algorithm1(p.x, p.y, i1, 1.0)
+        assert res.channel("x_ref")[1, k] == pytest.approx(p.x[i1], abs=1e-12)
+        assert res.channel("x_ref")[2, k] == pytest.approx(p.x[i2], abs=1e-12)
+        assert res.channel("y_ref")[2, k] == pytest.approx(p.y[i2], abs=1e-12)
+
+
+def test_predecessor_position_mode_walks_back_from_the_actual_position() -> None:
+    world = _reference_world(platoon__reference="predecessor_position")
+    res = embedded.run(world, "proposed")
+    d = np.mod(res.channel("s_path")[0] - res.channel("s_ref")[1], world.path.length)
+    assert np.max(np.abs(d - 1.0)) < 1e-9
+
+
+def test_gap_along_path_and_projection() -> None:
+    world = _reference_world()
+    res = embedded.run(world, "proposed")
+    # robots start exactly on the path, 1 m apart: zero gap error at t = 0
+    s = res.channel("s_path")[:, 0]
+    assert np.mod(s[0] - s[1], world.path.length) == pytest.approx(1.0, abs=1e-6)
+    assert np.mod(s[1] - s[2], world.path.length) == pytest.approx(1.0, abs=1e-6)
