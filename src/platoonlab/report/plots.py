@@ -29,6 +29,8 @@ from platoonlab.scenario.compile import CompiledScenario
 DPI = 110
 #: Margin (m) around the path's bounding box in arena views.
 VIEW_MARGIN = 3.0
+#: Smallest half-width (m) of the trajectory zoom panel.
+ZOOM_MIN_HALF = 0.25
 _ZONE_CMAP = "YlOrBr"
 _BUMP_COLOUR = "0.35"
 
@@ -207,25 +209,52 @@ def arena_figure(world: CompiledScenario) -> Figure:
     return fig
 
 
+def _zoom_window(results: dict[str, RunResult], i: int) -> tuple[float, float, float]:
+    """Centre (x, y) and half-width of a zoom on robot i's worst tracking error."""
+    first = _first(results)
+    err = np.hypot(first.channel("x_ref")[i] - first.channel("x")[i],
+                   first.channel("y_ref")[i] - first.channel("y")[i])  # fmt: skip
+    k = int(np.argmax(err))
+    half = max(2.5 * float(err[k]), ZOOM_MIN_HALF)
+    return float(first.channel("x")[i, k]), float(first.channel("y")[i, k]), half
+
+
+def _draw_tracks(ax: Axes, results: dict[str, RunResult], i: int) -> None:
+    """Reference (dashed) and actual trajectories of robot i, one colour per controller."""
+    first = _first(results)
+    xr, yr = first.channel("x_ref")[i], first.channel("y_ref")[i]
+    for name, c in _colours(results).items():
+        r = results[name]
+        ax.plot(r.channel("x")[i], r.channel("y")[i], color=c, lw=1.2, label=name, zorder=4)
+        oxr, oyr = r.channel("x_ref")[i], r.channel("y_ref")[i]
+        if r is not first and not (np.allclose(oxr, xr) and np.allclose(oyr, yr)):
+            ax.plot(oxr, oyr, color=c, ls="--", lw=0.8, label=f"reference ({name})", zorder=5)
+    ax.plot(xr, yr, color="k", ls="--", lw=0.9, label="reference", zorder=5)
+
+
 def trajectory_figure(results: dict[str, RunResult], world: CompiledScenario, i: int) -> Figure:
     """Reference and actual trajectory of robot i for every controller over the arena.
 
-    The reference is drawn from the first controller's log, and again for any controller
-    whose reference differs (followers tracking their predecessor's actual position).
+    The left panel is the whole arena, the right one zooms on the sample of the largest
+    position error of the first controller (tracking errors are centimetres on a
+    metres-wide arena). The reference is drawn from the first controller's log, and again
+    for any controller whose reference differs (followers tracking their predecessor's
+    actual position).
     """
-    fig = _figure(9.0, 5.0)
-    ax = fig.add_subplot()
-    _draw_arena(ax, world, alpha=0.25, labels=False, path=False)
+    fig = _figure(11.0, 4.8)
+    ax, zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 1.2]})
     first = _first(results)
-    xr, yr = first.channel("x_ref")[i], first.channel("y_ref")[i]
-    ax.plot(xr, yr, color="k", ls="--", lw=1.0, label="reference", zorder=4)
-    for name, c in _colours(results).items():
-        r = results[name]
-        oxr, oyr = r.channel("x_ref")[i], r.channel("y_ref")[i]
-        if r is not first and not (np.allclose(oxr, xr) and np.allclose(oyr, yr)):
-            ax.plot(oxr, oyr, color=c, ls="--", lw=0.8, label=f"reference ({name})", zorder=4)
-        ax.plot(r.channel("x")[i], r.channel("y")[i], color=c, lw=1.2, label=name, zorder=5)
-    ax.legend(loc="lower right", fontsize=8)
+    for a in (ax, zoom):
+        _draw_arena(a, world, alpha=0.25, labels=False, path=False)
+        _draw_tracks(a, results, i)
+    cx, cy, half = _zoom_window(results, i)
+    zoom.set_xlim(cx - half, cx + half)
+    zoom.set_ylim(cy - half, cy + half)
+    zoom.set_title("zoom on the largest error", fontsize=9)
+    ax.add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k",
+                           lw=0.8, zorder=6))  # fmt: skip
+    handles, labels = ax.get_legend_handles_labels()
+    ax.legend(handles, labels, loc="lower right", fontsize=8)
     ax.set_title(f"Trajectory tracking, {first.robots[i]}")
     return fig
 
@@ -308,7 +337,7 @@ def adaptive_gains_figure(results: dict[str, RunResult], i: int = 0) -> Figure:
             ax.plot(r.t, r.channel(g)[i], lw=0.9, label=g)
         if not gains:
             ax.text(0.5, 0.5, "no adaptive gains", transform=ax.transAxes, ha="center")
-        ax.set_ylabel("gain (SI)")
+        ax.set_ylabel("gain (N or N·m)")
 
     return _per_controller(results, f"Adaptive gains, {_first(results).robots[i]}", draw)
 
