@@ -3,7 +3,6 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
-STAMP  := $(VENV)/.installed
 
 .PHONY: run test lint bench clean
 
@@ -11,20 +10,25 @@ $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
 
-$(STAMP): pyproject.toml | $(VENV)/bin/python
-	$(PIP) install --quiet -e '.[test,mujoco,sweep,tune,bench]'
-	touch $(STAMP)
+# Stamps re-install when pyproject.toml changes.
+$(VENV)/.run-installed: pyproject.toml | $(VENV)/bin/python
+	$(PIP) install --quiet -e .
+	touch $@
 
-run: $(STAMP)
+$(VENV)/.test-installed: pyproject.toml | $(VENV)/bin/python
+	$(PIP) install --quiet -e '.[test,mujoco,sweep,tune,bench]'
+	touch $@ $(VENV)/.run-installed
+
+run: $(VENV)/.run-installed
 	$(VENV)/bin/platoonlab paper --out results/paper
 
-test: $(STAMP)
+test: $(VENV)/.test-installed
 	$(PY) -m pytest -q
 
-lint: $(STAMP)
+lint: $(VENV)/.test-installed
 	$(VENV)/bin/ruff check src tests bench
 
-bench: $(STAMP)
+bench: $(VENV)/.test-installed
 	$(PY) -m bench
 
 clean:

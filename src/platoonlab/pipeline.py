@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,13 +71,24 @@ def run_experiment(
     return Experiment(world, engine, results, metrics, tbl)
 
 
+def _json_safe(obj: Any) -> Any:
+    """NaN and infinity (e.g. RMS over a region no robot entered) become JSON null."""
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def write_outputs(exp: Experiment, out: Path, *, figures: bool = True) -> Path:
     """Write metrics.json, tables (CSV), time series (Parquet), figures and report.html.
 
     The folder is written completely or not at all (see :func:`platoonlab.io.atomic_dir`).
     """
     with atomic_dir(Path(out)) as tmp:
-        (tmp / "metrics.json").write_text(json.dumps(exp.metrics, indent=2, allow_nan=True))
+        (tmp / "metrics.json").write_text(json.dumps(_json_safe(exp.metrics), indent=2, allow_nan=False))
         for name, df in exp.tables.items():
             df.to_csv(tmp / f"{name}.csv", index=False)
         frames = [r.to_frame() for r in exp.results.values()]
