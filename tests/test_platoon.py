@@ -103,3 +103,17 @@ def test_gap_along_path_and_projection() -> None:
     s = res.channel("s_path")[:, 0]
     assert np.mod(s[0] - s[1], world.path.length) == pytest.approx(1.0, abs=1e-6)
     assert np.mod(s[1] - s[2], world.path.length) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_open_path_reference_stops_at_the_end() -> None:
+    data = scenario_dict(
+        "paper", timing__duration=12.0, timing__steady_after=1.0,
+        path={"kind": "points", "points": [[0.0, 0.0], [10.0, 0.0]], "closed": False},
+        platoon__start_s=2.0, arena={"zones": [], "bumps": []},
+    )  # fmt: skip
+    res = embedded.run(world_from(data), "proposed")
+    # the leader's reference reaches x = 10 m at t = 4 s and stays; the robots stop behind it
+    assert res.channel("x_ref")[0, -1] == pytest.approx(10.0, abs=1e-9)
+    assert res.channel("x_ref")[2, -1] == pytest.approx(8.0, abs=1e-9)
+    assert abs(res.channel("v")[0, -1]) < 0.05
+    assert res.channel("x")[0, -1] == pytest.approx(10.0, abs=0.1)

@@ -315,6 +315,8 @@ def _run_world_py(
                     snap = True
             if closed:
                 sr = sr % length
+            else:
+                sr = min(max(sr, 0.0), (px.shape[0] - 1) * ds)
             s_ref[r] = sr
             xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, ds, length, closed, turn, snap)
             e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
@@ -326,7 +328,9 @@ def _run_world_py(
                 status[w, 1] = r
                 status[w, 2] = k
                 return
-            vc, wc = kinematic_control(e1, e2, e3, vd, vd * kap, k1, k2, k3)
+            # On an open path a reference that reached the end stops there.
+            vd_r = vd if closed or sr < (px.shape[0] - 1) * ds - 1e-12 else 0.0
+            vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, k1, k2, k3)
             inp[0] = v - vc
             inp[1] = om - wc
             inp[2] = v
