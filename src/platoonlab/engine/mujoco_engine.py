@@ -209,8 +209,27 @@ def run(
     ctrl = d.ctrl
     qvel = d.qvel
 
+    k_steady = int(np.ceil(tm.steady_after / Tc - 1e-9))
+
+    def result(n: int) -> RunResult:
+        lg = logs[:, :n]
+        acc = acc_from_log(
+            lg, gap=gap, steady_from=k_steady, zones=zones, bumps=world.bumps,
+            bump_window=float(env[BUMPWIN]), path_length=length if closed else None,
+        )  # fmt: skip
+        return RunResult(
+            scenario=world.scenario.name, controller=controller.name, engine="mujoco",
+            robots=list(world.names), t=np.arange(n) * Tc, log=lg, acc=acc,
+            zone_names=list(world.zone_names), n_bumps=world.bumps.shape[0],
+            state_names=controller.state_names[:nz], gap=gap, duration=(n - 1) * Tc,
+            extra={key: a[:, :n] for key, a in extra.items()},
+        )  # fmt: skip
+
     def diverged(r: int, k: int, cause: str) -> SimulationDiverged:
-        return SimulationDiverged(world.names[r], k * Tc, cause)
+        err = SimulationDiverged(world.names[r], k * Tc, cause)
+        # The samples before the divergence, for reports of what went wrong.
+        err.result = result(k)  # type: ignore[attr-defined]
+        return err
 
     for k in range(K):
         t = k * Tc
@@ -293,14 +312,6 @@ def run(
         mujoco.mj_step(m, d, nstep=n_sub)
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             raise diverged(0, k + 1, "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)")
-    k_steady = int(np.ceil(tm.steady_after / Tc - 1e-9))
-    acc = acc_from_log(
-        logs, gap=gap, steady_from=k_steady, zones=zones, bumps=world.bumps,
-        bump_window=float(env[BUMPWIN]), path_length=length if closed else None,
-    )  # fmt: skip
-    return RunResult(
-        scenario=world.scenario.name, controller=controller.name, engine="mujoco",
-        robots=list(world.names), t=np.arange(K) * Tc, log=logs, acc=acc,
-        zone_names=list(world.zone_names), n_bumps=world.bumps.shape[0],
-        state_names=controller.state_names[:nz], gap=gap, duration=tm.duration, extra=extra,
-    )  # fmt: skip
+    res = result(K)
+    res.duration = tm.duration
+    return res
