@@ -1,0 +1,218 @@
+"""Videos of a recorded run: offscreen MuJoCo rendering, or a matplotlib animation.
+
+Both replay the poses logged in a run folder (``timeseries.parquet``), so they work
+for runs of either engine: the MuJoCo renderer places each robot's free joint at the
+logged (x, y, θ) on the road (bump height added) and spins the wheels by the logged
+speeds, then ``mj_kinematics`` and an offscreen ``mujoco.Renderer`` (EGL, falling back
+to OSMesa) draw the frame.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import math
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from platoonlab.errors import PlatoonlabError, ScenarioError
+from platoonlab.model.terrain import bump_height
+from platoonlab.scenario.compile import CompiledScenario
+
+
+class RenderBackendError(PlatoonlabError):
+    """No offscreen OpenGL backend or video writer is available."""
+
+
+def choose_gl_backend() -> str:
+    """Set ``MUJOCO_GL`` (unless the user did): EGL if libEGL is found, else OSMesa."""
+    if os.environ.get("MUJOCO_GL"):
+        return os.environ["MUJOCO_GL"]
+    for backend, lib in (("egl", "EGL"), ("osmesa", "OSMesa")):
+        if ctypes.util.find_library(lib):
+            os.environ["MUJOCO_GL"] = backend
+            if backend == "osmesa":
+                os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+            return backend
+    raise RenderBackendError(
+        "offscreen rendering needs EGL or OSMesa, neither library was found: install"
+        " libegl1 (GPU or Mesa EGL) or libosmesa6, or set MUJOCO_GL"
+    )
+
+
+def _writer(path: Path, fps: float):  # noqa: ANN202
+    try:
+        import imageio.v2 as imageio
+    except ModuleNotFoundError:
+        raise RenderBackendError("writing videos needs imageio: pip install imageio imageio-ffmpeg") from None
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        return imageio.get_writer(path, mode="I", duration=1.0 / fps, loop=0)
+    if suffix == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ModuleNotFoundError:
+            raise RenderBackendError("writing mp4 needs imageio-ffmpeg: pip install imageio-ffmpeg") from None
+        return imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8)
+    raise ScenarioError(f"--video: use a .mp4 or .gif file name, got {path.name!r}")
+
+
+def load_poses(run_dir: Path, controller: str | None) -> tuple[str, dict[str, pd.DataFrame]]:
+    """Per-robot pose tables (t, x, y, theta, v, omega) of one controller's run."""
+    ts = Path(run_dir) / "timeseries.parquet"
+    if not ts.is_file():
+        raise ScenarioError(f"RUN_DIR: {str(run_dir)!r} has no timeseries.parquet (not a run folder)")
+    df = pd.read_parquet(ts, columns=["controller", "robot", "t", "x", "y", "theta", "v", "omega"])
+    ctrls = list(dict.fromkeys(df["controller"]))
+    if controller is None:
+        controller = ctrls[0]
+    elif controller not in ctrls:
+        raise ScenarioError(f"--controller: {controller!r} is not in this run; runs: {', '.join(ctrls)}")
+    sub = df[df["controller"] == controller]
+    robots = list(dict.fromkeys(sub["robot"]))
+    return controller, {r: sub[sub["robot"] == r].sort_values("t").reset_index(drop=True) for r in robots}
+
+
+def _frame_indices(t: np.ndarray, fps: float, duration: float | None) -> np.ndarray:
+    end = t[-1] if duration is None else min(t[-1], t[0] + duration)
+    times = np.arange(t[0], end + 1e-9, 1.0 / fps)
+    return np.clip(np.searchsorted(t, times), 0, len(t) - 1)
+
+
+def render_mujoco(
+    world: CompiledScenario, poses: dict[str, pd.DataFrame], out: Path, *, follow: str | None = None,
+    fps: float = 30.0, duration: float | None = None, width: int = 960, height: int = 540,
+) -> int:  # fmt: skip
+    """Render the replayed run offscreen with MuJoCo; return the number of frames."""
+    choose_gl_backend()
+    import mujoco
+
+    from platoonlab.engine.mujoco_engine import MujocoWorld
+
+    mw = MujocoWorld(world, settle=False)
+    m, d = mw.model, mw.data
+    names = list(world.names)
+    if follow is not None and follow not in names:
+        raise ScenarioError(f"--follow: {follow!r} is not a robot; robots: {', '.join(names)}")
+    try:
+        renderer = mujoco.Renderer(m, height, width)
+    except Exception as exc:  # noqa: BLE001 - the GL stack raises many kinds
+        raise RenderBackendError(
+            f"MuJoCo could not open an offscreen context with MUJOCO_GL={os.environ.get('MUJOCO_GL')}:"
+            f" {exc}; install libegl1 or libosmesa6"
+        ) from None
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    t = poses[names[0]]["t"].to_numpy()
+    idx = _frame_indices(t, fps, duration)
+    dt = np.diff(t, prepend=t[0])
+    phis = {}
+    for r, n in enumerate(names):
+        p = poses[n]
+        Rw, L = world.robots[r].wheel_radius, world.robots[r].half_track
+        v, w = p["v"].to_numpy(), p["omega"].to_numpy()
+        phis[n] = (np.cumsum((v + w * L) * dt) / Rw, np.cumsum((v - w * L) * dt) / Rw)
+    writer = _writer(Path(out), fps)
+    try:
+        for k in idx:
+            for r, n in enumerate(names):
+                p = poses[n]
+                x, y, th = float(p["x"][k]), float(p["y"][k]), float(p["theta"][k])
+                a = mw.qadr[r]
+                h = float(bump_height(np.array(x), np.array(y), world.bumps))
+                d.qpos[a : a + 7] = (x, y, world.robots[r].wheel_radius + h, math.cos(th / 2), 0, 0,
+                                     math.sin(th / 2))  # fmt: skip
+                d.qpos[mw.wheel_qadr[r, 0]] = phis[n][0][k]
+                d.qpos[mw.wheel_qadr[r, 1]] = phis[n][1][k]
+            mujoco.mj_kinematics(m, d)
+            if follow is not None:
+                p = poses[follow]
+                cam.lookat[:] = (p["x"][k], p["y"][k], 0.05)
+                cam.distance, cam.elevation = 2.2, -22.0
+                cam.azimuth = math.degrees(float(p["theta"][k])) + 180.0
+            else:
+                cam.lookat[:] = (0.0, -2.0, 0.0)
+                cam.distance, cam.elevation, cam.azimuth = 30.0, -60.0, 90.0
+            renderer.update_scene(d, camera=cam)
+            writer.append_data(renderer.render())
+    finally:
+        writer.close()
+        renderer.close()
+    return len(idx)
+
+
+def _mpl_frames(
+    world: CompiledScenario, poses: dict[str, pd.DataFrame], idx: np.ndarray, follow: str | None,
+    width: int, height: int,
+) -> Iterator[np.ndarray]:  # fmt: skip
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon, Rectangle
+
+    fig, ax = plt.subplots(figsize=(width / 100, height / 100), dpi=100)
+    ax.set_aspect("equal")
+    lo = world.surface0[0]
+    for z, name in zip(world.zones, world.zone_names, strict=True):
+        ax.add_patch(Rectangle((z[0], z[2]), z[1] - z[0], z[3] - z[2], alpha=0.12 + 0.8 * (z[4] - lo),
+                               color="tab:brown", lw=0))  # fmt: skip
+        ax.text((z[0] + z[1]) / 2, (z[2] + z[3]) / 2, f"{name} μ={z[4]:g}", ha="center", alpha=0.5)
+    for b in world.bumps:
+        cx, cy, axx, ayy, rad, h, half = b
+        w2 = math.sqrt(max(rad * rad - (rad - h) ** 2, 0.0))
+        nx, ny = -ayy, axx
+        corners = [(cx + s * half * axx + q * w2 * nx, cy + s * half * ayy + q * w2 * ny)
+                   for s, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))]  # fmt: skip
+        ax.add_patch(Polygon(corners, color="gold", alpha=0.9))
+    ax.plot(world.path.x, world.path.y, "k--", lw=0.7, alpha=0.6)
+    names = list(world.names)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    tri = np.array([[0.25, 0.0], [-0.15, 0.15], [-0.15, -0.15]])
+    patches = [ax.add_patch(Polygon(tri, color=colors[i % len(colors)], label=n))
+               for i, n in enumerate(names)]  # fmt: skip
+    trails = [ax.plot([], [], color=colors[i % len(colors)], lw=1)[0] for i in range(len(names))]
+    title = ax.set_title("")
+    ax.legend(loc="upper right")
+    x0, x1 = world.path.x.min() - 2, world.path.x.max() + 2
+    y0, y1 = world.path.y.min() - 2, world.path.y.max() + 2
+    for k in idx:
+        for i, n in enumerate(names):
+            p = poses[n]
+            th = p["theta"][k]
+            rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+            patches[i].set_xy(tri @ rot.T + (p["x"][k], p["y"][k]))
+            lo_k = max(0, k - 300)
+            trails[i].set_data(p["x"][lo_k : k + 1], p["y"][lo_k : k + 1])
+        if follow is not None:
+            p = poses[follow]
+            ax.set_xlim(p["x"][k] - 4, p["x"][k] + 4)
+            ax.set_ylim(p["y"][k] - 2.25, p["y"][k] + 2.25)
+        else:
+            ax.set_xlim(x0, x1)
+            ax.set_ylim(y0, y1)
+        title.set_text(f"{world.scenario.name}   t = {poses[names[0]]['t'][k]:6.2f} s")
+        fig.canvas.draw()
+        yield np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy()
+    plt.close(fig)
+
+
+def render_matplotlib(
+    world: CompiledScenario, poses: dict[str, pd.DataFrame], out: Path, *, follow: str | None = None,
+    fps: float = 30.0, duration: float | None = None, width: int = 960, height: int = 540,
+) -> int:  # fmt: skip
+    """A top-down matplotlib animation of the run (for runs of the embedded engine)."""
+    names = list(world.names)
+    if follow is not None and follow not in names:
+        raise ScenarioError(f"--follow: {follow!r} is not a robot; robots: {', '.join(names)}")
+    idx = _frame_indices(poses[names[0]]["t"].to_numpy(), fps, duration)
+    writer = _writer(Path(out), fps)
+    try:
+        for frame in _mpl_frames(world, poses, idx, follow, width, height):
+            writer.append_data(frame)
+    finally:
+        writer.close()
+    return len(idx)
