@@ -9,6 +9,12 @@ import math
 import numpy as np
 import pytest
 
+from platoonlab.engine.render import RenderBackendError, choose_gl_backend  # noqa: E402
+
+try:  # before mujoco is first imported: it reads MUJOCO_GL once (render tests need it)
+    choose_gl_backend()
+except RenderBackendError:
+    pass
 mujoco = pytest.importorskip("mujoco")
 
 from platoonlab.engine import get_engine  # noqa: E402

@@ -289,6 +289,7 @@ def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, durat
         raise ScenarioError("RUN_DIR: the robots of timeseries.parquet do not match scenario.toml")
     fn = render.render_mujoco if backend == "mujoco" else render.render_matplotlib
     if backend == "mujoco":
+        render.choose_gl_backend()  # before mujoco is imported: it reads MUJOCO_GL once
         try:
             import mujoco  # noqa: F401
         except ModuleNotFoundError:
