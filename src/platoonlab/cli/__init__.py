@@ -10,7 +10,7 @@ import sys
 
 import typer
 
-from platoonlab.cli import core
+from platoonlab.cli import analysis_cmds, core
 
 app = typer.Typer(
     name="platoonlab",
@@ -20,6 +20,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 core.register(app)
+analysis_cmds.register(app)
 
 
 def main() -> None:

@@ -1,0 +1,164 @@
+"""Issue 7: bound check, Lyapunov function, vectorised plant forces, ablations, tuning."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from platoonlab.analysis import bounds, plant
+from platoonlab.engine import embedded, kernel
+from platoonlab.errors import ScenarioError
+from platoonlab.pipeline import run_experiment, write_outputs
+from platoonlab.scenario import builtin, validate
+from platoonlab.scenario.compile import compile_scenario
+
+
+def _short(duration: float = 6.0, start_s: float = 0.0, **timing: float):
+    d = builtin("paper").model_dump(mode="json")
+    d["timing"]["duration"] = duration
+    d["timing"]["steady_after"] = min(5.0, duration / 2)
+    d["platoon"]["start_s"] = start_s
+    d["timing"].update(timing)
+    return compile_scenario(validate(d))
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    # Start on the branch along y = -x so the cut crosses both bumps (s ~ 52.8 and 58.5 m).
+    world = _short(6.0, start_s=50.0)
+    out = tmp_path_factory.mktemp("run") / "paper-cut"
+    write_outputs(run_experiment(world), out, figures=False)
+    return out
+
+
+def test_vectorised_friction_matches_kernel() -> None:
+    world = _short()
+    rng = np.random.default_rng(1)
+    n = 400
+    # Points across zone boundaries and over the bumps; speeds around the smoothing width.
+    x = np.concatenate([rng.uniform(-4, 4, n), rng.uniform(-3, -1, n)])
+    y = np.concatenate([rng.uniform(-4, 4, n), rng.uniform(1, 3, n)])
+    x[:5], y[:5] = 0.0, [0.0, -1e-12, 1.0, -1.0, 0.0]
+    vw = rng.normal(0, 0.05, x.size)
+    th = rng.uniform(-np.pi, np.pi, x.size)
+    half_mg = 0.5 * 1.64 * 9.81
+    eps = float(world.env_p[kernel.G + 1])
+    f, g, _, _ = plant.wheel_force(x, y, vw, np.cos(th), np.sin(th), half_mg, world.zones,
+                                   world.surface0, world.bumps, eps)  # fmt: skip
+    ref = np.array([
+        kernel._wheel_force(x[i], y[i], vw[i], np.cos(th[i]), np.sin(th[i]), half_mg, world.zones,
+                            world.surface0, world.bumps, eps)
+        for i in range(x.size)
+    ])  # fmt: skip
+    assert np.abs(g).max() > 0.1  # the bumps are sampled
+    np.testing.assert_allclose(f, ref[:, 0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(g, ref[:, 1], rtol=1e-12, atol=1e-12)
+
+
+def test_body_forces_match_kernel_deriv() -> None:
+    world = _short()
+    rp = world.robots[0]
+    rng = np.random.default_rng(2)
+    x, y = rng.uniform(-3, 0, 50), rng.uniform(0, 3, 50)
+    th, v, w = rng.uniform(-3, 3, 50), rng.normal(1, 1, 50), rng.normal(0, 2, 50)
+    bf = plant.body_forces(x, y, th, v, w, rp.mass, rp.half_track, world)
+    for i in range(50):
+        out = kernel._deriv(th[i], v[i], w[i], x[i], y[i], 0.0, 0.0, rp.mass, rp.inertia,
+                            rp.half_track, 0.5 * rp.mass * 9.81, 0.0, 0.0, world.zones,
+                            world.surface0, world.bumps, float(world.env_p[1]))  # fmt: skip
+        assert out[3] == pytest.approx(-(bf.f_v[i] + bf.g_v[i]) / rp.mass, rel=1e-10, abs=1e-12)
+        assert out[4] == pytest.approx(-(bf.f_w[i] + bf.g_w[i]) / rp.inertia, rel=1e-10, abs=1e-12)
+
+
+def test_bounds_hold_with_true_constants(run_dir: Path) -> None:
+    _, res = bounds.check_run(run_dir)
+    assert {cb.controller for cb in res} == {"standard", "proposed"}
+    for cb in res:
+        assert cb.holds, cb.summary()
+        for rb in cb.robots:
+            assert rb.sups["g_v"] > 0  # a bump was crossed: the terrain term is exercised
+            assert np.max(np.abs(rb.eps_v) / rb.bound_v) > 0.2  # the bound is not vacuous
+    out = bounds.write_bounds(run_dir, res, plots=True)
+    import json
+
+    doc = json.loads((out / "bounds.json").read_text())
+    assert doc["holds"] and doc["controllers"]["proposed"]["verdict"] == "hold"
+    assert (out / "proposed_lyapunov.png").is_file() and (out / "proposed_gains.png").is_file()
+
+
+def test_bounds_fail_when_scaled_down(run_dir: Path) -> None:
+    _, res = bounds.check_run(run_dir, ["proposed"], scale=0.1)
+    cb = res[0]
+    assert not cb.holds
+    first = cb.robots[0].first_violations
+    assert first and first[0]["robot"] == "robot1"
+    v = first[0]
+    assert abs(v["eps"]) > v["bound"] and v["t"] == pytest.approx(cb.t[v["sample"]])
+    # The named sample is the earliest violating one.
+    rb = cb.robots[0]
+    bad = (np.abs(rb.eps_v) > rb.bound_v) | (np.abs(rb.eps_w) > rb.bound_w)
+    assert v["sample"] == int(np.flatnonzero(bad)[0])
+
+
+def _cli(*args: str) -> int:
+    """Exit code of ``platoonlab ARGS`` through the console-script entry point."""
+    import sys
+
+    from platoonlab.cli import main
+
+    argv = sys.argv
+    sys.argv = ["platoonlab", *args]
+    try:
+        main()
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    finally:
+        sys.argv = argv
+    return 0
+
+
+def test_check_bounds_cli_exit_codes(run_dir: Path) -> None:
+    assert _cli("check-bounds", str(run_dir), "--no-plots") == 0
+    assert _cli("check-bounds", str(run_dir), "--scale", "0.1", "--no-plots") == 1
+    assert _cli("check-bounds", str(run_dir), "-c", "nope") == 2
+
+
+def test_lyapunov_from_logged_states_by_hand() -> None:
+    world = _short(3.0)
+    res = embedded.run(world, "proposed")
+    t, series = bounds.series_from_result(res)
+    cb = bounds.analyse(world, "proposed", t, series)
+    rb = cb.robots[1]
+    rp = world.robots[1]
+    cfg = world.scenario.controllers["proposed"]
+    K0 = cfg.initial_gains.model_dump()
+    for k in (0, 137):
+        # Gains logged at sample k are the post-update ones: K̂(t_k) is the previous sample's.
+        gains = {n: (K0[n] if k == 0 else res.channel(n)[1, k - 1]) for n in bounds.K_NAMES}
+        sv, sw = res.channel("s_v")[1, k], res.channel("s_w")[1, k]
+        hand = 0.5 * (rp.mass * sv**2 + sum((gains[n] - rb.K_star[n]) ** 2 for n in
+                                            ("K_v0", "K_v1", "K_w2")))  # fmt: skip
+        hand += 0.5 * (rp.inertia * sw**2 + sum((gains[n] - rb.K_star[n]) ** 2 for n in
+                                                ("K_w0", "K_w1", "K_v2")))  # fmt: skip
+        assert rb.V[k] == pytest.approx(hand, rel=1e-12)
+    # Alignment check: the logged ρ_v is K̂(t_k)·(1, |ξ_v|, |ξ_ω|) with the pre-update values.
+    iv = bounds._pre_update(res.channel("int_ev")[1], 0.0)
+    iw = bounds._pre_update(res.channel("int_ew")[1], 0.0)
+    xi_v = np.hypot(res.channel("e_v")[1], iv)
+    xi_w = np.hypot(res.channel("e_omega")[1], iw)
+    rho_v = rb.gains["K_v0"] + rb.gains["K_v1"] * xi_v + rb.gains["K_w2"] * xi_w
+    np.testing.assert_allclose(rho_v, res.channel("rho_v")[1], rtol=1e-12, atol=1e-14)
+    # β with κ = ϱ/2: β = Σ α K*² / ϱ.
+    rho = min(cfg.lambda_v, cfg.alpha_v0, cfg.alpha_v1, cfg.alpha_w2) / max(rp.mass / 2, 0.5)
+    rho = min(rho, min(cfg.lambda_w, cfg.alpha_w0, cfg.alpha_w1, cfg.alpha_v2) / 0.5)
+    total = sum(getattr(cfg, bounds.ALPHA_OF[n]) * rb.K_star[n] ** 2 for n in bounds.K_NAMES)
+    assert rb.rho == pytest.approx(rho) and rb.beta == pytest.approx(total / rho)
+
+
+def test_check_bounds_bad_inputs(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="RUN_DIR"):
+        bounds.check_run(tmp_path / "nothing")
+    with pytest.raises(ScenarioError, match="RUN_DIR"):
+        bounds.check_run(tmp_path)
