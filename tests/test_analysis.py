@@ -162,3 +162,20 @@ def test_check_bounds_bad_inputs(tmp_path: Path) -> None:
         bounds.check_run(tmp_path / "nothing")
     with pytest.raises(ScenarioError, match="RUN_DIR"):
         bounds.check_run(tmp_path)
+
+
+def test_ablation_runs_every_variant(tmp_path: Path) -> None:
+    from platoonlab.analysis import ablation
+
+    world = _short(2.0)
+    table = ablation.run_ablation(world)
+    assert list(table["factor"].unique()) == [
+        "baseline", "cross_adaptation", "switching", "boundary_layer", "control_period",
+        "initial_gains", "reference",
+    ]  # fmt: skip
+    assert len(table) == 15 and table["rms_x"].notna().all()
+    base = table.iloc[0]
+    same = table[(table["factor"] == "cross_adaptation") & (table["value"] == "paper")].iloc[0]
+    assert same["rms_x"] == base["rms_x"]  # the scenario's own setting reproduces the baseline
+    out = ablation.write_ablation(table, tmp_path / "abl", {"scenario": "cut"})
+    assert (out / "ablation.csv").is_file() and (out / "ablation.json").is_file()

@@ -69,3 +69,34 @@ def register(app: typer.Typer) -> None:
         if not ok:
             # SystemExit, not typer.Exit: run_app (standalone_mode=False) drops Exit codes.
             raise SystemExit(1)
+
+    @app.command("ablate")
+    def ablate(
+        scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
+        controller: Annotated[
+            str | None, typer.Option("--controller", "-c", help="Controller to vary (default: proposed).")
+        ] = None,
+        out: Annotated[Path | None, typer.Option("--out", help="Output folder.")] = None,
+    ) -> None:
+        """Run a scenario under controller variants and tabulate them (CSV + JSON).
+
+        Factors: cross_adaptation, switching (with chattering), boundary layer ε,
+        control period, adaptive-gain initial values; other controllers as references.
+        """
+        from platoonlab.analysis import ablation
+        from platoonlab.cli.common import load_world, out_dir
+
+        world = load_world(scenario)
+        name = controller or ablation.default_controller(world)
+        with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
+            table = ablation.run_ablation(world, name)
+        folder = ablation.write_ablation(
+            table, out_dir(out, f"ablate-{world.scenario.name}"),
+            {"scenario": world.scenario.name, "controller": name,
+             "duration_s": world.scenario.timing.duration},
+        )  # fmt: skip
+        short = table.rename(columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter",
+                                      "diverged": "div"})  # fmt: skip
+        _print_frame(short, f"Ablation of {name} on {world.scenario.name} "
+                     "(means over robots / pairs; RMS in m, chattering N·m/s, effort N·m)")  # fmt: skip
+        console.print(f"wrote {folder}/ (ablation.csv, ablation.json)")

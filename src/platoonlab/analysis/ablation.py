@@ -1,0 +1,124 @@
+"""Ablations: one scenario under a set of controller variants, tabulated (issue 7).
+
+Factors, each varied alone from the scenario's configuration of the controller:
+``cross_adaptation`` (paper, lyapunov), ``switching`` (sat, sign), the boundary-layer
+width ε_v = ε_ω (0.01, 0.05, 0.2), the control period (5, 10, 20 ms, physics step
+unchanged) and the adaptive gains' initial values (all 0.01, 1, 10). The scenario's
+other controllers are added as reference rows. Variants sharing law and timing run
+in one :func:`platoonlab.engine.embedded.run_batch` call.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from platoonlab.analysis.variants import apply_overrides, headline
+from platoonlab.control.base import build_controller
+from platoonlab.engine import embedded
+from platoonlab.errors import ScenarioError
+from platoonlab.io import atomic_dir
+from platoonlab.metrics import summarize
+from platoonlab.scenario.compile import CompiledScenario, compile_scenario
+from platoonlab.scenario.load import validate
+
+EPS_VALUES = (0.01, 0.05, 0.2)
+PERIODS = (0.005, 0.01, 0.02)
+INITIAL_GAINS = (0.01, 1.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One ablation row: a factor, its value, and the scenario overrides that make it."""
+
+    factor: str
+    value: str
+    controller: str
+    overrides: dict[str, Any]
+
+
+def default_controller(world: CompiledScenario) -> str:
+    """The scenario's first proposed-ASMC controller (else its first controller)."""
+    ctrls = world.scenario.controllers
+    for name, cfg in ctrls.items():
+        if cfg.type == "proposed_asmc":
+            return name
+    return next(iter(ctrls))
+
+
+def variants(world: CompiledScenario, controller: str) -> list[Variant]:
+    """The ablation variants of ``controller`` in ``world`` (factors its type supports)."""
+    ctrls = world.scenario.controllers
+    if controller not in ctrls:
+        raise ScenarioError(
+            f"--controller: {controller!r} is not in this scenario; controllers: {', '.join(ctrls)}"
+        )
+    cfg = ctrls[controller]
+    fields = type(cfg).model_fields
+    pre = f"controllers.{controller}"
+    out = [Variant("baseline", "scenario", controller, {})]
+    if "cross_adaptation" in fields:
+        out += [Variant("cross_adaptation", v, controller, {f"{pre}.cross_adaptation": v})
+                for v in ("paper", "lyapunov")]  # fmt: skip
+    if "switching" in fields:
+        out += [Variant("switching", v, controller, {f"{pre}.switching": v}) for v in ("sat", "sign")]
+    if "eps_v" in fields:
+        out += [Variant("boundary_layer", f"{e:g}", controller, {f"{pre}.eps_v": e, f"{pre}.eps_w": e})
+                for e in EPS_VALUES]  # fmt: skip
+    out += [Variant("control_period", f"{p * 1000:g} ms", controller, {"timing.control_period": p})
+            for p in PERIODS]  # fmt: skip
+    if "initial_gains" in fields:
+        names = list(type(cfg.initial_gains).model_fields)
+        out += [Variant("initial_gains", f"{g:g}", controller,
+                        {f"{pre}.initial_gains.{n}": g for n in names}) for g in INITIAL_GAINS]  # fmt: skip
+    for other in ctrls:
+        if other != controller:
+            out.append(Variant("reference", other, other, {}))
+    return out
+
+
+def run_ablation(world: CompiledScenario, controller: str | None = None) -> pd.DataFrame:
+    """Run every variant and return one row per variant with its headline metrics.
+
+    Columns: factor, value, controller, rms_x, rms_y (means over robots), rms_gap (mean
+    over pairs), chattering (N·m/s) and effort (RMS wheel torque, N·m), diverged.
+    """
+    controller = controller or default_controller(world)
+    base = world.scenario.model_dump(mode="json")
+    todo = variants(world, controller)
+    # Group by (law, timing): one kernel call per group; identical scenarios run once.
+    groups: dict[tuple[str, str], list[tuple[int, CompiledScenario, Any]]] = {}
+    compiled: dict[str, CompiledScenario] = {}
+    for i, var in enumerate(todo):
+        data = apply_overrides(base, var.overrides, source=f"ablation {var.factor}={var.value}")
+        key = json.dumps(data["timing"], sort_keys=True)
+        w = compiled.get(key)
+        if w is None:
+            # Worlds of one timing share the compiled path; only the controller differs.
+            scen = validate(apply_overrides(base, {"timing": data["timing"]}), source="ablation")
+            w = compiled[key] = compile_scenario(scen)
+        cfg_scen = validate(data, source=f"ablation {var.factor}={var.value}")
+        ctrl = build_controller(var.controller, cfg_scen.controllers[var.controller])
+        groups.setdefault((str(id(ctrl.law)), key), []).append((i, w, ctrl))
+    rows: list[dict[str, Any] | None] = [None] * len(todo)
+    for items in groups.values():
+        results = embedded.run_batch([w for _, w, _ in items], [c for _, _, c in items],
+                                     log=False, raise_on_divergence=False)  # fmt: skip
+        for (i, _, _), res in zip(items, results, strict=True):
+            var = todo[i]
+            rows[i] = {"factor": var.factor, "value": var.value, "controller": var.controller,
+                       **headline(summarize(res)), "diverged": "diverged" in res.extra}  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def write_ablation(table: pd.DataFrame, out: Path, meta: dict[str, Any]) -> Path:
+    """Write ``ablation.csv`` and ``ablation.json`` into ``out`` atomically."""
+    with atomic_dir(Path(out)) as tmp:
+        table.to_csv(tmp / "ablation.csv", index=False)
+        doc = {**meta, "rows": table.to_dict(orient="records")}
+        (tmp / "ablation.json").write_text(json.dumps(doc, indent=2, allow_nan=True))
+    return Path(out)

@@ -1,0 +1,127 @@
+"""Scenario variants: dotted-path overrides of a scenario mapping, and the objective.
+
+Shared by ``ablate`` and ``tune``. An override is ``{"timing.control_period": 0.02,
+"arena.zones.2.mu": 0.2}``: dotted keys into the scenario's JSON form, integers index
+lists. A variants file (``tune --variants-from``) is TOML with one ``[[variant]]``
+table per variant, holding such keys (quoted dotted keys or nested tables) and an
+optional ``name``.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import tomllib
+
+from platoonlab.errors import ScenarioError
+
+#: Objective penalty of a diverged run (m-scale errors are ~0.01–1).
+DIVERGED_PENALTY = 1e3
+#: Accepted objective weights.
+WEIGHT_NAMES = ("tracking", "gap", "effort")
+
+
+def apply_overrides(
+    data: dict[str, Any], overrides: dict[str, Any], source: str = "variant"
+) -> dict[str, Any]:
+    """A deep copy of scenario mapping ``data`` with dotted-path ``overrides`` applied."""
+    out = copy.deepcopy(data)
+    for dotted, value in overrides.items():
+        node: Any = out
+        parts = dotted.split(".")
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise ScenarioError(
+                        f"{source}: {dotted}: {part!r} is not an index of a list of {len(node)}"
+                    )
+                if last:
+                    node[int(part)] = value
+                else:
+                    node = node[int(part)]
+            elif isinstance(node, dict):
+                if last:
+                    node[part] = value
+                else:
+                    node = node.setdefault(part, {})
+            else:
+                raise ScenarioError(f"{source}: {dotted}: {'.'.join(parts[:i])} is not a table")
+    return out
+
+
+def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for k, v in table.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            flat.update(_flatten(v, key + "."))
+        else:
+            flat[key] = v
+    return flat
+
+
+def load_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
+    """Read a variants file: ``[[variant]]`` tables of dotted overrides -> [(name, overrides)]."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"--variants-from: {str(path)!r} does not exist")
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"--variants-from: {path.name}: not valid TOML: {exc}") from None
+    tables = doc.get("variant")
+    if not isinstance(tables, list) or not tables:
+        raise ScenarioError(f"--variants-from: {path.name}: needs one or more [[variant]] tables")
+    out = []
+    for i, t in enumerate(tables):
+        t = dict(t)
+        name = str(t.pop("name", f"variant{i + 1}"))
+        out.append((name, _flatten(t)))
+    return out
+
+
+def parse_weights(spec: str | None) -> dict[str, float]:
+    """``tracking=1,gap=1,effort=0.01`` -> weights (missing names keep their defaults)."""
+    w = {"tracking": 1.0, "gap": 1.0, "effort": 0.01}
+    if not spec:
+        return w
+    for item in spec.split(","):
+        name, sep, val = item.partition("=")
+        name = name.strip()
+        if not sep or name not in WEIGHT_NAMES:
+            raise ScenarioError(
+                f"--weights: expected NAME=VALUE with NAME in {', '.join(WEIGHT_NAMES)}, got {item.strip()!r}"
+            )
+        try:
+            w[name] = float(val)
+        except ValueError:
+            raise ScenarioError(f"--weights: {name}: not a number: {val!r}") from None
+        if not w[name] >= 0:
+            raise ScenarioError(f"--weights: {name}: must be >= 0, got {val}")
+    return w
+
+
+def headline(metrics: dict[str, Any]) -> dict[str, float]:
+    """Means over robots / pairs of a :func:`platoonlab.metrics.summarize` result."""
+    robots, pairs = metrics["robots"], metrics["pairs"]
+
+    def mean(rows: list[dict[str, Any]], key: str) -> float:
+        return float(sum(r[key] for r in rows) / len(rows)) if rows else 0.0
+
+    return {
+        "rms_x": mean(robots, "rms_x"), "rms_y": mean(robots, "rms_y"),
+        "rms_gap": mean(pairs, "rms_gap"), "chattering": mean(robots, "chattering"),
+        "effort": mean(robots, "effort"),
+    }  # fmt: skip
+
+
+def objective(head: dict[str, float], weights: dict[str, float], diverged: bool = False) -> float:
+    """Tuning objective: w_t·mean(rms_x, rms_y) + w_g·rms_gap + w_e·effort (means over robots)."""
+    if diverged:
+        return DIVERGED_PENALTY
+    tracking = 0.5 * (head["rms_x"] + head["rms_y"])
+    return float(weights["tracking"] * tracking + weights["gap"] * head["rms_gap"]
+                 + weights["effort"] * head["effort"])  # fmt: skip
