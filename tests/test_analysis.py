@@ -179,3 +179,108 @@ def test_ablation_runs_every_variant(tmp_path: Path) -> None:
     assert same["rms_x"] == base["rms_x"]  # the scenario's own setting reproduces the baseline
     out = ablation.write_ablation(table, tmp_path / "abl", {"scenario": "cut"})
     assert (out / "ablation.csv").is_file() and (out / "ablation.json").is_file()
+
+
+# ---------------------------------------------------------------- tuning
+
+
+def _poor_scenario() -> dict:
+    d = builtin("paper").model_dump(mode="json")
+    d["timing"].update(duration=3.0, steady_after=1.0)
+    d["controllers"] = {"proposed": {"type": "proposed_asmc", "lambda_v": 0.05, "lambda_w": 0.02,
+                                     "phi_v": 0.01, "phi_w": 0.005}}  # fmt: skip
+    return d
+
+
+class _TwoWorkerSerial:
+    """A serial executor that claims two workers, to exercise chunking and reassembly."""
+
+    n_workers = 2
+
+    def map(self, fn, items):  # noqa: ANN001, ANN201
+        return [fn(x) for x in items]
+
+    def close(self) -> None:
+        pass
+
+
+def test_tuning_beats_poor_start_and_resumes(tmp_path: Path) -> None:
+    import tomllib
+
+    from platoonlab.analysis import tune as tuning
+
+    scen = _poor_scenario()
+    weights = {"tracking": 1.0, "gap": 1.0, "effort": 0.01}
+    start = validate(scen).controllers["proposed"].model_dump(mode="json")
+    task = {"scenarios": [scen], "controller": "proposed", "weights": weights, "base_dir": None}
+    start_value = tuning.evaluate_task({**task, "configs": [start]})[0]
+    study = tmp_path / "study"
+    res = tuning.tune(scen, "proposed", 6, folder=study, weights=weights, seed=3,
+                      executor=_TwoWorkerSerial())  # fmt: skip
+    assert res.start_value == pytest.approx(start_value)
+    assert res.best_value < start_value
+    # The written snippet is a valid [controllers.proposed] table that scores the best value.
+    snippet = tomllib.loads((study / "best.toml").read_text())
+    cfg = snippet["controllers"]["proposed"]
+    assert cfg["type"] == "proposed_asmc"
+    assert tuning.evaluate_task({**task, "configs": [cfg]})[0] == pytest.approx(res.best_value)
+    assert (study / "study.db").is_file() and (study / "objective.png").is_file()
+    assert res.n_trials == 6
+    again = tuning.tune(scen, "proposed", 3, folder=study, weights=weights, seed=3)
+    assert again.n_trials == 9 and again.new_trials == 3
+    assert again.best_value <= res.best_value
+
+
+def test_evaluate_reassembles_chunks_in_order() -> None:
+    from platoonlab.analysis import tune as tuning
+
+    scen = _poor_scenario()
+    scen["timing"].update(duration=1.0, steady_after=0.5)
+    base = validate(scen).controllers["proposed"].model_dump(mode="json")
+    configs = [tuning.with_params("proposed_asmc", base, {"lambda_v": lv}) for lv in (0.5, 1, 2, 4, 8)]
+    task = {"scenarios": [scen], "controller": "proposed", "weights": {"tracking": 1, "gap": 1,
+                                                                         "effort": 0}}  # fmt: skip
+    serial = tuning.evaluate_task({**task, "configs": configs})
+    assert tuning.evaluate(_TwoWorkerSerial(), task, configs) == pytest.approx(serial)
+    assert len(set(serial)) == 5
+
+
+def test_bad_param_strings_name_the_parameter() -> None:
+    from platoonlab.analysis import tune as tuning
+
+    msg = r"--param lambda_x: unknown parameter; accepted: phi_v,.*lambda_v"
+    with pytest.raises(ScenarioError, match=msg):
+        tuning.build_space("proposed_asmc", {}, ["lambda_x=1:2"])
+    with pytest.raises(ScenarioError, match=r"--param: expected NAME=LOW:HIGH\[:log\].*accepted"):
+        tuning.build_space("proposed_asmc", {}, ["lambda_v"])
+    with pytest.raises(ScenarioError, match="--param lambda_v: needs finite LOW < HIGH"):
+        tuning.build_space("proposed_asmc", {}, ["lambda_v=3:1"])
+    with pytest.raises(ScenarioError, match="--param lambda_v: a log range needs LOW > 0"):
+        tuning.build_space("proposed_asmc", {}, ["lambda_v=0:1:log"])
+    with pytest.raises(ScenarioError, match="--param lambda_v: LOW and HIGH must be numbers"):
+        tuning.build_space("proposed_asmc", {}, ["lambda_v=a:b"])
+    space = tuning.build_space("standard_asmc", {}, ["alpha_v=1:2", "initial_gains.K_v=0.01:1:log"])
+    assert space["alpha_v"] == (1.0, 2.0, False) and space["initial_gains.K_v"] == (0.01, 1.0, True)
+    from platoonlab.analysis.variants import parse_weights
+
+    with pytest.raises(ScenarioError, match="--weights: expected NAME=VALUE with NAME in tracking"):
+        parse_weights("track=1")
+
+
+def test_tune_cli_bad_param_exit_2(tmp_path: Path) -> None:
+    assert _cli("tune", "paper-short", "-n", "1", "--param", "nope=1:2", "--study", str(tmp_path / "s")) == 2
+
+
+def test_variants_file_and_overrides(tmp_path: Path) -> None:
+    from platoonlab.analysis.variants import apply_overrides, load_variants
+
+    f = tmp_path / "v.toml"
+    f.write_text('[[variant]]\nname = "heavy"\n"platoon.robot.payload" = 0.5\n'
+                 '[[variant]]\narena.zones.2.mu = 0.2\n')  # fmt: skip
+    vs = load_variants(f)
+    assert vs == [("heavy", {"platoon.robot.payload": 0.5}), ("variant2", {"arena.zones.2.mu": 0.2})]
+    d = builtin("paper").model_dump(mode="json")
+    out = apply_overrides(d, vs[1][1])
+    assert out["arena"]["zones"][2]["mu"] == 0.2 and d["arena"]["zones"][2]["mu"] == 0.13
+    with pytest.raises(ScenarioError, match="arena.zones.9.mu"):
+        apply_overrides(d, {"arena.zones.9.mu": 1})

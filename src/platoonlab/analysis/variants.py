@@ -125,3 +125,22 @@ def objective(head: dict[str, float], weights: dict[str, float], diverged: bool 
     tracking = 0.5 * (head["rms_x"] + head["rms_y"])
     return float(weights["tracking"] * tracking + weights["gap"] * head["rms_gap"]
                  + weights["effort"] * head["effort"])  # fmt: skip
+
+
+def sweep_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
+    """Variants of a sweep file, through the sweep module (issue 4) when it is available.
+
+    Needs ``platoonlab.sweep.expand_variants(path) -> iterable of (name, overrides)``
+    with dotted-path overrides as :func:`apply_overrides` takes them.
+    """
+    try:
+        from platoonlab import sweep as sweep_mod  # type: ignore[attr-defined]
+    except ImportError:
+        sweep_mod = None
+    expand = getattr(sweep_mod, "expand_variants", None)
+    if expand is None:
+        raise ScenarioError(
+            "--sweep: the sweep module's expand_variants is not available in this version; "
+            "use --variants-from FILE ([[variant]] tables of dotted overrides)"
+        )
+    return [(str(n), dict(ov)) for n, ov in expand(Path(path))]

@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 
 from platoonlab.cli.common import console
+from platoonlab.errors import ScenarioError
 
 
 def _print_frame(df: pd.DataFrame, title: str, styles: dict[str, str] | None = None) -> None:
@@ -100,3 +101,71 @@ def register(app: typer.Typer) -> None:
         _print_frame(short, f"Ablation of {name} on {world.scenario.name} "
                      "(means over robots / pairs; RMS in m, chattering N·m/s, effort N·m)")  # fmt: skip
         console.print(f"wrote {folder}/ (ablation.csv, ablation.json)")
+
+    @app.command("tune")
+    def tune_cmd(
+        scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
+        trials: Annotated[int, typer.Option("--trials", "-n", help="New trials to run.")],
+        controller: Annotated[
+            str | None, typer.Option("--controller", "-c", help="Controller to tune (default: proposed).")
+        ] = None,
+        param: Annotated[
+            list[str] | None,
+            typer.Option("--param", help="Search range NAME=LOW:HIGH[:log] (repeatable)."),
+        ] = None,
+        weights: Annotated[
+            str | None,
+            typer.Option("--weights", help="Objective weights, e.g. tracking=1,gap=1,effort=0.01."),
+        ] = None,
+        sweep: Annotated[
+            Path | None, typer.Option("--sweep", help="Sweep file: tune robustly over its variants.")
+        ] = None,
+        variants_from: Annotated[
+            Path | None,
+            typer.Option("--variants-from", help="TOML of [[variant]] tables of dotted overrides."),
+        ] = None,
+        scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address.")] = None,
+        workers: Annotated[int | None, typer.Option("--workers", help="Local Dask workers.")] = None,
+        study: Annotated[
+            Path | None, typer.Option("--study", help="Study folder (resumed if it exists).")
+        ] = None,
+        seed: Annotated[int, typer.Option("--seed", help="TPE seed.")] = 0,
+        batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
+    ) -> None:
+        """Tune a controller's gains with Optuna (TPE); resumable SQLite study.
+
+        Minimises w_tracking·mean(rms_x, rms_y) + w_gap·rms_gap + w_effort·effort and writes
+        DIR/best.toml ([controllers.NAME], ready to paste), study.db, objective.png.
+        """
+        from platoonlab.analysis import ablation, variants
+        from platoonlab.analysis import tune as tuning
+        from platoonlab.analysis.executor import make_executor
+        from platoonlab.cli.common import out_dir
+        from platoonlab.scenario.compile import compile_scenario
+        from platoonlab.scenario.load import load_scenario
+
+        scen, base = load_scenario(scenario)
+        world = compile_scenario(scen, base)
+        name = controller or ablation.default_controller(world)
+        w = variants.parse_weights(weights)
+        if sweep is not None and variants_from is not None:
+            raise ScenarioError("--sweep, --variants-from: give one of them, not both")
+        var_list = None
+        if sweep is not None:
+            var_list = [ov for _, ov in variants.sweep_variants(sweep)]
+        elif variants_from is not None:
+            var_list = [ov for _, ov in variants.load_variants(variants_from)]
+        folder = study or out_dir(None, f"tune-{scen.name}-{name}")
+        executor = make_executor(scheduler, workers)
+        try:
+            with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
+                res = tuning.tune(
+                    scen.model_dump(mode="json"), name, trials, folder=folder, params=param, weights=w,
+                    variants=var_list, executor=executor, seed=seed, batch=batch, base_dir=base,
+                )  # fmt: skip
+        finally:
+            executor.close()
+        console.print(f"objective: best {res.best_value:.6g}, starting gains {res.start_value:.6g} "
+                      f"({res.n_trials} trials in the study, {res.new_trials} new)")  # fmt: skip
+        console.print(res.snippet, markup=False, soft_wrap=True)
+        console.print(f"wrote {folder}/ (best.toml, study.db, objective.png, trials.csv)")

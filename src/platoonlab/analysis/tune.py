@@ -1,0 +1,355 @@
+"""Gain tuning with Optuna (TPE, seeded), trials evaluated in batches (issue 7).
+
+The objective of a controller configuration is
+
+    J = w_tracking · mean_robots(½(rms_x + rms_y)) + w_gap · mean_pairs(rms_gap)
+        + w_effort · mean_robots(effort)
+
+(RMS in m, effort the RMS wheel torque in N·m; a diverged run scores
+:data:`~platoonlab.analysis.variants.DIVERGED_PENALTY`), averaged over the scenario
+variants when tuning robustly. Trials are asked in batches, evaluated as
+:func:`evaluate_task` calls through an :mod:`~platoonlab.analysis.executor` (each call
+one :func:`~platoonlab.engine.embedded.run_batch` per variant), and told back. The
+study lives in ``DIR/study.db`` (SQLite), so running again with the same ``--study``
+resumes it and continues its trial count.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tomli_w
+from pydantic import BaseModel, ValidationError
+
+from platoonlab.analysis.executor import Executor, SerialExecutor
+from platoonlab.analysis.variants import apply_overrides, headline, objective
+from platoonlab.control.base import CONTROLLER_TYPES, build_controller
+from platoonlab.engine import embedded
+from platoonlab.errors import ScenarioError
+from platoonlab.io import atomic_write_bytes
+from platoonlab.metrics import summarize
+from platoonlab.scenario.compile import compile_scenario
+from platoonlab.scenario.load import validate
+from platoonlab.validation import format_validation_error
+
+#: A search range: (low, high, log).
+Range = tuple[float, float, bool]
+
+_ALPHA = (0.1, 20.0, True)
+#: Default search space per controller type (user-settable with ``--param``).
+DEFAULT_SPACES: dict[str, dict[str, Range]] = {
+    "proposed_asmc": {
+        "phi_v": (0.05, 5.0, True), "phi_w": (0.01, 2.0, True),
+        "lambda_v": (0.3, 30.0, True), "lambda_w": (0.1, 20.0, True),
+        "alpha_v0": _ALPHA, "alpha_v1": _ALPHA, "alpha_w2": _ALPHA,
+        "alpha_w0": _ALPHA, "alpha_w1": _ALPHA, "alpha_v2": _ALPHA,
+    },
+    "standard_asmc": {
+        "phi_v": (0.05, 5.0, True), "phi_w": (0.01, 2.0, True),
+        "lambda_v": (0.3, 30.0, True), "lambda_w": (0.1, 20.0, True),
+        "alpha_v": _ALPHA, "alpha_w": _ALPHA,
+    },
+    "pid": {"kp_v": (0.1, 100.0, True), "ki_v": (0.01, 50.0, True),
+            "kp_w": (0.01, 20.0, True), "ki_w": (0.01, 10.0, True)},
+}  # fmt: skip
+_EXCLUDED = {"gain_floor"}
+STUDY_NAME = "platoonlab-tune"
+
+
+# ---------------------------------------------------------------- search space
+
+
+def tunable_names(config_cls: type[BaseModel]) -> list[str]:
+    """Numeric fields of a controller config that tuning may vary (nested as ``a.b``)."""
+    out = []
+    for name, info in config_cls.model_fields.items():
+        ann = info.annotation
+        if name in _EXCLUDED:
+            continue
+        if ann in (float, int):
+            out.append(name)
+        elif isinstance(ann, type) and issubclass(ann, BaseModel):
+            out += [f"{name}.{n}" for n in tunable_names(ann)]
+    return out
+
+
+def _get(cfg: dict[str, Any], dotted: str) -> Any:
+    node: Any = cfg
+    for part in dotted.split("."):
+        node = node[part]
+    return node
+
+
+def default_space(kind: str, config: dict[str, Any]) -> dict[str, Range]:
+    """The default space of a controller type; other types: ×/÷ 10 around the current values."""
+    if kind in DEFAULT_SPACES:
+        return dict(DEFAULT_SPACES[kind])
+    space = {}
+    for n in tunable_names(CONTROLLER_TYPES[kind].config):
+        v = float(_get(config, n))
+        if v > 0:
+            space[n] = (v / 10, v * 10, True)
+    return space
+
+
+def parse_param(spec: str, accepted: list[str]) -> tuple[str, Range]:
+    """Parse ``NAME=LOW:HIGH[:log]`` (raise :class:`ScenarioError` naming the parameter)."""
+    name, sep, rng = spec.partition("=")
+    name = name.strip()
+    hint = f"accepted: {', '.join(accepted)}"
+    if not sep or not name:
+        raise ScenarioError(f"--param: expected NAME=LOW:HIGH[:log], got {spec!r}; {hint}")
+    if name not in accepted:
+        raise ScenarioError(f"--param {name}: unknown parameter; {hint}")
+    parts = rng.split(":")
+    if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2].strip().lower() not in ("log", "lin")):
+        raise ScenarioError(f"--param {name}: expected LOW:HIGH or LOW:HIGH:log, got {rng!r}")
+    try:
+        low, high = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ScenarioError(f"--param {name}: LOW and HIGH must be numbers, got {rng!r}") from None
+    log = len(parts) == 3 and parts[2].strip().lower() == "log"
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        raise ScenarioError(f"--param {name}: needs finite LOW < HIGH, got {low:g}:{high:g}")
+    if log and low <= 0:
+        raise ScenarioError(f"--param {name}: a log range needs LOW > 0, got {low:g}")
+    return name, (low, high, log)
+
+
+def build_space(kind: str, config: dict[str, Any], params: list[str] | None) -> dict[str, Range]:
+    """Default space of ``kind`` with the user's ``--param`` ranges replacing or adding entries."""
+    space = default_space(kind, config)
+    accepted = tunable_names(CONTROLLER_TYPES[kind].config)
+    for spec in params or []:
+        name, rng = parse_param(spec, accepted)
+        space[name] = rng
+    return space
+
+
+def with_params(kind: str, config: dict[str, Any], params: dict[str, float]) -> dict[str, Any]:
+    """The config mapping with tuned values set (validated by the controller's schema)."""
+    cfg = apply_overrides(config, params, source="tune")
+    try:
+        return CONTROLLER_TYPES[kind].config.model_validate(cfg).model_dump(mode="json")
+    except ValidationError as exc:
+        raise ScenarioError(f"tune: {format_validation_error(exc, prefix='controller')}") from None
+
+
+# ---------------------------------------------------------------- evaluation
+
+
+def evaluate_task(task: dict[str, Any]) -> list[float]:
+    """Objective of each controller config of ``task`` (module-level: picklable for Dask).
+
+    ``task``: ``scenarios`` (scenario mappings, one per variant), ``controller`` (name),
+    ``configs`` (controller config mappings), ``weights``, ``base_dir`` (or None).
+    Each variant is one :func:`run_batch` over the configs; the mean over variants is returned.
+    """
+    configs = task["configs"]
+    if not configs:
+        return []
+    base = Path(task["base_dir"]) if task.get("base_dir") else None
+    total = np.zeros(len(configs))
+    for sdict in task["scenarios"]:
+        world = compile_scenario(validate(sdict, source="tune variant"), base)
+        ctrls = [build_controller(task["controller"], CONTROLLER_TYPES[c["type"]].config.model_validate(c))
+                 for c in configs]  # fmt: skip
+        results = embedded.run_batch([world] * len(ctrls), ctrls, log=False, raise_on_divergence=False)
+        total += [objective(headline(summarize(r)), task["weights"], "diverged" in r.extra)
+                  for r in results]  # fmt: skip
+    return [float(v) for v in total / len(task["scenarios"])]
+
+
+def evaluate(
+    executor: Executor, base_task: dict[str, Any], configs: list[dict[str, Any]]
+) -> list[float]:
+    """Evaluate configs, split in one chunk per worker, through ``executor``."""
+    n = max(1, min(executor.n_workers, len(configs)))
+    chunks = [configs[i::n] for i in range(n)]
+    out = executor.map(evaluate_task, [{**base_task, "configs": c} for c in chunks])
+    values = [0.0] * len(configs)
+    for i, vals in enumerate(out):
+        for j, v in enumerate(vals):
+            values[i + j * n] = v
+    return values
+
+
+# ---------------------------------------------------------------- the study
+
+
+@dataclass
+class TuneResult:
+    """Outcome of a tuning session."""
+
+    best_value: float
+    best_params: dict[str, float]
+    best_config: dict[str, Any]
+    start_value: float
+    n_trials: int
+    new_trials: int
+    folder: Path
+    snippet: str
+
+
+def _study(folder: Path, seed: int) -> Any:
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    folder.mkdir(parents=True, exist_ok=True)
+    storage = f"sqlite:///{(folder / 'study.db').resolve()}"
+    study = optuna.create_study(study_name=STUDY_NAME, storage=storage, load_if_exists=True,
+                                direction="minimize")  # fmt: skip
+    # Seeded TPE; offset by the trials done so a resumed study does not replay its start-up draws.
+    n = len(study.trials)
+    study.sampler = optuna.samplers.TPESampler(seed=seed + n, constant_liar=True)
+    return study
+
+
+def tune(
+    scenario: dict[str, Any], controller: str, trials: int, *, folder: Path,
+    space: dict[str, Range] | None = None, params: list[str] | None = None,
+    weights: dict[str, float] | None = None, variants: list[dict[str, Any]] | None = None,
+    executor: Executor | None = None, seed: int = 0, batch: int = 4, base_dir: Path | None = None,
+) -> TuneResult:  # fmt: skip
+    """Tune ``controller`` of ``scenario`` (a scenario mapping) over ``trials`` new trials.
+
+    Parameters
+    ----------
+    scenario : dict
+        The scenario's JSON mapping; its controller config is the starting point.
+    controller : str
+        Name of the controller in the scenario.
+    trials : int
+        New trials to run (a resumed study continues its count).
+    folder : Path
+        Study folder: ``study.db``, ``best.toml``, ``objective.png``, ``trials.csv``.
+    space, params
+        The search space (default :func:`build_space` of the type) and ``--param`` specs.
+    weights : dict
+        Objective weights (``tracking``, ``gap``, ``effort``).
+    variants : list of dict
+        Dotted overrides, one per scenario variant (robust tuning); None: the scenario alone.
+    executor : Executor
+        Where evaluations run (default serial).
+    seed : int
+        TPE seed.
+    batch : int
+        Trials asked per round (at least the executor's worker count).
+    """
+    import optuna
+
+    if trials < 1:
+        raise ScenarioError(f"--trials: must be >= 1, got {trials}")
+    ctrls = scenario.get("controllers", {})
+    if controller not in ctrls:
+        raise ScenarioError(
+            f"--controller: {controller!r} is not in this scenario; controllers: {', '.join(ctrls)}"
+        )
+    start_cfg = validate(scenario).controllers[controller].model_dump(mode="json")
+    kind = start_cfg["type"]
+    space = space or build_space(kind, start_cfg, params)
+    if not space:
+        raise ScenarioError(
+            f"--param: controller type {kind!r} has no default space; give --param ranges"
+        )
+    weights = weights or {"tracking": 1.0, "gap": 1.0, "effort": 0.01}
+    scenarios = [
+        apply_overrides(scenario, ov, source=f"variant {i + 1}") for i, ov in enumerate(variants or [{}])
+    ]
+    for i, s in enumerate(scenarios):
+        validate(s, source=f"variant {i + 1}")
+    executor = executor or SerialExecutor()
+    folder = Path(folder)
+    study = _study(folder, seed)
+    attrs = study.user_attrs
+    if attrs.get("controller") not in (None, controller):
+        raise ScenarioError(
+            f"--study: {folder} tunes controller {attrs['controller']!r}, not {controller!r};"
+            " use another --study"
+        )
+    if "space" in attrs:
+        # A resumed study keeps its space; --param may change ranges but not lin/log scales.
+        stored = {n: (float(lo), float(hi), bool(lg)) for n, (lo, hi, lg) in attrs["space"].items()}
+        user = dict(parse_param(p, tunable_names(CONTROLLER_TYPES[kind].config)) for p in params or [])
+        for n, rng in user.items():
+            if n in stored and stored[n][2] != rng[2]:
+                scale = "log" if stored[n][2] else "linear"
+                raise ScenarioError(f"--param {n}: the study {folder} searches it on a {scale} scale;"
+                                    " keep the scale or use another --study")  # fmt: skip
+        space = {**stored, **user}
+    study.set_user_attr("space", {n: list(r) for n, r in space.items()})
+    base_task = {"scenarios": scenarios, "controller": controller, "weights": weights,
+                 "base_dir": str(base_dir) if base_dir else None}  # fmt: skip
+    dists = {n: optuna.distributions.FloatDistribution(lo, hi, log=lg) for n, (lo, hi, lg) in space.items()}
+    extra: list[dict[str, Any]] = []
+    if "start_value" not in attrs:
+        study.set_user_attr("controller", controller)
+        study.set_user_attr("scenario", scenario.get("name", "custom"))
+        study.set_user_attr("weights", weights)
+        study.set_user_attr("start_config", start_cfg)
+        # Trial 0 is the starting point (clipped into the space), an anchor for TPE.
+        study.enqueue_trial({n: float(min(max(float(_get(start_cfg, n)), lo), hi))
+                             for n, (lo, hi, _) in space.items()})  # fmt: skip
+        extra = [start_cfg]
+    done = 0
+    batch = max(batch, executor.n_workers, 1)
+    while done < trials:
+        k = min(batch, trials - done)
+        asked = [study.ask(dists) for _ in range(k)]
+        configs = [with_params(kind, start_cfg, t.params) for t in asked]
+        values = evaluate(executor, base_task, configs + extra)
+        if extra:
+            study.set_user_attr("start_value", values[-1])
+            values, extra = values[:-1], []
+        for t, v in zip(asked, values, strict=True):
+            study.tell(t, v)
+        done += k
+    best = study.best_trial
+    best_cfg = with_params(kind, start_cfg, best.params)
+    start_value = float(study.user_attrs["start_value"])
+    if best.value > start_value:
+        best_cfg = study.user_attrs["start_config"]
+    snippet = (
+        f"# platoonlab tune: objective {min(best.value, start_value):.6g} (starting gains "
+        f"{start_value:.6g}) after {len(study.trials)} trials on {scenario.get('name', 'custom')}\n"
+        + tomli_w.dumps({"controllers": {controller: best_cfg}})
+    )
+    atomic_write_bytes(folder / "best.toml", snippet.encode())
+    write_study_outputs(study, folder, start_value)
+    return TuneResult(float(min(best.value, start_value)), dict(best.params), best_cfg, start_value,
+                      len(study.trials), trials, folder, snippet)  # fmt: skip
+
+
+def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
+    """``trials.csv``, ``tune.json`` and the objective-over-trials plot ``objective.png``."""
+    import io
+
+    from matplotlib.figure import Figure
+
+    df = study.trials_dataframe()
+    atomic_write_bytes(folder / "trials.csv", df.to_csv(index=False).encode())
+    done = [t for t in study.trials if t.value is not None]
+    num = np.array([t.number for t in done])
+    val = np.array([t.value for t in done])
+    fig = Figure(figsize=(7, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.scatter(num, val, s=12, label="trial")
+    ax.step(num, np.minimum.accumulate(val), where="post", color="C3", label="best so far")
+    ax.axhline(start_value, color="0.4", ls="--", lw=0.8, label="starting gains")
+    ax.set_yscale("log")
+    ax.set_xlabel("trial")
+    ax.set_ylabel("objective")
+    ax.set_title(f"{study.user_attrs.get('controller', '')} on {study.user_attrs.get('scenario', '')}")
+    ax.legend(fontsize=8)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    atomic_write_bytes(folder / "objective.png", buf.getvalue())
+    summary = {"n_trials": len(study.trials), "best_value": study.best_value,
+               "best_params": study.best_params, "start_value": start_value,
+               "user_attrs": study.user_attrs}  # fmt: skip
+    atomic_write_bytes(folder / "tune.json", json.dumps(summary, indent=2, default=str).encode())
