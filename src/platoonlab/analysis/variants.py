@@ -74,7 +74,9 @@ def load_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
         raise ScenarioError(f"--variants-from: {path.name}: not valid TOML: {exc}") from None
     tables = doc.get("variant")
     if not isinstance(tables, list) or not tables:
-        raise ScenarioError(f"--variants-from: {path.name}: needs one or more [[variant]] tables")
+        raise ScenarioError(
+            f"--variants-from: {path.name}: needs one or more variant tables (an array of tables 'variant')"
+        )
     out = []
     for i, t in enumerate(tables):
         t = dict(t)
@@ -141,6 +143,6 @@ def sweep_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
     if expand is None:
         raise ScenarioError(
             "--sweep: the sweep module's expand_variants is not available in this version; "
-            "use --variants-from FILE ([[variant]] tables of dotted overrides)"
+            "use --variants-from FILE (a TOML array of variant tables of dotted overrides)"
         )
     return [(str(n), dict(ov)) for n, ov in expand(Path(path))]
