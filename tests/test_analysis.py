@@ -134,18 +134,17 @@ def test_lyapunov_from_logged_states_by_hand() -> None:
     rp = world.robots[1]
     cfg = world.scenario.controllers["proposed"]
     K0 = cfg.initial_gains.model_dump()
+    assert {n: res.channel(n)[1, 0] for n in bounds.K_NAMES} == K0  # logged before the update
     for k in (0, 137):
-        # Gains logged at sample k are the post-update ones: K̂(t_k) is the previous sample's.
-        gains = {n: (K0[n] if k == 0 else res.channel(n)[1, k - 1]) for n in bounds.K_NAMES}
+        gains = {n: res.channel(n)[1, k] for n in bounds.K_NAMES}
         sv, sw = res.channel("s_v")[1, k], res.channel("s_w")[1, k]
         hand = 0.5 * (rp.mass * sv**2 + sum((gains[n] - rb.K_star[n]) ** 2 for n in
                                             ("K_v0", "K_v1", "K_w2")))  # fmt: skip
         hand += 0.5 * (rp.inertia * sw**2 + sum((gains[n] - rb.K_star[n]) ** 2 for n in
                                                 ("K_w0", "K_w1", "K_v2")))  # fmt: skip
         assert rb.V[k] == pytest.approx(hand, rel=1e-12)
-    # Alignment check: the logged ρ_v is K̂(t_k)·(1, |ξ_v|, |ξ_ω|) with the pre-update values.
-    iv = bounds._pre_update(res.channel("int_ev")[1], 0.0)
-    iw = bounds._pre_update(res.channel("int_ew")[1], 0.0)
+    # Alignment check: the logged ρ_v is K̂(t_k)·(1, |ξ_v|, |ξ_ω|) with the logged states.
+    iv, iw = res.channel("int_ev")[1], res.channel("int_ew")[1]
     xi_v = np.hypot(res.channel("e_v")[1], iv)
     xi_w = np.hypot(res.channel("e_omega")[1], iw)
     rho_v = rb.gains["K_v0"] + rb.gains["K_v1"] * xi_v + rb.gains["K_w2"] * xi_w

@@ -256,18 +256,6 @@ def ultimate_bound(
 # ---------------------------------------------------------------- along a run
 
 
-def _pre_update(logged: np.ndarray, initial: float) -> np.ndarray:
-    """Controller state at the sample instants from its logged (post-update) values.
-
-    The kernel logs z after the law's update at t_k, i.e. z(t_{k+1}); the value the law
-    used at t_k is the previous sample's (the initial state at k = 0).
-    """
-    out = np.empty_like(logged)
-    out[..., 0] = initial
-    out[..., 1:] = logged[..., :-1]
-    return out
-
-
 def analyse(
     world: CompiledScenario, controller: str, t: np.ndarray, series: dict[str, np.ndarray],
     *, scale: float = 1.0,
@@ -342,15 +330,12 @@ def analyse(
             sup_dwc=sups["omega_dot_c"], sup_gv=sups["g_v"], sup_gw=sups["g_w"],
         )  # fmt: skip
         K = {k: scale * val for k, val in K.items()}
-        # ξ at the sample: e and the integral the law used at t_k (pre-update).
-        iv = _pre_update(series[state_names[0]][r], float(ctrl.state0[0]))
-        iw = _pre_update(series[state_names[1]][r], float(ctrl.state0[1]))
+        # ξ at the sample: e and the integral the law used at t_k (the kernel logs the
+        # controller state before the law updates it).
+        iv, iw = series[state_names[0]][r], series[state_names[1]][r]
         xi_v, xi_w = np.hypot(e_v, iv), np.hypot(e_w, iw)
         bv, bw = bound_structure(K, xi_v, xi_w)
-        gains = {
-            nm: _pre_update(series[nm][r], float(ctrl.state0[j]))
-            for j, nm in enumerate(state_names) if j in ctrl.adaptive
-        }  # fmt: skip
+        gains = {nm: series[nm][r] for j, nm in enumerate(state_names) if j in ctrl.adaptive}
         V = beta = rho = None
         if kind == "proposed_asmc":
             V = lyapunov(series["s_v"][r], series["s_w"][r], gains, K, m, J)

@@ -10,10 +10,9 @@ optional ``name``.
 from __future__ import annotations
 
 import copy
+import tomllib
 from pathlib import Path
 from typing import Any
-
-import tomllib
 
 from platoonlab.errors import ScenarioError
 
