@@ -10,7 +10,7 @@ import sys
 
 import typer
 
-from platoonlab.cli import core, mujoco_cmds
+from platoonlab.cli import analysis_cmds, core, mujoco_cmds
 
 app = typer.Typer(
     name="platoonlab",
@@ -21,6 +21,7 @@ app = typer.Typer(
 )
 core.register(app)
 mujoco_cmds.register(app)
+analysis_cmds.register(app)
 
 
 def main() -> None:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from platoonlab.errors import PlatoonlabError, ScenarioError, SimulationDiverged
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
@@ -23,15 +24,15 @@ def run_app(app: typer.Typer) -> int:
     """Run the typer app, turning platoonlab errors into one line and an exit code."""
     warnings.filterwarnings("ignore", module="numba")
     try:
-        app(standalone_mode=False)
+        rc = app(standalone_mode=False)
     except ScenarioError as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        _error(exc)
         return EXIT_BAD_INPUT
     except SimulationDiverged as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        _error(exc)
         return EXIT_DIVERGED
     except PlatoonlabError as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        _error(exc)
         return 1
     except typer.Exit as exc:
         return int(exc.exit_code)
@@ -47,7 +48,13 @@ def run_app(app: typer.Typer) -> int:
             exc.show()
             return int(exc.exit_code)
         raise
-    return 0
+    # Without standalone mode click returns the code of a typer.Exit instead of raising it.
+    return rc if isinstance(rc, int) else 0
+
+
+def _error(exc: Exception) -> None:
+    """One line on stderr; the message is printed literally (no rich markup)."""
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}", soft_wrap=True)
 
 
 def load_world(spec: str) -> CompiledScenario:
