@@ -10,7 +10,7 @@ import sys
 
 import typer
 
-from platoonlab.cli import core, sweep_cmds
+from platoonlab.cli import analysis_cmds, core, mujoco_cmds, sweep_cmds
 
 app = typer.Typer(
     name="platoonlab",
@@ -20,6 +20,8 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 core.register(app)
+mujoco_cmds.register(app)
+analysis_cmds.register(app)
 sweep_cmds.register(app)
 
 
