@@ -28,12 +28,12 @@ instead (equal lengths required), e.g. a joint Monte Carlo sample of several fac
 
 from __future__ import annotations
 
+import tomllib
 import zlib
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import tomllib
 from pydantic import Field, ValidationError, model_validator
 
 from platoonlab.errors import ScenarioError
