@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path as FilePath
@@ -13,7 +14,7 @@ from platoonlab.errors import ScenarioError
 from platoonlab.model.robot import RobotParams
 from platoonlab.model.terrain import BUMP_NP, ZONE_NP
 from platoonlab.platoon import path as paths
-from platoonlab.scenario.schema import Scenario
+from platoonlab.scenario.schema import PathConfig, Scenario
 
 # Reference and Algorithm 1 modes, as the kernel sees them.
 REF_TARGET, REF_POSITION = 0, 1
@@ -91,8 +92,25 @@ class CompiledScenario:
 
 
 def build_path(scenario: Scenario, base_dir: FilePath | None = None) -> paths.Path:
-    """The scenario's path, resampled at ``path.spacing``."""
+    """The scenario's path, resampled at ``path.spacing``.
+
+    Paths are memoised by their configuration (and a CSV file's modification time):
+    resampling costs ~20 ms, and a batch's worlds must share one path anyway.
+    """
     pc = scenario.path
+    file: FilePath | None = None
+    stamp = 0.0
+    if pc.kind == "csv":
+        file = FilePath(pc.file or "")
+        if not file.is_absolute() and base_dir is not None:
+            file = base_dir / file
+        stamp = file.stat().st_mtime if file.is_file() else -1.0
+    return _build_path_cached(pc.model_dump_json(), str(file) if file else "", stamp)
+
+
+@functools.lru_cache(maxsize=32)
+def _build_path_cached(config_json: str, file: str, stamp: float) -> paths.Path:
+    pc = PathConfig.model_validate_json(config_json)
     if pc.kind == "lemniscate":
         return paths.lemniscate(pc.alpha, pc.spacing)
     if pc.kind == "circle":
@@ -100,10 +118,7 @@ def build_path(scenario: Scenario, base_dir: FilePath | None = None) -> paths.Pa
     if pc.kind == "points":
         return paths.from_points(np.array(pc.points), closed=pc.closed, spacing=pc.spacing,
                                  field="path.points")  # fmt: skip
-    file = FilePath(pc.file or "")
-    if not file.is_absolute() and base_dir is not None:
-        file = base_dir / file
-    return paths.from_csv(file, closed=pc.closed, spacing=pc.spacing)
+    return paths.from_csv(FilePath(file), closed=pc.closed, spacing=pc.spacing)
 
 
 def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> CompiledScenario:

@@ -6,10 +6,8 @@ out), so it runs the same in-process, in a process pool or on a Dask worker.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +15,6 @@ import numpy as np
 
 from platoonlab.engine import embedded
 from platoonlab.metrics.tracking import summarize
-from platoonlab.scenario import compile as compile_mod
 from platoonlab.scenario.compile import compile_scenario
 from platoonlab.scenario.load import validate
 
@@ -77,30 +74,6 @@ def _set_threads(threads: int | None) -> None:
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
 
 
-@contextlib.contextmanager
-def _shared_paths() -> Iterator[None]:
-    """Build each distinct path once per batch (resampling costs ~20 ms a world).
-
-    ``compile_scenario`` has no way to receive a prebuilt path, so for the length of
-    the batch its ``build_path`` is memoised by the path's configuration. The worlds of
-    one batch then share one path object, which ``run_batch`` requires anyway.
-    """
-    original = compile_mod.build_path
-    cache: dict[str, Any] = {}
-
-    def cached(scenario: Any, base_dir: Path | None = None) -> Any:
-        key = f"{scenario.path.model_dump_json()}|{base_dir}"
-        if key not in cache:
-            cache[key] = original(scenario, base_dir)
-        return cache[key]
-
-    compile_mod.build_path = cached  # type: ignore[assignment]
-    try:
-        yield
-    finally:
-        compile_mod.build_path = original  # type: ignore[assignment]
-
-
 def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
     """Run one batch (see :meth:`platoonlab.sweep.batches.Batch.payload`).
 
@@ -118,8 +91,7 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
     base_dir = Path(payload["base_dir"]) if payload.get("base_dir") else None
     rows: list[dict[str, Any] | None] = [None] * len(payload["runs"])
     worlds, ctrls, slots = [], [], []
-    with _shared_paths():
-        compiled = [_compile(run, base_dir) for run in payload["runs"]]
+    compiled = [_compile(run, base_dir) for run in payload["runs"]]
     for i, (run, world) in enumerate(zip(payload["runs"], compiled, strict=True)):
         try:
             if isinstance(world, Exception):
