@@ -94,3 +94,30 @@ def test_scenario_list_and_show() -> None:
     assert validate(tomllib.loads(p.stdout)) == builtin("paper")
     p = cli("scenario", "show", "nothing")
     assert p.returncode == 2 and "unknown built-in scenario" in p.stderr
+
+
+def test_missing_optional_package_names_the_extra(capsys) -> None:
+    import typer
+
+    from platoonlab.cli.common import run_app
+
+    app = typer.Typer()
+
+    @app.command()
+    def needs_dask() -> None:
+        raise ModuleNotFoundError("No module named 'dask'", name="dask")
+
+    @app.command()
+    def other() -> None:
+        pass
+
+    import sys as _sys
+
+    argv = _sys.argv
+    try:
+        _sys.argv = ["platoonlab", "needs-dask"]
+        assert run_app(app) == 1
+    finally:
+        _sys.argv = argv
+    err = capsys.readouterr().err
+    assert "needs the package 'dask'" in err and "platoonlab[sweep]" in err

@@ -16,6 +16,10 @@ from platoonlab.scenario.load import load_scenario
 console = Console(highlight=False)
 err_console = Console(stderr=True, highlight=False)
 
+#: Optional packages and the extra that installs each.
+OPTIONAL = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco", "dask": "sweep",
+            "distributed": "sweep", "optuna": "tune", "control": "bench"}  # fmt: skip
+
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 
@@ -39,6 +43,13 @@ def run_app(app: typer.Typer) -> int:
     except typer.Abort:
         err_console.print("aborted")
         return 130
+    except ModuleNotFoundError as exc:
+        root = (exc.name or "").split(".")[0]
+        if root not in OPTIONAL:
+            raise
+        _error(f"this command needs the package {root!r}, which is not installed: "
+               f"pip install 'platoonlab[{OPTIONAL[root]}]'")  # fmt: skip
+        return 1
     except KeyboardInterrupt:
         err_console.print("interrupted")
         return 130
@@ -52,7 +63,7 @@ def run_app(app: typer.Typer) -> int:
     return rc if isinstance(rc, int) else 0
 
 
-def _error(exc: Exception) -> None:
+def _error(exc: Exception | str) -> None:
     """One line on stderr; the message is printed literally (no rich markup)."""
     err_console.print(f"[bold red]error:[/] {escape(str(exc))}", soft_wrap=True)
 
