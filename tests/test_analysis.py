@@ -283,3 +283,21 @@ def test_variants_file_and_overrides(tmp_path: Path) -> None:
     assert out["arena"]["zones"][2]["mu"] == 0.2 and d["arena"]["zones"][2]["mu"] == 0.13
     with pytest.raises(ScenarioError, match="arena.zones.9.mu"):
         apply_overrides(d, {"arena.zones.9.mu": 1})
+
+
+def test_tune_over_a_sweep_files_variants(tmp_path: Path) -> None:
+    from platoonlab.analysis import tune as tuning
+    from platoonlab.analysis.variants import sweep_variants
+
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(
+        'base = "paper-short"\ncontrollers = ["proposed"]\n[fixed]\n"timing.duration" = 2.0\n'
+        '"timing.steady_after" = 1.0\n[factors."arena.zones.Q1.mu"]\nvalues = [0.1, 0.2]\n'
+    )
+    var = sweep_variants(sweep)
+    assert [ov["arena.zones.Q1.mu"] for _, ov in var] == [0.1, 0.2]
+    assert all(ov["timing.duration"] == 2.0 for _, ov in var)
+    data = builtin("paper-short").model_dump(mode="json")
+    res = tuning.tune(data, "proposed", 2, folder=tmp_path / "study", variants=[ov for _, ov in var],
+                      params=["lambda_v=1:10"], batch=2)  # fmt: skip
+    assert res.n_trials >= 2 and res.best_value <= res.start_value

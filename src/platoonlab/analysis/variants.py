@@ -25,29 +25,19 @@ WEIGHT_NAMES = ("tracking", "gap", "effort")
 def apply_overrides(
     data: dict[str, Any], overrides: dict[str, Any], source: str = "variant"
 ) -> dict[str, Any]:
-    """A deep copy of scenario mapping ``data`` with dotted-path ``overrides`` applied."""
+    """A deep copy of scenario mapping ``data`` with dotted-path ``overrides`` applied.
+
+    Paths are those of sweep files (list items by index or by ``name``, e.g.
+    ``arena.zones.Q3.mu``); an unknown path raises ScenarioError naming it.
+    """
+    from platoonlab.sweep.paths import set_path
+
     out = copy.deepcopy(data)
     for dotted, value in overrides.items():
-        node: Any = out
-        parts = dotted.split(".")
-        for i, part in enumerate(parts):
-            last = i == len(parts) - 1
-            if isinstance(node, list):
-                if not part.isdigit() or int(part) >= len(node):
-                    raise ScenarioError(
-                        f"{source}: {dotted}: {part!r} is not an index of a list of {len(node)}"
-                    )
-                if last:
-                    node[int(part)] = value
-                else:
-                    node = node[int(part)]
-            elif isinstance(node, dict):
-                if last:
-                    node[part] = value
-                else:
-                    node = node.setdefault(part, {})
-            else:
-                raise ScenarioError(f"{source}: {dotted}: {'.'.join(parts[:i])} is not a table")
+        if isinstance(value, dict) and "." not in dotted and dotted in out:
+            out[dotted] = copy.deepcopy(value)  # a whole section, e.g. {"timing": {...}}
+        else:
+            set_path(out, dotted, value, label=source)
     return out
 
 
@@ -129,19 +119,7 @@ def objective(head: dict[str, float], weights: dict[str, float], diverged: bool 
 
 
 def sweep_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
-    """Variants of a sweep file, through the sweep module (issue 4) when it is available.
+    """The distinct variants of a sweep file (see :func:`platoonlab.sweep.expand_variants`)."""
+    from platoonlab.sweep.expand import expand_variants
 
-    Needs ``platoonlab.sweep.expand_variants(path) -> iterable of (name, overrides)``
-    with dotted-path overrides as :func:`apply_overrides` takes them.
-    """
-    try:
-        from platoonlab import sweep as sweep_mod  # type: ignore[attr-defined]
-    except ImportError:
-        sweep_mod = None
-    expand = getattr(sweep_mod, "expand_variants", None)
-    if expand is None:
-        raise ScenarioError(
-            "--sweep: the sweep module's expand_variants is not available in this version; "
-            "use --variants-from FILE (a TOML array of variant tables of dotted overrides)"
-        )
-    return [(str(n), dict(ov)) for n, ov in expand(Path(path))]
+    return expand_variants(Path(path))

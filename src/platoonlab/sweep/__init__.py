@@ -8,7 +8,7 @@
 """
 
 from platoonlab.sweep.batches import Batch, make_batches
-from platoonlab.sweep.expand import Run, SweepPlan, expand, run_hash
+from platoonlab.sweep.expand import Run, SweepPlan, expand, expand_variants, run_hash
 from platoonlab.sweep.runner import BatchDone, SweepOutcome, run_sweep
 from platoonlab.sweep.spec import Factor, SweepSpec, parse_sweep, read_sweep
 from platoonlab.sweep.store import load_results, stored_hashes
@@ -16,6 +16,6 @@ from platoonlab.sweep.worker import execute_batch, flatten_metrics
 
 __all__ = [
     "Batch", "BatchDone", "Factor", "Run", "SweepOutcome", "SweepPlan", "SweepSpec", "execute_batch",
-    "expand", "flatten_metrics", "load_results", "make_batches", "parse_sweep", "read_sweep",
-    "run_hash", "run_sweep", "stored_hashes",
+    "expand", "expand_variants", "flatten_metrics", "load_results", "make_batches", "parse_sweep",
+    "read_sweep", "run_hash", "run_sweep", "stored_hashes",
 ]  # fmt: skip

@@ -197,3 +197,23 @@ def _unique(values: list[Any]) -> list[Any]:
         if v not in out:
             out.append(v)
     return out
+
+
+def expand_variants(path: str | Path) -> list[tuple[str, dict[str, Any]]]:
+    """The distinct variants of a sweep file as ``(name, dotted overrides)``.
+
+    The overrides are the sweep's ``[fixed]`` values plus each variant's factor values
+    (controllers are not a variant here); used by ``platoonlab tune --sweep`` to tune
+    robustly over the same variants a sweep would run.
+    """
+    from platoonlab.sweep.spec import read_sweep
+
+    spec, folder = read_sweep(path)
+    plan = expand(spec, folder)
+    seen: dict[str, tuple[str, dict[str, Any]]] = {}
+    for run in plan.runs:
+        overrides = {**spec.fixed, **run.factors}
+        key = canonical_json(overrides)
+        if key not in seen:
+            seen[key] = (_describe(run.factors) or "base", overrides)
+    return list(seen.values())
