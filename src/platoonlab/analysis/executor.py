@@ -1,13 +1,13 @@
-"""A minimal task executor for tuning: serial, or Dask when given a scheduler.
+"""The task executor of tuning: serial, or the sweeps' Dask cluster (``sweep.cluster``).
 
-The interface is deliberately small so the sweep module's executor (issue 4) can
-replace it: anything with ``map(fn, items) -> list`` (results in item order),
-``n_workers`` and ``close()`` works. ``fn`` and the items must be picklable for Dask
+Anything with ``map(fn, items) -> list`` (results in item order), ``n_workers`` and
+``close()`` works. ``fn`` and the items must be picklable for Dask
 (module-level functions, plain data).
 """
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Iterable
 from typing import Any, Protocol
 
@@ -54,21 +54,14 @@ class DaskExecutor:
 
     def __init__(self, scheduler: str | None = None, workers: int = 2) -> None:
         try:
-            from dask.distributed import Client, LocalCluster
+            from platoonlab.sweep.cluster import dask_client
         except ModuleNotFoundError:
             raise ScenarioError(
                 "--scheduler/--workers need dask.distributed: pip install 'platoonlab[sweep]'"
             ) from None
-        self._cluster = None
-        if scheduler:
-            try:
-                self.client = Client(scheduler, timeout="10s")
-            except OSError as exc:
-                raise ScenarioError(f"--scheduler: cannot reach {scheduler!r}: {exc}") from None
-        else:
-            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None)  # fmt: skip
-            self.client = Client(self._cluster)
+        # The sweep's cluster context, held open until close().
+        self._stack = contextlib.ExitStack()
+        self.client, _ = self._stack.enter_context(dask_client(scheduler, workers))
         self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})) or workers)
 
     def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
@@ -78,9 +71,7 @@ class DaskExecutor:
 
     def close(self) -> None:
         """Close the client (and the local cluster if this executor started it)."""
-        self.client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        self._stack.close()
 
 
 def make_executor(scheduler: str | None = None, workers: int | None = None) -> Executor:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -12,6 +11,7 @@ from typing import Any
 
 from platoonlab.errors import PlatoonlabError
 from platoonlab.sweep.batches import Batch, make_batches
+from platoonlab.sweep.cluster import dask_client
 from platoonlab.sweep.expand import SweepPlan
 from platoonlab.sweep.store import stored_hashes, write_part, write_spec
 from platoonlab.sweep.worker import execute_batch
@@ -63,24 +63,6 @@ class SweepOutcome:
 
 class SweepBatchesFailed(PlatoonlabError):
     """Some batches failed after their retries; finished ones are stored."""
-
-
-@contextlib.contextmanager
-def _client(scheduler: str | None, workers: int | None) -> Iterator[tuple[Any, int | None]]:
-    """A Dask client (and the numba threads per task) for an address or a local cluster."""
-    from dask.distributed import Client, LocalCluster
-
-    if scheduler:
-        with Client(scheduler) as client:
-            yield client, None
-        return
-    cores = os.cpu_count() or 1
-    n = workers or cores
-    with (
-        LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster,
-        Client(cluster) as client,
-    ):
-        yield client, max(1, cores // n)
 
 
 def _serial(batches: list[Batch], plan: SweepPlan) -> Iterator[dict[str, Any]]:
@@ -163,7 +145,7 @@ def run_sweep(
     elif client is not None:
         stream_ctx = contextlib.nullcontext((client, threads))
     else:
-        stream_ctx = _client(scheduler, workers)
+        stream_ctx = dask_client(scheduler, workers)
     with stream_ctx as (cl, thr):
         if cl is None:
             stream = _serial(batches, plan)
