@@ -7,6 +7,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from platoonlab.errors import PlatoonlabError, ScenarioError, SimulationDiverged
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
@@ -14,6 +15,10 @@ from platoonlab.scenario.load import load_scenario
 
 console = Console(highlight=False)
 err_console = Console(stderr=True, highlight=False)
+
+#: Optional packages and the extra that installs each.
+OPTIONAL = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco", "dask": "sweep",
+            "distributed": "sweep", "optuna": "tune", "control": "bench"}  # fmt: skip
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
@@ -23,21 +28,28 @@ def run_app(app: typer.Typer) -> int:
     """Run the typer app, turning platoonlab errors into one line and an exit code."""
     warnings.filterwarnings("ignore", module="numba")
     try:
-        app(standalone_mode=False)
+        rc = app(standalone_mode=False)
     except ScenarioError as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        _error(exc)
         return EXIT_BAD_INPUT
     except SimulationDiverged as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        _error(exc)
         return EXIT_DIVERGED
     except PlatoonlabError as exc:
-        err_console.print(f"[bold red]error:[/] {exc}", soft_wrap=True)
+        _error(exc)
         return 1
     except typer.Exit as exc:
         return int(exc.exit_code)
     except typer.Abort:
         err_console.print("aborted")
         return 130
+    except ModuleNotFoundError as exc:
+        root = (exc.name or "").split(".")[0]
+        if root not in OPTIONAL:
+            raise
+        _error(f"this command needs the package {root!r}, which is not installed: "
+               f"pip install 'platoonlab[{OPTIONAL[root]}]'")  # fmt: skip
+        return 1
     except KeyboardInterrupt:
         err_console.print("interrupted")
         return 130
@@ -47,7 +59,13 @@ def run_app(app: typer.Typer) -> int:
             exc.show()
             return int(exc.exit_code)
         raise
-    return 0
+    # Without standalone mode click returns the code of a typer.Exit instead of raising it.
+    return rc if isinstance(rc, int) else 0
+
+
+def _error(exc: Exception | str) -> None:
+    """One line on stderr; the message is printed literally (no rich markup)."""
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}", soft_wrap=True)
 
 
 def load_world(spec: str) -> CompiledScenario:
