@@ -125,15 +125,17 @@ def table(res: dict[str, Any]) -> Table:
     ref = res["embedded_single"]["robot_steps_per_s"]
     t = Table(title="platoonlab benchmark — paper closed loop, proposed ASMC", title_justify="left")
     for col in ("workload", "threads", "simulated", "wall (s)", "robot-steps/s", "ns/robot-step",
-                "real-time ×", "vs embedded 1 world"):  # fmt: skip
+                "real-time ×", "vs embedded 1 world", "robot-steps/CPU-s"):  # fmt: skip
         t.add_column(col, justify="left" if col == "workload" else "right")
 
     def add(row: dict[str, Any], threads: str | None = None) -> None:
         sim = f"{row['worlds']:,} × {row['robots']} robots × {row['sim_s']:g} s"
         rate = row["robot_steps_per_s"]
+        per_cpu = row.get("robot_steps_per_cpu_s")
         t.add_row(row["label"], threads or str(row.get("threads", 1)), sim, f"{row['wall_s']:.3f}",
                   _fmt_rate(rate), f"{row['ns_per_robot_step']:.0f}", f"{row['real_time_factor']:,.0f}",
-                  f"{rate / ref:.2f}" if rate >= ref else f"1/{ref / rate:,.0f}")  # fmt: skip
+                  f"{rate / ref:.2f}" if rate >= ref else f"1/{ref / rate:,.0f}",
+                  _fmt_rate(per_cpu) if per_cpu else "")  # fmt: skip
 
     s = res["embedded_single"]
     add(s)

@@ -57,20 +57,32 @@ def batch_worlds(n: int, duration: float) -> tuple[list[CompiledScenario], list[
     return worlds, [ctrl] * n
 
 
+_LAST_CPU: list[float] = [float("nan")]
+
+
 def _best(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    """Best wall time of ``repeats`` calls after a warm-up; the best CPU time goes to _LAST_CPU.
+
+    CPU time (all threads of the process) is kept because this machine is shared: when
+    other processes compete for the cores, wall time grows but CPU time barely moves.
+    """
     fn()  # warm-up, excluded
-    best, out = float("inf"), None
+    best, best_cpu, out = float("inf"), float("inf"), None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         best = min(best, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    _LAST_CPU[0] = best_cpu
     return best, out
 
 
 def _row(label: str, wall: float, robots: int, sim_s: float, dt: float, worlds: int = 1,
          **extra: Any) -> dict[str, Any]:  # fmt: skip
     steps = worlds * robots * sim_s / dt
+    cpu = _LAST_CPU[0]
     return {"label": label, "wall_s": wall, "robot_steps": steps, "robot_steps_per_s": steps / wall,
+            "cpu_s": cpu, "robot_steps_per_cpu_s": steps / cpu if cpu > 0 else None,
             "ns_per_robot_step": 1e9 * wall / steps, "real_time_factor": worlds * sim_s / wall,
             "robots": robots, "sim_s": sim_s, "worlds": worlds, **extra}  # fmt: skip
 
