@@ -7,8 +7,8 @@ Same closed loop everywhere: the paper scenario with the proposed ASMC. Measured
    series), 1 thread and all threads;
 3. python-control (``nlsys`` + ``input_output_response``) and ``scipy`` ``solve_ivp``
    on the leader's closed loop (:mod:`bench.closed_loop`), 10 ms output grid;
-4. the MuJoCo engine on the paper scenario, or a minimal MuJoCo loop when the engine
-   module is absent (:mod:`bench.mujoco_loop`; labelled as such);
+4. the MuJoCo engine on the paper scenario, and a minimal MuJoCo loop (:mod:`bench.mujoco_loop`,
+   labelled as such; it stands in for the engine when that module is absent);
 
 plus compile time (cold and cached, from process start to the first step), the peak
 memory of a 10,000-world batch and the wall time of ``platoonlab paper``.
@@ -73,7 +73,9 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     log("scipy solve_ivp …")
     res["solve_ivp"] = workloads.solve_ivp_leader(ode_s, max(reps - 2, 1))
     log("mujoco …")
-    res["mujoco"] = workloads.mujoco_paper(10.0 if quick else single_s, max(reps - 2, 1))
+    mj_s = 10.0 if quick else single_s
+    res["mujoco_minimal"] = workloads.mujoco_minimal_paper(mj_s, max(reps - 2, 1))
+    res["mujoco"] = workloads.mujoco_engine_paper(mj_s, max(reps - 3, 1)) or res["mujoco_minimal"]
     log("compile time (cold, cached) …")
     res["compile"] = startup.compile_times()
     log("memory of a 10,000-world batch …")
@@ -88,7 +90,7 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
 
 def _ratios(res: dict[str, Any]) -> None:
     ref = res["embedded_single"]["robot_steps_per_s"]
-    for key in ("python_control", "solve_ivp", "mujoco"):
+    for key in ("python_control", "solve_ivp", "mujoco", "mujoco_minimal"):
         if res.get(key):
             res[key]["embedded_speedup"] = ref / res[key]["robot_steps_per_s"]
 
@@ -143,7 +145,10 @@ def table(res: dict[str, Any]) -> Table:
     for b in res["embedded_batch"]:
         add(b)
         add(b["one_thread"])
-    for key in ("python_control", "solve_ivp", "mujoco"):
+    rows = ["python_control", "solve_ivp", "mujoco"]
+    if res.get("mujoco_minimal") is not res.get("mujoco"):
+        rows.append("mujoco_minimal")
+    for key in rows:
         if res.get(key):
             add(res[key], "1")
     return t
@@ -161,7 +166,7 @@ def summary_lines(res: dict[str, Any]) -> list[str]:
            if cli.get("wall_s") is not None else f"failed: {cli.get('error')}"),
     ]  # fmt: skip
     if res.get("mujoco"):
-        lines.append(f"mujoco row: {res['mujoco']['kind']}")
+        lines.append(f"'mujoco' in the JSON and the ≥ 20× target: {res['mujoco']['kind']}")
     lines.append("targets:")
     for k, v in res["targets"].items():
         val = v["value"]

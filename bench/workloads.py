@@ -161,23 +161,45 @@ def python_control_leader(duration: float, repeats: int) -> dict[str, Any]:
                 **_ivp_kwargs())  # fmt: skip
 
 
-def mujoco_paper(duration: float, repeats: int) -> dict[str, Any] | None:
-    """The MuJoCo engine on the paper platoon, or the minimal loop when it is absent."""
+def mujoco_engine_paper(duration: float, repeats: int) -> dict[str, Any] | None:
+    """The MuJoCo engine (``platoonlab.engine.mujoco_engine``) on the paper platoon.
+
+    None when MuJoCo or the engine module is unavailable. If the run diverges, the
+    timing is taken over the horizon before the divergence (rounded down to whole
+    seconds, 1 s margin) and ``diverged_at_s`` says where the full run stopped.
+    """
+    try:
+        import mujoco
+
+        eng = importlib.import_module("platoonlab.engine.mujoco_engine")
+    except ImportError:
+        return None
+    from platoonlab.errors import SimulationDiverged
+
+    diverged_at = None
+    try:
+        eng.run(paper_world(duration), "proposed", log=False)
+    except SimulationDiverged as exc:
+        diverged_at = float(exc.time)
+        duration = float(max(1.0, np.floor(diverged_at) - 1.0))
+    w = paper_world(duration)
+    tm = w.scenario.timing
+    wall, _ = _best(lambda: eng.run(w, "proposed", log=False), repeats)
+    label = "mujoco engine" + (f" ({duration:g} s; diverges at {diverged_at:.2f} s)" if diverged_at else "")
+    return _row(label, wall, w.n_robots, tm.duration, tm.dt, kind="mujoco engine",
+                version=mujoco.__version__, diverged_at_s=diverged_at)  # fmt: skip
+
+
+def mujoco_minimal_paper(duration: float, repeats: int) -> dict[str, Any] | None:
+    """The minimal MuJoCo loop of :mod:`bench.mujoco_loop` (flat ground, no zones or bumps)."""
     try:
         import mujoco
     except ImportError:
         return None
+    from bench.mujoco_loop import MinimalMujocoPlatoon
+
     w = paper_world(duration)
     tm = w.scenario.timing
-    try:
-        eng = importlib.import_module("platoonlab.engine.mujoco_engine")
-    except ImportError:
-        eng = None
-    if eng is not None:
-        wall, _ = _best(lambda: eng.run(w, "proposed", log=False), repeats)
-        return _row("mujoco engine", wall, w.n_robots, tm.duration, tm.dt, kind="mujoco engine",
-                    version=mujoco.__version__)  # fmt: skip
-    from bench.mujoco_loop import MinimalMujocoPlatoon
 
     def once() -> float:
         return MinimalMujocoPlatoon(w).run(tm.duration)
