@@ -392,7 +392,10 @@ def _run_world_py(
             for q in range(4):
                 c[19 + q] = out[2 + q]
             if do_log:
-                log[w, r, k, :] = c
+                # An element loop, not `log[w, r, k, :] = c`: the slice assignment pulls in
+                # numba's shape-mismatch error formatting, ~3 s of the cold compile.
+                for q in range(c.shape[0]):
+                    log[w, r, k, q] = c[q]
             # --- running metrics (metrics/ reads these; see metrics.tracking)
             a = acc[w, r]
             a[0] += 1.0
