@@ -179,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m bench``."""
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path, help="write the results as one JSON object to this file")
-    ap.add_argument("--quick", action="store_true", help="shorter horizons and fewer repeats (~1 min)")
+    ap.add_argument("--quick", action="store_true", help="shorter horizons and fewer repeats (~2 min)")
     args = ap.parse_args(argv)
     import warnings
 
