@@ -58,8 +58,9 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     res: dict[str, Any] = {"quick": quick, "machine": _machine()}
 
     log("embedded engine, one world …")
+    one = workloads.embedded_single(single_s, reps + 2, 1)
     res["embedded_single"] = workloads.embedded_single(single_s, reps + 2, None)
-    res["embedded_single"]["one_thread"] = workloads.embedded_single(single_s, reps + 2, 1)
+    res["embedded_single"]["one_thread"] = one
     res["embedded_batch"] = []
     for n in sizes:
         log(f"embedded engine, batch of {n:,} …")
@@ -88,8 +89,17 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     return res
 
 
+def _reference(res: dict[str, Any]) -> float:
+    """The embedded rate the others are compared with: one world on one thread.
+
+    One thread because every alternative runs on one core; a single world gains nothing
+    from more threads (one world is one prange iteration).
+    """
+    return res["embedded_single"]["one_thread"]["robot_steps_per_s"]
+
+
 def _ratios(res: dict[str, Any]) -> None:
-    ref = res["embedded_single"]["robot_steps_per_s"]
+    ref = _reference(res)
     for key in ("python_control", "solve_ivp", "mujoco", "mujoco_minimal"):
         if res.get(key):
             res[key]["embedded_speedup"] = ref / res[key]["robot_steps_per_s"]
@@ -124,10 +134,10 @@ def _fmt_rate(x: float) -> str:
 
 def table(res: dict[str, Any]) -> Table:
     """The results as a rich table."""
-    ref = res["embedded_single"]["robot_steps_per_s"]
+    ref = _reference(res)
     t = Table(title="platoonlab benchmark — paper closed loop, proposed ASMC", title_justify="left")
     for col in ("workload", "threads", "simulated", "wall (s)", "robot-steps/s", "ns/robot-step",
-                "real-time ×", "vs embedded 1 world", "robot-steps/CPU-s"):  # fmt: skip
+                "real-time ×", "vs embedded 1 world 1 thread", "robot-steps/CPU-s"):  # fmt: skip
         t.add_column(col, justify="left" if col == "workload" else "right")
 
     def add(row: dict[str, Any], threads: str | None = None) -> None:
@@ -140,8 +150,8 @@ def table(res: dict[str, Any]) -> Table:
                   _fmt_rate(per_cpu) if per_cpu else "")  # fmt: skip
 
     s = res["embedded_single"]
-    add(s)
     add(s["one_thread"])
+    add(s)
     for b in res["embedded_batch"]:
         add(b)
         add(b["one_thread"])
