@@ -11,9 +11,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from platoonlab.control.base import MAX_STATE, DynamicController
+from platoonlab.engine import extensions as xt
 from platoonlab.engine import kernel
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
+from platoonlab.model.terrain import ROUGH_NP, SLOPE_NP
 from platoonlab.scenario.compile import CompiledScenario
 
 _CAUSES = {
@@ -81,6 +83,11 @@ def run_batch(
     zones = _pad([w.zones for w in worlds], 6, np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
     bumps = _pad([w.bumps for w in worlds], 7, np.array([0, 0, 1, 0, 1, 0, -1.0]))
     Z, B = zones.shape[1], bumps.shape[1]
+    # Issue 6 extensions; padding rows are inert (empty rectangles, zero amplitude).
+    slopes = _pad([w.slopes for w in worlds], SLOPE_NP, np.array([0, 0, 1, 0, -1, -1, 0, 0.0]))
+    rough = _pad([w.rough for w in worlds], ROUGH_NP, np.zeros(ROUGH_NP))
+    wet = _pad([w.wet for w in worlds], xt.WET_NP, xt.WET_PAD)
+    payload = _pad([w.payload for w in worlds], xt.PAYLOAD_NP, xt.PAYLOAD_PAD)
     path = w0.path
     turn = float(2 * np.pi * np.round((path.heading[-1] - path.heading[0]) / (2 * np.pi)))
     logs = np.zeros((W, R, n_ctrl + 1 if log else 0, kernel.NCH))
@@ -108,6 +115,8 @@ def run_batch(
         np.stack([w.s0 for w in worlds]),
         w0.ref_mode, w0.alg_mode, 0 if tm.integrator == "rk4" else 1,
         tm.dt, tm.substeps, n_ctrl, k_steady, logs, acc, status,
+        slopes, rough, wet, payload,
+        np.stack([w.xp for w in worlds]), np.stack([w.xi for w in worlds]),
     )  # fmt: skip
     t = np.arange(n_ctrl + 1) * tm.control_period
     results = []

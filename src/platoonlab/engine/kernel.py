@@ -10,6 +10,11 @@ Each world is a platoon on one path. Robots are coupled only at control instants
 2. hold the wheel torques and integrate every robot ``n_sub`` fixed steps (RK4 or
    semi-implicit Euler) of the model of DESIGN.md §1.
 
+Issue 6's extensions (slopes and rough road, payload events, tyre wear and wet
+patches, Stribeck and LuGre friction, sensing noise, a delayed / decimated / lossy
+predecessor channel) are packed by :mod:`platoonlab.engine.extensions`; off, each
+costs a zero-length loop or a flag test, and the results are bit-identical.
+
 Worlds run in parallel (``prange``); nothing is allocated per step.
 """
 
@@ -26,8 +31,15 @@ from numba import njit, prange
 from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.control.kinematic import kinematic_control, posture_error
-from platoonlab.model.friction import body_friction, wheel_friction
-from platoonlab.model.terrain import bump_gradient, zone_index
+from platoonlab.engine import extensions as xt
+from platoonlab.model.friction import (
+    body_friction,
+    lugre_advance,
+    lugre_force,
+    stribeck_friction,
+    wheel_friction,
+)
+from platoonlab.model.terrain import terrain_gradient, zone_index
 
 # Logged channels per robot and control sample.
 CHANNELS = (
@@ -76,11 +88,15 @@ def _hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
 
 
 @njit(cache=True)
-def _wheel_force(
-    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-) -> tuple[float, float]:  # fmt: skip
-    """(friction, gravity-along-heading) of one wheel at contact point (xw, yw)."""
+def _wheel_surface(
+    xw: float, yw: float, zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray,
+    ext: tuple, rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """(μ, c, ∂h/∂x, ∂h/∂y, cos β) at a wheel's contact point (xw, yw).
+
+    μ and c of the zone under it, scaled by the robot's tyre wear (``rx``) and by any
+    wet patch; the terrain gradient of bumps, slopes and rough road.
+    """
     z = zone_index(xw, yw, zones)
     if z >= 0:
         mu = zones[z, 4]
@@ -88,11 +104,86 @@ def _wheel_force(
     else:
         mu = surf0[0]
         c = surf0[1]
-    gx, gy = bump_gradient(xw, yw, bumps)
+    mu *= rx[xt.RX_MU]
+    c *= rx[xt.RX_C]
+    wet = ext[2]
+    for p in range(wet.shape[0]):
+        if wet[p, 0] <= xw < wet[p, 1] and wet[p, 2] <= yw < wet[p, 3]:
+            mu *= wet[p, 4]
+            c *= wet[p, 5]
+    gx, gy = terrain_gradient(xw, yw, bumps, ext[0], ext[1])
     inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+    return mu, c, gx, gy, inv
+
+
+_XI_OFF = xt.XI_DEFAULT.copy()
+_XP_OFF = xt.XP_DEFAULT.copy()
+
+
+@njit(cache=True)
+def _no_ext() -> tuple[tuple, np.ndarray]:
+    """The extension arguments with every issue-6 feature off (for the plain wrappers)."""
+    ext = (np.zeros((0, 8)), np.zeros((0, 4)), np.zeros((0, xt.WET_NP)), _XI_OFF.copy(),
+           _XP_OFF.copy())  # fmt: skip
+    return ext, np.array([1.0, 1.0, 0.0, 0.0])
+
+
+@njit(cache=True)
+def _wheel_force(
+    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
+) -> tuple[float, float]:  # fmt: skip
+    """(friction, gravity-along-heading) of one wheel, issue-6 features off."""
+    ext, rx = _no_ext()
+    return _wheel_force_x(xw, yw, vw, cth, sth, half_mg, zones, surf0, bumps, eps, ext, rx, 0.0)
+
+
+@njit(cache=True)
+def _wheel_force_x(
+    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
+    ext: tuple, rx: np.ndarray, zb: float,
+) -> tuple[float, float]:  # fmt: skip
+    """(friction, gravity-along-heading) of one wheel at contact point (xw, yw).
+
+    The friction model is ``ext[3]`` (``xi`` row): Coulomb + viscous (paper eq.
+    friction_eq), Stribeck, or LuGre with bristle deflection ``zb``.
+    """
+    mu, c, gx, gy, inv = _wheel_surface(xw, yw, zones, surf0, bumps, ext, rx)
     # N = (mg/2) cos β; gravity along the heading (mg/2) sin β for slope ∂h/∂s.
-    f = wheel_friction(vw, mu, c, half_mg * inv, eps)
+    model = ext[3][xt.XI_FMODEL]
+    if model == xt.COULOMB_VISCOUS:
+        f = wheel_friction(vw, mu, c, half_mg * inv, eps)
+    else:
+        xp = ext[4]
+        mu_s = xp[xt.XP_SRATIO] * mu
+        if model == xt.STRIBECK:
+            f = stribeck_friction(vw, mu, mu_s, xp[xt.XP_VS], c, half_mg * inv, eps)
+        else:
+            n = half_mg * inv
+            f = lugre_force(vw, zb, mu * n, mu_s * n, xp[xt.XP_VS], xp[xt.XP_SIGMA0],
+                            xp[xt.XP_SIGMA1], c)  # fmt: skip
     return f, half_mg * (gx * cth + gy * sth) * inv
+
+
+@njit(cache=True)
+def _lugre_step(
+    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
+    h: float,
+) -> None:  # fmt: skip
+    """Advance both wheels' LuGre bristle states (``rx``) over one physics step h."""
+    cth = math.cos(th)
+    sth = math.sin(th)
+    xp = ext[4]
+    for side in range(2):
+        sgn = 1.0 if side == 0 else -1.0
+        mu, _c, _gx, _gy, inv = _wheel_surface(x + sgn * L * sth, y - sgn * L * cth, zones,
+                                               surf0, bumps, ext, rx)  # fmt: skip
+        n = half_mg * inv
+        q = xt.RX_ZR + side
+        rx[q] = lugre_advance(rx[q], v + sgn * w * L, mu * n, xp[xt.XP_SRATIO] * mu * n,
+                              xp[xt.XP_VS], xp[xt.XP_SIGMA0], h)  # fmt: skip
 
 
 @njit(cache=True)
@@ -101,17 +192,32 @@ def _deriv(
     m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
     zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
 ) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """Right-hand side of DESIGN.md §1 with issue 6's features off (see :func:`_deriv_x`)."""
+    ext, rx = _no_ext()
+    return _deriv_x(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps,
+                    eps, ext, rx)  # fmt: skip
+
+
+@njit(cache=True)
+def _deriv_x(
+    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
+    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
+    ext: tuple, rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
     """Right-hand side of DESIGN.md §1: kinematics (paper eq. kin) and eq. dyn.
 
     ``m v̇ = F − f_v − d_v − g_v``, ``J ω̇ = τ − f_ω − d_ω − g_ω`` with per-wheel
     friction from the zone under each wheel (right wheel at −L, left at +L laterally).
+    ``ext`` = (slopes, rough, wet patches now, xi row, xp row) and ``rx`` the robot's
+    friction state (see :mod:`platoonlab.engine.extensions`).
     """
     cth = math.cos(th)
     sth = math.sin(th)
-    fr, gr = _wheel_force(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps)  # fmt: skip
-    fl, gl = _wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps)  # fmt: skip
+    fr, gr = _wheel_force_x(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
+                          zones, surf0, bumps, eps, ext, rx, rx[xt.RX_ZR])  # fmt: skip
+    fl, gl = _wheel_force_x(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
+                          zones, surf0, bumps, eps, ext, rx, rx[xt.RX_ZL])  # fmt: skip
     fv, fw = body_friction(fr, fl, L)
     gv, gw = body_friction(gr, gl, L)
     return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
@@ -217,6 +323,42 @@ def _region_acc(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -
 
 
 @njit(cache=True)
+def _comm_receive(
+    hist: np.ndarray, held: np.ndarray, r: int, k: int, ps: float, pp: float, pi: int,
+    xi: np.ndarray, loss: float, seed: np.uint64,
+) -> tuple[float, float, int]:  # fmt: skip
+    """Follower r's view of its predecessor through the channel (issue 6).
+
+    The predecessor's (reference arc length, measured projection, reference index) at
+    instant k enter a ring of ``delay + 1`` slots; the message sent at k − delay
+    arrives if it was a broadcast instant ((k − delay) % period == 0) and was not lost
+    (probability ``loss``, counter-based draw); otherwise the follower holds the last
+    value. Delay 0, period 1, loss 0 returns (ps, pp, pi) unchanged.
+    """
+    d = xi[xt.XI_DELAY]
+    slot = hist[r - 1, k % (d + 1)]
+    slot[0] = ps
+    slot[1] = pp
+    slot[2] = pi
+    h = held[r]
+    if k == 0:
+        h[0] = ps
+        h[1] = pp
+        h[2] = pi
+    ks = k - d
+    if ks >= 0 and ks % xi[xt.XI_PERIOD] == 0:
+        lost = False
+        if loss > 0.0:
+            lost = 0.5 * (_hash_uniform(seed, np.uint64(r), np.uint64(ks)) + 1.0) < loss
+        if not lost:
+            src = hist[r - 1, ks % (d + 1)]
+            h[0] = src[0]
+            h[1] = src[1]
+            h[2] = src[2]
+    return h[0], h[1], int(h[2])
+
+
+@njit(cache=True)
 def _law(
     kind: int, p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray
 ) -> None:
@@ -239,7 +381,8 @@ def _law(
 def _run_world_py(
     kind: int, w: int, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0, bumps,
     dist_p, seeds, px, py, pth, pk, ds, length, closed, turn, s0, ref_mode, alg_mode,
-    integrator, dt, n_sub, n_ctrl, k_steady, log, acc, status,
+    integrator, dt, n_sub, n_ctrl, k_steady, log, acc, status, slopes, rough, wet, payload, xp,
+    xi,
 ):  # fmt: skip
     R = state0.shape[1]
     Z = zones.shape[1]
@@ -273,9 +416,33 @@ def _run_world_py(
     sw = surf0[w]
     bw = bumps[w]
     seed = np.uint64(seeds[w])
+    # --- issue 6 extensions (see engine.extensions); all off by default
+    xiw = xi[w]
+    xpw = xp[w]
+    wet_now = np.zeros((wet.shape[1], xt.WET_NP))
+    ext = (slopes[w], rough[w], wet_now, xiw, xpw)
+    rx = np.zeros((R, xt.NRX))
+    rx[:, xt.RX_MU] = 1.0
+    rx[:, xt.RX_C] = 1.0
+    mass = robot_p[w, :, 0].copy()
+    inertia = robot_p[w, :, 1].copy()
+    events = payload[w]
+    fired = np.zeros((events.shape[0], R), dtype=np.bool_)
+    wear = xiw[xt.XI_WEAR] != 0
+    travelled = np.zeros(R)
+    lugre = xiw[xt.XI_FMODEL] == xt.LUGRE
+    sense = xiw[xt.XI_SENSE] != 0
+    sseed = seed ^ (np.uint64(xiw[xt.XI_SENSE_SEED]) * np.uint64(0xD1B54A32D192ED03))
+    comm = xiw[xt.XI_COMM] != 0
+    cseed = seed ^ (np.uint64(xiw[xt.XI_COMM_SEED]) * np.uint64(0x8CB92BA72F3D8DD7))
+    hist = np.zeros((R, (xiw[xt.XI_DELAY] if comm else 0) + 1, 3))
+    held = np.zeros((R, 3))
+    s_meas = np.zeros(R)
     for k in range(n_ctrl + 1):
         t = k * Tc
         steady = k >= k_steady
+        if wet.shape[1] > 0:
+            xt.wet_factors(wet[w], t, wet_now)
         for r in range(R):
             x = st[r, 0]
             y = st[r, 1]
@@ -296,18 +463,43 @@ def _run_world_py(
                 return
             sp, hint[r] = _project(x, y, hint[r], px, py, ds, closed, window)
             s_proj[r] = sp
+            # --- what the controller measures (issue 6 sensing noise; exact when off)
+            xm, ym, thm, vm, omm = x, y, th, v, om
+            spm = sp
+            if sense:
+                nz = np.uint64(k)
+                a0 = np.uint64(16 * r + 1)
+                xm += xpw[xt.XP_SN_POS] * xt.gauss(_hash_uniform(sseed, a0, nz),
+                                                    _hash_uniform(sseed, a0 + 1, nz))  # fmt: skip
+                ym += xpw[xt.XP_SN_POS] * xt.gauss(_hash_uniform(sseed, a0 + 2, nz),
+                                                    _hash_uniform(sseed, a0 + 3, nz))  # fmt: skip
+                thm += xpw[xt.XP_SN_TH] * xt.gauss(_hash_uniform(sseed, a0 + 4, nz),
+                                                    _hash_uniform(sseed, a0 + 5, nz))  # fmt: skip
+                vm += xpw[xt.XP_SN_V] * xt.gauss(_hash_uniform(sseed, a0 + 6, nz),
+                                                  _hash_uniform(sseed, a0 + 7, nz))  # fmt: skip
+                omm += xpw[xt.XP_SN_W] * xt.gauss(_hash_uniform(sseed, a0 + 8, nz),
+                                                   _hash_uniform(sseed, a0 + 9, nz))  # fmt: skip
+                spm, _ = _project(xm, ym, hint[r], px, py, ds, closed, window)
+            s_meas[r] = spm
             # --- reference, paper Algorithm 1 (DESIGN.md §3)
             snap = False
             if r == 0:
                 sr = start + vd * t
                 ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
             else:
-                base = s_ref[r - 1] if ref_mode == 0 else s_proj[r - 1]
+                # The predecessor's information, through the channel when there is one.
+                ps = s_ref[r - 1]
+                pp = s_meas[r - 1]
+                pi = ref_idx[r - 1]
+                if comm:
+                    ps, pp, pi = _comm_receive(hist, held, r, k, ps, pp, pi, xiw,
+                                               xpw[xt.XP_LOSS], cseed)  # fmt: skip
+                base = ps if ref_mode == 0 else pp
                 sr = base - gap
                 if alg_mode == 1:
                     # Walk back from the predecessor's waypoint index, summing segments of
                     # length ds, until the gap is reached: ceil(gap / ds) segments.
-                    i_pred = ref_idx[r - 1] if ref_mode == 0 else int(math.floor(base / ds))
+                    i_pred = pi if ref_mode == 0 else int(math.floor(base / ds))
                     ref_idx[r] = i_pred - int(math.ceil(gap / ds - 1e-9))
                     if closed:
                         ref_idx[r] = ref_idx[r] % px.shape[0]
@@ -317,7 +509,7 @@ def _run_world_py(
                 sr = sr % length
             s_ref[r] = sr
             xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, ds, length, closed, turn, snap)
-            e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
+            e1, e2, e3 = posture_error(xm, ym, thm, xr, yr, thr)
             ex = xr - x
             ey = yr - y
             epos = math.sqrt(ex * ex + ey * ey)
@@ -327,10 +519,10 @@ def _run_world_py(
                 status[w, 2] = k
                 return
             vc, wc = kinematic_control(e1, e2, e3, vd, vd * kap, k1, k2, k3)
-            inp[0] = v - vc
-            inp[1] = om - wc
-            inp[2] = v
-            inp[3] = om
+            inp[0] = vm - vc
+            inp[1] = omm - wc
+            inp[2] = vm
+            inp[3] = omm
             inp[4] = vc
             inp[5] = wc
             inp[6] = (vc - vc_prev[r]) / Tc if k > 0 else 0.0
@@ -422,8 +614,15 @@ def _run_world_py(
             break
         # --- hold the wheel torques and integrate each robot over the period
         for r in range(R):
-            m = robot_p[w, r, 0]
-            J = robot_p[w, r, 1]
+            if events.shape[0] > 0:
+                xt.apply_payload(events, fired, r, t, st[r, 0], st[r, 1], mass, inertia)
+            if wear:
+                d_tr = travelled[r]
+                rx[r, xt.RX_MU] = max(xpw[xt.XP_WEAR_FLOOR], 1.0 - xpw[xt.XP_WEAR_MU] * d_tr)
+                rx[r, xt.RX_C] = max(xpw[xt.XP_WEAR_FLOOR], 1.0 - xpw[xt.XP_WEAR_C] * d_tr)
+            rxr = rx[r]
+            m = mass[r]
+            J = inertia[r]
             Rw = robot_p[w, r, 2]
             L = robot_p[w, r, 3]
             force = (hold[r, 0] + hold[r, 1]) / Rw
@@ -446,22 +645,25 @@ def _run_world_py(
                     sa = math.sin(2.0 * math.pi * dp[4] * tj)
                     sm = math.sin(2.0 * math.pi * dp[4] * (tj + 0.5 * dt))
                     se = math.sin(2.0 * math.pi * dp[4] * (tj + dt))
-                    a1, b1, c1, d1, e1_ = _deriv(
+                    a1, b1, c1, d1, e1_ = _deriv_x(
                         th, v, om, x, y, force, torque, m, J, L, half_mg,
-                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps)  # fmt: skip
+                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
+                        rxr)  # fmt: skip
                     h = 0.5 * dt
-                    a2, b2, c2, d2, e2_ = _deriv(
+                    a2, b2, c2, d2, e2_ = _deriv_x(
                         th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
                         torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
-                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps)  # fmt: skip
-                    a3, b3, c3, d3, e3_ = _deriv(
+                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                    a3, b3, c3, d3, e3_ = _deriv_x(
                         th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
                         torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
-                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps)  # fmt: skip
-                    a4, b4, c4, d4, e4_ = _deriv(
+                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                    a4, b4, c4, d4, e4_ = _deriv_x(
                         th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
                         force, torque, m, J, L, half_mg, dp[0] + dp[2] * se + nv,
-                        dp[1] + dp[3] * se + nw, zw, sw, bw, eps)  # fmt: skip
+                        dp[1] + dp[3] * se + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                    if lugre:
+                        _lugre_step(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
                     s6 = dt / 6.0
                     x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
                     y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
@@ -470,15 +672,20 @@ def _run_world_py(
                     om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
                 else:
                     sa = math.sin(2.0 * math.pi * dp[4] * tj)
-                    a1, b1, c1, d1, e1_ = _deriv(
+                    a1, b1, c1, d1, e1_ = _deriv_x(
                         th, v, om, x, y, force, torque, m, J, L, half_mg,
-                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps)  # fmt: skip
+                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
+                        rxr)  # fmt: skip
+                    if lugre:
+                        _lugre_step(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
                     # Semi-implicit (symplectic) Euler: velocities first, then the pose.
                     v += dt * d1
                     om += dt * e1_
                     th += dt * om
                     x += dt * v * math.cos(th)
                     y += dt * v * math.sin(th)
+            if wear:
+                travelled[r] += math.hypot(x - st[r, 0], y - st[r, 1])
             st[r, 0] = x
             st[r, 1] = y
             st[r, 2] = th
@@ -492,19 +699,21 @@ _run_world = njit(cache=True)(_run_world_py)
 def _simulate_py(
     kind, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0, bumps, dist_p,
     seeds, px, py, pth, pk, ds, length, closed, turn, s0, ref_mode, alg_mode, integrator,
-    dt, n_sub, n_ctrl, k_steady, log, acc, status,
+    dt, n_sub, n_ctrl, k_steady, log, acc, status, slopes, rough, wet, payload, xp, xi,
 ):  # fmt: skip
     """Run a batch of worlds; arrays are (worlds, robots, …). See the module docstring.
 
     ``log`` has shape (W, R, n_ctrl + 1, NCH), or (W, R, 0, NCH) to skip time series;
     ``acc`` (W, R, n_acc) receives the running metrics; ``status`` (W, 3) receives
-    (cause, robot, sample) of a divergence, cause 0 when the run completed.
+    (cause, robot, sample) of a divergence, cause 0 when the run completed. The trailing
+    ``slopes, rough, wet, payload, xp, xi`` are issue 6's extensions
+    (:mod:`platoonlab.engine.extensions`).
     """
     for w in prange(state0.shape[0]):
         _run_world(kind, w, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0,
                    bumps, dist_p, seeds, px, py, pth, pk, ds, length, closed, turn, s0,
                    ref_mode, alg_mode, integrator, dt, n_sub, n_ctrl, k_steady, log, acc,
-                   status)  # fmt: skip
+                   status, slopes, rough, wet, payload, xp, xi)  # fmt: skip
 
 
 simulate = njit(cache=True, parallel=True)(_simulate_py)

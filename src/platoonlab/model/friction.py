@@ -1,4 +1,9 @@
-"""Per-wheel Coulomb + viscous friction (paper eq. friction_eq)."""
+"""Per-wheel friction: Coulomb + viscous (paper eq. friction_eq), Stribeck and LuGre.
+
+The Stribeck and LuGre models are issue 6's alternatives; both take the surface's μ as
+the Coulomb level μ_c and ``μ_s = static_ratio · μ_c``, and the surface's c as the
+viscous term (σ2 in LuGre).
+"""
 
 from __future__ import annotations
 
@@ -36,3 +41,60 @@ def body_friction(f_right: float, f_left: float, half_track: float) -> tuple[flo
     ``f_w = f_r + f_l`` under eq. dyn is a typo).
     """
     return f_right + f_left, (f_right - f_left) * half_track
+
+
+@njit(cache=True)
+def stribeck_friction(
+    v_wheel: float, mu_c: float, mu_s: float, v_s: float, c: float, normal: float, eps: float
+) -> float:
+    """Stribeck friction of one wheel (static + Coulomb + viscous).
+
+    ``f = (μ_c + (μ_s − μ_c) exp(−(v/v_s)²)) N sgn_ε(v) + c v``; with μ_s = μ_c it is
+    :func:`wheel_friction` exactly (bit for bit).
+    """
+    e = math.exp(-((v_wheel / v_s) ** 2))
+    return (mu_c + (mu_s - mu_c) * e) * normal * math.tanh(v_wheel / eps) + c * v_wheel
+
+
+@njit(cache=True)
+def lugre_level(v_wheel: float, f_c: float, f_s: float, v_s: float) -> float:
+    """The LuGre Stribeck level g(v) = F_c + (F_s − F_c) exp(−(v/v_s)²) (N)."""
+    return f_c + (f_s - f_c) * math.exp(-((v_wheel / v_s) ** 2))
+
+
+@njit(cache=True)
+def lugre_force(
+    v_wheel: float, z: float, f_c: float, f_s: float, v_s: float,
+    sigma0: float, sigma1: float, sigma2: float,
+) -> float:  # fmt: skip
+    """LuGre friction of one wheel (Canudas de Wit et al. 1995).
+
+    ``ż = v − σ0 |v| z / g(v)``, ``f = σ0 z + σ1 ż + σ2 v``, g from :func:`lugre_level`
+    with F_c = μ_c N and F_s = μ_s N. At constant sliding speed ż → 0 and
+    f → g(v) sgn(v) + σ2 v, the Stribeck curve.
+    """
+    g = lugre_level(v_wheel, f_c, f_s, v_s)
+    if g <= 1e-12:
+        return sigma2 * v_wheel
+    zdot = v_wheel - sigma0 * abs(v_wheel) * z / g
+    return sigma0 * z + sigma1 * zdot + sigma2 * v_wheel
+
+
+@njit(cache=True)
+def lugre_advance(
+    z: float, v_wheel: float, f_c: float, f_s: float, v_s: float, sigma0: float, h: float
+) -> float:
+    """Bristle deflection after a step h with the wheel speed frozen (exact solution).
+
+    ``ż = v − a z`` with a = σ0 |v| / g(v) is linear in z for frozen v:
+    ``z(h) = z_ss + (z − z_ss) e^{−a h}``, z_ss = v / a. Exact, so stable however stiff
+    the bristles (a h ≫ 1 at sliding speeds).
+    """
+    g = lugre_level(v_wheel, f_c, f_s, v_s)
+    if g <= 1e-12:
+        return 0.0
+    a = sigma0 * abs(v_wheel) / g
+    if a * h < 1e-12:
+        return z + v_wheel * h
+    z_ss = v_wheel / a
+    return z_ss + (z - z_ss) * math.exp(-a * h)

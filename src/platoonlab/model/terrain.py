@@ -4,6 +4,12 @@ Zones are packed as rows ``(xmin, xmax, ymin, ymax, mu, c)``; the first zone tha
 contains the point wins, otherwise the default surface applies. Bumps are packed as
 rows ``(cx, cy, ax, ay, radius, height, half_length)``: a cylinder of ``radius``
 whose top protrudes ``height`` above the road, axis along the unit vector (ax, ay).
+
+Slopes (issue 6) are oriented rectangles of constant gradient, packed as rows
+``(cx, cy, ux, uy, half_length, half_width, gx, gy)`` with (ux, uy) the unit uphill
+direction and (gx, gy) = tan β (ux, uy) the gradient ∇h inside. The rough road is a
+sum of plane sinusoids ``h = Σ a_i sin(kx_i x + ky_i y + φ_i)``, rows
+``(a, kx, ky, φ)``, whose gradient is analytic.
 """
 
 from __future__ import annotations
@@ -15,6 +21,8 @@ from numba import njit
 
 ZONE_NP = 6
 BUMP_NP = 7
+SLOPE_NP = 8
+ROUGH_NP = 4
 
 
 @njit(cache=True)
@@ -68,3 +76,56 @@ def bump_height(x: np.ndarray, y: np.ndarray, bumps: np.ndarray) -> np.ndarray:
         top = np.sqrt(np.clip(r * r - perp * perp, 0.0, None)) - (r - height)
         h += np.where(np.abs(along) <= half, np.clip(top, 0.0, None), 0.0)
     return h
+
+
+@njit(cache=True)
+def terrain_gradient(
+    x: float, y: float, bumps: np.ndarray, slopes: np.ndarray, rough: np.ndarray
+) -> tuple[float, float]:
+    """Gradient ∇h of the whole terrain: bumps + constant slopes + rough road (issue 6).
+
+    The slope and rough-road terms are added onto :func:`bump_gradient`; with no slopes
+    and no rough-road components the result is bit-identical to it.
+    """
+    gx, gy = bump_gradient(x, y, bumps)
+    for i in range(slopes.shape[0]):
+        dx = x - slopes[i, 0]
+        dy = y - slopes[i, 1]
+        along = dx * slopes[i, 2] + dy * slopes[i, 3]
+        across = -dx * slopes[i, 3] + dy * slopes[i, 2]
+        if abs(along) <= slopes[i, 4] and abs(across) <= slopes[i, 5]:
+            gx += slopes[i, 6]
+            gy += slopes[i, 7]
+    for i in range(rough.shape[0]):
+        a = rough[i, 0] * math.cos(rough[i, 1] * x + rough[i, 2] * y + rough[i, 3])
+        gx += a * rough[i, 1]
+        gy += a * rough[i, 2]
+    return gx, gy
+
+
+def rough_height(x: np.ndarray, y: np.ndarray, rough: np.ndarray) -> np.ndarray:
+    """Height of the rough-road profile ``Σ a_i sin(kx_i x + ky_i y + φ_i)`` (vectorised)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    h = np.zeros(np.broadcast(x, y).shape)
+    for a, kx, ky, ph in np.asarray(rough, dtype=float).reshape(-1, ROUGH_NP):
+        h += a * np.sin(kx * x + ky * y + ph)
+    return h
+
+
+def rough_components(
+    amplitude: float, wavelength: tuple[float, float], n_waves: int, seed: int
+) -> np.ndarray:
+    """Seeded rough-road components, rows ``(a, kx, ky, φ)``.
+
+    Wavelengths log-uniform in ``wavelength``, directions and phases uniform; each
+    component has amplitude ``amplitude·sqrt(2/n)`` so the RMS height is ``amplitude``.
+    """
+    rng = np.random.default_rng(seed)
+    lo, hi = wavelength
+    lam = np.exp(rng.uniform(np.log(lo), np.log(hi), n_waves))
+    ang = rng.uniform(0.0, 2.0 * np.pi, n_waves)
+    phase = rng.uniform(0.0, 2.0 * np.pi, n_waves)
+    k = 2.0 * np.pi / lam
+    a = np.full(n_waves, amplitude * np.sqrt(2.0 / n_waves))
+    return np.column_stack([a, k * np.cos(ang), k * np.sin(ang), phase]).reshape(-1, ROUGH_NP)

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
 import numpy as np
 
 from platoonlab.control.base import DynamicController, build_controller
+from platoonlab.engine import extensions as xt
 from platoonlab.errors import ScenarioError
 from platoonlab.model.robot import RobotParams
-from platoonlab.model.terrain import BUMP_NP, ZONE_NP
+from platoonlab.model.terrain import BUMP_NP, ROUGH_NP, SLOPE_NP, ZONE_NP, rough_components
 from platoonlab.platoon import path as paths
 from platoonlab.scenario.schema import Scenario
 
@@ -55,6 +56,12 @@ class CompiledScenario:
         ``(gap, start_s)``.
     env_p : ndarray, shape (6,)
         ``(g, ε_friction, max_speed, max_yaw_rate, max_tracking_error, bump_window)``.
+    slopes, rough, wet, payload : ndarray
+        Issue 6's terrain slopes (S, SLOPE_NP), rough-road components (M, ROUGH_NP),
+        wet patches (P, WET_NP) and payload events (E, PAYLOAD_NP); see
+        :mod:`platoonlab.engine.extensions`.
+    xp, xi : ndarray, shapes (NXP,), (NXI,)
+        Friction model, wear, sensing and communication parameters.
     """
 
     scenario: Scenario
@@ -74,6 +81,12 @@ class CompiledScenario:
     env_p: np.ndarray
     ref_mode: int
     alg_mode: int
+    slopes: np.ndarray = field(default_factory=lambda: np.zeros((0, SLOPE_NP)))
+    rough: np.ndarray = field(default_factory=lambda: np.zeros((0, ROUGH_NP)))
+    wet: np.ndarray = field(default_factory=lambda: np.zeros((0, xt.WET_NP)))
+    payload: np.ndarray = field(default_factory=lambda: np.zeros((0, xt.PAYLOAD_NP)))
+    xp: np.ndarray = field(default_factory=lambda: xt.XP_DEFAULT.copy())
+    xi: np.ndarray = field(default_factory=lambda: xt.XI_DEFAULT.copy())
 
     @property
     def n_robots(self) -> int:
@@ -138,6 +151,7 @@ def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> Co
         bumps.append([b.center[0], b.center[1], b.axis[0] / norm, b.axis[1] / norm, b.radius,
                       b.height, b.length / 2])  # fmt: skip
     d = scenario.disturbance
+    ext = _extensions(scenario, robots)
     dist = [d.force, d.torque, d.force_amplitude, d.torque_amplitude, d.frequency,
             d.force_noise, d.torque_noise]  # fmt: skip
     lim = scenario.limits
@@ -161,4 +175,86 @@ def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> Co
                         lim.max_tracking_error, ar.bump_window]),  # fmt: skip
         ref_mode=REF_POSITION if pl.reference == "predecessor_position" else REF_TARGET,
         alg_mode=ALG_INDEX if pl.algorithm == "index" else ALG_INTERPOLATED,
+        **ext,
     )
+
+
+def _slope_rows(scenario: Scenario) -> np.ndarray:
+    """Slopes and ramps as oriented rectangles of constant gradient (SLOPE_NP rows)."""
+    rows = []
+    for sl in scenario.arena.slopes:
+        u = np.array(sl.direction) / math.hypot(*sl.direction)
+        g = math.tan(math.radians(sl.angle_deg)) * u
+        rows.append([*sl.center, *u, sl.length / 2, sl.width / 2, *g])
+    for rp in scenario.arena.ramps:
+        u = np.array(rp.direction) / math.hypot(*rp.direction)
+        tb = math.tan(math.radians(rp.angle_deg))
+        run = rp.height / tb
+        off = (rp.top_length + run) / 2
+        c = np.array(rp.center)
+        rows.append([*(c - off * u), *u, run / 2, rp.width / 2, *(tb * u)])  # up
+        rows.append([*(c + off * u), *(-u), run / 2, rp.width / 2, *(-tb * u)])  # down
+    return np.array(rows, dtype=float).reshape(-1, SLOPE_NP)
+
+
+def _payload_rows(scenario: Scenario, robots: list[RobotParams]) -> np.ndarray:
+    """Payload events (PAYLOAD_NP rows); checks that no robot's mass or inertia drops ≤ 0."""
+    pl = scenario.platoon
+    rows = []
+    dm = np.zeros(len(robots))
+    dj = np.zeros(len(robots))
+    for i, e in enumerate(pl.payload_events):
+        who = -1 if e.robot == "all" else int(e.robot)
+        hit = slice(None) if who == -1 else slice(who, who + 1)
+        dm[hit] += min(e.delta_mass, 0.0)
+        dj[hit] += min(e.delta_inertia, 0.0)
+        for r, rob in enumerate(robots):
+            if rob.mass + dm[r] <= 0 or rob.inertia + dj[r] <= 0:
+                what = "delta_mass" if rob.mass + dm[r] <= 0 else "delta_inertia"
+                raise ScenarioError(
+                    f"platoon.payload_events.{i}.{what}: would leave robot {r} with a mass or"
+                    f" inertia ≤ 0 (mass {rob.mass:g} kg, inertia {rob.inertia:g} kg·m²)"
+                )
+        if e.region is not None:
+            mode, t, box = 1.0, 0.0, [*e.region.x, *e.region.y]
+        else:
+            mode, t, box = 0.0, float(e.at), [0.0, 0.0, 0.0, 0.0]
+        rows.append([who, mode, t, *box, e.delta_mass, e.delta_inertia])
+    return np.array(rows, dtype=float).reshape(-1, xt.PAYLOAD_NP)
+
+
+def _extensions(scenario: Scenario, robots: list[RobotParams]) -> dict[str, np.ndarray]:
+    """Issue 6's arrays of a scenario (defaults when its features are absent)."""
+    ar = scenario.arena
+    xp = xt.XP_DEFAULT.copy()
+    xi = xt.XI_DEFAULT.copy()
+    xi[xt.XI_FMODEL] = xt.FRICTION_MODELS[ar.friction_model]
+    xp[xt.XP_SRATIO] = ar.stribeck.static_ratio
+    xp[xt.XP_VS] = ar.stribeck.speed
+    xp[xt.XP_SIGMA0] = ar.lugre.sigma0
+    xp[xt.XP_SIGMA1] = ar.lugre.sigma1
+    if ar.wear is not None:
+        xi[xt.XI_WEAR] = 1
+        xp[xt.XP_WEAR_MU] = ar.wear.mu_rate
+        xp[xt.XP_WEAR_C] = ar.wear.c_rate
+        xp[xt.XP_WEAR_FLOOR] = ar.wear.floor
+    sn = scenario.sensing
+    if sn is not None:
+        xi[xt.XI_SENSE] = 1
+        xi[xt.XI_SENSE_SEED] = sn.seed
+        xp[[xt.XP_SN_POS, xt.XP_SN_TH, xt.XP_SN_V, xt.XP_SN_W]] = [
+            sn.position, sn.heading, sn.speed, sn.yaw_rate]  # fmt: skip
+    cm = scenario.communication
+    if cm is not None:
+        xi[[xt.XI_COMM, xt.XI_DELAY, xt.XI_PERIOD, xt.XI_COMM_SEED]] = [1, cm.delay, cm.period, cm.seed]
+        xp[xt.XP_LOSS] = cm.loss
+    rough = np.zeros((0, ROUGH_NP))
+    if ar.rough is not None:
+        rc = ar.rough
+        rough = rough_components(rc.amplitude, rc.wavelength, rc.n_waves, rc.seed)
+    wet = np.array(
+        [[p.x[0], p.x[1], p.y[0], p.y[1], p.mu_scale, p.c_scale, p.t_start, p.t_end]
+         for p in ar.wet_patches], dtype=float,
+    ).reshape(-1, xt.WET_NP)  # fmt: skip
+    return {"slopes": _slope_rows(scenario), "rough": rough, "wet": wet,
+            "payload": _payload_rows(scenario, robots), "xp": xp, "xi": xi}  # fmt: skip

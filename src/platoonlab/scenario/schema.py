@@ -8,7 +8,7 @@ whose message names the field and what it accepts.
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
@@ -117,6 +117,49 @@ class RobotOverride(RobotConfig):
     preset: Literal["burger", "waffle", "paper"] | None = None  # type: ignore[assignment]
 
 
+class Region(StrictModel):
+    """An axis-aligned rectangle ``x = [min, max]``, ``y = [min, max]`` (m)."""
+
+    x: Point
+    y: Point
+
+    @model_validator(mode="after")
+    def _size(self) -> Region:
+        for axis in ("x", "y"):
+            lo, hi = getattr(self, axis)
+            if not hi > lo:
+                raise ValueError(f"{axis} must be [min, max] with max > min, got [{lo:g}, {hi:g}]")
+        return self
+
+
+class PayloadEvent(StrictModel):
+    """A load picked up (Δm > 0) or dropped (Δm < 0) by a robot (issue 6).
+
+    Fires once per robot: at the first control instant t_k ≥ ``at``, or at the first
+    control instant the robot's centre is inside ``region``. The plant's m and J change;
+    the controller is not told.
+    """
+
+    robot: int | Literal["all"] = "all"
+    at: NonNegFloat | None = None
+    region: Region | None = None
+    delta_mass: FiniteFloat
+    delta_inertia: FiniteFloat = 0.0
+
+    @field_validator("robot")
+    @classmethod
+    def _robot(cls, value: int | str) -> int | str:
+        if isinstance(value, int) and value < 0:
+            raise ValueError(f"must be a robot index ≥ 0 or 'all', got {value}")
+        return value
+
+    @model_validator(mode="after")
+    def _trigger(self) -> PayloadEvent:
+        if (self.at is None) == (self.region is None):
+            raise ValueError("give exactly one of 'at' (a time, s) or 'region' (x, y ranges)")
+        return self
+
+
 class PlatoonConfig(StrictModel):
     """Robots, desired gap and speed, and the reference scheme (paper Algorithm 1)."""
 
@@ -129,6 +172,7 @@ class PlatoonConfig(StrictModel):
     robot: RobotConfig = RobotConfig()
     overrides: list[RobotOverride] = []
     names: list[str] | None = None
+    payload_events: list[PayloadEvent] = []
 
     @model_validator(mode="after")
     def _check(self) -> PlatoonConfig:
@@ -141,6 +185,11 @@ class PlatoonConfig(StrictModel):
             raise ValueError(
                 f"platoon.names: needs {self.n_robots} names (platoon.n_robots), got {len(self.names)}"
             )
+        for i, e in enumerate(self.payload_events):
+            if isinstance(e.robot, int) and e.robot >= self.n_robots:
+                raise ValueError(
+                    f"platoon.payload_events.{i}.robot: {e.robot} is not a robot (0 … {self.n_robots - 1})"
+                )
         return self
 
     def robot_names(self) -> list[str]:
@@ -214,12 +263,127 @@ class Bump(StrictModel):
         return self
 
 
+Angle = Annotated[float, Field(ge=0, lt=90, allow_inf_nan=False)]
+
+
+def _unit(direction: tuple[float, float]) -> None:
+    if math.hypot(*direction) < 1e-9:
+        raise ValueError("direction must be a non-zero vector [dx, dy]")
+
+
+class Slope(StrictModel):
+    """A constant slope over an oriented rectangle (issue 6).
+
+    Inside the rectangle of ``length`` (along ``direction``) × ``width`` centred at
+    ``center`` the ground rises along ``direction`` at ``angle_deg``: ∇h = tan β · u.
+    """
+
+    center: Point = (0.0, 0.0)
+    direction: Point = (1.0, 0.0)
+    length: PosFloat = 1000.0
+    width: PosFloat = 1000.0
+    angle_deg: Angle
+
+    @model_validator(mode="after")
+    def _dir(self) -> Slope:
+        _unit(self.direction)
+        return self
+
+
+class Ramp(StrictModel):
+    """A ramp: an up slope, a flat top of ``top_length`` and a down slope (issue 6).
+
+    Travelling along ``direction`` the ground rises by ``height`` at ``angle_deg``, stays
+    flat, and falls back: the height is continuous. ``center`` is the top's centre.
+    """
+
+    center: Point
+    direction: Point = (1.0, 0.0)
+    angle_deg: Annotated[float, Field(gt=0, lt=90, allow_inf_nan=False)]
+    height: PosFloat
+    top_length: NonNegFloat = 0.0
+    width: PosFloat = 4.0
+
+    @model_validator(mode="after")
+    def _dir(self) -> Ramp:
+        _unit(self.direction)
+        return self
+
+
+class RoughRoad(StrictModel):
+    """A seeded rough-road profile: a sum of plane sinusoids (issue 6).
+
+    ``n_waves`` components with wavelengths log-uniform in ``wavelength``, random
+    directions and phases; RMS height ``amplitude``.
+    """
+
+    amplitude: PosFloat
+    wavelength: tuple[PosFloat, PosFloat] = (0.5, 5.0)
+    n_waves: int = Field(default=16, ge=1, le=256)
+    seed: int = Field(default=0, ge=0, lt=2**63)
+
+    @model_validator(mode="after")
+    def _range(self) -> RoughRoad:
+        lo, hi = self.wavelength
+        if hi < lo:
+            raise ValueError(f"wavelength must be [min, max] with max ≥ min, got [{lo:g}, {hi:g}]")
+        return self
+
+
+class Stribeck(StrictModel):
+    """Stribeck parameters (also LuGre's): μ_s = static_ratio · μ_c, Stribeck speed v_s."""
+
+    static_ratio: Annotated[float, Field(ge=1, le=10, allow_inf_nan=False)] = 1.5
+    speed: PosFloat = 0.1
+
+
+class LuGre(StrictModel):
+    """LuGre bristle stiffness σ0 (N/m) and damping σ1 (N·s/m) per wheel; σ2 = surface c."""
+
+    sigma0: PosFloat = 1e4
+    sigma1: NonNegFloat = 100.0
+
+
+class TyreWear(StrictModel):
+    """Tyre wear: μ and c of a robot scale by max(floor, 1 − rate · distance travelled)."""
+
+    mu_rate: NonNegFloat = 0.0
+    c_rate: NonNegFloat = 0.0
+    floor: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)] = 0.5
+
+
+class WetPatch(Region):
+    """A wet patch: μ and c scale from 1 at ``t_start`` linearly to their value at ``t_end``."""
+
+    name: str = "wet"
+    mu_scale: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 0.5
+    c_scale: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 1.0
+    t_start: NonNegFloat = 0.0
+    t_end: NonNegFloat = 0.0
+
+    @model_validator(mode="after")
+    def _times(self) -> WetPatch:
+        if self.t_end < self.t_start:
+            raise ValueError(
+                f"t_end must be ≥ t_start = {self.t_start:g} s, got {self.t_end:g}"
+            )
+        return self
+
+
 class ArenaConfig(StrictModel):
-    """Friction zones, bumps and constants of the ground."""
+    """Friction zones, bumps, slopes, rough road, friction model and constants of the ground."""
 
     default: Surface = Surface()
     zones: list[Zone] = []
     bumps: list[Bump] = []
+    slopes: list[Slope] = []
+    ramps: list[Ramp] = []
+    rough: RoughRoad | None = None
+    friction_model: Literal["coulomb_viscous", "stribeck", "lugre"] = "coulomb_viscous"
+    stribeck: Stribeck = Stribeck()
+    lugre: LuGre = LuGre()
+    wear: TyreWear | None = None
+    wet_patches: list[WetPatch] = []
     lateral_mu: FrictionCoeff = 0.1
     gravity: PosFloat = 9.81
     friction_smoothing: PosFloat = 0.01
@@ -247,6 +411,35 @@ class Disturbance(StrictModel):
     torque_noise: NonNegFloat = 0.0
 
 
+class Sensing(StrictModel):
+    """Seeded Gaussian noise (standard deviations) on what the controllers measure (issue 6).
+
+    Position (m, each of x and y), heading (rad), speed (m/s), yaw rate (rad/s). Drawn
+    per robot and control instant from a counter-based generator, so batching does
+    not change it; metrics use the true pose.
+    """
+
+    position: NonNegFloat = 0.0
+    heading: NonNegFloat = 0.0
+    speed: NonNegFloat = 0.0
+    yaw_rate: NonNegFloat = 0.0
+    seed: int = Field(default=0, ge=0, lt=2**63)
+
+
+class Communication(StrictModel):
+    """The predecessor-to-follower channel of Algorithm 1 (issue 6).
+
+    The predecessor's reference arc length / measured position reach the follower
+    ``delay`` control periods late, are broadcast every ``period`` control periods, and
+    each broadcast is lost with probability ``loss``; the follower holds the last value.
+    """
+
+    delay: int = Field(default=0, ge=0, le=10_000)
+    period: int = Field(default=1, ge=1, le=10_000)
+    loss: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+    seed: int = Field(default=0, ge=0, lt=2**63)
+
+
 class Limits(StrictModel):
     """Runaway limits: a run whose state passes one stops as diverged."""
 
@@ -267,6 +460,8 @@ class Scenario(StrictModel):
     kinematic: KinematicConfig = KinematicConfig()
     arena: ArenaConfig = ArenaConfig()
     disturbance: Disturbance = Disturbance()
+    sensing: Sensing | None = None
+    communication: Communication | None = None
     limits: Limits = Limits()
     controllers: dict[str, Any] = Field(default_factory=dict)
 
