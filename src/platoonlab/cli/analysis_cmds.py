@@ -1,0 +1,170 @@
+"""Analysis commands: ``check-bounds``, ``ablate`` and ``tune`` (issue 7)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import pandas as pd
+import typer
+from rich.table import Table
+
+from platoonlab.cli.common import console
+from platoonlab.errors import ScenarioError
+
+
+def _print_frame(df: pd.DataFrame, title: str, styles: dict[str, str] | None = None) -> None:
+    t = Table(title=title, title_justify="left")
+    for col in df.columns:
+        t.add_column(str(col), justify="left" if df[col].dtype == object else "right")
+    for _, row in df.iterrows():
+        cells = []
+        for v in row:
+            if isinstance(v, float):
+                cells.append(f"{v:.4g}")
+            else:
+                s = str(v)
+                cells.append(f"[{styles[s]}]{s}[/]" if styles and s in styles else s)
+        t.add_row(*cells)
+    console.print(t)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the analysis commands to ``app``."""
+
+    @app.command("check-bounds")
+    def check_bounds(
+        run_dir: Annotated[Path, typer.Argument(help="A run folder (platoonlab run/paper --out).")],
+        controller: Annotated[
+            list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to check.")
+        ] = None,
+        scale: Annotated[float, typer.Option("--scale", help="Multiply every K* by this.")] = 1.0,
+        plots: Annotated[bool, typer.Option(help="Write PNG plots.")] = True,
+    ) -> None:
+        """Check |ε| ≤ the paper's bound structure with the true K* at every sample.
+
+        Writes RUN_DIR/bounds/ (bounds.json, plots of ε vs bound, K̂ vs K*, V(t)).
+        Exit 0 when the bounds hold for every robot, 1 when they do not.
+        """
+        from platoonlab.analysis import bounds
+
+        with console.status("checking bounds…"):
+            _, results = bounds.check_run(run_dir, controller, scale=scale)
+            out = bounds.write_bounds(run_dir, results, plots=plots)
+        _print_frame(bounds.bounds_frame(results), f"Bound check (K* × {scale:g})",
+                     {"hold": "green", "violated": "bold red"})  # fmt: skip
+        for cb in results:
+            for rb in cb.robots:
+                for v in rb.first_violations:
+                    console.print(
+                        f"[red]violation[/] {cb.controller} {v['robot']} t = {v['t']:.3f} s "
+                        f"ε_{v['channel']} = {v['eps']:.4g}, bound = {v['bound']:.4g}"
+                    )
+        for note in bounds.COEFFICIENT_NOTES:
+            console.print(f"[dim]coefficient vs paper: {note}[/]", soft_wrap=True)
+        for cb in results:
+            for note in cb.notes:
+                console.print(f"[dim]{cb.controller}: {note}[/]", soft_wrap=True)
+        ok = all(cb.holds for cb in results)
+        console.print(f"wrote {out}/ — bounds {'hold' if ok else 'VIOLATED'}")
+        if not ok:
+            raise typer.Exit(1)
+
+    @app.command("ablate")
+    def ablate(
+        scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
+        controller: Annotated[
+            str | None, typer.Option("--controller", "-c", help="Controller to vary (default: proposed).")
+        ] = None,
+        out: Annotated[Path | None, typer.Option("--out", help="Output folder.")] = None,
+    ) -> None:
+        """Run a scenario under controller variants and tabulate them (CSV + JSON).
+
+        Factors: cross_adaptation, switching (with chattering), boundary layer ε,
+        control period, adaptive-gain initial values; other controllers as references.
+        """
+        from platoonlab.analysis import ablation
+        from platoonlab.cli.common import load_world, out_dir
+
+        world = load_world(scenario)
+        name = controller or ablation.default_controller(world)
+        with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
+            table = ablation.run_ablation(world, name)
+        folder = ablation.write_ablation(
+            table, out_dir(out, f"ablate-{world.scenario.name}"),
+            {"scenario": world.scenario.name, "controller": name,
+             "duration_s": world.scenario.timing.duration},
+        )  # fmt: skip
+        short = table.rename(columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter",
+                                      "diverged": "div"})  # fmt: skip
+        _print_frame(short, f"Ablation of {name} on {world.scenario.name} "
+                     "(means over robots / pairs; RMS in m, chattering N·m/s, effort N·m)")  # fmt: skip
+        console.print(f"wrote {folder}/ (ablation.csv, ablation.json)")
+
+    @app.command("tune")
+    def tune_cmd(
+        scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
+        trials: Annotated[int, typer.Option("--trials", "-n", help="New trials to run.")],
+        controller: Annotated[
+            str | None, typer.Option("--controller", "-c", help="Controller to tune (default: proposed).")
+        ] = None,
+        param: Annotated[
+            list[str] | None,
+            typer.Option("--param", help="Search range NAME=LOW:HIGH[:log] (repeatable)."),
+        ] = None,
+        weights: Annotated[
+            str | None,
+            typer.Option("--weights", help="Objective weights, e.g. tracking=1,gap=1,effort=0.01."),
+        ] = None,
+        sweep: Annotated[
+            Path | None, typer.Option("--sweep", help="Sweep file: tune robustly over its variants.")
+        ] = None,
+        variants_from: Annotated[
+            Path | None,
+            typer.Option("--variants-from", help="TOML of [[variant]] tables of dotted overrides."),
+        ] = None,
+        scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address.")] = None,
+        workers: Annotated[int | None, typer.Option("--workers", help="Local Dask workers.")] = None,
+        study: Annotated[
+            Path | None, typer.Option("--study", help="Study folder (resumed if it exists).")
+        ] = None,
+        seed: Annotated[int, typer.Option("--seed", help="TPE seed.")] = 0,
+        batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
+    ) -> None:
+        """Tune a controller's gains with Optuna (TPE); resumable SQLite study.
+
+        Minimises w_tracking·mean(rms_x, rms_y) + w_gap·rms_gap + w_effort·effort and writes
+        DIR/best.toml ([controllers.NAME], ready to paste), study.db, objective.png.
+        """
+        from platoonlab.analysis import ablation, variants
+        from platoonlab.analysis import tune as tuning
+        from platoonlab.analysis.executor import make_executor
+        from platoonlab.cli.common import out_dir
+        from platoonlab.scenario.compile import compile_scenario
+        from platoonlab.scenario.load import load_scenario
+
+        scen, base = load_scenario(scenario)
+        world = compile_scenario(scen, base)
+        name = controller or ablation.default_controller(world)
+        w = variants.parse_weights(weights)
+        if sweep is not None and variants_from is not None:
+            raise ScenarioError("--sweep, --variants-from: give one of them, not both")
+        var_list = None
+        if sweep is not None:
+            var_list = [ov for _, ov in variants.sweep_variants(sweep)]
+        elif variants_from is not None:
+            var_list = [ov for _, ov in variants.load_variants(variants_from)]
+        folder = study or out_dir(None, f"tune-{scen.name}-{name}")
+        executor = make_executor(scheduler, workers)
+        try:
+            with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
+                res = tuning.tune(
+                    scen.model_dump(mode="json"), name, trials, folder=folder, params=param, weights=w,
+                    variants=var_list, executor=executor, seed=seed, batch=batch, base_dir=base,
+                )  # fmt: skip
+        finally:
+            executor.close()
+        console.print(f"objective: best {res.best_value:.6g}, starting gains {res.start_value:.6g} "
+                      f"({res.n_trials} trials in the study, {res.new_trials} new)")  # fmt: skip
+        console.print(res.snippet, markup=False, soft_wrap=True)
+        console.print(f"wrote {folder}/ (best.toml, study.db, objective.png, trials.csv)")
