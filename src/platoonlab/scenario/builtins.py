@@ -78,6 +78,60 @@ def _circle() -> dict[str, Any]:
     return data
 
 
+def _ext(name: str, description: str, **changes: Any) -> tuple[Callable[[], dict[str, Any]], str]:
+    """An issue-6 variant of the paper scenario: (builder, one-line description)."""
+    return _variant(name=name, description=description, **changes), description
+
+
+# Issue 6: conditions beyond the paper's arena (see DESIGN.md §1 and the scenario schema).
+_LOADING_BAY = {"x": [-15.5, -12.5], "y": [-1.0, 1.0]}  # around the left tip of the figure-eight
+_EXTENSIONS = {
+    "slope": _ext(
+        "slope", "Paper arena plus a 5° ramp, 0.15 m high with a 1 m flat top, across the left tip",
+        arena__ramps=[{"center": [-14.14, 0.0], "direction": [0.0, 1.0], "angle_deg": 5.0,
+                       "height": 0.15, "top_length": 1.0, "width": 3.0}]),
+    "payload-start": _ext(
+        "payload-start", "Paper scenario, every robot carries +0.5 kg from t = 0 (controllers not told)",
+        platoon__payload_events=[{"robot": "all", "at": 0.0, "delta_mass": 0.5,
+                                  "delta_inertia": 0.005}]),
+    "payload-pickup": _ext(
+        "payload-pickup",
+        "Paper scenario, each robot picks up 0.5 kg at the left tip (first pass) and drops it at 55 s",
+        platoon__payload_events=[
+            {"robot": "all", "region": _LOADING_BAY, "delta_mass": 0.5, "delta_inertia": 0.005},
+            {"robot": "all", "at": 55.0, "delta_mass": -0.5, "delta_inertia": -0.005}]),
+    "tyre-wear": _ext(
+        "tyre-wear", "Paper scenario with tyre wear: mu and c fall 0.5 %/m and 0.3 %/m to 40 %",
+        arena__wear={"mu_rate": 0.005, "c_rate": 0.003, "floor": 0.4}),
+    "wet-patch": _ext(
+        "wet-patch", "Paper scenario, a puddle in Q3 grows slippery (mu x0.3, c x0.7) from 10 s to 30 s",
+        arena__wet_patches=[{"name": "puddle", "x": [-8.0, -2.0], "y": [-5.0, 0.0], "mu_scale": 0.3,
+                             "c_scale": 0.7, "t_start": 10.0, "t_end": 30.0}]),
+    "stribeck": _ext(
+        "stribeck", "Paper scenario with Stribeck friction: mu_s = 1.5 mu_c, Stribeck speed 0.1 m/s",
+        arena__friction_model="stribeck", arena__stribeck={"static_ratio": 1.5, "speed": 0.1}),
+    "lugre": _ext(
+        "lugre", "Paper scenario with LuGre friction: mu_s = 1.5 mu_c, v_s 0.1 m/s, sigma0 1e4, sigma1 100",
+        arena__friction_model="lugre", arena__stribeck={"static_ratio": 1.5, "speed": 0.1},
+        arena__lugre={"sigma0": 1e4, "sigma1": 100.0}),
+    "noisy-sensing": _ext(
+        "noisy-sensing", "Paper scenario, noisy measurements: 1 cm, 0.01 rad, 0.02 m/s, 0.02 rad/s",
+        sensing={"position": 0.01, "heading": 0.01, "speed": 0.02, "yaw_rate": 0.02, "seed": 1}),
+    "lossy-comms": _ext(
+        "lossy-comms", "Predecessor-position platoon, neighbour messages 50 ms late, 20 % lost",
+        platoon__reference="predecessor_position",
+        communication={"delay": 5, "period": 1, "loss": 0.2, "seed": 1}),
+    "rough-road": _ext(
+        "rough-road", "Paper scenario on a rough road: 5 mm RMS height, wavelengths 0.5-5 m",
+        arena__rough={"amplitude": 0.005, "wavelength": [0.5, 5.0], "n_waves": 16, "seed": 1}),
+    "platoon-10": _ext(
+        "platoon-10", "10 robots in predecessor-position mode on the paper's arena",
+        platoon__n_robots=10, platoon__reference="predecessor_position"),
+    "long-platoon": _ext(
+        "long-platoon", "50 robots 1 m apart in predecessor-position mode on the paper's arena",
+        platoon__n_robots=50, platoon__reference="predecessor_position"),
+}  # fmt: skip
+
 #: name -> (builder, one-line description)
 BUILTINS: dict[str, tuple[Callable[[], dict[str, Any]], str]] = {
     "paper": (paper, "The paper's experiment: 3 robots, figure-eight, mu 0.13 in Q3, two bumps"),
@@ -104,4 +158,5 @@ BUILTINS: dict[str, tuple[Callable[[], dict[str, Any]], str]] = {
                  description="The paper's scenario at 0.5 m/s for one lap (holds on MuJoCo)"),
         "The paper's scenario at 0.5 m/s for one lap: a speed mu = 0.1 wheels hold on MuJoCo",
     ),
+    **_EXTENSIONS,
 }  # fmt: skip

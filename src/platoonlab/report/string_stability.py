@@ -1,0 +1,46 @@
+"""The string-stability figure: RMS gap error against position in the platoon (issue 6)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+
+def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool = False) -> Figure:
+    """RMS gap error of pair (k−1, k) against follower position k, one line per controller.
+
+    Parameters
+    ----------
+    report : dict
+        Controller name -> :func:`platoonlab.metrics.string_stability.string_stability`.
+    steady : bool
+        Plot the errors from t ≥ steady_after instead of the whole run.
+    """
+    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    ax = fig.add_subplot()
+    key = "rms_gap_steady" if steady else "rms_gap"
+    for name, ss in report.items():
+        rms = np.asarray(ss[key], dtype=float)
+        k = np.arange(1, rms.size + 1)
+        worst = ss["worst_ratio_steady" if steady else "worst_ratio"]
+        label = name if worst is None else f"{name} (worst ratio {worst:.3g})"
+        ax.plot(k, rms, marker="o", ms=3, label=label)
+    ax.set_xlabel("follower position k in the platoon (pair k−1, k)")
+    ax.set_ylabel("RMS gap error (m)" + (" from steady_after" if steady else ""))
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.set_title("String stability: gap error down the platoon")
+    ax.legend()
+    return fig
+
+
+def write_string_stability_figure(report: dict[str, dict[str, Any]], folder: Path) -> Path:
+    """Write ``string_stability.png`` into ``folder``; returns its path."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = folder / "string_stability.png"
+    string_stability_figure(report).savefig(out, dpi=120)
+    return out
