@@ -10,7 +10,7 @@ import sys
 
 import typer
 
-from platoonlab.cli import analysis_cmds, core, mujoco_cmds
+from platoonlab.cli import analysis_cmds, core, mujoco_cmds, sweep_cmds
 
 app = typer.Typer(
     name="platoonlab",
@@ -22,6 +22,7 @@ app = typer.Typer(
 core.register(app)
 mujoco_cmds.register(app)
 analysis_cmds.register(app)
+sweep_cmds.register(app)
 
 
 def main() -> None:
