@@ -10,6 +10,7 @@ from conftest import scenario_dict, world_from
 
 from platoonlab.engine import embedded
 from platoonlab.errors import ScenarioError
+from platoonlab.metrics import summarize
 from platoonlab.platoon.path import circle, from_csv, from_points, lemniscate
 
 
@@ -117,3 +118,19 @@ def test_open_path_reference_stops_at_the_end() -> None:
     assert res.channel("x_ref")[2, -1] == pytest.approx(8.0, abs=1e-9)
     assert abs(res.channel("v")[0, -1]) < 0.05
     assert res.channel("x")[0, -1] == pytest.approx(10.0, abs=0.1)
+
+
+def test_ramp_up_starts_the_references_from_rest() -> None:
+    from platoonlab.platoon.reference import leader_progress
+
+    assert leader_progress(1.0, 2.0, 4.0) == pytest.approx((0.25, 0.5))
+    assert leader_progress(6.0, 2.0, 4.0) == pytest.approx((8.0, 2.0))
+    assert leader_progress(6.0, 2.0, 0.0) == pytest.approx((12.0, 2.0))
+    res = embedded.run(world_from(scenario_dict("soft-start", timing__duration=8.0)), "standard")
+    s_ref = res.channel("s_ref")[0]  # < 11 m in 8 s: no wrap on the 74 m loop
+    assert s_ref[100] == pytest.approx(0.5 * 2.0 * 1.0**2 / 5.0, abs=1e-9)  # t = 1 s
+    assert s_ref[700] == pytest.approx(2.0 * (7.0 - 2.5), abs=1e-9)  # t = 7 s
+    # a smaller start-up transient than the paper's step start (0.48 m for the standard law)
+    step = summarize(embedded.run(world_from(scenario_dict("paper", timing__duration=8.0)), "standard"))
+    soft = summarize(res)
+    assert soft["robots"][0]["max_pos"] < 0.5 * step["robots"][0]["max_pos"]

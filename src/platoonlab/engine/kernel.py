@@ -40,6 +40,7 @@ from platoonlab.model.friction import (
     wheel_friction,
 )
 from platoonlab.model.terrain import terrain_gradient, zone_index
+from platoonlab.platoon.reference import leader_progress
 
 # Logged channels per robot and control sample.
 CHANNELS = (
@@ -409,6 +410,7 @@ def _run_world_py(
     vd = kin_p[w, 3]
     gap = plat_p[w, 0]
     start = plat_p[w, 1]
+    ramp = plat_p[w, 2]
     grav = env_p[w, G]
     eps = env_p[w, EPSF]
     do_log = log.shape[2] > 0
@@ -440,6 +442,7 @@ def _run_world_py(
     s_meas = np.zeros(R)
     for k in range(n_ctrl + 1):
         t = k * Tc
+        s_lead, vd_t = leader_progress(t, vd, ramp)
         steady = k >= k_steady
         if wet.shape[1] > 0:
             xt.wet_factors(wet[w], t, wet_now)
@@ -484,7 +487,7 @@ def _run_world_py(
             # --- reference, paper Algorithm 1 (DESIGN.md §3)
             snap = False
             if r == 0:
-                sr = start + vd * t
+                sr = start + s_lead
                 ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
             else:
                 # The predecessor's information, through the channel when there is one.
@@ -521,7 +524,7 @@ def _run_world_py(
                 status[w, 2] = k
                 return
             # On an open path a reference that reached the end stops there.
-            vd_r = vd if closed or sr < (px.shape[0] - 1) * ds - 1e-12 else 0.0
+            vd_r = vd_t if closed or sr < (px.shape[0] - 1) * ds - 1e-12 else 0.0
             vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, k1, k2, k3)
             inp[0] = vm - vc
             inp[1] = omm - wc

@@ -46,6 +46,7 @@ from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.metrics.tracking import acc_from_log
 from platoonlab.model.terrain import zone_index
+from platoonlab.platoon.reference import leader_progress
 from platoonlab.scenario.compile import ALG_INDEX, REF_TARGET, CompiledScenario
 
 EXTRA = ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z")
@@ -177,7 +178,7 @@ def run(
     turn = float(2 * np.pi * np.round((pth[-1] - pth[0]) / (2 * np.pi)))
     n_pts = px.shape[0]
     k1, k2, k3, vd = (float(v) for v in world.kin_p)
-    gap, start = float(world.plat_p[0]), float(world.plat_p[1])
+    gap, start, ramp = (float(v) for v in world.plat_p[:3])
     env = world.env_p
     maxv, maxw, maxe = float(env[MAXV]), float(env[MAXW]), float(env[MAXE])
     zones, surf0 = world.zones, world.surface0
@@ -233,6 +234,7 @@ def run(
 
     for k in range(K):
         t = k * Tc
+        s_lead, vd_t = leader_progress(t, vd, ramp)
         for r in range(R):
             x, y, yaw, v, om, vlat, pitch, zh = mw.pose(r)
             # Continuous heading, as the embedded engine integrates it.
@@ -251,7 +253,7 @@ def run(
             s_proj[r] = sp
             snap = False
             if r == 0:
-                sr = start + vd * t
+                sr = start + s_lead
                 ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
             else:
                 base = s_ref[r - 1] if ref_target else s_proj[r - 1]
@@ -265,6 +267,8 @@ def run(
                     snap = True
             if closed:
                 sr = sr % length
+            else:
+                sr = min(max(sr, 0.0), (n_pts - 1) * ds)
             s_ref[r] = sr
             xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, ds, length, closed, turn, snap)
             e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
@@ -272,7 +276,9 @@ def run(
                 raise diverged(
                     r, k, f"distance to its reference exceeds limits.max_tracking_error = {maxe:g} m"
                 )
-            vc, wc = kinematic_control(e1, e2, e3, vd, vd * kap, k1, k2, k3)
+            # On an open path a reference that reached the end stops there.
+            vd_r = vd_t if closed or sr < (px.shape[0] - 1) * ds - 1e-12 else 0.0
+            vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, k1, k2, k3)
             inp[0] = v - vc
             inp[1] = om - wc
             inp[2] = v

@@ -130,6 +130,12 @@ _EXTENSIONS = {
     "long-platoon": _ext(
         "long-platoon", "50 robots 1 m apart in predecessor-position mode on the paper's arena",
         platoon__n_robots=50, platoon__reference="predecessor_position"),
+    "long-platoon-target": _ext(
+        "long-platoon-target", "50 robots 1 m apart in the paper's predecessor-target mode",
+        platoon__n_robots=50),
+    "soft-start": _ext(
+        "soft-start", "Paper scenario with references that accelerate from rest over 5 s",
+        platoon__ramp_up=5.0),
 }  # fmt: skip
 
 #: name -> (builder, one-line description)

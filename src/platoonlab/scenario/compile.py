@@ -53,8 +53,8 @@ class CompiledScenario:
         Disturbance parameters per robot.
     kin_p : ndarray, shape (4,)
         ``(k1, k2, k3, v_d)``.
-    plat_p : ndarray, shape (2,)
-        ``(gap, start_s)``.
+    plat_p : ndarray, shape (3,)
+        ``(gap, start_s, ramp_up)``.
     env_p : ndarray, shape (6,)
         ``(g, ε_friction, max_speed, max_yaw_rate, max_tracking_error, bump_window)``.
     slopes, rough, wet, payload : ndarray
@@ -185,7 +185,7 @@ def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> Co
         dist_p=np.tile(np.array(dist, dtype=float), (n, 1)),
         kin_p=np.array([scenario.kinematic.k1, scenario.kinematic.k2, scenario.kinematic.k3,
                         pl.speed]),  # fmt: skip
-        plat_p=np.array([pl.gap, pl.start_s]),
+        plat_p=np.array([pl.gap, pl.start_s, pl.ramp_up]),
         env_p=np.array([ar.gravity, ar.friction_smoothing, lim.max_speed, lim.max_yaw_rate,
                         lim.max_tracking_error, ar.bump_window]),  # fmt: skip
         ref_mode=REF_POSITION if pl.reference == "predecessor_position" else REF_TARGET,

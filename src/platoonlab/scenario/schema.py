@@ -167,6 +167,9 @@ class PlatoonConfig(StrictModel):
     gap: PosFloat = 1.0
     speed: PosFloat = 2.0
     start_s: NonNegFloat = 0.0
+    #: Seconds over which the references accelerate from rest to ``speed``; 0 is the
+    #: paper's step start (references already at speed while the robots are at rest).
+    ramp_up: NonNegFloat = 0.0
     reference: Literal["predecessor_target", "predecessor_position"] = "predecessor_target"
     algorithm: Literal["interpolated", "index"] = "interpolated"
     robot: RobotConfig = RobotConfig()
