@@ -11,7 +11,6 @@ from rich.table import Table
 
 from platoonlab.cli.common import console, load_world, out_dir
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
-from platoonlab.report.tables import PAPER_COLUMNS
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.load import builtin, to_toml
 
@@ -31,7 +30,7 @@ def _print_tables(exp: Experiment) -> None:
         for _, row in df.iterrows():
             t.add_row(*[f"{v:.4f}" if isinstance(v, float) else str(v) for v in row])
         console.print(t)
-    if any(c in exp.metrics["controllers"] for c in PAPER_COLUMNS):
+    if any(col.startswith("paper") for col in exp.tables["table1_tracking"].columns):
         console.print("[dim]paper columns: the paper's Gazebo results, for reference.[/]")
 
 

@@ -284,20 +284,23 @@ def tracking_error_figure(results: dict[str, RunResult], world: CompiledScenario
     return fig
 
 
-def gap_error_figure(results: dict[str, RunResult], world: CompiledScenario) -> Figure:
-    """Gap error along the path (solid) and in a straight line (dotted) of every pair.
+def gap_error_figure(results: dict[str, RunResult], world: CompiledScenario,
+                     pairs: list[int] | None = None) -> Figure:  # fmt: skip
+    """Gap error along the path (solid) and in a straight line (dotted) of each pair.
 
-    One subplot per pair, leader's pair first; the first line of each controller in a
-    subplot is the along-path gap error of :func:`gap_error_series`.
+    One subplot per pair (``pairs``: indices k of pair (k, k+1), default all), leader's
+    pair first; the first line of each controller in a subplot is the along-path gap
+    error of :func:`gap_error_series`.
     """
     first = _first(results)
-    n_pairs = len(first.robots) - 1
+    shown = list(range(len(first.robots) - 1)) if pairs is None else list(pairs)
+    n_pairs = len(shown)
     fig = _figure(9.0, 2.6 * n_pairs + 0.6)
     axes = np.atleast_1d(fig.subplots(n_pairs, 1, sharex=True, squeeze=False)[:, 0])
     colours = _colours(results)
     series = {n: (gap_error_series(r, world), straight_gap_error_series(r))
               for n, r in results.items()}  # fmt: skip
-    for k, ax in enumerate(axes):
+    for k, ax in zip(shown, axes, strict=True):
         for name, c in colours.items():
             along, straight = series[name]
             ax.plot(results[name].t, along[k], color=c, lw=0.9, label=f"{name} (along path)")
@@ -402,6 +405,10 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
+#: Up to this many robots every robot gets its own figures; beyond, the head and the tail.
+MAX_ROBOT_FIGURES = 6
+
+
 def write_figures(results: dict[str, RunResult], world: CompiledScenario,
                   fig_dir: Path) -> dict[str, Path]:  # fmt: skip
     """Write the paper's result figures as PNG files into ``fig_dir``.
@@ -427,13 +434,18 @@ def write_figures(results: dict[str, RunResult], world: CompiledScenario,
     fig_dir = Path(fig_dir)
     fig_dir.mkdir(parents=True, exist_ok=True)
     robots = _first(results).robots
+    # Long platoons: per-robot figures for the head (3 robots) and the tail (last robot).
+    shown = list(range(len(robots))) if len(robots) <= MAX_ROBOT_FIGURES else [0, 1, 2, len(robots) - 1]
     builders: dict[str, Callable[[], Figure]] = {"arena": lambda: arena_figure(world)}
-    for i, robot in enumerate(robots):
-        builders[f"trajectory_{robot}"] = lambda i=i: trajectory_figure(results, world, i)
-    for i, robot in enumerate(robots):
-        builders[f"tracking_error_{robot}"] = lambda i=i: tracking_error_figure(results, world, i)
+    for i in shown:
+        builders[f"trajectory_{robots[i]}"] = lambda i=i: trajectory_figure(results, world, i)
+    for i in shown:
+        builders[f"tracking_error_{robots[i]}"] = lambda i=i: tracking_error_figure(results, world, i)
     if len(robots) > 1:
-        builders["gap_error"] = lambda: gap_error_figure(results, world)
+        pairs = [i for i in shown if i < len(robots) - 1] if len(robots) > MAX_ROBOT_FIGURES else None
+        if pairs is not None and len(robots) - 2 not in pairs:
+            pairs.append(len(robots) - 2)
+        builders["gap_error"] = lambda: gap_error_figure(results, world, pairs)
     builders["adaptive_gains"] = lambda: adaptive_gains_figure(results)
     builders["wheel_torques"] = lambda: wheel_torques_figure(results)
     builders["zone_rms"] = lambda: zone_rms_figure(results)
