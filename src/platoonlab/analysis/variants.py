@@ -10,11 +10,11 @@ optional ``name``.
 from __future__ import annotations
 
 import copy
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from platoonlab.errors import ScenarioError
+from platoonlab.io import read_toml
 
 #: Objective penalty of a diverged run (m-scale errors are ~0.01–1).
 DIVERGED_PENALTY = 1e3
@@ -55,12 +55,7 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 def load_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
     """Read a variants file: ``[[variant]]`` tables of dotted overrides -> [(name, overrides)]."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"--variants-from: {str(path)!r} does not exist")
-    try:
-        doc = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"--variants-from: {path.name}: not valid TOML: {exc}") from None
+    doc = read_toml(path, "--variants-from: file")
     tables = doc.get("variant")
     if not isinstance(tables, list) or not tables:
         raise ScenarioError(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +9,7 @@ import tomli_w
 from pydantic import ValidationError
 
 from platoonlab.errors import ScenarioError
+from platoonlab.io import read_toml
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.schema import Scenario
 from platoonlab.validation import format_validation_error
@@ -38,13 +38,7 @@ def load_scenario(spec: str | Path) -> tuple[Scenario, Path | None]:
     """
     p = Path(spec)
     if p.suffix.lower() == ".toml" or p.exists():
-        if not p.is_file():
-            raise ScenarioError(f"scenario file {str(p)!r} does not exist")
-        try:
-            data = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ScenarioError(f"{p.name}: not valid TOML: {exc}") from None
-        return validate(data, source=p.name), p.resolve().parent
+        return validate(read_toml(p, "scenario file"), source=p.name), p.resolve().parent
     if str(spec) in BUILTINS:
         return builtin(str(spec)), None
     raise ScenarioError(

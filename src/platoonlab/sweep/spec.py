@@ -28,7 +28,6 @@ instead (equal lengths required), e.g. a joint Monte Carlo sample of several fac
 
 from __future__ import annotations
 
-import tomllib
 import zlib
 from pathlib import Path
 from typing import Any, Literal
@@ -37,6 +36,7 @@ import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
 from platoonlab.errors import ScenarioError
+from platoonlab.io import read_toml
 from platoonlab.validation import FiniteFloat, StrictModel, format_validation_error
 
 
@@ -148,10 +148,4 @@ def parse_sweep(data: dict[str, Any], source: str = "sweep") -> SweepSpec:
 def read_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
     """Read and validate a sweep TOML file; return it and its folder."""
     p = Path(path)
-    if not p.is_file():
-        raise ScenarioError(f"sweep file {str(p)!r} does not exist")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{p.name}: not valid TOML: {exc}") from None
-    return parse_sweep(data, source=p.name), p.resolve().parent
+    return parse_sweep(read_toml(p, "sweep file"), source=p.name), p.resolve().parent
