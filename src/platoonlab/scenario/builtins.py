@@ -157,8 +157,10 @@ BUILTINS: dict[str, tuple[Callable[[], dict[str, Any]], str]] = {
         "The paper's scenario, followers track the predecessor's actual position",
     ),
     "circle": (_circle, "3 robots on a 5 m circle on uniform ground (mu 0.1)"),
-    # On contact physics (MuJoCo) the paper's 2 m/s exceeds what mu = 0.1 wheels can hold
-    # under the paper's gains: 0.5 m/s for one lap (150 s) is held by both controllers.
+    # On contact physics (MuJoCo) the paper's step start (references at 2 m/s, robots at
+    # rest) demands ~4x the mu = 0.1 traction and the wheels spin up: the run diverges.
+    # 0.5 m/s for one lap (150 s) is held by both controllers; so is 2 m/s after a soft
+    # start (built-in soft-start).
     "paper-slow": (
         _variant(name="paper-slow", platoon__speed=0.5, timing__duration=150.0,
                  description="The paper's scenario at 0.5 m/s for one lap (holds on MuJoCo)"),
