@@ -183,3 +183,9 @@ def test_missing_mujoco_gives_install_hint(monkeypatch):
     monkeypatch.setattr(importlib, "import_module", fake)
     with pytest.raises(ScenarioError, match=r"pip install 'platoonlab\[mujoco\]'"):
         get_engine("mujoco")
+
+
+@pytest.mark.parametrize("name", ["slope", "noisy-sensing", "lossy-comms", "lugre", "payload-pickup"])
+def test_features_the_mujoco_engine_does_not_model_are_refused(name: str) -> None:
+    with pytest.raises(ScenarioError, match="engine mujoco: the scenario sets .* --engine embedded"):
+        get_engine("mujoco")(compile_scenario(builtin(name)), "proposed")

@@ -140,6 +140,24 @@ class MujocoWorld:
         return q[a], q[a + 1], yaw, c * vx + s * vy, wz, -s * vx + c * vy, pitch, q[a + 2]
 
 
+def unsupported_features(world: CompiledScenario) -> list[str]:
+    """Scenario fields set to something the MuJoCo engine does not model (yet)."""
+    sc = world.scenario
+    ar = sc.arena
+    d = sc.disturbance
+    found = {
+        "disturbance": any(v != 0.0 for v in d.model_dump().values()),
+        "arena.slopes": bool(ar.slopes), "arena.ramps": bool(ar.ramps),
+        "arena.rough": ar.rough is not None, "arena.wear": ar.wear is not None,
+        "arena.wet_patches": bool(ar.wet_patches),
+        "arena.friction_model": ar.friction_model != "coulomb_viscous",
+        "platoon.payload_events": bool(sc.platoon.payload_events),
+        "sensing": sc.sensing is not None,
+        "communication": sc.communication is not None,
+    }  # fmt: skip
+    return [k for k, v in found.items() if v]
+
+
 def run(
     world: CompiledScenario, controller: DynamicController | str, *, log: bool = True
 ) -> RunResult:
@@ -162,6 +180,12 @@ def run(
         ``limits.max_yaw_rate``, or strays more than ``limits.max_tracking_error`` from
         its reference.
     """
+    missing = unsupported_features(world)
+    if missing:
+        raise ScenarioError(
+            f"engine mujoco: the scenario sets {', '.join(missing)}, which the MuJoCo engine does"
+            " not model; run it with --engine embedded"
+        )
     if isinstance(controller, str):
         controller = world.controller(controller)
     if not isinstance(controller, DynamicController):
