@@ -99,7 +99,7 @@ class MinimalMujocoPlatoon:
         path = w.path
         px, py, pth, pk = path.x, path.y, path.heading, path.curvature
         k1, k2, k3, vd = w.kin_p
-        gap, start = w.plat_p
+        gap, start = w.plat_p[0], w.plat_p[1]
         R = w.n_robots
         law, p = self.ctrl.law, self.ctrl.params
         n_ctrl = int(round(duration / self.Tc))

@@ -48,6 +48,15 @@ def _machine() -> dict[str, Any]:
             "platform": platform.platform()}  # fmt: skip
 
 
+def _guard(fn: Any, *args: Any) -> dict[str, Any] | None:
+    """Run one alternative; a failure becomes None (with a warning), not a lost run."""
+    try:
+        return fn(*args)
+    except Exception as exc:  # noqa: BLE001 - report and carry on with the others
+        print(f"warning: {fn.__name__} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return None
+
+
 def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     """Run every measurement; return the JSON object (see the module docstring)."""
     single_s = 10.0 if quick else 75.0
@@ -70,13 +79,13 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
         res["embedded_batch"].append(row)
     workloads._set_threads(None)
     log("python-control …")
-    res["python_control"] = workloads.python_control_leader(ode_s, max(reps - 2, 1))
+    res["python_control"] = _guard(workloads.python_control_leader, ode_s, max(reps - 2, 1))
     log("scipy solve_ivp …")
-    res["solve_ivp"] = workloads.solve_ivp_leader(ode_s, max(reps - 2, 1))
+    res["solve_ivp"] = _guard(workloads.solve_ivp_leader, ode_s, max(reps - 2, 1))
     log("mujoco …")
     mj_s = 10.0 if quick else single_s
-    res["mujoco_minimal"] = workloads.mujoco_minimal_paper(mj_s, max(reps - 2, 1))
-    res["mujoco"] = workloads.mujoco_engine_paper(mj_s, max(reps - 3, 1)) or res["mujoco_minimal"]
+    res["mujoco_minimal"] = _guard(workloads.mujoco_minimal_paper, mj_s, max(reps - 2, 1))
+    res["mujoco"] = _guard(workloads.mujoco_engine_paper, mj_s, max(reps - 3, 1)) or res["mujoco_minimal"]
     log("compile time (cold, cached) …")
     res["compile"] = startup.compile_times()
     log("memory of a 10,000-world batch …")
