@@ -69,6 +69,8 @@ def run_experiment(
         "table2_gap": tables.table2(metrics, with_paper=paper_like),
         "zones": tables.region_table(metrics, "zones"),
         "bumps": tables.region_table(metrics, "bumps"),
+        "zones_summary": tables.region_summary(metrics, "zones"),
+        "bumps_summary": tables.region_summary(metrics, "bumps"),
         "summary": tables.summary_table(metrics),
     }
     return Experiment(world, engine, results, metrics, tbl)
@@ -114,8 +116,10 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True) -> Path:
                 "RMS errors are sampled at the control instants over the whole run; "
                 "'steady' columns start at timing.steady_after.",
             ]
+            # The page shows the compact region tables; the long ones are in the CSVs.
+            shown = {k: v for k, v in exp.tables.items() if k not in ("zones", "bumps")}
             write_report(
                 tmp, f"{exp.world.scenario.name} — {exp.engine} engine", exp.metrics,
-                exp.tables, figs, scenario_toml, notes,
+                shown, figs, scenario_toml, notes,
             )  # fmt: skip
     return Path(out)

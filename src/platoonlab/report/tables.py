@@ -73,3 +73,34 @@ def summary_table(metrics: dict[str, Any]) -> pd.DataFrame:
         for r in m["robots"]:
             rows.append({"controller": c, **r})
     return pd.DataFrame(rows)
+
+
+def region_summary(metrics: dict[str, Any], kind: str) -> pd.DataFrame:
+    """Compact per-region table: RMS x, y (pooled over robots) and gap (over pairs).
+
+    One row per zone (``kind="zones"``) or bump that some robot entered, one column
+    per metric and controller; RMS values are pooled by sample count.
+    """
+    rows = []
+    ctrls = list(metrics["controllers"])
+    for region in metrics["controllers"][ctrls[0]][kind]:
+        row: dict[str, Any] = {"region": region}
+        n_total = 0
+        for c in ctrls:
+            block = metrics["controllers"][c][kind][region]
+            n = sum(r["n"] for r in block["robots"])
+            n_total = max(n_total, n)
+            for axis in ("x", "y"):
+                row[f"rms_{axis} {c}"] = _pooled(block["robots"], f"rms_{axis}")
+            row[f"rms_gap {c}"] = _pooled(block["pairs"], "rms_gap")
+        if n_total:
+            rows.append({"region": region, "robot-samples": n_total} | {
+                k: v for k, v in row.items() if k != "region"})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _pooled(items: list[dict[str, Any]], key: str) -> float:
+    n = sum(i["n"] for i in items)
+    if n == 0:
+        return float("nan")
+    return float((sum(i["n"] * i[key] ** 2 for i in items if i["n"]) / n) ** 0.5)
