@@ -39,7 +39,7 @@ from platoonlab.model.friction import (
     stribeck_friction,
     wheel_friction,
 )
-from platoonlab.model.terrain import terrain_gradient, zone_index
+from platoonlab.model.terrain import bump_gradient, terrain_gradient, zone_index
 from platoonlab.platoon.reference import leader_progress
 
 # Logged channels per robot and control sample.
@@ -80,6 +80,7 @@ _zone_index = njit(cache=True, inline="always")(zone_index.py_func)
 _terrain_gradient = njit(cache=True, inline="always")(terrain_gradient.py_func)
 _wheel_friction = njit(cache=True, inline="always")(wheel_friction.py_func)
 _body_friction = njit(cache=True, inline="always")(body_friction.py_func)
+_bump_gradient = njit(cache=True, inline="always")(bump_gradient.py_func)
 
 
 def n_acc(n_zones: int, n_bumps: int) -> int:
@@ -130,26 +131,26 @@ def _wheel_surface(
     return mu, c, gx, gy, inv
 
 
-_XI_OFF = xt.XI_DEFAULT.copy()
-_XP_OFF = xt.XP_DEFAULT.copy()
-
-
-@njit(cache=True)
-def _no_ext() -> tuple[tuple, np.ndarray]:
-    """The extension arguments with every issue-6 feature off (for the plain wrappers)."""
-    ext = (np.zeros((0, 8)), np.zeros((0, 4)), np.zeros((0, xt.WET_NP)), _XI_OFF.copy(),
-           _XP_OFF.copy())  # fmt: skip
-    return ext, np.array([1.0, 1.0, 0.0, 0.0])
-
-
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wheel_force(
     xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
     zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
 ) -> tuple[float, float]:  # fmt: skip
-    """(friction, gravity-along-heading) of one wheel, issue-6 features off."""
-    ext, rx = _no_ext()
-    return _wheel_force_x(xw, yw, vw, cth, sth, half_mg, zones, surf0, bumps, eps, ext, rx, 0.0)
+    """(friction, gravity-along-heading) of one wheel at (xw, yw), issue-6 features off.
+
+    The paper's plant: zone friction (paper eq. friction_eq) and bump slopes only. The
+    kernel's fast path; equal to :func:`_wheel_force_x` with every extension off.
+    """
+    z = _zone_index(xw, yw, zones)
+    if z >= 0:
+        mu = zones[z, 4]
+        c = zones[z, 5]
+    else:
+        mu = surf0[0]
+        c = surf0[1]
+    gx, gy = _bump_gradient(xw, yw, bumps)
+    inv = 1.0 if gx == 0.0 and gy == 0.0 else 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+    return _wheel_friction(vw, mu, c, half_mg * inv, eps), half_mg * (gx * cth + gy * sth) * inv
 
 
 @njit(cache=True, inline="always")
@@ -206,10 +207,20 @@ def _deriv(
     m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
     zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
 ) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """Right-hand side of DESIGN.md §1 with issue 6's features off (see :func:`_deriv_x`)."""
-    ext, rx = _no_ext()
-    return _deriv_x(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps,
-                    eps, ext, rx)  # fmt: skip
+    """Right-hand side of DESIGN.md §1 with issue 6's features off (the fast path).
+
+    Kinematics (paper eq. kin) and eq. dyn: ``m v̇ = F − f_v − d_v − g_v``,
+    ``J ω̇ = τ − f_ω − d_ω − g_ω``; equal to :func:`_deriv_x` with every extension off.
+    """
+    cth = math.cos(th)
+    sth = math.sin(th)
+    fr, gr = _wheel_force(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
+                          zones, surf0, bumps, eps)  # fmt: skip
+    fl, gl = _wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
+                          zones, surf0, bumps, eps)  # fmt: skip
+    fv, fw = _body_friction(fr, fl, L)
+    gv, gw = _body_friction(gr, gl, L)
+    return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
 
 
 @njit(cache=True)
@@ -392,6 +403,125 @@ def _law(
         constant_law(p, z, inp, dt, out)
 
 
+def _advance_py(
+    x: float, y: float, th: float, v: float, om: float, force: float, torque: float, m: float,
+    J: float, L: float, half_mg: float, dp: np.ndarray, nv: float, nw: float, periodic: bool,
+    t: float, dt: float, n_sub: int, integrator: int, zw: np.ndarray, sw: np.ndarray,
+    bw: np.ndarray, eps: float, ext: tuple, rxr: np.ndarray, lugre: bool,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """Integrate one robot over a control period with its wheel torques held.
+
+    ``n_sub`` fixed steps of RK4 (``integrator`` 0) or semi-implicit Euler of the plant
+    ``_RHS`` (DESIGN.md §1). Compiled twice, as :func:`_advance_plain` and
+    :func:`_advance_ext`, with ``_RHS`` bound to the fast or the extended right-hand side.
+    """
+    for j in range(n_sub):
+        tj = t + j * dt
+        if integrator == 0:
+            sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
+            sm = math.sin(2.0 * math.pi * dp[4] * (tj + 0.5 * dt)) if periodic else 0.0
+            se = math.sin(2.0 * math.pi * dp[4] * (tj + dt)) if periodic else 0.0
+            a1, b1, c1, d1, e1_ = _RHS(
+                th, v, om, x, y, force, torque, m, J, L, half_mg,
+                dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
+                rxr)  # fmt: skip
+            h = 0.5 * dt
+            a2, b2, c2, d2, e2_ = _RHS(
+                th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
+                torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
+                dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+            a3, b3, c3, d3, e3_ = _RHS(
+                th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
+                torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
+                dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+            a4, b4, c4, d4, e4_ = _RHS(
+                th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
+                force, torque, m, J, L, half_mg, dp[0] + dp[2] * se + nv,
+                dp[1] + dp[3] * se + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+            if lugre:
+                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
+            s6 = dt / 6.0
+            x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
+            y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
+            th += s6 * (c1 + 2 * c2 + 2 * c3 + c4)
+            v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
+            om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
+        else:
+            sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
+            a1, b1, c1, d1, e1_ = _RHS(
+                th, v, om, x, y, force, torque, m, J, L, half_mg,
+                dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
+                rxr)  # fmt: skip
+            if lugre:
+                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
+            # Semi-implicit (symplectic) Euler: velocities first, then the pose.
+            v += dt * d1
+            om += dt * e1_
+            th += dt * om
+            x += dt * v * math.cos(th)
+            y += dt * v * math.sin(th)
+    return x, y, th, v, om
+
+
+@njit(cache=True, inline="always")
+def _rhs_plain(
+    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
+    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
+    rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """:func:`_deriv` with the extension arguments ignored (never read)."""
+    return _deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps)
+
+
+@njit(cache=True, inline="always")
+def _rhs_ext(
+    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
+    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
+    rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """:func:`_deriv_x`: the plant with issue 6's extensions."""
+    return _deriv_x(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps,
+                    eps, ext, rx)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _lugre_off(
+    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
+    h: float,
+) -> None:  # fmt: skip
+    """No bristle state on the plain plant."""
+
+
+def _rebind(fn: Callable[..., object], name: str, **names: object) -> Callable[..., object]:
+    """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
+
+    One source, two compiled specialisations: numba cannot cache a kernel that takes a
+    function argument. The distinct name keeps their on-disk caches apart.
+    """
+    glb = dict(fn.__globals__)
+    glb.update(names)
+    out = types.FunctionType(fn.__code__, glb, name, fn.__defaults__)
+    out.__qualname__ = name
+    return out
+
+
+# _advance_py's plant and bristle step; each compiled copy rebinds them.
+_RHS = _rhs_ext
+_LUGRE = _lugre_step
+
+# Reading the extension arrays inside every RK4 stage costs ~1.5x, so the plain plant
+# gets its own integrator in which they are never touched.
+_advance_plain = njit(cache=True)(
+    _rebind(_advance_py, "_advance_plain", _RHS=_rhs_plain, _LUGRE=_lugre_off)
+)
+_advance_ext = njit(cache=True)(
+    _rebind(_advance_py, "_advance_ext", _RHS=_rhs_ext, _LUGRE=_lugre_step)
+)
+
+
 def _run_world_py(
     kind: int, w: int, state0, robot_p, ctrl_p, z0, kin_p, plat_p, env_p, zones, surf0, bumps,
     dist_p, seeds, px, py, pth, pk, ds, length, closed, turn, s0, ref_mode, alg_mode,
@@ -446,6 +576,9 @@ def _run_world_py(
     wear = xiw[xt.XI_WEAR] != 0
     travelled = np.zeros(R)
     lugre = xiw[xt.XI_FMODEL] == xt.LUGRE
+    # The paper's plant, no plant extension on: the fast right-hand side (see _rhs).
+    plain = (xiw[xt.XI_FMODEL] == xt.COULOMB_VISCOUS and not wear and wet.shape[1] == 0
+             and slopes.shape[1] == 0 and rough.shape[1] == 0)  # fmt: skip
     sense = xiw[xt.XI_SENSE] != 0
     sseed = seed ^ (np.uint64(xiw[xt.XI_SENSE_SEED]) * np.uint64(0xD1B54A32D192ED03))
     comm = xiw[xt.XI_COMM] != 0
@@ -664,51 +797,15 @@ def _run_world_py(
             th = st[r, 2]
             v = st[r, 3]
             om = st[r, 4]
-            for j in range(n_sub):
-                tj = t + j * dt
-                if integrator == 0:
-                    sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
-                    sm = math.sin(2.0 * math.pi * dp[4] * (tj + 0.5 * dt)) if periodic else 0.0
-                    se = math.sin(2.0 * math.pi * dp[4] * (tj + dt)) if periodic else 0.0
-                    a1, b1, c1, d1, e1_ = _deriv_x(
-                        th, v, om, x, y, force, torque, m, J, L, half_mg,
-                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
-                        rxr)  # fmt: skip
-                    h = 0.5 * dt
-                    a2, b2, c2, d2, e2_ = _deriv_x(
-                        th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
-                        torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
-                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-                    a3, b3, c3, d3, e3_ = _deriv_x(
-                        th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
-                        torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
-                        dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-                    a4, b4, c4, d4, e4_ = _deriv_x(
-                        th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
-                        force, torque, m, J, L, half_mg, dp[0] + dp[2] * se + nv,
-                        dp[1] + dp[3] * se + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-                    if lugre:
-                        _lugre_step(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
-                    s6 = dt / 6.0
-                    x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
-                    y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
-                    th += s6 * (c1 + 2 * c2 + 2 * c3 + c4)
-                    v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
-                    om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
-                else:
-                    sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
-                    a1, b1, c1, d1, e1_ = _deriv_x(
-                        th, v, om, x, y, force, torque, m, J, L, half_mg,
-                        dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
-                        rxr)  # fmt: skip
-                    if lugre:
-                        _lugre_step(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
-                    # Semi-implicit (symplectic) Euler: velocities first, then the pose.
-                    v += dt * d1
-                    om += dt * e1_
-                    th += dt * om
-                    x += dt * v * math.cos(th)
-                    y += dt * v * math.sin(th)
+            # Worlds with no plant extension take the fast right-hand side (see _rhs_plain).
+            if plain:
+                x, y, th, v, om = _advance_plain(
+                    x, y, th, v, om, force, torque, m, J, L, half_mg, dp, nv, nw, periodic, t, dt,
+                    n_sub, integrator, zw, sw, bw, eps, ext, rxr, lugre)  # fmt: skip
+            else:
+                x, y, th, v, om = _advance_ext(
+                    x, y, th, v, om, force, torque, m, J, L, half_mg, dp, nv, nw, periodic, t, dt,
+                    n_sub, integrator, zw, sw, bw, eps, ext, rxr, lugre)  # fmt: skip
             if wear:
                 travelled[r] += math.hypot(x - st[r, 0], y - st[r, 1])
             st[r, 0] = x
