@@ -95,7 +95,11 @@ def run_batch(
     status = np.zeros((W, 3), dtype=np.int64)
     zr = [c.state0.size for c in controllers]
     kind = kernel.BUILTIN_LAWS.get(c0.law)
-    simulate = kernel.simulate if kind is not None else kernel.custom_kernel(c0.law)
+    xi = np.stack([w.xi for w in worlds])
+    if kind is None:
+        simulate = kernel.custom_kernel(c0.law)
+    else:
+        simulate = kernel.kernel_for(kernel.plant_extended(xi, slopes, rough, wet))
     simulate(
         kind if kind is not None else -1,
         np.stack([w.state0 for w in worlds]),
@@ -116,7 +120,7 @@ def run_batch(
         w0.ref_mode, w0.alg_mode, 0 if tm.integrator == "rk4" else 1,
         tm.dt, tm.substeps, n_ctrl, k_steady, logs, acc, status,
         slopes, rough, wet, payload,
-        np.stack([w.xp for w in worlds]), np.stack([w.xi for w in worlds]),
+        np.stack([w.xp for w in worlds]), xi,
     )  # fmt: skip
     t = np.arange(n_ctrl + 1) * tm.control_period
     results = []

@@ -815,7 +815,6 @@ def _run_world_py(
             st[r, 4] = om
 
 
-_run_world = njit(cache=True)(_run_world_py)
 
 
 def _simulate_py(
@@ -840,10 +839,46 @@ def _simulate_py(
                    status, slopes, rough, wet, payload, xp, xi)  # fmt: skip
 
 
-simulate = njit(cache=True, parallel=True)(_simulate_py)
-
 #: Built-in laws and the integer the kernel dispatches them by.
 BUILTIN_LAWS = {proposed_asmc_law: 0, standard_asmc_law: 1, pid_law: 2, constant_law: 3}
+
+# Two compiled specialisations of the one source (_run_world_py / _simulate_py), each
+# compiled on first use and cached on disk: with or without issue 6's plant extensions
+# (the extended plant adds ~8 s to a cold compile that the paper's scenario never needs).
+# Both run the worlds with prange: even for one world the parfor build runs ~2x faster
+# than a plain loop (measured; the serial build is not kept).
+_run_world_plain = njit(cache=True)(
+    _rebind(_run_world_py, "_run_world_plain", _advance_ext=_advance_plain)
+)
+_run_world_ext = njit(cache=True)(_rebind(_run_world_py, "_run_world_ext"))
+_run_world = _run_world_ext  # _simulate_py's world; each kernel rebinds it
+_KERNELS = {
+    ext: njit(cache=True, parallel=True)(_rebind(
+        _simulate_py, f"simulate_{'ext' if ext else 'plain'}",
+        _run_world=_run_world_ext if ext else _run_world_plain))
+    for ext in (False, True)
+}  # fmt: skip
+
+
+def kernel_for(extended: bool) -> Callable[..., None]:
+    """The compiled kernel for a batch, with the extended plant or the paper's only.
+
+    Both run the same world code (:func:`_run_world_py`); ``extended`` must be true when
+    any world uses a plant extension (see :func:`plant_extended`).
+    """
+    return _KERNELS[bool(extended)]
+
+
+def plant_extended(xi: np.ndarray, slopes: np.ndarray, rough: np.ndarray, wet: np.ndarray) -> bool:
+    """Whether any world of a batch needs the extended plant (the kernel's ``plain`` test)."""
+    return bool(
+        np.any(xi[:, xt.XI_FMODEL] != xt.COULOMB_VISCOUS) or np.any(xi[:, xt.XI_WEAR] != 0)
+        or wet.shape[1] > 0 or slopes.shape[1] > 0 or rough.shape[1] > 0
+    )  # fmt: skip
+
+
+#: The kernel that runs any batch.
+simulate = _KERNELS[True]
 
 
 @functools.cache
@@ -858,10 +893,5 @@ def custom_kernel(law: Callable[..., None]) -> Callable[..., None]:
     def adapter(kind, p, z, inp, dt, out):  # noqa: ANN001, ANN202
         law(p, z, inp, dt, out)
 
-    def rebind(fn: Callable[..., None], **names: object) -> Callable[..., None]:
-        glb = dict(fn.__globals__)
-        glb.update(names)
-        return types.FunctionType(fn.__code__, glb, fn.__name__, fn.__defaults__)
-
-    world = njit(rebind(_run_world_py, _law=adapter))
-    return njit(parallel=True)(rebind(_simulate_py, _run_world=world))
+    world = njit(_rebind(_run_world_py, "_run_world_custom", _law=adapter))
+    return njit(parallel=True)(_rebind(_simulate_py, "simulate_custom", _run_world=world))
