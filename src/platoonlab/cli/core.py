@@ -22,10 +22,13 @@ def _print_tables(exp: Experiment) -> None:
     for key, title in (("table1_tracking", "Table I — RMS tracking error (m)"),
                        ("table2_gap", "Table II — RMS gap error along the path (m)")):  # fmt: skip
         df = exp.tables[key]
+        # The paper's layout; the straight-line gap columns are in table2_gap.csv.
+        df = df[[c for c in df.columns if not c.endswith("(line)")]]
         t = Table(title=title, title_justify="left")
         for col in df.columns:
             paper = col.startswith("paper")
-            t.add_column(col, justify="left" if df[col].dtype == object else "right",
+            text = df[col].dtype == object
+            t.add_column(col, justify="left" if text else "right", no_wrap=text,
                          style="dim" if paper else None)  # fmt: skip
         for _, row in df.iterrows():
             t.add_row(*[f"{v:.4f}" if isinstance(v, float) else str(v) for v in row])
