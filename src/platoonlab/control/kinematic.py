@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 
@@ -41,3 +42,23 @@ def kinematic_control(
     ``v_c = v_d cos e3 + k1 e1``, ``ω_c = ω_d + k2 v_d e2 + k3 v_d sin e3``.
     """
     return vd * math.cos(e3) + k1 * e1, wd + k2 * vd * e2 + k3 * vd * math.sin(e3)
+
+
+@njit(cache=True)
+def velocity_inputs(
+    inp: np.ndarray, v: float, w: float, vc: float, wc: float, vc_prev: float, wc_prev: float,
+    dt: float, first: bool,
+) -> None:
+    """The dynamic law's inputs (paper eq. err): ``e_v = v − v_c``, ``e_ω = ω − ω_c``.
+
+    Writes ``(e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c)`` into ``inp``; the command
+    derivatives are backward differences over the control period (0 at the first sample).
+    """
+    inp[0] = v - vc
+    inp[1] = w - wc
+    inp[2] = v
+    inp[3] = w
+    inp[4] = vc
+    inp[5] = wc
+    inp[6] = 0.0 if first else (vc - vc_prev) / dt
+    inp[7] = 0.0 if first else (wc - wc_prev) / dt

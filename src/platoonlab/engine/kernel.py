@@ -30,7 +30,7 @@ from numba import njit, prange
 
 from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
-from platoonlab.control.kinematic import kinematic_control, posture_error
+from platoonlab.control.kinematic import kinematic_control, posture_error, velocity_inputs
 from platoonlab.engine import extensions as xt
 from platoonlab.model.friction import (
     body_friction,
@@ -39,8 +39,9 @@ from platoonlab.model.friction import (
     stribeck_friction,
     wheel_friction,
 )
+from platoonlab.model.robot import wheel_torques
 from platoonlab.model.terrain import bump_gradient, terrain_gradient, zone_index
-from platoonlab.platoon.reference import leader_progress
+from platoonlab.platoon.reference import clamp_arc, follower_reference, leader_progress
 
 # Logged channels per robot and control sample.
 CHANNELS = (
@@ -635,6 +636,7 @@ def _run_world_py(
             if r == 0:
                 sr = start + s_lead
                 ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
+                sr = clamp_arc(sr, length, closed, px.shape[0], ds)
             else:
                 # The predecessor's information, through the channel when there is one.
                 ps = s_ref[r - 1]
@@ -644,20 +646,11 @@ def _run_world_py(
                     ps, pp, pi = _comm_receive(hist, held, r, k, ps, pp, pi, xiw,
                                                xpw[xt.XP_LOSS], cseed)  # fmt: skip
                 base = ps if ref_mode == 0 else pp
-                sr = base - gap
-                if alg_mode == 1:
-                    # Walk back from the predecessor's waypoint index, summing segments of
-                    # length ds, until the gap is reached: ceil(gap / ds) segments.
-                    i_pred = pi if ref_mode == 0 else int(math.floor(base / ds))
-                    ref_idx[r] = i_pred - int(math.ceil(gap / ds - 1e-9))
-                    if closed:
-                        ref_idx[r] = ref_idx[r] % px.shape[0]
-                    sr = ref_idx[r] * ds
-                    snap = True
-            if closed:
-                sr = sr % length
-            else:
-                sr = min(max(sr, 0.0), (px.shape[0] - 1) * ds)
+                i_pred = pi if ref_mode == 0 else int(math.floor(base / ds))
+                sr, idx, snap = follower_reference(base, i_pred, gap, ds, px.shape[0], length,
+                                                   closed, alg_mode == 1)  # fmt: skip
+                if snap:
+                    ref_idx[r] = idx
             s_ref[r] = sr
             xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, ds, length, closed, turn, snap)
             e1, e2, e3 = posture_error(xm, ym, thm, xr, yr, thr)
@@ -672,14 +665,7 @@ def _run_world_py(
             # On an open path a reference that reached the end stops there.
             vd_r = vd_t if closed or sr < (px.shape[0] - 1) * ds - 1e-12 else 0.0
             vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, k1, k2, k3)
-            inp[0] = vm - vc
-            inp[1] = omm - wc
-            inp[2] = vm
-            inp[3] = omm
-            inp[4] = vc
-            inp[5] = wc
-            inp[6] = (vc - vc_prev[r]) / Tc if k > 0 else 0.0
-            inp[7] = (wc - wc_prev[r]) / Tc if k > 0 else 0.0
+            velocity_inputs(inp, vm, omm, vc, wc, vc_prev[r], wc_prev[r], Tc, k == 0)
             vc_prev[r] = vc
             wc_prev[r] = wc
             zr = z[r]
@@ -692,10 +678,7 @@ def _run_world_py(
             Rw = robot_p[w, r, 2]
             L = robot_p[w, r, 3]
             tmax = robot_p[w, r, 4]
-            tq_r = 0.5 * Rw * (out[0] + out[1] / L)
-            tq_l = 0.5 * Rw * (out[0] - out[1] / L)
-            tq_r = min(tmax, max(-tmax, tq_r))
-            tq_l = min(tmax, max(-tmax, tq_l))
+            tq_r, tq_l = wheel_torques(out[0], out[1], Rw, L, tmax)
             hold[r, 0] = tq_r
             hold[r, 1] = tq_l
             zone = zone_index(x, y, zw)

@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 from platoonlab.control.base import DynamicController
-from platoonlab.control.kinematic import kinematic_control, posture_error
+from platoonlab.control.kinematic import kinematic_control, posture_error, velocity_inputs
 from platoonlab.engine.kernel import (
     BUMPWIN,
     CH,
@@ -45,8 +45,9 @@ from platoonlab.engine.mjcf import build_mjcf
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.metrics.tracking import acc_from_log
+from platoonlab.model.robot import wheel_torques
 from platoonlab.model.terrain import zone_index
-from platoonlab.platoon.reference import leader_progress
+from platoonlab.platoon.reference import clamp_arc, follower_reference, leader_progress
 from platoonlab.scenario.compile import ALG_INDEX, REF_TARGET, CompiledScenario
 
 EXTRA = ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z")
@@ -279,20 +280,14 @@ def run(
             if r == 0:
                 sr = start + s_lead
                 ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
+                sr = clamp_arc(sr, length, closed, n_pts, ds)
             else:
                 base = s_ref[r - 1] if ref_target else s_proj[r - 1]
-                sr = base - gap
-                if alg_index:
-                    i_pred = ref_idx[r - 1] if ref_target else int(math.floor(base / ds))
-                    ref_idx[r] = i_pred - int(math.ceil(gap / ds - 1e-9))
-                    if closed:
-                        ref_idx[r] = ref_idx[r] % n_pts
-                    sr = ref_idx[r] * ds
-                    snap = True
-            if closed:
-                sr = sr % length
-            else:
-                sr = min(max(sr, 0.0), (n_pts - 1) * ds)
+                i_pred = ref_idx[r - 1] if ref_target else int(math.floor(base / ds))
+                sr, idx, snap = follower_reference(base, i_pred, gap, ds, n_pts, length, closed,
+                                                   alg_index)  # fmt: skip
+                if snap:
+                    ref_idx[r] = idx
             s_ref[r] = sr
             xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, ds, length, closed, turn, snap)
             e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
@@ -303,20 +298,12 @@ def run(
             # On an open path a reference that reached the end stops there.
             vd_r = vd_t if closed or sr < (px.shape[0] - 1) * ds - 1e-12 else 0.0
             vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, k1, k2, k3)
-            inp[0] = v - vc
-            inp[1] = om - wc
-            inp[2] = v
-            inp[3] = om
-            inp[4] = vc
-            inp[5] = wc
-            inp[6] = (vc - vc_prev[r]) / Tc if k > 0 else 0.0
-            inp[7] = (wc - wc_prev[r]) / Tc if k > 0 else 0.0
+            velocity_inputs(inp, v, om, vc, wc, vc_prev[r], wc_prev[r], Tc, k == 0)
             vc_prev[r] = vc
             wc_prev[r] = wc
             law(p[r], zr[r], inp, Tc, out)
             Rw, L, tmax = rp[r]
-            tq_r = min(tmax, max(-tmax, 0.5 * Rw * (out[0] + out[1] / L)))
-            tq_l = min(tmax, max(-tmax, 0.5 * Rw * (out[0] - out[1] / L)))
+            tq_r, tq_l = wheel_torques(out[0], out[1], Rw, L, tmax)
             ctrl[act[r, 0]] = tq_r
             ctrl[act[r, 1]] = tq_l
             # Viscous wheel friction c·R² from the zone under each wheel (DESIGN.md §1).

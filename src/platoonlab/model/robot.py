@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 # Column layout of the packed (worlds, robots, ROBOT_NP) parameter array.
 MASS, INERTIA, WHEEL_RADIUS, HALF_TRACK, TORQUE_LIMIT = range(5)
@@ -50,3 +51,16 @@ PRESETS: dict[str, RobotParams] = {
     # Waffle Pi with its sensors removed and a 0.2 kg payload, as in the paper.
     "paper": RobotParams(mass=1.64, inertia=0.024, wheel_radius=0.033, half_track=0.1435),
 }
+
+
+@njit(cache=True)
+def wheel_torques(
+    force: float, torque: float, wheel_radius: float, half_track: float, limit: float
+) -> tuple[float, float]:
+    """Saturated wheel torques for a body force and torque (paper eq. wheeltorque).
+
+    Inverts ``F = (τ_r + τ_l)/R``, ``τ = (τ_r − τ_l)L/R``, then clips each to ±limit.
+    """
+    tq_r = 0.5 * wheel_radius * (force + torque / half_track)
+    tq_l = 0.5 * wheel_radius * (force - torque / half_track)
+    return min(limit, max(-limit, tq_r)), min(limit, max(-limit, tq_l))
