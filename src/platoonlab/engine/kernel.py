@@ -103,6 +103,21 @@ def _hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
 
 
 @njit(cache=True, inline="always")
+def _surface(xw: float, yw: float, zones: np.ndarray, surf0: np.ndarray) -> tuple[float, float]:
+    """(μ, c) of the first zone containing (xw, yw), else of the default surface."""
+    z = _zone_index(xw, yw, zones)
+    if z >= 0:
+        return zones[z, 4], zones[z, 5]
+    return surf0[0], surf0[1]
+
+
+@njit(cache=True, inline="always")
+def _flat_cos(gx: float, gy: float) -> float:
+    """cos β of the terrain slope; exactly 1 on flat ground (most of the time), no sqrt."""
+    return 1.0 if gx == 0.0 and gy == 0.0 else 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+
+
+@njit(cache=True, inline="always")
 def _wheel_surface(
     xw: float, yw: float, zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray,
     ext: tuple, rx: np.ndarray,
@@ -112,13 +127,7 @@ def _wheel_surface(
     μ and c of the zone under it, scaled by the robot's tyre wear (``rx``) and by any
     wet patch; the terrain gradient of bumps, slopes and rough road.
     """
-    z = _zone_index(xw, yw, zones)
-    if z >= 0:
-        mu = zones[z, 4]
-        c = zones[z, 5]
-    else:
-        mu = surf0[0]
-        c = surf0[1]
+    mu, c = _surface(xw, yw, zones, surf0)
     mu *= rx[xt.RX_MU]
     c *= rx[xt.RX_C]
     wet = ext[2]
@@ -127,9 +136,7 @@ def _wheel_surface(
             mu *= wet[p, 4]
             c *= wet[p, 5]
     gx, gy = _terrain_gradient(xw, yw, bumps, ext[0], ext[1])
-    # Flat ground (most of the time): cos β = 1 exactly, without the sqrt.
-    inv = 1.0 if gx == 0.0 and gy == 0.0 else 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
-    return mu, c, gx, gy, inv
+    return mu, c, gx, gy, _flat_cos(gx, gy)
 
 
 @njit(cache=True, inline="always")
@@ -142,15 +149,9 @@ def _wheel_force(
     The paper's plant: zone friction (paper eq. friction_eq) and bump slopes only. The
     kernel's fast path; equal to :func:`_wheel_force_x` with every extension off.
     """
-    z = _zone_index(xw, yw, zones)
-    if z >= 0:
-        mu = zones[z, 4]
-        c = zones[z, 5]
-    else:
-        mu = surf0[0]
-        c = surf0[1]
+    mu, c = _surface(xw, yw, zones, surf0)
     gx, gy = _bump_gradient(xw, yw, bumps)
-    inv = 1.0 if gx == 0.0 and gy == 0.0 else 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+    inv = _flat_cos(gx, gy)
     return _wheel_friction(vw, mu, c, half_mg * inv, eps), half_mg * (gx * cth + gy * sth) * inv
 
 
