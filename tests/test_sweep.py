@@ -269,3 +269,23 @@ def test_report_writes_tables_figures_and_html(tmp_path: Path) -> None:
     assert page.count("data:image/png;base64,") == 3
     with pytest.raises(ScenarioError, match="--x: 'nope' is not a factor"):
         write_report(tmp_path, x="nope")
+
+
+def test_timeseries_are_kept_when_asked_for(tmp_path: Path) -> None:
+    import numpy as np
+
+    from platoonlab.engine import embedded
+    from platoonlab.scenario import validate
+    from platoonlab.scenario.compile import compile_scenario
+    spec = parse_sweep({"base": "paper-short", "controllers": ["proposed"], "timeseries": True,
+                        "fixed": {"timing.duration": 1.0, "timing.steady_after": 0.5},
+                        "factors": {"platoon.gap": {"values": [1.0, 1.2]}}})  # fmt: skip
+    plan = expand(spec)
+    run_sweep(plan, tmp_path, serial=True)
+    df = load_results(tmp_path)
+    assert len(df) == 2
+    for run in plan.runs:
+        ts = pd.read_parquet(tmp_path / "timeseries" / f"{run.run_hash}.parquet")
+        direct = embedded.run(compile_scenario(validate(run.scenario)), run.controller)
+        assert len(ts) == 3 * direct.t.size
+        assert np.array_equal(ts["x"].to_numpy(), direct.to_frame()["x"].to_numpy())

@@ -27,12 +27,17 @@ def register(app: typer.Typer) -> None:
         ] = None,
         serial: Annotated[bool, typer.Option("--serial", help="Run in this process, without Dask.")] = False,
         out: Annotated[Path | None, typer.Option("--out", help="Results folder.")] = None,
+        timeseries: Annotated[
+            bool, typer.Option("--timeseries", help="Also keep each run's full time series (Parquet).")
+        ] = False,
     ) -> None:
         """Run a sweep of scenario variants in batches; rerunning skips stored runs."""
         from platoonlab.sweep import expand, read_sweep, run_sweep
         from platoonlab.sweep.progress import SweepProgress
 
         spec, folder = read_sweep(sweep_file)
+        if timeseries:
+            spec = spec.model_copy(update={"timeseries": True})
         with console.status("expanding and validating the sweep…"):
             plan = expand(spec, folder)
         target = out_dir(out, f"sweep-{spec.name}")

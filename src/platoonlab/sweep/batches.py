@@ -24,13 +24,15 @@ class Batch:
     id: str
     runs: tuple[Run, ...]
 
-    def payload(self, engine: str, base_dir: str | None, threads: int | None) -> dict[str, Any]:
+    def payload(self, engine: str, base_dir: str | None, threads: int | None,
+                timeseries: bool = False) -> dict[str, Any]:  # fmt: skip
         """What a worker needs: plain scenario mappings (workers validate and compile)."""
         return {
             "id": self.id,
             "engine": engine,
             "base_dir": base_dir,
             "threads": threads,
+            "timeseries": timeseries,
             "runs": [
                 {"run_hash": r.run_hash, "variant": r.variant, "controller": r.controller,
                  "factors": r.factors, "scenario": r.scenario}

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from platoonlab.errors import PlatoonlabError
+from platoonlab.io import atomic_write_bytes
 from platoonlab.sweep.batches import Batch, make_batches
 from platoonlab.sweep.cluster import dask_client
 from platoonlab.sweep.expand import SweepPlan
@@ -67,7 +68,7 @@ class SweepBatchesFailed(PlatoonlabError):
 
 def _serial(batches: list[Batch], plan: SweepPlan) -> Iterator[dict[str, Any]]:
     for b in batches:
-        yield execute_batch(b.payload(plan.spec.engine, plan.base_dir, None))
+        yield execute_batch(b.payload(plan.spec.engine, plan.base_dir, None, plan.spec.timeseries))
 
 
 def _dask(batches: list[Batch], plan: SweepPlan, client: Any, threads: int | None,
@@ -75,7 +76,8 @@ def _dask(batches: list[Batch], plan: SweepPlan, client: Any, threads: int | Non
     from dask.distributed import as_completed
 
     futures = [
-        client.submit(execute_batch, b.payload(plan.spec.engine, plan.base_dir, threads),
+        client.submit(execute_batch, b.payload(plan.spec.engine, plan.base_dir, threads,
+                                               plan.spec.timeseries),
                       key=f"platoonlab-batch-{b.id}", retries=2, pure=False)  # fmt: skip
         for b in batches
     ]
@@ -154,6 +156,9 @@ def run_sweep(
                            outcome.failed_batches)  # fmt: skip
         try:
             for res in stream:
+                # Time series first: a stored run always has its series when asked for.
+                for run_hash, data in res.get("timeseries", {}).items():
+                    atomic_write_bytes(out / "timeseries" / f"{run_hash}.parquet", data)
                 write_part(out, res["id"], res["rows"])
                 outcome.executed_batches += 1
                 outcome.executed_runs += size[res["id"]]

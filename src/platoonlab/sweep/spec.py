@@ -120,6 +120,9 @@ class SweepSpec(StrictModel):
     controllers: list[str] | None = None
     engine: Literal["embedded"] = "embedded"
     batch_size: int = Field(default=64, ge=1)
+    #: Keep each run's full time series (DIR/timeseries/<run_hash>.parquet); off, a
+    #: batch keeps only the running metrics.
+    timeseries: bool = False
     replicates: int = Field(default=1, ge=1)
     seed: int = Field(default=0, ge=0)
     fixed: dict[str, Any] = Field(default_factory=dict)

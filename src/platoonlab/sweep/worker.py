@@ -6,6 +6,7 @@ out), so it runs the same in-process, in a process pool or on a Dask worker.
 
 from __future__ import annotations
 
+import io
 import os
 import time
 from pathlib import Path
@@ -83,13 +84,16 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``id``, ``rows`` (one dict per run, in payload order), ``elapsed`` (s), ``pid``.
+        ``id``, ``rows`` (one dict per run, in payload order), ``elapsed`` (s), ``pid``, and
+        with ``timeseries`` in the payload, ``timeseries``: run hash -> Parquet bytes.
     """
     t0 = time.perf_counter()
     _set_threads(payload.get("threads"))
     engine = payload["engine"]
     base_dir = Path(payload["base_dir"]) if payload.get("base_dir") else None
     rows: list[dict[str, Any] | None] = [None] * len(payload["runs"])
+    keep = bool(payload.get("timeseries", False))
+    series: dict[str, bytes] = {}
     worlds, ctrls, slots = [], [], []
     compiled = [_compile(run, base_dir) for run in payload["runs"]]
     for i, (run, world) in enumerate(zip(payload["runs"], compiled, strict=True)):
@@ -103,7 +107,7 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
             rows[i] = _row(run, engine, STATUS_ERROR, f"{type(exc).__name__}: {exc}")
     if worlds:
         try:
-            results = embedded.run_batch(worlds, ctrls, log=False, raise_on_divergence=False)
+            results = embedded.run_batch(worlds, ctrls, log=keep, raise_on_divergence=False)
         except Exception as exc:  # noqa: BLE001 - recorded as failed runs
             for i in slots:
                 rows[i] = _row(payload["runs"][i], engine, STATUS_ERROR, f"{type(exc).__name__}: {exc}")
@@ -118,4 +122,11 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
             row = _row(payload["runs"][i], engine, status, message)
             row.update(flatten_metrics(summarize(res)))
             rows[i] = row
-    return {"id": payload["id"], "rows": rows, "elapsed": time.perf_counter() - t0, "pid": os.getpid()}
+            if keep:
+                buf = io.BytesIO()
+                res.to_frame().to_parquet(buf, index=False)
+                series[payload["runs"][i]["run_hash"]] = buf.getvalue()
+    out = {"id": payload["id"], "rows": rows, "elapsed": time.perf_counter() - t0, "pid": os.getpid()}
+    if keep:
+        out["timeseries"] = series
+    return out
