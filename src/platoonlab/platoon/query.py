@@ -1,0 +1,101 @@
+"""Path queries the engines make every control period: lookup, projection, gap wrap."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _path_point(
+    s: float, px: np.ndarray, py: np.ndarray, pth: np.ndarray, pk: np.ndarray,
+    ds: float, length: float, closed: bool, turn: float, snap: bool,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """(x, y, θ, κ) at arc length s: O(1) lookup on the uniform table, linear inside."""
+    n = px.shape[0]
+    if closed:
+        s = s % length
+    else:
+        s = min(max(s, 0.0), (n - 1) * ds)
+    u = s / ds
+    i = int(math.floor(u))
+    if i >= n:
+        i = n - 1
+    if snap:
+        return px[i], py[i], pth[i], pk[i]
+    f = u - i
+    j = i + 1
+    thj = 0.0
+    if j >= n:
+        if closed:
+            j = 0
+            thj = turn
+        else:
+            j = n - 1
+    thj += pth[j]
+    return (px[i] + f * (px[j] - px[i]), py[i] + f * (py[j] - py[i]),
+            pth[i] + f * (thj - pth[i]), pk[i] + f * (pk[j] - pk[i]))  # fmt: skip
+
+
+@njit(cache=True)
+def _project(
+    x: float, y: float, hint: int, px: np.ndarray, py: np.ndarray, ds: float,
+    closed: bool, window: int,
+) -> tuple[float, int]:  # fmt: skip
+    """Arc length of the projection of (x, y) on the path, searched near ``hint``.
+
+    A local search (±window points) keeps the projection on the branch the robot is
+    on where the figure-eight crosses itself.
+    """
+    n = px.shape[0]
+    best = hint
+    best_d = 1e300
+    for off in range(-window, window + 1):
+        i = hint + off
+        if closed:
+            i = i % n
+        elif i < 0 or i >= n:
+            continue
+        d = (px[i] - x) ** 2 + (py[i] - y) ** 2
+        if d < best_d:
+            best_d = d
+            best = i
+    # Refine on the two segments around the nearest point.
+    s_best = best * ds
+    d_best = best_d
+    for a_off in (-1, 0):
+        a = best + a_off
+        b = a + 1
+        if closed:
+            a = a % n
+            b = b % n
+        elif a < 0 or b >= n:
+            continue
+        ex = px[b] - px[a]
+        ey = py[b] - py[a]
+        seg2 = ex * ex + ey * ey
+        t = ((x - px[a]) * ex + (y - py[a]) * ey) / seg2
+        t = min(max(t, 0.0), 1.0)
+        qx = px[a] + t * ex - x
+        qy = py[a] + t * ey - y
+        d = qx * qx + qy * qy
+        if d < d_best:
+            d_best = d
+            s_best = (best + a_off + t) * ds
+    if closed:
+        s_best = s_best % (n * ds)
+    return s_best, best
+
+
+@njit(cache=True)
+def _wrap_gap(g: float, length: float, closed: bool) -> float:
+    """Wrap an arc-length difference to (−length/2, length/2] on a closed path."""
+    if closed:
+        g = g % length
+        if g > 0.5 * length:
+            g -= length
+    return g
+
+
