@@ -8,7 +8,7 @@ Each world is a platoon on one path. Robots are coupled only at control instants
    (F, τ) to saturated wheel torques (paper eq. wheeltorque), log and accumulate
    metrics;
 2. hold the wheel torques and integrate every robot ``n_sub`` fixed steps (RK4 or
-   semi-implicit Euler) of the model of DESIGN.md §1.
+   semi-implicit Euler) of the model of DESIGN.md §1 (:mod:`platoonlab.engine.plant`).
 
 Issue 6's extensions (slopes and rough road, payload events, tyre wear and wet
 patches, Stribeck and LuGre friction, sensing noise, a delayed / decimated / lossy
