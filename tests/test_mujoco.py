@@ -189,3 +189,24 @@ def test_missing_mujoco_gives_install_hint(monkeypatch):
 def test_features_the_mujoco_engine_does_not_model_are_refused(name: str) -> None:
     with pytest.raises(ScenarioError, match="engine mujoco: the scenario sets .* --engine embedded"):
         get_engine("mujoco")(compile_scenario(builtin(name)), "proposed")
+
+
+def test_constant_disturbance_force_lowers_the_open_loop_speed_by_d_over_2c():
+    # No Coulomb drag on contact physics: steady v = (F - d) / (2c) with the viscous c·R² damping.
+    def steady_speed(d: float) -> float:
+        w = _world(
+            path={"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False,
+                  "spacing": 0.05},
+            platoon={"n_robots": 1, "start_s": 2.0},
+            arena={"zones": [], "bumps": []},
+            timing={"duration": 20.0},
+            disturbance={"force": d},
+            limits={"max_tracking_error": 1e6},
+            controllers={"open": {"type": "constant", "force": 0.6}},
+        )  # fmt: skip
+        return float(run(w, "open").channel("v")[0, -1])
+
+    free, pushed = steady_speed(0.0), steady_speed(0.3)
+    c = 0.3  # the default surface's viscous coefficient per wheel
+    assert free == pytest.approx(0.6 / (2 * c), rel=0.05)
+    assert free - pushed == pytest.approx(0.3 / (2 * c), rel=0.05)

@@ -95,6 +95,22 @@ def _hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
 
 
 @njit(cache=True)
+def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) -> tuple[float, float]:
+    """(d_v, d_ω) of robot ``r`` at time t in control period ``k`` (DESIGN.md §1).
+
+    Constant + sinusoid + seeded noise held over the period, the same counter-based
+    noise as the kernel's, for engines that apply disturbances once per period.
+    """
+    sa = math.sin(2.0 * math.pi * dp[4] * t)
+    nv = 0.0
+    nw = 0.0
+    if dp[5] > 0.0 or dp[6] > 0.0:
+        nv = dp[5] * _hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
+        nw = dp[6] * _hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
+    return dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw
+
+
+@njit(cache=True)
 def _region_acc(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
     acc[base] += 1.0
     acc[base + 1] += ex * ex

@@ -40,6 +40,7 @@ from platoonlab.engine.kernel import (
     NZ,
     _path_point,
     _project,
+    disturbance_at,
 )
 from platoonlab.engine.mjcf import build_mjcf
 from platoonlab.engine.result import RunResult
@@ -95,6 +96,7 @@ class MujocoWorld:
         self.wheel_qadr = np.zeros((R, 2), dtype=int)
         self.wheel_dof = np.zeros((R, 2), dtype=int)
         self.act = np.zeros((R, 2), dtype=int)
+        self.body = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in world.names])
         for r, n in enumerate(world.names):
             for j, side in enumerate(("r", "l")):
                 h = jid(f"{n}_hinge_{side}")
@@ -145,9 +147,7 @@ def unsupported_features(world: CompiledScenario) -> list[str]:
     """Scenario fields set to something the MuJoCo engine does not model (yet)."""
     sc = world.scenario
     ar = sc.arena
-    d = sc.disturbance
     found = {
-        "disturbance": any(v != 0.0 for v in d.model_dump().values()),
         "arena.slopes": bool(ar.slopes), "arena.ramps": bool(ar.ramps),
         "arena.rough": ar.rough is not None, "arena.wear": ar.wear is not None,
         "arena.wet_patches": bool(ar.wet_patches),
@@ -257,6 +257,9 @@ def run(
         err.result = result(k)  # type: ignore[attr-defined]
         return err
 
+    disturbed = bool(np.any(world.dist_p != 0.0))
+    body, xfrc = mw.body, d.xfrc_applied
+    seed = np.uint64(world.scenario.seed)
     for k in range(K):
         t = k * Tc
         s_lead, vd_t = leader_progress(t, vd, ramp)
@@ -306,6 +309,13 @@ def run(
             tq_r, tq_l = wheel_torques(out[0], out[1], Rw, L, tmax)
             ctrl[act[r, 0]] = tq_r
             ctrl[act[r, 1]] = tq_l
+            if disturbed:
+                # m v' = F - d_v, J w' = tau - d_w: d_v against the heading, d_w about z,
+                # held over the period (the embedded engine evaluates the sine per stage).
+                dv, dw = disturbance_at(world.dist_p[r], seed, r, k, t)
+                xfrc[body[r], 0] = -dv * math.cos(th)
+                xfrc[body[r], 1] = -dv * math.sin(th)
+                xfrc[body[r], 5] = -dw
             # Viscous wheel friction c·R² from the zone under each wheel (DESIGN.md §1).
             cth, sth = math.cos(th), math.sin(th)
             for j, sgn in ((0, 1.0), (1, -1.0)):
