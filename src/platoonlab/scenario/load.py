@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,18 @@ def load_scenario(spec: str | Path) -> tuple[Scenario, Path | None]:
     )
 
 
+# tomli_w writes every array one item a line; short arrays of numbers read better inline.
+_SHORT_ARRAY = re.compile(r"\[\n((?:    [^\[\]\n{}]+,\n)+)\]")
+
+
+def _inline_arrays(text: str) -> str:
+    def join(m: re.Match[str]) -> str:
+        items = [line.strip().rstrip(",") for line in m.group(1).splitlines()]
+        return "[" + ", ".join(items) + "]"
+
+    return _SHORT_ARRAY.sub(join, text)
+
+
 def to_toml(scenario: Scenario) -> str:
     """The scenario as TOML a user can copy and edit (round-trips through :func:`validate`)."""
-    return tomli_w.dumps(scenario.model_dump(mode="json", exclude_none=True))
+    return _inline_arrays(tomli_w.dumps(scenario.model_dump(mode="json", exclude_none=True)))
