@@ -185,7 +185,7 @@ def test_missing_mujoco_gives_install_hint(monkeypatch):
         get_engine("mujoco")
 
 
-@pytest.mark.parametrize("name", ["slope", "noisy-sensing", "lossy-comms", "lugre", "payload-pickup"])
+@pytest.mark.parametrize("name", ["slope", "lossy-comms", "lugre", "tyre-wear", "rough-road"])
 def test_features_the_mujoco_engine_does_not_model_are_refused(name: str) -> None:
     with pytest.raises(ScenarioError, match="engine mujoco: the scenario sets .* --engine embedded"):
         get_engine("mujoco")(compile_scenario(builtin(name)), "proposed")
@@ -210,3 +210,40 @@ def test_constant_disturbance_force_lowers_the_open_loop_speed_by_d_over_2c():
     c = 0.3  # the default surface's viscous coefficient per wheel
     assert free == pytest.approx(0.6 / (2 * c), rel=0.05)
     assert free - pushed == pytest.approx(0.3 / (2 * c), rel=0.05)
+
+
+def _open_loop(**changes):
+    base = {
+        "path": {"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False,
+                 "spacing": 0.05},
+        "platoon": {"n_robots": 1, "start_s": 2.0},
+        "arena": {"zones": [], "bumps": []},
+        "timing": {"duration": 20.0},
+        "limits": {"max_tracking_error": 1e6},
+        "controllers": {"open": {"type": "constant", "force": 0.6}},
+    }  # fmt: skip
+    for key, value in changes.items():
+        base[key] = {**base.get(key, {}), **value} if isinstance(value, dict) else value
+    return _world(**base)
+
+
+def test_payload_event_changes_the_chassis_mass_on_mujoco():
+    # +1 kg at t = 1 s: no Coulomb drag on contact physics, so the steady speed F/(2c)
+    # stays, but the speed rise (time constant m/(2c)) slows down.
+    event = {"robot": "all", "at": 1.0, "delta_mass": 1.0, "delta_inertia": 0.01}
+    light = run(_open_loop(), "open").channel("v")[0]
+    heavy = run(_open_loop(platoon={"payload_events": [event]}), "open").channel("v")[0]
+    k = 300  # t = 3 s
+    assert light[:100] == pytest.approx(heavy[:100], abs=1e-9)  # identical before the event
+    assert heavy[k] < light[k] - 0.02
+    assert heavy[-1] == pytest.approx(light[-1], rel=0.03)
+
+
+def test_seeded_sensing_noise_on_mujoco_is_reproducible():
+    w = _straight_world(duration=6.0)
+    noisy = compile_scenario(validate({**w.scenario.model_dump(mode="json"),
+                                       "sensing": {"position": 0.01, "speed": 0.02, "seed": 3}}))  # fmt: skip
+    a, b = run(noisy, "proposed"), run(noisy, "proposed")
+    clean = run(w, "proposed")
+    assert np.array_equal(a.log, b.log)
+    assert not np.array_equal(a.log, clean.log)

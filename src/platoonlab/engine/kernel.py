@@ -95,6 +95,36 @@ def _hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
 
 
 @njit(cache=True)
+def measure(
+    x: float, y: float, th: float, v: float, om: float, r: int, k: int, seed: np.uint64,
+    xp: np.ndarray,
+) -> tuple[float, float, float, float, float]:
+    """What robot ``r``'s controller measures at sample k: the state plus seeded noise.
+
+    Gaussian noise of the ``[sensing]`` standard deviations on position, heading, speed
+    and yaw rate, counter-based (same draws whatever the batching or the engine).
+    """
+    nz = np.uint64(k)
+    a0 = np.uint64(16 * r + 1)
+    return (
+        x + xp[xt.XP_SN_POS] * xt.gauss(_hash_uniform(seed, a0, nz), _hash_uniform(seed, a0 + 1, nz)),
+        y + xp[xt.XP_SN_POS] * xt.gauss(_hash_uniform(seed, a0 + 2, nz), _hash_uniform(seed, a0 + 3, nz)),
+        th + xp[xt.XP_SN_TH] * xt.gauss(_hash_uniform(seed, a0 + 4, nz), _hash_uniform(seed, a0 + 5, nz)),
+        v + xp[xt.XP_SN_V] * xt.gauss(_hash_uniform(seed, a0 + 6, nz), _hash_uniform(seed, a0 + 7, nz)),
+        om + xp[xt.XP_SN_W] * xt.gauss(_hash_uniform(seed, a0 + 8, nz), _hash_uniform(seed, a0 + 9, nz)),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def sensing_seed(seed: np.uint64, xi: np.ndarray) -> np.uint64:
+    """The sensing noise stream of a world (scenario seed and ``[sensing].seed``).
+
+    Compiled: the multiplication wraps modulo 2**64 as intended (numpy would warn).
+    """
+    return seed ^ (np.uint64(xi[xt.XI_SENSE_SEED]) * np.uint64(0xD1B54A32D192ED03))
+
+
+@njit(cache=True)
 def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) -> tuple[float, float]:
     """(d_v, d_ω) of robot ``r`` at time t in control period ``k`` (DESIGN.md §1).
 
@@ -232,7 +262,7 @@ def _run_world_py(
     plain = (xiw[xt.XI_FMODEL] == xt.COULOMB_VISCOUS and not wear and wet.shape[1] == 0
              and slopes.shape[1] == 0 and rough.shape[1] == 0)  # fmt: skip
     sense = xiw[xt.XI_SENSE] != 0
-    sseed = seed ^ (np.uint64(xiw[xt.XI_SENSE_SEED]) * np.uint64(0xD1B54A32D192ED03))
+    sseed = sensing_seed(seed, xiw)
     comm = xiw[xt.XI_COMM] != 0
     cseed = seed ^ (np.uint64(xiw[xt.XI_COMM_SEED]) * np.uint64(0x8CB92BA72F3D8DD7))
     hist = np.zeros((R, (xiw[xt.XI_DELAY] if comm else 0) + 1, 3))
@@ -268,18 +298,7 @@ def _run_world_py(
             xm, ym, thm, vm, omm = x, y, th, v, om
             spm = sp
             if sense:
-                nz = np.uint64(k)
-                a0 = np.uint64(16 * r + 1)
-                xm += xpw[xt.XP_SN_POS] * xt.gauss(_hash_uniform(sseed, a0, nz),
-                                                    _hash_uniform(sseed, a0 + 1, nz))  # fmt: skip
-                ym += xpw[xt.XP_SN_POS] * xt.gauss(_hash_uniform(sseed, a0 + 2, nz),
-                                                    _hash_uniform(sseed, a0 + 3, nz))  # fmt: skip
-                thm += xpw[xt.XP_SN_TH] * xt.gauss(_hash_uniform(sseed, a0 + 4, nz),
-                                                    _hash_uniform(sseed, a0 + 5, nz))  # fmt: skip
-                vm += xpw[xt.XP_SN_V] * xt.gauss(_hash_uniform(sseed, a0 + 6, nz),
-                                                  _hash_uniform(sseed, a0 + 7, nz))  # fmt: skip
-                omm += xpw[xt.XP_SN_W] * xt.gauss(_hash_uniform(sseed, a0 + 8, nz),
-                                                   _hash_uniform(sseed, a0 + 9, nz))  # fmt: skip
+                xm, ym, thm, vm, omm = measure(x, y, th, v, om, r, k, sseed, xpw)
                 spm, _ = _project(xm, ym, hint[r], px, py, ds, closed, window)
             s_meas[r] = spm
             # --- reference, paper Algorithm 1 (DESIGN.md §3)

@@ -30,6 +30,7 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.control.kinematic import kinematic_control, posture_error, velocity_inputs
+from platoonlab.engine import extensions as xt
 from platoonlab.engine.kernel import (
     BUMPWIN,
     CH,
@@ -41,6 +42,8 @@ from platoonlab.engine.kernel import (
     _path_point,
     _project,
     disturbance_at,
+    measure,
+    sensing_seed,
 )
 from platoonlab.engine.mjcf import build_mjcf
 from platoonlab.engine.result import RunResult
@@ -152,8 +155,6 @@ def unsupported_features(world: CompiledScenario) -> list[str]:
         "arena.rough": ar.rough is not None, "arena.wear": ar.wear is not None,
         "arena.wet_patches": bool(ar.wet_patches),
         "arena.friction_model": ar.friction_model != "coulomb_viscous",
-        "platoon.payload_events": bool(sc.platoon.payload_events),
-        "sensing": sc.sensing is not None,
         "communication": sc.communication is not None,
     }  # fmt: skip
     return [k for k, v in found.items() if v]
@@ -258,6 +259,16 @@ def run(
         return err
 
     disturbed = bool(np.any(world.dist_p != 0.0))
+    # Issue 6 on contact physics: sensing noise and payload events (mass and yaw inertia
+    # of the chassis change when an event fires; the controllers are not told).
+    xpw, xiw = world.xp, world.xi
+    sense = bool(xiw[xt.XI_SENSE])
+    sseed = sensing_seed(np.uint64(world.scenario.seed), xiw)
+    s_meas = np.zeros(R)
+    events = world.payload
+    fired = np.zeros((events.shape[0], R), dtype=np.bool_)
+    mass = np.array([r_.mass for r_ in world.robots])
+    inertia = np.array([r_.inertia for r_ in world.robots])
     body, xfrc = mw.body, d.xfrc_applied
     seed = np.uint64(world.scenario.seed)
     for k in range(K):
@@ -279,13 +290,19 @@ def run(
                 )
             sp, hint[r] = _project(x, y, hint[r], px, py, ds, closed, window)
             s_proj[r] = sp
+            # What the controller measures (seeded [sensing] noise; exact when off).
+            xm, ym, thm, vm, omm = x, y, th, v, om
+            s_meas[r] = sp
+            if sense:
+                xm, ym, thm, vm, omm = measure(x, y, th, v, om, r, k, sseed, xpw)
+                s_meas[r], _ = _project(xm, ym, hint[r], px, py, ds, closed, window)
             snap = False
             if r == 0:
                 sr = start + s_lead
                 ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
                 sr = clamp_arc(sr, length, closed, n_pts, ds)
             else:
-                base = s_ref[r - 1] if ref_target else s_proj[r - 1]
+                base = s_ref[r - 1] if ref_target else s_meas[r - 1]
                 i_pred = ref_idx[r - 1] if ref_target else int(math.floor(base / ds))
                 sr, idx, snap = follower_reference(base, i_pred, gap, ds, n_pts, length, closed,
                                                    alg_index)  # fmt: skip
@@ -293,7 +310,7 @@ def run(
                     ref_idx[r] = idx
             s_ref[r] = sr
             xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, ds, length, closed, turn, snap)
-            e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
+            e1, e2, e3 = posture_error(xm, ym, thm, xr, yr, thr)
             if math.hypot(xr - x, yr - y) > maxe:
                 raise diverged(
                     r, k, f"distance to its reference exceeds limits.max_tracking_error = {maxe:g} m"
@@ -301,7 +318,7 @@ def run(
             # On an open path a reference that reached the end stops there.
             vd_r = vd_t if closed or sr < (px.shape[0] - 1) * ds - 1e-12 else 0.0
             vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, k1, k2, k3)
-            velocity_inputs(inp, v, om, vc, wc, vc_prev[r], wc_prev[r], Tc, k == 0)
+            velocity_inputs(inp, vm, omm, vc, wc, vc_prev[r], wc_prev[r], Tc, k == 0)
             vc_prev[r] = vc
             wc_prev[r] = wc
             law(p[r], zr[r], inp, Tc, out)
@@ -336,6 +353,13 @@ def run(
             extra["z"][r, k] = zh - Rw
         if k == n_ctrl:
             break
+        for r in range(R if events.shape[0] else 0):
+            m0, j0 = mass[r], inertia[r]
+            xt.apply_payload(events, fired, r, t, logs[r, k, ch_x], logs[r, k, ch_x + 1], mass,
+                             inertia)  # fmt: skip
+            if mass[r] != m0 or inertia[r] != j0:
+                m.body_mass[body[r]] += mass[r] - m0
+                m.body_inertia[body[r], 2] += inertia[r] - j0
         mujoco.mj_step(m, d, nstep=n_sub)
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             raise diverged(0, k + 1, "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)")
