@@ -185,7 +185,7 @@ def test_missing_mujoco_gives_install_hint(monkeypatch):
         get_engine("mujoco")
 
 
-@pytest.mark.parametrize("name", ["slope", "lossy-comms", "lugre", "tyre-wear", "rough-road"])
+@pytest.mark.parametrize("name", ["slope", "wet-patch", "lugre", "tyre-wear", "rough-road"])
 def test_features_the_mujoco_engine_does_not_model_are_refused(name: str) -> None:
     with pytest.raises(ScenarioError, match="engine mujoco: the scenario sets .* --engine embedded"):
         get_engine("mujoco")(compile_scenario(builtin(name)), "proposed")
@@ -247,3 +247,13 @@ def test_seeded_sensing_noise_on_mujoco_is_reproducible():
     clean = run(w, "proposed")
     assert np.array_equal(a.log, b.log)
     assert not np.array_equal(a.log, clean.log)
+
+
+def test_lossy_channel_on_mujoco_changes_only_the_followers():
+    base = _straight_world(duration=6.0).scenario.model_dump(mode="json")
+    base["platoon"].update(n_robots=2, start_s=3.0, reference="predecessor_position")
+    clean = run(compile_scenario(validate(base)), "proposed")
+    lossy = run(compile_scenario(validate({**base, "communication": {"delay": 5, "loss": 0.3,
+                                                                      "seed": 2}})), "proposed")  # fmt: skip
+    assert np.array_equal(clean.channel("x")[0], lossy.channel("x")[0])  # the leader has no channel
+    assert not np.array_equal(clean.channel("s_ref")[1], lossy.channel("s_ref")[1])

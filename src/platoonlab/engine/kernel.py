@@ -125,6 +125,12 @@ def sensing_seed(seed: np.uint64, xi: np.ndarray) -> np.uint64:
 
 
 @njit(cache=True)
+def comm_seed(seed: np.uint64, xi: np.ndarray) -> np.uint64:
+    """The message-loss stream of a world (scenario seed and ``[communication].seed``)."""
+    return seed ^ (np.uint64(xi[xt.XI_COMM_SEED]) * np.uint64(0x8CB92BA72F3D8DD7))
+
+
+@njit(cache=True)
 def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) -> tuple[float, float]:
     """(d_v, d_ω) of robot ``r`` at time t in control period ``k`` (DESIGN.md §1).
 
@@ -264,7 +270,7 @@ def _run_world_py(
     sense = xiw[xt.XI_SENSE] != 0
     sseed = sensing_seed(seed, xiw)
     comm = xiw[xt.XI_COMM] != 0
-    cseed = seed ^ (np.uint64(xiw[xt.XI_COMM_SEED]) * np.uint64(0x8CB92BA72F3D8DD7))
+    cseed = comm_seed(seed, xiw)
     hist = np.zeros((R, (xiw[xt.XI_DELAY] if comm else 0) + 1, 3))
     held = np.zeros((R, 3))
     s_meas = np.zeros(R)

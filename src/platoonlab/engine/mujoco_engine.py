@@ -39,8 +39,10 @@ from platoonlab.engine.kernel import (
     MAXW,
     NCH,
     NZ,
+    _comm_receive,
     _path_point,
     _project,
+    comm_seed,
     disturbance_at,
     measure,
     sensing_seed,
@@ -155,7 +157,6 @@ def unsupported_features(world: CompiledScenario) -> list[str]:
         "arena.rough": ar.rough is not None, "arena.wear": ar.wear is not None,
         "arena.wet_patches": bool(ar.wet_patches),
         "arena.friction_model": ar.friction_model != "coulomb_viscous",
-        "communication": sc.communication is not None,
     }  # fmt: skip
     return [k for k, v in found.items() if v]
 
@@ -265,6 +266,10 @@ def run(
     sense = bool(xiw[xt.XI_SENSE])
     sseed = sensing_seed(np.uint64(world.scenario.seed), xiw)
     s_meas = np.zeros(R)
+    comm = bool(xiw[xt.XI_COMM])
+    cseed = comm_seed(np.uint64(world.scenario.seed), xiw)
+    hist = np.zeros((R, (xiw[xt.XI_DELAY] if comm else 0) + 1, 3))
+    held = np.zeros((R, 3))
     events = world.payload
     fired = np.zeros((events.shape[0], R), dtype=np.bool_)
     mass = np.array([r_.mass for r_ in world.robots])
@@ -302,8 +307,13 @@ def run(
                 ref_idx[0] = int(math.floor((sr % length if closed else sr) / ds))
                 sr = clamp_arc(sr, length, closed, n_pts, ds)
             else:
-                base = s_ref[r - 1] if ref_target else s_meas[r - 1]
-                i_pred = ref_idx[r - 1] if ref_target else int(math.floor(base / ds))
+                # The predecessor's information, through the channel when there is one.
+                ps, pp, pi = s_ref[r - 1], s_meas[r - 1], int(ref_idx[r - 1])
+                if comm:
+                    ps, pp, pi = _comm_receive(hist, held, r, k, ps, pp, pi, xiw, xpw[xt.XP_LOSS],
+                                               cseed)  # fmt: skip
+                base = ps if ref_target else pp
+                i_pred = pi if ref_target else int(math.floor(base / ds))
                 sr, idx, snap = follower_reference(base, i_pred, gap, ds, n_pts, length, closed,
                                                    alg_index)  # fmt: skip
                 if snap:
