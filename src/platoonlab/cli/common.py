@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -12,6 +13,12 @@ from rich.markup import escape
 from platoonlab.errors import PlatoonlabError, ScenarioError, SimulationDiverged
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.load import load_scenario
+
+#: Options several commands share.
+OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder.")]
+ControllersOpt = Annotated[
+    list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
+]
 
 console = Console(highlight=False)
 err_console = Console(stderr=True, highlight=False)

@@ -9,12 +9,11 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import console, load_world, out_dir
+from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.load import builtin, to_toml
 
-OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder.")]
 EngineOpt = Annotated[str, typer.Option("--engine", help="Physics engine: embedded or mujoco.")]
 
 
@@ -69,9 +68,7 @@ def register(app: typer.Typer) -> None:
     @app.command("run")
     def run_cmd(
         scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
-        controller: Annotated[
-            list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
-        ] = None,
+        controller: ControllersOpt = None,
         out: OutOpt = None,
         engine: EngineOpt = "embedded",
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,

@@ -15,7 +15,7 @@ import pandas as pd
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import console, load_world, out_dir
+from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
 from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
@@ -308,10 +308,8 @@ def register(app: typer.Typer) -> None:
     @app.command("compare-engines")
     def compare_cmd(
         scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
-        controller: Annotated[
-            list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
-        ] = None,
-        out: Annotated[Path | None, typer.Option("--out", help="Output folder.")] = None,
+        controller: ControllersOpt = None,
+        out: OutOpt = None,
     ) -> None:
         """Run a scenario on the embedded and MuJoCo engines and write a sim-to-sim report."""
         name = Path(scenario).stem if scenario.endswith(".toml") else scenario

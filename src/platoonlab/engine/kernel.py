@@ -536,13 +536,9 @@ def plant_extended(xi: np.ndarray, slopes: np.ndarray, rough: np.ndarray, wet: n
     )  # fmt: skip
 
 
-#: The kernel that runs any batch.
-simulate = _KERNELS[True]
-
-
 @functools.cache
 def custom_kernel(law: Callable[..., None]) -> Callable[..., None]:
-    """A kernel for a user law: the same code as :func:`simulate` with ``_law`` rebound.
+    """A kernel for a user law: the same world code with ``_law`` rebound.
 
     Not cached on disk (numba cannot cache closures over functions): the first run of
     a process compiles it.
