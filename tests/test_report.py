@@ -13,7 +13,7 @@ import pytest
 from matplotlib.image import imread
 
 from platoonlab.engine import embedded
-from platoonlab.engine.kernel import CH, NCH
+from platoonlab.engine.layout import CH, NCH
 from platoonlab.engine.result import RunResult
 from platoonlab.metrics import summarize
 from platoonlab.report import plots

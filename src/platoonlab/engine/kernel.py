@@ -48,37 +48,25 @@ from platoonlab.model.terrain import zone_index
 from platoonlab.platoon.query import _path_point, _project, _wrap_gap  # noqa: F401
 from platoonlab.platoon.reference import clamp_arc, follower_reference, leader_progress
 
-# Logged channels per robot and control sample.
-CHANNELS = (
-    "x", "y", "theta", "v", "omega", "x_ref", "y_ref", "theta_ref", "v_c", "omega_c",
-    "e_v", "e_omega", "F", "tau", "tau_r", "tau_l", "s_path", "s_ref", "zone",
-    "s_v", "s_w", "rho_v", "rho_w",
-    "z0", "z1", "z2", "z3", "z4", "z5", "z6", "z7",
-)  # fmt: skip
-NCH = len(CHANNELS)
-CH = {name: i for i, name in enumerate(CHANNELS)}
+from platoonlab.engine.layout import (  # noqa: F401
+    ACC,
+    ACC_BASE,
+    CH,
+    CHANNELS,
+    NACC_BASE,
+    NCH,
+    NONFINITE,
+    NZ,
+    OK,
+    SPEED,
+    TRACKING,
+    YAW_RATE,
+    n_acc,
+)
+
 _Z0 = CH["z0"]
-NZ = 8
-
-# Accumulator layout per robot: 17 scalars, then 4 per zone (+ default) and per bump:
-# (n, Σex², Σey², Σgap²).
-ACC_BASE = (
-    "n", "ex2", "ey2", "n_steady", "ex2_steady", "ey2_steady", "max_pos",
-    "effort2", "tv_torque", "prev_tau_r", "prev_tau_l",
-    "gap2", "gap_euclid2", "max_gap", "gap2_steady", "gap_euclid2_steady", "max_gap_euclid",
-)  # fmt: skip
-NACC_BASE = len(ACC_BASE)
-ACC = {name: i for i, name in enumerate(ACC_BASE)}
-
-# Divergence causes (status[w, 0]).
-OK, NONFINITE, SPEED, YAW_RATE, TRACKING = 0, 1, 2, 3, 4
 
 G, EPSF, MAXV, MAXW, MAXE, BUMPWIN = range(6)
-
-
-def n_acc(n_zones: int, n_bumps: int) -> int:
-    """Length of the accumulator row of one robot."""
-    return NACC_BASE + 4 * (n_zones + 1) + 4 * n_bumps
 
 
 @njit(cache=True)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from platoonlab.engine.kernel import CH, CHANNELS
+from platoonlab.engine.layout import CH, CHANNELS
 
 
 @dataclass

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from platoonlab.engine.kernel import ACC, CH, NACC_BASE, n_acc
+from platoonlab.engine.layout import ACC, CH, NACC_BASE, n_acc
 from platoonlab.engine.result import RunResult
 
 
