@@ -12,9 +12,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pytest
-
 import pin_builtins as pins_script
+import pytest
 
 PINS = json.loads((Path(__file__).parent / "data" / "builtin_pins.json").read_text())
 RTOL = 1e-9

@@ -31,6 +31,21 @@ from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.control.kinematic import kinematic_control, posture_error, velocity_inputs
 from platoonlab.engine import extensions as xt
+from platoonlab.engine.layout import (  # noqa: F401
+    ACC,
+    ACC_BASE,
+    CH,
+    CHANNELS,
+    NACC_BASE,
+    NCH,
+    NONFINITE,
+    NZ,
+    OK,
+    SPEED,
+    TRACKING,
+    YAW_RATE,
+    n_acc,
+)
 
 # The plant and the path queries; re-exported: the MuJoCo engine, the analysis and the
 # benchmarks use them.
@@ -47,22 +62,6 @@ from platoonlab.model.robot import wheel_torques
 from platoonlab.model.terrain import zone_index
 from platoonlab.platoon.query import _path_point, _project, _wrap_gap  # noqa: F401
 from platoonlab.platoon.reference import clamp_arc, follower_reference, leader_progress
-
-from platoonlab.engine.layout import (  # noqa: F401
-    ACC,
-    ACC_BASE,
-    CH,
-    CHANNELS,
-    NACC_BASE,
-    NCH,
-    NONFINITE,
-    NZ,
-    OK,
-    SPEED,
-    TRACKING,
-    YAW_RATE,
-    n_acc,
-)
 
 _Z0 = CH["z0"]
 
