@@ -1,4 +1,4 @@
-"""Issue 7: bound check, Lyapunov function, vectorised plant forces, ablations, tuning."""
+"""Vectorised plant forces, ablations, tuning (the bound check: test_bounds.py)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from platoonlab.analysis import bounds, plant
-from platoonlab.engine import embedded, kernel
+from platoonlab.analysis import plant
+from platoonlab.engine import kernel
 from platoonlab.errors import ScenarioError
-from platoonlab.pipeline import run_experiment, write_outputs
 from platoonlab.scenario import builtin, validate
 from platoonlab.scenario.compile import compile_scenario
 
@@ -22,15 +21,6 @@ def _short(duration: float = 6.0, start_s: float = 0.0, **timing: float):
     d["platoon"]["start_s"] = start_s
     d["timing"].update(timing)
     return compile_scenario(validate(d))
-
-
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    # Start on the branch along y = -x so the cut crosses both bumps (s ~ 52.8 and 58.5 m).
-    world = _short(6.0, start_s=50.0)
-    out = tmp_path_factory.mktemp("run") / "paper-cut"
-    write_outputs(run_experiment(world), out, figures=False)
-    return out
 
 
 def test_vectorised_friction_matches_kernel() -> None:
@@ -72,36 +62,6 @@ def test_body_forces_match_kernel_deriv() -> None:
         assert out[4] == pytest.approx(-(bf.f_w[i] + bf.g_w[i]) / rp.inertia, rel=1e-10, abs=1e-12)
 
 
-def test_bounds_hold_with_true_constants(run_dir: Path) -> None:
-    _, res = bounds.check_run(run_dir)
-    assert {cb.controller for cb in res} == {"standard", "proposed"}
-    for cb in res:
-        assert cb.holds, cb.summary()
-        for rb in cb.robots:
-            assert rb.sups["g_v"] > 0  # a bump was crossed: the terrain term is exercised
-            assert np.max(np.abs(rb.eps_v) / rb.bound_v) > 0.2  # the bound is not vacuous
-    out = bounds.write_bounds(run_dir, res, plots=True)
-    import json
-
-    doc = json.loads((out / "bounds.json").read_text())
-    assert doc["holds"] and doc["controllers"]["proposed"]["verdict"] == "hold"
-    assert (out / "proposed_lyapunov.png").is_file() and (out / "proposed_gains.png").is_file()
-
-
-def test_bounds_fail_when_scaled_down(run_dir: Path) -> None:
-    _, res = bounds.check_run(run_dir, ["proposed"], scale=0.1)
-    cb = res[0]
-    assert not cb.holds
-    first = cb.robots[0].first_violations
-    assert first and first[0]["robot"] == "robot1"
-    v = first[0]
-    assert abs(v["eps"]) > v["bound"] and v["t"] == pytest.approx(cb.t[v["sample"]])
-    # The named sample is the earliest violating one.
-    rb = cb.robots[0]
-    bad = (np.abs(rb.eps_v) > rb.bound_v) | (np.abs(rb.eps_w) > rb.bound_w)
-    assert v["sample"] == int(np.flatnonzero(bad)[0])
-
-
 def _cli(*args: str) -> int:
     """Exit code of ``platoonlab ARGS`` through the console-script entry point."""
     import sys
@@ -117,50 +77,6 @@ def _cli(*args: str) -> int:
     finally:
         sys.argv = argv
     return 0
-
-
-def test_check_bounds_cli_exit_codes(run_dir: Path) -> None:
-    assert _cli("check-bounds", str(run_dir), "--no-plots") == 0
-    assert _cli("check-bounds", str(run_dir), "--scale", "0.1", "--no-plots") == 1
-    assert _cli("check-bounds", str(run_dir), "-c", "nope") == 2
-
-
-def test_lyapunov_from_logged_states_by_hand() -> None:
-    world = _short(3.0)
-    res = embedded.run(world, "proposed")
-    t, series = bounds.series_from_result(res)
-    cb = bounds.analyse(world, "proposed", t, series)
-    rb = cb.robots[1]
-    rp = world.robots[1]
-    cfg = world.scenario.controllers["proposed"]
-    K0 = cfg.initial_gains.model_dump()
-    assert {n: res.channel(n)[1, 0] for n in bounds.K_NAMES} == K0  # logged before the update
-    for k in (0, 137):
-        gains = {n: res.channel(n)[1, k] for n in bounds.K_NAMES}
-        sv, sw = res.channel("s_v")[1, k], res.channel("s_w")[1, k]
-        hand = 0.5 * (rp.mass * sv**2 + sum((gains[n] - rb.K_star[n]) ** 2 for n in
-                                            ("K_v0", "K_v1", "K_w2")))  # fmt: skip
-        hand += 0.5 * (rp.inertia * sw**2 + sum((gains[n] - rb.K_star[n]) ** 2 for n in
-                                                ("K_w0", "K_w1", "K_v2")))  # fmt: skip
-        assert rb.V[k] == pytest.approx(hand, rel=1e-12)
-    # Alignment check: the logged ρ_v is K̂(t_k)·(1, |ξ_v|, |ξ_ω|) with the logged states.
-    iv, iw = res.channel("int_ev")[1], res.channel("int_ew")[1]
-    xi_v = np.hypot(res.channel("e_v")[1], iv)
-    xi_w = np.hypot(res.channel("e_omega")[1], iw)
-    rho_v = rb.gains["K_v0"] + rb.gains["K_v1"] * xi_v + rb.gains["K_w2"] * xi_w
-    np.testing.assert_allclose(rho_v, res.channel("rho_v")[1], rtol=1e-12, atol=1e-14)
-    # β with κ = ϱ/2: β = Σ α K*² / ϱ.
-    rho = min(cfg.lambda_v, cfg.alpha_v0, cfg.alpha_v1, cfg.alpha_w2) / max(rp.mass / 2, 0.5)
-    rho = min(rho, min(cfg.lambda_w, cfg.alpha_w0, cfg.alpha_w1, cfg.alpha_v2) / 0.5)
-    total = sum(getattr(cfg, bounds.ALPHA_OF[n]) * rb.K_star[n] ** 2 for n in bounds.K_NAMES)
-    assert rb.rho == pytest.approx(rho) and rb.beta == pytest.approx(total / rho)
-
-
-def test_check_bounds_bad_inputs(tmp_path: Path) -> None:
-    with pytest.raises(ScenarioError, match="RUN_DIR"):
-        bounds.check_run(tmp_path / "nothing")
-    with pytest.raises(ScenarioError, match="RUN_DIR"):
-        bounds.check_run(tmp_path)
 
 
 def test_ablation_runs_every_variant(tmp_path: Path) -> None:

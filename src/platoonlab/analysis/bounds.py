@@ -1,517 +1,410 @@
-"""Check the paper's uncertainty bounds and Lyapunov function along a logged run.
+"""Check a logged run against the paper's theorem with a-priori constants (docs/bounds.md).
 
-The simulator knows the true plant, so along a run it can compute the lumped
-uncertainty the proposed ASMC is designed against (paper eqs. msvdot, mswdot)
+The constants K* and β come from the scenario's declared uncertainty set and its path
+(:mod:`platoonlab.analysis.apriori`), never from the run. Along the run this module
+then tests, per robot and channel:
 
-    ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v),
-    ε_ω = −(d_ω + J ω̇_c + f_ω + g_ω − J φ_ω e_ω)
+1. the hypotheses: the plant the run met (μ, c and slope under each wheel, mass,
+   payload, inertia, disturbance bounds) lies in the declared set, the posture and
+   speed errors stay within their assumed bounds, the wheel torques never saturate,
+   and the scenario uses no feature outside the theorem's class (docs/bounds.md §6);
+2. the bound: |ε| ≤ K*_0 + K*_1|ξ| + K*_2|ξ'| at every sample, ε computed from the
+   true plant (worst ratio |ε|/bound and where);
+3. the conclusion (proposed ASMC): V(t) ≤ max(V(0), β).
 
-(g_v, g_ω the terrain terms the paper lacks), and compare it with the bound
-structure of paper eqs. varphiv, varphiw,
-
-    |ε_v| ≤ K*_v0 + K*_v1 |ξ_v| + K*_ω2 |ξ_ω|,   |ε_ω| ≤ K*_ω0 + K*_ω1 |ξ_ω| + K*_v2 |ξ_v|,
-
-with TRUE constants derived for the simulated plant (see :func:`true_constants`).
-
-Coefficients that differ from the paper, and why
-------------------------------------------------
-The simulated wheels run at v_r = v + ωL, v_l = v − ωL (L the half track; DESIGN.md §1),
-not the paper's (2v ± ωL)/2. With f_j = μ_j N_j tanh(v_j/ε) + c_j v_j:
-
-    f_v = Σ μ_j N_j tanh(·) + (c_r + c_l) v + (c_r − c_l) L ω
-    f_ω = L [μ_r N_r tanh(·) − μ_l N_l tanh(·)] + (c_r − c_l) L v + (c_r + c_l) L² ω
-
-hence |f_v| ≤ Σμ_jN_j + |v| Σc_j + L|ω||c_r − c_l| and
-|f_ω| ≤ L Σμ_jN_j + L|v||c_r − c_l| + L²|ω| Σc_j. Therefore, versus the paper:
-
-- K*_ω2 and the |ω_c| term of K*_v0: ``L·Δc`` instead of ``(L/2)(|c_r| + |c_l|)``
-  (factor L, not L/2, and only the viscous *difference* acts: zero on uniform ground);
-- K*_ω1 and the |ω_c| term of K*_ω0: ``L²·Σc`` instead of ``(L²/2)·Σc``;
-- K*_v2 and the |v_c| term of K*_ω0: ``L·Δc`` instead of ``L·Σc``;
-- K*_v0 and K*_ω0 gain the terrain terms ḡ_v and ḡ_ω (the paper has no terrain term).
-
-Constants are constants of the run: Σc ≤ 2 c_max, Δc = c_max − c_min and
-Σμ_jN_j ≤ μ_max m g over every surface of the arena (a robot may straddle any zone
-boundary), and the signals enter through the run's own sup of |v_c|, |ω_c|, |v̇_c|,
-|ω̇_c| (finite differences of the logged commands), |g_v|, |g_ω|, and the a priori
-disturbance bounds d̄ = |constant| + amplitude + noise.
-
-Lyapunov function and ultimate bound
-------------------------------------
-V = V_v + V_ω (paper eq. lyp) from the logged s_v, s_ω and adaptive gains with these
-K*; the ultimate bound ``β = Σ α K*² / (2(ϱ − κ))``, ϱ = min(ϱ_v, ϱ_ω),
-ϱ_v = min(Λ_v, α_v0, α_v1, α_ω2)/max(m/2, 1/2), ϱ_ω = min(Λ_ω, α_ω0, α_ω1, α_v2)/max(J/2, 1/2),
-with the choice **κ = ϱ/2** (so β = Σ α K*² / ϱ). The paper's proof assumes the pure
-sign law, continuous time and Lyapunov-consistent cross-adaptation; with
-``switching = "sat"``, sample-and-hold and ``cross_adaptation = "paper"`` the
-inequality V(t) ≤ max(V(0), β) is reported as an observation, not a guarantee.
+Every failure is a :class:`Finding` naming robot, channel, time and hypothesis.
 """
 
 from __future__ import annotations
 
-import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
-from platoonlab.analysis import plant
-from platoonlab.engine import kernel
+from platoonlab.analysis import apriori, plant
+from platoonlab.analysis.runs import load_run, series_from_frame, series_from_result
 from platoonlab.errors import ScenarioError
-from platoonlab.io import atomic_dir
-from platoonlab.scenario.compile import CompiledScenario, compile_scenario
-from platoonlab.scenario.load import load_scenario
+from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.uncertainty import UncertaintySet
 
-#: The six true constants, in the order of the proposed law's adaptive gains.
-K_NAMES = ("K_v0", "K_v1", "K_w2", "K_w0", "K_w1", "K_v2")
-#: Gain -> its α in the proposed ASMC config.
-ALPHA_OF = {"K_v0": "alpha_v0", "K_v1": "alpha_v1", "K_w2": "alpha_w2",
-            "K_w0": "alpha_w0", "K_w1": "alpha_w1", "K_v2": "alpha_v2"}  # fmt: skip
+BOTH = ("force", "torque")
+_TOL = 1e-9
 
-COEFFICIENT_NOTES = (
-    "K*_w2 and the |omega_c| term of K*_v0: L*dc instead of the paper's (L/2)(c_r+c_l) "
-    "(rim speeds are v +/- omega*L, viscous terms give (c_r-c_l)*L*omega)",
-    "K*_w1 and the |omega_c| term of K*_w0: L^2*sum(c) instead of (L^2/2)*sum(c) "
-    "(f_w = (f_r-f_l)L contains (c_r+c_l)*L^2*omega)",
-    "K*_v2 and the |v_c| term of K*_w0: L*dc instead of L*sum(c) (f_w contains (c_r-c_l)*L*v)",
-    "K*_v0 and K*_w0 add the terrain terms sup|g_v|, sup|g_w| (absent from the paper)",
-)
 
-#: Number of violating samples named per robot.
-N_FIRST = 5
+@dataclass(frozen=True)
+class Finding:
+    """One violated hypothesis or conclusion: robot, channel(s), time and what failed."""
+
+    robot: str
+    channels: tuple[str, ...]
+    t: float
+    hypothesis: str
+    text: str
+
+    def line(self) -> str:
+        """The one line a user reads: robot, channel, time, what failed and the hypothesis."""
+        if self.channels == BOTH:
+            where = "force and torque channels"
+        elif len(self.channels) == 1 and self.channels[0] in BOTH:
+            where = f"{self.channels[0]} channel"
+        else:
+            where = " and ".join(self.channels)
+        return f"{self.robot}, {where}, t = {self.t:.2f} s: {self.text} [{self.hypothesis}]"
 
 
 @dataclass
-class RobotBounds:
-    """The bound check of one robot under one controller.
-
-    Time series (``eps_v`` …) are (K,) arrays over the control samples ``t``.
-    """
+class Hypothesis:
+    """One hypothesis along a run: the range it took, the allowed range, first time outside."""
 
     name: str
-    holds: bool
-    K_star: dict[str, float]
-    sups: dict[str, float]
-    eps_v: np.ndarray
-    eps_w: np.ndarray
-    bound_v: np.ndarray
-    bound_w: np.ndarray
-    gains: dict[str, np.ndarray]
-    V: np.ndarray | None
-    beta: float | None
-    rho: float | None
-    first_violations: list[dict[str, Any]] = field(default_factory=list)
-    n_violations: dict[str, int] = field(default_factory=dict)
+    channels: tuple[str, ...]
+    observed: tuple[float, float]
+    allowed: tuple[float, float]
+    t_first: float | None
 
-    def summary(self) -> dict[str, Any]:
-        """JSON-ready verdict of this robot."""
-        out: dict[str, Any] = {
-            "name": self.name,
-            "holds": self.holds,
-            "n_samples": int(self.eps_v.size),
-            "n_violations": self.n_violations,
-            "first_violations": self.first_violations,
-            "max_ratio_v": float(np.max(np.abs(self.eps_v) / self.bound_v)),
-            "max_ratio_w": float(np.max(np.abs(self.eps_w) / self.bound_w)),
-            "max_abs_eps_v": float(np.max(np.abs(self.eps_v))),
-            "max_abs_eps_w": float(np.max(np.abs(self.eps_w))),
-            "K_star": self.K_star,
-            "sups": self.sups,
-            "K_hat_final": {k: float(v[-1]) for k, v in self.gains.items()},
-            "K_hat_max": {k: float(np.max(v)) for k, v in self.gains.items()},
-        }
-        if self.V is not None:
-            v0 = float(self.V[0])
-            out.update(
-                V0=v0, V_max=float(np.max(self.V)), V_final=float(self.V[-1]), beta=self.beta,
-                rho=self.rho, kappa=None if self.rho is None else self.rho / 2,
-                V_within_max_V0_beta=bool(np.all(self.V <= max(v0, self.beta) * (1 + 1e-9))),
-            )  # fmt: skip
-        return out
+    @property
+    def holds(self) -> bool:
+        """True when the run never left the allowed range."""
+        return self.t_first is None
 
 
 @dataclass
-class ControllerBounds:
-    """The bound check of every robot of one controller's run."""
+class ChannelCheck:
+    """|ε| against its a-priori bound in one channel of one robot."""
+
+    name: str
+    eps: np.ndarray
+    bound: np.ndarray
+    ratio: float
+    t_worst: float
+
+
+@dataclass
+class RobotCheck:
+    """The whole check of one robot under one controller."""
+
+    name: str
+    apriori: apriori.APriori
+    hypotheses: list[Hypothesis]
+    channels: dict[str, ChannelCheck]
+    gains: dict[str, np.ndarray]
+    V: np.ndarray | None = None
+    beta: float | None = None
+    rho: float | None = None
+    #: min over samples of −ϱV + ½ΣαK*² − V̇ (the proof's dissipation step; ≥ 0 when it holds).
+    dissipation_slack: float | None = None
+    #: ϱ, β as the paper prints them, and the fraction of samples where the step fails with them.
+    printed: dict[str, float] = field(default_factory=dict)
+    findings: list[Finding] = field(default_factory=list)
+
+
+@dataclass
+class ControllerCheck:
+    """The check of every robot of one controller's run."""
 
     controller: str
     kind: str
-    scale: float
     t: np.ndarray
-    robots: list[RobotBounds]
+    robots: list[RobotCheck]
+    findings: list[Finding]
     notes: list[str]
 
     @property
     def holds(self) -> bool:
-        """True when |ε| ≤ bound at every sample for every robot."""
-        return all(r.holds for r in self.robots)
+        """True when the hypotheses, the bounds and the conclusion hold for every robot."""
+        return not self.findings and all(not r.findings for r in self.robots)
 
-    def summary(self) -> dict[str, Any]:
-        """JSON-ready verdict of this controller."""
-        return {
-            "controller": self.controller, "type": self.kind, "scale": self.scale,
-            "verdict": "hold" if self.holds else "violated", "notes": self.notes,
-            "robots": [r.summary() for r in self.robots],
-        }  # fmt: skip
+    def first_violation(self) -> Finding | None:
+        """The earliest finding of this controller (scenario-level ones first)."""
+        every = self.findings + [f for r in self.robots for f in r.findings]
+        return min(every, key=lambda f: f.t) if every else None
 
 
-# ---------------------------------------------------------------- the equations
+def declared_set(world: CompiledScenario) -> UncertaintySet:
+    """The scenario's ``[uncertainty]`` table, or the paper's set when it has none."""
+    return world.scenario.uncertainty or UncertaintySet()
 
 
-def derivative(x: np.ndarray, dt: float) -> np.ndarray:
-    """Finite-difference time derivative along the last axis (central inside, one-sided ends)."""
-    return np.gradient(np.asarray(x, dtype=float), dt, axis=-1)
+def apriori_constants(world: CompiledScenario, controller: str) -> list[apriori.APriori]:
+    """K* of every robot from the declared set, the path and the gains: no run data."""
+    sc = world.scenario
+    cfg = sc.controllers[controller]
+    u = declared_set(world)
+    ps = apriori.path_stats(world.path.curvature, world.path.ds, world.path.closed,
+                            sc.platoon.speed, sc.platoon.ramp_up)  # fmt: skip
+    kin = sc.kinematic
+    common = dict(k1=kin.k1, k2=kin.k2, k3=kin.k3, phi_v=float(getattr(cfg, "phi_v", 0.0)),
+                  phi_w=float(getattr(cfg, "phi_w", 0.0)), gravity=sc.arena.gravity)  # fmt: skip
+    position = sc.platoon.reference == "predecessor_position"
+    roles = {False: apriori.constants(u, ps, follows_position=False, **common)}
+    if position and world.n_robots > 1:
+        roles[True] = apriori.constants(u, ps, follows_position=True, **common)
+    return [roles[position and r > 0] for r in range(world.n_robots)]
 
 
-def uncertainty(
-    *, mass: float, inertia: float, phi_v: float, phi_w: float, dvc: np.ndarray, dwc: np.ndarray,
-    e_v: np.ndarray, e_w: np.ndarray, forces: plant.BodyForces, d_v: np.ndarray, d_w: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Lumped uncertainties ε_v, ε_ω of paper eqs. msvdot and mswdot, with terrain terms.
+def class_findings(world: CompiledScenario) -> list[Finding]:
+    """Scenario features outside the theorem's class or the declared set (t = 0)."""
+    sc, u = world.scenario, declared_set(world)
+    ar = sc.arena
+    out = []
 
-    ``ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v)``,
-    ``ε_ω = −(d_ω + J ω̇_c + f_ω + g_ω − J φ_ω e_ω)``, so that ``m ṡ_v = F + ε_v`` and
-    ``J ṡ_ω = τ + ε_ω`` for the plant of DESIGN.md §1.
+    def bad(field: str, text: str, robot: str = "all", ch: tuple[str, ...] = BOTH) -> None:
+        out.append(Finding(robot, ch, 0.0, field, text))
+
+    if ar.friction_model != "coulomb_viscous":
+        bad("arena.friction_model", f"friction model {ar.friction_model!r} is not the declared "
+            "Coulomb + viscous class")  # fmt: skip
+    for name in ("slopes", "ramps", "wet_patches"):
+        if getattr(ar, name):
+            bad(f"arena.{name}", f"{name.replace('_', ' ')}: terrain the bound check does not model")
+    for name in ("rough", "wear"):
+        if getattr(ar, name) is not None:
+            bad(f"arena.{name}", f"{name}: a plant change the bound check does not model")
+    sn = sc.sensing
+    if sn is not None and (sn.position or sn.heading or sn.speed or sn.yaw_rate):
+        bad("sensing", "measurement noise: the theorem assumes exact measurements")
+    cm = sc.communication
+    if cm is not None and (cm.delay or cm.period > 1 or cm.loss > 0):
+        bad("communication", "a delayed / held predecessor channel makes the reference jump")
+    if sc.platoon.algorithm == "index" and world.n_robots > 1:
+        bad("platoon.algorithm", "index stepping makes the reference jump (Assumption 1: smooth "
+            "reference)")  # fmt: skip
+    for r, name in enumerate(world.names):
+        rp = world.robots[r]
+        body = rp.mass - _static_payload(sc, r)
+        for fld, val, (lo, hi), ch in (("mass", body, u.mass, BOTH),
+                                       ("half_track", rp.half_track, u.half_track, ("torque",))):  # fmt: skip
+            if not lo - _TOL <= val <= hi + _TOL:
+                bad(f"uncertainty.{fld}", f"{fld.replace('_', ' ')} {val:.4g} is outside the declared "
+                    f"[{lo:g}, {hi:g}]", name, ch)  # fmt: skip
+        dbv, dbw = plant.disturbance_bound(world, r)
+        if dbv > u.force_disturbance + _TOL:
+            bad("uncertainty.force_disturbance", f"force disturbance bound {dbv:.4g} N exceeds the "
+                f"declared {u.force_disturbance:g} N", name, ("force",))  # fmt: skip
+        if dbw > u.torque_disturbance + _TOL:
+            bad("uncertainty.torque_disturbance", f"torque disturbance bound {dbw:.4g} N·m exceeds the "
+                f"declared {u.torque_disturbance:g} N·m", name, ("torque",))  # fmt: skip
+    return out
+
+
+def _static_payload(scenario: Any, robot: int) -> float:
+    """The payload robot ``robot`` starts with (the platoon's, or its override's)."""
+    pl = scenario.platoon
+    payload = pl.robot.payload
+    for o in pl.overrides:
+        if o.index == robot and "payload" in o.model_fields_set:
+            payload = o.payload
+    return float(payload)
+
+
+def mass_timeline(
+    world: CompiledScenario, robot: int, t: np.ndarray, x: np.ndarray, y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mass, inertia and payload of ``robot`` at each sample, with its payload events fired.
+
+    An event fires at the first control instant t_k ≥ ``at``, or at the first one whose
+    logged position is inside ``region``; the plant carries it from t_k on.
     """
-    eps_v = -(d_v + mass * dvc + forces.f_v + forces.g_v - mass * phi_v * e_v)
-    eps_w = -(d_w + inertia * dwc + forces.f_w + forces.g_w - inertia * phi_w * e_w)
-    return eps_v, eps_w
+    rp = world.robots[robot]
+    m = np.full(t.size, rp.mass)
+    J = np.full(t.size, rp.inertia)
+    p = np.full(t.size, _static_payload(world.scenario, robot))
+    for e in world.scenario.platoon.payload_events:
+        if e.robot != "all" and e.robot != robot:
+            continue
+        if e.at is not None:
+            due = t >= e.at - 1e-9
+        else:
+            (x0, x1), (y0, y1) = e.region.x, e.region.y  # type: ignore[union-attr]
+            due = (x0 <= x) & (x < x1) & (y0 <= y) & (y < y1)
+        hits = np.flatnonzero(due)
+        if hits.size:
+            k = hits[0]
+            m[k:] += e.delta_mass
+            J[k:] += e.delta_inertia
+            p[k:] += e.delta_mass
+    return m, J, p
 
 
-def true_constants(
-    *, mass: float, inertia: float, half_track: float, gravity: float, phi_v: float, phi_w: float,
-    mu_max: float, c_max: float, dc: float, d_bar_v: float, d_bar_w: float, sup_vc: float,
-    sup_wc: float, sup_dvc: float, sup_dwc: float, sup_gv: float, sup_gw: float,
-) -> dict[str, float]:  # fmt: skip
-    """True constants K* of paper eqs. varphiv and varphiw, derived for this plant.
-
-    ``K*_v0 = d̄_v + m sup|v̇_c| + μ_max m g + ḡ_v + 2c_max sup|v_c| + L Δc sup|ω_c|``,
-    ``K*_v1 = m φ_v + 2 c_max``, ``K*_ω2 = L Δc``,
-    ``K*_ω0 = d̄_ω + J sup|ω̇_c| + L μ_max m g + ḡ_ω + L Δc sup|v_c| + 2 L² c_max sup|ω_c|``,
-    ``K*_ω1 = J φ_ω + 2 L² c_max``, ``K*_v2 = L Δc``. See the module docstring for the
-    coefficients that differ from the paper's printed ones.
-    """
-    L = half_track
-    coulomb = mu_max * mass * gravity  # Σ μ_j N_j ≤ 2 μ_max (m g / 2)
-    sum_c = 2.0 * c_max
-    K = {
-        "K_v0": d_bar_v + mass * sup_dvc + coulomb + sup_gv + sum_c * sup_vc + L * dc * sup_wc,
-        "K_v1": mass * phi_v + sum_c,
-        "K_w2": L * dc,
-        "K_w0": d_bar_w + inertia * sup_dwc + L * coulomb + sup_gw + L * dc * sup_vc
-        + L * L * sum_c * sup_wc,
-        "K_w1": inertia * phi_w + L * L * sum_c,
-        "K_v2": L * dc,
-    }
-    return {k: float(v) for k, v in K.items()}
+def posture_errors(series: dict[str, np.ndarray], r: int) -> tuple[np.ndarray, ...]:
+    """(e1, e2, e3) of paper eq. e from the logged pose and reference, e3 wrapped to (−π, π]."""
+    th = series["theta"][r]
+    dx, dy = series["x_ref"][r] - series["x"][r], series["y_ref"][r] - series["y"][r]
+    c, s = np.cos(th), np.sin(th)
+    e3 = np.angle(np.exp(1j * (series["theta_ref"][r] - th)))
+    return c * dx + s * dy, -s * dx + c * dy, e3
 
 
-def bound_structure(
-    K: dict[str, float], xi_v: np.ndarray, xi_w: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Right-hand sides of paper eqs. varphiv and varphiw for given constants."""
-    bv = K["K_v0"] + K["K_v1"] * xi_v + K["K_w2"] * xi_w
-    bw = K["K_w0"] + K["K_w1"] * xi_w + K["K_v2"] * xi_v
-    return bv, bw
+def _hypothesis(
+    name: str, ch: tuple[str, ...], t: np.ndarray, value: np.ndarray, lo: float, hi: float
+) -> Hypothesis:
+    value = np.asarray(value, dtype=float)
+    out = (value < lo - _TOL) | (value > hi + _TOL)
+    first = float(t[np.flatnonzero(out)[0]]) if out.any() else None
+    return Hypothesis(name, ch, (float(value.min()), float(value.max())), (lo, hi), first)
 
 
-def lyapunov(
-    s_v: np.ndarray, s_w: np.ndarray, gains: dict[str, np.ndarray], K: dict[str, float],
-    mass: float, inertia: float,
-) -> np.ndarray:  # fmt: skip
-    """Lyapunov function of paper eq. lyp, V = V_v + V_ω.
-
-    ``V_v = ½[m s_v² + (K̂_v0 − K*_v0)² + (K̂_v1 − K*_v1)² + (K̂_ω2 − K*_ω2)²]`` and
-    ``V_ω = ½[J s_ω² + (K̂_ω0 − K*_ω0)² + (K̂_ω1 − K*_ω1)² + (K̂_v2 − K*_v2)²]``.
-    """
-    V = 0.5 * (mass * s_v**2 + inertia * s_w**2)
-    for k in K_NAMES:
-        V = V + 0.5 * (gains[k] - K[k]) ** 2
-    return V
+_TEXT = {
+    "mu": "μ under a wheel", "c": "c under a wheel (N·s/m)", "slope_deg": "slope under a wheel (°)",
+    "payload": "payload (kg)", "inertia": "inertia (kg·m²)", "e1": "|e1| (m)", "e2": "|e2| (m)",
+    "e3": "|e3| (rad)", "e_v": "|e_v| (m/s)", "torque_limit": "|wheel torque| (N·m)",
+}  # fmt: skip
 
 
-def ultimate_bound(
-    K: dict[str, float], cfg: Any, mass: float, inertia: float
-) -> tuple[float, float, float]:
-    """Ultimate bound β of the paper's stability analysis, with κ = ϱ/2.
-
-    ``ϱ_v = min(Λ_v, α_v0, α_v1, α_ω2)/max(m/2, 1/2)``,
-    ``ϱ_ω = min(Λ_ω, α_ω0, α_ω1, α_v2)/max(J/2, 1/2)``, ϱ = min(ϱ_v, ϱ_ω) and
-    ``β = Σ α K*² / (2(ϱ − κ))``.
-
-    Returns
-    -------
-    beta, rho, kappa : float
-    """
-    rho_v = min(cfg.lambda_v, cfg.alpha_v0, cfg.alpha_v1, cfg.alpha_w2) / max(mass / 2, 0.5)
-    rho_w = min(cfg.lambda_w, cfg.alpha_w0, cfg.alpha_w1, cfg.alpha_v2) / max(inertia / 2, 0.5)
-    rho = min(rho_v, rho_w)
-    kappa = rho / 2
-    total = sum(getattr(cfg, ALPHA_OF[k]) * K[k] ** 2 for k in K_NAMES)
-    return total / (2 * (rho - kappa)), rho, kappa
+_UPPER_ONLY = {"slope_deg", "e1", "e2", "e3", "e_v", "torque_limit"}
 
 
-# ---------------------------------------------------------------- along a run
+def _finding(robot: str, t: np.ndarray, h: Hypothesis, value_at: np.ndarray) -> Finding:
+    k = int(np.searchsorted(t, h.t_first))
+    lo, hi = h.allowed
+    rng = f"≤ {hi:g}" if h.name in _UPPER_ONLY else f"[{lo:g}, {hi:g}]"
+    where = "limits: no wheel-torque saturation" if h.name == "torque_limit" else f"uncertainty.{h.name}"
+    return Finding(robot, h.channels, float(t[k]), where,
+                   f"{_TEXT[h.name]} = {float(value_at[k]):.4g} is outside the declared {rng}")
 
 
 def analyse(
-    world: CompiledScenario, controller: str, t: np.ndarray, series: dict[str, np.ndarray],
-    *, scale: float = 1.0,
-) -> ControllerBounds:  # fmt: skip
-    """Check the bound structure and compute V(t) for one controller's run.
+    world: CompiledScenario, controller: str, t: np.ndarray, series: dict[str, np.ndarray]
+) -> ControllerCheck:
+    """Check one controller's run: hypotheses, |ε| against the a-priori bounds, V against β.
 
     Parameters
     ----------
     world : CompiledScenario
-        The run's scenario (its TRUE parameters).
+        The run's scenario (its TRUE parameters and its declared uncertainty set).
     controller : str
         The scenario's controller name the run used.
     t : ndarray, shape (K,)
         Control instants.
     series : dict
         Logged channels as (R, K) arrays (``x``, ``v_c``, ``s_v``, controller states …).
-    scale : float
-        Multiplies every K* (``scale < 1`` makes the constants too small).
     """
-    if not scale > 0:
-        raise ScenarioError(f"--scale: must be > 0, got {scale:g}")
-    cfg = world.scenario.controllers[controller]
+    sc = world.scenario
+    cfg = sc.controllers[controller]
     ctrl = world.controller(controller)
     kind = cfg.type
-    phi_v = float(getattr(cfg, "phi_v", 0.0))
-    phi_w = float(getattr(cfg, "phi_w", 0.0))
-    dt = float(world.scenario.timing.control_period)
-    gravity = float(world.env_p[kernel.G])
-    mus, cs = plant.arena_surfaces(world)
+    u = declared_set(world)
+    phi_v, phi_w = float(getattr(cfg, "phi_v", 0.0)), float(getattr(cfg, "phi_w", 0.0))
+    dt = float(sc.timing.control_period)
     notes = [
-        "K* are the true constants of this plant (see coefficients_vs_paper); v_dot_c and "
-        "omega_dot_c are central finite differences of the logged commands.",
+        "K* and beta come from the declared uncertainty set and the path only (docs/bounds.md); "
+        "v_dot_c and omega_dot_c of the run are central differences of the logged commands.",
     ]
-    sw = getattr(cfg, "switching", None)
     if kind == "proposed_asmc":
-        notes.append("beta uses kappa = rho/2.")
-        if sw == "sat":
-            notes.append("switching = 'sat': the law is not the pure sign law the proof assumes; "
-                         "V(t) <= max(V(0), beta) is an observation, not a guarantee.")  # fmt: skip
+        if getattr(cfg, "switching", None) == "sat":
+            notes.append("switching = 'sat': the proof is for the sign law (the paper says the "
+                         "saturation changes it only slightly)")  # fmt: skip
         if cfg.cross_adaptation == "paper":
             notes.append("cross_adaptation = 'paper': K_w2, K_v2 are driven as printed, which the "
                          "proof's cancellation does not cover (use 'lyapunov').")  # fmt: skip
     else:
-        notes.append(f"controller type {kind!r} has no K* structure of its own: eps is checked "
-                     "against the proposed structure; V and beta are not defined.")  # fmt: skip
+        notes.append(f"controller type {kind!r}: eps is checked against the proposed bound "
+                     "structure; V and beta belong to the proposed law and are not checked.")  # fmt: skip
     state_names = list(ctrl.state_names)
+    pre = apriori_constants(world, controller)
     robots = []
     for r, name in enumerate(world.names):
         rp = world.robots[r]
-        m, J, L = rp.mass, rp.inertia, rp.half_track
         x, y, th = series["x"][r], series["y"][r], series["theta"][r]
         v, w = series["v"][r], series["omega"][r]
-        vc, wc = series["v_c"][r], series["omega_c"][r]
         e_v, e_w = series["e_v"][r], series["e_omega"][r]
-        dvc, dwc = derivative(vc, dt), derivative(wc, dt)
-        forces = plant.body_forces(x, y, th, v, w, m, L, world)
+        m, J, payload = mass_timeline(world, r, t, x, y)
+        forces = plant.body_forces(x, y, th, v, w, m, rp.half_track, world)
         d_v, d_w = plant.disturbance(world, r, t)
-        eps_v, eps_w = uncertainty(mass=m, inertia=J, phi_v=phi_v, phi_w=phi_w, dvc=dvc, dwc=dwc,
-                                   e_v=e_v, e_w=e_w, forces=forces, d_v=d_v, d_w=d_w)  # fmt: skip
-        dbv, dbw = plant.disturbance_bound(world, r)
-        sups = {
-            "v_c": float(np.max(np.abs(vc))), "omega_c": float(np.max(np.abs(wc))),
-            "v_dot_c": float(np.max(np.abs(dvc))), "omega_dot_c": float(np.max(np.abs(dwc))),
-            "g_v": float(np.max(np.abs(forces.g_v))), "g_w": float(np.max(np.abs(forces.g_w))),
-            "d_v": float(dbv), "d_w": float(dbw), "mu_max": float(mus.max()), "c_max": float(cs.max()),
-            "dc": float(cs.max() - cs.min()),
-        }  # fmt: skip
-        K = true_constants(
-            mass=m, inertia=J, half_track=L, gravity=gravity, phi_v=phi_v, phi_w=phi_w,
-            mu_max=sups["mu_max"], c_max=sups["c_max"], dc=sups["dc"], d_bar_v=dbv, d_bar_w=dbw,
-            sup_vc=sups["v_c"], sup_wc=sups["omega_c"], sup_dvc=sups["v_dot_c"],
-            sup_dwc=sups["omega_dot_c"], sup_gv=sups["g_v"], sup_gw=sups["g_w"],
-        )  # fmt: skip
-        K = {k: scale * val for k, val in K.items()}
-        # ξ at the sample: e and the integral the law used at t_k (the kernel logs the
-        # controller state before the law updates it).
+        dvc, dwc = np.gradient(series["v_c"][r], dt), np.gradient(series["omega_c"][r], dt)
+        eps_v, eps_w = apriori.uncertainty(
+            mass=m, inertia=J, phi_v=phi_v, phi_w=phi_w, dvc=dvc, dwc=dwc, e_v=e_v, e_w=e_w,
+            f_v=forces.f_v, f_w=forces.f_w, g_v=forces.g_v, g_w=forces.g_w, d_v=d_v, d_w=d_w)  # fmt: skip
+        e1, e2, e3 = posture_errors(series, r)
+        mu = np.maximum(forces.mu_r, forces.mu_l), np.minimum(forces.mu_r, forces.mu_l)
+        cc = np.maximum(forces.c_r, forces.c_l), np.minimum(forces.c_r, forces.c_l)
+        slope = np.degrees(np.arctan(np.maximum(forces.grad_r, forces.grad_l)))
+        torque = np.maximum(np.abs(series["tau_r"][r]), np.abs(series["tau_l"][r]))
+        checks = [
+            ("mu", BOTH, mu, *u.mu), ("c", BOTH, cc, *u.c), ("slope_deg", BOTH, slope, 0.0, u.slope_deg),
+            ("payload", BOTH, payload, *u.payload), ("inertia", ("torque",), J, *u.inertia),
+            ("e1", BOTH, np.abs(e1), 0.0, u.e1), ("e2", BOTH, np.abs(e2), 0.0, u.e2),
+            ("e3", BOTH, np.abs(e3), 0.0, u.e3), ("e_v", BOTH, np.abs(e_v), 0.0, u.e_v),
+            # Saturated torques: the applied F, τ are not the law's (strictly below the limit).
+            ("torque_limit", BOTH, torque, 0.0, rp.torque_limit * (1 - 1e-9)),
+        ]  # fmt: skip
+        hyps, findings = [], []
+        for nm, ch, val, lo, hi in checks:
+            pair = val if isinstance(val, tuple) else (val,)
+            each = [_hypothesis(nm, ch, t, p, lo, hi) for p in pair]
+            first = min(each, key=lambda q: math.inf if q.t_first is None else q.t_first)
+            observed = (min(q.observed[0] for q in each), max(q.observed[1] for q in each))
+            hyps.append(Hypothesis(nm, ch, observed, (lo, hi), first.t_first))
+            if not first.holds:
+                findings.append(_finding(name, t, first, pair[each.index(first)]))
+        K = pre[r].K
         iv, iw = series[state_names[0]][r], series[state_names[1]][r]
         xi_v, xi_w = np.hypot(e_v, iv), np.hypot(e_w, iw)
-        bv, bw = bound_structure(K, xi_v, xi_w)
+        bv, bw = apriori.bound_structure(K, xi_v, xi_w)
+        channels = {}
+        for ch, eps, bnd, sym, unit in (("force", eps_v, bv, "ε_v", "N"),
+                                        ("torque", eps_w, bw, "ε_ω", "N·m")):  # fmt: skip
+            ratio = np.abs(eps) / bnd
+            k = int(np.argmax(ratio))
+            channels[ch] = ChannelCheck(ch, eps, bnd, float(ratio[k]), float(t[k]))
+            over = np.flatnonzero(ratio > 1 + _TOL)
+            if over.size:
+                j = over[0]
+                findings.append(Finding(name, (ch,), float(t[j]), "bound (paper eq. varphi)",
+                                        f"|{sym}| = {abs(eps[j]):.4g} {unit} exceeds its a-priori "
+                                        f"bound {bnd[j]:.4g} {unit}"))  # fmt: skip
         gains = {nm: series[nm][r] for j, nm in enumerate(state_names) if j in ctrl.adaptive}
-        V = beta = rho = None
+        rc = RobotCheck(name, pre[r], hyps, channels, gains, findings=findings)
         if kind == "proposed_asmc":
-            V = lyapunov(series["s_v"][r], series["s_w"][r], gains, K, m, J)
-            beta, rho, _ = ultimate_bound(K, cfg, m, J)
-        tol = 1e-9
-        bad_v = np.abs(eps_v) > bv * (1 + tol) + tol
-        bad_w = np.abs(eps_w) > bw * (1 + tol) + tol
-        first: list[dict[str, Any]] = []
-        for k in np.flatnonzero(bad_v | bad_w)[:N_FIRST]:
-            for ch, bad, e, b in (("v", bad_v, eps_v, bv), ("omega", bad_w, eps_w, bw)):
-                if bad[k]:
-                    first.append({"robot": name, "channel": ch, "sample": int(k), "t": float(t[k]),
-                                  "eps": float(e[k]), "bound": float(b[k])})  # fmt: skip
-        robots.append(RobotBounds(
-            name=name, holds=not (bad_v.any() or bad_w.any()), K_star=K, sups=sups,
-            eps_v=eps_v, eps_w=eps_w, bound_v=bv, bound_w=bw, gains=gains, V=V, beta=beta, rho=rho,
-            first_violations=first, n_violations={"v": int(bad_v.sum()), "omega": int(bad_w.sum())},
-        ))  # fmt: skip
-    return ControllerBounds(controller, kind, scale, np.asarray(t, float), robots, notes)
-
-
-def series_from_result(result: Any) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(t, channels as (R, K) arrays) of an in-memory :class:`RunResult`."""
-    names = list(kernel.CHANNELS[: kernel.CH["z0"]]) + list(result.state_names)
-    return np.asarray(result.t), {n: result.channel(n) for n in names}
-
-
-def load_run(run_dir: Path) -> tuple[CompiledScenario, pd.DataFrame]:
-    """The scenario (recompiled from RUN_DIR/scenario.toml) and the time series of a run folder."""
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise ScenarioError(f"RUN_DIR: {str(run_dir)!r} is not a folder")
-    for f in ("scenario.toml", "timeseries.parquet"):
-        if not (run_dir / f).is_file():
-            raise ScenarioError(f"RUN_DIR: {str(run_dir / f)!r} is missing (not a run folder?)")
-    scenario, base = load_scenario(run_dir / "scenario.toml")
-    world = compile_scenario(scenario, base)
-    return world, pd.read_parquet(run_dir / "timeseries.parquet")
-
-
-def series_from_frame(
-    frame: pd.DataFrame, world: CompiledScenario, controller: str
-) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(t, channels as (R, K) arrays in the world's robot order) of one controller's rows."""
-    sub = frame[frame["controller"] == controller]
-    if sub.empty:
-        have = ", ".join(map(str, frame["controller"].unique()))
-        raise ScenarioError(f"--controller: {controller!r} is not in this run; run controllers: {have}")
-    order = {n: i for i, n in enumerate(world.names)}
-    sub = sub.assign(_r=sub["robot"].map(order)).sort_values(["_r", "t"], kind="stable")
-    R = len(world.names)
-    K = len(sub) // R
-    t = sub["t"].to_numpy()[:K]
-    skip = {"controller", "robot", "t", "_r"}
-    series = {c: sub[c].to_numpy(dtype=float).reshape(R, K) for c in sub.columns if c not in skip}
-    return t, series
+            rc.V = apriori.lyapunov(series["s_v"][r], series["s_w"][r], gains, K, m, J)
+            rc.beta, rc.rho, _ = apriori.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1])
+            level = max(float(rc.V[0]), rc.beta)
+            over = np.flatnonzero(rc.V > level * (1 + _TOL))
+            if over.size:
+                j = over[0]
+                findings.append(Finding(name, ("Lyapunov function",), float(t[j]),
+                                        "conclusion V ≤ max(V(0), β)",
+                                        f"V = {rc.V[j]:.4g} exceeds max(V(0), β) = {level:.4g}"))  # fmt: skip
+            supply = 0.5 * sum(getattr(cfg, apriori.ALPHA_OF[k]) * K[k] ** 2 for k in apriori.K_NAMES)
+            v_dot = np.gradient(rc.V, dt)
+            slack = supply - rc.rho * rc.V - v_dot
+            rc.dissipation_slack = float(slack.min())
+            bad = np.flatnonzero(slack < -1e-6 * supply)
+            if bad.size:
+                j = bad[0]
+                findings.append(Finding(name, ("Lyapunov function",), float(t[j]),
+                                        "dissipation dV/dt ≤ −ϱV + ½ΣαK*²",
+                                        f"dV/dt = {v_dot[j]:.4g} exceeds −ϱV + ½ΣαK*² = "
+                                        f"{supply - rc.rho * rc.V[j]:.4g}"))  # fmt: skip
+            b_p, rho_p, _ = apriori.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1],
+                                                   as_printed=True)  # fmt: skip
+            rc.printed = {"rho": rho_p, "beta": b_p,
+                          "dissipation_fails": float(np.mean(supply - rho_p * rc.V - v_dot < 0))}  # fmt: skip
+        robots.append(rc)
+    return ControllerCheck(controller, kind, np.asarray(t, float), robots, class_findings(world), notes)
 
 
 def check_run(
-    run_dir: Path, controllers: list[str] | None = None, *, scale: float = 1.0
-) -> tuple[CompiledScenario, list[ControllerBounds]]:
-    """Check the bounds of every (or the named) controller of a run folder."""
+    run_dir: Path, controllers: list[str] | None = None
+) -> tuple[CompiledScenario, list[ControllerCheck]]:
+    """Check every (or the named) controller of a run folder."""
     world, frame = load_run(run_dir)
     names = controllers or [str(c) for c in frame["controller"].unique()]
     out = []
     for c in names:
         if c not in world.scenario.controllers:
-            raise ScenarioError(
-                f"--controller: {c!r} is not in the run's scenario; controllers: "
-                f"{', '.join(world.scenario.controllers)}"
-            )
+            raise ScenarioError(f"controller: {c!r} is not in the run's scenario; controllers: "
+                                f"{', '.join(world.scenario.controllers)}")  # fmt: skip
         t, series = series_from_frame(frame, world, c)
-        out.append(analyse(world, c, t, series, scale=scale))
+        out.append(analyse(world, c, t, series))
     return world, out
 
 
-# ---------------------------------------------------------------- outputs
-
-
-def _plots(cb: ControllerBounds, folder: Path) -> list[str]:
-    from matplotlib.figure import Figure
-
-    files = []
-    R = len(cb.robots)
-    fig = Figure(figsize=(4.2 * R, 5.5), layout="constrained")
-    axes = fig.subplots(2, R, squeeze=False)
-    for j, rb in enumerate(cb.robots):
-        for i, (e, b, lab) in enumerate(((rb.eps_v, rb.bound_v, "ε_v (N)"),
-                                         (rb.eps_w, rb.bound_w, "ε_ω (N·m)"))):  # fmt: skip
-            ax = axes[i, j]
-            ax.plot(cb.t, np.abs(e), lw=0.7, label="|ε|")
-            ax.plot(cb.t, b, lw=0.9, color="C3", label="bound (varphi)")
-            ax.set_title(f"{rb.name}: {lab}", fontsize=9)
-            ax.set_xlabel("t (s)")
-            ax.legend(fontsize=7)
-    fig.suptitle(f"{cb.controller}: uncertainty vs bound structure (K* × {cb.scale:g})", fontsize=10)
-    files.append(f"{cb.controller}_uncertainty.png")
-    fig.savefig(folder / files[-1], dpi=110)
-
-    names = list(cb.robots[0].gains)
-    if names:
-        cols = min(3, len(names))
-        rows = int(np.ceil(len(names) / cols))
-        fig = Figure(figsize=(4.2 * cols, 3.0 * rows), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-        for a, nm in zip(axes, names, strict=False):
-            for j, rb in enumerate(cb.robots):
-                a.plot(cb.t, rb.gains[nm], lw=0.8, color=f"C{j}", label=f"K̂ {rb.name}")
-                if nm in rb.K_star:
-                    a.axhline(rb.K_star[nm], color=f"C{j}", ls="--", lw=0.8)
-            a.set_title(f"{nm} (dashed: K*)" if nm in cb.robots[0].K_star else nm, fontsize=9)
-            a.set_xlabel("t (s)")
-            a.set_yscale("symlog", linthresh=1e-3)
-        axes[0].legend(fontsize=7)
-        fig.suptitle(f"{cb.controller}: adaptive estimates vs true constants", fontsize=10)
-        files.append(f"{cb.controller}_gains.png")
-        fig.savefig(folder / files[-1], dpi=110)
-
-    if cb.robots[0].V is not None:
-        fig = Figure(figsize=(7, 4), layout="constrained")
-        ax = fig.subplots()
-        for j, rb in enumerate(cb.robots):
-            ax.plot(cb.t, rb.V, lw=0.8, color=f"C{j}", label=f"V {rb.name}")
-            ax.axhline(max(float(rb.V[0]), rb.beta or 0.0), color=f"C{j}", ls="--", lw=0.8)
-        ax.set_yscale("log")
-        ax.set_xlabel("t (s)")
-        ax.set_title(f"{cb.controller}: Lyapunov function V(t) (dashed: max(V(0), β), κ = ϱ/2)",
-                     fontsize=9)  # fmt: skip
-        ax.legend(fontsize=7)
-        files.append(f"{cb.controller}_lyapunov.png")
-        fig.savefig(folder / files[-1], dpi=110)
-    return files
-
-
-def write_bounds(
-    run_dir: Path, results: list[ControllerBounds], *, plots: bool = True
-) -> Path:
-    """Write RUN_DIR/bounds/ (bounds.json and PNG plots) atomically."""
-    target = Path(run_dir) / "bounds"
-    with atomic_dir(target) as tmp:
-        figures: list[str] = []
-        if plots:
-            for cb in results:
-                figures += _plots(cb, tmp)
-        doc = {
-            "run_dir": str(run_dir),
-            "holds": all(cb.holds for cb in results),
-            "scale": results[0].scale if results else 1.0,
-            "kappa": "kappa = rho/2",
-            "coefficients_vs_paper": list(COEFFICIENT_NOTES),
-            "controllers": {cb.controller: cb.summary() for cb in results},
-            "figures": figures,
-        }
-        (tmp / "bounds.json").write_text(json.dumps(doc, indent=2, allow_nan=True))
-    return target
-
-
-def bounds_frame(results: list[ControllerBounds]) -> pd.DataFrame:
-    """One row per controller and robot: the verdict table the CLI prints (max ratios)."""
-    rows = []
-    for cb in results:
-        for rb in cb.robots:
-            s = rb.summary()
-            rows.append({
-                "controller": cb.controller, "robot": rb.name,
-                "|ε_v|/bound": s["max_ratio_v"], "|ε_ω|/bound": s["max_ratio_w"],
-                "violations": s["n_violations"]["v"] + s["n_violations"]["omega"],
-                "V(0)": s.get("V0", float("nan")), "max V": s.get("V_max", float("nan")),
-                "β": float("nan") if s.get("beta") is None else s["beta"],
-                "verdict": "hold" if rb.holds else "violated",
-            })  # fmt: skip
-    return pd.DataFrame(rows)
-
-
 __all__ = [
-    "COEFFICIENT_NOTES", "ControllerBounds", "K_NAMES", "RobotBounds", "analyse", "bound_structure",
-    "bounds_frame", "check_run", "derivative", "load_run", "lyapunov", "series_from_frame",
-    "series_from_result", "true_constants", "ultimate_bound", "uncertainty", "write_bounds",
-]
+    "ChannelCheck", "ControllerCheck", "Finding", "Hypothesis", "RobotCheck", "analyse",
+    "apriori_constants", "check_run", "class_findings", "declared_set", "load_run", "mass_timeline",
+    "posture_errors", "series_from_frame", "series_from_result",
+]  # fmt: skip

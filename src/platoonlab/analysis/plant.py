@@ -88,7 +88,8 @@ class BodyForces:
     """Plant forces on one robot along a run (arrays of the logged samples' shape).
 
     ``f_v = f_r + f_l``, ``f_w = (f_r − f_l) L`` (paper eq. friction_eq), ``g_v``, ``g_w``
-    the terrain terms, ``mu_r``…``c_l`` the surface under each wheel.
+    the terrain terms, ``mu_r``…``c_l`` the surface under each wheel, ``grad_r``,
+    ``grad_l`` the terrain slope |∇h| under each wheel.
     """
 
     f_v: np.ndarray
@@ -99,25 +100,32 @@ class BodyForces:
     mu_l: np.ndarray
     c_r: np.ndarray
     c_l: np.ndarray
+    grad_r: np.ndarray
+    grad_l: np.ndarray
 
 
 def body_forces(
     x: np.ndarray, y: np.ndarray, th: np.ndarray, v: np.ndarray, w: np.ndarray,
-    mass: float, half_track: float, world: CompiledScenario,
+    mass: float | np.ndarray, half_track: float, world: CompiledScenario,
 ) -> BodyForces:  # fmt: skip
     """Friction and terrain forces on the body at logged states (kernel ``_deriv``).
 
     The right wheel touches at (x + L sin θ, y − L cos θ) with rim speed v + ωL, the
-    left at (x − L sin θ, y + L cos θ) with v − ωL (DESIGN.md §1).
+    left at (x − L sin θ, y + L cos θ) with v − ωL (DESIGN.md §1). ``mass`` may vary
+    along the samples (payload events).
     """
     L = half_track
     cth, sth = np.cos(th), np.sin(th)
-    half_mg = 0.5 * mass * float(world.env_p[kernel.G])
-    eps = float(world.env_p[kernel.EPSF])
+    half_mg = 0.5 * np.asarray(mass, dtype=float) * world.scenario.arena.gravity
+    eps = world.scenario.arena.friction_smoothing
     args = (half_mg, world.zones, world.surface0, world.bumps, eps)
-    fr, gr, mur, cr = wheel_force(x + L * sth, y - L * cth, v + w * L, cth, sth, *args)
-    fl, gl, mul, cl = wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, *args)
-    return BodyForces(fr + fl, (fr - fl) * L, gr + gl, (gr - gl) * L, mur, mul, cr, cl)
+    xr, yr, xl, yl = x + L * sth, y - L * cth, x - L * sth, y + L * cth
+    fr, gr, mur, cr = wheel_force(xr, yr, v + w * L, cth, sth, *args)
+    fl, gl, mul, cl = wheel_force(xl, yl, v - w * L, cth, sth, *args)
+    grad_r = np.hypot(*bump_gradient(xr, yr, world.bumps))
+    grad_l = np.hypot(*bump_gradient(xl, yl, world.bumps))
+    return BodyForces(fr + fl, (fr - fl) * L, gr + gl, (gr - gl) * L, mur, mul, cr, cl, grad_r,
+                      grad_l)  # fmt: skip
 
 
 def disturbance(world: CompiledScenario, robot: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""Analysis commands: ``check-bounds``, ``ablate`` and ``tune`` (issue 7)."""
+"""Analysis commands: ``check-bounds``, ``ablate`` and ``tune``."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pandas as pd
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import console
+from platoonlab.cli.common import EXIT_BOUNDS_VIOLATED, console, err_console
 from platoonlab.errors import ScenarioError
 
 
@@ -38,37 +38,35 @@ def register(app: typer.Typer) -> None:
         controller: Annotated[
             list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to check.")
         ] = None,
-        scale: Annotated[float, typer.Option("--scale", help="Multiply every K* by this.")] = 1.0,
         plots: Annotated[bool, typer.Option(help="Write PNG plots.")] = True,
     ) -> None:
-        """Check |ε| ≤ the paper's bound structure with the true K* at every sample.
+        """Check the paper's theorem on a run with K* and β fixed a priori.
 
-        Writes RUN_DIR/bounds/ (bounds.json, plots of ε vs bound, K̂ vs K*, V(t)).
-        Exit 0 when the bounds hold for every robot, 1 when they do not.
+        K* and β come from the scenario's [uncertainty] set (default: the paper's) and
+        its path, never from the run (docs/bounds.md). Per robot and channel: did the
+        run stay in the set, worst |ε|/bound and where, V(t) against β. Writes
+        RUN_DIR/bounds/ (bounds.json, plots of ε vs bound, K̂ vs K*, V(t)). Exit 0 when
+        hypotheses and conclusion hold, 4 (with one line naming robot, channel, time
+        and hypothesis) when they do not, 2 on bad input.
         """
-        from platoonlab.analysis import bounds
+        from platoonlab.analysis import bounds, bounds_report
 
         with console.status("checking bounds…"):
-            _, results = bounds.check_run(run_dir, controller, scale=scale)
-            out = bounds.write_bounds(run_dir, results, plots=plots)
-        _print_frame(bounds.bounds_frame(results), f"Bound check (K* × {scale:g})",
-                     {"hold": "green", "violated": "bold red"})  # fmt: skip
-        for cb in results:
-            for rb in cb.robots:
-                for v in rb.first_violations:
-                    console.print(
-                        f"[red]violation[/] {cb.controller} {v['robot']} t = {v['t']:.3f} s "
-                        f"ε_{v['channel']} = {v['eps']:.4g}, bound = {v['bound']:.4g}"
-                    )
-        for note in bounds.COEFFICIENT_NOTES:
-            console.print(f"[dim]coefficient vs paper: {note}[/]", soft_wrap=True)
-        for cb in results:
-            for note in cb.notes:
-                console.print(f"[dim]{cb.controller}: {note}[/]", soft_wrap=True)
-        ok = all(cb.holds for cb in results)
-        console.print(f"wrote {out}/ — bounds {'hold' if ok else 'VIOLATED'}")
-        if not ok:
-            raise typer.Exit(1)
+            world, results = bounds.check_run(run_dir, controller)
+            out = bounds_report.write_bounds(run_dir, world, results, plots=plots)
+        src = "the scenario's [uncertainty]" if world.scenario.uncertainty else "the paper's default set"
+        _print_frame(bounds_report.bounds_frame(results), f"Bound check, a-priori K* from {src}",
+                     {"hold": "green", "violated": "bold red", "NO": "bold red"})  # fmt: skip
+        for cc in results:
+            for note in cc.notes:
+                console.print(f"[dim]{cc.controller}: {note}[/]", soft_wrap=True)
+        console.print(f"wrote {out}/")
+        bad = [(cc.controller, cc.first_violation()) for cc in results if not cc.holds]
+        if bad:
+            for name, f in bad:
+                err_console.print(f"bounds violated: {name}: {f.line()}", soft_wrap=True, markup=False)
+            raise typer.Exit(EXIT_BOUNDS_VIOLATED)
+        console.print("bounds hold: hypotheses, |ε| ≤ bound and V ≤ max(V(0), β) for every robot")
 
     @app.command("ablate")
     def ablate(

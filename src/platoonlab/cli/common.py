@@ -29,6 +29,8 @@ OPTIONAL = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco",
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
+#: check-bounds: a hypothesis or the conclusion of the paper's theorem fails on the run.
+EXIT_BOUNDS_VIOLATED = 4
 
 
 def run_app(app: typer.Typer) -> int:

@@ -14,6 +14,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from platoonlab.control.base import CONTROLLER_TYPES
 from platoonlab.model.robot import PRESETS
+from platoonlab.scenario.uncertainty import UncertaintySet
 from platoonlab.validation import (
     FiniteFloat,
     FrictionCoeff,
@@ -466,6 +467,8 @@ class Scenario(StrictModel):
     sensing: Sensing | None = None
     communication: Communication | None = None
     limits: Limits = Limits()
+    #: The declared uncertainty set of the bound check; ``None``: the paper's set.
+    uncertainty: UncertaintySet | None = None
     controllers: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("controllers", mode="before")
