@@ -135,8 +135,8 @@ def test_a_priori_bound_dominates_every_state_of_the_set(position: bool) -> None
     bv, bw = apriori.bound_structure(pre.K, np.abs(s["e_v"]), np.abs(s["e_w"]))
     rv, rw = np.abs(eps_v) / bv, np.abs(eps_w) / bw
     assert rv.max() <= 1.0 and rw.max() <= 1.0
-    # Not vacuous: corners of the set come within a factor ~2 of each bound.
-    assert rv.max() > 0.4 and rw.max() > 0.4
+    # Not vacuous: corners of the set reach 0.77–0.86 of each bound.
+    assert rv.max() > 0.7 and rw.max() > 0.7
 
 
 def test_constants_by_hand_on_a_straight_path() -> None:
