@@ -308,3 +308,21 @@ def test_bad_inputs_name_the_field(tmp_path: Path, paper_dir: Path) -> None:
         with pytest.raises(ScenarioError, match=field.replace(".", r"\.")) as exc:
             validate(d)
         assert "\n" not in str(exc.value)
+
+
+def test_lyapunov_from_logged_states_by_hand() -> None:
+    world = _world(3.0)
+    res = embedded.run(world, "proposed")
+    t, series = bounds.series_from_result(res)
+    rc = bounds.analyse(world, "proposed", t, series).robots[1]
+    rp, K = world.robots[1], rc.apriori.K
+    for k in (0, 137):
+        g = {n: res.channel(n)[1, k] for n in apriori.K_NAMES}
+        sv, sw = res.channel("s_v")[1, k], res.channel("s_w")[1, k]
+        hand = 0.5 * (rp.mass * sv**2 + rp.inertia * sw**2 + sum((g[n] - K[n]) ** 2 for n in apriori.K_NAMES))
+        assert rc.V[k] == pytest.approx(hand, rel=1e-12)
+    # Alignment: the logged ρ_v is K̂(t_k)·(1, |ξ_v|, |ξ_ω|) with the logged states.
+    xi_v = np.hypot(res.channel("e_v")[1], res.channel("int_ev")[1])
+    xi_w = np.hypot(res.channel("e_omega")[1], res.channel("int_ew")[1])
+    rho_v = rc.gains["K_v0"] + rc.gains["K_v1"] * xi_v + rc.gains["K_w2"] * xi_w
+    np.testing.assert_allclose(rho_v, res.channel("rho_v")[1], rtol=1e-12, atol=1e-14)
