@@ -36,25 +36,19 @@ def _world(duration: float | None = None, **changes: object):
     return compile_scenario(validate(d))
 
 
-def _cli(*args: str) -> tuple[int, str]:
-    """Exit code and stderr of ``platoonlab ARGS`` through the console-script entry point."""
-    import io
+def _cli(*args: str) -> int:
+    """Exit code of ``platoonlab ARGS`` through the console-script entry point."""
+    from platoonlab.cli import main
 
-    from platoonlab.cli import common, main
-
-    argv, err = sys.argv, common.err_console.file
-    buf = io.StringIO()
-    common.err_console.file = buf
+    argv = sys.argv
     sys.argv = ["platoonlab", *args]
     try:
         main()
-        rc = 0
     except SystemExit as exc:
-        rc = int(exc.code or 0)
+        return int(exc.code or 0)
     finally:
         sys.argv = argv
-        common.err_console.file = err
-    return rc, buf.getvalue()
+    return 0
 
 
 @pytest.fixture(scope="module")
@@ -236,11 +230,10 @@ def test_bounds_hold_on_paper(paper_dir: Path) -> None:
     assert doc["holds"] and not doc["uncertainty_declared"]
     assert doc["controllers"]["proposed"]["verdict"] == "hold"
     assert (out / "proposed_gains.png").is_file() and (out / "proposed_lyapunov.png").is_file()
-    rc, _ = _cli("check-bounds", str(paper_dir), "--no-plots")
-    assert rc == 0
+    assert _cli("check-bounds", str(paper_dir), "--no-plots") == 0
 
 
-def test_bounds_fail_outside_the_declared_friction(mu_dir: Path) -> None:
+def test_bounds_fail_outside_the_declared_friction(mu_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _, res = bounds.check_run(mu_dir)
     for cc in res:
         assert not cc.holds
@@ -250,7 +243,9 @@ def test_bounds_fail_outside_the_declared_friction(mu_dir: Path) -> None:
         assert f"t = {f.t:.2f} s" in f.line() and "0.3" in f.line()
         mu = next(h for h in cc.robots[0].hypotheses if h.name == "mu")
         assert mu.observed[1] == pytest.approx(0.3) and mu.t_first == f.t
-    rc, err = _cli("check-bounds", str(mu_dir), "--no-plots")
+    capsys.readouterr()
+    rc = _cli("check-bounds", str(mu_dir), "--no-plots")
+    err = capsys.readouterr().err
     assert rc == EXIT_BOUNDS_VIOLATED and rc not in (0, 1, 2, 3)
     assert "robot1" in err and "force and torque channels" in err and "uncertainty.mu" in err
 
@@ -300,7 +295,7 @@ def test_bad_inputs_name_the_field(tmp_path: Path, paper_dir: Path) -> None:
     with pytest.raises(ScenarioError, match="^controller: 'nope'") as exc:
         bounds.check_run(paper_dir, ["nope"])
     assert "--" not in str(exc.value)  # library errors name no CLI flag
-    assert _cli("check-bounds", str(paper_dir), "-c", "nope")[0] == 2
+    assert _cli("check-bounds", str(paper_dir), "-c", "nope") == 2
     d = builtin("paper").model_dump(mode="json")
     for bad, field in (({"mu": [0.2, 0.1]}, "uncertainty.mu"), ({"e1": -1}, "uncertainty.e1"),
                        ({"mass": 1.6}, "uncertainty.mass"), ({"nope": 1}, "uncertainty.nope")):  # fmt: skip
