@@ -1,6 +1,6 @@
 """Adaptive sliding mode controllers: the paper's proposed ASMC and the standard ASMC.
 
-Both are compiled *laws* with one signature, ``law(p, z, inp, dt, out)``:
+See docs/model.md §7. Both are compiled *laws* with one signature, ``law(p, z, inp, dt, out)``:
 
 - ``p``   float64 parameter vector (layout: the ``*_PARAMS`` tuples below);
 - ``z``   float64 controller state, updated in place (integrals, adaptive gains);
@@ -38,7 +38,19 @@ CROSS_PAPER, CROSS_LYAPUNOV = 0, 1
 
 @njit(cache=True)
 def switch(s: float, eps: float, mode: float) -> float:
-    """``sat(s/ε)`` (mode 0) or ``sgn(s)`` (mode 1), the switching term of eq. force_law."""
+    """``sat(s/ε)`` (mode 0) or ``sgn(s)`` (mode 1), the switching term of eq. force_law.
+
+    See docs/model.md §7.4.
+
+    Parameters
+    ----------
+    s : float
+        Sliding variable.
+    eps : float
+        Boundary layer ε (same unit as ``s``), used by ``sat``.
+    mode : float
+        :data:`SWITCH_SAT` or :data:`SWITCH_SIGN`.
+    """
     if mode == SWITCH_SIGN:
         if s > 0.0:
             return 1.0
@@ -54,7 +66,20 @@ def adapt(k: float, drive: float, alpha: float, dt: float, floor: float) -> floa
     """Exact ZOH step of ``K̇ = drive − α K`` (paper eqs. adaptivelaw_force/torque).
 
     Solution over one period with ``drive`` held: ``K e^{−αT} + (drive/α)(1 − e^{−αT})``;
-    clamped at ``floor`` to keep the gain positive.
+    clamped at ``floor`` to keep the gain positive (docs/model.md §7.5).
+
+    Parameters
+    ----------
+    k : float
+        Gain at the start of the period.
+    drive : float
+        Adaptation input, held over the period.
+    alpha : float
+        Leakage rate α (1/s), > 0.
+    dt : float
+        Control period T_c (s).
+    floor : float
+        Smallest value the gain may take.
     """
     decay = math.exp(-alpha * dt)
     return max(floor, k * decay + drive / alpha * (1.0 - decay))
@@ -70,7 +95,22 @@ def proposed_asmc_law(
     ``s_v = e_v + φ_v ∫e_v``, ``F = −Λ_v s_v − ρ_v sat(s_v/ε_v)``,
     ``ρ_v = K̂_v0 + K̂_v1 |ξ_v| + K̂_ω2 |ξ_ω|`` and the mirrored torque law; ``ξ_v = [e_v, ∫e_v]``.
     With ``cross_adaptation = lyapunov`` the cross gains K̂_ω2, K̂_v2 are driven by
-    ``|s_v||ξ_ω|`` and ``|s_ω||ξ_v|`` (what the proof's cancellation needs, DESIGN.md §2).
+    ``|s_v||ξ_ω|`` and ``|s_ω||ξ_v|`` (what the proof's cancellation needs,
+    docs/model.md §7.3). Discretised as in docs/model.md §7.5.
+
+    Parameters
+    ----------
+    p : ndarray
+        Packed parameters, in the order of :data:`PROPOSED_PARAMS`.
+    z : ndarray
+        Controller state, in the order of :data:`PROPOSED_STATE`; updated in place to the next
+        control instant.
+    inp : ndarray
+        Inputs ``(e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c)`` (m/s, rad/s, m/s², rad/s²).
+    dt : float
+        Control period T_c (s).
+    out : ndarray, shape (6,)
+        Written with ``(F, τ, s_v, s_ω, ρ_v, ρ_ω)`` (N, N·m, m/s, rad/s, N, N·m).
     """
     ev = inp[0]
     ew = inp[1]
@@ -112,11 +152,25 @@ def proposed_asmc_law(
 def standard_asmc_law(
     p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray
 ) -> None:
-    """The standard ASMC baseline (DESIGN.md §2, after Asif et al. 2014).
+    """The standard ASMC baseline (docs/model.md §7.6, after Asif et al. 2014).
 
     Same sliding variables and Λ as the proposed law, one adaptive switching gain per
     channel and no state-dependent terms: ``F = −Λ_v s_v − K̂_v sat(s_v/ε_v)``,
     ``K̂̇_v = |s_v| − α_v K̂_v`` (and the same for τ).
+
+    Parameters
+    ----------
+    p : ndarray
+        Packed parameters, in the order of :data:`STANDARD_PARAMS`.
+    z : ndarray
+        Controller state, in the order of :data:`STANDARD_STATE`; updated in place to the next
+        control instant.
+    inp : ndarray
+        Inputs ``(e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c)`` (m/s, rad/s, m/s², rad/s²).
+    dt : float
+        Control period T_c (s).
+    out : ndarray, shape (6,)
+        Written with ``(F, τ, s_v, s_ω, ρ_v, ρ_ω)`` (N, N·m, m/s, rad/s, N, N·m).
     """
     ev = inp[0]
     ew = inp[1]

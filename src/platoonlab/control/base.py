@@ -66,7 +66,15 @@ class DynamicController:
 
 
 class ProposedGains(StrictModel):
-    """Initial adaptive gains K̂(0) of the proposed ASMC (all > 0, paper: 0.01)."""
+    """Initial adaptive gains K̂(0) of the proposed ASMC (all > 0, paper: 0.01).
+
+    Parameters
+    ----------
+    K_v0, K_v1, K_w2 : float
+        Force-channel gains (docs/model.md §7.3).
+    K_w0, K_w1, K_v2 : float
+        Torque-channel gains.
+    """
 
     K_v0: PosFloat = 0.01
     K_v1: PosFloat = 0.01
@@ -88,7 +96,33 @@ class _SlidingCommon(StrictModel):
 
 
 class ProposedASMCConfig(_SlidingCommon):
-    """Proposed ASMC (paper eqs. force_law, torque_law); defaults are the paper's gains."""
+    """Proposed ASMC (paper eqs. force_law, torque_law); defaults are the paper's gains.
+
+    See docs/model.md §7.1–§7.5.
+
+    Parameters
+    ----------
+    type : "proposed_asmc"
+        The registered type.
+    phi_v, phi_w : float
+        Integral weights φ_v, φ_ω of the sliding variables (1/s; paper 0.5, 0.1).
+    lambda_v, lambda_w : float
+        Linear gains Λ_v, Λ_ω (paper 3, 2).
+    eps_v, eps_w : float
+        Boundary layers ε_v (m/s), ε_ω (rad/s) of ``sat`` (0.05).
+    switching : {"sat", "sign"}
+        Switching function (docs/model.md §7.4).
+    gain_floor : float
+        Smallest value an adaptive gain may take after an update (10⁻⁶).
+    alpha_v0, alpha_v1, alpha_w2 : float
+        Leakage rates of the force-channel gains (1/s; paper 2.5, 2.5, 3).
+    alpha_w0, alpha_w1, alpha_v2 : float
+        Leakage rates of the torque-channel gains (1/s; paper 5, 5, 1.5).
+    cross_adaptation : {"paper", "lyapunov"}
+        What drives the cross gains K̂_ω2, K̂_v2 (docs/model.md §7.3).
+    initial_gains : ProposedGains
+        K̂(0) of the six gains.
+    """
 
     type: Literal["proposed_asmc"] = "proposed_asmc"
     alpha_v0: PosFloat = 2.5
@@ -102,14 +136,40 @@ class ProposedASMCConfig(_SlidingCommon):
 
 
 class StandardGains(StrictModel):
-    """Initial adaptive gains of the standard ASMC (paper: 0.01)."""
+    """Initial adaptive gains of the standard ASMC (paper: 0.01).
+
+    Parameters
+    ----------
+    K_v, K_w : float
+        Switching gains of the force and torque channels.
+    """
 
     K_v: PosFloat = 0.01
     K_w: PosFloat = 0.01
 
 
 class StandardASMCConfig(_SlidingCommon):
-    """Standard ASMC baseline (DESIGN.md §2); defaults are the paper's gains."""
+    """Standard ASMC baseline (docs/model.md §7.6); defaults are the paper's gains.
+
+    Parameters
+    ----------
+    type : "standard_asmc"
+        The registered type.
+    phi_v, phi_w : float
+        Integral weights φ_v, φ_ω of the sliding variables (1/s; paper 0.5, 0.1).
+    lambda_v, lambda_w : float
+        Linear gains Λ_v, Λ_ω (paper 3, 2).
+    eps_v, eps_w : float
+        Boundary layers ε_v (m/s), ε_ω (rad/s) of ``sat`` (0.05).
+    switching : {"sat", "sign"}
+        Switching function (docs/model.md §7.4).
+    gain_floor : float
+        Smallest value an adaptive gain may take after an update (10⁻⁶).
+    alpha_v, alpha_w : float
+        Leakage rates of the two switching gains (1/s; paper 2.5, 5).
+    initial_gains : StandardGains
+        K̂(0) of the two gains.
+    """
 
     type: Literal["standard_asmc"] = "standard_asmc"
     alpha_v: PosFloat = 2.5
@@ -118,7 +178,19 @@ class StandardASMCConfig(_SlidingCommon):
 
 
 class PIDConfig(StrictModel):
-    """PI control of the velocity errors (a model-free baseline, not in the paper)."""
+    """PI control of the velocity errors (a model-free baseline, not in the paper).
+
+    See docs/model.md §7.7.
+
+    Parameters
+    ----------
+    type : "pid"
+        The registered type.
+    kp_v, ki_v : float
+        Proportional (N·s/m) and integral (N/m) gains of the force channel.
+    kp_w, ki_w : float
+        Proportional (N·m·s/rad) and integral (N·m/rad) gains of the torque channel.
+    """
 
     type: Literal["pid"] = "pid"
     kp_v: NonNegFloat = 10.0
@@ -128,7 +200,17 @@ class PIDConfig(StrictModel):
 
 
 class ConstantConfig(StrictModel):
-    """Open-loop constant body force and torque (identification, tests)."""
+    """Open-loop constant body force and torque (identification, tests).
+
+    Parameters
+    ----------
+    type : "constant"
+        The registered type.
+    force : float
+        Body force F (N).
+    torque : float
+        Yaw torque τ (N·m).
+    """
 
     type: Literal["constant"] = "constant"
     force: FiniteFloat = 0.0
@@ -171,7 +253,17 @@ def _build_constant(name: str, c: ConstantConfig) -> DynamicController:
 
 @dataclass(frozen=True)
 class ControllerType:
-    """A registered controller type: its config schema and its builder."""
+    """A registered controller type: its config schema and its builder.
+
+    Parameters
+    ----------
+    config : type of pydantic.BaseModel
+        The scenario's ``[controllers.NAME]`` schema, with a ``type`` literal.
+    build : callable
+        ``build(name, config) -> DynamicController``.
+    description : str
+        One line for listings.
+    """
 
     config: type[BaseModel]
     build: Callable[[str, Any], DynamicController]
@@ -196,13 +288,38 @@ def register_controller(
     build: Callable[[str, Any], DynamicController],
     description: str = "",
 ) -> None:
-    """Register a user controller type under ``kind`` (the scenario's ``type`` value)."""
+    """Register a user controller type under ``kind`` (the scenario's ``type`` value).
+
+    Parameters
+    ----------
+    kind : str
+        The ``type`` value that selects it in a scenario; must be new.
+    config : type of pydantic.BaseModel
+        Its configuration schema.
+    build : callable
+        ``build(name, config) -> DynamicController``.
+    description : str
+        One line for listings.
+
+    Raises
+    ------
+    ValueError
+        ``kind`` is already registered.
+    """
     if kind in CONTROLLER_TYPES:
         raise ValueError(f"controller type {kind!r} is already registered")
     CONTROLLER_TYPES[kind] = ControllerType(config, build, description)
 
 
 def build_controller(name: str, config: BaseModel) -> DynamicController:
-    """Turn a validated controller config into a :class:`DynamicController`."""
+    """Turn a validated controller config into a :class:`DynamicController`.
+
+    Parameters
+    ----------
+    name : str
+        The controller's label (its key in the scenario).
+    config : pydantic.BaseModel
+        A validated configuration of a registered type.
+    """
     kind = config.type
     return CONTROLLER_TYPES[kind].build(name, config)

@@ -1,4 +1,4 @@
-"""String stability of a platoon from its per-pair RMS gap errors (issue 6).
+"""String stability of a platoon from its per-pair RMS gap errors (docs/model.md §9.9).
 
 A platoon is (empirically, in the RMS sense) string stable when gap errors do not grow
 down the platoon: for follower k ≥ 2 (robot index, leader 0) the ratio

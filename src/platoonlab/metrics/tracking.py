@@ -1,4 +1,4 @@
-"""Tracking and gap metrics of a run (issue 2's list; paper Tables I and II).
+"""Tracking and gap metrics of a run (paper Tables I and II; docs/model.md §9).
 
 All metrics are sampled at the control instants. The embedded kernel accumulates
 the sums as it runs (so batches need no time series); :func:`acc_from_log` computes
@@ -39,8 +39,26 @@ def acc_from_log(
 ) -> np.ndarray:
     """Metric sums of the kernel's layout from a (R, K, NCH) time series.
 
-    ``path_length`` is the closed path's length (None for an open path), used to wrap
-    arc-length differences.
+    The sums of docs/model.md §9.1–§9.6 in :data:`platoonlab.engine.layout.ACC` order,
+    then per region (zones, default surface, bumps).
+
+    Parameters
+    ----------
+    log : ndarray, shape (R, K, NCH)
+        Logged channels (:data:`platoonlab.engine.layout.CHANNELS`) per robot and sample.
+    gap : float
+        Desired gap d (m).
+    steady_from : int
+        First sample of the steady window.
+    zones : ndarray, shape (Z, 6)
+        Packed friction zones (the log's ``zone`` channel indexes them).
+    bumps : ndarray, shape (B, 7)
+        Packed bumps.
+    bump_window : float
+        Distance from a bump's axis segment within which a sample is near it (m).
+    path_length : float or None
+        The closed path's length, used to wrap arc-length differences; None for an
+        open path.
     """
     R, K, _ = log.shape
     Z, B = zones.shape[0], bumps.shape[0]
@@ -94,7 +112,12 @@ def acc_from_log(
 
 
 def summarize(result: RunResult) -> dict[str, Any]:
-    """Metrics of one run: per robot, per pair, per zone and per bump.
+    """Metrics of one run: per robot, per pair, per zone and per bump (docs/model.md §9).
+
+    Parameters
+    ----------
+    result : RunResult
+        A finished run (its ``acc`` sums are read; no time series needed).
 
     Returns
     -------

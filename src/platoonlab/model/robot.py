@@ -1,4 +1,7 @@
-"""Robot presets and the packed parameter layout used by the engines."""
+"""Robot presets, the packed parameter layout used by the engines, wheel torques.
+
+See docs/model.md §2.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ ROBOT_NP = 5
 
 @dataclass(frozen=True)
 class RobotParams:
-    """Physical parameters of one differential-drive robot (DESIGN.md §1).
+    """Physical parameters of one differential-drive robot (docs/model.md §2).
 
     Parameters
     ----------
@@ -59,7 +62,26 @@ def wheel_torques(
 ) -> tuple[float, float]:
     """Saturated wheel torques for a body force and torque (paper eq. wheeltorque).
 
-    Inverts ``F = (τ_r + τ_l)/R``, ``τ = (τ_r − τ_l)L/R``, then clips each to ±limit.
+    Inverts ``F = (τ_r + τ_l)/R``, ``τ = (τ_r − τ_l)L/R``, then clips each to ±limit
+    (docs/model.md §2.4).
+
+    Parameters
+    ----------
+    force : float
+        Body force F asked for by the dynamic law (N).
+    torque : float
+        Yaw torque τ asked for by the dynamic law (N·m).
+    wheel_radius : float
+        Wheel radius R (m).
+    half_track : float
+        Half the track width, L (m).
+    limit : float
+        Motor torque limit of each wheel (N·m).
+
+    Returns
+    -------
+    tau_r, tau_l : float
+        Right and left wheel torques, each within ±limit (N·m).
     """
     tq_r = 0.5 * wheel_radius * (force + torque / half_track)
     tq_l = 0.5 * wheel_radius * (force - torque / half_track)

@@ -1,11 +1,11 @@
-"""Arena queries: friction zone under a point and the terrain slope (bumps).
+"""Arena queries: friction zone under a point and the terrain gradient (docs/model.md §3.3, §4).
 
 Zones are packed as rows ``(xmin, xmax, ymin, ymax, mu, c)``; the first zone that
 contains the point wins, otherwise the default surface applies. Bumps are packed as
 rows ``(cx, cy, ax, ay, radius, height, half_length)``: a cylinder of ``radius``
 whose top protrudes ``height`` above the road, axis along the unit vector (ax, ay).
 
-Slopes (issue 6) are oriented rectangles of constant gradient, packed as rows
+Slopes and ramps are oriented rectangles of constant gradient, packed as rows
 ``(cx, cy, ux, uy, half_length, half_width, gx, gy)`` with (ux, uy) the unit uphill
 direction and (gx, gy) = tan β (ux, uy) the gradient ∇h inside. The rough road is a
 sum of plane sinusoids ``h = Σ a_i sin(kx_i x + ky_i y + φ_i)``, rows
@@ -27,7 +27,17 @@ ROUGH_NP = 4
 
 @njit(cache=True)
 def zone_index(x: float, y: float, zones: np.ndarray) -> int:
-    """Index of the first zone containing (x, y), or -1 for the default surface."""
+    """Index of the first zone containing (x, y), or -1 for the default surface.
+
+    Zones are half-open rectangles ``[xmin, xmax) × [ymin, ymax)`` (docs/model.md §3.3).
+
+    Parameters
+    ----------
+    x, y : float
+        The point (m).
+    zones : ndarray, shape (Z, ZONE_NP)
+        Packed zones ``(xmin, xmax, ymin, ymax, mu, c)``.
+    """
     for z in range(zones.shape[0]):
         if zones[z, 0] <= x < zones[z, 1] and zones[z, 2] <= y < zones[z, 3]:
             return z
@@ -36,11 +46,18 @@ def zone_index(x: float, y: float, zones: np.ndarray) -> int:
 
 @njit(cache=True)
 def bump_gradient(x: float, y: float, bumps: np.ndarray) -> tuple[float, float]:
-    """Gradient (∂h/∂x, ∂h/∂y) of the terrain height at (x, y) (DESIGN.md §1).
+    """Gradient (∂h/∂x, ∂h/∂y) of the bumps' height at (x, y) (docs/model.md §4.2).
 
     Across a bump the height is ``sqrt(r² - d²) - (r - h)`` for the perpendicular
     distance d from its axis, where positive; its gradient is ``-d / sqrt(r² - d²)``
     along the axis normal.
+
+    Parameters
+    ----------
+    x, y : float
+        The point (m).
+    bumps : ndarray, shape (B, BUMP_NP)
+        Packed bumps ``(cx, cy, ax, ay, radius, height, half_length)``.
     """
     gx = 0.0
     gy = 0.0
@@ -65,7 +82,15 @@ def bump_gradient(x: float, y: float, bumps: np.ndarray) -> tuple[float, float]:
 
 
 def bump_height(x: np.ndarray, y: np.ndarray, bumps: np.ndarray) -> np.ndarray:
-    """Terrain height h(x, y) of the bumps (vectorised, for plots and tests)."""
+    """Terrain height h(x, y) of the bumps (vectorised, for plots and tests), docs/model.md §4.2.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Points (m), broadcast against each other.
+    bumps : ndarray, shape (B, BUMP_NP)
+        Packed bumps ``(cx, cy, ax, ay, radius, height, half_length)``.
+    """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     h = np.zeros(np.broadcast(x, y).shape)
@@ -82,10 +107,21 @@ def bump_height(x: np.ndarray, y: np.ndarray, bumps: np.ndarray) -> np.ndarray:
 def terrain_gradient(
     x: float, y: float, bumps: np.ndarray, slopes: np.ndarray, rough: np.ndarray
 ) -> tuple[float, float]:
-    """Gradient ∇h of the whole terrain: bumps + constant slopes + rough road (issue 6).
+    """Gradient ∇h of the whole terrain: bumps + constant slopes + rough road (docs/model.md §4).
 
     The slope and rough-road terms are added onto :func:`bump_gradient`; with no slopes
     and no rough-road components the result is bit-identical to it.
+
+    Parameters
+    ----------
+    x, y : float
+        The point (m).
+    bumps : ndarray, shape (B, BUMP_NP)
+        Packed bumps.
+    slopes : ndarray, shape (S, SLOPE_NP)
+        Packed slopes ``(cx, cy, ux, uy, half_length, half_width, gx, gy)``.
+    rough : ndarray, shape (M, ROUGH_NP)
+        Rough-road components ``(a, kx, ky, φ)``.
     """
     gx, gy = bump_gradient(x, y, bumps)
     for i in range(slopes.shape[0]):
@@ -104,7 +140,17 @@ def terrain_gradient(
 
 
 def rough_height(x: np.ndarray, y: np.ndarray, rough: np.ndarray) -> np.ndarray:
-    """Height of the rough-road profile ``Σ a_i sin(kx_i x + ky_i y + φ_i)`` (vectorised)."""
+    """Height of the rough-road profile ``Σ a_i sin(kx_i x + ky_i y + φ_i)`` (vectorised).
+
+    See docs/model.md §4.4.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Points (m), broadcast against each other.
+    rough : ndarray, shape (M, ROUGH_NP)
+        Rough-road components ``(a, kx, ky, φ)``.
+    """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     h = np.zeros(np.broadcast(x, y).shape)
@@ -119,7 +165,19 @@ def rough_components(
     """Seeded rough-road components, rows ``(a, kx, ky, φ)``.
 
     Wavelengths log-uniform in ``wavelength``, directions and phases uniform; each
-    component has amplitude ``amplitude·sqrt(2/n)`` so the RMS height is ``amplitude``.
+    component has amplitude ``amplitude·sqrt(2/n)`` so the RMS height is ``amplitude``
+    (docs/model.md §4.4).
+
+    Parameters
+    ----------
+    amplitude : float
+        RMS height of the profile (m).
+    wavelength : tuple of float
+        ``(min, max)`` wavelength (m).
+    n_waves : int
+        Number of components.
+    seed : int
+        Seed of the random generator.
     """
     rng = np.random.default_rng(seed)
     lo, hi = wavelength

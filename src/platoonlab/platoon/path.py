@@ -1,4 +1,4 @@
-"""Paths as point arrays with arc length, tangent and curvature (DESIGN.md §3).
+"""Paths as point arrays with arc length, tangent and curvature (docs/model.md §8.1).
 
 Every path is resampled to uniform arc-length spacing so that the engines look a
 point up by arc length in O(1) (index = s / ds) instead of searching.
@@ -57,7 +57,13 @@ class Path:
         return self.x, self.y, self.heading, self.curvature
 
     def point_at(self, s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Interpolated (x, y, heading) at arc length ``s`` (vectorised)."""
+        """Interpolated (x, y, heading) at arc length ``s`` (vectorised).
+
+        Parameters
+        ----------
+        s : float or ndarray
+            Arc length (m); wrapped on a closed path, clamped on an open one.
+        """
         s = np.asarray(s, dtype=float)
         if self.closed:
             s = np.mod(s, self.length)
@@ -91,6 +97,17 @@ def from_points(
     The polyline is resampled to the largest uniform spacing not above ``spacing``;
     the tangent comes from central differences of the resampled points and the
     curvature from the derivative of the unwrapped tangent angle.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 2)
+        The polyline's points (m).
+    closed : bool
+        Whether the path is a loop (a repeated last point is dropped).
+    spacing : float
+        Largest spacing of the resampled points (m).
+    field : str
+        The scenario field named in error messages.
 
     Raises
     ------
@@ -152,10 +169,17 @@ def _tangent_and_curvature(
 
 
 def lemniscate(alpha: float = 10.0, spacing: float = 0.05) -> Path:
-    """Lemniscate of Bernoulli, DESIGN.md §4 (the paper's figure-eight).
+    """Lemniscate of Bernoulli, the paper's figure-eight (docs/model.md §11).
 
     ``x = α√2 cos t / (sin²t + 1)``, ``y = α√2 cos t sin t / (sin²t + 1)``, t ∈ [0, 2π),
     in the direction of increasing t, starting at (α√2, 0).
+
+    Parameters
+    ----------
+    alpha : float
+        Size parameter α (m); the path spans |x| ≤ α√2.
+    spacing : float
+        Largest point spacing (m).
     """
     if not (np.isfinite(alpha) and alpha > 0):
         raise ScenarioError(f"path.alpha: must be a positive number of metres, got {alpha}")
@@ -168,7 +192,17 @@ def lemniscate(alpha: float = 10.0, spacing: float = 0.05) -> Path:
 
 
 def circle(radius: float = 5.0, spacing: float = 0.05, center: tuple[float, float] = (0, 0)) -> Path:
-    """Counter-clockwise circle starting at (cx + radius, cy)."""
+    """Counter-clockwise circle starting at (cx + radius, cy).
+
+    Parameters
+    ----------
+    radius : float
+        Radius (m).
+    spacing : float
+        Largest point spacing (m).
+    center : tuple of float
+        Centre (cx, cy) (m).
+    """
     if not (np.isfinite(radius) and radius > 0):
         raise ScenarioError(f"path.radius: must be a positive number of metres, got {radius}")
     t = np.linspace(0.0, 2 * np.pi, 20_000, endpoint=False)
@@ -177,7 +211,17 @@ def circle(radius: float = 5.0, spacing: float = 0.05, center: tuple[float, floa
 
 
 def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Path:
-    """Load a path from a CSV of points: two columns x, y; a header line is allowed."""
+    """Load a path from a CSV of points: two columns x, y; a header line is allowed.
+
+    Parameters
+    ----------
+    file : str or pathlib.Path
+        The CSV file.
+    closed : bool
+        Whether the path is a loop.
+    spacing : float
+        Largest point spacing (m).
+    """
     file = FilePath(file)
     if not file.is_file():
         raise ScenarioError(f"path.file: no such file {str(file)!r}")

@@ -1,4 +1,4 @@
-"""The leader's reference along the path (DESIGN.md §3), shared by every engine."""
+"""References along the path: the leader's and Algorithm 1's (docs/model.md §8), shared by every engine."""
 
 from __future__ import annotations
 
@@ -13,7 +13,16 @@ def leader_progress(t: float, speed: float, ramp: float) -> tuple[float, float]:
 
     The paper's reference moves at ``speed`` from t = 0 (``ramp = 0``). With
     ``ramp > 0`` it starts from rest and its speed rises linearly to ``speed`` over
-    ``ramp`` seconds (a soft start), then stays there.
+    ``ramp`` seconds (a soft start), then stays there (docs/model.md §8.2).
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    speed : float
+        Reference speed v_d (m/s).
+    ramp : float
+        Duration of the soft start (s); 0 for the paper's step start.
     """
     if ramp > 0.0 and t < ramp:
         return 0.5 * speed * t * t / ramp, speed * t / ramp
@@ -25,7 +34,7 @@ def follower_reference(
     base: float, i_pred: int, gap: float, ds: float, n: int, length: float, closed: bool,
     index_stepping: bool,
 ) -> tuple[float, int, bool]:
-    """A follower's reference arc length, paper Algorithm 1 (DESIGN.md §3).
+    """A follower's reference arc length, paper Algorithm 1 (docs/model.md §8.3, §8.4).
 
     ``base`` is the predecessor's reference (or projected position) arc length and
     ``i_pred`` its waypoint index. Interpolated mode: exactly ``gap`` behind. Index
@@ -33,6 +42,25 @@ def follower_reference(
     length ``ds``, until the gap is reached, i.e. ``ceil(gap / ds)`` segments, and snap
     to that waypoint. Returns (arc length wrapped or clamped to the path, waypoint
     index, whether it snapped).
+
+    Parameters
+    ----------
+    base : float
+        Arc length the walk starts from (m).
+    i_pred : int
+        Waypoint index of the predecessor (used by index stepping).
+    gap : float
+        Desired gap d (m).
+    ds : float
+        Waypoint spacing (m).
+    n : int
+        Number of waypoints.
+    length : float
+        Path length (m).
+    closed : bool
+        Whether the path is a loop.
+    index_stepping : bool
+        Walk whole segments and snap to a waypoint (the literal algorithm).
     """
     sr = base - gap
     idx = 0
@@ -48,7 +76,21 @@ def follower_reference(
 
 @njit(cache=True)
 def clamp_arc(s: float, length: float, closed: bool, n: int, ds: float) -> float:
-    """Arc length wrapped to [0, length) on a closed path, clamped to it on an open one."""
+    """Arc length wrapped to [0, length) on a closed path, clamped to it on an open one.
+
+    Parameters
+    ----------
+    s : float
+        Arc length (m).
+    length : float
+        Path length (m).
+    closed : bool
+        Whether the path is a loop.
+    n : int
+        Number of waypoints (an open path ends at (n − 1)·ds).
+    ds : float
+        Waypoint spacing (m).
+    """
     if closed:
         return s % length
     return min(max(s, 0.0), (n - 1) * ds)
