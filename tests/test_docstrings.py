@@ -13,7 +13,9 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
+import re
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import docstring_parser
@@ -202,3 +204,39 @@ def test_every_module_is_walked() -> None:
     assert "platoonlab.control.asmc" in names
     assert "platoonlab.metrics.tracking" in names
     assert len(names) > 40
+
+
+_MODEL_MD = Path(__file__).resolve().parents[1] / "docs" / "model.md"
+_SRC = Path(__file__).resolve().parents[1] / "src"
+_CITATION = re.compile(r"docs/model\.md\s+((?:§[\d.]*\d[\s,–-]*(?:and\s+)?)+)")
+
+
+def model_sections(text: str) -> set[str]:
+    """Section numbers of docs/model.md ("3", "3.1", …) from its headings."""
+    return set(re.findall(r"^#{2,3} (\d+(?:\.\d+)?)\.? ", text, flags=re.MULTILINE))
+
+
+def dangling_citations(source: str, sections: set[str]) -> list[str]:
+    """Sections cited as ``docs/model.md §N`` in ``source`` that do not exist."""
+    cited = [n for m in _CITATION.finditer(source) for n in re.findall(r"§([\d.]*\d)", m.group(1))]
+    return [n for n in cited if n not in sections]
+
+
+def test_model_citations_exist() -> None:
+    """Every "docs/model.md §N" in the package names a section of docs/model.md."""
+    sections = model_sections(_MODEL_MD.read_text(encoding="utf-8"))
+    assert {"2.4", "3.1", "7.5", "9.9", "12"} <= sections
+    bad = []
+    n_cited = 0
+    for file in sorted((_SRC / "platoonlab").rglob("*.py")):
+        text = file.read_text(encoding="utf-8")
+        n_cited += len(_CITATION.findall(text))
+        bad += [f"{file.relative_to(_SRC)}: §{n}" for n in dangling_citations(text, sections)]
+    assert n_cited > 20
+    assert not bad, "citations of missing docs/model.md sections:\n" + "\n".join(bad)
+
+
+def test_citation_checker_finds_a_missing_section() -> None:
+    sections = {"3", "3.1", "4"}
+    assert dangling_citations("see docs/model.md §3.1, §4 and §9.2.", sections) == ["9.2"]
+    assert dangling_citations("docs/model.md §2–§4", sections) == ["2"]
