@@ -1,8 +1,9 @@
 """platoonlab: platoons of differential-drive robots under unknown wheel friction.
 
-The package follows the paper in ``shared/reference/asmc_platoon_paper.tex``
-(Yadav, "Adaptive Sliding Mode Control for Vehicle Platoons with State-Dependent
-Friction Uncertainty") and the project's DESIGN.md.
+The package follows the paper (Yadav, "Adaptive Sliding Mode Control for Vehicle
+Platoons with State-Dependent Friction Uncertainty"); docs/model.md in the repository
+is the model it simulates, with the paper's equation labels and every correction and
+choice, and docs/architecture.md how the package is put together.
 """
 
 __version__ = "0.1.0"
