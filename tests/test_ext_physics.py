@@ -2,7 +2,7 @@
 
 With the ``constant`` law F = 3 N (or 4 N), τ = 0 on a straight line, a robot of mass m
 reaches the speed where the held force balances friction and gravity:
-``F = 2 μ N + m g sin β + 2 c v`` with N = (m g / 2) cos β per wheel (DESIGN.md §1).
+``F = 2 μ N + m g sin β + 2 c v`` with N = (m g / 2) cos β per wheel (docs/model.md §3.1, §4.1).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Analytic cases of the robot model (DESIGN.md §1) on the embedded engine."""
+"""Analytic cases of the robot model (docs/model.md §2, §3) on the embedded engine."""
 
 from __future__ import annotations
 

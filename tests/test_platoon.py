@@ -1,4 +1,4 @@
-"""Paths and the references of paper Algorithm 1 (DESIGN.md §3)."""
+"""Paths and the references of paper Algorithm 1 (docs/model.md §8)."""
 
 from __future__ import annotations
 
