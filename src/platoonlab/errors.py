@@ -28,3 +28,11 @@ class SimulationDiverged(PlatoonlabError, RuntimeError):
         self.cause = cause
         self.world = world
         super().__init__(f"simulation diverged: {robot} at t = {time:.3f} s: {cause}")
+
+
+class OutputBusy(PlatoonlabError):
+    """Another platoonlab process is writing the same output folder."""
+
+
+class PlatoonlabNote(UserWarning):
+    """Something the user should know that is not an error (the CLI prints ``note: …``)."""

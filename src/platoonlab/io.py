@@ -1,8 +1,20 @@
-"""Output files are written completely or not at all."""
+"""Reading inputs safely and writing outputs completely or not at all.
+
+Every input file (scenario, sweep, variants and path CSV files) is read by
+:func:`read_input_text` / :func:`read_toml`: a file that is not UTF-8, too large,
+or nested deeper than :data:`MAX_DEPTH` raises :class:`~platoonlab.errors.ScenarioError`.
+
+Every output folder is claimed by :func:`claim_output`: it carries a marker file (:data:`MARKER`); an existing folder without
+it is refused unless forced; a lock file beside it makes a second concurrent writer
+fail at once; scratch folders of killed runs beside it are removed. Files keep the
+user's umask.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
+import json
 import os
 import shutil
 import tempfile
@@ -11,42 +23,247 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from platoonlab.errors import ScenarioError
+from platoonlab.errors import OutputBusy, ScenarioError
+
+#: The file that marks a folder as written by platoonlab.
+MARKER = ".platoonlab-output"
+#: Deepest nesting of tables and arrays accepted in an input file.
+MAX_DEPTH = 32
+#: Largest input file read (bytes).
+MAX_INPUT_BYTES = 64 * 1024 * 1024
+
+_TMP, _OLD = ".tmp-", ".old-"
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# ---------------------------------------------------------------- inputs
+
+
+def read_input_text(path: Path, what: str) -> str:
+    """The text of an input file; missing, unreadable, huge or non-UTF-8 files raise ScenarioError."""
+    path = Path(path)
+    if not path.is_file():
+        kind = "is a folder, not a file" if path.is_dir() else "does not exist"
+        raise ScenarioError(f"{what} {str(path)!r} {kind}")
+    try:
+        size = path.stat().st_size
+        if size > MAX_INPUT_BYTES:
+            raise ScenarioError(
+                f"{what} {path.name!r}: {size} bytes is over the {MAX_INPUT_BYTES} byte limit"
+            )
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"{what} {path.name!r}: cannot read it: {exc.strerror}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ScenarioError(
+            f"{what} {path.name!r}: not UTF-8 text (byte 0x{data[exc.start]:02x} on line {line})"
+        ) from None
+
+
+def check_depth(doc: Any, where: str, limit: int = MAX_DEPTH) -> None:
+    """Raise ScenarioError when tables / arrays of ``doc`` nest deeper than ``limit``."""
+    stack: list[tuple[Any, int]] = [(doc, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > limit:
+            raise ScenarioError(f"{where}: tables or arrays nested deeper than {limit} levels")
+        if isinstance(node, dict):
+            stack.extend((v, depth + 1) for v in node.values())
+        elif isinstance(node, list):
+            stack.extend((v, depth + 1) for v in node)
+
+
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """Parse a TOML input file; every failure raises ScenarioError naming ``what``."""
+    path = Path(path)
+    text = read_input_text(path, what)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path.name}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path.name}: tables or arrays nested deeper than {MAX_DEPTH} levels") from None
+    check_depth(doc, path.name)
+    return doc
+
+
+# ---------------------------------------------------------------- output folders
+
+#: Output folders this process holds the lock of: absolute path -> (lock fd, claims).
+_HELD: dict[str, list[int]] = {}
+
+
+def _lock_path(target: Path) -> Path:
+    return target.parent / f".{target.name}.lock"
+
+
+def _try_lock(path: Path) -> int | None:
+    """An exclusive lock on ``path`` (created if missing), or None if another holds it."""
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            return None
+        try:
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            return fd
+        os.close(fd)  # the holder removed the file as we opened it: take the new one
+
+
+def _unlock(path: Path, fd: int) -> None:
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(path)
+    os.close(fd)
+
+
+def _scratch_owner(entry: str) -> str | None:
+    """``NAME`` of a scratch entry ``.NAME.tmp-*`` / ``.NAME.old-*``, else None."""
+    if not entry.startswith("."):
+        return None
+    for sep in (_TMP, _OLD):
+        head, found, _ = entry[1:].rpartition(sep)
+        if found and head:
+            return head
+    return None
+
+
+def _clean_scratch(parent: Path, own: str) -> None:
+    """Remove scratch folders of killed runs in ``parent`` (those whose lock nobody holds)."""
+    owners: dict[str, list[Path]] = {}
+    for entry in parent.iterdir():
+        name = _scratch_owner(entry.name)
+        if name is not None and entry.is_dir() and not entry.is_symlink():
+            owners.setdefault(name, []).append(entry)
+    for name, entries in owners.items():
+        lock = parent / f".{name}.lock"
+        fd = None if name == own else _try_lock(lock)
+        if name != own and fd is None:
+            continue  # a live run of that folder
+        try:
+            for e in entries:
+                shutil.rmtree(e, ignore_errors=True)
+        finally:
+            if fd is not None:
+                _unlock(lock, fd)
+
+
+def is_platoonlab_output(folder: Path) -> bool:
+    """True when ``folder`` holds platoonlab's marker file."""
+    return (Path(folder) / MARKER).is_file()
+
+
+def _check_target(target: Path, force: bool) -> None:
+    if target.is_symlink() or (target.exists() and not target.is_dir()):
+        raise ScenarioError(f"--out: {str(target)!r} exists and is not a folder")
+    if target.is_dir() and not force and not is_platoonlab_output(target) and any(target.iterdir()):
+        raise ScenarioError(
+            f"--out: {str(target)!r} exists and was not written by platoonlab (no {MARKER} file);"
+            " choose another folder, or pass --force to replace it"
+        )
 
 
 @contextlib.contextmanager
-def atomic_dir(target: Path) -> Iterator[Path]:
+def claim_output(target: Path, *, force: bool = False) -> Iterator[Path]:
+    """Hold the output folder ``target`` for this process while the block runs.
+
+    Refuses (``ScenarioError``) an existing folder that is not a platoonlab output unless
+    ``force``; raises :class:`~platoonlab.errors.OutputBusy` at once when another process
+    holds it; removes scratch folders of killed runs beside it. Re-entrant in one process.
+    """
+    target = Path(os.path.abspath(target))
+    key = str(target)
+    if key in _HELD:
+        _HELD[key][1] += 1
+        try:
+            yield target
+        finally:
+            _HELD[key][1] -= 1
+        return
+    _check_target(target, force)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    lock = _lock_path(target)
+    fd = _try_lock(lock)
+    if fd is None:
+        raise OutputBusy(
+            f"--out: another platoonlab process is writing {str(target)!r} (lock {lock.name});"
+            " wait for it to finish or choose another folder"
+        )
+    _HELD[key] = [fd, 1]
+    try:
+        _clean_scratch(target.parent, target.name)
+        _check_target(target, force)  # again, now that no other writer can change it
+        yield target
+    finally:
+        del _HELD[key]
+        _unlock(lock, fd)
+
+
+def write_marker(folder: Path, kind: str) -> None:
+    """Mark ``folder`` as a platoonlab output of ``kind`` (``run``, ``sweep``, …)."""
+    from platoonlab import __version__
+
+    doc = {"written_by": "platoonlab", "version": __version__, "kind": kind}
+    atomic_write_bytes(Path(folder) / MARKER, (json.dumps(doc) + "\n").encode())
+
+
+@contextlib.contextmanager
+def atomic_dir(target: Path, *, force: bool = False, kind: str = "run") -> Iterator[Path]:
     """Yield a scratch folder beside ``target`` that replaces it only on success.
 
     On any exception the scratch folder is removed and ``target`` is left as it was.
+    The folder is claimed (:func:`claim_output`) and marked (:data:`MARKER`).
     """
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
-    # mkdtemp makes the folder private (0700); give it the permissions of a normal mkdir.
-    umask = os.umask(0)
-    os.umask(umask)
-    tmp.chmod(0o777 & ~umask)
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    if target.exists():
-        old = target.parent / f".{target.name}.old-{os.getpid()}"
-        target.rename(old)
-    tmp.rename(target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    with claim_output(target, force=force) as target:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{_TMP}", dir=target.parent))
+        # mkdtemp makes the folder private (0700); give it the permissions of a normal mkdir.
+        tmp.chmod(0o777 & ~_umask())
+        try:
+            write_marker(tmp, kind)
+            yield tmp
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        old = None
+        if target.exists():
+            old = target.parent / f".{target.name}{_OLD}{os.getpid()}"
+            shutil.rmtree(old, ignore_errors=True)
+            target.rename(old)
+        tmp.rename(target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def output_folder(target: Path, *, force: bool = False, kind: str) -> Iterator[Path]:
+    """Claim and mark a folder written in place over time (a sweep store, a tune study)."""
+    with claim_output(target, force=force) as target:
+        target.mkdir(parents=True, exist_ok=True)
+        if not is_platoonlab_output(target):
+            write_marker(target, kind)
+        yield target
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    """Write ``data`` to ``path`` through a temporary file and a rename (mode from the umask)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
+        # mkstemp makes the file private (0600); give it the mode of a normal open().
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
         os.replace(tmp, path)
@@ -54,14 +271,3 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
-
-
-def read_toml(path: Path, what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing file or bad TOML raises ScenarioError naming ``what``."""
-    path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"{what} {str(path)!r} does not exist")
-    try:
-        return tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path.name}: not valid TOML: {exc}") from None

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import re
+from collections.abc import Iterable
 from typing import Annotated, Any, get_args
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 #: A finite float > 0.
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -14,6 +16,51 @@ NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 #: A Coulomb friction coefficient in [0, 2].
 FrictionCoeff = Annotated[float, Field(ge=0, le=2, allow_inf_nan=False)]
+
+
+#: Longest name (robot, controller, zone, wet patch, scenario, sweep).
+NAME_MAX = 40
+#: What a name may be: letters (any script), digits, ``-`` and ``_``, not starting with ``-``.
+NAME_RE = re.compile(r"\w[\w-]{0,%d}" % (NAME_MAX - 1))
+NAME_RULE = f"1 to {NAME_MAX} letters, digits, '-' or '_', not starting with '-'"
+#: At most this many problems are listed in one error message ("… and N more").
+MAX_ERRORS = 3
+#: Values shown in error messages are cut to this many characters.
+MAX_SHOWN = 60
+
+
+def shorten(value: Any, limit: int = MAX_SHOWN) -> str:
+    """``repr(value)`` cut to ``limit`` characters (with an ellipsis)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def check_name(value: str) -> str:
+    """Accept a name usable as a file name and in labels (:data:`NAME_RULE`)."""
+    if not NAME_RE.fullmatch(value):
+        raise ValueError(f"a name must be {NAME_RULE}")
+    return value
+
+
+#: A name that also makes a safe file name: see :data:`NAME_RULE`.
+Name = Annotated[str, AfterValidator(check_name)]
+
+
+def repeated(names: Iterable[str]) -> list[str]:
+    """Names that occur more than once, sorted."""
+    seen: set[str] = set()
+    dup: set[str] = set()
+    for n in names:
+        (dup if n in seen else seen).add(n)
+    return sorted(dup)
+
+
+def join_problems(lines: list[str], limit: int = MAX_ERRORS) -> str:
+    """The first ``limit`` problems joined by ``; `` then ``and N more``."""
+    lines = [ln if len(ln) <= 240 else ln[:239] + "…" for ln in lines]
+    if len(lines) <= limit:
+        return "; ".join(lines)
+    return "; ".join(lines[:limit]) + f"; and {len(lines) - limit} more"
 
 
 class StrictModel(BaseModel):
@@ -53,9 +100,9 @@ def _model_in(annotation: Any) -> Any:
 def format_validation_error(
     exc: ValidationError, prefix: str = "", model: type[BaseModel] | None = None
 ) -> str:
-    """One line per problem: ``field.path: what is wrong (got VALUE)``.
+    """Problems as ``field.path: what is wrong (got VALUE)``, at most :data:`MAX_ERRORS`.
 
-    Unknown keys list the keys accepted at that place.
+    Unknown keys list the keys accepted at that place; long values are shortened.
     """
     lines = []
     for err in exc.errors(include_url=False):
@@ -76,6 +123,6 @@ def format_validation_error(
         value = err.get("input")
         got = ""
         if not isinstance(value, dict | list) and value is not None:
-            got = f" (got {value!r})"
+            got = f" (got {shorten(value)})"
         lines.append(f"{path or '(top level)'}: {msg}{got}")
-    return "; ".join(lines)
+    return join_problems(lines)

@@ -6,7 +6,9 @@ collects them. Bad input ends with a one-line message and exit code 2.
 
 from __future__ import annotations
 
+import os
 import sys
+from typing import Annotated
 
 import typer
 
@@ -19,6 +21,28 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+@app.callback()
+def _options(
+    memory_budget: Annotated[
+        str | None,
+        typer.Option("--memory-budget", help="Largest estimated memory of a command (e.g. 8GiB)."),
+    ] = None,
+    max_runs: Annotated[
+        int | None, typer.Option("--max-runs", min=1, help="Largest number of runs of a sweep.")
+    ] = None,
+) -> None:
+    """Simulate, control and evaluate platoons of differential-drive robots."""
+    from platoonlab import budget
+
+    if memory_budget is not None:
+        budget.parse_bytes(memory_budget)
+        os.environ[budget.MEMORY_ENV] = memory_budget
+    if max_runs is not None:
+        os.environ[budget.RUNS_ENV] = str(max_runs)
+
+
 core.register(app)
 mujoco_cmds.register(app)
 analysis_cmds.register(app)

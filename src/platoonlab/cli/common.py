@@ -10,12 +10,15 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from platoonlab.errors import PlatoonlabError, ScenarioError, SimulationDiverged
+from platoonlab.errors import PlatoonlabError, PlatoonlabNote, ScenarioError, SimulationDiverged
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.load import load_scenario
 
 #: Options several commands share.
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder.")]
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Replace an existing --out folder that platoonlab did not write.")
+]
 ControllersOpt = Annotated[
     list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
 ]
@@ -31,11 +34,28 @@ EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 
 
-def run_app(app: typer.Typer) -> int:
-    """Run the typer app, turning platoonlab errors into one line and an exit code."""
+def _show_note(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+               file: object = None, line: str | None = None) -> None:  # fmt: skip
+    if issubclass(category, PlatoonlabNote):
+        err_console.print(f"[yellow]note:[/] {escape(str(message))}", soft_wrap=True)
+    else:
+        _default_showwarning(message, category, filename, lineno, file, line)  # type: ignore[arg-type]
+
+
+_default_showwarning = warnings.showwarning
+
+
+def run_app(app: typer.Typer, args: list[str] | None = None) -> int:
+    """Run the typer app, turning platoonlab errors into one line and an exit code.
+
+    Exit codes: 0 success, 1 another failure (a busy output folder, violated bounds),
+    2 bad input (nothing is written), 3 a run diverged, 130 interrupted.
+    """
     warnings.filterwarnings("ignore", module="numba")
+    warnings.simplefilter("always", PlatoonlabNote)
+    warnings.showwarning = _show_note
     try:
-        rc = app(standalone_mode=False)
+        rc = app(args=args, standalone_mode=False)
     except ScenarioError as exc:
         _error(exc)
         return EXIT_BAD_INPUT
@@ -79,6 +99,13 @@ def load_world(spec: str) -> CompiledScenario:
     """Load and compile a scenario given as a TOML file or a built-in name."""
     scenario, base = load_scenario(spec)
     return compile_scenario(scenario, base)
+
+
+def exit_if_diverged(diverged: int, total: int, what: str = "runs") -> None:
+    """Say how many of ``total`` runs diverged; exit with :data:`EXIT_DIVERGED` if any did."""
+    if diverged:
+        err_console.print(f"[bold yellow]{diverged} of {total} {what} diverged[/]", soft_wrap=True)
+        raise typer.Exit(EXIT_DIVERGED)
 
 
 def out_dir(given: Path | None, default: str) -> Path:

@@ -9,10 +9,13 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
+from platoonlab.cli.common import ControllersOpt, ForceOpt, OutOpt, console, load_world, out_dir
+from platoonlab.io import claim_output
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
 from platoonlab.scenario.builtins import BUILTINS
+from platoonlab.errors import ScenarioError
 from platoonlab.scenario.load import builtin, to_toml
+from platoonlab.validation import NAME_RE, shorten
 
 EngineOpt = Annotated[str, typer.Option("--engine", help="Physics engine: embedded or mujoco.")]
 
@@ -37,10 +40,10 @@ def _print_tables(exp: Experiment) -> None:
 
 
 def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path,
-                figures: bool) -> Experiment:  # fmt: skip
+                figures: bool, force: bool = False) -> Experiment:  # fmt: skip
     world = load_world(spec)
     t0 = time.perf_counter()
-    with console.status("running…") as status:
+    with claim_output(out, force=force), console.status("running…") as status:
         exp = run_experiment(
             world, controllers, engine=engine,
             progress=lambda n: status.update(f"running {world.scenario.name} with {n} ({engine})"),
@@ -61,9 +64,10 @@ def register(app: typer.Typer) -> None:
         out: OutOpt = None,
         engine: EngineOpt = "embedded",
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
+        force: ForceOpt = False,
     ) -> None:
         """Run the paper's experiment with both controllers and print Tables I and II."""
-        _experiment("paper", None, engine, out_dir(out, "paper"), figures)
+        _experiment("paper", None, engine, out_dir(out, "paper"), figures, force)
 
     @app.command("run")
     def run_cmd(
@@ -72,10 +76,13 @@ def register(app: typer.Typer) -> None:
         out: OutOpt = None,
         engine: EngineOpt = "embedded",
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
+        force: ForceOpt = False,
     ) -> None:
         """Run any scenario with its controllers (or those named) and write the outputs."""
-        name = Path(scenario).stem if scenario.endswith(".toml") else scenario
-        _experiment(scenario, controller, engine, out_dir(out, name), figures)
+        name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
+        if out is None and not NAME_RE.fullmatch(name):
+            raise ScenarioError(f"--out: needed, {shorten(name)} does not make a folder name")
+        _experiment(scenario, controller, engine, out_dir(out, name), figures, force)
 
     scen = typer.Typer(help="Built-in scenarios.", no_args_is_help=True)
     app.add_typer(scen, name="scenario")

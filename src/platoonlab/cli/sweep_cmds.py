@@ -7,7 +7,8 @@ from typing import Annotated
 
 import typer
 
-from platoonlab.cli.common import console, out_dir
+from platoonlab.cli.common import ForceOpt, console, exit_if_diverged, out_dir
+from platoonlab.io import output_folder
 
 
 def register(app: typer.Typer) -> None:
@@ -30,6 +31,7 @@ def register(app: typer.Typer) -> None:
         timeseries: Annotated[
             bool, typer.Option("--timeseries", help="Also keep each run's full time series (Parquet).")
         ] = False,
+        force: ForceOpt = False,
     ) -> None:
         """Run a sweep of scenario variants in batches; rerunning skips stored runs."""
         from platoonlab.sweep import expand, read_sweep, run_sweep
@@ -47,11 +49,14 @@ def register(app: typer.Typer) -> None:
             where = scheduler or f"a local cluster of {workers or 'one per core'} workers"
         console.print(f"{spec.name}: {len(plan.runs)} runs ({', '.join(plan.factor_names) or 'no factors'}"
                       f" × controllers) → {target}/ on {where}")  # fmt: skip
-        with SweepProgress(console, spec.name) as bar:
+        with output_folder(target, force=force, kind="sweep"), SweepProgress(console, spec.name) as bar:
             res = run_sweep(plan, target, scheduler=scheduler, workers=workers, serial=serial,
                             batch_size=batch_size, on_start=bar.start, on_batch=bar.batch)  # fmt: skip
         console.print(f"{res.executed_runs} runs in {res.executed_batches} batches in {res.elapsed:.1f} s"
                       f" ({res.runs_per_s:.2f} runs/s); {res.skipped} already stored")  # fmt: skip
+        for name in res.set_aside:
+            console.print(f"[yellow]set aside the unreadable part {name} (its runs were recomputed)[/]",
+                          soft_wrap=True)  # fmt: skip
         if res.failed_batches:
             from platoonlab.sweep.runner import SweepBatchesFailed
 
@@ -60,6 +65,10 @@ def register(app: typer.Typer) -> None:
                 f"{len(res.failed_batches)} batches failed after retries (rerun to retry them);"
                 f" first: {first[0]}: {first[1]}"
             )
+        if res.diverged and spec.expect_divergence:
+            console.print(f"{res.diverged} of {res.total} runs diverged (expected: expect_divergence = true)")
+        elif res.diverged:
+            exit_if_diverged(res.diverged, res.total)
 
     @app.command("sweep-report")
     def sweep_report_cmd(
@@ -67,10 +76,12 @@ def register(app: typer.Typer) -> None:
         x: Annotated[str | None, typer.Option("--x", help="Factor on the x axis of the maps.")] = None,
         y: Annotated[str | None, typer.Option("--y", help="Factor on the y axis of the maps.")] = None,
         out: Annotated[Path | None, typer.Option("--out", help="Report folder (default: RESULTS).")] = None,
+        force: ForceOpt = False,
     ) -> None:
         """Summary statistics per controller, robustness maps and distributions of a sweep."""
         from platoonlab.sweep.report import print_summary, write_report
 
-        rep = write_report(results, out or results, x=x, y=y)
+        with output_folder(out or results, force=force, kind="sweep-report"):
+            rep = write_report(results, out or results, x=x, y=y)
         print_summary(rep, console)
         console.print(f"wrote {rep.html} (and sweep_summary.csv, PNG figures)")

@@ -178,13 +178,11 @@ def circle(radius: float = 5.0, spacing: float = 0.05, center: tuple[float, floa
 
 def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Path:
     """Load a path from a CSV of points: two columns x, y; a header line is allowed."""
+    from platoonlab.budget import check_path_points
+    from platoonlab.io import read_input_text
+
     file = FilePath(file)
-    if not file.is_file():
-        raise ScenarioError(f"path.file: no such file {str(file)!r}")
-    try:
-        text = file.read_text().strip().splitlines()
-    except OSError as exc:
-        raise ScenarioError(f"path.file: cannot read {str(file)!r}: {exc}") from exc
+    text = read_input_text(file, "path.file:").strip().splitlines()
     rows = []
     for k, line in enumerate(text):
         cells = [c.strip() for c in line.replace(";", ",").split(",") if c.strip()]
@@ -203,4 +201,7 @@ def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Pa
                 f"path.file: line {k + 1} of {file.name} has {len(vals)} columns, expected 2 (x, y)"
             )
         rows.append(vals)
+    pts = np.array(rows, dtype=float).reshape(-1, 2)
+    if pts.shape[0] >= 2 and np.all(np.isfinite(pts)):
+        check_path_points(float(np.hypot(*np.diff(pts, axis=0).T).sum()), spacing, 0, "path.file")
     return from_points(np.array(rows).reshape(-1, 2), closed=closed, spacing=spacing, field="path.file")

@@ -3,25 +3,41 @@
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 from pydantic import ValidationError
 
-from platoonlab.errors import ScenarioError
-from platoonlab.io import read_toml
+from platoonlab import budget
+from platoonlab.errors import PlatoonlabNote, ScenarioError
+from platoonlab.io import check_depth, read_toml
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.schema import Scenario
-from platoonlab.validation import format_validation_error
+from platoonlab.validation import format_validation_error, shorten
 
 
-def validate(data: dict[str, Any], source: str = "scenario") -> Scenario:
-    """Validate a scenario mapping; raise :class:`ScenarioError` naming every bad field."""
+def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True) -> Scenario:
+    """Validate a scenario mapping; raise :class:`ScenarioError` naming the bad fields.
+
+    Also refuses scenarios over the resource budget (:mod:`platoonlab.budget`); ``log``
+    says whether a run keeps its time series.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: a scenario must be a table of sections, got {type(data).__name__}")
+    check_depth(data, source)
     try:
-        return Scenario.model_validate(data)
+        scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         raise ScenarioError(f"{source}: {format_validation_error(exc, model=Scenario)}") from None
+    except (RecursionError, OverflowError, TypeError) as exc:  # belt and braces: never a traceback
+        raise ScenarioError(f"{source}: cannot be read as a scenario ({type(exc).__name__})") from None
+    try:
+        budget.check_scenario(scenario, log=log)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    return scenario
 
 
 def builtin(name: str) -> Scenario:
@@ -31,20 +47,43 @@ def builtin(name: str) -> Scenario:
     return validate(BUILTINS[name][0](), source=name)
 
 
-def load_scenario(spec: str | Path) -> tuple[Scenario, Path | None]:
-    """Load a scenario from a TOML file or a built-in name.
+def resolve_ref(spec: str | Path, what: str = "scenario") -> Path | None:
+    """The file a scenario reference names, or None for a built-in.
+
+    A built-in name is the built-in unless an existing *file* of that name is here (a
+    folder never shadows a built-in); when both exist a :class:`PlatoonlabNote` says
+    which was taken.
+    """
+    p = Path(spec)
+    name = str(spec)
+    if name in BUILTINS:
+        if p.is_file():
+            warnings.warn(PlatoonlabNote(
+                f"{what} {name!r}: using the file ./{name}, not the built-in of that name"
+                f" (use ./{name}.toml or rename the file to run the built-in)"), stacklevel=2)  # fmt: skip
+            return p
+        if p.exists():
+            warnings.warn(PlatoonlabNote(
+                f"{what} {name!r}: using the built-in; ./{name} is a folder, not a scenario file"),
+                stacklevel=2)  # fmt: skip
+        return None
+    if p.suffix.lower() == ".toml" or p.exists():
+        return p
+    raise ScenarioError(
+        f"{shorten(name)} is neither a scenario file nor a built-in; built-ins: {', '.join(BUILTINS)}"
+    )
+
+
+def load_scenario(spec: str | Path, *, log: bool = True) -> tuple[Scenario, Path | None]:
+    """Load a scenario from a TOML file or a built-in name (see :func:`resolve_ref`).
 
     Returns the scenario and the folder that relative paths in it (``path.file``) are
     resolved against (``None`` for built-ins).
     """
-    p = Path(spec)
-    if p.suffix.lower() == ".toml" or p.exists():
-        return validate(read_toml(p, "scenario file"), source=p.name), p.resolve().parent
-    if str(spec) in BUILTINS:
+    p = resolve_ref(spec)
+    if p is None:
         return builtin(str(spec)), None
-    raise ScenarioError(
-        f"{spec!r} is neither a scenario file nor a built-in; built-ins: {', '.join(BUILTINS)}"
-    )
+    return validate(read_toml(p, "scenario file"), source=p.name, log=log), p.resolve().parent
 
 
 # tomli_w writes every array one item a line; short arrays of numbers read better inline.

@@ -15,29 +15,53 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from platoonlab.control.base import CONTROLLER_TYPES
 from platoonlab.model.robot import PRESETS
 from platoonlab.validation import (
+    NAME_RE,
+    NAME_RULE,
     FiniteFloat,
     FrictionCoeff,
+    Name,
     NonNegFloat,
     PosFloat,
     StrictModel,
     format_validation_error,
+    repeated,
+    shorten,
 )
 
 Point = tuple[FiniteFloat, FiniteFloat]
+
+#: Bounds of the time fields (s): what the kernel's step counters represent exactly.
+DT_MIN, DT_MAX = 1e-6, 1.0
+PERIOD_MAX = 10.0
+DURATION_MAX = 1e6
+#: Most physics steps in one control period.
+SUBSTEPS_MAX = 100_000
+#: Bounds of the path's size and sampling (m).
+LENGTH_MAX = 1e5
+SPACING_MIN = 1e-4
+
+
+def _between(lo: float, hi: float, *, lo_open: bool = False) -> Any:
+    return Field(gt=lo, le=hi, allow_inf_nan=False) if lo_open else Field(ge=lo, le=hi, allow_inf_nan=False)
 
 
 class Timing(StrictModel):
     """Physics step, control period and duration (DESIGN.md §4)."""
 
-    dt: PosFloat = 0.001
-    control_period: PosFloat = 0.01
-    duration: PosFloat = 75.0
+    dt: Annotated[float, _between(DT_MIN, DT_MAX)] = 0.001
+    control_period: Annotated[float, _between(DT_MIN, PERIOD_MAX)] = 0.01
+    duration: Annotated[float, _between(0.0, DURATION_MAX, lo_open=True)] = 75.0
     steady_after: NonNegFloat = 5.0
     integrator: Literal["rk4", "semi_implicit_euler"] = "rk4"
 
     @model_validator(mode="after")
     def _multiples(self) -> Timing:
         ratio = self.control_period / self.dt
+        if ratio > SUBSTEPS_MAX + 0.5:
+            raise ValueError(
+                f"timing.control_period: at most {SUBSTEPS_MAX} physics steps of timing.dt ="
+                f" {self.dt:g} s, got {ratio:.4g}"
+            )
         if abs(ratio - round(ratio)) > 1e-6 * ratio or round(ratio) < 1:
             raise ValueError(
                 f"timing.control_period: must be a whole multiple of timing.dt = {self.dt:g} s,"
@@ -71,13 +95,13 @@ class PathConfig(StrictModel):
     """The path the platoon follows."""
 
     kind: Literal["lemniscate", "circle", "csv", "points"] = "lemniscate"
-    alpha: PosFloat = 10.0
-    radius: PosFloat = 5.0
+    alpha: Annotated[float, _between(0.0, LENGTH_MAX, lo_open=True)] = 10.0
+    radius: Annotated[float, _between(0.0, LENGTH_MAX, lo_open=True)] = 5.0
     center: Point = (0.0, 0.0)
     file: str | None = None
     points: list[Point] | None = None
     closed: bool = True
-    spacing: PosFloat = 0.05
+    spacing: Annotated[float, _between(SPACING_MIN, LENGTH_MAX)] = 0.05
 
     @model_validator(mode="after")
     def _source(self) -> PathConfig:
@@ -174,7 +198,7 @@ class PlatoonConfig(StrictModel):
     algorithm: Literal["interpolated", "index"] = "interpolated"
     robot: RobotConfig = RobotConfig()
     overrides: list[RobotOverride] = []
-    names: list[str] | None = None
+    names: list[Name] | None = None
     payload_events: list[PayloadEvent] = []
 
     @model_validator(mode="after")
@@ -188,6 +212,8 @@ class PlatoonConfig(StrictModel):
             raise ValueError(
                 f"platoon.names: needs {self.n_robots} names (platoon.n_robots), got {len(self.names)}"
             )
+        if self.names is not None and repeated(self.names):
+            raise ValueError(f"platoon.names: must be unique, repeated: {shorten(repeated(self.names))}")
         for i, e in enumerate(self.payload_events):
             if isinstance(e.robot, int) and e.robot >= self.n_robots:
                 raise ValueError(
@@ -231,7 +257,7 @@ class Surface(StrictModel):
 class Zone(Surface):
     """An axis-aligned rectangle of surface; the first zone containing a point wins."""
 
-    name: str
+    name: Name
     x: Point
     y: Point
 
@@ -358,7 +384,7 @@ class TyreWear(StrictModel):
 class WetPatch(Region):
     """A wet patch: μ and c scale from 1 at ``t_start`` linearly to their value at ``t_end``."""
 
-    name: str = "wet"
+    name: Name = "wet"
     mu_scale: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 0.5
     c_scale: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 1.0
     t_start: NonNegFloat = 0.0
@@ -392,14 +418,13 @@ class ArenaConfig(StrictModel):
     friction_smoothing: PosFloat = 0.01
     bump_window: PosFloat = 1.5
 
-    @field_validator("zones")
+    @field_validator("zones", "wet_patches")
     @classmethod
-    def _unique(cls, zones: list[Zone]) -> list[Zone]:
-        names = [z.name for z in zones]
-        dup = {n for n in names if names.count(n) > 1}
+    def _unique(cls, items: list[Zone] | list[WetPatch]) -> list[Zone] | list[WetPatch]:
+        dup = repeated(z.name for z in items)
         if dup:
-            raise ValueError(f"zone names must be unique, repeated: {sorted(dup)}")
-        return zones
+            raise ValueError(f"names must be unique, repeated: {shorten(dup)}")
+        return items
 
 
 class Disturbance(StrictModel):
@@ -454,8 +479,8 @@ class Limits(StrictModel):
 class Scenario(StrictModel):
     """A complete scenario: what every engine needs to run it."""
 
-    name: str = "custom"
-    description: str = ""
+    name: Name = "custom"
+    description: Annotated[str, Field(max_length=2000)] = ""
     seed: int = Field(default=0, ge=0, lt=2**63)
     timing: Timing = Timing()
     path: PathConfig = PathConfig()
@@ -475,16 +500,20 @@ class Scenario(StrictModel):
             raise ValueError("controllers: must be a table of [controllers.NAME] entries")
         out: dict[str, Any] = {}
         for name, cfg in value.items():
+            if not isinstance(name, str) or not NAME_RE.fullmatch(name):
+                raise ValueError(f"controllers.{shorten(name)}: a controller name must be {NAME_RULE}")
             if not isinstance(cfg, dict):
                 cfg = cfg.model_dump() if hasattr(cfg, "model_dump") else cfg
-            if not isinstance(cfg, dict) or "type" not in cfg:
+            if not isinstance(cfg, dict):
+                raise ValueError(f"controllers.{name}: must be a table with a 'type' key")
+            if "type" not in cfg:
                 raise ValueError(
                     f"controllers.{name}.type: required, one of {sorted(CONTROLLER_TYPES)}"
                 )
             kind = cfg["type"]
-            if kind not in CONTROLLER_TYPES:
+            if not isinstance(kind, str) or kind not in CONTROLLER_TYPES:
                 raise ValueError(
-                    f"controllers.{name}.type: unknown {kind!r}, accepted: {sorted(CONTROLLER_TYPES)}"
+                    f"controllers.{name}.type: unknown {shorten(kind)}, accepted: {sorted(CONTROLLER_TYPES)}"
                 )
             try:
                 out[name] = CONTROLLER_TYPES[kind].config.model_validate(cfg)

@@ -6,13 +6,16 @@ import copy
 import hashlib
 import itertools
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from platoonlab.errors import ScenarioError
+from platoonlab import budget
+from platoonlab.errors import PlatoonlabNote, ScenarioError
+from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.compile import compile_scenario
-from platoonlab.scenario.load import load_scenario, validate
+from platoonlab.scenario.load import builtin, load_scenario, validate
 from platoonlab.sweep.paths import get_path, resolve, set_path
 from platoonlab.sweep.spec import SweepSpec
 
@@ -86,11 +89,20 @@ class SweepPlan:
 def _load_base(spec: SweepSpec, folder: Path | None) -> tuple[dict[str, Any], str | None]:
     ref = spec.base
     p = Path(ref)
-    if folder is not None and not p.is_absolute() and (p.suffix.lower() == ".toml" or (folder / p).exists()):
+    # A folder never shadows a built-in; a file next to the sweep file does (with a note).
+    if folder is not None and not p.is_absolute() and (p.suffix.lower() == ".toml" or (folder / p).is_file()):
+        if ref in BUILTINS:
+            warnings.warn(PlatoonlabNote(f"base {ref!r}: using the file {folder / p}, not the built-in"
+                                         " of that name"), stacklevel=2)  # fmt: skip
         p = folder / p
         ref = str(p)
+    elif folder is not None and ref in BUILTINS and (folder / p).exists():
+        warnings.warn(PlatoonlabNote(f"base {ref!r}: using the built-in; {folder / p} is a folder"),
+                      stacklevel=2)  # fmt: skip
+        ref = spec.base
     try:
-        scenario, base_dir = load_scenario(ref)
+        scenario, base_dir = load_scenario(ref, log=spec.timeseries) if ref not in BUILTINS else (
+            builtin(ref), None)
     except ScenarioError as exc:
         raise ScenarioError(f"base: {exc}") from None
     return scenario.model_dump(mode="json"), str(base_dir) if base_dir else None
@@ -151,6 +163,7 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
     fixed = copy.deepcopy(base)
     for path, value in spec.fixed.items():
         set_path(fixed, path, value, label="fixed")
+    budget.check_sweep_size(spec)
     axis_names, axis_values = _axes(spec, fixed)
     flat_names = [n for group in axis_names for n in group]
     factor_values: dict[str, list[Any]] = {n: [] for n in flat_names}
@@ -168,11 +181,12 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
         for path, value in assign.items():
             set_path(data, path, value)
         where = f"variant ({_describe(assign)})"
-        scenario = validate(data, source=where)
+        scenario = validate(data, source=where, log=spec.timeseries)
         key = canonical_json([scenario.path.model_dump(mode="json"), scenario.platoon.n_robots,
                               scenario.platoon.gap, scenario.platoon.start_s])  # fmt: skip
         if key not in checked:
             try:
+                budget.check_batch(scenario, spec.batch_size, log=spec.timeseries)
                 compile_scenario(scenario, Path(base_dir) if base_dir else None)
             except ScenarioError as exc:
                 raise ScenarioError(f"{where}: {exc}") from None

@@ -10,11 +10,11 @@ from pathlib import Path
 from typing import Any
 
 from platoonlab.errors import PlatoonlabError
-from platoonlab.io import atomic_write_bytes
+from platoonlab.io import atomic_write_bytes, output_folder
 from platoonlab.sweep.batches import Batch, make_batches
 from platoonlab.sweep.cluster import dask_client
 from platoonlab.sweep.expand import SweepPlan
-from platoonlab.sweep.store import stored_hashes, write_part, write_spec
+from platoonlab.sweep.store import check_store, load_results, write_part, write_spec
 from platoonlab.sweep.worker import execute_batch
 
 
@@ -47,6 +47,10 @@ class SweepOutcome:
         not stored; rerunning the sweep tries them again).
     elapsed : float
         Wall time (s).
+    diverged : int
+        Stored runs of the sweep whose status is ``diverged``.
+    set_aside : list of str
+        Unreadable part files moved to ``runs/corrupt/`` (their runs were recomputed).
     """
 
     total: int
@@ -55,6 +59,8 @@ class SweepOutcome:
     executed_batches: int = 0
     failed_batches: dict[str, str] = field(default_factory=dict)
     elapsed: float = 0.0
+    diverged: int = 0
+    set_aside: list[str] = field(default_factory=list)
 
     @property
     def runs_per_s(self) -> float:
@@ -131,13 +137,20 @@ def run_sweep(
         Called with a :class:`BatchDone` after each batch is stored; an exception it
         raises stops the sweep (batches in flight are cancelled, stored ones stay).
     """
+    with output_folder(Path(out), kind="sweep") as folder:
+        return _run_sweep(plan, folder, scheduler, client, workers, serial, batch_size, threads,
+                          on_start, on_batch)  # fmt: skip
+
+
+def _run_sweep(plan: SweepPlan, out: Path, scheduler: str | None, client: Any, workers: int | None,
+               serial: bool, batch_size: int | None, threads: int | None,
+               on_start: Callable[[int, int], None] | None,
+               on_batch: Callable[[BatchDone], None] | None) -> SweepOutcome:  # fmt: skip
     t0 = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     write_spec(out, plan.to_json())
-    done = stored_hashes(out)
+    done, bad = check_store(out)
     pending = [r for r in plan.runs if r.run_hash not in done]
-    outcome = SweepOutcome(total=len(plan.runs), skipped=len(plan.runs) - len(pending))
+    outcome = SweepOutcome(total=len(plan.runs), skipped=len(plan.runs) - len(pending), set_aside=bad)
     batches = make_batches(pending, batch_size or plan.spec.batch_size)
     if on_start:
         on_start(len(pending), outcome.skipped)
@@ -170,4 +183,7 @@ def run_sweep(
             if close:
                 close()
     outcome.elapsed = time.perf_counter() - t0
+    if outcome.executed_batches or outcome.skipped:
+        status = load_results(out)["status"]
+        outcome.diverged = int((status == "diverged").sum())
     return outcome

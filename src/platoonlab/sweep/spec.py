@@ -37,7 +37,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from platoonlab.errors import ScenarioError
 from platoonlab.io import read_toml
-from platoonlab.validation import FiniteFloat, StrictModel, format_validation_error
+from platoonlab.validation import FiniteFloat, Name, StrictModel, format_validation_error
 
 
 class Factor(StrictModel):
@@ -114,7 +114,7 @@ class Factor(StrictModel):
 class SweepSpec(StrictModel):
     """A validated sweep file."""
 
-    name: str = "sweep"
+    name: Name = "sweep"
     description: str = ""
     base: str = "paper"
     controllers: list[str] | None = None
@@ -123,6 +123,9 @@ class SweepSpec(StrictModel):
     #: Keep each run's full time series (DIR/timeseries/<run_hash>.parquet); off, a
     #: batch keeps only the running metrics.
     timeseries: bool = False
+    #: Runs are expected to diverge (e.g. a sweep for the stability limit): diverged runs
+    #: do not make ``platoonlab sweep`` exit with code 3.
+    expect_divergence: bool = False
     replicates: int = Field(default=1, ge=1)
     seed: int = Field(default=0, ge=0)
     fixed: dict[str, Any] = Field(default_factory=dict)
@@ -142,6 +145,8 @@ class SweepSpec(StrictModel):
 
 def parse_sweep(data: dict[str, Any], source: str = "sweep") -> SweepSpec:
     """Validate a sweep mapping; raise :class:`ScenarioError` naming the field."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: a sweep must be a table, got {type(data).__name__}")
     try:
         return SweepSpec.model_validate(data)
     except ValidationError as exc:
