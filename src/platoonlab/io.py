@@ -4,9 +4,9 @@ Every input file (scenario, sweep, variants and path CSV files) is read by
 :func:`read_input_text` / :func:`read_toml`: a file that is not UTF-8, too large,
 or nested deeper than :data:`MAX_DEPTH` raises :class:`~platoonlab.errors.ScenarioError`.
 
-Every output folder is claimed by :func:`claim_output`: it carries a marker file (:data:`MARKER`); an existing folder without
-it is refused unless forced; a lock file beside it makes a second concurrent writer
-fail at once; scratch folders of killed runs beside it are removed. Files keep the
+Every output folder is claimed by :func:`claim_output`: it carries a marker file
+(:data:`MARKER`); an existing folder without it is refused unless forced; a lock
+file beside it makes a second concurrent writer fail at once; scratch folders of killed runs beside it are removed. Files keep the
 user's umask.
 """
 

@@ -21,7 +21,7 @@ FrictionCoeff = Annotated[float, Field(ge=0, le=2, allow_inf_nan=False)]
 #: Longest name (robot, controller, zone, wet patch, scenario, sweep).
 NAME_MAX = 40
 #: What a name may be: letters (any script), digits, ``-`` and ``_``, not starting with ``-``.
-NAME_RE = re.compile(r"\w[\w-]{0,%d}" % (NAME_MAX - 1))
+NAME_RE = re.compile(rf"\w[\w-]{{0,{NAME_MAX - 1}}}")
 NAME_RULE = f"1 to {NAME_MAX} letters, digits, '-' or '_', not starting with '-'"
 #: At most this many problems are listed in one error message ("… and N more").
 MAX_ERRORS = 3

@@ -10,10 +10,10 @@ import typer
 from rich.table import Table
 
 from platoonlab.cli.common import ControllersOpt, ForceOpt, OutOpt, console, load_world, out_dir
+from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
 from platoonlab.scenario.builtins import BUILTINS
-from platoonlab.errors import ScenarioError
 from platoonlab.scenario.load import builtin, to_toml
 from platoonlab.validation import NAME_RE, shorten
 
