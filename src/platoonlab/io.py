@@ -6,8 +6,8 @@ or nested deeper than :data:`MAX_DEPTH` raises :class:`~platoonlab.errors.Scenar
 
 Every output folder is claimed by :func:`claim_output`: it carries a marker file
 (:data:`MARKER`); an existing folder without it is refused unless forced; a lock
-file beside it makes a second concurrent writer fail at once; scratch folders of killed runs beside it are removed. Files keep the
-user's umask.
+file beside it makes a second concurrent writer fail at once; scratch folders of
+killed runs beside it are removed. Files keep the user's umask.
 """
 
 from __future__ import annotations

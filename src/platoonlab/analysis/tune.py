@@ -27,7 +27,7 @@ import tomli_w
 from pydantic import BaseModel, ValidationError
 
 from platoonlab.analysis.executor import Executor, SerialExecutor
-from platoonlab.analysis.variants import apply_overrides, headline, objective
+from platoonlab.analysis.variants import DIVERGED_PENALTY, apply_overrides, headline, objective
 from platoonlab.control.base import CONTROLLER_TYPES, build_controller
 from platoonlab.engine import embedded
 from platoonlab.errors import ScenarioError
@@ -194,6 +194,8 @@ class TuneResult:
     new_trials: int
     folder: Path
     snippet: str
+    #: Trials of the study in which a run diverged (scored with the divergence penalty).
+    diverged_trials: int = 0
 
 
 def _study(folder: Path, seed: int) -> Any:
@@ -321,8 +323,11 @@ def tune(
     )
     atomic_write_bytes(folder / "best.toml", snippet.encode())
     write_study_outputs(study, folder, start_value)
+    # A trial whose run diverged on one of the variants scores at least the penalty / variants.
+    floor = DIVERGED_PENALTY / len(scenarios)
+    diverged = sum(1 for t in study.trials if t.value is not None and t.value >= floor)
     return TuneResult(float(min(best.value, start_value)), dict(best.params), best_cfg, start_value,
-                      len(study.trials), trials, folder, snippet)  # fmt: skip
+                      len(study.trials), trials, folder, snippet, diverged)  # fmt: skip
 
 
 def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:

@@ -9,8 +9,9 @@ import pandas as pd
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import console
+from platoonlab.cli.common import ForceOpt, console, exit_if_diverged
 from platoonlab.errors import ScenarioError
+from platoonlab.io import claim_output, output_folder
 
 
 def _print_frame(df: pd.DataFrame, title: str, styles: dict[str, str] | None = None) -> None:
@@ -77,6 +78,7 @@ def register(app: typer.Typer) -> None:
             str | None, typer.Option("--controller", "-c", help="Controller to vary (default: proposed).")
         ] = None,
         out: Annotated[Path | None, typer.Option("--out", help="Output folder.")] = None,
+        force: ForceOpt = False,
     ) -> None:
         """Run a scenario under controller variants and tabulate them (CSV + JSON).
 
@@ -88,13 +90,15 @@ def register(app: typer.Typer) -> None:
 
         world = load_world(scenario)
         name = controller or ablation.default_controller(world)
-        with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
-            table = ablation.run_ablation(world, name)
-        folder = ablation.write_ablation(
-            table, out_dir(out, f"ablate-{world.scenario.name}"),
-            {"scenario": world.scenario.name, "controller": name,
-             "duration_s": world.scenario.timing.duration},
-        )  # fmt: skip
+        target = out_dir(out, f"ablate-{world.scenario.name}")
+        with claim_output(target, force=force):
+            with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
+                table = ablation.run_ablation(world, name)
+            folder = ablation.write_ablation(
+                table, target,
+                {"scenario": world.scenario.name, "controller": name,
+                 "duration_s": world.scenario.timing.duration},
+            )  # fmt: skip
         short = table.rename(columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter",
                                       "diverged": "div"})  # fmt: skip
         _print_frame(short, f"Ablation of {name} on {world.scenario.name} "
@@ -130,11 +134,13 @@ def register(app: typer.Typer) -> None:
         ] = None,
         seed: Annotated[int, typer.Option("--seed", help="TPE seed.")] = 0,
         batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
+        force: ForceOpt = False,
     ) -> None:
         """Tune a controller's gains with Optuna (TPE); resumable SQLite study.
 
         Minimises w_tracking·mean(rms_x, rms_y) + w_gap·rms_gap + w_effort·effort and writes
         DIR/best.toml ([controllers.NAME], ready to paste), study.db, objective.png.
+        Exit code 3 when any trial diverged (scored with the divergence penalty).
         """
         from platoonlab.analysis import ablation, variants
         from platoonlab.analysis import tune as tuning
@@ -155,16 +161,19 @@ def register(app: typer.Typer) -> None:
         elif variants_from is not None:
             var_list = [ov for _, ov in variants.load_variants(variants_from)]
         folder = study or out_dir(None, f"tune-{scen.name}-{name}")
-        executor = make_executor(scheduler, workers)
-        try:
-            with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
-                res = tuning.tune(
-                    scen.model_dump(mode="json"), name, trials, folder=folder, params=param, weights=w,
-                    variants=var_list, executor=executor, seed=seed, batch=batch, base_dir=base,
-                )  # fmt: skip
-        finally:
-            executor.close()
+        with output_folder(folder, force=force, kind="tune"):
+            executor = make_executor(scheduler, workers)
+            try:
+                with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
+                    res = tuning.tune(
+                        scen.model_dump(mode="json"), name, trials, folder=folder, params=param,
+                        weights=w, variants=var_list, executor=executor, seed=seed, batch=batch,
+                        base_dir=base,
+                    )  # fmt: skip
+            finally:
+                executor.close()
         console.print(f"objective: best {res.best_value:.6g}, starting gains {res.start_value:.6g} "
                       f"({res.n_trials} trials in the study, {res.new_trials} new)")  # fmt: skip
         console.print(res.snippet, markup=False, soft_wrap=True)
         console.print(f"wrote {folder}/ (best.toml, study.db, objective.png, trials.csv)")
+        exit_if_diverged(res.diverged_trials, res.n_trials, "trials")

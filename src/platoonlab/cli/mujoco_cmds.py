@@ -15,7 +15,15 @@ import pandas as pd
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
+from platoonlab.cli.common import (
+    ControllersOpt,
+    ForceOpt,
+    OutOpt,
+    console,
+    exit_if_diverged,
+    load_world,
+    out_dir,
+)
 from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
@@ -310,10 +318,20 @@ def register(app: typer.Typer) -> None:
         scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
         controller: ControllersOpt = None,
         out: OutOpt = None,
+        force: ForceOpt = False,
     ) -> None:
-        """Run a scenario on the embedded and MuJoCo engines and write a sim-to-sim report."""
-        name = Path(scenario).stem if scenario.endswith(".toml") else scenario
-        compare_engines(scenario, controller, out_dir(out, f"{name}-compare"))
+        """Run a scenario on the embedded and MuJoCo engines and write a sim-to-sim report.
+
+        Exit code 3 when any run diverged (the report is written either way).
+        """
+        from platoonlab.io import claim_output
+
+        name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
+        target = out_dir(out, f"{name}-compare")
+        with claim_output(target, force=force):
+            report = compare_engines(scenario, controller, target)
+        runs = report["runs"]
+        exit_if_diverged(sum(1 for r in runs if r["diverged"]), len(runs))
 
     @app.command("render")
     def render_cmd(
