@@ -58,7 +58,8 @@ def test_nesting_on_the_limit_reaches_the_schema(tmp_path: Path) -> None:
     [
         ("controllers", ["pid"], "controllers: must be a table"),
         ("controllers.proposed", [1, 2], "controllers.proposed: must be a table with a 'type' key"),
-        ("controllers.proposed.type", ["proposed_asmc"], "controllers.proposed.type: unknown ['proposed_asmc']"),
+        ("controllers.proposed.type", ["proposed_asmc"],
+         "controllers.proposed.type: unknown ['proposed_asmc']"),
         ("controllers.proposed.type", {"a": 1}, "controllers.proposed.type: unknown {'a': 1}"),
         ("timing", [1, 2], "timing: Input should be a valid dictionary"),
         ("platoon.names", {"a": "b"}, "platoon.names: Input should be a valid list"),
@@ -161,7 +162,8 @@ def test_csv_path_files_go_through_the_same_loader(tmp_path: Path, capsys: Any) 
     data = tiny_scenario()
     data["path"] = {"kind": "csv", "file": "p.csv", "closed": False}
     data["platoon"]["start_s"] = 0.0
-    assert "path.file: 'p.csv': not UTF-8 text (byte 0xff on line 3)" in bad_run(tmp_path, capsys, data)
+    err = bad_run(tmp_path, capsys, data)
+    assert "path.file: 'p.csv': not UTF-8 text (byte 0xff on line 3)" in err
     (tmp_path / "p.csv").write_text("0,0\n1e300,0\n")
     assert "needs about" in bad_run(tmp_path, capsys, data)
 
@@ -179,7 +181,8 @@ def test_path_points_over_the_budget_are_refused_before_any_work(tmp_path: Path,
 def test_log_size_over_the_budget_and_the_override(tmp_path: Path, capsys: Any) -> None:
     data = tiny_scenario(duration=1e5, dt=0.001, control_period=0.001)  # 1e8 samples × 3 × 31
     err = bad_run(tmp_path, capsys, data)
-    assert "timing.duration: 1 run(s) of 100000 s logged every 0.001 s for 3 robots needs about 208 GiB" in err and "over the budget of 4 GiB" in err
+    assert "timing.duration: 1 run(s) of 100000 s logged every 0.001 s for 3 robots" in err
+    assert "needs about 208 GiB of memory, over the budget of 4 GiB" in err
     # The same estimate decides both sides of the budget.
     need = (1e5 / 1e-3 + 1) * 3 * 31 * 24 + 3 * 8 * 256
     s = validate(data | {"timing": data["timing"] | {"duration": 10.0}})
@@ -225,7 +228,8 @@ def test_sweep_grid_and_batch_bounds(tmp_path: Path, capsys: Any) -> None:
 # ---------------------------------------------------------------- built-in names
 
 
-def test_a_folder_never_shadows_a_builtin(tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_folder_never_shadows_a_builtin(tmp_path: Path, capsys: Any,
+                                          monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
     monkeypatch.chdir(tmp_path)
     args = ["run", "paper-short", "--out", "paper-short", "--no-figures", "-c", "proposed"]
     rc, _, err = invoke(args, capsys)
