@@ -148,8 +148,9 @@ def test_non_latin_robot_names_run_and_name_their_figures(tmp_path: Path, capsys
     assert {"trajectory_Робот1.png", "tracking_error_Ρομπότ2.png"} <= figs
 
 
-def test_a_scenario_name_cannot_escape_the_default_folder(tmp_path: Path, capsys: Any,
-                                                          monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_a_file_name_cannot_escape_the_default_folder(
+    tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     (tmp_path / "...toml").write_text("")
     rc, _, err = invoke(["run", "...toml"], capsys)
