@@ -119,7 +119,8 @@ def _outside(kind: str, bound: float, integer: bool) -> float:
 
 def _accepts(ann: Any, value: float) -> bool:
     adapter = TypeAdapter(ann)
-    shape = get_origin(ann) is tuple or (get_origin(ann) is Annotated and get_origin(get_args(ann)[0]) is tuple)
+    inner = get_args(ann)[0] if get_origin(ann) is Annotated else ann
+    shape = get_origin(inner) is tuple
     try:
         adapter.validate_python((value, value) if shape else value)
         return True

@@ -141,12 +141,14 @@ def _scratch_owner(entry: str) -> str | None:
 
 
 def _clean_scratch(parent: Path, own: str) -> None:
-    """Remove scratch folders of killed runs in ``parent`` (those whose lock nobody holds)."""
+    """Remove scratch folders and lock files of killed runs in ``parent`` (locks nobody holds)."""
     owners: dict[str, list[Path]] = {}
     for entry in parent.iterdir():
         name = _scratch_owner(entry.name)
         if name is not None and entry.is_dir() and not entry.is_symlink():
             owners.setdefault(name, []).append(entry)
+        elif entry.name.startswith(".") and entry.name.endswith(".lock") and entry.is_file():
+            owners.setdefault(entry.name[1 : -len(".lock")], [])  # a lock file left by a kill
     for name, entries in owners.items():
         lock = parent / f".{name}.lock"
         fd = None if name == own else _try_lock(lock)
