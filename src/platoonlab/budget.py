@@ -46,7 +46,15 @@ _UNITS = {"": 1, "b": 1, "kb": 1e3, "mb": 1e6, "gb": 1e9, "tb": 1e12,
 
 
 def parse_bytes(text: str, what: str = "--memory-budget") -> int:
-    """``"8GiB"``, ``"500MB"`` or a plain number of bytes."""
+    """A size in bytes from ``"8GiB"``, ``"500MB"`` or a plain number of bytes.
+
+    Parameters
+    ----------
+    text : str
+        The size as the user wrote it.
+    what : str
+        The option or variable named in the error message.
+    """
     m = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?)\s*([a-zA-Z]*)\s*", text)
     if not m or m.group(2).lower() not in _UNITS:
         raise ScenarioError(f"{what}: a size such as 8GiB, 500MB or 1000000 (bytes), got {text!r}")
@@ -84,7 +92,13 @@ def _refuse(what: str, need: float, budget: int) -> None:
 
 
 def path_length(scenario: Scenario) -> float | None:
-    """Length (m) of the scenario's path from its configuration (None for a CSV file)."""
+    """Length (m) of the scenario's path from its configuration (None for a CSV file).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    """
     pc = scenario.path
     if pc.kind == "lemniscate":
         return LEMNISCATE_LENGTH * pc.alpha
@@ -97,7 +111,19 @@ def path_length(scenario: Scenario) -> float | None:
 
 
 def check_path_points(length: float, spacing: float, raw: int, field: str = "path") -> None:
-    """Refuse a path whose resampling at ``spacing`` would exceed the budget."""
+    """Refuse a path whose resampling at ``spacing`` would exceed the budget.
+
+    Parameters
+    ----------
+    length : float
+        Path length (m).
+    spacing : float
+        Resampling step (m).
+    raw : int
+        Points drawn before resampling.
+    field : str
+        The field named in the error message.
+    """
     points = length / spacing + raw
     need = points * PATH_POINT_BYTES
     if need > memory_budget():
@@ -106,7 +132,15 @@ def check_path_points(length: float, spacing: float, raw: int, field: str = "pat
 
 
 def run_bytes(scenario: Scenario, *, log: bool) -> float:
-    """Estimated memory (bytes) of one world's run of ``scenario``."""
+    """Estimated memory (bytes) of one world's run of ``scenario``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    log : bool
+        Whether the run keeps its time series.
+    """
     n = scenario.platoon.n_robots
     samples = scenario.timing.duration / scenario.timing.control_period + 1
     per_log = samples * n * NCH * LOG_BYTES if log else 0.0
@@ -114,7 +148,17 @@ def run_bytes(scenario: Scenario, *, log: bool) -> float:
 
 
 def check_scenario(scenario: Scenario, *, log: bool = True, runs: int = 1) -> None:
-    """Refuse a scenario whose path or ``runs`` runs (kept together) exceed the budget."""
+    """Refuse a scenario whose path or ``runs`` runs (kept together) exceed the budget.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    log : bool
+        Whether the runs keep their time series.
+    runs : int
+        Runs held in memory at once.
+    """
     budget = memory_budget()
     length = path_length(scenario)
     if length is not None:
@@ -128,7 +172,17 @@ def check_scenario(scenario: Scenario, *, log: bool = True, runs: int = 1) -> No
 
 
 def check_batch(scenario: Scenario, worlds: int, *, log: bool) -> None:
-    """Refuse a sweep batch of ``worlds`` worlds like ``scenario`` that exceeds the budget."""
+    """Refuse a sweep batch of ``worlds`` worlds like ``scenario`` that exceeds the budget.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        One variant of the batch.
+    worlds : int
+        Worlds per batch.
+    log : bool
+        Whether the runs keep their time series.
+    """
     need = worlds * run_bytes(scenario, log=log)
     if need > memory_budget():
         _refuse(f"batch_size: a batch of {worlds} worlds of {scenario.platoon.n_robots} robots"
@@ -136,7 +190,13 @@ def check_batch(scenario: Scenario, worlds: int, *, log: bool) -> None:
 
 
 def check_sweep_size(spec: SweepSpec) -> None:
-    """Refuse a sweep whose factor grid has more variants than :func:`max_runs` (before expanding)."""
+    """Refuse a sweep whose factor grid has more variants than :func:`max_runs` (before expanding).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The validated sweep file.
+    """
     sizes: dict[str, int] = {}
     for path, f in spec.factors.items():
         n = len(f.values) if f.values is not None else f.linspace[2] if f.linspace else f.n or 1
