@@ -22,7 +22,9 @@ from numba import njit
 
 from platoonlab.control.asmc import switch
 from platoonlab.control.kinematic import kinematic_control, posture_error
-from platoonlab.engine.kernel import _deriv, _path_point
+from platoonlab.engine.batch import PathTable
+from platoonlab.engine.plant_point import deriv as _deriv
+from platoonlab.platoon.query import path_point
 from platoonlab.scenario.compile import CompiledScenario
 
 N_STATES = 13  # x, y, θ, v, ω, ∫e_v, ∫e_ω, K_v0, K_v1, K_ω2, K_ω0, K_ω1, K_v2
@@ -37,7 +39,8 @@ def leader_rhs(
     """dX/dt of the leader's continuous closed loop (see the module docstring)."""
     x, y, th, v, om, iv, iw = X[0], X[1], X[2], X[3], X[4], X[5], X[6]
     k1, k2, k3, vd = kin[0], kin[1], kin[2], kin[3]
-    xr, yr, thr, kap = _path_point(start + vd * t, px, py, pth, pk, ds, length, True, turn, False)
+    xr, yr, thr, kap = path_point(start + vd * t,
+                                   PathTable(px, py, pth, pk, ds, length, True, turn, 0), False)
     e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
     vc, wc = kinematic_control(e1, e2, e3, vd, vd * kap, k1, k2, k3)
     ev = v - vc

@@ -17,7 +17,8 @@ import math
 import numpy as np
 
 from platoonlab.control.kinematic import kinematic_control, posture_error
-from platoonlab.engine.kernel import _path_point
+from platoonlab.engine.batch import PathTable
+from platoonlab.platoon.query import path_point
 from platoonlab.scenario.compile import CompiledScenario
 
 
@@ -97,7 +98,8 @@ class MinimalMujocoPlatoon:
         """Simulate ``duration`` more seconds; return the leader's RMS position error (m)."""
         mj, m, d, w = self.mj, self.model, self.data, self.world
         path = w.path
-        px, py, pth, pk = path.x, path.y, path.heading, path.curvature
+        table = PathTable(path.x, path.y, path.heading, path.curvature, path.ds, path.length, True,
+                          self.turn, 0)
         k1, k2, k3, vd = w.kin_p
         gap, start = w.plat_p[0], w.plat_p[1]
         R = w.n_robots
@@ -115,8 +117,7 @@ class MinimalMujocoPlatoon:
                 v = qv[0] * math.cos(th) + qv[1] * math.sin(th)
                 om = qv[5]
                 sr = (start + vd * t - r * gap) % path.length
-                xr, yr, thr, kap = _path_point(sr, px, py, pth, pk, path.ds, path.length, True,
-                                               self.turn, False)  # fmt: skip
+                xr, yr, thr, kap = path_point(sr, table, False)
                 if r == 0:
                     se += (xr - x) ** 2 + (yr - y) ** 2
                 e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from platoonlab.analysis import plant
-from platoonlab.engine import kernel
+from platoonlab.engine.plant_point import deriv, wheel_force
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario import builtin, validate
-from platoonlab.scenario.compile import compile_scenario
+from platoonlab.scenario.compile import ENV, compile_scenario
 
 
 def _short(duration: float = 6.0, start_s: float = 0.0, **timing: float):
@@ -34,11 +34,11 @@ def test_vectorised_friction_matches_kernel() -> None:
     vw = rng.normal(0, 0.05, x.size)
     th = rng.uniform(-np.pi, np.pi, x.size)
     half_mg = 0.5 * 1.64 * 9.81
-    eps = float(world.env_p[kernel.G + 1])
+    eps = float(world.env_p[ENV["friction_eps"]])
     f, g, _, _ = plant.wheel_force(x, y, vw, np.cos(th), np.sin(th), half_mg, world.zones,
                                    world.surface0, world.bumps, eps)  # fmt: skip
     ref = np.array([
-        kernel._wheel_force(x[i], y[i], vw[i], np.cos(th[i]), np.sin(th[i]), half_mg, world.zones,
+        wheel_force(x[i], y[i], vw[i], np.cos(th[i]), np.sin(th[i]), half_mg, world.zones,
                             world.surface0, world.bumps, eps)
         for i in range(x.size)
     ])  # fmt: skip
@@ -55,9 +55,9 @@ def test_body_forces_match_kernel_deriv() -> None:
     th, v, w = rng.uniform(-3, 3, 50), rng.normal(1, 1, 50), rng.normal(0, 2, 50)
     bf = plant.body_forces(x, y, th, v, w, rp.mass, rp.half_track, world)
     for i in range(50):
-        out = kernel._deriv(th[i], v[i], w[i], x[i], y[i], 0.0, 0.0, rp.mass, rp.inertia,
+        out = deriv(th[i], v[i], w[i], x[i], y[i], 0.0, 0.0, rp.mass, rp.inertia,
                             rp.half_track, 0.5 * rp.mass * 9.81, 0.0, 0.0, world.zones,
-                            world.surface0, world.bumps, float(world.env_p[1]))  # fmt: skip
+                            world.surface0, world.bumps, float(world.env_p[ENV["friction_eps"]]))  # fmt: skip
         assert out[3] == pytest.approx(-(bf.f_v[i] + bf.g_v[i]) / rp.mass, rel=1e-10, abs=1e-12)
         assert out[4] == pytest.approx(-(bf.f_w[i] + bf.g_w[i]) / rp.inertia, rel=1e-10, abs=1e-12)
 

@@ -9,7 +9,7 @@ import pytest
 from conftest import straight_world
 
 from platoonlab.engine import embedded
-from platoonlab.engine.kernel import _deriv
+from platoonlab.engine.plant_point import deriv as _deriv
 from platoonlab.model.robot import PRESETS
 from platoonlab.model.terrain import bump_gradient, bump_height
 

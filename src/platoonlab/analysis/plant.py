@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from platoonlab.engine import kernel
+from platoonlab.engine.features import hash_uniform
 from platoonlab.scenario.compile import CompiledScenario
 
 
@@ -142,8 +142,8 @@ def disturbance(world: CompiledScenario, robot: int, t: np.ndarray) -> tuple[np.
     if dp[5] > 0.0 or dp[6] > 0.0:
         seed = np.uint64(world.scenario.seed)
         a_v, a_w = np.uint64(2 * robot + 1), np.uint64(2 * robot + 2)
-        nv = dp[5] * np.array([kernel._hash_uniform(seed, a_v, np.uint64(i)) for i in k])
-        nw = dp[6] * np.array([kernel._hash_uniform(seed, a_w, np.uint64(i)) for i in k])
+        nv = dp[5] * np.array([hash_uniform(seed, a_v, np.uint64(i)) for i in k])
+        nw = dp[6] * np.array([hash_uniform(seed, a_w, np.uint64(i)) for i in k])
     return dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw
 
 

@@ -1,7 +1,9 @@
-"""The embedded engine: DESIGN.md §1 integrated by the compiled kernel.
+"""The embedded engine: the model of ``docs/model.md`` integrated by the compiled kernel.
 
-:func:`run` runs one scenario with one controller; :func:`run_batch` runs many
-compatible worlds (same path, robot count and timing) in one kernel call.
+:func:`run` runs one scenario with one controller; :func:`run_batch` runs many compatible
+worlds (same path, robot count and timing) in one kernel call; :class:`EmbeddedBatch`
+advances a batch one control period at a time (the stepping API that the Gymnasium
+environment and Python controllers use), through the same compiled control step.
 """
 
 from __future__ import annotations
@@ -10,28 +12,142 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from platoonlab.control.base import MAX_STATE, DynamicController
-from platoonlab.engine import extensions as xt
+from platoonlab.control.base import DynamicController
+from platoonlab.engine import batch as bt
 from platoonlab.engine import kernel
+from platoonlab.engine.layout import (
+    NONFINITE,
+    OK,
+    SPEED,
+    STATUS_CAUSE,
+    STATUS_ROBOT,
+    STATUS_SAMPLE,
+    TRACKING,
+    YAW_RATE,
+)
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
-from platoonlab.model.terrain import ROUGH_NP, SLOPE_NP
 from platoonlab.scenario.compile import CompiledScenario
 
 _CAUSES = {
-    kernel.NONFINITE: "state became non-finite (NaN or infinity)",
-    kernel.SPEED: "speed exceeds the runaway limit limits.max_speed = {maxv:g} m/s",
-    kernel.YAW_RATE: "yaw rate exceeds the runaway limit limits.max_yaw_rate = {maxw:g} rad/s",
-    kernel.TRACKING: "distance to its reference exceeds limits.max_tracking_error = {maxe:g} m",
+    NONFINITE: "state became non-finite (NaN or infinity)",
+    SPEED: "speed exceeds the runaway limit limits.max_speed = {maxv:g} m/s",
+    YAW_RATE: "yaw rate exceeds the runaway limit limits.max_yaw_rate = {maxw:g} rad/s",
+    TRACKING: "distance to its reference exceeds limits.max_tracking_error = {maxe:g} m",
 }
 
 
-def _pad(rows: list[np.ndarray], width: int, fill: np.ndarray) -> np.ndarray:
-    n = max([r.shape[0] for r in rows] + [0])
-    out = np.tile(fill, (len(rows), max(n, 0), 1)).reshape(len(rows), n, width)
-    for i, r in enumerate(rows):
-        out[i, : r.shape[0]] = r
-    return out
+def _check_compatible(worlds: Sequence[CompiledScenario], controllers: Sequence[DynamicController]) -> None:
+    if len(controllers) != len(worlds):
+        raise ValueError("one controller per world is required")
+    w0, c0 = worlds[0], controllers[0]
+    tm = w0.scenario.timing
+    for w, c in zip(worlds, controllers, strict=True):
+        if c.law is not c0.law:
+            raise ValueError("a batch runs one controller law; split the batch by law")
+        if (w.path is not w0.path and not np.array_equal(w.path.x, w0.path.x)) or (
+            w.n_robots != w0.n_robots
+            or w.scenario.timing != tm
+            or (w.ref_mode, w.alg_mode) != (w0.ref_mode, w0.alg_mode)
+        ):
+            raise ValueError("batched worlds must share path, robot count, timing and modes")
+
+
+class EmbeddedBatch:
+    """A batch of worlds on the embedded engine that can be advanced period by period.
+
+    Parameters
+    ----------
+    worlds : sequence of CompiledScenario
+        Worlds sharing path, robot count, timing, reference modes and integrator.
+    controllers : sequence of DynamicController
+        One per world, all with the same law.
+    log : bool
+        Keep full time series (memory ∝ worlds × robots × samples × 31 floats).
+    scalar_math : bool, optional
+        Force libm's scalar sin/cos/tanh instead of the vector library (default: the
+        platform's choice, :data:`platoonlab.engine.vecmath.SCALAR`).
+    threads : int, optional
+        Threads over blocks of worlds (default: numba's thread count).
+
+    Attributes
+    ----------
+    batch : platoonlab.engine.batch.Batch
+        The arrays (worlds innermost); ``batch.rec.inp`` / ``batch.rec.obs`` hold the
+        latest observation of every robot, ``batch.state`` the true plant state.
+    k : int
+        The next control sample to run (0 after construction).
+    """
+
+    def __init__(
+        self,
+        worlds: Sequence[CompiledScenario],
+        controllers: Sequence[DynamicController],
+        *,
+        log: bool = False,
+        scalar_math: bool | None = None,
+        threads: int | None = None,
+    ) -> None:
+        if not worlds:
+            raise ValueError("a batch needs at least one world")
+        _check_compatible(worlds, controllers)
+        self.worlds = list(worlds)
+        self.controllers = list(controllers)
+        self.batch, self.features = bt.pack(worlds, controllers, log=log)
+        law = controllers[0].law
+        self._run = kernel.kernel_for(law, bool(scalar_math) if scalar_math is not None else kernel.SCALAR)
+        self.k = 0
+        self.threads = threads
+
+    @property
+    def n_samples(self) -> int:
+        """Control samples of a whole run (n_ctrl + 1)."""
+        return self.batch.timing.n_ctrl + 1
+
+    @property
+    def done(self) -> bool:
+        """Whether the last sample has been run."""
+        return self.k > self.batch.timing.n_ctrl
+
+    def advance(self, periods: int | None = None) -> None:
+        """Run the next ``periods`` control samples (all remaining ones by default).
+
+        Each sample is the shared control step at t_k for every world and robot, then
+        the plant over the period (none after the last sample).
+        """
+        last = self.batch.timing.n_ctrl
+        if self.done:
+            return
+        k1 = last if periods is None else min(last, self.k + max(int(periods), 1) - 1)
+        f = self.features
+        kernel.run_blocks(self._run, self.batch, self.k, k1, (f.sensing, f.channel, f.payload, f.plant),
+                          self.threads)  # fmt: skip
+        self.k = k1 + 1
+
+    def results(self, *, raise_on_divergence: bool = True) -> list[RunResult]:
+        """One :class:`RunResult` per world, covering the samples run so far."""
+        b = self.batch
+        tm = self.worlds[0].scenario.timing
+        n = min(self.k, b.timing.n_ctrl + 1)
+        t = np.arange(b.timing.n_ctrl + 1) * tm.control_period
+        logged = b.rec.log.shape[2] > 0
+        out = []
+        for i, (w, c) in enumerate(zip(self.worlds, self.controllers, strict=True)):
+            res = RunResult(
+                scenario=w.scenario.name, controller=c.name, engine="embedded", robots=w.names,
+                t=t, log=b.rec.log[i] if logged else None, acc=b.rec.acc[i],
+                zone_names=w.zone_names, n_bumps=w.bumps.shape[0],
+                state_names=c.state_names[: c.state0.size], gap=float(w.plat_p[0]),
+                duration=tm.duration if n == b.timing.n_ctrl + 1 else (n - 1) * tm.control_period,
+            )  # fmt: skip
+            st = b.rec.status[i]
+            if st[STATUS_CAUSE] != OK:
+                err = diverged_error(w, st, tm.control_period)
+                if raise_on_divergence:
+                    raise err
+                res.extra["diverged"] = np.array([st[STATUS_CAUSE], st[STATUS_ROBOT], st[STATUS_SAMPLE]])
+            out.append(res)
+        return out
 
 
 def run_batch(
@@ -40,6 +156,8 @@ def run_batch(
     *,
     log: bool = False,
     raise_on_divergence: bool = True,
+    scalar_math: bool | None = None,
+    threads: int | None = None,
 ) -> list[RunResult]:
     """Run compatible worlds, world i with ``controllers[i]``, in one kernel call.
 
@@ -55,103 +173,41 @@ def run_batch(
         Raise :class:`SimulationDiverged` for the first diverged world; otherwise the
         results of diverged worlds carry ``extra["diverged"]`` and their metrics cover
         the samples before the divergence.
+    scalar_math : bool, optional
+        Force the scalar math path (see :class:`EmbeddedBatch`).
+    threads : int, optional
+        Threads over blocks of worlds (default: numba's thread count).
     """
     if not worlds:
         return []
-    if len(controllers) != len(worlds):
-        raise ValueError("one controller per world is required")
-    w0, c0 = worlds[0], controllers[0]
-    tm = w0.scenario.timing
-    for w, c in zip(worlds, controllers, strict=True):
-        if c.law is not c0.law:
-            raise ValueError("a batch runs one controller law; split the batch by law")
-        if (w.path is not w0.path and not np.array_equal(w.path.x, w0.path.x)) or (
-            w.n_robots != w0.n_robots
-            or w.scenario.timing != tm
-            or (w.ref_mode, w.alg_mode) != (w0.ref_mode, w0.alg_mode)
-        ):
-            raise ValueError("batched worlds must share path, robot count, timing and modes")
-    W, R = len(worlds), w0.n_robots
-    n_ctrl = tm.n_control
-    k_steady = int(np.ceil(tm.steady_after / tm.control_period - 1e-9))
-    n_par = max(c.params.size for c in controllers)
-    ctrl_p = np.zeros((W, R, n_par))
-    z0 = np.zeros((W, R, MAX_STATE))
-    for i, c in enumerate(controllers):
-        ctrl_p[i, :, : c.params.size] = c.params
-        z0[i, :, : c.state0.size] = c.state0
-    zones = _pad([w.zones for w in worlds], 6, np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
-    bumps = _pad([w.bumps for w in worlds], 7, np.array([0, 0, 1, 0, 1, 0, -1.0]))
-    Z, B = zones.shape[1], bumps.shape[1]
-    # Issue 6 extensions; padding rows are inert (empty rectangles, zero amplitude).
-    slopes = _pad([w.slopes for w in worlds], SLOPE_NP, np.array([0, 0, 1, 0, -1, -1, 0, 0.0]))
-    rough = _pad([w.rough for w in worlds], ROUGH_NP, np.zeros(ROUGH_NP))
-    wet = _pad([w.wet for w in worlds], xt.WET_NP, xt.WET_PAD)
-    payload = _pad([w.payload for w in worlds], xt.PAYLOAD_NP, xt.PAYLOAD_PAD)
-    path = w0.path
-    turn = float(2 * np.pi * np.round((path.heading[-1] - path.heading[0]) / (2 * np.pi)))
-    logs = np.zeros((W, R, n_ctrl + 1 if log else 0, kernel.NCH))
-    acc = np.zeros((W, R, kernel.n_acc(Z, B)))
-    status = np.zeros((W, 3), dtype=np.int64)
-    zr = [c.state0.size for c in controllers]
-    kind = kernel.BUILTIN_LAWS.get(c0.law)
-    xi = np.stack([w.xi for w in worlds])
-    if kind is None:
-        simulate = kernel.custom_kernel(c0.law)
-    else:
-        simulate = kernel.kernel_for(kernel.plant_extended(xi, slopes, rough, wet))
-    simulate(
-        kind if kind is not None else -1,
-        np.stack([w.state0 for w in worlds]),
-        np.stack([w.robot_p for w in worlds]),
-        ctrl_p,
-        z0,
-        np.stack([w.kin_p for w in worlds]),
-        np.stack([w.plat_p for w in worlds]),
-        np.stack([w.env_p for w in worlds]),
-        zones,
-        np.stack([w.surface0 for w in worlds]),
-        bumps,
-        np.stack([w.dist_p for w in worlds]),
-        np.array([w.scenario.seed for w in worlds], dtype=np.int64),
-        path.x, path.y, path.heading, path.curvature, path.ds, path.length, path.closed,
-        turn,
-        np.stack([w.s0 for w in worlds]),
-        w0.ref_mode, w0.alg_mode, 0 if tm.integrator == "rk4" else 1,
-        tm.dt, tm.substeps, n_ctrl, k_steady, logs, acc, status,
-        slopes, rough, wet, payload,
-        np.stack([w.xp for w in worlds]), xi,
-    )  # fmt: skip
-    t = np.arange(n_ctrl + 1) * tm.control_period
-    results = []
-    for i, (w, c) in enumerate(zip(worlds, controllers, strict=True)):
-        res = RunResult(
-            scenario=w.scenario.name, controller=c.name, engine="embedded", robots=w.names,
-            t=t, log=logs[i, :, :, :] if log else None, acc=acc[i], zone_names=w.zone_names,
-            n_bumps=w.bumps.shape[0], state_names=c.state_names[: zr[i]],
-            gap=float(w.plat_p[0]), duration=tm.duration,
-        )  # fmt: skip
-        if status[i, 0] != kernel.OK:
-            err = _diverged(w, status[i], tm.control_period)
-            if raise_on_divergence:
-                raise err
-            res.extra["diverged"] = np.array([status[i, 0], status[i, 1], status[i, 2]])
-        results.append(res)
-    return results
+    eb = EmbeddedBatch(worlds, controllers, log=log, scalar_math=scalar_math, threads=threads)
+    eb.advance()
+    return eb.results(raise_on_divergence=raise_on_divergence)
 
 
-def _diverged(w: CompiledScenario, st: np.ndarray, period: float) -> SimulationDiverged:
+def diverged_error(w: CompiledScenario, st: np.ndarray, period: float) -> SimulationDiverged:
+    """The :class:`SimulationDiverged` of a world's status row (cause, robot, sample)."""
     lim = w.scenario.limits
-    cause = _CAUSES[int(st[0])].format(
+    cause = _CAUSES[int(st[STATUS_CAUSE])].format(
         maxv=lim.max_speed, maxw=lim.max_yaw_rate, maxe=lim.max_tracking_error
     )
-    return SimulationDiverged(w.names[int(st[1])], float(st[2]) * period, cause)
+    return SimulationDiverged(w.names[int(st[STATUS_ROBOT])], float(st[STATUS_SAMPLE]) * period, cause)
 
 
 def run(
     world: CompiledScenario, controller: DynamicController | str, *, log: bool = True
 ) -> RunResult:
-    """Run one scenario with one controller (by object or by its scenario name)."""
+    """Run one scenario with one controller (by object or by its scenario name).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    controller : DynamicController or str
+        The dynamic controller, or the name of one of the scenario's controllers.
+    log : bool
+        Keep the time series.
+    """
     if isinstance(controller, str):
         controller = world.controller(controller)
     if not isinstance(controller, DynamicController):

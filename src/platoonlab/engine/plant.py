@@ -1,308 +1,360 @@
-"""The plant of DESIGN.md §1 as the kernel integrates it, and its fixed-step integrator.
+"""The embedded plant over a block of worlds: the model's right-hand side and RK4, once.
 
-Two right-hand sides: the paper's plant (zone friction, bumps: :func:`_deriv`) and the
-plant with issue 6's extensions (slopes, rough road, wear, wet patches, Stribeck and
-LuGre friction: :func:`_deriv_x`). :func:`_advance_py` integrates one robot over a
-control period and is compiled once for each (:data:`_advance_plain`,
-:data:`_advance_ext`), so a world without extensions never reads their arrays.
+For one robot and a block of ``nb`` consecutive worlds ``lo … lo+nb−1`` of a
+:class:`~platoonlab.engine.batch.Batch`, :func:`advance` integrates the model of
+``docs/model.md`` §1–§3 over one control period with the wheel torques held:
+
+    ẋ = v cos θ,  ẏ = v sin θ,  θ̇ = ω,
+    m v̇ = F − f_v − d_v − g_v,  J ω̇ = τ − f_ω − d_ω − g_ω,
+
+with per-wheel Coulomb + viscous friction ``f_j = μ_j N_j tanh(v_j/ε) + c_j v_j`` from the
+zone under each wheel and the bumps' slope along the heading. Every step is a loop over
+the block's worlds (innermost, unit stride) that the compiler vectorizes; sin, cos and
+tanh go through :mod:`platoonlab.engine.vecmath`. The arithmetic is, operation for
+operation, that of the point-wise plant (:func:`platoonlab.engine.plant_point.deriv`), so
+with scalar math both give the same bits.
+
+Blocks are :data:`~platoonlab.engine.vecmath.LANES` worlds wide. Working rows live in one
+scratch vector ``scr``, row after row of LANES values at the offsets :data:`ROW` names:
+constant offsets and trip counts are what lets the compiler vectorize every loop without
+run-time alias checks.
 """
 
 from __future__ import annotations
 
 import math
-import types
-from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
-from platoonlab.engine import extensions as xt
-from platoonlab.model.friction import (
-    body_friction,
-    lugre_advance,
-    lugre_force,
-    stribeck_friction,
-    wheel_friction,
-)
-from platoonlab.model.terrain import bump_gradient, terrain_gradient, zone_index
+from platoonlab.engine.batch import RK4, Arena, Disturbance, PlantState, Robots
+from platoonlab.engine.features import hash_uniform
+from platoonlab.engine.plant_point import rebind
+from platoonlab.engine.vecmath import LANES, scos, ssin, stanh, vcos, vsin, vtanh
 
-# The wheel-force chain (_wheel_force_x, _wheel_surface and the zone, terrain and
-# Coulomb-viscous friction functions) is inlined into _deriv_x at numba-IR level
-# (inline="always"): numba compiles them as separate functions that LLVM does not
-# inline, and the calls cost ~20% of a step. Same operations in the same order, so
-# bit-identical. _deriv_x itself stays a call: inlining its five RK4/Euler call sites
-# too gains ~8% more but doubles the cold compile. Stribeck/LuGre stay calls.
-_zone_index = njit(cache=True, inline="always")(zone_index.py_func)
-_terrain_gradient = njit(cache=True, inline="always")(terrain_gradient.py_func)
-_wheel_friction = njit(cache=True, inline="always")(wheel_friction.py_func)
-_body_friction = njit(cache=True, inline="always")(body_friction.py_func)
-_bump_gradient = njit(cache=True, inline="always")(bump_gradient.py_func)
+# --- scratch rows: the state at the start of the step, a stage's input, the four stage
+# derivatives, then the wheel quantities of one derivative evaluation and the robot's
+# per-world constants over the period.
+_ROWS = (
+    "x0", "y0", "th0", "v0", "w0",  # the state at the start of the step
+    "xs", "ys", "ths", "vs", "ws",  # a stage's input
+    *(f"k{s}_{q}" for s in range(1, 5) for q in ("x", "y", "th", "v", "w")),  # stage derivatives
+    "cos", "sin", "xr", "yr", "xl", "yl",  # heading; wheel contact points (right at −L)
+    "vr", "vl", "ur", "ul", "tr", "tl",  # rim speeds v ± ωL, v_j/ε, tanh(v_j/ε)
+    "mur", "cr", "mul", "cl", "gxr", "gyr", "gxl", "gyl",  # surface and slope under each wheel
+    "force", "torque", "mass", "inertia", "half", "half_mg", "eps",  # the robot over the period
+    "dv1", "dw1", "dvm", "dwm", "dv4", "dw4",  # d_v, d_ω at t, t + h/2, t + h
+    "noise_v", "noise_w",  # the period's held noise of d_v, d_ω
+)  # fmt: skip
+#: Row name -> offset of its LANES values in the scratch vector.
+ROW = {name: i * LANES for i, name in enumerate(_ROWS)}
+NSCRATCH = len(_ROWS) * LANES
+X0, Y0, TH0, V0, W0 = (ROW[n] for n in ("x0", "y0", "th0", "v0", "w0"))
+XS = ROW["xs"]
+K1, K2, K3, K4 = (ROW[f"k{s}_x"] for s in range(1, 5))  # each 5 rows: ẋ, ẏ, θ̇, v̇, ω̇
+COS, SIN = ROW["cos"], ROW["sin"]
+XR, YR, XL, YL = ROW["xr"], ROW["yr"], ROW["xl"], ROW["yl"]
+VR, VL, UR, UL, TR, TL = (ROW[n] for n in ("vr", "vl", "ur", "ul", "tr", "tl"))
+MUR, CR, MUL, CL = ROW["mur"], ROW["cr"], ROW["mul"], ROW["cl"]
+GXR, GYR, GXL, GYL = ROW["gxr"], ROW["gyr"], ROW["gxl"], ROW["gyl"]
+FORCE, TORQUE, MASS, INERTIA = ROW["force"], ROW["torque"], ROW["mass"], ROW["inertia"]
+HALF, HALF_MG, EPS = ROW["half"], ROW["half_mg"], ROW["eps"]
+DV1, DW1, DVM, DWM, DV4, DW4 = (ROW[n] for n in ("dv1", "dw1", "dvm", "dwm", "dv4", "dw4"))
+NOISE_V, NOISE_W = ROW["noise_v"], ROW["noise_w"]
+#: Offset between consecutive state rows (x, y, θ, v, ω) of a group.
+Q = LANES
 
 
-@njit(cache=True, inline="always")
-def _surface(xw: float, yw: float, zones: np.ndarray, surf0: np.ndarray) -> tuple[float, float]:
-    """(μ, c) of the first zone containing (xw, yw), else of the default surface."""
-    z = _zone_index(xw, yw, zones)
-    if z >= 0:
-        return zones[z, 4], zones[z, 5]
-    return surf0[0], surf0[1]
+@njit(cache=True, error_model="numpy", inline="always")
+def load_robot(scr: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots,
+               tq_r: np.ndarray, tq_l: np.ndarray, arena: Arena) -> None:  # fmt: skip
+    """Copy robot r's state, held actuation and constants of worlds lo… into ``scr``."""
+    for i in range(LANES):
+        w = lo + i
+        scr[X0 + i] = st.x[r, w]
+        scr[Y0 + i] = st.y[r, w]
+        scr[TH0 + i] = st.theta[r, w]
+        scr[V0 + i] = st.v[r, w]
+        scr[W0 + i] = st.omega[r, w]
+        rw = rob.wheel_radius[r, w]
+        L = rob.half_track[r, w]
+        scr[FORCE + i] = (tq_r[r, w] + tq_l[r, w]) / rw
+        scr[TORQUE + i] = (tq_r[r, w] - tq_l[r, w]) * L / rw
+        scr[MASS + i] = rob.mass[r, w]
+        scr[INERTIA + i] = rob.inertia[r, w]
+        scr[HALF + i] = L
+        scr[HALF_MG + i] = 0.5 * rob.mass[r, w] * arena.gravity[w]
+        scr[EPS + i] = arena.friction_eps[w]
 
 
-@njit(cache=True, inline="always")
-def _flat_cos(gx: float, gy: float) -> float:
-    """cos β of the terrain slope; exactly 1 on flat ground (most of the time), no sqrt."""
-    return 1.0 if gx == 0.0 and gy == 0.0 else 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+@njit(cache=True, error_model="numpy", inline="always")
+def store_robot(scr: np.ndarray, r: int, lo: int, st: PlantState) -> None:
+    """Write the advanced state of robot r back into the batch."""
+    for i in range(LANES):
+        w = lo + i
+        st.x[r, w] = scr[X0 + i]
+        st.y[r, w] = scr[Y0 + i]
+        st.theta[r, w] = scr[TH0 + i]
+        st.v[r, w] = scr[V0 + i]
+        st.omega[r, w] = scr[W0 + i]
 
 
-@njit(cache=True, inline="always")
-def _wheel_surface(
-    xw: float, yw: float, zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray,
-    ext: tuple, rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """(μ, c, ∂h/∂x, ∂h/∂y, cos β) at a wheel's contact point (xw, yw).
+@njit(cache=True, error_model="numpy", inline="always")
+def disturbances(scr: np.ndarray, r: int, lo: int, k: int, dist: Disturbance,
+                 seed: np.ndarray) -> bool:  # fmt: skip
+    """Constant part and held noise of d_v, d_ω of period k; whether any is periodic.
 
-    μ and c of the zone under it, scaled by the robot's tyre wear (``rx``) and by any
-    wet patch; the terrain gradient of bumps, slopes and rough road.
+    The noise of robot r in period k is a counter-based draw (same in any batch); the
+    sinusoids are added per stage by :func:`periodic_disturbances`.
     """
-    mu, c = _surface(xw, yw, zones, surf0)
-    mu *= rx[xt.RX_MU]
-    c *= rx[xt.RX_C]
-    wet = ext[2]
-    for p in range(wet.shape[0]):
-        if wet[p, 0] <= xw < wet[p, 1] and wet[p, 2] <= yw < wet[p, 3]:
-            mu *= wet[p, 4]
-            c *= wet[p, 5]
-    gx, gy = _terrain_gradient(xw, yw, bumps, ext[0], ext[1])
-    return mu, c, gx, gy, _flat_cos(gx, gy)
+    periodic = False
+    for i in range(LANES):
+        w = lo + i
+        nv = 0.0
+        nw = 0.0
+        if dist.force_noise[r, w] > 0.0 or dist.torque_noise[r, w] > 0.0:
+            nv = dist.force_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 1), np.uint64(k))
+            nw = dist.torque_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 2), np.uint64(k))
+        # The same expression as a zero-amplitude sinusoid: d + A·0 + n.
+        scr[DV1 + i] = dist.force[r, w] + dist.force_amplitude[r, w] * 0.0 + nv
+        scr[DW1 + i] = dist.torque[r, w] + dist.torque_amplitude[r, w] * 0.0 + nw
+        scr[NOISE_V + i] = nv
+        scr[NOISE_W + i] = nw
+        if dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0:
+            periodic = True
+    if not periodic:
+        for i in range(LANES):
+            scr[DVM + i] = scr[DV1 + i]
+            scr[DWM + i] = scr[DW1 + i]
+            scr[DV4 + i] = scr[DV1 + i]
+            scr[DW4 + i] = scr[DW1 + i]
+    return periodic
 
 
-@njit(cache=True, inline="always")
-def _wheel_force(
-    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-) -> tuple[float, float]:  # fmt: skip
-    """(friction, gravity-along-heading) of one wheel at (xw, yw), issue-6 features off.
+@njit(cache=True, error_model="numpy", inline="always")
+def periodic_disturbances(scr: np.ndarray, r: int, lo: int, tj: float, h: float,
+                          dist: Disturbance) -> None:  # fmt: skip
+    """d_v, d_ω at t_j, t_j + h/2 and t_j + h for a step of length h (sinusoid + noise)."""
+    for i in range(LANES):
+        w = lo + i
+        periodic = dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0
+        f = dist.frequency[r, w]
+        sa = math.sin(2.0 * math.pi * f * tj) if periodic else 0.0
+        sm = math.sin(2.0 * math.pi * f * (tj + 0.5 * h)) if periodic else 0.0
+        se = math.sin(2.0 * math.pi * f * (tj + h)) if periodic else 0.0
+        fa = dist.force_amplitude[r, w]
+        ta = dist.torque_amplitude[r, w]
+        scr[DV1 + i] = dist.force[r, w] + fa * sa + scr[NOISE_V + i]
+        scr[DW1 + i] = dist.torque[r, w] + ta * sa + scr[NOISE_W + i]
+        scr[DVM + i] = dist.force[r, w] + fa * sm + scr[NOISE_V + i]
+        scr[DWM + i] = dist.torque[r, w] + ta * sm + scr[NOISE_W + i]
+        scr[DV4 + i] = dist.force[r, w] + fa * se + scr[NOISE_V + i]
+        scr[DW4 + i] = dist.torque[r, w] + ta * se + scr[NOISE_W + i]
 
-    The paper's plant: zone friction (paper eq. friction_eq) and bump slopes only. The
-    kernel's fast path; equal to :func:`_wheel_force_x` with every extension off.
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _wheels(scr: np.ndarray, src: int, lo: int, arena: Arena) -> None:
+    """Wheel contact points, rim speeds and v_j/ε; the default surface, flat ground."""
+    for i in range(LANES):
+        x = scr[src + i]
+        y = scr[src + 1 * Q + i]
+        v = scr[src + 3 * Q + i]
+        w = scr[src + 4 * Q + i]
+        L = scr[HALF + i]
+        c = scr[COS + i]
+        s = scr[SIN + i]
+        scr[XR + i] = x + L * s
+        scr[YR + i] = y - L * c
+        scr[XL + i] = x - L * s
+        scr[YL + i] = y + L * c
+        vr = v + w * L
+        vl = v - w * L
+        scr[VR + i] = vr
+        scr[VL + i] = vl
+        scr[UR + i] = vr / scr[EPS + i]
+        scr[UL + i] = vl / scr[EPS + i]
+        mu0 = arena.default_mu[lo + i]
+        c0 = arena.default_c[lo + i]
+        scr[MUR + i] = mu0
+        scr[CR + i] = c0
+        scr[MUL + i] = mu0
+        scr[CL + i] = c0
+        scr[GXR + i] = 0.0
+        scr[GYR + i] = 0.0
+        scr[GXL + i] = 0.0
+        scr[GYL + i] = 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _zones(scr: np.ndarray, lo: int, arena: Arena) -> None:
+    """μ, c under each wheel: the first zone that contains it (scanned last to first)."""
+    for z in range(arena.zone_mu.shape[0] - 1, -1, -1):
+        for i in range(LANES):
+            w = lo + i
+            x0 = arena.zone_x0[z, w]
+            x1 = arena.zone_x1[z, w]
+            y0 = arena.zone_y0[z, w]
+            y1 = arena.zone_y1[z, w]
+            mu = arena.zone_mu[z, w]
+            c = arena.zone_c[z, w]
+            xr = scr[XR + i]
+            yr = scr[YR + i]
+            in_r = (x0 <= xr) & (xr < x1) & (y0 <= yr) & (yr < y1)
+            scr[MUR + i] = mu if in_r else scr[MUR + i]
+            scr[CR + i] = c if in_r else scr[CR + i]
+            xl = scr[XL + i]
+            yl = scr[YL + i]
+            in_l = (x0 <= xl) & (xl < x1) & (y0 <= yl) & (yl < y1)
+            scr[MUL + i] = mu if in_l else scr[MUL + i]
+            scr[CL + i] = c if in_l else scr[CL + i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _bumps(scr: np.ndarray, lo: int, arena: Arena) -> None:
+    """Terrain gradient of the bumps under each wheel (cylinders across the road)."""
+    for b in range(arena.bump_cx.shape[0]):
+        for side in range(2):
+            xq = XR if side == 0 else XL
+            gq = GXR if side == 0 else GXL
+            for i in range(LANES):
+                w = lo + i
+                ax = arena.bump_ax[b, w]
+                ay = arena.bump_ay[b, w]
+                dx = scr[xq + i] - arena.bump_cx[b, w]
+                dy = scr[xq + Q + i] - arena.bump_cy[b, w]
+                along = dx * ax + dy * ay
+                perp = -dx * ay + dy * ax
+                r = arena.bump_radius[b, w]
+                sink = r - arena.bump_height[b, w]
+                root2 = r * r - perp * perp
+                on = (abs(along) <= arena.bump_half_length[b, w]) & (root2 > sink * sink)
+                slope = -perp / math.sqrt(root2 if on else 1.0)
+                scr[gq + i] = scr[gq + i] + slope * -ay if on else scr[gq + i]
+                scr[gq + Q + i] = scr[gq + Q + i] + slope * ax if on else scr[gq + Q + i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _accelerations(scr: np.ndarray, src: int, dst: int, dv: int, dw: int) -> None:
+    """Friction, gravity along the heading and the right-hand side into rows dst…dst+4."""
+    for i in range(LANES):
+        c = scr[COS + i]
+        s = scr[SIN + i]
+        hmg = scr[HALF_MG + i]
+        gxr = scr[GXR + i]
+        gyr = scr[GYR + i]
+        gxl = scr[GXL + i]
+        gyl = scr[GYL + i]
+        inv_r = 1.0 if (gxr == 0.0) & (gyr == 0.0) else 1.0 / math.sqrt(1.0 + gxr * gxr + gyr * gyr)
+        inv_l = 1.0 if (gxl == 0.0) & (gyl == 0.0) else 1.0 / math.sqrt(1.0 + gxl * gxl + gyl * gyl)
+        fr = scr[MUR + i] * (hmg * inv_r) * scr[TR + i] + scr[CR + i] * scr[VR + i]
+        fl = scr[MUL + i] * (hmg * inv_l) * scr[TL + i] + scr[CL + i] * scr[VL + i]
+        gr = hmg * (gxr * c + gyr * s) * inv_r
+        gl = hmg * (gxl * c + gyl * s) * inv_l
+        L = scr[HALF + i]
+        fv = fr + fl
+        fw = (fr - fl) * L
+        gv = gr + gl
+        gw = (gr - gl) * L
+        v = scr[src + 3 * Q + i]
+        scr[dst + i] = v * c
+        scr[dst + 1 * Q + i] = v * s
+        scr[dst + 2 * Q + i] = scr[src + 4 * Q + i]
+        scr[dst + 3 * Q + i] = (scr[FORCE + i] - fv - scr[dv + i] - gv) / scr[MASS + i]
+        scr[dst + 4 * Q + i] = (scr[TORQUE + i] - fw - scr[dw + i] - gw) / scr[INERTIA + i]
+
+
+def _derivative_py(scr: np.ndarray, src: int, dst: int, dv: int, dw: int, lo: int,
+                   arena: Arena, near_bumps: bool) -> None:  # fmt: skip
+    """The model's right-hand side at the states in rows src…src+4 into rows dst…dst+4.
+
+    ``near_bumps`` false skips the bump terms: exact when no wheel of the block can reach
+    a bump within the period (see :func:`platoonlab.engine.kernel.near_bumps`).
     """
-    mu, c = _surface(xw, yw, zones, surf0)
-    gx, gy = _bump_gradient(xw, yw, bumps)
-    inv = _flat_cos(gx, gy)
-    return _wheel_friction(vw, mu, c, half_mg * inv, eps), half_mg * (gx * cth + gy * sth) * inv
+    _COS(scr, src + 2 * Q, COS)
+    _SIN(scr, src + 2 * Q, SIN)
+    _wheels(scr, src, lo, arena)
+    _zones(scr, lo, arena)
+    if near_bumps:
+        _bumps(scr, lo, arena)
+    _TANH(scr, UR, TR)
+    _TANH(scr, UL, TL)
+    _accelerations(scr, src, dst, dv, dw)
 
 
-@njit(cache=True, inline="always")
-def _wheel_force_x(
-    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-    ext: tuple, rx: np.ndarray, zb: float,
-) -> tuple[float, float]:  # fmt: skip
-    """(friction, gravity-along-heading) of one wheel at contact point (xw, yw).
+@njit(cache=True, error_model="numpy", inline="always")
+def _stage(scr: np.ndarray, dst: int, k: int, h: float) -> None:
+    """Stage input rows XS… = state + h · (derivative rows k…)."""
+    for q in range(5):
+        for i in range(LANES):
+            scr[dst + q * Q + i] = scr[q * Q + i] + h * scr[k + q * Q + i]
 
-    The friction model is ``ext[3]`` (``xi`` row): Coulomb + viscous (paper eq.
-    friction_eq), Stribeck, or LuGre with bristle deflection ``zb``.
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rk4_update(scr: np.ndarray, dt: float) -> None:
+    """x ← x + dt/6 (k1 + 2 k2 + 2 k3 + k4), for the five state rows."""
+    s6 = dt / 6.0
+    for q in range(5):
+        for i in range(LANES):
+            scr[q * Q + i] += s6 * (scr[K1 + q * Q + i] + 2 * scr[K2 + q * Q + i] + 2 * scr[K3 + q * Q + i]
+                               + scr[K4 + q * Q + i])  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _euler_update(scr: np.ndarray, dt: float) -> None:
+    """Semi-implicit Euler: velocities first, then the pose with the new heading."""
+    for i in range(LANES):
+        scr[V0 + i] += dt * scr[K1 + 3 * Q + i]
+        scr[W0 + i] += dt * scr[K1 + 4 * Q + i]
+        scr[TH0 + i] += dt * scr[W0 + i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _euler_pose(scr: np.ndarray, dt: float) -> None:
+    for i in range(LANES):
+        scr[X0 + i] += dt * scr[V0 + i] * scr[COS + i]
+        scr[Y0 + i] += dt * scr[V0 + i] * scr[SIN + i]
+
+
+def _advance_py(scr: np.ndarray, lo: int, arena: Arena, near_bumps: bool, t: float,
+                dt: float, n_sub: int, integrator: int, periodic: bool, r: int,
+                dist: Disturbance) -> None:  # fmt: skip
+    """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of the rows X0… of ``scr``.
+
+    The robot's constants and the period's disturbances are already in ``scr``
+    (:func:`load_robot`, :func:`disturbances`).
     """
-    mu, c, gx, gy, inv = _wheel_surface(xw, yw, zones, surf0, bumps, ext, rx)
-    # N = (mg/2) cos β; gravity along the heading (mg/2) sin β for slope ∂h/∂s.
-    model = ext[3][xt.XI_FMODEL]
-    if model == xt.COULOMB_VISCOUS:
-        f = _wheel_friction(vw, mu, c, half_mg * inv, eps)
-    else:
-        xp = ext[4]
-        mu_s = xp[xt.XP_SRATIO] * mu
-        if model == xt.STRIBECK:
-            f = stribeck_friction(vw, mu, mu_s, xp[xt.XP_VS], c, half_mg * inv, eps)
-        else:
-            n = half_mg * inv
-            f = lugre_force(vw, zb, mu * n, mu_s * n, xp[xt.XP_VS], xp[xt.XP_SIGMA0],
-                            xp[xt.XP_SIGMA1], c)  # fmt: skip
-    return f, half_mg * (gx * cth + gy * sth) * inv
-
-
-@njit(cache=True)
-def _lugre_step(
-    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
-    h: float,
-) -> None:  # fmt: skip
-    """Advance both wheels' LuGre bristle states (``rx``) over one physics step h."""
-    cth = math.cos(th)
-    sth = math.sin(th)
-    xp = ext[4]
-    for side in range(2):
-        sgn = 1.0 if side == 0 else -1.0
-        mu, _c, _gx, _gy, inv = _wheel_surface(x + sgn * L * sth, y - sgn * L * cth, zones,
-                                               surf0, bumps, ext, rx)  # fmt: skip
-        n = half_mg * inv
-        q = xt.RX_ZR + side
-        rx[q] = lugre_advance(rx[q], v + sgn * w * L, mu * n, xp[xt.XP_SRATIO] * mu * n,
-                              xp[xt.XP_VS], xp[xt.XP_SIGMA0], h)  # fmt: skip
-
-
-@njit(cache=True)
-def _deriv(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """Right-hand side of DESIGN.md §1 with issue 6's features off (the fast path).
-
-    Kinematics (paper eq. kin) and eq. dyn: ``m v̇ = F − f_v − d_v − g_v``,
-    ``J ω̇ = τ − f_ω − d_ω − g_ω``; equal to :func:`_deriv_x` with every extension off.
-    """
-    cth = math.cos(th)
-    sth = math.sin(th)
-    fr, gr = _wheel_force(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps)  # fmt: skip
-    fl, gl = _wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps)  # fmt: skip
-    fv, fw = _body_friction(fr, fl, L)
-    gv, gw = _body_friction(gr, gl, L)
-    return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
-
-
-@njit(cache=True)
-def _deriv_x(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-    ext: tuple, rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """Right-hand side of DESIGN.md §1: kinematics (paper eq. kin) and eq. dyn.
-
-    ``m v̇ = F − f_v − d_v − g_v``, ``J ω̇ = τ − f_ω − d_ω − g_ω`` with per-wheel
-    friction from the zone under each wheel (right wheel at −L, left at +L laterally).
-    ``ext`` = (slopes, rough, wet patches now, xi row, xp row) and ``rx`` the robot's
-    friction state (see :mod:`platoonlab.engine.extensions`).
-    """
-    cth = math.cos(th)
-    sth = math.sin(th)
-    fr, gr = _wheel_force_x(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps, ext, rx, rx[xt.RX_ZR])  # fmt: skip
-    fl, gl = _wheel_force_x(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps, ext, rx, rx[xt.RX_ZL])  # fmt: skip
-    fv, fw = _body_friction(fr, fl, L)
-    gv, gw = _body_friction(gr, gl, L)
-    return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
-
-
-def _advance_py(
-    x: float, y: float, th: float, v: float, om: float, force: float, torque: float, m: float,
-    J: float, L: float, half_mg: float, dp: np.ndarray, nv: float, nw: float, periodic: bool,
-    t: float, dt: float, n_sub: int, integrator: int, zw: np.ndarray, sw: np.ndarray,
-    bw: np.ndarray, eps: float, ext: tuple, rxr: np.ndarray, lugre: bool,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """Integrate one robot over a control period with its wheel torques held.
-
-    ``n_sub`` fixed steps of RK4 (``integrator`` 0) or semi-implicit Euler of the plant
-    ``_RHS`` (DESIGN.md §1). Compiled twice, as :func:`_advance_plain` and
-    :func:`_advance_ext`, with ``_RHS`` bound to the fast or the extended right-hand side.
-    """
+    h = 0.5 * dt
     for j in range(n_sub):
         tj = t + j * dt
-        if integrator == 0:
-            sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
-            sm = math.sin(2.0 * math.pi * dp[4] * (tj + 0.5 * dt)) if periodic else 0.0
-            se = math.sin(2.0 * math.pi * dp[4] * (tj + dt)) if periodic else 0.0
-            a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg,
-                dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
-                rxr)  # fmt: skip
-            h = 0.5 * dt
-            a2, b2, c2, d2, e2_ = _RHS(
-                th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
-                torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
-                dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-            a3, b3, c3, d3, e3_ = _RHS(
-                th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
-                torque, m, J, L, half_mg, dp[0] + dp[2] * sm + nv,
-                dp[1] + dp[3] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-            a4, b4, c4, d4, e4_ = _RHS(
-                th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
-                force, torque, m, J, L, half_mg, dp[0] + dp[2] * se + nv,
-                dp[1] + dp[3] * se + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-            if lugre:
-                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
-            s6 = dt / 6.0
-            x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
-            y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
-            th += s6 * (c1 + 2 * c2 + 2 * c3 + c4)
-            v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
-            om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
+        if periodic:
+            periodic_disturbances(scr, r, lo, tj, dt, dist)
+        _DERIVATIVE(scr, X0, K1, DV1, DW1, lo, arena, near_bumps)
+        if integrator == RK4:
+            _stage(scr, XS, K1, h)
+            _DERIVATIVE(scr, XS, K2, DVM, DWM, lo, arena, near_bumps)
+            _stage(scr, XS, K2, h)
+            _DERIVATIVE(scr, XS, K3, DVM, DWM, lo, arena, near_bumps)
+            _stage(scr, XS, K3, dt)
+            _DERIVATIVE(scr, XS, K4, DV4, DW4, lo, arena, near_bumps)
+            _rk4_update(scr, dt)
         else:
-            sa = math.sin(2.0 * math.pi * dp[4] * tj) if periodic else 0.0
-            a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg,
-                dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw, zw, sw, bw, eps, ext,
-                rxr)  # fmt: skip
-            if lugre:
-                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
-            # Semi-implicit (symplectic) Euler: velocities first, then the pose.
-            v += dt * d1
-            om += dt * e1_
-            th += dt * om
-            x += dt * v * math.cos(th)
-            y += dt * v * math.sin(th)
-    return x, y, th, v, om
+            _euler_update(scr, dt)
+            _COS(scr, TH0, COS)
+            _SIN(scr, TH0, SIN)
+            _euler_pose(scr, dt)
 
 
-@njit(cache=True, inline="always")
-def _rhs_plain(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
-    rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """:func:`_deriv` with the extension arguments ignored (never read)."""
-    return _deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps)
-
-
-@njit(cache=True, inline="always")
-def _rhs_ext(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
-    rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """:func:`_deriv_x`: the plant with issue 6's extensions."""
-    return _deriv_x(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps,
-                    eps, ext, rx)  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _lugre_off(
-    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
-    h: float,
-) -> None:  # fmt: skip
-    """No bristle state on the plain plant."""
-
-
-def _rebind(fn: Callable[..., object], name: str, **names: object) -> Callable[..., object]:
-    """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
-
-    One source, two compiled specialisations: numba cannot cache a kernel that takes a
-    function argument. The distinct name keeps their on-disk caches apart.
-    """
-    glb = dict(fn.__globals__)
-    glb.update(names)
-    out = types.FunctionType(fn.__code__, glb, name, fn.__defaults__)
-    out.__qualname__ = name
-    return out
-
-
-# _advance_py's plant and bristle step; each compiled copy rebinds them.
-_RHS = _rhs_ext
-_LUGRE = _lugre_step
-
-# Reading the extension arrays inside every RK4 stage costs ~1.5x, so the plain plant
-# gets its own integrator in which they are never touched.
-_advance_plain = njit(cache=True)(
-    _rebind(_advance_py, "_advance_plain", _RHS=_rhs_plain, _LUGRE=_lugre_off)
+# One source, two compiled math paths: libmvec vector calls or libm scalar calls.
+_COS, _SIN, _TANH = vcos, vsin, vtanh
+_derivative_vector = njit(cache=True, error_model="numpy", inline="always")(
+    rebind(_derivative_py, "_derivative_vector")
 )
-_advance_ext = njit(cache=True)(
-    _rebind(_advance_py, "_advance_ext", _RHS=_rhs_ext, _LUGRE=_lugre_step)
+_derivative_scalar = njit(cache=True, error_model="numpy", inline="always")(
+    rebind(_derivative_py, "_derivative_scalar", _COS=scos, _SIN=ssin, _TANH=stanh)
 )
-
-
+_DERIVATIVE = _derivative_vector
+#: :func:`_advance_py` compiled with vector math and with scalar math.
+advance_vector = njit(cache=True, error_model="numpy", inline="always")(rebind(_advance_py, "advance_vector"))
+advance_scalar = njit(cache=True, error_model="numpy", inline="always")(
+    rebind(_advance_py, "advance_scalar", _DERIVATIVE=_derivative_scalar, _COS=scos, _SIN=ssin)
+)

@@ -27,7 +27,7 @@ class RunResult:
     t : ndarray, shape (K,)
         Control instants (s).
     log : ndarray, shape (R, K, NCH) or None
-        Channels of :data:`platoonlab.engine.kernel.CHANNELS` per robot and sample.
+        Channels of :data:`platoonlab.engine.layout.CHANNELS` per robot and sample.
     acc : ndarray, shape (R, n_acc)
         Running metric sums (see :mod:`platoonlab.engine.kernel`).
     zone_names : list of str

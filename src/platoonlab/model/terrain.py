@@ -19,8 +19,18 @@ import math
 import numpy as np
 from numba import njit
 
-ZONE_NP = 6
-BUMP_NP = 7
+ZONE_FIELDS = ("x0", "x1", "y0", "y1", "mu", "c")
+ZONE_X0, ZONE_X1, ZONE_Y0, ZONE_Y1, ZONE_MU, ZONE_C = range(6)
+ZONE_NP = len(ZONE_FIELDS)
+#: A zone that contains no point (padding of a batch's zone tables).
+ZONE_PAD = np.zeros(ZONE_NP)
+BUMP_FIELDS = ("cx", "cy", "ax", "ay", "radius", "height", "half_length")
+BUMP_CX, BUMP_CY, BUMP_AX, BUMP_AY, BUMP_RADIUS, BUMP_HEIGHT, BUMP_HALF = range(7)
+BUMP_NP = len(BUMP_FIELDS)
+#: A bump with a negative half length: never near anything (padding).
+BUMP_PAD = np.array([0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0])
+#: The default surface vector (μ, c).
+SURF_MU, SURF_C = 0, 1
 SLOPE_NP = 8
 ROUGH_NP = 4
 
@@ -39,7 +49,7 @@ def zone_index(x: float, y: float, zones: np.ndarray) -> int:
         Packed zones ``(xmin, xmax, ymin, ymax, mu, c)``.
     """
     for z in range(zones.shape[0]):
-        if zones[z, 0] <= x < zones[z, 1] and zones[z, 2] <= y < zones[z, 3]:
+        if zones[z, ZONE_X0] <= x < zones[z, ZONE_X1] and zones[z, ZONE_Y0] <= y < zones[z, ZONE_Y1]:
             return z
     return -1
 
@@ -62,16 +72,16 @@ def bump_gradient(x: float, y: float, bumps: np.ndarray) -> tuple[float, float]:
     gx = 0.0
     gy = 0.0
     for b in range(bumps.shape[0]):
-        dx = x - bumps[b, 0]
-        dy = y - bumps[b, 1]
-        ax = bumps[b, 2]
-        ay = bumps[b, 3]
+        dx = x - bumps[b, BUMP_CX]
+        dy = y - bumps[b, BUMP_CY]
+        ax = bumps[b, BUMP_AX]
+        ay = bumps[b, BUMP_AY]
         along = dx * ax + dy * ay
-        if abs(along) > bumps[b, 6]:
+        if abs(along) > bumps[b, BUMP_HALF]:
             continue
         perp = -dx * ay + dy * ax  # coordinate along the normal n = (-ay, ax)
-        r = bumps[b, 4]
-        sink = r - bumps[b, 5]
+        r = bumps[b, BUMP_RADIUS]
+        sink = r - bumps[b, BUMP_HEIGHT]
         root2 = r * r - perp * perp
         if root2 <= sink * sink:
             continue

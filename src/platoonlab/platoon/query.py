@@ -3,17 +3,29 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from platoonlab.engine.batch import PathTable
 
 
 @njit(cache=True)
-def _path_point(
-    s: float, px: np.ndarray, py: np.ndarray, pth: np.ndarray, pk: np.ndarray,
-    ds: float, length: float, closed: bool, turn: float, snap: bool,
-) -> tuple[float, float, float, float]:  # fmt: skip
-    """(x, y, θ, κ) at arc length s: O(1) lookup on the uniform table, linear inside."""
+def path_point(s: float, path: PathTable, snap: bool) -> tuple[float, float, float, float]:
+    """(x, y, θ, κ) at arc length s: O(1) lookup on the uniform table, linear inside.
+
+    Parameters
+    ----------
+    s : float
+        Arc length (m), wrapped on a closed path, clamped on an open one.
+    path : PathTable
+        The path tables (:class:`platoonlab.engine.batch.PathTable`).
+    snap : bool
+        Return the waypoint at or before s instead of interpolating (index stepping).
+    """
+    px, py, pth, pk = path.x, path.y, path.heading, path.curvature
+    ds, length, closed, turn = path.ds, path.length, path.closed, path.turn
     n = px.shape[0]
     if closed:
         s = s % length
@@ -40,15 +52,13 @@ def _path_point(
 
 
 @njit(cache=True)
-def _project(
-    x: float, y: float, hint: int, px: np.ndarray, py: np.ndarray, ds: float,
-    closed: bool, window: int,
-) -> tuple[float, int]:  # fmt: skip
+def project(x: float, y: float, hint: int, path: PathTable) -> tuple[float, int]:
     """Arc length of the projection of (x, y) on the path, searched near ``hint``.
 
     A local search (±window points) keeps the projection on the branch the robot is
     on where the figure-eight crosses itself.
     """
+    px, py, ds, closed, window = path.x, path.y, path.ds, path.closed, path.window
     n = px.shape[0]
     best = hint
     best_d = 1e300
@@ -90,7 +100,7 @@ def _project(
 
 
 @njit(cache=True)
-def _wrap_gap(g: float, length: float, closed: bool) -> float:
+def wrap_gap(g: float, length: float, closed: bool) -> float:
     """Wrap an arc-length difference to (−length/2, length/2] on a closed path."""
     if closed:
         g = g % length

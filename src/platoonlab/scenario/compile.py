@@ -10,7 +10,7 @@ from pathlib import Path as FilePath
 import numpy as np
 
 from platoonlab.control.base import DynamicController, build_controller
-from platoonlab.engine import extensions as xt
+from platoonlab.engine import features as xt
 from platoonlab.errors import ScenarioError
 from platoonlab.model.robot import RobotParams
 from platoonlab.model.terrain import BUMP_NP, ROUGH_NP, SLOPE_NP, ZONE_NP, rough_components
@@ -21,8 +21,21 @@ from platoonlab.scenario.schema import PathConfig, Scenario
 REF_TARGET, REF_POSITION = 0, 1
 ALG_INTERPOLATED, ALG_INDEX = 0, 1
 
-# Disturbance vector layout per robot.
-DIST_NP = 7
+#: Layouts of the packed per-world vectors below (name -> index); the engine's batch
+#: (:mod:`platoonlab.engine.batch`) unpacks them by these names.
+DIST_FIELDS = ("force", "torque", "force_amplitude", "torque_amplitude", "frequency",
+               "force_noise", "torque_noise")  # fmt: skip
+DIST = {n: i for i, n in enumerate(DIST_FIELDS)}
+DIST_NP = len(DIST_FIELDS)
+(DIST_FORCE, DIST_TORQUE, DIST_FORCE_AMP, DIST_TORQUE_AMP, DIST_FREQ, DIST_FORCE_NOISE,
+ DIST_TORQUE_NOISE) = range(DIST_NP)  # fmt: skip
+KIN_FIELDS = ("k1", "k2", "k3", "speed")
+KIN = {n: i for i, n in enumerate(KIN_FIELDS)}
+PLAT_FIELDS = ("gap", "start_s", "ramp_up")
+PLAT = {n: i for i, n in enumerate(PLAT_FIELDS)}
+ENV_FIELDS = ("gravity", "friction_eps", "max_speed", "max_yaw_rate", "max_tracking_error",
+              "bump_window")  # fmt: skip
+ENV = {n: i for i, n in enumerate(ENV_FIELDS)}
 
 
 @dataclass(frozen=True)
@@ -60,7 +73,7 @@ class CompiledScenario:
     slopes, rough, wet, payload : ndarray
         Issue 6's terrain slopes (S, SLOPE_NP), rough-road components (M, ROUGH_NP),
         wet patches (P, WET_NP) and payload events (E, PAYLOAD_NP); see
-        :mod:`platoonlab.engine.extensions`.
+        :mod:`platoonlab.engine.features`.
     xp, xi : ndarray, shapes (NXP,), (NXI,)
         Friction model, wear, sensing and communication parameters.
     """

@@ -1,0 +1,229 @@
+"""Optional features of a world: plant extensions, sensing noise, the predecessor channel.
+
+Layouts of the packed arrays (one row per world unless said), the bundles the kernel
+receives (:class:`Sensing`, :class:`Channel`, :class:`Payload`, :class:`ExtendedPlant`;
+``None`` when no world of a batch uses the feature, so that its code is not even
+compiled) and the small compiled helpers the engines call once per control period:
+
+- ``xp`` (W, NXP) floats and ``xi`` (W, NXI) ints: friction model, tyre wear, sensing
+  noise and communication parameters (``XP_*`` and ``XI_*`` below);
+- ``slopes`` (W, S, SLOPE_NP) and ``rough`` (W, M, ROUGH_NP): terrain
+  (:mod:`platoonlab.model.terrain`);
+- ``wet`` (W, P, WET_NP): wet patches ``(xmin, xmax, ymin, ymax, mu_scale, c_scale,
+  t_start, t_end)``, the scale ramping linearly from 1 at t_start to its value at t_end;
+- ``payload`` (W, E, PAYLOAD_NP): payload events ``(robot, mode, t, xmin, xmax, ymin,
+  ymax, delta_mass, delta_inertia)``, robot −1 for all, mode 0 at a time, 1 on entering
+  a rectangle; each fires once per robot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numba import njit
+
+if TYPE_CHECKING:
+    from platoonlab.scenario.compile import CompiledScenario
+
+# Friction models (xi[XI_FMODEL]).
+COULOMB_VISCOUS, STRIBECK, LUGRE = 0, 1, 2
+FRICTION_MODELS = {"coulomb_viscous": COULOMB_VISCOUS, "stribeck": STRIBECK, "lugre": LUGRE}
+
+# Float parameters per world.
+XP_SRATIO, XP_VS, XP_SIGMA0, XP_SIGMA1 = 0, 1, 2, 3
+XP_WEAR_MU, XP_WEAR_C, XP_WEAR_FLOOR = 4, 5, 6
+XP_SN_POS, XP_SN_TH, XP_SN_V, XP_SN_W = 7, 8, 9, 10
+XP_LOSS = 11
+NXP = 12
+XP_DEFAULT = np.array([1.0, 0.1, 1e4, 100.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+# Integer parameters per world.
+XI_FMODEL, XI_WEAR, XI_SENSE, XI_SENSE_SEED, XI_COMM, XI_DELAY, XI_PERIOD, XI_COMM_SEED = range(8)
+NXI = 8
+XI_DEFAULT = np.array([COULOMB_VISCOUS, 0, 0, 0, 0, 0, 1, 0], dtype=np.int64)
+
+WET_NP = 8
+WET_PAD = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])  # empty rectangle
+PAYLOAD_FIELDS = ("robot", "mode", "t", "x0", "x1", "y0", "y1", "delta_mass", "delta_inertia")
+PAY_ROBOT, PAY_MODE, PAY_T, PAY_X0, PAY_X1, PAY_Y0, PAY_Y1, PAY_DM, PAY_DJ = range(9)
+PAYLOAD_NP = len(PAYLOAD_FIELDS)
+#: A message of the predecessor channel: (reference arc length, measured projection, index).
+MSG_SREF, MSG_SMEAS, MSG_INDEX = 0, 1, 2
+PAYLOAD_PAD = np.array([-2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # robot −2: nobody
+
+# Per-robot friction state handed to the plant (rx[r]): (mu scale, c scale, z_right, z_left).
+RX_MU, RX_C, RX_ZR, RX_ZL = 0, 1, 2, 3
+NRX = 4
+
+
+@njit(cache=True)
+def wet_factors(wet: np.ndarray, t: float, out: np.ndarray) -> None:
+    """Rectangles and current (μ, c) scales of the wet patches at time t (into ``out``).
+
+    The scale goes linearly from 1 at t_start to its full value at t_end, then stays.
+    """
+    for p in range(wet.shape[0]):
+        t0 = wet[p, 6]
+        t1 = wet[p, 7]
+        if t <= t0:
+            u = 0.0
+        elif t >= t1:
+            u = 1.0
+        else:
+            u = (t - t0) / (t1 - t0)
+        for q in range(4):
+            out[p, q] = wet[p, q]
+        out[p, 4] = 1.0 + (wet[p, 4] - 1.0) * u
+        out[p, 5] = 1.0 + (wet[p, 5] - 1.0) * u
+
+
+@njit(cache=True)
+def gauss(u1: float, u2: float) -> float:
+    """Standard normal from two uniforms in [−1, 1) (Box–Muller)."""
+    a = 1.0 - 0.5 * (u1 + 1.0)  # (0, 1]
+    return math.sqrt(-2.0 * math.log(a)) * math.cos(math.pi * (u2 + 1.0))
+
+
+@njit(cache=True)
+def hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
+    """Counter-based uniform in [-1, 1): SplitMix64 of (seed, a, b).
+
+    Counter-based so a world's noise does not depend on batching, threads or the engine.
+    """
+    z = seed ^ (a * np.uint64(0x9E3779B97F4A7C15)) ^ (b * np.uint64(0xBF58476D1CE4E5B9))
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return (z >> np.uint64(11)) * (1.0 / 9007199254740992.0) * 2.0 - 1.0
+
+
+def _stream(seed: int, sub: int, mult: int) -> np.uint64:
+    """A world's noise stream: the scenario seed mixed with a feature's own seed."""
+    return np.uint64((seed ^ ((sub * mult) % 2**64)) % 2**64)
+
+
+class Sensing(NamedTuple):
+    """Gaussian measurement noise per world, each (Wp,): standard deviations and stream."""
+
+    on: np.ndarray  # bool
+    position: np.ndarray  # m
+    heading: np.ndarray  # rad
+    speed: np.ndarray  # m/s
+    yaw_rate: np.ndarray  # rad/s
+    seed: np.ndarray  # uint64
+
+
+class Channel(NamedTuple):
+    """The predecessor channel per world: delay and broadcast period in control periods."""
+
+    on: np.ndarray  # (Wp,) bool
+    delay: np.ndarray  # (Wp,) int64
+    period: np.ndarray  # (Wp,) int64
+    loss: np.ndarray  # (Wp,) probability
+    seed: np.ndarray  # (Wp,) uint64
+    history: np.ndarray  # (Wp, R, max delay + 1, 3): sent (s_ref, s_meas, ref index)
+    held: np.ndarray  # (Wp, R, 3): what each follower holds
+
+
+class Payload(NamedTuple):
+    """Payload events per world (Wp, E, PAYLOAD_NP) and which fired (Wp, E, R)."""
+
+    events: np.ndarray
+    fired: np.ndarray
+
+
+class ExtendedPlant(NamedTuple):
+    """Plant extensions per world (friction models, wear, wet patches, slopes, rough road).
+
+    Worlds with any of them are integrated one by one with the point-wise plant of
+    :mod:`platoonlab.engine.plant_point` (the per-world packed zone and bump tables below).
+    """
+
+    xi: np.ndarray  # (Wp, NXI)
+    xp: np.ndarray  # (Wp, NXP)
+    slopes: np.ndarray  # (Wp, S, SLOPE_NP)
+    rough: np.ndarray  # (Wp, M, ROUGH_NP)
+    wet: np.ndarray  # (Wp, P, WET_NP)
+    wet_now: np.ndarray  # (Wp, P, WET_NP), scales at the current instant
+    rx: np.ndarray  # (Wp, R, NRX) friction state per robot
+    travelled: np.ndarray  # (R, Wp) distance for tyre wear, m
+    zones: np.ndarray  # (Wp, Z, ZONE_NP)
+    bumps: np.ndarray  # (Wp, B, BUMP_NP)
+    surface: np.ndarray  # (Wp, 2) default (μ, c)
+
+
+class Features(NamedTuple):
+    """The optional bundles of a batch; ``None`` when no world uses them."""
+
+    sensing: Sensing | None
+    channel: Channel | None
+    payload: Payload | None
+    plant: ExtendedPlant | None
+
+
+def extended_plant(world: CompiledScenario) -> bool:
+    """Whether a world needs the extended plant (any plant extension on)."""
+    return bool(world.xi[XI_FMODEL] != COULOMB_VISCOUS or world.xi[XI_WEAR] != 0
+                or world.wet.shape[0] or world.slopes.shape[0] or world.rough.shape[0])  # fmt: skip
+
+
+def _pad_world(arrs: list[np.ndarray], wp: int, fill: np.ndarray | None = None) -> np.ndarray:
+    """Per-world tables (rows may differ in count) stacked as (Wp, n, width)."""
+    width = arrs[0].shape[-1] if arrs[0].ndim > 1 else 0
+    if width:
+        n = max(a.shape[0] for a in arrs)
+        arrs = [np.vstack([a, np.tile(fill, (n - a.shape[0], 1))]) if a.shape[0] < n else a
+                for a in arrs]  # fmt: skip
+    out = np.stack(arrs)
+    if wp > out.shape[0]:
+        out = np.concatenate([out, np.repeat(out[:1], wp - out.shape[0], axis=0)])
+    return np.ascontiguousarray(out)
+
+
+def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) -> Features:
+    """The optional bundles of a batch of worlds (padded to ``wp`` worlds)."""
+    from platoonlab.model.terrain import BUMP_NP, BUMP_PAD, ROUGH_NP, SLOPE_NP, ZONE_NP, ZONE_PAD
+
+    xi = _pad_world([w.xi for w in worlds], wp)
+    xp = _pad_world([w.xp for w in worlds], wp)
+    seeds = [int(w.scenario.seed) for w in worlds]
+    seeds += [seeds[0]] * (wp - len(seeds))
+    sensing = channel = payload = plant = None
+    if np.any(xi[:, XI_SENSE] != 0):
+        sensing = Sensing(
+            xi[:, XI_SENSE] != 0, xp[:, XP_SN_POS].copy(), xp[:, XP_SN_TH].copy(),
+            xp[:, XP_SN_V].copy(), xp[:, XP_SN_W].copy(),
+            np.array([_stream(s, int(x), 0xD1B54A32D192ED03) for s, x in zip(seeds, xi[:, XI_SENSE_SEED],
+                                                                             strict=True)]),
+        )  # fmt: skip
+    if np.any(xi[:, XI_COMM] != 0):
+        on = xi[:, XI_COMM] != 0
+        delay = np.where(on, xi[:, XI_DELAY], 0)
+        channel = Channel(
+            on, delay, np.where(on, xi[:, XI_PERIOD], 1), xp[:, XP_LOSS].copy(),
+            np.array([_stream(s, int(x), 0x8CB92BA72F3D8DD7) for s, x in zip(seeds, xi[:, XI_COMM_SEED],
+                                                                             strict=True)]),
+            np.zeros((wp, n_robots, int(delay.max()) + 1, 3)), np.zeros((wp, n_robots, 3)),
+        )  # fmt: skip
+    if any(w.payload.shape[0] for w in worlds):
+        ev = _pad_world([w.payload.reshape(-1, PAYLOAD_NP) for w in worlds], wp, PAYLOAD_PAD)
+        payload = Payload(ev, np.zeros((wp, ev.shape[1], n_robots), dtype=np.bool_))
+    if any(extended_plant(w) for w in worlds):
+        rx = np.zeros((wp, n_robots, NRX))
+        rx[:, :, RX_MU] = 1.0
+        rx[:, :, RX_C] = 1.0
+        wet = _pad_world([w.wet.reshape(-1, WET_NP) for w in worlds], wp, WET_PAD)
+        plant = ExtendedPlant(
+            xi, xp,
+            _pad_world([w.slopes.reshape(-1, SLOPE_NP) for w in worlds], wp,
+                       np.array([0, 0, 1, 0, -1, -1, 0, 0.0])),
+            _pad_world([w.rough.reshape(-1, ROUGH_NP) for w in worlds], wp, np.zeros(ROUGH_NP)),
+            wet, wet.copy(), rx, np.zeros((n_robots, wp)),
+            _pad_world([w.zones.reshape(-1, ZONE_NP) for w in worlds], wp, ZONE_PAD),
+            _pad_world([w.bumps.reshape(-1, BUMP_NP) for w in worlds], wp, BUMP_PAD),
+            _pad_world([w.surface0 for w in worlds], wp),
+        )  # fmt: skip
+    return Features(sensing, channel, payload, plant)
