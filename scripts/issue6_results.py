@@ -23,7 +23,7 @@ from platoonlab.scenario.compile import compile_scenario
 
 warnings.filterwarnings("ignore")
 SCENARIOS = sys.argv[2:] or [
-    "paper", "paper-position", "slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch",
+    "paper", "paper-target", "slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch",
     "stribeck", "lugre", "noisy-sensing", "lossy-comms", "rough-road", "platoon-10", "long-platoon",
 ]
 CONTROLLERS = ["proposed", "standard"]

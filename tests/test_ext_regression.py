@@ -6,11 +6,10 @@ Values computed with the kernel at e0e93c5 (before the extensions); rel tol 1e-9
 from __future__ import annotations
 
 import pytest
+from conftest import scenario_dict, world_from
 
 from platoonlab.engine.embedded import run
 from platoonlab.metrics import summarize
-from platoonlab.scenario import builtin
-from platoonlab.scenario.compile import compile_scenario
 
 PINS = {
     "proposed": {
@@ -32,7 +31,9 @@ PINS = {
 
 @pytest.mark.parametrize("controller", ["proposed", "standard"])
 def test_paper_short_unchanged_with_extensions_off(controller: str) -> None:
-    m = summarize(run(compile_scenario(builtin("paper-short")), controller, log=False))
+    # The pins predate predecessor_position as the paper's default: keep their mode.
+    world = world_from(scenario_dict("paper-short", platoon__reference="predecessor_target"))
+    m = summarize(run(world, controller, log=False))
     got = {
         "rms_x": [r["rms_x"] for r in m["robots"]],
         "rms_y": [r["rms_y"] for r in m["robots"]],

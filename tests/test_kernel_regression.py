@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import scenario_dict, world_from
 
 from platoonlab.engine import embedded
 from platoonlab.metrics import summarize
-from platoonlab.scenario import builtin
-from platoonlab.scenario.compile import compile_scenario
 
 RTOL = 1e-9
 
@@ -86,7 +85,8 @@ PINNED: dict[str, dict[str, list]] = {
 
 @pytest.fixture(scope="module")
 def world():  # noqa: ANN201
-    return compile_scenario(builtin("paper-short"))
+    # The pins predate predecessor_position as the paper's default: keep their mode.
+    return world_from(scenario_dict("paper-short", platoon__reference="predecessor_target"))
 
 
 @pytest.mark.parametrize("controller", sorted(PINNED))

@@ -30,7 +30,7 @@ def paper() -> dict[str, Any]:
                    "integrator": "rk4"},
         "path": {"kind": "lemniscate", "alpha": 10.0, "spacing": 0.05, "closed": True},
         "platoon": {"n_robots": 3, "gap": 1.0, "speed": 2.0, "start_s": 0.0,
-                    "reference": "predecessor_target", "algorithm": "interpolated",
+                    "reference": "predecessor_position", "algorithm": "interpolated",
                     "robot": {"preset": "paper", "payload": 0.0}},
         "kinematic": {"k1": 5.0, "k2": 3.0, "k3": 2.0},
         "arena": {
@@ -118,21 +118,20 @@ _EXTENSIONS = {
         "noisy-sensing", "Paper scenario, noisy measurements: 1 cm, 0.01 rad, 0.02 m/s, 0.02 rad/s",
         sensing={"position": 0.01, "heading": 0.01, "speed": 0.02, "yaw_rate": 0.02, "seed": 1}),
     "lossy-comms": _ext(
-        "lossy-comms", "Predecessor-position platoon, neighbour messages 50 ms late, 20 % lost",
-        platoon__reference="predecessor_position",
+        "lossy-comms", "Paper scenario, neighbour messages 50 ms late, 20 % lost",
         communication={"delay": 5, "period": 1, "loss": 0.2, "seed": 1}),
     "rough-road": _ext(
         "rough-road", "Paper scenario on a rough road: 5 mm RMS height, wavelengths 0.5-5 m",
         arena__rough={"amplitude": 0.005, "wavelength": [0.5, 5.0], "n_waves": 16, "seed": 1}),
     "platoon-10": _ext(
         "platoon-10", "10 robots in predecessor-position mode on the paper's arena",
-        platoon__n_robots=10, platoon__reference="predecessor_position"),
+        platoon__n_robots=10),
     "long-platoon": _ext(
         "long-platoon", "50 robots 1 m apart in predecessor-position mode on the paper's arena",
-        platoon__n_robots=50, platoon__reference="predecessor_position"),
-    "long-platoon-target": _ext(
-        "long-platoon-target", "50 robots 1 m apart in the paper's predecessor-target mode",
         platoon__n_robots=50),
+    "long-platoon-target": _ext(
+        "long-platoon-target", "50 robots 1 m apart in predecessor-target mode",
+        platoon__n_robots=50, platoon__reference="predecessor_target"),
     "soft-start": _ext(
         "soft-start", "Paper scenario with references that accelerate from rest over 5 s",
         platoon__ramp_up=5.0),
@@ -151,10 +150,15 @@ BUILTINS: dict[str, tuple[Callable[[], dict[str, Any]], str]] = {
                  description="The paper's scenario with Algorithm 1's literal index stepping"),
         "The paper's scenario with Algorithm 1's literal index stepping",
     ),
-    "paper-position": (
-        _variant(name="paper-position", platoon__reference="predecessor_position",
-                 description="The paper's scenario, followers track the predecessor's position"),
-        "The paper's scenario, followers track the predecessor's actual position",
+    # Every follower walks back from its predecessor's *reference*: all robots track one
+    # reference shifted rigidly in time, so every pair's gap error is the same by
+    # construction (the paper's Table II growth cannot appear). Kept to compare with.
+    "paper-target": (
+        _variant(name="paper-target", platoon__reference="predecessor_target",
+                 description="The paper's scenario, followers walk back from the predecessor's "
+                             "reference (a rigid time shift of the leader's: equal gap errors)"),
+        "The paper's scenario, followers track a time shift of the leader's reference "
+        "(equal gap errors by construction)",
     ),
     "circle": (_circle, "3 robots on a 5 m circle on uniform ground (mu 0.1)"),
     # On contact physics (MuJoCo) the paper's step start (references at 2 m/s, robots at
