@@ -21,6 +21,7 @@ from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
+from platoonlab.metrics.sliding import sliding_metrics
 from platoonlab.metrics.string_stability import string_stability
 from platoonlab.report import tables
 from platoonlab.scenario.compile import CompiledScenario
@@ -61,9 +62,12 @@ def run_experiment(
         "duration_s": world.scenario.timing.duration,
         "controllers": {n: summarize(r) for n, r in results.items()},
     }
+    for n, r in results.items():
+        metrics["controllers"][n]["sliding"] = sliding_metrics(r, world)
     if world.n_robots >= 3:
         metrics["string_stability"] = {n: string_stability(m) for n, m in metrics["controllers"].items()}
-    paper_like = world.scenario.name.startswith("paper")
+    sc = world.scenario
+    paper_like = tables.paper_comparable(sc.name, sc.timing.duration, world.n_robots)
     tbl = {
         "table1_tracking": tables.table1(metrics, with_paper=paper_like),
         "table2_gap": tables.table2(metrics, with_paper=paper_like),
@@ -72,6 +76,7 @@ def run_experiment(
         "zones_summary": tables.region_summary(metrics, "zones"),
         "bumps_summary": tables.region_summary(metrics, "bumps"),
         "summary": tables.summary_table(metrics),
+        "sliding": tables.sliding_table(metrics),
     }
     return Experiment(world, engine, results, metrics, tbl)
 

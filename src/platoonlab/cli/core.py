@@ -6,7 +6,9 @@ import time
 from pathlib import Path
 from typing import Annotated
 
+import pandas as pd
 import typer
+from rich import box
 from rich.table import Table
 
 from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
@@ -17,23 +19,51 @@ from platoonlab.scenario.load import builtin, to_toml
 EngineOpt = Annotated[str, typer.Option("--engine", help="Physics engine: embedded or mujoco.")]
 
 
+def _views(df: pd.DataFrame, steady_after: float) -> list[tuple[str, pd.DataFrame]]:
+    """The whole-run and the steady columns of a paper table, each beside the paper's."""
+    keys = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
+    paper = [c for c in df.columns if c.startswith("paper")]
+    ours = [c for c in df.columns if c not in keys + paper and "(line)" not in c]
+    whole = [c for c in ours if not c.endswith(" steady")]
+    steady = {c: c[: -len(" steady")] for c in ours if c.endswith(" steady")}
+    return [("whole run", df[keys + whole + paper]),
+            (f"steady, t ≥ {steady_after:g} s", df[keys + list(steady) + paper].rename(columns=steady))]
+
+
 def _print_tables(exp: Experiment) -> None:
+    steady_after = exp.world.scenario.timing.steady_after
     for key, title in (("table1_tracking", "Table I — RMS tracking error (m)"),
                        ("table2_gap", "Table II — RMS gap error along the path (m)")):  # fmt: skip
-        df = exp.tables[key]
         # The paper's layout; the straight-line gap columns are in table2_gap.csv.
-        df = df[[c for c in df.columns if not c.endswith("(line)")]]
-        t = Table(title=title, title_justify="left")
-        for col in df.columns:
-            paper = col.startswith("paper")
-            text = df[col].dtype == object
-            t.add_column(col, justify="left" if text else "right", no_wrap=text,
-                         style="dim" if paper else None)  # fmt: skip
-        for _, row in df.iterrows():
-            t.add_row(*[f"{v:.4f}" if isinstance(v, float) else str(v) for v in row])
-        console.print(t)
+        for view, df in _views(exp.tables[key], steady_after):
+            t = Table(title=f"{title}, {view}", title_justify="left", box=box.SIMPLE_HEAD,
+                      padding=(0, 1))
+            for col in df.columns:
+                text = not pd.api.types.is_numeric_dtype(df[col])
+                t.add_column(_short(col), justify="left" if text else "right", no_wrap=True,
+                             style="dim" if col.startswith("paper") else None)  # fmt: skip
+            for _, row in df.iterrows():
+                t.add_row(*[_cell(v) for v in row])
+            console.print(t)
     if any(col.startswith("paper") for col in exp.tables["table1_tracking"].columns):
-        console.print("[dim]paper columns: the paper's Gazebo results, for reference.[/]")
+        console.print("[dim]paper columns: the paper's Gazebo results (one number per row, over its "
+                      "whole run), for reference. proposed/standard < 1: the proposed law is "
+                      "better; the last row of Table II (r2-r3 / r1-r2) is the growth from the "
+                      "first pair to the last. All columns: table1_tracking.csv, "
+                      "table2_gap.csv.[/]")  # fmt: skip
+
+
+def _short(name: str) -> str:
+    """Column headers that fit 80 columns: standard → std, proposed → prop."""
+    short = name.replace("standard", "std").replace("proposed", "prop").replace("position", "axis")
+    return short.replace("paper ", "paper\n")
+
+
+def _cell(v: object) -> str:
+    if isinstance(v, float):
+        return "—" if v != v else f"{v:.4f}"
+    # robot1-robot2 → r1-r2, so that the growth row "r2-r3 / r1-r2" fits a column
+    return str(v).replace("robot", "r")
 
 
 def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path,

@@ -14,10 +14,53 @@ PAPER_TABLE1 = {
 }  # fmt: skip
 PAPER_TABLE2 = {"robot1-robot2": (0.026, 0.014), "robot2-robot3": (0.050, 0.036)}
 PAPER_COLUMNS = {"standard": 0, "proposed": 1}
+#: The paper's comparison: this controller's error over that one's, per row.
+RATIO = ("proposed", "standard")
+RATIO_COL = f"{RATIO[0]}/{RATIO[1]}"
+#: Scenario name, duration (s) and robot count of the paper's own experiment.
+PAPER_SCENARIO = ("paper", 75.0, 3)
+
+
+def paper_comparable(name: str, duration: float, n_robots: int) -> bool:
+    """Whether a run is the paper's own experiment, so that its numbers may stand beside it.
+
+    Only the built-in ``paper`` (its name, its 75 s, its three robots) qualifies: a cut,
+    a variant or a longer platoon measures something the paper did not.
+    """
+    return (name, float(duration), int(n_robots)) == PAPER_SCENARIO
+
+
+def _ratio(num: float | None, den: float | None) -> float:
+    if num is None or den is None or not den or num != num or den != den:
+        return float("nan")
+    return float(num) / float(den)
+
+
+def _add_ratios(row: dict[str, Any], ctrls: list[str], with_paper: bool) -> None:
+    """Add ``proposed/standard`` (whole run, steady, paper) to a row that has both."""
+    num, den = RATIO
+    if num in ctrls and den in ctrls:
+        row[RATIO_COL] = _ratio(row[num], row[den])
+        row[f"{RATIO_COL} steady"] = _ratio(row[f"{num} steady"], row[f"{den} steady"])
+    if with_paper:
+        row[f"paper {RATIO_COL}"] = _ratio(row[f"paper {num}"], row[f"paper {den}"])
+
+
+def _order(row: dict[str, Any], keys: list[str], ctrls: list[str]) -> dict[str, Any]:
+    """Columns: keys, whole run, ratio, steady, ratio steady, straight line, paper."""
+    cols = keys + ctrls + [RATIO_COL] + [f"{c} steady" for c in ctrls] + [f"{RATIO_COL} steady"]
+    cols += [f"{c} (line)" for c in ctrls] + [f"{c} (line) steady" for c in ctrls]
+    cols += [f"paper {c}" for c in PAPER_COLUMNS] + [f"paper {RATIO_COL}"]
+    return {c: row[c] for c in cols if c in row}
 
 
 def table1(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
-    """Table I: RMS x and y tracking error per robot (rows) and controller (columns)."""
+    """Table I: RMS x and y tracking error per robot (rows) and controller (columns).
+
+    Whole run and steady (from ``timing.steady_after``), each with the paper's
+    comparison ``proposed/standard`` when both controllers ran; with ``with_paper`` the
+    paper's numbers and their ratio beside them.
+    """
     rows = []
     ctrls = list(metrics["controllers"])
     names = [r["name"] for r in metrics["controllers"][ctrls[0]]["robots"]]
@@ -25,31 +68,48 @@ def table1(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
         for axis in ("x", "y"):
             row: dict[str, Any] = {"robot": robot, "position": axis}
             for c in ctrls:
-                row[c] = metrics["controllers"][c]["robots"][i][f"rms_{axis}"]
+                rob = metrics["controllers"][c]["robots"][i]
+                row[c] = rob[f"rms_{axis}"]
+                row[f"{c} steady"] = rob[f"rms_{axis}_steady"]
             if with_paper:
                 for c, col in PAPER_COLUMNS.items():
                     ref = PAPER_TABLE1.get((robot, axis))
                     row[f"paper {c}"] = ref[col] if ref else None
-            rows.append(row)
+            _add_ratios(row, ctrls, with_paper)
+            rows.append(_order(row, ["robot", "position"], ctrls))
     return pd.DataFrame(rows)
 
 
 def table2(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
-    """Table II: RMS gap error per pair and controller, along the path and (line) straight."""
+    """Table II: RMS gap error per pair and controller, along the path and (line) straight.
+
+    Columns as :func:`table1`. With three or more robots a last row
+    ``"<last pair> / <first pair>"`` holds every column's growth down the platoon (the
+    paper's pair 2–3 over pair 1–2); its ratio columns are then ratios of growths.
+    """
     rows = []
     ctrls = list(metrics["controllers"])
     for i, pair in enumerate(metrics["controllers"][ctrls[0]]["pairs"]):
         row: dict[str, Any] = {"pair": pair["name"]}
         for c in ctrls:
-            row[c] = metrics["controllers"][c]["pairs"][i]["rms_gap"]
-        for c in ctrls:
-            row[f"{c} (line)"] = metrics["controllers"][c]["pairs"][i]["rms_gap_euclid"]
+            p = metrics["controllers"][c]["pairs"][i]
+            row[c] = p["rms_gap"]
+            row[f"{c} steady"] = p["rms_gap_steady"]
+            row[f"{c} (line)"] = p["rms_gap_euclid"]
+            row[f"{c} (line) steady"] = p["rms_gap_euclid_steady"]
         if with_paper:
             for c, col in PAPER_COLUMNS.items():
                 ref = PAPER_TABLE2.get(pair["name"])
                 row[f"paper {c}"] = ref[col] if ref else None
         rows.append(row)
-    return pd.DataFrame(rows)
+    if len(rows) >= 2:
+        first, last = rows[0], rows[-1]
+        growth: dict[str, Any] = {"pair": f"{last['pair']} / {first['pair']}"}
+        growth |= {k: _ratio(last[k], first[k]) for k in first if k != "pair"}
+        rows.append(growth)
+    for row in rows:
+        _add_ratios(row, ctrls, with_paper)
+    return pd.DataFrame([_order(r, ["pair"], ctrls) for r in rows])
 
 
 def region_table(metrics: dict[str, Any], kind: str) -> pd.DataFrame:
@@ -72,6 +132,21 @@ def summary_table(metrics: dict[str, Any]) -> pd.DataFrame:
     for c, m in metrics["controllers"].items():
         for r in m["robots"]:
             rows.append({"controller": c, **r})
+    return pd.DataFrame(rows)
+
+
+def sliding_table(metrics: dict[str, Any]) -> pd.DataFrame:
+    """Per controller and robot: boundary-layer and reaching fractions, chattering.
+
+    Fractions of control samples (whole run and steady) with ``|s| ≤ ε`` and with
+    ``ρ ≥ |ε_true|`` per channel (v, ω), and total variation per second of F, τ and each
+    wheel torque (see :mod:`platoonlab.metrics.sliding`).
+    """
+    rows = []
+    for c, m in metrics["controllers"].items():
+        for r in m.get("sliding", {}).get("robots", []):
+            rows.append({"controller": c, "robot": r["name"]}
+                        | {k: v for k, v in r.items() if k != "name"})  # fmt: skip
     return pd.DataFrame(rows)
 
 

@@ -1,0 +1,124 @@
+"""What the sliding mode controllers actually do along a run: sliding and chattering.
+
+Computed from a run's time series (control instants), never from the engine's sums:
+
+- **boundary layer**: per robot and channel (v, ω), the fraction of samples with
+  ``|s| ≤ ε`` (ε the controller's ``eps_v`` / ``eps_w``), where the ``sat`` law acts as
+  a high-gain linear law instead of switching (docs/model.md, "Controllers");
+- **reaching condition**: the fraction with ``ρ ≥ |ε_true|``, ε_true the TRUE lumped
+  uncertainty of the channel (paper eqs. msvdot, mswdot: ``m ṡ_v = F + ε_v``,
+  ``J ṡ_ω = τ + ε_ω``) evaluated from the run's states with the model plant
+  (docs/model.md, "Robot model"); only where it holds does the switching gain dominate
+  the uncertainty, as the paper's sliding-mode argument needs;
+- **chattering**: total variation per second of the applied body force F (N/s), the
+  applied yaw torque τ (N·m/s) and of each wheel torque τ_r, τ_l (N·m/s).
+
+Both fractions are given over the whole run and from ``timing.steady_after`` on.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from platoonlab.analysis import plant
+from platoonlab.analysis.bounds import derivative, uncertainty
+from platoonlab.engine.result import RunResult
+from platoonlab.scenario.compile import CompiledScenario
+
+#: Chattering figures: key -> (logged channel, what it measures, unit).
+TV_CHANNELS = {
+    "tv_F": ("F", "applied body force F = (tau_r + tau_l)/R", "N/s"),
+    "tv_tau": ("tau", "applied yaw torque tau = (tau_r - tau_l) L/R", "N*m/s"),
+    "tv_tau_r": ("tau_r", "right wheel torque", "N*m/s"),
+    "tv_tau_l": ("tau_l", "left wheel torque", "N*m/s"),
+}
+
+
+def total_variation_rate(series: np.ndarray, duration: float) -> np.ndarray:
+    """Total variation per second along the last axis: ``Σ |x_{k+1} − x_k| / duration``."""
+    return np.abs(np.diff(np.asarray(series, dtype=float), axis=-1)).sum(-1) / max(duration, 1e-12)
+
+
+def lumped_uncertainty(
+    result: RunResult, world: CompiledScenario, controller: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """True ε_v, ε_ω of every robot, (R, K) each, from the run's series and the model plant.
+
+    ``ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v)`` (and the ω mirror), with
+    v̇_c, ω̇_c central differences of the logged commands and f, g the model's friction
+    and terrain forces at the logged states (docs/model.md, "Robot model"). The robot's
+    nominal mass and inertia are used: payload events are not included.
+    """
+    cfg = world.scenario.controllers[controller]
+    phi_v, phi_w = float(getattr(cfg, "phi_v", 0.0)), float(getattr(cfg, "phi_w", 0.0))
+    dt = float(world.scenario.timing.control_period)
+    t = np.asarray(result.t)
+    ev, ew = [], []
+    for r in range(len(result.robots)):
+        rp = world.robots[r]
+        ch = {n: result.channel(n)[r] for n in
+              ("x", "y", "theta", "v", "omega", "v_c", "omega_c", "e_v", "e_omega")}  # fmt: skip
+        forces = plant.body_forces(ch["x"], ch["y"], ch["theta"], ch["v"], ch["omega"],
+                                   rp.mass, rp.half_track, world)  # fmt: skip
+        d_v, d_w = plant.disturbance(world, r, t)
+        e_v, e_w = uncertainty(
+            mass=rp.mass, inertia=rp.inertia, phi_v=phi_v, phi_w=phi_w,
+            dvc=derivative(ch["v_c"], dt), dwc=derivative(ch["omega_c"], dt),
+            e_v=ch["e_v"], e_w=ch["e_omega"], forces=forces, d_v=d_v, d_w=d_w,
+        )  # fmt: skip
+        ev.append(e_v)
+        ew.append(e_w)
+    return np.array(ev), np.array(ew)
+
+
+def _fraction(mask: np.ndarray) -> float:
+    return float(mask.mean()) if mask.size else float("nan")
+
+
+def sliding_metrics(result: RunResult, world: CompiledScenario) -> dict[str, Any]:
+    """Sliding-mode fractions and chattering figures of one run, per robot.
+
+    Returns
+    -------
+    dict
+        ``robots``: one dict per robot with ``in_layer_v``, ``in_layer_w`` (fraction of
+        samples with |s| ≤ ε), ``reaching_v``, ``reaching_w`` (fraction with
+        ρ ≥ |ε_true|), the same with ``_steady`` (t ≥ steady_after), ``tv_F``,
+        ``tv_tau``, ``tv_tau_r``, ``tv_tau_l`` (total variation per second); the
+        fractions are None for a law without a sliding variable (not an ASMC).
+        ``labels``: key -> what it measures, with its unit.
+    """
+    cfg = world.scenario.controllers[result.controller]
+    has_s = hasattr(cfg, "eps_v") and cfg.type in ("proposed_asmc", "standard_asmc")
+    t = np.asarray(result.t)
+    steady = t >= world.scenario.timing.steady_after - 1e-9
+    tv = {k: total_variation_rate(result.channel(ch), result.duration)
+          for k, (ch, _, _) in TV_CHANNELS.items()}  # fmt: skip
+    if has_s:
+        eps_true = dict(zip(("v", "w"), lumped_uncertainty(result, world, result.controller),
+                            strict=True))  # fmt: skip
+        layer = {"v": float(cfg.eps_v), "w": float(cfg.eps_w)}
+    robots = []
+    for r, name in enumerate(result.robots):
+        row: dict[str, Any] = {"name": name}
+        for chn in ("v", "w"):
+            for suffix, sel in (("", slice(None)), ("_steady", steady)):
+                if not has_s:
+                    row[f"in_layer_{chn}{suffix}"] = row[f"reaching_{chn}{suffix}"] = None
+                    continue
+                s = result.channel(f"s_{chn}")[r][sel]
+                rho = result.channel(f"rho_{chn}")[r][sel]
+                row[f"in_layer_{chn}{suffix}"] = _fraction(np.abs(s) <= layer[chn])
+                row[f"reaching_{chn}{suffix}"] = _fraction(rho >= np.abs(eps_true[chn][r][sel]))
+        row |= {k: float(v[r]) for k, v in tv.items()}
+        robots.append(row)
+    labels = {
+        "in_layer_v": "fraction of control samples with |s_v| <= eps_v (inside the boundary layer)",
+        "in_layer_w": "fraction of control samples with |s_w| <= eps_w",
+        "reaching_v": "fraction with rho_v >= |eps_v true| (reaching condition, model plant)",
+        "reaching_w": "fraction with rho_w >= |eps_w true|",
+    } | {k: f"total variation per second of the {what} ({unit})" for k, (_, what, unit) in
+         TV_CHANNELS.items()}  # fmt: skip
+    return {"robots": robots, "labels": labels}
