@@ -122,3 +122,35 @@ def test_standard_law_single_gain_per_channel() -> None:
     assert out[0] == pytest.approx(-3.0 * 0.02 - 0.01 * (0.02 / 0.05), rel=1e-14)
     assert out[1] == pytest.approx(-2.0 * -0.01 - 0.01 * (-0.01 / 0.05), rel=1e-14)
     assert z[2] == pytest.approx(adapt(0.01, 0.02, 2.5, 0.01, 1e-6), rel=1e-14)
+
+
+@pytest.mark.parametrize("cross", ["paper", "lyapunov"])
+def test_all_six_proposed_gains_follow_the_held_input_closed_form(cross: str) -> None:
+    """Over N periods with held inputs, each K̂ solves K̇ = drive − αK exactly (ZOH).
+
+    The drives are recomputed here from the paper's laws (adaptivelaw_force/torque),
+    with the integrals advancing by e·T each period, and the solution is the closed
+    form K(t+T) = K e^{−αT} + (drive/α)(1 − e^{−αT}), applied period by period.
+    """
+    # distinct α (the paper's repeat 2.5 and 5.0) so that a swapped α shows
+    cfg = ProposedASMCConfig(cross_adaptation=cross, alpha_v0=1.1, alpha_v1=2.2, alpha_w2=3.3,
+                             alpha_w0=4.4, alpha_w1=5.5, alpha_v2=6.6)  # fmt: skip
+    c = build_controller("p", cfg)
+    z = c.state0.copy()
+    z[:2] = (0.3, -0.2)  # integrals of e_v, e_ω
+    z[2:] = (0.5, 1.5, 2.5, 3.5, 4.5, 5.5)
+    alphas = (cfg.alpha_v0, cfg.alpha_v1, cfg.alpha_w2, cfg.alpha_w0, cfg.alpha_w1, cfg.alpha_v2)
+    ev, ew, T = 0.4, -0.15, 0.01
+    want = list(z[2:])
+    iv, iw = z[0], z[1]
+    for _ in range(25):
+        proposed_asmc_law(c.params, z, np.array([ev, ew, 0, 0, 0, 0, 0, 0.0]), T, np.zeros(6))
+        sv, sw = abs(ev + cfg.phi_v * iv), abs(ew + cfg.phi_w * iw)
+        xv, xw = math.hypot(ev, iv), math.hypot(ew, iw)
+        cross_w2, cross_v2 = (sw, sv) if cross == "paper" else (sv, sw)
+        drives = (sv, sv * xv, cross_w2 * xw, sw, sw * xw, cross_v2 * xv)
+        want = [k * math.exp(-a * T) + u / a * (1 - math.exp(-a * T))
+                for k, u, a in zip(want, drives, alphas, strict=True)]  # fmt: skip
+        iv, iw = iv + ev * T, iw + ew * T
+        assert z[2:] == pytest.approx(want, rel=1e-13)
+    assert (z[0], z[1]) == pytest.approx((iv, iw), rel=1e-13)

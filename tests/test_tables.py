@@ -68,3 +68,19 @@ def test_paper_columns_only_for_the_papers_own_run() -> None:
     assert not tables.paper_comparable("paper", 10.0, 3)
     assert not tables.paper_comparable("paper-target", 75.0, 3)
     assert not tables.paper_comparable("paper", 75.0, 10)
+
+
+def test_gap_error_grows_down_the_platoon_in_the_papers_mode(paper_world) -> None:
+    """predecessor_position (the paper's Algorithm 1): pair 2–3's RMS gap error exceeds
+    pair 1–2's, as in the paper's Table II; predecessor_target makes them equal."""
+    from platoonlab.scenario import builtin
+    from platoonlab.scenario.compile import compile_scenario
+
+    assert paper_world.scenario.platoon.reference == "predecessor_position"
+    target = compile_scenario(builtin("paper-target"))
+    for c in ("standard", "proposed"):
+        pairs = summarize(embedded.run(paper_world, c, log=False))["pairs"]
+        for key in ("rms_gap", "rms_gap_steady"):
+            assert pairs[1][key] > 1.3 * pairs[0][key], (c, key)
+        flat = summarize(embedded.run(target, c, log=False))["pairs"]
+        assert flat[1]["rms_gap"] == pytest.approx(flat[0]["rms_gap"], rel=0.05)
