@@ -157,7 +157,9 @@ def test_bump_gives_velocity_transient():
 
 
 def test_run_short_slow_paper_has_finite_metrics():
-    w = _world(platoon={"speed": 0.5}, timing={"duration": 10.0})  # paper-slow, cut to 10 s
+    # paper-slow cut to 10 s, in predecessor_target mode (in predecessor_position robot 3
+    # falls behind on MuJoCo and the run diverges at 23-30 s)
+    w = _world(platoon={"speed": 0.5, "reference": "predecessor_target"}, timing={"duration": 10.0})
     res = get_engine("mujoco")(w, "proposed")
     assert res.engine == "mujoco"
     assert res.log.shape == (3, 1001, 31)

@@ -163,12 +163,13 @@ BUILTINS: dict[str, tuple[Callable[[], dict[str, Any]], str]] = {
     "circle": (_circle, "3 robots on a 5 m circle on uniform ground (mu 0.1)"),
     # On contact physics (MuJoCo) the paper's step start (references at 2 m/s, robots at
     # rest) demands ~4x the mu = 0.1 traction and the wheels spin up: the run diverges.
-    # 0.5 m/s for one lap (150 s) is held by both controllers; so is 2 m/s after a soft
-    # start (built-in soft-start).
+    # 2 m/s after a soft start (built-in soft-start) is held by both controllers; 0.5 m/s
+    # for one lap (150 s) only in predecessor_target mode (robot 3 is lost at 23-30 s in
+    # the paper's predecessor_position mode).
     "paper-slow": (
         _variant(name="paper-slow", platoon__speed=0.5, timing__duration=150.0,
-                 description="The paper's scenario at 0.5 m/s for one lap (holds on MuJoCo)"),
-        "The paper's scenario at 0.5 m/s for one lap: a speed mu = 0.1 wheels hold on MuJoCo",
+                 description="The paper's scenario at 0.5 m/s for one lap"),
+        "The paper's scenario at 0.5 m/s for one lap",
     ),
     **_EXTENSIONS,
 }  # fmt: skip
