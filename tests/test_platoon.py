@@ -51,6 +51,9 @@ def test_bad_paths_are_rejected(points, match) -> None:
 
 
 def _reference_world(**changes):
+    """The paper scenario cut to 6 s, in predecessor_target mode unless told otherwise
+    (its references are then rigid: exactly one gap of arc apart)."""
+    changes.setdefault("platoon__reference", "predecessor_target")
     return world_from(scenario_dict("paper", timing__duration=6.0, **changes))
 
 
@@ -111,6 +114,7 @@ def test_open_path_reference_stops_at_the_end() -> None:
         "paper", timing__duration=12.0, timing__steady_after=1.0,
         path={"kind": "points", "points": [[0.0, 0.0], [10.0, 0.0]], "closed": False},
         platoon__start_s=2.0, arena={"zones": [], "bumps": []},
+        platoon__reference="predecessor_target",
     )  # fmt: skip
     res = embedded.run(world_from(data), "proposed")
     # the leader's reference reaches x = 10 m at t = 4 s and stays; the robots stop behind it
