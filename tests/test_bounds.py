@@ -251,14 +251,17 @@ def test_bounds_fail_outside_the_declared_friction(mu_dir: Path, capsys: pytest.
 
 
 def test_bounds_fail_with_an_undeclared_payload(tmp_path: Path) -> None:
-    world = _world(3.0, platoon__robot__payload=0.5)
+    world = _world(3.0, platoon__robot__payload=0.5, platoon__reference="predecessor_target")
     res = embedded.run(world, "standard")
     t, series = bounds.series_from_result(res)
     cc = bounds.analyse(world, "standard", t, series)
     f = cc.first_violation()
     assert f is not None and f.hypothesis == "uncertainty.payload" and f.t == 0.0
-    # Declaring the payload makes the same run pass.
-    ok = _world(3.0, platoon__robot__payload=0.5, uncertainty={"payload": [0.0, 0.5]})
+    # Declaring the payload makes the same run pass. (In predecessor_position mode the loaded
+    # robot 3 also leaves the assumed posture-error set, |e_v| 4.02 m/s at 2.37 s and |e2|
+    # 0.30 m at 2.76 s, so this run is predecessor_target: one hypothesis at a time.)
+    ok = _world(3.0, platoon__robot__payload=0.5, uncertainty={"payload": [0.0, 0.5]},
+                platoon__reference="predecessor_target")
     assert bounds.analyse(ok, "standard", t, series).holds
 
 

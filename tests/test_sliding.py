@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from conftest import scenario_dict, straight_world, world_from
 
-from platoonlab.analysis.bounds import derivative
 from platoonlab.engine import embedded
 from platoonlab.engine.layout import CH
 from platoonlab.metrics.sliding import lumped_uncertainty, sliding_metrics, total_variation_rate
@@ -72,7 +71,7 @@ def test_true_uncertainty_closes_the_sliding_dynamics() -> None:
     res = embedded.run(world, "standard")
     eps_v, _ = lumped_uncertainty(res, world, "standard")
     m = world.robots[0].mass
-    lhs = m * derivative(res.channel("s_v"), world.scenario.timing.control_period)
+    lhs = m * np.gradient(res.channel("s_v"), world.scenario.timing.control_period, axis=-1)
     rhs = res.channel("F") + eps_v
     after = slice(300, None)  # past the start-up transient
     assert np.abs(lhs - rhs)[:, after].max() < 0.05 * np.abs(eps_v[:, after]).max()

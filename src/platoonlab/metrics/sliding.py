@@ -4,14 +4,15 @@ Computed from a run's time series (control instants), never from the engine's su
 
 - **boundary layer**: per robot and channel (v, ω), the fraction of samples with
   ``|s| ≤ ε`` (ε the controller's ``eps_v`` / ``eps_w``), where the ``sat`` law acts as
-  a high-gain linear law instead of switching (docs/model.md, "Controllers");
+  a high-gain linear law instead of switching (docs/model.md §7.4, §9.8);
 - **reaching condition**: the fraction with ``ρ ≥ |ε_true|``, ε_true the TRUE lumped
   uncertainty of the channel (paper eqs. msvdot, mswdot: ``m ṡ_v = F + ε_v``,
   ``J ṡ_ω = τ + ε_ω``) evaluated from the run's states with the model plant
-  (docs/model.md, "Robot model"); only where it holds does the switching gain dominate
-  the uncertainty, as the paper's sliding-mode argument needs;
+  (docs/model.md §7.8); only where it holds does the switching gain dominate the
+  uncertainty, as the paper's sliding-mode argument needs;
 - **chattering**: total variation per second of the applied body force F (N/s), the
-  applied yaw torque τ (N·m/s) and of each wheel torque τ_r, τ_l (N·m/s).
+  applied yaw torque τ (N·m/s) and of each wheel torque τ_r, τ_l (N·m/s)
+  (docs/model.md §9.7).
 
 Both fractions are given over the whole run and from ``timing.steady_after`` on.
 """
@@ -22,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from platoonlab.analysis import plant
-from platoonlab.analysis.bounds import derivative, uncertainty
+from platoonlab.analysis import apriori, plant
+from platoonlab.analysis.bounds import mass_timeline
 from platoonlab.engine.result import RunResult
 from platoonlab.scenario.compile import CompiledScenario
 
@@ -37,7 +38,15 @@ TV_CHANNELS = {
 
 
 def total_variation_rate(series: np.ndarray, duration: float) -> np.ndarray:
-    """Total variation per second along the last axis: ``Σ |x_{k+1} − x_k| / duration``."""
+    """Total variation per second along the last axis (docs/model.md §9.7).
+
+    Parameters
+    ----------
+    series : ndarray
+        Samples, time along the last axis.
+    duration : float
+        The run's duration T (s): the result is ``Σ |x_{k+1} − x_k| / T``.
+    """
     return np.abs(np.diff(np.asarray(series, dtype=float), axis=-1)).sum(-1) / max(duration, 1e-12)
 
 
@@ -48,8 +57,17 @@ def lumped_uncertainty(
 
     ``ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v)`` (and the ω mirror), with
     v̇_c, ω̇_c central differences of the logged commands and f, g the model's friction
-    and terrain forces at the logged states (docs/model.md, "Robot model"). The robot's
-    nominal mass and inertia are used: payload events are not included.
+    and terrain forces at the logged states (docs/model.md §2.3, §7.8), with the mass
+    and inertia the plant carried at each sample (payload events fired).
+
+    Parameters
+    ----------
+    result : RunResult
+        A run with its time series (``log=True``).
+    world : CompiledScenario
+        The scenario the run used (its true plant parameters).
+    controller : str
+        The scenario's controller name (its φ_v, φ_ω enter ε).
     """
     cfg = world.scenario.controllers[controller]
     phi_v, phi_w = float(getattr(cfg, "phi_v", 0.0)), float(getattr(cfg, "phi_w", 0.0))
@@ -57,16 +75,16 @@ def lumped_uncertainty(
     t = np.asarray(result.t)
     ev, ew = [], []
     for r in range(len(result.robots)):
-        rp = world.robots[r]
         ch = {n: result.channel(n)[r] for n in
               ("x", "y", "theta", "v", "omega", "v_c", "omega_c", "e_v", "e_omega")}  # fmt: skip
+        m, J, _ = mass_timeline(world, r, t, ch["x"], ch["y"])
         forces = plant.body_forces(ch["x"], ch["y"], ch["theta"], ch["v"], ch["omega"],
-                                   rp.mass, rp.half_track, world)  # fmt: skip
+                                   m, world.robots[r].half_track, world)  # fmt: skip
         d_v, d_w = plant.disturbance(world, r, t)
-        e_v, e_w = uncertainty(
-            mass=rp.mass, inertia=rp.inertia, phi_v=phi_v, phi_w=phi_w,
-            dvc=derivative(ch["v_c"], dt), dwc=derivative(ch["omega_c"], dt),
-            e_v=ch["e_v"], e_w=ch["e_omega"], forces=forces, d_v=d_v, d_w=d_w,
+        e_v, e_w = apriori.uncertainty(
+            mass=m, inertia=J, phi_v=phi_v, phi_w=phi_w, dvc=np.gradient(ch["v_c"], dt),
+            dwc=np.gradient(ch["omega_c"], dt), e_v=ch["e_v"], e_w=ch["e_omega"], f_v=forces.f_v,
+            f_w=forces.f_w, g_v=forces.g_v, g_w=forces.g_w, d_v=d_v, d_w=d_w,
         )  # fmt: skip
         ev.append(e_v)
         ew.append(e_w)
@@ -78,7 +96,14 @@ def _fraction(mask: np.ndarray) -> float:
 
 
 def sliding_metrics(result: RunResult, world: CompiledScenario) -> dict[str, Any]:
-    """Sliding-mode fractions and chattering figures of one run, per robot.
+    """Sliding-mode fractions and chattering figures of one run, per robot (docs/model.md §9.8).
+
+    Parameters
+    ----------
+    result : RunResult
+        A run with its time series (``log=True``).
+    world : CompiledScenario
+        The scenario the run used.
 
     Returns
     -------
