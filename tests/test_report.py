@@ -100,7 +100,7 @@ def test_wrap_arc_keeps_half_open_interval():
 
 def test_gap_error_figure_plots_the_along_path_gap_error_of_the_log(results, world):
     fig = plots.gap_error_figure(results, world)
-    axes = [ax for ax in fig.axes if ax.lines]
+    axes = [ax for ax in fig.axes if ax.get_title().endswith("whole run")]
     assert len(axes) == len(world.names) - 1
     L = world.path.length
     for k, ax in enumerate(axes):
@@ -110,10 +110,10 @@ def test_gap_error_figure_plots_the_along_path_gap_error_of_the_log(results, wor
             d = np.mod(s[k] - s[k + 1], L)
             d[d > L / 2] -= L
             expected = r.gap - d
-            np.testing.assert_allclose(lines[f"{name} (along path)"].get_ydata(), expected)
+            np.testing.assert_allclose(lines[f"{name}, along the path"].get_ydata(), expected)
             x, y = r.channel("x"), r.channel("y")
             straight = r.gap - np.hypot(x[k] - x[k + 1], y[k] - y[k + 1])
-            np.testing.assert_allclose(lines[f"{name} (straight line)"].get_ydata(), straight)
+            np.testing.assert_allclose(lines[f"{name}, straight line"].get_ydata(), straight)
 
 
 def test_zone_intervals_on_a_synthetic_log():
@@ -204,9 +204,10 @@ def test_write_report_is_self_contained(tmp_path, results, world, figures):
     assert "http://" not in page and "https://" not in page
     assert "<script" not in page
 
-    assert html.escape(toml) in page
+    assert html.unescape(page).count(toml) == 1  # escaped in the page, verbatim once unescaped
+    assert '<script>alert("x")' not in page
     assert "<details>" in page
-    assert html.escape(notes[0]) in page
+    assert html.escape(notes[0], quote=False) in page
     assert "Paper &amp; short" in page
     assert "paper-short" in page and "embedded" in page
     assert not list((tmp_path / "rep").glob(".report.html.*"))  # no temporary left

@@ -14,17 +14,11 @@ import numpy as np
 
 from platoonlab.engine.layout import ACC, CH, NACC_BASE, n_acc
 from platoonlab.engine.result import RunResult
+from platoonlab.platoon.geometry import near_bump_mask, wrap_arc
 
 
 def _rms(total: float, n: float) -> float:
     return float(np.sqrt(total / n)) if n > 0 else float("nan")
-
-
-def _wrap(g: np.ndarray, length: float | None) -> np.ndarray:
-    if length is None:
-        return g
-    g = np.mod(g, length)
-    return np.where(g > 0.5 * length, g - length, g)
 
 
 def acc_from_log(
@@ -64,7 +58,7 @@ def acc_from_log(
     acc[:, ACC["prev_tau_r"]] = tr[:, -1]
     acc[:, ACC["prev_tau_l"]] = tl[:, -1]
     if R > 1:
-        g = gap - _wrap(sp[:-1] - sp[1:], path_length)
+        g = gap - wrap_arc(sp[:-1] - sp[1:], path_length)
         e = gap - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
         gap2[1:] = g**2
         acc[1:, ACC["gap2"]] = (g**2).sum(1)
@@ -81,10 +75,8 @@ def acc_from_log(
         acc[:, base + 1] = np.where(m, ex**2, 0).sum(1)
         acc[:, base + 2] = np.where(m, ey**2, 0).sum(1)
         acc[:, base + 3] = np.where(m, gap2, 0).sum(1)
-    for b, (cx, cy, ax, ay, _r, _h, half) in enumerate(bumps):
-        dx, dy = x - cx, y - cy
-        along = np.clip(dx * ax + dy * ay, -half, half)
-        m = (dx - along * ax) ** 2 + (dy - along * ay) ** 2 <= bump_window**2
+    for b, bump in enumerate(bumps):
+        m = near_bump_mask(x, y, bump, bump_window)
         base = NACC_BASE + 4 * (Z + 1) + 4 * b
         acc[:, base] = m.sum(1)
         acc[:, base + 1] = np.where(m, ex**2, 0).sum(1)

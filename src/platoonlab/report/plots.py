@@ -1,53 +1,65 @@
 """The paper's result figures (arena, trajectories, errors, gaps, gains, torques).
 
-Every figure is built on a :class:`matplotlib.figure.Figure` directly (Agg canvas,
-no pyplot state), so building figures is safe in worker processes and tests. The
-builders return the figure; :func:`write_figures` saves them as PNG. All shaded
-intervals and limits come from the logs and the compiled scenario, never from the
-paper.
+Builders return a :class:`matplotlib.figure.Figure` in the shared style of
+:mod:`platoonlab.report.figstyle`; :func:`write_figures` saves them as PNG, SVG or PDF.
+Time plots show the whole run beside a zoom from ``timing.steady_after`` on (the
+start-up transient is decimetres, the steady error millimetres) and shade the time in
+distinct-μ zones and near bumps. All shaded intervals and limits come from the logs and
+the compiled scenario, never from the paper (``docs/model.md``, section "Metrics").
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.cm import ScalarMappable
-from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
-from matplotlib.patches import Polygon, Rectangle
+from matplotlib.patches import Rectangle
 
 from platoonlab.engine.result import RunResult
 from platoonlab.metrics import summarize
+from platoonlab.platoon.geometry import near_bump_mask, wrap_arc
+from platoonlab.report.figstyle import (
+    _ZONE_CMAP,
+    DPI,
+    FIGURE_FORMATS,
+    bump_footprint,
+    colours,
+    distinct_zones,
+    draw_arena,
+    mask_intervals,
+    new_figure,
+    save_figure,
+    shade_regions,
+    steady_limits,
+    styled,
+    zone_intervals,
+)  # fmt: skip
 from platoonlab.scenario.compile import CompiledScenario
 
-DPI = 110
-#: Margin (m) around the path's bounding box in arena views.
-VIEW_MARGIN = 3.0
+__all__ = [
+    "DPI", "FIGURE_FORMATS", "adaptive_gains_figure", "arena_figure", "bump_footprint",
+    "distinct_zones", "gap_error_figure", "gap_error_series", "mask_intervals", "near_bump_mask",
+    "pooled_region_rms", "straight_gap_error_series", "tracking_error_figure", "trajectory_figure",
+    "wheel_torques_figure", "wrap_arc", "write_figures", "zone_intervals", "zone_rms_figure",
+]  # fmt: skip
+
 #: Smallest half-width (m) of the trajectory zoom panel.
 ZOOM_MIN_HALF = 0.25
-_ZONE_CMAP = "YlOrBr"
-_BUMP_COLOUR = "0.35"
+#: Units of the adaptive gains (ξ_v = ‖(e_v, ∫e_v)‖, ξ_ω likewise; docs/model.md, "Controllers").
+GAIN_UNITS = {
+    "K_v": "N", "K_v0": "N", "K_v1": "N per unit ξ_v", "K_w2": "N per unit ξ_ω",
+    "K_w": "N·m", "K_w0": "N·m", "K_w1": "N·m per unit ξ_ω", "K_v2": "N·m per unit ξ_v",
+}  # fmt: skip
+#: Window (s) of the moving mean drawn over the raw wheel torques.
+TORQUE_MEAN_WINDOW = 0.25
 
 
 # --------------------------------------------------------------------------- series
-
-
-def wrap_arc(d: np.ndarray, length: float | None) -> np.ndarray:
-    """Wrap arc-length differences to (−L/2, L/2] on a closed path of length L.
-
-    ``length=None`` (open path) returns ``d`` unchanged.
-    """
-    d = np.asarray(d, dtype=float)
-    if length is None:
-        return d
-    d = np.mod(d, length)
-    return np.where(d > 0.5 * length, d - length, d)
 
 
 def gap_error_series(result: RunResult, world: CompiledScenario) -> np.ndarray:
@@ -67,144 +79,45 @@ def straight_gap_error_series(result: RunResult) -> np.ndarray:
     return result.gap - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
 
 
-def mask_intervals(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
-    """Time intervals ``[t_first, t_last]`` of the runs of True samples in ``mask``."""
-    m = np.asarray(mask, dtype=bool)
-    edges = np.diff(np.concatenate([[False], m, [False]]).astype(np.int8))
-    starts = np.flatnonzero(edges == 1)
-    ends = np.flatnonzero(edges == -1) - 1
-    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)]
-
-
-def zone_intervals(t: np.ndarray, zone: np.ndarray, index: int) -> list[tuple[float, float]]:
-    """Intervals during which one robot's logged ``zone`` channel equals ``index``."""
-    return mask_intervals(t, np.rint(np.asarray(zone)).astype(int) == index)
-
-
-def near_bump_mask(x: np.ndarray, y: np.ndarray, bump: np.ndarray, window: float) -> np.ndarray:
-    """Samples within ``window`` of a bump's axis segment (the metrics' bump region)."""
-    cx, cy, ax, ay, _r, _h, half = bump
-    dx, dy = np.asarray(x) - cx, np.asarray(y) - cy
-    along = np.clip(dx * ax + dy * ay, -half, half)
-    return (dx - along * ax) ** 2 + (dy - along * ay) ** 2 <= window**2
-
-
-def distinct_zones(world: CompiledScenario) -> list[int]:
-    """Indices of zones whose Coulomb μ differs from the default surface's."""
-    mu0 = float(world.surface0[0])
-    return [k for k in range(world.zones.shape[0]) if not math.isclose(world.zones[k, 4], mu0)]
-
-
-def bump_footprint(bump: np.ndarray) -> np.ndarray:
-    """Corners (4, 2) of a bump's ground footprint.
-
-    Across the axis the cylinder of radius r protruding h meets the road at a chord of
-    width ``2·sqrt(r² − (r − h)²)``; along the axis it spans its length.
-    """
-    cx, cy, ax, ay, r, h, half = bump
-    w = math.sqrt(max(r * r - (r - h) ** 2, 0.0))
-    u, n = np.array([ax, ay]), np.array([-ay, ax])
-    c = np.array([cx, cy])
-    return np.array([c + su * half * u + sn * w * n for su, sn in
-                     ((-1, -1), (1, -1), (1, 1), (-1, 1))])  # fmt: skip
-
-
-# --------------------------------------------------------------------------- helpers
-
-
-def _figure(width: float, height: float) -> Figure:
-    fig = Figure(figsize=(width, height), dpi=DPI, layout="tight")
-    FigureCanvasAgg(fig)  # bind the Agg canvas explicitly: no pyplot, no global backend
-    return fig
-
-
-def _colours(results: dict[str, RunResult]) -> dict[str, str]:
-    cycle = colormaps["tab10"].colors
-    return {c: cycle[i % len(cycle)] for i, c in enumerate(results)}
-
-
-def _view(world: CompiledScenario) -> tuple[float, float, float, float]:
-    p = world.path
-    return (float(p.x.min()) - VIEW_MARGIN, float(p.x.max()) + VIEW_MARGIN,
-            float(p.y.min()) - VIEW_MARGIN, float(p.y.max()) + VIEW_MARGIN)  # fmt: skip
-
-
-def _mu_norm(world: CompiledScenario) -> Normalize:
-    mus = np.concatenate([world.zones[:, 4], world.surface0[:1]])
-    lo, hi = float(mus.min()), float(mus.max())
-    # Uniform ground: widen so the shading is a light, not saturated, colour.
-    return Normalize(lo - 0.05, hi + 0.05) if math.isclose(lo, hi) else Normalize(lo, hi)
-
-
-def _draw_arena(ax: Axes, world: CompiledScenario, *, alpha: float = 0.6,
-                labels: bool = True, path: bool = True) -> Normalize:  # fmt: skip
-    """Zones shaded by μ, bump footprints and the path on ``ax``; returns the μ scale."""
-    x0, x1, y0, y1 = _view(world)
-    norm, cmap = _mu_norm(world), colormaps[_ZONE_CMAP]
-    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=cmap(norm(world.surface0[0])),
-                           alpha=alpha * 0.6, lw=0, zorder=0))  # fmt: skip
-    for name, (zx0, zx1, zy0, zy1, mu, c) in zip(world.zone_names, world.zones, strict=True):
-        ax.add_patch(Rectangle((zx0, zy0), zx1 - zx0, zy1 - zy0, facecolor=cmap(norm(mu)),
-                               edgecolor="0.4", lw=0.6, alpha=alpha, zorder=1))  # fmt: skip
-        # Label at the centre of the visible part of the zone.
-        vx0, vx1, vy0, vy1 = max(zx0, x0), min(zx1, x1), max(zy0, y0), min(zy1, y1)
-        if labels and vx0 < vx1 and vy0 < vy1:
-            ax.text(0.5 * (vx0 + vx1), 0.5 * (vy0 + vy1) + 0.35 * (vy1 - vy0),
-                    f"{name}\nμ={mu:g}, c={c:g} N·s/m", ha="center", va="center", fontsize=8,
-                    color="0.2", zorder=5)  # fmt: skip
-    for b, bump in enumerate(world.bumps):
-        ax.add_patch(Polygon(bump_footprint(bump), closed=True, facecolor=_BUMP_COLOUR,
-                             edgecolor="k", lw=0.6, alpha=min(1.0, alpha + 0.3), zorder=3,
-                             label="bump" if b == 0 else None))  # fmt: skip
-    if path:
-        px, py = world.path.x, world.path.y
-        if world.path.closed:
-            px, py = np.append(px, px[0]), np.append(py, py[0])
-        ax.plot(px, py, color="0.3", lw=0.8, ls=":", label="path", zorder=2)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    return norm
-
-
-def _shade_regions(ax: Axes, result: RunResult, world: CompiledScenario, i: int,
-                   legend: bool) -> None:  # fmt: skip
-    """Shade robot i's time in distinct-μ zones and near bumps, from its log."""
-    t = result.t
-    cmap, norm = colormaps[_ZONE_CMAP], _mu_norm(world)
-    zone = result.channel("zone")[i]
-    for k in distinct_zones(world):
-        label = f"in {world.zone_names[k]} (μ={world.zones[k, 4]:g})" if legend else None
-        for a, b in zone_intervals(t, zone, k):
-            ax.axvspan(a, b, color=cmap(norm(world.zones[k, 4])), alpha=0.35, lw=0, label=label)
-            label = None
-    x, y = result.channel("x")[i], result.channel("y")[i]
-    window = world.scenario.arena.bump_window
-    label = f"≤ {window:g} m from a bump" if legend else None
-    for bump in world.bumps:
-        for a, b in mask_intervals(t, near_bump_mask(x, y, bump, window)):
-            ax.axvspan(a, b, facecolor="none", edgecolor=_BUMP_COLOUR, hatch="///", lw=0,
-                       label=label)  # fmt: skip
-            label = None
-
-
 def _first(results: dict[str, RunResult]) -> RunResult:
     return next(iter(results.values()))
+
+
+def _steady_after(world: CompiledScenario) -> float:
+    return float(world.scenario.timing.steady_after)
+
+
+def _legend_below(fig: Figure, ax: Axes, ncols: int = 4) -> None:
+    """One legend for the figure, below the panels (never over a trace)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(ncols, len(handles)))
+
+
+def _zoom_time(ax: Axes, full: Axes, t: np.ndarray, series: list[np.ndarray], t0: float) -> None:
+    """Limit ``ax`` to t ≥ t0 and the range of ``series`` there; note it in the title."""
+    lim = steady_limits(t, series, t0)
+    if lim is None or t0 >= t[-1]:
+        ax.set_visible(False)
+        return
+    ax.set_xlim(t0, float(t[-1]))
+    ax.set_ylim(*lim)
+    full.axvline(t0, color="0.3", lw=0.6, ls="--")
 
 
 # --------------------------------------------------------------------------- figures
 
 
+@styled
 def arena_figure(world: CompiledScenario) -> Figure:
     """The arena: friction zones coloured by μ, bump footprints and the path."""
-    fig = _figure(9.0, 5.0)
+    fig = new_figure(9.0, 5.0)
     ax = fig.add_subplot()
-    norm = _draw_arena(ax, world, alpha=0.7)
-    fig.colorbar(ScalarMappable(norm, colormaps[_ZONE_CMAP]), ax=ax, label="Coulomb μ",
+    norm = draw_arena(ax, world, alpha=0.7)
+    ax.grid(False)
+    fig.colorbar(ScalarMappable(norm, colormaps[_ZONE_CMAP]), ax=ax, label="Coulomb μ (–)",
                  shrink=0.8)  # fmt: skip
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="lower right")
     ax.set_title(f"Arena of scenario {world.scenario.name!r}")
     return fig
 
@@ -223,7 +136,7 @@ def _draw_tracks(ax: Axes, results: dict[str, RunResult], i: int) -> None:
     """Reference (dashed) and actual trajectories of robot i, one colour per controller."""
     first = _first(results)
     xr, yr = first.channel("x_ref")[i], first.channel("y_ref")[i]
-    for name, c in _colours(results).items():
+    for name, c in colours(results).items():
         r = results[name]
         ax.plot(r.channel("x")[i], r.channel("y")[i], color=c, lw=1.2, label=name, zorder=4)
         oxr, oyr = r.channel("x_ref")[i], r.channel("y_ref")[i]
@@ -232,6 +145,7 @@ def _draw_tracks(ax: Axes, results: dict[str, RunResult], i: int) -> None:
     ax.plot(xr, yr, color="k", ls="--", lw=0.9, label="reference", zorder=5)
 
 
+@styled
 def trajectory_figure(results: dict[str, RunResult], world: CompiledScenario, i: int) -> Figure:
     """Reference and actual trajectory of robot i for every controller over the arena.
 
@@ -241,119 +155,181 @@ def trajectory_figure(results: dict[str, RunResult], world: CompiledScenario, i:
     for any controller whose reference differs (followers tracking their predecessor's
     actual position).
     """
-    fig = _figure(11.0, 4.8)
-    ax, zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 1.2]})
+    fig = new_figure(11.0, 5.0)
+    ax, zoom = fig.subplots(1, 2, width_ratios=[3, 1.3])
     first = _first(results)
     for a in (ax, zoom):
-        _draw_arena(a, world, alpha=0.25, labels=False, path=False)
+        draw_arena(a, world, alpha=0.25, labels=False, path=False)
         _draw_tracks(a, results, i)
+        a.grid(False)
     cx, cy, half = _zoom_window(results, i)
     zoom.set_xlim(cx - half, cx + half)
     zoom.set_ylim(cy - half, cy + half)
-    zoom.set_title("zoom on the largest error", fontsize=9)
+    zoom.set_title(f"zoom on the largest error ({2 * half:.2g} m wide)")
     ax.add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k",
                            lw=0.8, zorder=6))  # fmt: skip
-    handles, labels = ax.get_legend_handles_labels()
-    ax.legend(handles, labels, loc="lower right", fontsize=8)
     ax.set_title(f"Trajectory tracking, {first.robots[i]}")
+    _legend_below(fig, ax)
     return fig
 
 
+@styled
 def tracking_error_figure(results: dict[str, RunResult], world: CompiledScenario,
                           i: int) -> Figure:  # fmt: skip
     """x and y tracking errors (x_ref − x, y_ref − y) of robot i against time.
 
+    Left: the whole run; right: from ``timing.steady_after`` on, with its own y-range.
     Shaded: time in zones whose μ differs from the default surface, and near bumps,
     both from the first controller's log of that robot.
     """
-    fig = _figure(9.0, 5.5)
-    axes = fig.subplots(2, 1, sharex=True)
+    fig = new_figure(11.0, 6.0)
+    axes = fig.subplots(2, 2, sharex="col", width_ratios=[1.4, 1])
     first = _first(results)
-    for ax, axis in zip(axes, ("x", "y"), strict=True):
-        _shade_regions(ax, first, world, i, legend=axis == "x")
-        for name, c in _colours(results).items():
+    t0 = _steady_after(world)
+    x, y, zone = first.channel("x")[i], first.channel("y")[i], first.channel("zone")[i]
+    for row, axis in zip(axes, ("x", "y"), strict=True):
+        errs = []
+        for ax in row:
+            shade_regions(ax, first.t, x, y, zone, world, legend=ax is axes[0, 0])
+        for name, c in colours(results).items():
             r = results[name]
             err = r.channel(f"{axis}_ref")[i] - r.channel(axis)[i]
-            ax.plot(r.t, err, color=c, lw=0.9, label=name)
-        ax.axhline(0.0, color="0.5", lw=0.5)
-        ax.set_ylabel(f"{axis}_ref − {axis} (m)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncols=2)
-    axes[0].set_title(f"Position tracking error, {first.robots[i]}")
-    axes[1].set_xlabel("t (s)")
+            errs.append(err)
+            for ax in row:
+                ax.plot(r.t, err, color=c, lw=0.9, label=name)
+        for ax in row:
+            ax.axhline(0.0, color="0.5", lw=0.5)
+        row[0].set_ylabel(f"{axis}_ref − {axis} (m)")
+        _zoom_time(row[1], row[0], first.t, errs, t0)
+    axes[0, 0].set_title(f"Position tracking error, {first.robots[i]}: whole run")
+    axes[0, 1].set_title(f"steady state, t ≥ {t0:g} s (zoomed)")
+    for ax in axes[1]:
+        ax.set_xlabel("t (s)")
+    _legend_below(fig, axes[0, 0])
     return fig
 
 
+@styled
 def gap_error_figure(results: dict[str, RunResult], world: CompiledScenario,
                      pairs: list[int] | None = None) -> Figure:  # fmt: skip
     """Gap error along the path (solid) and in a straight line (dotted) of each pair.
 
-    One subplot per pair (``pairs``: indices k of pair (k, k+1), default all), leader's
-    pair first; the first line of each controller in a subplot is the along-path gap
-    error of :func:`gap_error_series`.
+    One row per pair (``pairs``: indices k of pair (k, k+1), default all), leader's pair
+    first; left the whole run, right from ``timing.steady_after`` on. Shaded: the
+    follower's time in distinct-μ zones and near bumps (first controller's log). The
+    first line of each controller in a panel is the along-path gap error of
+    :func:`gap_error_series`.
     """
     first = _first(results)
     shown = list(range(len(first.robots) - 1)) if pairs is None else list(pairs)
-    n_pairs = len(shown)
-    fig = _figure(9.0, 2.6 * n_pairs + 0.6)
-    axes = np.atleast_1d(fig.subplots(n_pairs, 1, sharex=True, squeeze=False)[:, 0])
-    colours = _colours(results)
+    fig = new_figure(11.0, 2.4 * len(shown) + 1.0)
+    axes = fig.subplots(len(shown), 2, sharex="col", squeeze=False, width_ratios=[1.4, 1])
     series = {n: (gap_error_series(r, world), straight_gap_error_series(r))
               for n, r in results.items()}  # fmt: skip
-    for k, ax in zip(shown, axes, strict=True):
-        for name, c in colours.items():
+    t0 = _steady_after(world)
+    for k, row in zip(shown, axes, strict=True):
+        f = k + 1
+        for ax in row:
+            shade_regions(ax, first.t, first.channel("x")[f], first.channel("y")[f],
+                          first.channel("zone")[f], world, legend=ax is axes[0, 0])  # fmt: skip
+        lines = []
+        for name, c in colours(results).items():
             along, straight = series[name]
-            ax.plot(results[name].t, along[k], color=c, lw=0.9, label=f"{name} (along path)")
-        for name, c in colours.items():
-            ax.plot(results[name].t, series[name][1][k], color=c, lw=0.8, ls=":",
-                    label=f"{name} (straight line)")  # fmt: skip
-        ax.axhline(0.0, color="0.5", lw=0.5)
-        ax.set_ylabel("gap error (m)")
-        ax.set_title(f"Gap error {first.robots[k]} – {first.robots[k + 1]}", fontsize=10)
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncols=2)
-    axes[-1].set_xlabel("t (s)")
+            lines += [along[k], straight[k]]
+            for ax in row:
+                ax.plot(results[name].t, along[k], color=c, lw=0.9, label=f"{name}, along the path")
+                ax.plot(results[name].t, straight[k], color=c, lw=0.8, ls=":",
+                        label=f"{name}, straight line")  # fmt: skip
+        for ax in row:
+            ax.axhline(0.0, color="0.5", lw=0.5)
+        row[0].set_ylabel("gap error (m)")
+        row[0].set_title(f"Gap error {first.robots[k]} – {first.robots[k + 1]}: whole run")
+        row[1].set_title(f"steady state, t ≥ {t0:g} s (zoomed)")
+        _zoom_time(row[1], row[0], first.t, lines, t0)
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    _legend_below(fig, axes[0, 0])
     return fig
 
 
-def _per_controller(results: dict[str, RunResult], title: str,
-                    draw: Callable[[Axes, RunResult], None]) -> Figure:  # fmt: skip
-    """One stacked subplot per controller, filled by ``draw``."""
-    fig = _figure(9.0, 2.6 * len(results) + 0.6)
-    axes = fig.subplots(len(results), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, (name, r) in zip(axes, results.items(), strict=True):
-        draw(ax, r)
-        ax.set_title(f"{title}, {name}", fontsize=10)
-        ax.grid(alpha=0.3)
-        if ax.lines:
-            ax.legend(loc="upper right", fontsize=8, ncols=3)
-    axes[-1].set_xlabel("t (s)")
-    return fig
+def _gain_grid(r: RunResult) -> list[list[str | None]]:
+    """Gain names of a controller as rows × (force channel, torque channel)."""
+    gains = [s for s in r.state_names if s.startswith("K_")]
+    force = [g for g in gains if GAIN_UNITS.get(g, "").startswith("N ") or GAIN_UNITS.get(g) == "N"]
+    torque = [g for g in gains if g not in force]
+    n = max(len(force), len(torque), 1)
+    return [[force[j] if j < len(force) else None, torque[j] if j < len(torque) else None]
+            for j in range(n)]  # fmt: skip
 
 
+@styled
 def adaptive_gains_figure(results: dict[str, RunResult], i: int = 0) -> Figure:
-    """Adaptive gains (controller states named ``K_…``) of robot i, per controller."""
+    """Adaptive gains (controller states ``K_…``) of robot i: one panel per gain.
 
-    def draw(ax: Axes, r: RunResult) -> None:
-        gains = [s for s in r.state_names if s.startswith("K_")]
-        for g in gains:
-            ax.plot(r.t, r.channel(g)[i], lw=0.9, label=g)
-        if not gains:
-            ax.text(0.5, 0.5, "no adaptive gains", transform=ax.transAxes, ha="center")
-        ax.set_ylabel("gain (N or N·m)")
+    Per controller a block of panels, the gains of the force law (ρ_v, in N) on the
+    left and of the torque law (ρ_ω, in N·m) on the right, each with its own unit.
+    """
+    grids = {n: _gain_grid(r) for n, r in results.items()}
+    heights = [len(g) for g in grids.values()]
+    fig = new_figure(10.0, 1.9 * sum(heights) + 0.8 * len(results) + 0.4)
+    subs = np.atleast_1d(fig.subfigures(len(results), 1, height_ratios=heights))
+    robot = _first(results).robots[i]
+    for sub, (name, r) in zip(subs, results.items(), strict=True):
+        grid = grids[name]
+        axes = sub.subplots(len(grid), 2, sharex=True, squeeze=False)
+        for row, names in zip(axes, grid, strict=True):
+            for ax, g in zip(row, names, strict=True):
+                if g is None:
+                    ax.set_visible(False)
+                    continue
+                ax.plot(r.t, r.channel(g)[i], lw=0.9, color="C0")
+                ax.set_ylabel(f"{g} ({GAIN_UNITS.get(g, '?')})")
+        if not any(g for row in grid for g in row):
+            axes[0, 0].set_visible(True)
+            axes[0, 0].text(0.5, 0.5, "no adaptive gains", transform=axes[0, 0].transAxes, ha="center")
+        for ax in axes[-1]:
+            ax.set_xlabel("t (s)")
+        sub.suptitle(f"Adaptive gains of {robot}, {name}: force law (left), torque law (right)")
+    return fig
 
-    return _per_controller(results, f"Adaptive gains, {_first(results).robots[i]}", draw)
+
+def moving_mean(v: np.ndarray, n: int) -> np.ndarray:
+    """Centred moving mean over ``n`` samples (shorter windows at the ends)."""
+    v = np.asarray(v, dtype=float)
+    if n <= 1 or v.size == 0:
+        return v.copy()
+    kernel = np.ones(n)
+    return np.convolve(v, kernel, "same") / np.convolve(np.ones_like(v), kernel, "same")
 
 
+@styled
 def wheel_torques_figure(results: dict[str, RunResult], i: int = 0) -> Figure:
-    """Right and left wheel torques of robot i, per controller."""
+    """Right and left wheel torques of robot i, per controller, each in its own panel.
 
-    def draw(ax: Axes, r: RunResult) -> None:
-        ax.plot(r.t, r.channel("tau_r")[i], lw=0.7, label="τ_r")
-        ax.plot(r.t, r.channel("tau_l")[i], lw=0.7, label="τ_l")
-        ax.set_ylabel("torque (N·m)")
-
-    return _per_controller(results, f"Wheel torques, {_first(results).robots[i]}", draw)
+    The raw torque is drawn light (switching makes it a band) under its moving mean
+    over :data:`TORQUE_MEAN_WINDOW` seconds; both wheels share the y-range.
+    """
+    fig = new_figure(11.0, 2.4 * len(results) + 0.8)
+    axes = fig.subplots(len(results), 2, sharex=True, sharey=True, squeeze=False)
+    robot = _first(results).robots[i]
+    for j, (row, (name, r)) in enumerate(zip(axes, results.items(), strict=True)):
+        dt = float(np.median(np.diff(r.t))) if r.t.size > 1 else 1.0
+        n = max(int(round(TORQUE_MEAN_WINDOW / dt)), 1)
+        for ax, ch, side, c in zip(row, ("tau_r", "tau_l"), ("right", "left"), ("C0", "C3"),
+                                   strict=True):  # fmt: skip
+            tau = r.channel(ch)[i]
+            first_row = j == 0
+            ax.plot(r.t, tau, color=c, lw=0.5, alpha=0.35, label="raw" if first_row else None)
+            ax.plot(r.t, moving_mean(tau, n), color=c, lw=1.2,
+                    label=f"mean over {TORQUE_MEAN_WINDOW:g} s" if first_row else None)  # fmt: skip
+            ax.set_title(f"{side} wheel τ_{side[0]}, {name}")
+            if first_row:
+                ax.legend(loc="upper right")
+        row[0].set_ylabel("torque (N·m)")
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    fig.suptitle(f"Wheel torques of {robot}")
+    return fig
 
 
 def pooled_region_rms(summary: dict, axis: str) -> dict[str, float]:
@@ -372,11 +348,12 @@ def pooled_region_rms(summary: dict, axis: str) -> dict[str, float]:
     return out
 
 
+@styled
 def zone_rms_figure(results: dict[str, RunResult]) -> Figure:
     """Grouped bars of RMS x and y error per zone and bump, one bar per controller."""
     summaries = {n: summarize(r) for n, r in results.items()}
-    colours = _colours(results)
-    fig = _figure(9.0, 6.0)
+    cols = colours(results)
+    fig = new_figure(9.0, 6.0)
     axes = fig.subplots(2, 1, sharex=True)
     for ax, axis in zip(axes, ("x", "y"), strict=True):
         data = {n: pooled_region_rms(s, axis) for n, s in summaries.items()}
@@ -386,11 +363,11 @@ def zone_rms_figure(results: dict[str, RunResult]) -> Figure:
         for j, (name, d) in enumerate(data.items()):
             vals = [d.get(reg, np.nan) for reg in regions]
             ax.bar(pos + (j - 0.5 * (len(results) - 1)) * width, vals, width, label=name,
-                   color=colours[name])  # fmt: skip
+                   color=cols[name])  # fmt: skip
         ax.set_xticks(pos, regions)
         ax.set_ylabel(f"RMS {axis} error (m)")
-        ax.grid(axis="y", alpha=0.3)
-    axes[0].legend(fontsize=8)
+        ax.grid(axis="x", visible=False)
+    axes[0].legend()
     axes[0].set_title("Tracking error by zone and near bumps (all robots pooled)")
     axes[1].set_xlabel("region")
     return fig
@@ -398,20 +375,13 @@ def zone_rms_figure(results: dict[str, RunResult]) -> Figure:
 
 # --------------------------------------------------------------------------- writing
 
-
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI)
-    fig.clear()  # free the artists now; the figure is not registered anywhere else
-    return path
-
-
 #: Up to this many robots every robot gets its own figures; beyond, the head and the tail.
 MAX_ROBOT_FIGURES = 6
 
 
-def write_figures(results: dict[str, RunResult], world: CompiledScenario,
-                  fig_dir: Path) -> dict[str, Path]:  # fmt: skip
-    """Write the paper's result figures as PNG files into ``fig_dir``.
+def write_figures(results: dict[str, RunResult], world: CompiledScenario, fig_dir: Path, *,
+                  fmt: str = "png", dpi: float = DPI) -> dict[str, Path]:  # fmt: skip
+    """Write the paper's result figures into ``fig_dir``.
 
     Parameters
     ----------
@@ -421,16 +391,23 @@ def write_figures(results: dict[str, RunResult], world: CompiledScenario,
         The compiled scenario the runs came from.
     fig_dir : Path
         Output folder (created if missing).
+    fmt : {"png", "svg", "pdf"}
+        File format; a PDF also gets a PNG beside it for the HTML report.
+    dpi : float
+        Resolution of raster output (PNG, and images inside PDF/SVG).
 
     Returns
     -------
     dict of str to Path
-        Figure key -> PNG path: ``arena``, ``trajectory_<robot>``,
-        ``tracking_error_<robot>``, ``gap_error`` (with two robots or more),
-        ``adaptive_gains``, ``wheel_torques``, ``zone_rms``.
+        Figure key -> file: ``arena``, ``trajectory_<robot>``, ``tracking_error_<robot>``,
+        ``gap_error`` (with two robots or more), ``adaptive_gains``, ``wheel_torques``,
+        ``zone_rms``.
     """
     if not results:
         raise ValueError("write_figures needs at least one run")
+    from platoonlab.report.figstyle import check_format
+
+    check_format(fmt, dpi)
     fig_dir = Path(fig_dir)
     fig_dir.mkdir(parents=True, exist_ok=True)
     robots = _first(results).robots
@@ -449,4 +426,4 @@ def write_figures(results: dict[str, RunResult], world: CompiledScenario,
     builders["adaptive_gains"] = lambda: adaptive_gains_figure(results)
     builders["wheel_torques"] = lambda: wheel_torques_figure(results)
     builders["zone_rms"] = lambda: zone_rms_figure(results)
-    return {key: _save(build(), fig_dir / f"{key}.png") for key, build in builders.items()}
+    return {key: save_figure(build(), fig_dir / key, fmt, dpi) for key, build in builders.items()}

@@ -1,4 +1,4 @@
-"""The string-stability figure: RMS gap error against position in the platoon (issue 6)."""
+"""The string-stability figure: RMS gap error against position in the platoon."""
 
 from __future__ import annotations
 
@@ -7,8 +7,12 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from platoonlab.report.figstyle import DPI, new_figure, save_figure, styled
 
 
+@styled
 def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool = False) -> Figure:
     """RMS gap error of pair (k−1, k) against follower position k, one line per controller.
 
@@ -19,7 +23,7 @@ def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool =
     steady : bool
         Plot the errors from t ≥ steady_after instead of the whole run.
     """
-    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    fig = new_figure(7.0, 4.0)
     ax = fig.add_subplot()
     key = "rms_gap_steady" if steady else "rms_gap"
     for name, ss in report.items():
@@ -31,16 +35,16 @@ def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool =
     ax.set_xlabel("follower position k in the platoon (pair k−1, k)")
     ax.set_ylabel("RMS gap error (m)" + (" from steady_after" if steady else ""))
     ax.set_yscale("log")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # robots are counted, not measured
     ax.grid(True, which="both", alpha=0.3)
     ax.set_title("String stability: gap error down the platoon")
     ax.legend()
     return fig
 
 
-def write_string_stability_figure(report: dict[str, dict[str, Any]], folder: Path) -> Path:
-    """Write ``string_stability.png`` into ``folder``; returns its path."""
+def write_string_stability_figure(report: dict[str, dict[str, Any]], folder: Path, *,
+                                  fmt: str = "png", dpi: float = DPI) -> Path:  # fmt: skip
+    """Write ``string_stability.<fmt>`` into ``folder``; returns its path."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    out = folder / "string_stability.png"
-    string_stability_figure(report).savefig(out, dpi=120)
-    return out
+    return save_figure(string_stability_figure(report), folder / "string_stability", fmt, dpi)

@@ -1,0 +1,223 @@
+"""The look all figures share: style, colours, arena drawing, zone and bump shading.
+
+Every figure is built on a :class:`matplotlib.figure.Figure` bound to an Agg canvas
+(no pyplot state), so figures are safe to build in worker processes and tests. The
+shaded intervals come from the logs and the compiled scenario (``docs/model.md``,
+section "Metrics": zones by the logged zone index, bumps by the arena's bump window).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon, Rectangle
+
+from platoonlab.platoon.geometry import near_bump_mask
+from platoonlab.scenario.compile import CompiledScenario
+
+#: Default resolution (dots per inch) of raster figures.
+DPI = 150
+#: File formats the figure writers accept.
+FIGURE_FORMATS = ("png", "svg", "pdf")
+#: Margin (m) around the path's bounding box in arena views.
+VIEW_MARGIN = 3.0
+_ZONE_CMAP = "YlOrBr"
+_BUMP_COLOUR = "0.35"
+#: One style for every figure: font sizes, grid, line widths.
+STYLE = {
+    "font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8,
+    "xtick.labelsize": 8, "ytick.labelsize": 8, "axes.grid": True, "grid.alpha": 0.3,
+    "lines.linewidth": 1.0, "axes.spines.top": False, "axes.spines.right": False,
+    "legend.framealpha": 0.9, "svg.fonttype": "none", "pdf.fonttype": 42,
+}  # fmt: skip
+
+
+def mask_intervals(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
+    """Time intervals ``[t_first, t_last]`` of the runs of True samples in ``mask``."""
+    m = np.asarray(mask, dtype=bool)
+    edges = np.diff(np.concatenate([[False], m, [False]]).astype(np.int8))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)]
+
+
+def zone_intervals(t: np.ndarray, zone: np.ndarray, index: int) -> list[tuple[float, float]]:
+    """Intervals during which one robot's logged ``zone`` channel equals ``index``."""
+    return mask_intervals(t, np.rint(np.asarray(zone)).astype(int) == index)
+
+
+def distinct_zones(world: CompiledScenario) -> list[int]:
+    """Indices of zones whose Coulomb μ differs from the default surface's."""
+    mu0 = float(world.surface0[0])
+    return [k for k in range(world.zones.shape[0]) if not math.isclose(world.zones[k, 4], mu0)]
+
+
+def bump_footprint(bump: np.ndarray) -> np.ndarray:
+    """Corners (4, 2) of a bump's ground footprint.
+
+    Across the axis the cylinder of radius r protruding h meets the road at a chord of
+    width ``2·sqrt(r² − (r − h)²)``; along the axis it spans its length.
+    """
+    cx, cy, ax, ay, r, h, half = bump
+    w = math.sqrt(max(r * r - (r - h) ** 2, 0.0))
+    u, n = np.array([ax, ay]), np.array([-ay, ax])
+    c = np.array([cx, cy])
+    return np.array([c + su * half * u + sn * w * n for su, sn in
+                     ((-1, -1), (1, -1), (1, 1), (-1, 1))])  # fmt: skip
+
+
+
+
+def new_figure(width: float, height: float, layout: str = "constrained") -> Figure:
+    """A figure in the shared :data:`STYLE`, bound to an Agg canvas (no pyplot)."""
+    with mpl.rc_context(STYLE):
+        fig = Figure(figsize=(width, height), dpi=DPI, layout=layout)
+    FigureCanvasAgg(fig)  # bind the Agg canvas explicitly: no pyplot, no global backend
+    return fig
+
+
+def styled(build):  # type: ignore[no-untyped-def]
+    """Decorator: run a figure builder inside the shared :data:`STYLE`."""
+    import functools
+
+    @functools.wraps(build)
+    def wrapper(*args, **kwargs):  # type: ignore[no-untyped-def]
+        with mpl.rc_context(STYLE):
+            return build(*args, **kwargs)
+
+    return wrapper
+
+
+def colours(names) -> dict[str, tuple]:  # type: ignore[no-untyped-def]
+    """One tab10 colour per name, in order."""
+    cycle = colormaps["tab10"].colors
+    return {c: cycle[i % len(cycle)] for i, c in enumerate(names)}
+
+
+def check_format(fmt: str, dpi: float) -> None:
+    """Raise ValueError naming the field when ``fmt`` or ``dpi`` is not accepted."""
+    if fmt not in FIGURE_FORMATS:
+        raise ValueError(f"figure format: {fmt!r} is not one of {', '.join(FIGURE_FORMATS)}")
+    if not (isinstance(dpi, int | float) and 20 <= dpi <= 1200):
+        raise ValueError(f"dpi: must be a number from 20 to 1200, got {dpi!r}")
+
+
+def save_figure(fig: Figure, stem: Path, fmt: str = "png", dpi: float = DPI) -> Path:
+    """Save ``fig`` as ``stem.<fmt>`` and free its artists; returns the path.
+
+    A PDF also gets a PNG beside it (``stem.png``), which the HTML pages embed.
+    """
+    check_format(fmt, dpi)
+    path = Path(stem).with_suffix(f".{fmt}")
+    fig.savefig(path, dpi=dpi)
+    if fmt == "pdf":
+        fig.savefig(path.with_suffix(".png"), dpi=dpi)
+    fig.clear()  # the figure is not registered anywhere else
+    return path
+
+
+def embeddable(path: Path) -> Path:
+    """The file an HTML page embeds for a figure file: the PNG beside a PDF."""
+    path = Path(path)
+    return path.with_suffix(".png") if path.suffix.lower() == ".pdf" else path
+
+
+def steady_limits(t: np.ndarray, series: list[np.ndarray], t0: float,
+                  pad: float = 0.15) -> tuple[float, float] | None:  # fmt: skip
+    """y-limits that show ``series`` from time ``t0`` on (None when no sample is there)."""
+    m = np.asarray(t) >= t0
+    vals = [np.asarray(s)[..., m].ravel() for s in series]
+    vals = [v[np.isfinite(v)] for v in vals if v.size]
+    if not vals or not any(v.size for v in vals):
+        return None
+    v = np.concatenate(vals)
+    lo, hi = float(v.min()), float(v.max())
+    span = max(hi - lo, 1e-6)
+    return lo - pad * span, hi + pad * span
+
+
+def view_box(world: CompiledScenario) -> tuple[float, float, float, float]:
+    """(x0, x1, y0, y1) of the arena view: the path's bounding box plus a margin (m)."""
+    p = world.path
+    return (float(p.x.min()) - VIEW_MARGIN, float(p.x.max()) + VIEW_MARGIN,
+            float(p.y.min()) - VIEW_MARGIN, float(p.y.max()) + VIEW_MARGIN)  # fmt: skip
+
+
+def mu_norm(world: CompiledScenario) -> Normalize:
+    """The colour scale of Coulomb μ over the zones and the default surface."""
+    mus = np.concatenate([world.zones[:, 4], world.surface0[:1]])
+    lo, hi = float(mus.min()), float(mus.max())
+    # Uniform ground: widen so the shading is a light, not saturated, colour.
+    return Normalize(lo - 0.05, hi + 0.05) if math.isclose(lo, hi) else Normalize(lo, hi)
+
+
+def draw_arena(ax: Axes, world: CompiledScenario, *, alpha: float = 0.6,
+               labels: bool = True, path: bool = True) -> Normalize:  # fmt: skip
+    """Zones shaded by μ, bump footprints and the path on ``ax``; returns the μ scale."""
+    x0, x1, y0, y1 = view_box(world)
+    norm, cmap = mu_norm(world), colormaps[_ZONE_CMAP]
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=cmap(norm(world.surface0[0])),
+                           alpha=alpha * 0.6, lw=0, zorder=0))  # fmt: skip
+    for name, (zx0, zx1, zy0, zy1, mu, c) in zip(world.zone_names, world.zones, strict=True):
+        ax.add_patch(Rectangle((zx0, zy0), zx1 - zx0, zy1 - zy0, facecolor=cmap(norm(mu)),
+                               edgecolor="0.4", lw=0.6, alpha=alpha, zorder=1))  # fmt: skip
+        # Label at the centre of the visible part of the zone.
+        vx0, vx1, vy0, vy1 = max(zx0, x0), min(zx1, x1), max(zy0, y0), min(zy1, y1)
+        if labels and vx0 < vx1 and vy0 < vy1:
+            ax.text(0.5 * (vx0 + vx1), 0.5 * (vy0 + vy1) + 0.35 * (vy1 - vy0),
+                    f"{name}\nμ={mu:g}, c={c:g} N·s/m", ha="center", va="center", fontsize=8,
+                    color="0.2", zorder=5)  # fmt: skip
+    for b, bump in enumerate(world.bumps):
+        ax.add_patch(Polygon(bump_footprint(bump), closed=True, facecolor=_BUMP_COLOUR,
+                             edgecolor="k", lw=0.6, alpha=min(1.0, alpha + 0.3), zorder=3,
+                             label="bump" if b == 0 else None))  # fmt: skip
+    if path:
+        px, py = world.path.x, world.path.y
+        if world.path.closed:
+            px, py = np.append(px, px[0]), np.append(py, py[0])
+        ax.plot(px, py, color="0.3", lw=0.8, ls=":", label="path", zorder=2)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    return norm
+
+
+def shade_regions(ax: Axes, t: np.ndarray, x: np.ndarray, y: np.ndarray, zone: np.ndarray,
+                  world: CompiledScenario, legend: bool) -> None:  # fmt: skip
+    """Shade one robot's time in distinct-μ zones and near bumps, from its log.
+
+    Parameters
+    ----------
+    ax : Axes
+        A time axis.
+    t, x, y, zone : numpy.ndarray
+        The robot's samples: time (s), position (m) and logged zone index.
+    world : CompiledScenario
+        The compiled scenario (zones, bumps and ``arena.bump_window``).
+    legend : bool
+        Label the shadings for a legend.
+    """
+    cmap, norm = colormaps[_ZONE_CMAP], mu_norm(world)
+    for k in distinct_zones(world):
+        label = f"in {world.zone_names[k]} (μ={world.zones[k, 4]:g})" if legend else None
+        for a, b in zone_intervals(t, zone, k):
+            ax.axvspan(a, b, color=cmap(norm(world.zones[k, 4])), alpha=0.35, lw=0, label=label)
+            label = None
+    window = world.scenario.arena.bump_window
+    label = f"≤ {window:g} m from a bump" if legend else None
+    for bump in world.bumps:
+        for a, b in mask_intervals(t, near_bump_mask(x, y, bump, window)):
+            ax.axvspan(a, b, facecolor="none", edgecolor=_BUMP_COLOUR, hatch="///", lw=0,
+                       label=label)  # fmt: skip
+            label = None
+

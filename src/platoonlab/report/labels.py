@@ -1,0 +1,106 @@
+"""Human titles and unit-bearing column headings for every table the reports show.
+
+The CSV files keep the short machine names (``rms_x``, ``table1_tracking``); the HTML
+pages show these labels. Units follow ``docs/model.md`` (section "Metrics").
+"""
+
+from __future__ import annotations
+
+#: Column name -> heading with its unit; "–" marks a dimensionless number.
+COLUMNS: dict[str, str] = {
+    "robot": "robot", "name": "robot", "position": "axis", "pair": "pair",
+    "controller": "controller", "region": "region", "engine": "engine", "axis": "axis",
+    "samples": "samples (–)", "robot-samples": "robot-samples (–)", "n": "samples (–)",
+    "rms_x": "RMS x error (m)", "rms_y": "RMS y error (m)",
+    "rms_x_steady": "steady RMS x error (m)", "rms_y_steady": "steady RMS y error (m)",
+    "max_pos": "max position error (m)", "effort": "RMS wheel torque (N·m)",
+    "chattering": "torque variation rate (N·m/s)",
+    "rms_gap": "RMS gap error along the path (m)", "rms_gap_euclid": "RMS straight-line gap error (m)",
+    "max_gap": "max gap error along the path (m)", "max_gap_euclid": "max straight-line gap error (m)",
+    "rms_gap_steady": "steady RMS gap error along the path (m)",
+    "rms_gap_euclid_steady": "steady RMS straight-line gap error (m)",
+    "lateral_slip_rms": "RMS lateral slip (m/s)", "lateral_slip_max": "max lateral slip (m/s)",
+    "wheel_slip_rms": "RMS wheel slip (m/s)", "wheel_slip_max": "max wheel slip (m/s)",
+    "pitch_max_deg": "max pitch (deg)", "bump_speed_transient": "max |v − v_c| near a bump (m/s)",
+    "wall_s": "wall time (s)", "simulated_s": "simulated time (s)",
+    "real_time_factor": "real-time factor (–)", "diverged": "diverged",
+    "metric": "metric", "label": "metric", "runs_ok": "finished runs (–)",
+    "runs_failed": "failed runs (–)", "worst_case": "worst case (factor values)",
+    "verdict": "verdict", "violations": "bound violations (samples)",
+}  # fmt: skip
+
+#: Short table names of the outputs -> (title, unit of the bare controller columns, note).
+TABLES: dict[str, tuple[str, str, str]] = {
+    "table1_tracking": ("Table I — RMS position tracking error", "m",
+                        "x_ref − x and y_ref − y over the whole run, per robot and controller."),
+    "table2_gap": ("Table II — RMS gap error", "m",
+                   "Desired minus actual gap per pair, along the path; “straight line” columns "
+                   "use the Euclidean distance instead."),
+    "zones_summary": ("Tracking and gap error per friction zone", "m",
+                      "RMS pooled over robots (position) and pairs (gap), by sample count."),
+    "bumps_summary": ("Tracking and gap error near each speed bump", "m",
+                      "Samples within the arena's bump window of a bump's axis; pooled as above."),
+    "summary": ("Per-robot summary", "m", "Steady columns start at timing.steady_after."),
+    "zones": ("Error per friction zone, per robot and pair", "m", ""),
+    "bumps": ("Error near each bump, per robot and pair", "m", ""),
+}  # fmt: skip
+
+#: Marker of the columns that hold the paper's published numbers, not ours.
+PAPER_MARK = "paper (Gazebo)"
+
+
+def table_title(key: str) -> str:
+    """The human title of a table key (unknown keys: underscores become spaces).
+
+    Parameters
+    ----------
+    key : str
+        Short table name, as in the CSV file names.
+
+    Returns
+    -------
+    str
+        The heading shown in reports.
+    """
+    return TABLES[key][0] if key in TABLES else key.replace("_", " ")
+
+
+def with_unit(text: str, unit: str | None) -> str:
+    """``text (unit)``; unchanged when ``unit`` is None or already present."""
+    if not unit or text.endswith(")"):
+        return text
+    return f"{text} ({unit})"
+
+
+def column_label(col: str, unit: str | None = None) -> str:
+    """The heading of one column, with its unit.
+
+    Known metric names get their label (:data:`COLUMNS`); ``"<metric> <controller>"``
+    becomes ``"<label>, <controller>"``; ``"paper <controller>"`` is marked as the
+    paper's number; any other column is taken as a controller's value in ``unit``.
+
+    Parameters
+    ----------
+    col : str
+        Column name of the DataFrame.
+    unit : str, optional
+        Unit of the bare (controller) columns of this table.
+
+    Returns
+    -------
+    str
+        The heading.
+    """
+    col = str(col)
+    if col in COLUMNS:
+        return COLUMNS[col]
+    if col.startswith("paper "):
+        return with_unit(f"{col[len('paper '):]} — {PAPER_MARK}", unit)
+    if col.endswith(" (line)"):
+        return with_unit(f"{col[: -len(' (line)')]}, straight line", unit)
+    head, _, tail = col.partition(" ")
+    if tail and head in COLUMNS:
+        label = COLUMNS[head]
+        base, paren, rest = label.rpartition(" (")
+        return f"{base}, {tail} ({rest}" if paren else f"{label}, {tail}"
+    return with_unit(col, unit)

@@ -1,0 +1,123 @@
+"""``timeseries.parquet``: every logged channel with its unit and description.
+
+The Parquet schema carries, per column, ``unit`` and ``description`` field metadata,
+and the file carries ``platoonlab.columns`` (the same as JSON) so a reader without
+platoonlab can tell what each number is. Besides the engine's channels the file holds
+the zone name of each sample and the pair's gap errors (``docs/model.md``, "Metrics").
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from platoonlab import __version__
+from platoonlab.engine.result import RunResult
+from platoonlab.platoon.geometry import wrap_arc
+from platoonlab.scenario.compile import CompiledScenario
+
+#: Column -> (unit, description); "–" marks a dimensionless or categorical column.
+COLUMNS: dict[str, tuple[str, str]] = {
+    "controller": ("–", "controller label of the run"),
+    "robot": ("–", "robot name, leader first"),
+    "t": ("s", "control instant"),
+    "x": ("m", "position x (world frame)"), "y": ("m", "position y (world frame)"),
+    "theta": ("rad", "heading"),
+    "v": ("m/s", "forward speed"), "omega": ("rad/s", "yaw rate"),
+    "x_ref": ("m", "reference position x"), "y_ref": ("m", "reference position y"),
+    "theta_ref": ("rad", "reference heading"),
+    "v_c": ("m/s", "commanded forward speed (kinematic controller)"),
+    "omega_c": ("rad/s", "commanded yaw rate (kinematic controller)"),
+    "e_v": ("m/s", "speed error v_c − v"), "e_omega": ("rad/s", "yaw-rate error ω_c − ω"),
+    "F": ("N", "commanded force of the dynamic controller"),
+    "tau": ("N·m", "commanded yaw torque of the dynamic controller"),
+    "tau_r": ("N·m", "right wheel torque"), "tau_l": ("N·m", "left wheel torque"),
+    "s_path": ("m", "arc length of the robot's projection on the path"),
+    "s_ref": ("m", "arc length of the robot's reference point"),
+    "zone": ("–", "friction zone index (zone_names order; the number of zones = default surface)"),
+    "zone_name": ("–", "friction zone name ('default' outside every zone)"),
+    "s_v": ("m/s", "sliding variable of the force law"),
+    "s_w": ("rad/s", "sliding variable of the torque law"),
+    "rho_v": ("N", "switching gain of the force law"),
+    "rho_w": ("N·m", "switching gain of the torque law"),
+    "int_ev": ("m", "integral of e_v"), "int_ew": ("rad", "integral of e_ω"),
+    "K_v": ("N", "adaptive gain"), "K_w": ("N·m", "adaptive gain"),
+    "K_v0": ("N", "adaptive gain"), "K_v1": ("N per unit ξ_v", "adaptive gain"),
+    "K_w2": ("N per unit ξ_ω", "adaptive gain"), "K_w0": ("N·m", "adaptive gain"),
+    "K_w1": ("N·m per unit ξ_ω", "adaptive gain"), "K_v2": ("N·m per unit ξ_v", "adaptive gain"),
+    "gap_error": ("m", "desired − actual gap to the predecessor along the path (NaN for the leader)"),
+    "gap_error_line": ("m", "desired − straight-line distance to the predecessor (NaN for the leader)"),
+    "lateral_slip": ("m/s", "sideways speed of the chassis (MuJoCo)"),
+    "wheel_slip_r": ("m/s", "right rim speed − ground speed (MuJoCo)"),
+    "wheel_slip_l": ("m/s", "left rim speed − ground speed (MuJoCo)"),
+    "pitch": ("rad", "chassis pitch (MuJoCo)"),
+}  # fmt: skip
+
+
+def gap_error_columns(result: RunResult, world: CompiledScenario) -> tuple[np.ndarray, np.ndarray]:
+    """Per-robot gap errors, shape (R, K) each: along the path and straight-line.
+
+    Row k is the gap from robot k−1 to robot k; row 0 (the leader) is NaN.
+    """
+    s, x, y = result.channel("s_path"), result.channel("x"), result.channel("y")
+    along = np.full(s.shape, np.nan)
+    line = np.full(s.shape, np.nan)
+    if s.shape[0] > 1:
+        length = world.path.length if world.path.closed else None
+        along[1:] = result.gap - wrap_arc(s[:-1] - s[1:], length)
+        line[1:] = result.gap - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
+    return along, line
+
+
+def run_frame(result: RunResult, world: CompiledScenario) -> pd.DataFrame:
+    """The run's long table with the zone names and gap errors added."""
+    df = result.to_frame()
+    names = [*result.zone_names, "default"]
+    zone = np.clip(df["zone"].to_numpy().astype(int), 0, len(names) - 1)
+    df.insert(df.columns.get_loc("zone") + 1, "zone_name",
+              pd.Categorical.from_codes(zone, categories=names))  # fmt: skip
+    along, line = gap_error_columns(result, world)
+    df["gap_error"] = along.reshape(-1)
+    df["gap_error_line"] = line.reshape(-1)
+    return df
+
+
+def schema_metadata(df: pd.DataFrame) -> dict[str, dict[str, str]]:
+    """Column -> ``{"unit", "description"}`` for the columns of ``df``."""
+    return {c: {"unit": COLUMNS.get(c, ("?", ""))[0], "description": COLUMNS.get(c, ("?", "?"))[1]}
+            for c in df.columns}  # fmt: skip
+
+
+def write_timeseries(results: dict[str, RunResult], world: CompiledScenario, path: Path) -> Path:
+    """Write all runs' samples to one Parquet file with units and descriptions.
+
+    Parameters
+    ----------
+    results : dict of str to RunResult
+        Runs with logs, by controller label.
+    world : CompiledScenario
+        The compiled scenario of the runs (path length for the gap wrap).
+    path : Path
+        Target file.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    df = pd.concat([run_frame(r, world) for r in results.values()], ignore_index=True)
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    meta = schema_metadata(df)
+    fields = [f.with_metadata({"unit": meta[f.name]["unit"], "description": meta[f.name]["description"]})
+              for f in table.schema]  # fmt: skip
+    file_meta = dict(table.schema.metadata or {})
+    file_meta[b"platoonlab.columns"] = json.dumps(meta, ensure_ascii=False).encode()
+    file_meta[b"platoonlab.version"] = __version__.encode()
+    table = table.cast(pa.schema(fields, metadata=file_meta))
+    pq.write_table(table, path)
+    return Path(path)
