@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import warnings
 from pathlib import Path
 from typing import Annotated
@@ -18,6 +19,24 @@ from platoonlab.scenario.load import load_scenario
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder.")]
 ControllersOpt = Annotated[
     list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
+]
+
+#: Options of every command that writes figures (names shared by all of them).
+class FigureFormat(enum.StrEnum):
+    """File formats of the figures."""
+
+    png = "png"
+    svg = "svg"
+    pdf = "pdf"
+
+
+FigureFormatOpt = Annotated[
+    FigureFormat, typer.Option("--figure-format", help="File format of the figures (a PDF gets a PNG"
+                               " beside it for the HTML report).")
+]  # fmt: skip
+DpiOpt = Annotated[
+    float | None,
+    typer.Option("--dpi", min=20, max=1200, help="Raster resolution, dots per inch (default 150)."),
 ]
 
 console = Console(highlight=False)

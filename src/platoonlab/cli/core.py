@@ -9,7 +9,16 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
+from platoonlab.cli.common import (
+    ControllersOpt,
+    DpiOpt,
+    FigureFormat,
+    FigureFormatOpt,
+    OutOpt,
+    console,
+    load_world,
+    out_dir,
+)  # fmt: skip
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.load import builtin, to_toml
@@ -36,8 +45,8 @@ def _print_tables(exp: Experiment) -> None:
         console.print("[dim]paper columns: the paper's Gazebo results, for reference.[/]")
 
 
-def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path,
-                figures: bool) -> Experiment:  # fmt: skip
+def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path, figures: bool,
+                figure_format: str = "png", dpi: float | None = None) -> Experiment:  # fmt: skip
     world = load_world(spec)
     t0 = time.perf_counter()
     with console.status("running…") as status:
@@ -47,7 +56,7 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
         )  # fmt: skip
         status.update("writing outputs…")
         _print_tables(exp)
-        write_outputs(exp, out, figures=figures)
+        write_outputs(exp, out, figures=figures, figure_format=figure_format, dpi=dpi)
     console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s "
                   "(metrics.json, tables CSV, timeseries.parquet, figures, report.html)")  # fmt: skip
     return exp
@@ -61,9 +70,11 @@ def register(app: typer.Typer) -> None:
         out: OutOpt = None,
         engine: EngineOpt = "embedded",
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
+        figure_format: FigureFormatOpt = FigureFormat.png,
+        dpi: DpiOpt = None,
     ) -> None:
         """Run the paper's experiment with both controllers and print Tables I and II."""
-        _experiment("paper", None, engine, out_dir(out, "paper"), figures)
+        _experiment("paper", None, engine, out_dir(out, "paper"), figures, figure_format, dpi)
 
     @app.command("run")
     def run_cmd(
@@ -72,10 +83,12 @@ def register(app: typer.Typer) -> None:
         out: OutOpt = None,
         engine: EngineOpt = "embedded",
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
+        figure_format: FigureFormatOpt = FigureFormat.png,
+        dpi: DpiOpt = None,
     ) -> None:
         """Run any scenario with its controllers (or those named) and write the outputs."""
         name = Path(scenario).stem if scenario.endswith(".toml") else scenario
-        _experiment(scenario, controller, engine, out_dir(out, name), figures)
+        _experiment(scenario, controller, engine, out_dir(out, name), figures, figure_format, dpi)
 
     scen = typer.Typer(help="Built-in scenarios.", no_args_is_help=True)
     app.add_typer(scen, name="scenario")

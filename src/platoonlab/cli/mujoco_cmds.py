@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import base64
-import html
-import io
 import json
 import time
 from pathlib import Path
@@ -15,15 +12,36 @@ import pandas as pd
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
+from platoonlab.cli.common import (
+    ControllersOpt,
+    DpiOpt,
+    FigureFormat,
+    FigureFormatOpt,
+    OutOpt,
+    console,
+    load_world,
+    out_dir,
+)  # fmt: skip
 from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
+from platoonlab.metrics.engines import ENGINES, comparison_tables, contact_summary
+from platoonlab.report.compare import write_comparison_figures, write_comparison_page
+from platoonlab.report.figstyle import DPI, check_format
 from platoonlab.scenario.compile import CompiledScenario
 
-ENGINES = ("embedded", "mujoco")
+
+def _json_safe(obj: Any) -> Any:
+    """NaN (e.g. no sample near a bump) becomes JSON null."""
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
 
 
 def run_both(
@@ -54,144 +72,6 @@ def run_both(
     return results, info
 
 
-def comparison_tables(
-    metrics: dict[tuple[str, str], dict[str, Any]], controllers: list[str]
-) -> dict[str, pd.DataFrame]:
-    """Table I and II with one column per (controller, engine)."""
-    first = metrics[(ENGINES[0], controllers[0])]
-    t1, t2 = [], []
-    for i, rb in enumerate(first["robots"]):
-        for axis in ("x", "y"):
-            row: dict[str, Any] = {"robot": rb["name"], "position": axis}
-            for c in controllers:
-                for e in ENGINES:
-                    row[f"{c} {e}"] = metrics[(e, c)]["robots"][i][f"rms_{axis}"]
-            t1.append(row)
-    for i, pr in enumerate(first["pairs"]):
-        row = {"pair": pr["name"]}
-        for c in controllers:
-            for e in ENGINES:
-                row[f"{c} {e}"] = metrics[(e, c)]["pairs"][i]["rms_gap"]
-        t2.append(row)
-    return {"table1_tracking": pd.DataFrame(t1), "table2_gap": pd.DataFrame(t2)}
-
-
-def contact_summary(res: RunResult, world: CompiledScenario) -> list[dict[str, Any]]:
-    """What only contact physics shows, per robot: slip speeds and bump transients."""
-    out = []
-    x, y, v = res.channel("x"), res.channel("y"), res.channel("v")
-    near = np.zeros_like(x, dtype=bool)
-    for cx, cy, ax, ay, _r, _h, half in world.bumps:
-        dx, dy = x - cx, y - cy
-        along = np.clip(dx * ax + dy * ay, -half, half)
-        near |= (dx - along * ax) ** 2 + (dy - along * ay) ** 2 <= 0.5**2
-    for i, name in enumerate(res.robots):
-        lat = res.extra["lateral_slip"][i]
-        ws = np.maximum(np.abs(res.extra["wheel_slip_r"][i]), np.abs(res.extra["wheel_slip_l"][i]))
-        vc = res.channel("v_c")[i]
-        rec = {"robot": name, "lateral_slip_rms": float(np.sqrt(np.mean(lat**2))),
-               "lateral_slip_max": float(np.abs(lat).max()),
-               "wheel_slip_rms": float(np.sqrt(np.mean(ws**2))), "wheel_slip_max": float(ws.max()),
-               "pitch_max_deg": float(np.abs(res.extra["pitch"][i]).max())}  # fmt: skip
-        rec["bump_speed_transient"] = float(np.abs(v[i] - vc)[near[i]].max()) if near[i].any() else None
-        out.append(rec)
-    return out
-
-
-def _png(fig: Any) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    return buf.getvalue()
-
-
-def comparison_figures(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
-                       controllers: list[str]) -> dict[str, bytes]:  # fmt: skip
-    """Overlaid trajectories, tracking and gap errors per engine, MuJoCo contact series."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figs: dict[str, bytes] = {}
-    style = {"embedded": "-", "mujoco": "--"}
-    fig, axes = plt.subplots(1, len(controllers), figsize=(6.5 * len(controllers), 4), squeeze=False)
-    for ax, c in zip(axes[0], controllers, strict=True):
-        ax.plot(world.path.x, world.path.y, color="0.8", lw=3, label="path")
-        for e in ENGINES:
-            r = results[(e, c)]
-            for i, n in enumerate(r.robots):
-                ax.plot(r.channel("x")[i], r.channel("y")[i], style[e], lw=0.9, label=f"{n} {e}")
-        ax.set_aspect("equal")
-        ax.set_title(f"trajectories — {c}")
-    axes[0][0].legend(fontsize=7, ncol=2)
-    figs["trajectories.png"] = _png(fig)
-    plt.close(fig)
-    fig, axes = plt.subplots(2, len(controllers), figsize=(6.5 * len(controllers), 6), squeeze=False)
-    for j, c in enumerate(controllers):
-        for e in ENGINES:
-            r = results[(e, c)]
-            err = np.hypot(r.channel("x_ref") - r.channel("x"), r.channel("y_ref") - r.channel("y"))
-            for i, n in enumerate(r.robots):
-                axes[0][j].plot(r.t, err[i], style[e], lw=0.8, label=f"{n} {e}")
-            sp = r.channel("s_path")
-            L = world.path.length
-            for i in range(1, len(r.robots)):
-                g = np.mod(sp[i - 1] - sp[i], L) if world.path.closed else sp[i - 1] - sp[i]
-                if world.path.closed:
-                    g = np.where(g > L / 2, g - L, g)
-                axes[1][j].plot(r.t, r.gap - g, style[e], lw=0.8,
-                                label=f"{r.robots[i - 1]}-{r.robots[i]} {e}")  # fmt: skip
-        axes[0][j].set_title(f"position error (m) — {c}")
-        axes[1][j].set_title(f"gap error along the path (m) — {c}")
-        axes[1][j].set_xlabel("t (s)")
-        axes[0][j].legend(fontsize=7, ncol=2)
-        axes[1][j].legend(fontsize=7)
-    figs["errors.png"] = _png(fig)
-    plt.close(fig)
-    fig, axes = plt.subplots(3, len(controllers), figsize=(6.5 * len(controllers), 7.5), squeeze=False,
-                             sharex=True)  # fmt: skip
-    for j, c in enumerate(controllers):
-        r = results[("mujoco", c)]
-        x, y = r.channel("x"), r.channel("y")
-        for i, n in enumerate(r.robots):
-            axes[0][j].plot(r.t, r.extra["lateral_slip"][i], lw=0.8, label=n)
-            axes[1][j].plot(r.t, r.extra["wheel_slip_r"][i], lw=0.8, label=f"{n} right")
-            axes[1][j].plot(r.t, r.extra["wheel_slip_l"][i], lw=0.8, ls=":", label=f"{n} left")
-            axes[2][j].plot(r.t, r.channel("v")[i], lw=0.8, label=n)
-            for cx, cy, *_ in world.bumps:
-                on = np.hypot(x[i] - cx, y[i] - cy) < 0.5
-                if on.any():
-                    axes[2][j].fill_between(r.t, 0, 1, where=on, color="gold", alpha=0.3,
-                                            transform=axes[2][j].get_xaxis_transform())  # fmt: skip
-        axes[0][j].set_title(f"MuJoCo lateral slip (m/s) — {c}")
-        axes[1][j].set_title("wheel slip: rim speed − ground speed (m/s)")
-        axes[2][j].set_title("speed (m/s); shaded: on a bump")
-        axes[2][j].set_xlabel("t (s)")
-        for a in axes[:, j]:
-            a.legend(fontsize=7, ncol=3)
-    figs["contact.png"] = _png(fig)
-    plt.close(fig)
-    return figs
-
-
-def _html(title: str, tables: dict[str, pd.DataFrame], contact: pd.DataFrame, info: list[dict[str, Any]],
-          figs: dict[str, bytes], notes: list[str]) -> str:  # fmt: skip
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
-             "<style>body{font-family:sans-serif;max-width:1400px;margin:auto}"
-             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px}"
-             "img{max-width:100%}</style></head><body>", f"<h1>{html.escape(title)}</h1>"]  # fmt: skip
-    parts += [f"<p>{html.escape(n)}</p>" for n in notes]
-    parts.append("<h2>Runs</h2>" + pd.DataFrame(info).to_html(index=False, float_format="%.3f"))
-    for name, df in tables.items():
-        parts.append(f"<h2>{html.escape(name)}</h2>" + df.to_html(index=False, float_format="%.4f"))
-    parts.append("<h2>Contact physics (MuJoCo only)</h2>" + contact.to_html(index=False, float_format="%.4f"))
-    for name, png in figs.items():
-        b64 = base64.b64encode(png).decode()
-        parts.append(f"<h3>{html.escape(name)}</h3><img src='data:image/png;base64,{b64}'>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
-
-
 def _print(df: pd.DataFrame, title: str) -> None:
     t = Table(title=title, title_justify="left")
     for col in df.columns:
@@ -201,10 +81,13 @@ def _print(df: pd.DataFrame, title: str) -> None:
     console.print(t)
 
 
-def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict[str, Any]:
+def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figure_format: str = "png",
+                    dpi: float | None = None) -> dict[str, Any]:  # fmt: skip
     """Run a scenario on both engines and write the sim-to-sim report to ``out``."""
     from platoonlab.engine.mjcf import lateral_mu_mismatch
 
+    dpi = DPI if dpi is None else dpi
+    check_format(figure_format, dpi)
     world = load_world(spec)
     names = list(controllers) if controllers else list(world.scenario.controllers)
     for n in names:
@@ -216,8 +99,6 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict
         contact_rows = [dict(controller=c, **row) for c in names
                         for row in contact_summary(results[("mujoco", c)], world)]  # fmt: skip
         contact = pd.DataFrame(contact_rows)
-        status.update("writing the report…")
-        figs = comparison_figures(world, results, names)
     _print(tables["table1_tracking"], "Table I — RMS tracking error (m), embedded vs MuJoCo")
     _print(tables["table2_gap"], "Table II — RMS gap error along the path (m), embedded vs MuJoCo")
     short = {"controller": "ctrl", "lateral_slip_rms": "lat rms", "lateral_slip_max": "lat max",
@@ -232,11 +113,14 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict
             console.print(f"[yellow]{msg}[/]", soft_wrap=True)
     mism = lateral_mu_mismatch(world)
     notes = [
-        f"Scenario {world.scenario.name}; embedded engine = DESIGN.md §1 model, MuJoCo = contact physics.",
+        f"Scenario {world.scenario.name}; the embedded engine is the paper's model (docs/model.md),"
+        " MuJoCo adds contact physics.",
         "MuJoCo contact friction is isotropic: lateral friction equals the tile's μ"
         + (f"; it differs from arena.lateral_mu = {world.scenario.arena.lateral_mu:g} on: {', '.join(mism)}."
            if mism else "."),  # fmt: skip
         "A diverged run is reported over the samples before its divergence.",
+        f"Near a bump: within arena.bump_window = {world.scenario.arena.bump_window:g} m of a bump's axis,"
+        " as in every other report.",
     ]
     report = {
         "scenario": world.scenario.name,
@@ -246,18 +130,19 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict
         "contact": contact_rows,
         "notes": notes,
     }
-    with atomic_dir(out) as tmp:
-        (tmp / "compare.json").write_text(json.dumps(report, indent=2, allow_nan=True))
+    runs = pd.DataFrame(info_rows)
+    runs["diverged"] = runs["diverged"].map(lambda d: d or "no")
+    with console.status("writing the report…"), atomic_dir(out) as tmp:
+        (tmp / "compare.json").write_text(json.dumps(_json_safe(report), indent=2, allow_nan=False))
         for name, df in tables.items():
             df.to_csv(tmp / f"{name}.csv", index=False)
         contact.to_csv(tmp / "contact.csv", index=False)
         pd.DataFrame(info_rows).to_csv(tmp / "runs.csv", index=False)
-        (tmp / "figures").mkdir()
-        for name, png in figs.items():
-            (tmp / "figures" / name).write_bytes(png)
-        (tmp / "report.html").write_text(
-            _html(f"{world.scenario.name}: embedded vs MuJoCo", tables, contact, info_rows, figs, notes)
-        )
+        figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format, dpi=dpi)
+        write_comparison_page(tmp / "report.html", f"{world.scenario.name}: embedded vs MuJoCo", tables,
+                              contact, runs, figs, notes,
+                              {"scenario": world.scenario.name, "engines": " and ".join(ENGINES),
+                               "controllers": ", ".join(names)})  # fmt: skip
     console.print(f"wrote {out}/ (compare.json, tables CSV, figures, report.html)")
     return report
 
@@ -310,10 +195,13 @@ def register(app: typer.Typer) -> None:
         scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
         controller: ControllersOpt = None,
         out: OutOpt = None,
+        figure_format: FigureFormatOpt = FigureFormat.png,
+        dpi: DpiOpt = None,
     ) -> None:
         """Run a scenario on the embedded and MuJoCo engines and write a sim-to-sim report."""
         name = Path(scenario).stem if scenario.endswith(".toml") else scenario
-        compare_engines(scenario, controller, out_dir(out, f"{name}-compare"))
+        compare_engines(scenario, controller, out_dir(out, f"{name}-compare"), figure_format=figure_format,
+                        dpi=dpi)  # fmt: skip
 
     @app.command("render")
     def render_cmd(

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from platoonlab.cli.common import console, out_dir
+from platoonlab.cli.common import DpiOpt, FigureFormat, FigureFormatOpt, console, out_dir
 
 
 def register(app: typer.Typer) -> None:
@@ -67,10 +67,14 @@ def register(app: typer.Typer) -> None:
         x: Annotated[str | None, typer.Option("--x", help="Factor on the x axis of the maps.")] = None,
         y: Annotated[str | None, typer.Option("--y", help="Factor on the y axis of the maps.")] = None,
         out: Annotated[Path | None, typer.Option("--out", help="Report folder (default: RESULTS).")] = None,
+        figure_format: FigureFormatOpt = FigureFormat.png,
+        dpi: DpiOpt = None,
     ) -> None:
         """Summary statistics per controller, robustness maps and distributions of a sweep."""
+        from platoonlab.report.figstyle import DPI
         from platoonlab.sweep.report import print_summary, write_report
 
-        rep = write_report(results, out or results, x=x, y=y)
+        rep = write_report(results, out or results, x=x, y=y, figure_format=figure_format,
+                           dpi=DPI if dpi is None else dpi)  # fmt: skip
         print_summary(rep, console)
-        console.print(f"wrote {rep.html} (and sweep_summary.csv, PNG figures)")
+        console.print(f"wrote {rep.html} (and sweep_summary.csv, {figure_format.upper()} figures)")

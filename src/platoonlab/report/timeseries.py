@@ -55,7 +55,7 @@ COLUMNS: dict[str, tuple[str, str]] = {
     "lateral_slip": ("m/s", "sideways speed of the chassis (MuJoCo)"),
     "wheel_slip_r": ("m/s", "right rim speed − ground speed (MuJoCo)"),
     "wheel_slip_l": ("m/s", "left rim speed − ground speed (MuJoCo)"),
-    "pitch": ("rad", "chassis pitch (MuJoCo)"),
+    "pitch": ("deg", "chassis pitch (MuJoCo)"), "z": ("m", "chassis height (MuJoCo)"),
 }  # fmt: skip
 
 

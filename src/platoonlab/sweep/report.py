@@ -6,8 +6,6 @@ global state; the HTML report embeds them as base64 PNGs.
 
 from __future__ import annotations
 
-import base64
-import html
 import io
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +19,8 @@ from rich.table import Table
 
 from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_write_bytes
+from platoonlab.report.figstyle import DPI, check_format, styled
+from platoonlab.report.page import Section, figure_block, table_block, write_page
 from platoonlab.sweep.store import load_results, read_spec
 
 #: Metrics summarised per controller: column -> label.
@@ -96,6 +96,7 @@ def map_axes(df: pd.DataFrame, factors: list[str], x: str | None, y: str | None)
     return (chosen[0], chosen[1]) if len(chosen) == 2 else None
 
 
+@styled
 def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
     """Heatmaps of ``metric`` over ``x`` × ``y`` (mean over the other factors), one panel per
     controller and one per ratio to the first controller; blank cells have no finished run."""
@@ -134,6 +135,7 @@ def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
     return fig
 
 
+@styled
 def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", "mean_rms_gap")) -> Figure:
     """Histogram and box plot of RMS errors per controller (finished runs only)."""
     ok = df[df["status"] == "ok"]
@@ -153,32 +155,36 @@ def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", 
     return fig
 
 
-def _png(fig: Figure) -> bytes:
+def _png(fig: Figure, dpi: float, fmt: str = "png") -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format=fmt, dpi=dpi)
     return buf.getvalue()
 
 
-def _html(title: str, tables: dict[str, pd.DataFrame], images: dict[str, bytes], notes: list[str]) -> str:
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
-             "<style>body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;"
-             "font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}"
-             "img{max-width:100%}</style></head><body>", f"<h1>{html.escape(title)}</h1>"]  # fmt: skip
-    parts += [f"<p>{html.escape(n)}</p>" for n in notes]
-    for name, df in tables.items():
-        parts.append(f"<h2>{html.escape(name)}</h2>")
-        parts.append(df.to_html(float_format=lambda v: f"{v:.4g}", border=0))
-    for name, data in images.items():
-        b64 = base64.b64encode(data).decode()
-        label = html.escape(name)
-        parts.append(f"<h2>{label}</h2><img alt='{label}' src='data:image/png;base64,{b64}'>")
-    parts.append("</body></html>")
-    return "\n".join(parts)
+def _page(target: Path, title: str, summary: pd.DataFrame, status: pd.DataFrame,
+          images: dict[str, tuple[bytes, str]], notes: list[str], meta: dict[str, str]) -> None:  # fmt: skip
+    """The sweep page on the shared report look."""
+    summary = summary.drop(columns="metric")
+    tsec = Section("Tables", tables=[
+        table_block(summary, "Summary per controller and metric", fmt=lambda v: f"{v:.4g}",
+                    labels={"mean": "mean (m)", "std": "std (m)", "min": "min (m)", "max": "max (m)"},
+                    note="Statistics over the finished runs; worst case: the factors of the largest value."),
+        table_block(status, "Runs by status", labels={c: f"{c} (runs)" for c in status.columns[1:]}),
+    ])  # fmt: skip
+    fsec = Section("Figures", figures=[figure_block(name.capitalize(), cap, data, ".png")
+                                       for name, (data, cap) in images.items()])  # fmt: skip
+    write_page(target, title, [tsec, fsec, Section("Notes", items=notes)], meta=meta)
 
 
 def write_report(results: str | Path, out: str | Path | None = None, *, x: str | None = None,
-                 y: str | None = None) -> SweepReport:  # fmt: skip
-    """Write ``sweep_summary.csv``, ``sweep_status.csv``, PNG figures and ``sweep_report.html``."""
+                 y: str | None = None, figure_format: str = "png",
+                 dpi: float = DPI) -> SweepReport:  # fmt: skip
+    """Write ``sweep_summary.csv``, ``sweep_status.csv``, figures and ``sweep_report.html``.
+
+    ``figure_format`` (png, svg or pdf) and ``dpi`` apply to the figure files; the page
+    embeds PNG.
+    """
+    check_format(figure_format, dpi)
     results = Path(results)
     out = Path(out) if out is not None else results
     df = load_results(results)
@@ -186,23 +192,32 @@ def write_report(results: str | Path, out: str | Path | None = None, *, x: str |
     rep = SweepReport(summary_table(df, factors), status_table(df))
     atomic_write_bytes(out / "sweep_summary.csv", rep.summary.to_csv(index=False).encode())
     atomic_write_bytes(out / "sweep_status.csv", rep.status.to_csv().encode())
-    images: dict[str, bytes] = {}
+    images: dict[str, tuple[bytes, str]] = {}
     notes = [f"{len(df)} runs; factors: {', '.join(factors) or 'none'}."]
     rep.axes = map_axes(df, factors, x, y)
+    figs: dict[str, Figure] = {}
     if rep.axes is not None:
         for m in MAP_METRICS:
-            images[f"robustness map: {m}"] = _png(robustness_map(df, *rep.axes, m))
-            rep.figures[f"map_{m}"] = out / f"map_{m}.png"
+            figs[f"map_{m}"] = robustness_map(df, *rep.axes, m)
+            images[f"robustness map: {METRICS[m]}"] = (b"", (
+                f"{METRICS[m]} over {rep.axes[0]} × {rep.axes[1]}, mean over the other factors, one panel per"
+                " controller and one per ratio to the first; blank cells: no finished run."))  # fmt: skip
     else:
         notes.append("No robustness maps: they need two numeric factors with at least two values each.")
-    images["distributions of RMS errors"] = _png(distributions(df))
-    rep.figures["distributions"] = out / "distributions.png"
-    for (_name, data), path in zip(images.items(), rep.figures.values(), strict=True):
-        atomic_write_bytes(path, data)
-    title = f"Sweep report: {(read_spec(results) or {}).get('spec', {}).get('name', results.name)}"
+    figs["distributions"] = distributions(df)
+    images["distributions of RMS errors"] = (b"", "Histogram (left) and box plot (right) of the RMS errors"
+                                             " per controller, finished runs only.")  # fmt: skip
+    for (name, (_, cap)), (key, fig) in zip(list(images.items()), figs.items(), strict=True):
+        path = out / f"{key}.{figure_format}"
+        atomic_write_bytes(path, _png(fig, dpi, figure_format))
+        rep.figures[key] = path
+        images[name] = (_png(fig, dpi) if figure_format != "png" else path.read_bytes(), cap)
+    spec_name = (read_spec(results) or {}).get("spec", {}).get("name", results.name)
     rep.html = out / "sweep_report.html"
-    tables = {"summary per controller": rep.summary.drop(columns="label"), "runs by status": rep.status}
-    atomic_write_bytes(rep.html, _html(title, tables, images, notes).encode())
+    status = rep.status.reset_index()
+    status.columns.name = None
+    _page(rep.html, f"Sweep report: {spec_name}", rep.summary, status, images, notes,
+          {"sweep": spec_name, "runs": str(len(df)), "factors": ", ".join(factors) or "none"})  # fmt: skip
     return rep
 
 

@@ -1,0 +1,170 @@
+"""The sim-to-sim report of ``compare-engines``: figures and the HTML page.
+
+Figures use the shared style (:mod:`platoonlab.report.figstyle`) and shade the same
+bump region as the metrics (the arena's bump window, ``docs/model.md``, "Metrics").
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+
+from platoonlab.engine.result import RunResult
+from platoonlab.metrics.engines import ENGINES
+from platoonlab.report.figstyle import (
+    DPI,
+    draw_arena,
+    embeddable,
+    new_figure,
+    save_figure,
+    shade_regions,
+    styled,
+)  # fmt: skip
+from platoonlab.report.labels import TABLES
+from platoonlab.report.page import Section, figure_block, table_block, write_page
+from platoonlab.report.plots import gap_error_series
+from platoonlab.scenario.compile import CompiledScenario
+
+_STYLE = {"embedded": "-", "mujoco": "--"}
+#: Smallest half-width (m) of the zoom on where the engines' trajectories differ most.
+ZOOM_MIN_HALF = 0.3
+
+CAPTIONS = {
+    "trajectories": ("Trajectories on both engines",
+                     "Every robot's path on the embedded (solid) and MuJoCo (dashed) engine over the arena;"
+                     " the right panel zooms on the sample where the leader's two paths differ most."),
+    "errors": ("Tracking and gap errors on both engines",
+               "Position error ‖(x_ref − x, y_ref − y)‖ per robot (top) and gap error along the path per"
+               " pair (bottom); shaded: the leader's time in distinct-μ zones and near bumps"
+               " (embedded log)."),
+    "contact": ("MuJoCo contact physics",
+                "Lateral slip, wheel slip (rim speed − ground speed) and forward speed on MuJoCo;"
+                " shaded as above, from the MuJoCo log."),
+}  # fmt: skip
+
+
+def _divergence_zoom(a: RunResult, b: RunResult) -> tuple[float, float, float]:
+    """Centre and half-width of a zoom on where the leader's paths on a and b differ most."""
+    k = min(a.t.size, b.t.size)
+    d = np.hypot(a.channel("x")[0, :k] - b.channel("x")[0, :k], a.channel("y")[0, :k] - b.channel("y")[0, :k])
+    j = int(np.argmax(d))
+    return float(a.channel("x")[0, j]), float(a.channel("y")[0, j]), max(3.0 * float(d[j]), ZOOM_MIN_HALF)
+
+
+def _shade_leader(ax: Axes, r: RunResult, world: CompiledScenario, legend: bool) -> None:
+    shade_regions(ax, r.t, r.channel("x")[0], r.channel("y")[0], r.channel("zone")[0], world, legend)
+
+
+@styled
+def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
+                        controllers: list[str]) -> Figure:  # fmt: skip
+    """Per controller: the arena with both engines' trajectories and a zoom where they part."""
+    fig = new_figure(11.0, 4.6 * len(controllers) + 0.6)
+    axes = fig.subplots(len(controllers), 2, squeeze=False, width_ratios=[2.2, 1])
+    for row, c in zip(axes, controllers, strict=True):
+        for ax in row:
+            draw_arena(ax, world, alpha=0.2, labels=False, path=False)
+            ax.grid(False)
+            for e in ENGINES:
+                r = results[(e, c)]
+                for i, n in enumerate(r.robots):
+                    ax.plot(r.channel("x")[i], r.channel("y")[i], _STYLE[e], color=f"C{i}", lw=1.0,
+                            label=f"{n}, {e}")  # fmt: skip
+        cx, cy, half = _divergence_zoom(results[(ENGINES[0], c)], results[(ENGINES[1], c)])
+        row[1].set_xlim(cx - half, cx + half)
+        row[1].set_ylim(cy - half, cy + half)
+        row[0].add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k", lw=0.8))
+        row[0].set_title(f"Trajectories, {c}: solid embedded, dashed MuJoCo")
+        row[1].set_title(f"zoom where the leader's paths differ most ({2 * half:.2g} m wide)")
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="outside lower center", ncols=min(6, len(h)))
+    return fig
+
+
+@styled
+def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
+                  controllers: list[str]) -> Figure:  # fmt: skip
+    """Position error per robot and gap error along the path per pair, both engines."""
+    fig = new_figure(6.0 * len(controllers) + 1.0, 6.5)
+    axes = fig.subplots(2, len(controllers), squeeze=False, sharex=True)
+    for j, c in enumerate(controllers):
+        for ax in axes[:, j]:
+            _shade_leader(ax, results[(ENGINES[0], c)], world, legend=j == 0 and ax is axes[0, 0])
+        for e in ENGINES:
+            r = results[(e, c)]
+            err = np.hypot(r.channel("x_ref") - r.channel("x"), r.channel("y_ref") - r.channel("y"))
+            for i, n in enumerate(r.robots):
+                axes[0, j].plot(r.t, err[i], _STYLE[e], color=f"C{i}", lw=0.9, label=f"{n}, {e}")
+            gaps = gap_error_series(r, world)
+            for k in range(gaps.shape[0]):
+                axes[1, j].plot(r.t, gaps[k], _STYLE[e], color=f"C{k + 1}", lw=0.9,
+                                label=f"{r.robots[k]}–{r.robots[k + 1]}, {e}")  # fmt: skip
+        axes[0, j].set_title(f"Position tracking error, {c}")
+        axes[1, j].set_title(f"Gap error along the path, {c}")
+        axes[0, j].set_ylabel("position error (m)")
+        axes[1, j].set_ylabel("gap error (m)")
+        axes[1, j].set_xlabel("t (s)")
+        axes[1, j].legend(loc="upper right", ncols=2)
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="outside lower center", ncols=min(6, len(h)))
+    return fig
+
+
+@styled
+def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
+                   controllers: list[str]) -> Figure:  # fmt: skip
+    """MuJoCo's lateral slip, wheel slip and speed per robot, with bump-window shading."""
+    fig = new_figure(6.0 * len(controllers) + 1.0, 8.0)
+    axes = fig.subplots(3, len(controllers), squeeze=False, sharex=True)
+    for j, c in enumerate(controllers):
+        r = results[("mujoco", c)]
+        for ax in axes[:, j]:
+            _shade_leader(ax, r, world, legend=ax is axes[0, 0])
+        for i, n in enumerate(r.robots):
+            axes[0, j].plot(r.t, r.extra["lateral_slip"][i], color=f"C{i}", lw=0.8, label=n)
+            axes[1, j].plot(r.t, r.extra["wheel_slip_r"][i], color=f"C{i}", lw=0.8, label=f"{n} right")
+            axes[1, j].plot(r.t, r.extra["wheel_slip_l"][i], ":", color=f"C{i}", lw=0.8, label=f"{n} left")
+            axes[2, j].plot(r.t, r.channel("v")[i], color=f"C{i}", lw=0.8, label=n)
+        axes[0, j].set_title(f"MuJoCo lateral slip, {c}")
+        axes[1, j].set_title(f"MuJoCo wheel slip, {c}")
+        axes[2, j].set_title(f"MuJoCo forward speed, {c}")
+        axes[0, j].set_ylabel("lateral slip (m/s)")
+        axes[1, j].set_ylabel("rim − ground speed (m/s)")
+        axes[2, j].set_ylabel("v (m/s)")
+        axes[2, j].set_xlabel("t (s)")
+        axes[1, j].legend(loc="upper right", ncols=3)
+    h, lab = axes[0, 0].get_legend_handles_labels()
+    fig.legend(h, lab, loc="outside lower center", ncols=min(6, len(h)))
+    return fig
+
+
+def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
+                             controllers: list[str], folder: Path, *, fmt: str = "png",
+                             dpi: float = DPI) -> dict[str, Path]:  # fmt: skip
+    """Write ``trajectories``, ``errors`` and ``contact`` into ``folder``; key -> file."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    builders = {"trajectories": trajectories_figure, "errors": errors_figure, "contact": contact_figure}
+    return {k: save_figure(b(world, results, controllers), folder / k, fmt, dpi) for k, b in builders.items()}
+
+
+def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFrame],
+                          contact: pd.DataFrame, runs: pd.DataFrame, figures: dict[str, Path],
+                          notes: list[str], meta: dict[str, Any]) -> Path:  # fmt: skip
+    """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures)."""
+    runs_sec = Section("Runs", tables=[table_block(runs, "Runs on each engine", fmt=lambda v: f"{v:.3f}",
+                                                   note="A diverged run is reported up to its divergence.")])
+    tsec = Section("Tables", paragraphs=["Columns: controller and engine; values in metres."])
+    for key, df in tables.items():
+        title_, unit, note = TABLES[key]
+        tsec.tables.append(table_block(df, f"{title_}, embedded vs MuJoCo", unit=unit, note=note))
+    tsec.tables.append(table_block(contact, "Contact physics (MuJoCo only)",
+                                   note="Bump transient: within the arena's bump window of a bump."))
+    fsec = Section("Figures", figures=[figure_block(*CAPTIONS[k], embeddable(p)) for k, p in figures.items()])
+    return write_page(target, title, [runs_sec, tsec, fsec, Section("Notes", items=notes)], meta=meta)
