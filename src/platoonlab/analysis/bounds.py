@@ -474,7 +474,7 @@ def _plots(cb: ControllerBounds, folder: Path) -> list[str]:
 def write_bounds(
     run_dir: Path, results: list[ControllerBounds], *, plots: bool = True
 ) -> Path:
-    """Write RUN_DIR/bounds/ (bounds.json and PNG plots) atomically."""
+    """Write RUN_DIR/bounds/ (bounds.json, PNG plots and report.html) atomically."""
     target = Path(run_dir) / "bounds"
     with atomic_dir(target) as tmp:
         figures: list[str] = []
@@ -491,6 +491,9 @@ def write_bounds(
             "figures": figures,
         }
         (tmp / "bounds.json").write_text(json.dumps(doc, indent=2, allow_nan=True))
+        from platoonlab.report.analysis_pages import write_bounds_page
+
+        write_bounds_page(tmp, bounds_frame(results), doc, figures)
     return target
 
 

@@ -326,7 +326,7 @@ def tune(
 
 
 def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
-    """``trials.csv``, ``tune.json`` and the objective-over-trials plot ``objective.png``."""
+    """``trials.csv``, ``tune.json``, the objective plot ``objective.png`` and ``report.html``."""
     import io
 
     from matplotlib.figure import Figure
@@ -353,3 +353,8 @@ def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
                "best_params": study.best_params, "start_value": start_value,
                "user_attrs": study.user_attrs}  # fmt: skip
     atomic_write_bytes(folder / "tune.json", json.dumps(summary, indent=2, default=str).encode())
+    from platoonlab.report.analysis_pages import write_tune_page
+
+    best = folder / "best.toml"
+    write_tune_page(folder, json.loads(json.dumps(summary, default=str)), df, folder / "objective.png",
+                    best.read_text() if best.is_file() else None)  # fmt: skip

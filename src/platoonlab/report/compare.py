@@ -81,7 +81,7 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
         row[1].set_ylim(cy - half, cy + half)
         row[0].add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k", lw=0.8))
         row[0].set_title(f"Trajectories, {c}: solid embedded, dashed MuJoCo")
-        row[1].set_title(f"zoom where the leader's paths differ most ({2 * half:.2g} m wide)")
+        row[1].set_title(f"zoom: largest engine difference\n({2 * half:.2g} m wide)")
     h, lab = axes[0, 0].get_legend_handles_labels()
     fig.legend(h, lab, loc="outside lower center", ncols=min(6, len(h)))
     return fig
@@ -91,7 +91,7 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
 def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                   controllers: list[str]) -> Figure:  # fmt: skip
     """Position error per robot and gap error along the path per pair, both engines."""
-    fig = new_figure(6.0 * len(controllers) + 1.0, 6.5)
+    fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 6.5)
     axes = fig.subplots(2, len(controllers), squeeze=False, sharex=True)
     for j, c in enumerate(controllers):
         for ax in axes[:, j]:
@@ -120,7 +120,7 @@ def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRes
 def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                    controllers: list[str]) -> Figure:  # fmt: skip
     """MuJoCo's lateral slip, wheel slip and speed per robot, with bump-window shading."""
-    fig = new_figure(6.0 * len(controllers) + 1.0, 8.0)
+    fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 8.0)
     axes = fig.subplots(3, len(controllers), squeeze=False, sharex=True)
     for j, c in enumerate(controllers):
         r = results[("mujoco", c)]

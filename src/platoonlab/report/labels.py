@@ -67,7 +67,7 @@ def table_title(key: str) -> str:
 
 def with_unit(text: str, unit: str | None) -> str:
     """``text (unit)``; unchanged when ``unit`` is None or already present."""
-    if not unit or text.endswith(")"):
+    if not unit or text.endswith(f"({unit})"):
         return text
     return f"{text} ({unit})"
 

@@ -128,12 +128,15 @@ def table_block(df: pd.DataFrame, title: str, *, unit: str | None = None, note: 
     labels = labels or {}
     cols = []
     for c in df.columns:
-        text = df[c].dtype == object and not all(
+        numeric = pd.api.types.is_numeric_dtype(df[c]) or all(
             isinstance(v, float | int | np.number) or v is None for v in df[c])  # fmt: skip
+        text = not numeric
         label = labels.get(str(c), column_label(str(c), unit))
         css = "text" if text else ("ref" if PAPER_MARK in label else "")
         cols.append(Column(label, css))
     rows = [[format_cell(v, fmt) for v in rec] for rec in df.itertuples(index=False, name=None)]
+    if not rows:
+        note = "No rows in this run." + (f" ({note})" if note else "")
     return TableBlock(title, cols, rows, note)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 from rich.console import Console
 from rich.table import Table
 
@@ -149,6 +150,7 @@ def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", 
                 row[0].hist(d, bins=min(30, max(5, d.size // 3)), alpha=0.55, label=c)
         row[0].set_xlabel(METRICS.get(m, m))
         row[0].set_ylabel("runs")
+        row[0].yaxis.set_major_locator(MaxNLocator(integer=True))
         row[0].legend()
         row[1].boxplot([d if d.size else [np.nan] for d in data], tick_labels=ctrls)
         row[1].set_ylabel(METRICS.get(m, m))
@@ -171,7 +173,7 @@ def _page(target: Path, title: str, summary: pd.DataFrame, status: pd.DataFrame,
                     note="Statistics over the finished runs; worst case: the factors of the largest value."),
         table_block(status, "Runs by status", labels={c: f"{c} (runs)" for c in status.columns[1:]}),
     ])  # fmt: skip
-    fsec = Section("Figures", figures=[figure_block(name.capitalize(), cap, data, ".png")
+    fsec = Section("Figures", figures=[figure_block(name[:1].upper() + name[1:], cap, data, ".png")
                                        for name, (data, cap) in images.items()])  # fmt: skip
     write_page(target, title, [tsec, fsec, Section("Notes", items=notes)], meta=meta)
 

@@ -1,0 +1,111 @@
+"""Pages of the analysis commands on the shared report look: bound check and tuning."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from platoonlab.report.figstyle import embeddable
+from platoonlab.report.page import Section, figure_block, table_block, write_page
+
+_BOUNDS_LABELS = {
+    "|ε_v|/bound": "max |ε_v| / bound (–)", "|ε_ω|/bound": "max |ε_ω| / bound (–)",
+    "V(0)": "V(0) (–)", "max V": "max V (–)", "β": "ultimate bound β (–)",
+}  # fmt: skip
+_BOUNDS_CAPTIONS = {
+    "uncertainty": ("Uncertainty against its bound, {c}",
+                    "|ε_v| (N) and |ε_ω| (N·m) per robot against the bound structure with the true"
+                    " constants K*."),
+    "gains": ("Adaptive estimates against the true constants, {c}",
+              "K̂ per robot (solid) and K* (dashed), symmetric-log axis."),
+    "lyapunov": ("Lyapunov function, {c}", "V(t) per robot (log axis); dashed: max(V(0), β)."),
+}  # fmt: skip
+
+
+def _bounds_figure(name: str) -> tuple[str, str]:
+    ctrl, _, kind = Path(name).stem.rpartition("_")
+    title, cap = _BOUNDS_CAPTIONS.get(kind, (kind, ""))
+    return title.format(c=ctrl), cap
+
+
+def write_bounds_page(folder: Path, frame: pd.DataFrame, doc: dict[str, Any],
+                      figures: list[str]) -> Path:  # fmt: skip
+    """Write ``folder/report.html``: the verdict table, the figures and the notes.
+
+    Parameters
+    ----------
+    folder : Path
+        The bounds folder (holds the figure files named in ``figures``).
+    frame : pandas.DataFrame
+        One row per controller and robot (``analysis.bounds.bounds_frame``).
+    doc : dict
+        The content of ``bounds.json``.
+    figures : list of str
+        Figure file names inside ``folder``.
+
+    Returns
+    -------
+    Path
+        The written page.
+    """
+    verdict = "hold" if doc.get("holds") else "are violated"
+    note = ("Ratios are the largest |ε| / bound over the run; V is the Lyapunov function of the"
+            " proof (squared sliding variables and gain errors, in its own mixed units).")
+    table = table_block(frame, "Bound check per controller and robot", labels=_BOUNDS_LABELS,
+                        fmt=lambda v: f"{v:.4g}", note=note)  # fmt: skip
+    head = f"With every K* × {doc.get('scale', 1.0):g}, the bounds {verdict}."
+    tsec = Section("Verdict", paragraphs=[head], tables=[table])
+    fsec = Section("Figures", figures=[figure_block(*_bounds_figure(f), embeddable(Path(folder) / f))
+                                       for f in figures])  # fmt: skip
+    notes = [f"Coefficient vs paper: {n}" for n in doc.get("coefficients_vs_paper", [])]
+    details = [("bounds.json", json.dumps(doc, indent=1, default=str))]
+    return write_page(Path(folder) / "report.html", "Lyapunov bound check",
+                      [tsec, fsec, Section("Notes", items=notes, details=details)],
+                      meta={"run": doc.get("run_dir"), "scale of K*": doc.get("scale")})  # fmt: skip
+
+
+def write_tune_page(folder: Path, summary: dict[str, Any], trials: pd.DataFrame, figure: Path,
+                    snippet: str | None = None) -> Path:  # fmt: skip
+    """Write ``folder/report.html`` of a tuning study: best value, trials and the objective plot.
+
+    Parameters
+    ----------
+    folder : Path
+        The study folder.
+    summary : dict
+        The content of ``tune.json``.
+    trials : pandas.DataFrame
+        Optuna's trials table.
+    figure : Path
+        The objective-over-trials figure.
+    snippet : str, optional
+        The ``best.toml`` text.
+
+    Returns
+    -------
+    Path
+        The written page.
+    """
+    attrs = summary.get("user_attrs", {})
+    params = summary.get("best_params", {})
+    best = pd.DataFrame([{"parameter": k, "best value": v} for k, v in params.items()])
+    keep = [c for c in trials.columns if c in ("number", "value", "state") or c.startswith("params_")]
+    shown = trials[keep].rename(columns=lambda c: c.removeprefix("params_"))
+    labels = {"number": "trial", "value": "objective (–)", "state": "state"}
+    head = (f"Best objective {summary.get('best_value', float('nan')):.6g} after"
+            f" {summary.get('n_trials')} trials; the starting gains give"
+            f" {summary.get('start_value', float('nan')):.6g}.")
+    res = Section("Result", paragraphs=[head],
+        tables=[table_block(best, "Best parameters", fmt=lambda v: f"{v:.6g}",
+                            labels={"best value": "best value (controller units)"})])  # fmt: skip
+    tr = Section("Trials", tables=[table_block(shown, "All trials", fmt=lambda v: f"{v:.6g}",
+                                               labels=labels)])  # fmt: skip
+    fig = Section("Figures", figures=[figure_block(
+        "Objective over the trials", "Each trial's objective (points), the best so far (line) and the"
+        " starting gains (dashed), log axis.", embeddable(figure))])  # fmt: skip
+    det = Section("Snippet", details=[("best.toml", snippet)] if snippet else [])
+    return write_page(Path(folder) / "report.html", "Gain tuning study", [res, tr, fig, det],
+                      meta={"controller": attrs.get("controller"), "scenario": attrs.get("scenario")})

@@ -1,0 +1,75 @@
+"""Open a page in headless Chromium: console errors, images that do not decode, layout facts.
+
+The page is copied with a small script injected at the top of ``<head>``; it records
+error events (script errors and resources that fail to load or decode) and
+``console.error`` calls, and on ``load`` writes its findings as JSON into the document
+title, which ``chromium --headless --dump-dom`` prints. A second run takes a screenshot.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import Any
+
+CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "chrome")
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
+         "--disable-dev-shm-usage"]  # fmt: skip
+
+PROBE = "<script>\n" + (Path(__file__).parent / "probe.js").read_text() + "</script>\n"
+
+
+def find_chromium() -> str | None:
+    """The path of a Chromium binary, or None."""
+    for name in CANDIDATES:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def _run(binary: str, args: list[str], profile: str) -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, HOME=profile)
+    return subprocess.run([binary, *FLAGS, f"--user-data-dir={profile}", *args], capture_output=True,
+                          text=True, timeout=120, env=env, check=False)  # fmt: skip
+
+
+def probe_page(page: Path, screenshot: Path | None = None, *, width: int = 1280,
+               height: int = 2600) -> dict[str, Any]:  # fmt: skip
+    """Load ``page`` in headless Chromium and return what the probe found.
+
+    Keys: ``images``, ``bad_images``, ``errors``, ``headings``, ``th``, ``td``,
+    ``viewport``, ``toc``, ``scripts`` (scripts of the page itself, the probe excluded)
+    and ``overflow`` (the page is wider than the window).
+    """
+    binary = find_chromium()
+    if binary is None:
+        raise RuntimeError("no chromium installed")
+    text = Path(page).read_text(encoding="utf-8")
+    probed = re.sub(r"<head>", "<head>\n" + PROBE, text, count=1)
+    with tempfile.TemporaryDirectory(prefix="probe-") as tmp:
+        copy = Path(tmp) / "page.html"
+        copy.write_text(probed, encoding="utf-8")
+        profile = str(Path(tmp) / "profile")
+        res = _run(binary, ["--virtual-time-budget=10000", f"--window-size={width},{height}", "--dump-dom",
+                            copy.as_uri()], profile)  # fmt: skip
+        m = re.search(r"<title>PROBE:(.*?)</title>", res.stdout, re.S)
+        if m is None:
+            raise AssertionError(f"the probe did not run (rc {res.returncode}): {res.stderr[-2000:]}")
+        found = json.loads(html.unescape(m.group(1)))
+        found["scripts"] -= 1
+        if screenshot is not None:
+            screenshot.parent.mkdir(parents=True, exist_ok=True)
+            args = [f"--screenshot={screenshot}", f"--window-size={width},{height}",
+                    "--virtual-time-budget=10000", Path(page).resolve().as_uri()]
+            shot = _run(binary, args, profile)
+            if not screenshot.is_file():
+                raise AssertionError(f"no screenshot (rc {shot.returncode}): {shot.stderr[-2000:]}")
+    return found
