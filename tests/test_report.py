@@ -239,3 +239,89 @@ def test_write_figures_needs_runs(world, tmp_path):
 def test_figure_paths_live_in_fig_dir(figures):
     dirs = {Path(p).parent for p in figures.values()}
     assert len(dirs) == 1
+
+
+# ----------------------------------------------------------------------------- time series
+
+
+def test_timeseries_parquet_has_units_zone_names_and_gap_errors(results, world, tmp_path):
+    import json
+
+    import pyarrow.parquet as pq
+
+    from platoonlab.report.timeseries import write_timeseries
+
+    path = write_timeseries(results, world, tmp_path / "ts.parquet")
+    schema = pq.read_schema(path)
+    for f in schema:
+        assert f.metadata[b"unit"] and f.metadata[b"unit"] != b"?", f.name
+        assert f.metadata[b"description"] and f.metadata[b"description"] != b"?", f.name
+    cols = json.loads(schema.metadata[b"platoonlab.columns"])
+    assert cols["t"]["unit"] == "s" and cols["tau_r"]["unit"] == "N·m" and cols["gap_error"]["unit"] == "m"
+    df = pd.read_parquet(path)
+    r = results["proposed"]
+    sub = df[df["controller"] == "proposed"]
+    names = [*world.zone_names, "default"]
+    np.testing.assert_array_equal(sub["zone_name"].astype(str).to_numpy(),
+                                  np.array(names)[sub["zone"].to_numpy()])  # fmt: skip
+    assert "Q3" in set(sub["zone_name"].astype(str))
+    K = r.t.size
+    lead = sub["gap_error"].to_numpy()[:K]
+    assert np.isnan(lead).all()
+    along = sub["gap_error"].to_numpy()[K:].reshape(-1, K)
+    np.testing.assert_allclose(along, plots.gap_error_series(r, world))
+    np.testing.assert_allclose(sub["gap_error_line"].to_numpy()[K:].reshape(-1, K),
+                               plots.straight_gap_error_series(r))  # fmt: skip
+
+
+def test_figures_in_svg_and_pdf_with_a_png_for_the_page(results, world, tmp_path):
+    from platoonlab.report.figstyle import embeddable
+
+    figs = plots.write_figures({"proposed": results["proposed"]}, world, tmp_path, fmt="pdf", dpi=60)
+    assert all(p.suffix == ".pdf" and p.read_bytes()[:5] == b"%PDF-" for p in figs.values())
+    assert all(embeddable(p).read_bytes()[:8] == PNG_SIGNATURE for p in figs.values())
+    svg = plots.write_figures({"proposed": results["proposed"]}, world, tmp_path / "s", fmt="svg")
+    assert b"<svg" in svg["arena"].read_bytes()[:500]
+    with pytest.raises(ValueError, match="figure format"):
+        plots.write_figures(results, world, tmp_path, fmt="gif")
+    with pytest.raises(ValueError, match="dpi"):
+        plots.write_figures(results, world, tmp_path, dpi=5)
+
+
+def test_steady_zoom_panel_shows_the_steady_error_not_the_start_up_peak(results, world):
+    fig = plots.tracking_error_figure(results, world, 0)
+    full, zoom = fig.axes[2], fig.axes[3]  # the y row: whole run, steady state
+    t0 = world.scenario.timing.steady_after
+    errs = [r.channel("y_ref")[0] - r.channel("y")[0] for r in results.values()]
+    peak = max(np.abs(e).max() for e in errs)
+    steady = max(np.abs(e[r.t >= t0]).max() for e, r in zip(errs, results.values(), strict=True))
+    assert peak > 5 * steady  # the start-up transient dwarfs the steady error
+    lo, hi = zoom.get_ylim()
+    assert hi - lo < 3 * steady and full.get_ylim()[1] >= peak * 0.99
+    assert zoom.get_xlim()[0] == pytest.approx(t0)
+
+
+def test_compare_engines_and_paper_report_bump_tables_use_the_same_window():
+    from platoonlab.metrics.engines import bump_region, contact_summary
+    from platoonlab.platoon.geometry import near_bump_mask
+    from platoonlab.scenario.load import validate
+
+    data = builtin("paper-short").model_dump(mode="json")
+    data["timing"]["duration"], data["timing"]["steady_after"] = 3.0, 1.0
+    data["arena"]["bump_window"] = 12.0  # wide enough that the robots get near a bump in 3 s
+    w = compile_scenario(validate(data))
+    r = embedded.run(w, "proposed")
+    r.extra = {k: np.zeros_like(r.channel("x")) for k in ("lateral_slip", "wheel_slip_r", "wheel_slip_l",
+                                                          "pitch")}  # fmt: skip
+    x, y = r.channel("x"), r.channel("y")
+    paper = summarize(r)["bumps"]  # what the paper report's bump table is built from
+    for b, bump in enumerate(w.bumps):
+        counts = near_bump_mask(x, y, bump, w.scenario.arena.bump_window).sum(axis=1)
+        assert [rb["n"] for rb in paper[f"bump{b + 1}"]["robots"]] == counts.tolist()
+    near = bump_region(x, y, w)
+    assert near.any() and (near != bump_region(x, y, compile_scenario(builtin("paper-short")))).any()
+    speed = np.abs(r.channel("v") - r.channel("v_c"))
+    rows = contact_summary(r, w)
+    for i, row in enumerate(rows):
+        expected = speed[i][near[i]].max() if near[i].any() else np.nan
+        np.testing.assert_allclose(row["bump_speed_transient"], expected)

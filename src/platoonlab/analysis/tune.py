@@ -330,6 +330,7 @@ def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
     import io
 
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     df = study.trials_dataframe()
     atomic_write_bytes(folder / "trials.csv", df.to_csv(index=False).encode())
@@ -343,6 +344,7 @@ def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
     ax.axhline(start_value, color="0.4", ls="--", lw=0.8, label="starting gains")
     ax.set_yscale("log")
     ax.set_xlabel("trial")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("objective")
     ax.set_title(f"{study.user_attrs.get('controller', '')} on {study.user_attrs.get('scenario', '')}")
     ax.legend(fontsize=8)
