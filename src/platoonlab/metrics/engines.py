@@ -1,7 +1,7 @@
 """Sim-to-sim metrics: the paper's tables per engine and what only contact physics shows.
 
 The bump region is the one of every other metric: within ``arena.bump_window`` of a
-bump's axis segment (``docs/model.md``, "Metrics").
+bump's axis segment (docs/model.md §9.5).
 """
 
 from __future__ import annotations

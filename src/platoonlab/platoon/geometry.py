@@ -2,7 +2,7 @@
 
 The engine's compiled kernels keep their own scalar versions (they run inside numba);
 everything outside the engine uses these, so a metric, a figure and a report always
-measure the same region (see ``docs/model.md``, section "Metrics").
+measure the same region (docs/model.md §9.4, §9.5).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The sim-to-sim report of ``compare-engines``: figures and the HTML page.
 
 Figures use the shared style (:mod:`platoonlab.report.figstyle`) and shade the same
-bump region as the metrics (the arena's bump window, ``docs/model.md``, "Metrics").
+bump region as the metrics (the arena's bump window, docs/model.md §9.5).
 """
 
 from __future__ import annotations

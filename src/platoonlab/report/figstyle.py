@@ -2,8 +2,8 @@
 
 Every figure is built on a :class:`matplotlib.figure.Figure` bound to an Agg canvas
 (no pyplot state), so figures are safe to build in worker processes and tests. The
-shaded intervals come from the logs and the compiled scenario (``docs/model.md``,
-section "Metrics": zones by the logged zone index, bumps by the arena's bump window).
+shaded intervals come from the logs and the compiled scenario (docs/model.md §9.5:
+zones by the logged zone index, bumps by the arena's bump window).
 """
 
 from __future__ import annotations

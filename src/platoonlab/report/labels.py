@@ -1,7 +1,7 @@
 """Human titles and unit-bearing column headings for every table the reports show.
 
 The CSV files keep the short machine names (``rms_x``, ``table1_tracking``); the HTML
-pages show these labels. Units follow ``docs/model.md`` (section "Metrics").
+pages show these labels. Units follow docs/model.md §9.
 """
 
 from __future__ import annotations

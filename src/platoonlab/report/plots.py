@@ -5,7 +5,7 @@ Builders return a :class:`matplotlib.figure.Figure` in the shared style of
 Time plots show the whole run beside a zoom from ``timing.steady_after`` on (the
 start-up transient is decimetres, the steady error millimetres) and shade the time in
 distinct-μ zones and near bumps. All shaded intervals and limits come from the logs and
-the compiled scenario, never from the paper (``docs/model.md``, section "Metrics").
+the compiled scenario, never from the paper (docs/model.md §9).
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ __all__ = [
 
 #: Smallest half-width (m) of the trajectory zoom panel.
 ZOOM_MIN_HALF = 0.25
-#: Units of the adaptive gains (ξ_v = ‖(e_v, ∫e_v)‖, ξ_ω likewise; docs/model.md, "Controllers").
+#: Units of the adaptive gains (ξ_v = ‖(e_v, ∫e_v)‖, ξ_ω likewise; docs/model.md §7.3).
 GAIN_UNITS = {
     "K_v": "N", "K_v0": "N", "K_v1": "N per unit ξ_v", "K_w2": "N per unit ξ_ω",
     "K_w": "N·m", "K_w0": "N·m", "K_w1": "N·m per unit ξ_ω", "K_v2": "N·m per unit ξ_v",
@@ -65,7 +65,7 @@ TORQUE_MEAN_WINDOW = 0.25
 def gap_error_series(result: RunResult, world: CompiledScenario) -> np.ndarray:
     """Gap error along the path of every pair, shape (R − 1, K).
 
-    Row k − 1 is pair (k − 1, k): ``gap − wrap(s_path[k−1] − s_path[k])`` (DESIGN.md §3),
+    Row k − 1 is pair (k − 1, k): ``gap − wrap(s_path[k−1] − s_path[k])`` (docs/model.md §9.4),
     wrapped to half the path length on a closed path.
     """
     s = result.channel("s_path")

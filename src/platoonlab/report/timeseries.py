@@ -3,7 +3,7 @@
 The Parquet schema carries, per column, ``unit`` and ``description`` field metadata,
 and the file carries ``platoonlab.columns`` (the same as JSON) so a reader without
 platoonlab can tell what each number is. Besides the engine's channels the file holds
-the zone name of each sample and the pair's gap errors (``docs/model.md``, "Metrics").
+the zone name of each sample and the pair's gap errors (docs/model.md §9.4).
 """
 
 from __future__ import annotations
