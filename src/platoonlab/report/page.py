@@ -132,7 +132,8 @@ def table_block(df: pd.DataFrame, title: str, *, unit: str | None = None, note: 
             isinstance(v, float | int | np.number) or v is None for v in df[c])  # fmt: skip
         text = not numeric
         label = labels.get(str(c), column_label(str(c), unit))
-        css = "text" if text else ("ref" if PAPER_MARK in label else "")
+        long = text and max((len(str(v)) for v in df[c]), default=0) > 24
+        css = ("text long" if long else "text") if text else ("ref" if PAPER_MARK in label else "")
         cols.append(Column(label, css))
     rows = [[format_cell(v, fmt) for v in rec] for rec in df.itertuples(index=False, name=None)]
     if not rows:
