@@ -41,10 +41,10 @@ def pages(tmp_path_factory) -> dict[str, Path]:
     run_dir = write_outputs(run_experiment(world), root / "run")
     out["run"] = run_dir / "report.html"
 
-    from platoonlab.analysis import bounds
+    from platoonlab.analysis import bounds, bounds_report
 
-    _, res = bounds.check_run(run_dir, ["proposed"])
-    out["bounds"] = bounds.write_bounds(run_dir, res) / "report.html"
+    bworld, res = bounds.check_run(run_dir, ["proposed"])
+    out["bounds"] = bounds_report.write_bounds(run_dir, bworld, res) / "report.html"
 
     try:
         import mujoco  # noqa: F401

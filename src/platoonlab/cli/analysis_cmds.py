@@ -1,4 +1,4 @@
-"""Analysis commands: ``check-bounds``, ``ablate`` and ``tune`` (issue 7)."""
+"""Analysis commands: ``check-bounds``, ``ablate`` and ``tune``."""
 
 from __future__ import annotations
 
@@ -9,8 +9,15 @@ import pandas as pd
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import console
+from platoonlab.cli.common import (
+    EXIT_BOUNDS_VIOLATED,
+    ForceOpt,
+    console,
+    err_console,
+    exit_if_diverged,
+)
 from platoonlab.errors import ScenarioError
+from platoonlab.io import claim_output, output_folder
 
 
 def _print_frame(df: pd.DataFrame, title: str, styles: dict[str, str] | None = None) -> None:
@@ -38,37 +45,35 @@ def register(app: typer.Typer) -> None:
         controller: Annotated[
             list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to check.")
         ] = None,
-        scale: Annotated[float, typer.Option("--scale", help="Multiply every K* by this.")] = 1.0,
         plots: Annotated[bool, typer.Option(help="Write PNG plots.")] = True,
     ) -> None:
-        """Check |ε| ≤ the paper's bound structure with the true K* at every sample.
+        """Check the paper's theorem on a run with K* and β fixed a priori.
 
-        Writes RUN_DIR/bounds/ (bounds.json, plots of ε vs bound, K̂ vs K*, V(t)).
-        Exit 0 when the bounds hold for every robot, 1 when they do not.
+        K* and β come from the scenario's [uncertainty] set (default: the paper's) and
+        its path, never from the run (docs/bounds.md). Per robot and channel: did the
+        run stay in the set, worst |ε|/bound and where, V(t) against β. Writes
+        RUN_DIR/bounds/ (bounds.json, plots of ε vs bound, K̂ vs K*, V(t)). Exit 0 when
+        hypotheses and conclusion hold, 4 (with one line naming robot, channel, time
+        and hypothesis) when they do not, 2 on bad input.
         """
-        from platoonlab.analysis import bounds
+        from platoonlab.analysis import bounds, bounds_report
 
         with console.status("checking bounds…"):
-            _, results = bounds.check_run(run_dir, controller, scale=scale)
-            out = bounds.write_bounds(run_dir, results, plots=plots)
-        _print_frame(bounds.bounds_frame(results), f"Bound check (K* × {scale:g})",
-                     {"hold": "green", "violated": "bold red"})  # fmt: skip
-        for cb in results:
-            for rb in cb.robots:
-                for v in rb.first_violations:
-                    console.print(
-                        f"[red]violation[/] {cb.controller} {v['robot']} t = {v['t']:.3f} s "
-                        f"ε_{v['channel']} = {v['eps']:.4g}, bound = {v['bound']:.4g}"
-                    )
-        for note in bounds.COEFFICIENT_NOTES:
-            console.print(f"[dim]coefficient vs paper: {note}[/]", soft_wrap=True)
-        for cb in results:
-            for note in cb.notes:
-                console.print(f"[dim]{cb.controller}: {note}[/]", soft_wrap=True)
-        ok = all(cb.holds for cb in results)
-        console.print(f"wrote {out}/ — bounds {'hold' if ok else 'VIOLATED'}")
-        if not ok:
-            raise typer.Exit(1)
+            world, results = bounds.check_run(run_dir, controller)
+            out = bounds_report.write_bounds(run_dir, world, results, plots=plots)
+        src = "the scenario's [uncertainty]" if world.scenario.uncertainty else "the paper's default set"
+        _print_frame(bounds_report.bounds_frame(results), f"Bound check, a-priori K* from {src}",
+                     {"hold": "green", "violated": "bold red", "NO": "bold red"})  # fmt: skip
+        for cc in results:
+            for note in cc.notes:
+                console.print(f"[dim]{cc.controller}: {note}[/]", soft_wrap=True)
+        console.print(f"wrote {out}/")
+        bad = [(cc.controller, cc.first_violation()) for cc in results if not cc.holds]
+        if bad:
+            for name, f in bad:
+                err_console.print(f"bounds violated: {name}: {f.line()}", soft_wrap=True, markup=False)
+            raise typer.Exit(EXIT_BOUNDS_VIOLATED)
+        console.print("bounds hold: hypotheses, |ε| ≤ bound and V ≤ max(V(0), β) for every robot")
 
     @app.command("ablate")
     def ablate(
@@ -77,6 +82,7 @@ def register(app: typer.Typer) -> None:
             str | None, typer.Option("--controller", "-c", help="Controller to vary (default: proposed).")
         ] = None,
         out: Annotated[Path | None, typer.Option("--out", help="Output folder.")] = None,
+        force: ForceOpt = False,
     ) -> None:
         """Run a scenario under controller variants and tabulate them (CSV + JSON).
 
@@ -88,13 +94,15 @@ def register(app: typer.Typer) -> None:
 
         world = load_world(scenario)
         name = controller or ablation.default_controller(world)
-        with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
-            table = ablation.run_ablation(world, name)
-        folder = ablation.write_ablation(
-            table, out_dir(out, f"ablate-{world.scenario.name}"),
-            {"scenario": world.scenario.name, "controller": name,
-             "duration_s": world.scenario.timing.duration},
-        )  # fmt: skip
+        target = out_dir(out, f"ablate-{world.scenario.name}")
+        with claim_output(target, force=force):
+            with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
+                table = ablation.run_ablation(world, name)
+            folder = ablation.write_ablation(
+                table, target,
+                {"scenario": world.scenario.name, "controller": name,
+                 "duration_s": world.scenario.timing.duration},
+            )  # fmt: skip
         short = table.rename(columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter",
                                       "diverged": "div"})  # fmt: skip
         _print_frame(short, f"Ablation of {name} on {world.scenario.name} "
@@ -130,11 +138,13 @@ def register(app: typer.Typer) -> None:
         ] = None,
         seed: Annotated[int, typer.Option("--seed", help="TPE seed.")] = 0,
         batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
+        force: ForceOpt = False,
     ) -> None:
         """Tune a controller's gains with Optuna (TPE); resumable SQLite study.
 
         Minimises w_tracking·mean(rms_x, rms_y) + w_gap·rms_gap + w_effort·effort and writes
         DIR/best.toml ([controllers.NAME], ready to paste), study.db, objective.png.
+        Exit code 3 when any trial diverged (scored with the divergence penalty).
         """
         from platoonlab.analysis import ablation, variants
         from platoonlab.analysis import tune as tuning
@@ -155,16 +165,19 @@ def register(app: typer.Typer) -> None:
         elif variants_from is not None:
             var_list = [ov for _, ov in variants.load_variants(variants_from)]
         folder = study or out_dir(None, f"tune-{scen.name}-{name}")
-        executor = make_executor(scheduler, workers)
-        try:
-            with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
-                res = tuning.tune(
-                    scen.model_dump(mode="json"), name, trials, folder=folder, params=param, weights=w,
-                    variants=var_list, executor=executor, seed=seed, batch=batch, base_dir=base,
-                )  # fmt: skip
-        finally:
-            executor.close()
+        with output_folder(folder, force=force, kind="tune"):
+            executor = make_executor(scheduler, workers)
+            try:
+                with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
+                    res = tuning.tune(
+                        scen.model_dump(mode="json"), name, trials, folder=folder, params=param,
+                        weights=w, variants=var_list, executor=executor, seed=seed, batch=batch,
+                        base_dir=base,
+                    )  # fmt: skip
+            finally:
+                executor.close()
         console.print(f"objective: best {res.best_value:.6g}, starting gains {res.start_value:.6g} "
                       f"({res.n_trials} trials in the study, {res.new_trials} new)")  # fmt: skip
         console.print(res.snippet, markup=False, soft_wrap=True)
         console.print(f"wrote {folder}/ (best.toml, study.db, objective.png, trials.csv)")
+        exit_if_diverged(res.diverged_trials, res.n_trials, "trials")

@@ -17,8 +17,10 @@ from platoonlab.cli.common import (
     DpiOpt,
     FigureFormat,
     FigureFormatOpt,
+    ForceOpt,
     OutOpt,
     console,
+    exit_if_diverged,
     load_world,
     out_dir,
 )  # fmt: skip
@@ -195,13 +197,22 @@ def register(app: typer.Typer) -> None:
         scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
         controller: ControllersOpt = None,
         out: OutOpt = None,
+        force: ForceOpt = False,
         figure_format: FigureFormatOpt = FigureFormat.png,
         dpi: DpiOpt = None,
     ) -> None:
-        """Run a scenario on the embedded and MuJoCo engines and write a sim-to-sim report."""
-        name = Path(scenario).stem if scenario.endswith(".toml") else scenario
-        compare_engines(scenario, controller, out_dir(out, f"{name}-compare"), figure_format=figure_format,
-                        dpi=dpi)  # fmt: skip
+        """Run a scenario on the embedded and MuJoCo engines and write a sim-to-sim report.
+
+        Exit code 3 when any run diverged (the report is written either way).
+        """
+        from platoonlab.io import claim_output
+
+        name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
+        target = out_dir(out, f"{name}-compare")
+        with claim_output(target, force=force):
+            report = compare_engines(scenario, controller, target, figure_format=figure_format, dpi=dpi)
+        runs = report["runs"]
+        exit_if_diverged(sum(1 for r in runs if r["diverged"]), len(runs))
 
     @app.command("render")
     def render_cmd(

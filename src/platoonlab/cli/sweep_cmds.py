@@ -7,7 +7,16 @@ from typing import Annotated
 
 import typer
 
-from platoonlab.cli.common import DpiOpt, FigureFormat, FigureFormatOpt, console, out_dir
+from platoonlab.cli.common import (
+    DpiOpt,
+    FigureFormat,
+    FigureFormatOpt,
+    ForceOpt,
+    console,
+    exit_if_diverged,
+    out_dir,
+)
+from platoonlab.io import output_folder
 
 
 def register(app: typer.Typer) -> None:
@@ -30,6 +39,7 @@ def register(app: typer.Typer) -> None:
         timeseries: Annotated[
             bool, typer.Option("--timeseries", help="Also keep each run's full time series (Parquet).")
         ] = False,
+        force: ForceOpt = False,
     ) -> None:
         """Run a sweep of scenario variants in batches; rerunning skips stored runs."""
         from platoonlab.sweep import expand, read_sweep, run_sweep
@@ -47,11 +57,14 @@ def register(app: typer.Typer) -> None:
             where = scheduler or f"a local cluster of {workers or 'one per core'} workers"
         console.print(f"{spec.name}: {len(plan.runs)} runs ({', '.join(plan.factor_names) or 'no factors'}"
                       f" × controllers) → {target}/ on {where}")  # fmt: skip
-        with SweepProgress(console, spec.name) as bar:
+        with output_folder(target, force=force, kind="sweep"), SweepProgress(console, spec.name) as bar:
             res = run_sweep(plan, target, scheduler=scheduler, workers=workers, serial=serial,
                             batch_size=batch_size, on_start=bar.start, on_batch=bar.batch)  # fmt: skip
         console.print(f"{res.executed_runs} runs in {res.executed_batches} batches in {res.elapsed:.1f} s"
                       f" ({res.runs_per_s:.2f} runs/s); {res.skipped} already stored")  # fmt: skip
+        for name in res.set_aside:
+            console.print(f"[yellow]set aside the unreadable part {name} (its runs were recomputed)[/]",
+                          soft_wrap=True)  # fmt: skip
         if res.failed_batches:
             from platoonlab.sweep.runner import SweepBatchesFailed
 
@@ -60,6 +73,10 @@ def register(app: typer.Typer) -> None:
                 f"{len(res.failed_batches)} batches failed after retries (rerun to retry them);"
                 f" first: {first[0]}: {first[1]}"
             )
+        if res.diverged and spec.expect_divergence:
+            console.print(f"{res.diverged} of {res.total} runs diverged (expected: expect_divergence = true)")
+        elif res.diverged:
+            exit_if_diverged(res.diverged, res.total)
 
     @app.command("sweep-report")
     def sweep_report_cmd(
@@ -67,6 +84,7 @@ def register(app: typer.Typer) -> None:
         x: Annotated[str | None, typer.Option("--x", help="Factor on the x axis of the maps.")] = None,
         y: Annotated[str | None, typer.Option("--y", help="Factor on the y axis of the maps.")] = None,
         out: Annotated[Path | None, typer.Option("--out", help="Report folder (default: RESULTS).")] = None,
+        force: ForceOpt = False,
         figure_format: FigureFormatOpt = FigureFormat.png,
         dpi: DpiOpt = None,
     ) -> None:
@@ -74,7 +92,8 @@ def register(app: typer.Typer) -> None:
         from platoonlab.report.figstyle import DPI
         from platoonlab.sweep.report import print_summary, write_report
 
-        rep = write_report(results, out or results, x=x, y=y, figure_format=figure_format,
-                           dpi=DPI if dpi is None else dpi)  # fmt: skip
+        with output_folder(out or results, force=force, kind="sweep-report"):
+            rep = write_report(results, out or results, x=x, y=y, figure_format=figure_format,
+                               dpi=DPI if dpi is None else dpi)  # fmt: skip
         print_summary(rep, console)
         console.print(f"wrote {rep.html} (and sweep_summary.csv, {figure_format.upper()} figures)")

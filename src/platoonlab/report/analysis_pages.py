@@ -12,8 +12,9 @@ from platoonlab.report.figstyle import embeddable
 from platoonlab.report.page import Section, figure_block, table_block, write_page
 
 _BOUNDS_LABELS = {
-    "|ε_v|/bound": "max |ε_v| / bound (–)", "|ε_ω|/bound": "max |ε_ω| / bound (–)",
-    "V(0)": "V(0) (–)", "max V": "max V (–)", "β": "ultimate bound β (–)",
+    "ctrl": "controller", "channel": "channel", "in set": "inside the declared set",
+    "|ε|/bound": "max |ε| / bound (–)", "t (s)": "time of the max (s)",
+    "V/max(V0,β)": "max V / max(V(0), β) (–)",
 }  # fmt: skip
 _BOUNDS_CAPTIONS = {
     "uncertainty": ("Uncertainty against its bound, {c}",
@@ -52,19 +53,23 @@ def write_bounds_page(folder: Path, frame: pd.DataFrame, doc: dict[str, Any],
         The written page.
     """
     verdict = "hold" if doc.get("holds") else "are violated"
-    note = ("Ratios are the largest |ε| / bound over the run; V is the Lyapunov function of the"
-            " proof (squared sliding variables and gain errors, in its own mixed units).")
+    note = ("Ratios are the largest |ε| / a-priori bound over the run (force channel in N, torque"
+            " channel in N·m, so the ratio has no unit); V is the Lyapunov function of the proof"
+            f" (derivation: {doc.get('derivation', 'docs/bounds.md')}).")
     table = table_block(frame, "Bound check per controller and robot", labels=_BOUNDS_LABELS,
                         fmt=lambda v: f"{v:.4g}", note=note)  # fmt: skip
-    head = f"With every K* × {doc.get('scale', 1.0):g}, the bounds {verdict}."
+    head = f"With the a-priori constants K* of the uncertainty set, the bounds {verdict}."
     tsec = Section("Verdict", paragraphs=[head], tables=[table])
     fsec = Section("Figures", figures=[figure_block(*_bounds_figure(f), embeddable(Path(folder) / f))
                                        for f in figures])  # fmt: skip
     notes = [f"Coefficient vs paper: {n}" for n in doc.get("coefficients_vs_paper", [])]
+    for ctrl, summary in doc.get("controllers", {}).items():
+        notes += [f"{ctrl}: {n}" for n in summary.get("notes", [])]
     details = [("bounds.json", json.dumps(doc, indent=1, default=str))]
     return write_page(Path(folder) / "report.html", "Lyapunov bound check",
                       [tsec, fsec, Section("Notes", items=notes, details=details)],
-                      meta={"run": doc.get("run_dir"), "scale of K*": doc.get("scale")})  # fmt: skip
+                      meta={"run": doc.get("run_dir"), "uncertainty set": "declared in the scenario"
+                            if doc.get("uncertainty_declared") else "the default"})  # fmt: skip
 
 
 def write_tune_page(folder: Path, summary: dict[str, Any], trials: pd.DataFrame, figure: Path,
