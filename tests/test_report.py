@@ -325,3 +325,11 @@ def test_compare_engines_and_paper_report_bump_tables_use_the_same_window():
     for i, row in enumerate(rows):
         expected = speed[i][near[i]].max() if near[i].any() else np.nan
         np.testing.assert_allclose(row["bump_speed_transient"], expected)
+
+
+def test_moving_mean_keeps_the_length_and_averages():
+    v = np.array([0.0, 3.0, 0.0, 3.0, 0.0, 3.0])
+    np.testing.assert_allclose(plots.moving_mean(v, 3)[1:-1], [1.0, 2.0, 1.0, 2.0])
+    np.testing.assert_allclose(plots.moving_mean(v, 3)[[0, -1]], [1.5, 1.5])  # shorter windows at the ends
+    assert plots.moving_mean(v, 25).shape == v.shape  # window longer than the run
+    np.testing.assert_allclose(plots.moving_mean(v, 25)[3], 1.5)  # the whole run's mean mid-run

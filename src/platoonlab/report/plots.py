@@ -296,7 +296,8 @@ def adaptive_gains_figure(results: dict[str, RunResult], i: int = 0) -> Figure:
 def moving_mean(v: np.ndarray, n: int) -> np.ndarray:
     """Centred moving mean over ``n`` samples (shorter windows at the ends)."""
     v = np.asarray(v, dtype=float)
-    if n <= 1 or v.size == 0:
+    n = min(n, v.size)  # np.convolve "same" returns the longer of the two
+    if n <= 1:
         return v.copy()
     kernel = np.ones(n)
     return np.convolve(v, kernel, "same") / np.convolve(np.ones_like(v), kernel, "same")
