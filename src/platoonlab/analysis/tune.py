@@ -331,10 +331,11 @@ def tune(
 
 
 def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
-    """``trials.csv``, ``tune.json`` and the objective-over-trials plot ``objective.png``."""
+    """``trials.csv``, ``tune.json``, the objective plot ``objective.png`` and ``report.html``."""
     import io
 
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     df = study.trials_dataframe()
     atomic_write_bytes(folder / "trials.csv", df.to_csv(index=False).encode())
@@ -348,6 +349,7 @@ def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
     ax.axhline(start_value, color="0.4", ls="--", lw=0.8, label="starting gains")
     ax.set_yscale("log")
     ax.set_xlabel("trial")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_ylabel("objective")
     ax.set_title(f"{study.user_attrs.get('controller', '')} on {study.user_attrs.get('scenario', '')}")
     ax.legend(fontsize=8)
@@ -358,3 +360,8 @@ def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
                "best_params": study.best_params, "start_value": start_value,
                "user_attrs": study.user_attrs}  # fmt: skip
     atomic_write_bytes(folder / "tune.json", json.dumps(summary, indent=2, default=str).encode())
+    from platoonlab.report.analysis_pages import write_tune_page
+
+    best = folder / "best.toml"
+    write_tune_page(folder, json.loads(json.dumps(summary, default=str)), df, folder / "objective.png",
+                    best.read_text() if best.is_file() else None)  # fmt: skip

@@ -11,7 +11,17 @@ import typer
 from rich import box
 from rich.table import Table
 
-from platoonlab.cli.common import ControllersOpt, ForceOpt, OutOpt, console, load_world, out_dir
+from platoonlab.cli.common import (
+    ControllersOpt,
+    DpiOpt,
+    FigureFormat,
+    FigureFormatOpt,
+    ForceOpt,
+    OutOpt,
+    console,
+    load_world,
+    out_dir,
+)  # fmt: skip
 from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
@@ -69,8 +79,9 @@ def _cell(v: object) -> str:
     return str(v).replace("robot", "r")
 
 
-def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path,
-                figures: bool, force: bool = False) -> Experiment:  # fmt: skip
+def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path, figures: bool,
+                force: bool = False, figure_format: str = "png",
+                dpi: float | None = None) -> Experiment:  # fmt: skip
     world = load_world(spec)
     t0 = time.perf_counter()
     with claim_output(out, force=force), console.status("running…") as status:
@@ -80,7 +91,7 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
         )  # fmt: skip
         status.update("writing outputs…")
         _print_tables(exp)
-        write_outputs(exp, out, figures=figures)
+        write_outputs(exp, out, figures=figures, figure_format=figure_format, dpi=dpi)
     console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s "
                   "(metrics.json, tables CSV, timeseries.parquet, figures, report.html)")  # fmt: skip
     return exp
@@ -95,9 +106,11 @@ def register(app: typer.Typer) -> None:
         engine: EngineOpt = "embedded",
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
         force: ForceOpt = False,
+        figure_format: FigureFormatOpt = FigureFormat.png,
+        dpi: DpiOpt = None,
     ) -> None:
         """Run the paper's experiment with both controllers and print Tables I and II."""
-        _experiment("paper", None, engine, out_dir(out, "paper"), figures, force)
+        _experiment("paper", None, engine, out_dir(out, "paper"), figures, force, figure_format, dpi)
 
     @app.command("run")
     def run_cmd(
@@ -107,12 +120,14 @@ def register(app: typer.Typer) -> None:
         engine: EngineOpt = "embedded",
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
         force: ForceOpt = False,
+        figure_format: FigureFormatOpt = FigureFormat.png,
+        dpi: DpiOpt = None,
     ) -> None:
         """Run any scenario with its controllers (or those named) and write the outputs."""
         name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
         if out is None and not NAME_RE.fullmatch(name):
             raise ScenarioError(f"--out: needed, {shorten(name)} does not make a folder name")
-        _experiment(scenario, controller, engine, out_dir(out, name), figures, force)
+        _experiment(scenario, controller, engine, out_dir(out, name), figures, force, figure_format, dpi)
 
     scen = typer.Typer(help="Built-in scenarios.", no_args_is_help=True)
     app.add_typer(scen, name="scenario")

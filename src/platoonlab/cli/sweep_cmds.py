@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from platoonlab.cli.common import ForceOpt, console, exit_if_diverged, out_dir
+from platoonlab.cli.common import (
+    DpiOpt,
+    FigureFormat,
+    FigureFormatOpt,
+    ForceOpt,
+    console,
+    exit_if_diverged,
+    out_dir,
+)
 from platoonlab.io import output_folder
 
 
@@ -77,11 +85,15 @@ def register(app: typer.Typer) -> None:
         y: Annotated[str | None, typer.Option("--y", help="Factor on the y axis of the maps.")] = None,
         out: Annotated[Path | None, typer.Option("--out", help="Report folder (default: RESULTS).")] = None,
         force: ForceOpt = False,
+        figure_format: FigureFormatOpt = FigureFormat.png,
+        dpi: DpiOpt = None,
     ) -> None:
         """Summary statistics per controller, robustness maps and distributions of a sweep."""
+        from platoonlab.report.figstyle import DPI
         from platoonlab.sweep.report import print_summary, write_report
 
         with output_folder(out or results, force=force, kind="sweep-report"):
-            rep = write_report(results, out or results, x=x, y=y)
+            rep = write_report(results, out or results, x=x, y=y, figure_format=figure_format,
+                               dpi=DPI if dpi is None else dpi)  # fmt: skip
         print_summary(rep, console)
-        console.print(f"wrote {rep.html} (and sweep_summary.csv, PNG figures)")
+        console.print(f"wrote {rep.html} (and sweep_summary.csv, {figure_format.upper()} figures)")
