@@ -6,8 +6,10 @@ compiles one kernel per law, the MuJoCo engine calls the same law from Python, a
 CLI and reports see only :class:`DynamicController`.
 
 To plug in your own controller, write a law with numba's ``@njit`` and the signature
-``law(p, z, inp, dt, out)``, a pydantic config model with a ``type`` literal, and call
-:func:`register_controller`; a scenario can then name it under ``[controllers.NAME]``.
+``law(p, z, inp, dt, out)`` and a pydantic config model, and either call
+:func:`register_controller` or expose a :class:`ControllerPlugin` that a scenario names
+by ``type = "package.module:Name"`` (or an entry point of the group
+``platoonlab.controllers``; see :mod:`platoonlab.control.plugins`).
 """
 
 from __future__ import annotations
@@ -252,6 +254,39 @@ def _build_constant(name: str, c: ConstantConfig) -> DynamicController:
 
 
 @dataclass(frozen=True)
+class ControllerPlugin:
+    """A compiled user controller: what ``type = "package.module:Name"`` names.
+
+    Parameters
+    ----------
+    law : callable
+        A numba ``@njit`` law ``law(p, z, inp, dt, out)`` (the signature of
+        :mod:`platoonlab.control.asmc`): ``inp`` holds
+        ``(e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c)``, ``out`` receives
+        ``(F, τ, s_v, s_ω, ρ_v, ρ_ω)`` (the last four are diagnostics, 0 if unused),
+        ``z`` is the controller state (updated in place), ``dt`` the control period.
+    config : type of pydantic.BaseModel
+        The parameters of ``[controllers.NAME]`` (every key but ``type``).
+    pack : callable
+        ``pack(config) -> (params, state0)``: the float arrays ``p`` and ``z(0)``
+        (``len(state0)`` ≤ :data:`MAX_STATE`).
+    state_names : tuple of str
+        Names of the entries of ``z`` (log channels).
+    adaptive : tuple of int
+        Indices into ``z`` that hold adaptive gains.
+    description : str
+        One line for listings.
+    """
+
+    law: Callable[..., None]
+    config: type[BaseModel]
+    pack: Callable[[Any], tuple[Any, Any]]
+    state_names: tuple[str, ...] = ()
+    adaptive: tuple[int, ...] = ()
+    description: str = ""
+
+
+@dataclass(frozen=True)
 class ControllerType:
     """A registered controller type: its config schema and its builder.
 
@@ -263,14 +298,29 @@ class ControllerType:
         ``build(name, config) -> DynamicController``.
     description : str
         One line for listings.
+    plugin : bool
+        Loaded from a :class:`ControllerPlugin` (its build is checked when a scenario
+        names it).
     """
 
     config: type[BaseModel]
     build: Callable[[str, Any], DynamicController]
     description: str
+    plugin: bool = False
 
 
-CONTROLLER_TYPES: dict[str, ControllerType] = {
+class _Registry(dict):
+    """The controller types; a missing ``package.module:Name`` or entry-point name is
+    loaded on first use (:func:`platoonlab.control.plugins.load_plugin`), so that worker
+    processes find the plugins their scenarios name."""
+
+    def __missing__(self, kind: str) -> ControllerType:
+        from platoonlab.control.plugins import load_plugin
+
+        return load_plugin(kind)
+
+
+CONTROLLER_TYPES: dict[str, ControllerType] = _Registry({
     "proposed_asmc": ControllerType(
         ProposedASMCConfig, _build_proposed, "the paper's ASMC with six adaptive gains"
     ),
@@ -279,7 +329,7 @@ CONTROLLER_TYPES: dict[str, ControllerType] = {
     ),
     "pid": ControllerType(PIDConfig, _build_pid, "PI on velocity errors (baseline)"),
     "constant": ControllerType(ConstantConfig, _build_constant, "open-loop constant F and tau"),
-}
+})
 
 
 def register_controller(

@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from platoonlab.control.base import CONTROLLER_TYPES
+from platoonlab.control.plugins import PluginError
 from platoonlab.model.robot import PRESETS
 from platoonlab.scenario.uncertainty import UncertaintySet
 from platoonlab.validation import (
@@ -514,14 +515,23 @@ class Scenario(StrictModel):
                     f"controllers.{name}.type: required, one of {sorted(CONTROLLER_TYPES)}"
                 )
             kind = cfg["type"]
-            if not isinstance(kind, str) or kind not in CONTROLLER_TYPES:
+            if not isinstance(kind, str) or len(kind) > 200:
                 raise ValueError(
                     f"controllers.{name}.type: unknown {shorten(kind)}, accepted: {sorted(CONTROLLER_TYPES)}"
                 )
             try:
-                out[name] = CONTROLLER_TYPES[kind].config.model_validate(cfg)
+                ctype = CONTROLLER_TYPES[kind]  # a plugin is loaded on first use
+            except PluginError as exc:
+                raise ValueError(f"controllers.{name}.type: {exc}") from None
+            try:
+                out[name] = ctype.config.model_validate(cfg)
             except ValidationError as exc:
                 raise ValueError(format_validation_error(exc, prefix=f"controllers.{name}")) from None
+            if ctype.plugin:
+                try:
+                    ctype.build(name, out[name])
+                except PluginError as exc:
+                    raise ValueError(f"controllers.{name}: {exc}") from None
         return out
 
     @model_validator(mode="after")

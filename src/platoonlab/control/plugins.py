@@ -1,0 +1,157 @@
+"""Compiled controller plugins: ``type = "package.module:Name"`` or an entry point.
+
+A scenario's ``[controllers.NAME]`` may name, instead of a built-in type,
+
+- ``type = "package.module:Name"``: the :class:`~platoonlab.control.base.ControllerPlugin`
+  ``Name`` of an importable module (installed, on ``PYTHONPATH``, or in the current
+  folder), or
+- ``type = "name"``: an entry point ``name`` of the group ``platoonlab.controllers``
+  (``[project.entry-points."platoonlab.controllers"]`` in the plugin's
+  ``pyproject.toml``) whose value is such a ``package.module:Name``.
+
+The plugin's law is compiled into the engines' control step like a built-in law
+(``docs/model.md`` §7 gives the law's inputs and outputs), so it runs at kernel speed on
+both engines, in sweeps and in ``tune``. A plugin that cannot be imported, is not a
+``ControllerPlugin``, has a law of the wrong signature, a config that does not validate
+or a law that fails on a first call is refused with one line naming the controller.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import inspect
+import os
+import re
+import sys
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from platoonlab.control.base import (
+    CONTROLLER_TYPES,
+    MAX_STATE,
+    ControllerPlugin,
+    ControllerType,
+    DynamicController,
+)
+
+#: The entry-point group that plugin packages register their controllers under.
+ENTRY_POINT_GROUP = "platoonlab.controllers"
+_DOTTED = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+_CHECKED: set[int] = set()
+
+
+class PluginError(ValueError):
+    """A controller type that cannot be used (the message is one line)."""
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0][:200]}" if text else type(exc).__name__
+
+
+def _entry_point(kind: str) -> str | None:
+    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name == kind:
+            return ep.value
+    return None
+
+
+def _accepted() -> str:
+    builtin = sorted(k for k, v in CONTROLLER_TYPES.items() if not v.plugin)
+    return (f"accepted: {builtin}, a plugin 'package.module:Name' or an entry point of the group"
+            f" {ENTRY_POINT_GROUP}")  # fmt: skip
+
+
+def _import(module: str) -> Any:
+    """Import ``module``, the current folder searched last."""
+    here = os.getcwd()
+    if here not in sys.path and "" not in sys.path:
+        sys.path.append(here)
+    try:
+        return importlib.import_module(module)
+    except Exception as exc:  # noqa: BLE001 - any failure of user code is one line
+        raise PluginError(f"cannot import the module {module!r} ({_first_line(exc)})") from None
+
+
+def resolve(kind: str) -> ControllerPlugin:
+    """The :class:`ControllerPlugin` that a ``type`` value names (see the module).
+
+    Raises
+    ------
+    PluginError
+        Unknown type, import failure, not a plugin, or a law of the wrong signature.
+    """
+    spec = kind if ":" in kind else _entry_point(kind)
+    if spec is None:
+        raise PluginError(f"unknown {kind!r}, {_accepted()}")
+    module, _, attr = spec.partition(":")
+    if not (_DOTTED.fullmatch(module) and _DOTTED.fullmatch(attr)):
+        raise PluginError(f"{kind!r} is not of the form 'package.module:Name'")
+    obj: Any = _import(module)
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise PluginError(f"the module {module!r} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    if not isinstance(obj, ControllerPlugin):
+        raise PluginError(f"{spec} is a {type(obj).__name__}, not a platoonlab ControllerPlugin")
+    law = obj.law
+    if not hasattr(law, "py_func"):
+        raise PluginError(f"{spec}: the law must be a numba @njit function law(p, z, inp, dt, out)")
+    n_args = len(inspect.signature(law.py_func).parameters)
+    if n_args != 5:
+        raise PluginError(f"{spec}: the law takes {n_args} arguments, expected law(p, z, inp, dt, out)")
+    if not (isinstance(obj.config, type) and issubclass(obj.config, BaseModel)):
+        raise PluginError(f"{spec}: config must be a pydantic model class")
+    return obj
+
+
+def _config_model(kind: str, plugin: ControllerPlugin) -> type[BaseModel]:
+    """The plugin's config with the ``type`` key of the scenario, unknown keys refused."""
+    base = plugin.config
+    ns = {
+        "__annotations__": {"type": Literal[kind]},  # type: ignore[valid-type]
+        "type": kind,
+        "model_config": ConfigDict(**{**base.model_config, "extra": "forbid"}),
+        "__module__": base.__module__,
+        "__doc__": base.__doc__,
+    }
+    return type(base.__name__, (base,), ns)
+
+
+def _builder(kind: str, plugin: ControllerPlugin) -> Any:
+    def build(name: str, config: Any) -> DynamicController:
+        try:
+            p, z = plugin.pack(config)
+            params = np.ascontiguousarray(np.asarray(p, dtype=np.float64).reshape(-1))
+            state0 = np.ascontiguousarray(np.asarray(z, dtype=np.float64).reshape(-1))
+        except Exception as exc:  # noqa: BLE001
+            raise PluginError(f"{kind}: pack(config) failed ({_first_line(exc)})") from None
+        if state0.size > MAX_STATE:
+            raise PluginError(f"{kind}: the state has {state0.size} entries, at most {MAX_STATE}")
+        names = tuple(plugin.state_names) or tuple(f"z{i}" for i in range(state0.size))
+        if len(names) != state0.size:
+            raise PluginError(f"{kind}: {len(names)} state_names for a state of {state0.size}")
+        if id(plugin.law) not in _CHECKED:
+            out = np.zeros(6)
+            try:
+                plugin.law(params.copy(), state0.copy(), np.zeros(8), 0.01, out)
+            except Exception as exc:  # noqa: BLE001 - typing errors, wrong arity, user bugs
+                raise PluginError(f"{kind}: the law fails on a first call ({_first_line(exc)})") from None
+            _CHECKED.add(id(plugin.law))
+        return DynamicController(name, kind, plugin.law, params, state0, names, tuple(plugin.adaptive))
+
+    return build
+
+
+def load_plugin(kind: str) -> ControllerType:
+    """Resolve, check and register the plugin that ``kind`` names; return its type."""
+    if not isinstance(kind, str):
+        raise PluginError(f"unknown {kind!r}, {_accepted()}")
+    plugin = resolve(kind)
+    ctype = ControllerType(_config_model(kind, plugin), _builder(kind, plugin),
+                           plugin.description or f"plugin {kind}", plugin=True)  # fmt: skip
+    dict.__setitem__(CONTROLLER_TYPES, kind, ctype)
+    return ctype

@@ -1,0 +1,241 @@
+"""The step API: the shared control step with the dynamic law replaced by given actuation.
+
+A Python controller (a plain function, a PyTorch or JAX policy, a Gymnasium agent) sits
+where the compiled law sits in the embedded engine's loop (``docs/model.md`` §4–§8):
+
+1. :func:`observe_phase` — :func:`platoonlab.engine.control_step.observe` for every
+   world and robot at instant k, leader first (a follower's reference uses what its
+   predecessor communicated at the same instant); the law inputs land in
+   ``batch.rec.inp`` and the observation (posture errors, measured state, references,
+   gap errors — never the true friction) in ``batch.rec.obs``;
+2. the caller computes the actuation of instant k from those arrays;
+3. :func:`act_phase` — the given (F, τ) or wheel torques are saturated and held
+   (:func:`~platoonlab.engine.control_step.actuate`), the sample is recorded
+   (:func:`~platoonlab.engine.control_step.record`), the plant advances over the period
+   (the kernel's block plant), and instant k + 1 is observed.
+
+The actuation of instant k changes no observation of instant k, so observing every
+robot first and actuating every robot afterwards gives exactly what the compiled loop
+gives with the same actuation. :class:`StepBatch` wraps the two phases.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from numba import njit
+
+from platoonlab.control.base import DynamicController
+from platoonlab.control.baselines import constant_law
+from platoonlab.engine import kernel
+from platoonlab.engine import plant as pl
+from platoonlab.engine import plant_point as pp
+from platoonlab.engine.batch import Batch
+from platoonlab.engine.control_step import actuate, fail, observe, record
+from platoonlab.engine.embedded import EmbeddedBatch
+from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
+from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
+from platoonlab.engine.result import RunResult
+from platoonlab.engine.vecmath import LANES
+from platoonlab.scenario.compile import CompiledScenario
+
+#: Actuation modes: body force and torque (F, τ), or right and left wheel torques.
+FORCE_TORQUE, WHEELS = 0, 1
+
+
+@njit(cache=True, nogil=True)
+def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | None) -> None:
+    """Observe instant k for every world that has not diverged, robots leader first.
+
+    A robot whose state diverges marks its world failed (cause, robot, sample k); the
+    robots before it were observed and are actuated and recorded by :func:`act_phase`.
+    """
+    rec = b.rec
+    for w in range(b.n_worlds):
+        if rec.status[w, STATUS_CAUSE] != OK:
+            continue
+        for r in range(b.state.x.shape[0]):
+            cause = observe(w, r, k, b.state, b.path, b.platoon, b.mem, rec, b.timing, sensing, channel)
+            if cause != OK:
+                fail(rec, w, r, k, cause)
+                break
+
+
+def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, diag: np.ndarray,
+                  z: np.ndarray, sensing: Sensing | None, channel: Channel | None,
+                  payload: Payload | None, ext: ExtendedPlant | None) -> None:  # fmt: skip
+    """Actuate and record instant k, advance the plant over period k, observe k + 1.
+
+    ``u0``, ``u1`` (W, R): (F, τ) for ``mode`` :data:`FORCE_TORQUE`, (τ_r, τ_l) for
+    :data:`WHEELS` (saturated at the torque limit either way). ``diag`` (W, R, ≥ 0) and
+    ``z`` (W, R, ≥ 0) are the law diagnostics (s_v, s_ω, ρ_v, ρ_ω) and controller state
+    written to the time series (their leading entries; missing ones are 0).
+    """
+    rec, tm, rob, mem = b.rec, b.timing, b.robots, b.mem
+    logged = rec.log.shape[2] > 0
+    n_r = b.state.x.shape[0]
+    nd = min(diag.shape[2], 4)
+    nz = min(z.shape[2], NZ)
+    for w in range(b.n_worlds):
+        n_ok = n_r
+        if rec.status[w, STATUS_CAUSE] != OK:
+            if rec.status[w, STATUS_SAMPLE] != k:
+                continue
+            n_ok = rec.status[w, STATUS_ROBOT]
+        for r in range(n_ok):
+            if logged:
+                for q in range(nz):
+                    rec.log[w, r, k, Z0 + q] = z[w, r, q]
+            out = rec.out[w, r]
+            for q in range(nd):
+                out[2 + q] = diag[w, r, q]
+            if mode == FORCE_TORQUE:
+                out[0] = u0[w, r]
+                out[1] = u1[w, r]
+                actuate(w, r, u0[w, r], u1[w, r], rob, mem)
+            else:
+                lim = rob.torque_limit[r, w]
+                mem.tq_r[r, w] = min(lim, max(-lim, u0[w, r]))
+                mem.tq_l[r, w] = min(lim, max(-lim, u1[w, r]))
+                rw = rob.wheel_radius[r, w]
+                out[0] = (mem.tq_r[r, w] + mem.tq_l[r, w]) / rw
+                out[1] = (mem.tq_r[r, w] - mem.tq_l[r, w]) * rob.half_track[r, w] / rw
+            record(w, r, k, b.state, rob, mem, rec, b.arena, tm)
+    if k >= tm.n_ctrl:
+        return
+    scr = np.zeros(pl.NSCRATCH)
+    for lo in range(0, b.n_worlds, LANES):
+        alive = False
+        for w in range(lo, min(lo + LANES, b.n_worlds)):
+            alive = alive or rec.status[w, STATUS_CAUSE] == OK
+        if alive:
+            _PLANT(b, lo, k, scr, payload, ext)
+    observe_phase(b, k + 1, sensing, channel)
+
+
+_PLANT = None  # rebound by act_phase_for
+
+
+@functools.cache
+def act_phase_for(scalar: bool = kernel.SCALAR) -> Callable[..., None]:
+    """The compiled :func:`_act_phase_py` with the vector (or scalar) math plant."""
+    tag = "scalar" if scalar or kernel.SCALAR else "vector"
+    advance = pl.advance_scalar if tag == "scalar" else pl.advance_vector
+    plant = njit(cache=True)(pp.rebind(kernel._plant_block_py, f"_plant_step_{tag}", _ADVANCE=advance))
+    return njit(cache=True, nogil=True)(pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant))
+
+
+def placeholder(name: str = "python", state_names: Sequence[str] = ()) -> DynamicController:
+    """The controller record of a Python controller (its law never runs in the kernel)."""
+    n = len(state_names)
+    return DynamicController(name, "python", constant_law, np.zeros(2), np.zeros(n), tuple(state_names))
+
+
+class StepBatch:
+    """W compatible worlds advanced one control period at a time with given actuation.
+
+    Parameters
+    ----------
+    worlds : sequence of CompiledScenario
+        Worlds sharing path, robot count, timing and modes (as for
+        :func:`platoonlab.engine.embedded.run_batch`).
+    name : str
+        The controller label of the results.
+    state_names : sequence of str
+        Names of the controller state the caller passes to :meth:`step` (logged as
+        z0…; at most 8).
+    log : bool
+        Keep full time series.
+    scalar_math : bool, optional
+        Force the scalar math path of the plant.
+
+    Attributes
+    ----------
+    k : int
+        The instant whose observation is current (the next to actuate).
+    """
+
+    def __init__(self, worlds: Sequence[CompiledScenario], *, name: str = "python",
+                 state_names: Sequence[str] = (), log: bool = False,
+                 scalar_math: bool | None = None) -> None:  # fmt: skip
+        self.worlds = list(worlds)
+        self._ctrl = placeholder(name, state_names)
+        self._log = log
+        self._act = act_phase_for(bool(scalar_math) if scalar_math is not None else kernel.SCALAR)
+        self.n_worlds = len(self.worlds)
+        self.n_robots = self.worlds[0].n_robots if self.worlds else 0
+        self.reset()
+
+    def reset(self) -> np.ndarray:
+        """Back to t = 0 (fresh arrays); observe instant 0 and return :attr:`obs`."""
+        self._eb = EmbeddedBatch(self.worlds, [self._ctrl] * len(self.worlds), log=self._log)
+        self.batch: Batch = self._eb.batch
+        f = self._eb.features
+        self._feat = (f.sensing, f.channel, f.payload, f.plant)
+        W, R = self.n_worlds, self.n_robots
+        self._none = np.zeros((W, R, 0))
+        self.k = 0
+        observe_phase(self.batch, 0, f.sensing, f.channel)
+        return self.obs
+
+    @property
+    def n_ctrl(self) -> int:
+        """The last control instant of a run (samples 0 … n_ctrl)."""
+        return self.batch.timing.n_ctrl
+
+    @property
+    def period(self) -> float:
+        """The control period T_c (s)."""
+        return self.batch.timing.period
+
+    @property
+    def done(self) -> bool:
+        """Whether every sample has been actuated."""
+        return self.k > self.n_ctrl
+
+    @property
+    def obs(self) -> np.ndarray:
+        """The observation of instant k, (W, R, NOBS) in the order of ``OBSERVATION`` (a view)."""
+        return self.batch.rec.obs[: self.n_worlds]
+
+    @property
+    def inp(self) -> np.ndarray:
+        """The law inputs of instant k, (W, R, NIN) in the order of ``LAW_INPUTS`` (a view)."""
+        return self.batch.rec.inp[: self.n_worlds]
+
+    @property
+    def alive(self) -> np.ndarray:
+        """(W,) bool: worlds that have not diverged."""
+        return self.batch.rec.status[:, STATUS_CAUSE] == OK
+
+    def step(self, u0: np.ndarray, u1: np.ndarray, *, wheels: bool = False,
+             diag: np.ndarray | None = None, state: np.ndarray | None = None) -> None:  # fmt: skip
+        """Actuate instant k with (F, τ) (or wheel torques with ``wheels``), advance to k + 1.
+
+        Parameters
+        ----------
+        u0, u1 : ndarray, shape (W, R)
+            Body force F (N) and torque τ (N·m), or right and left wheel torques (N·m).
+        wheels : bool
+            Whether ``u0``, ``u1`` are wheel torques.
+        diag : ndarray, shape (W, R, ≤4), optional
+            Diagnostics (s_v, s_ω, ρ_v, ρ_ω) for the time series.
+        state : ndarray, shape (W, R, ≤8), optional
+            The controller state used at instant k, for the time series.
+        """
+        if self.done:
+            raise RuntimeError("the run is over; call reset()")
+        shape = (self.n_worlds, self.n_robots)
+        a = np.ascontiguousarray(np.broadcast_to(np.asarray(u0, dtype=np.float64), shape))
+        c = np.ascontiguousarray(np.broadcast_to(np.asarray(u1, dtype=np.float64), shape))
+        d = self._none if diag is None else np.asarray(diag, dtype=np.float64).reshape(*shape, -1)
+        z = self._none if state is None else np.asarray(state, dtype=np.float64).reshape(*shape, -1)
+        self._act(self.batch, self.k, a, c, WHEELS if wheels else FORCE_TORQUE, d, z, *self._feat)
+        self.k += 1
+
+    def results(self, *, raise_on_divergence: bool = True) -> list[RunResult]:
+        """One :class:`RunResult` per world over the samples actuated so far."""
+        self._eb.k = self.k
+        return self._eb.results(raise_on_divergence=raise_on_divergence)
