@@ -29,6 +29,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench import startup, workloads
+from bench import stepping as step_bench
 
 
 def _machine() -> dict[str, Any]:
@@ -55,6 +56,26 @@ def _guard(fn: Any, *args: Any) -> dict[str, Any] | None:
     except Exception as exc:  # noqa: BLE001 - report and carry on with the others
         print(f"warning: {fn.__name__} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         return None
+
+
+def measure_step(quick: bool, log: Any = print) -> dict[str, Any]:
+    """The step API (one world) and the vectorised env (1,024 worlds) only."""
+    log("step API, one world …")
+    res: dict[str, Any] = {"step_api": step_bench.step_api_single(2.0 if quick else 10.0, 2 if quick else 3)}
+    log("vectorised env, 1,024 worlds …")
+    res["vec_env"] = step_bench.vec_env(1024, 0.2 if quick else 1.0, 1 if quick else 2)
+    workloads._set_threads(None)
+    return res
+
+
+def step_targets(res: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """The step API's targets: ≥ 20,000 periods/s; the vec env ≥ half the batch kernel."""
+    rate = res["step_api"]["periods_per_s"]
+    frac = res["vec_env"]["fraction_of_kernel"]
+    return {
+        "step_api_periods_per_s": {"value": rate, "target": ">= 20,000", "met": rate >= 20_000},
+        "vec_env_fraction_of_kernel": {"value": frac, "target": ">= 0.5", "met": frac >= 0.5},
+    }
 
 
 def measure(quick: bool, log: Any = print) -> dict[str, Any]:
@@ -93,6 +114,7 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     log("platoonlab paper …")
     figures = importlib.util.find_spec("platoonlab.report.plots") is not None
     res["cli_paper"] = startup.cli_paper(figures)
+    res.update(measure_step(quick, log))
     _ratios(res)
     res["targets"] = targets(res)
     return res
@@ -134,6 +156,7 @@ def targets(res: dict[str, Any]) -> dict[str, dict[str, Any]]:
             out[f"vs_{key}"] = {"value": v, "target": f">= {goal:g}x", "met": v >= goal}
     wall = res["cli_paper"].get("wall_s")
     out["cli_paper_s"] = {"value": wall, "target": "< 5", "met": wall is not None and wall < 5.0}
+    out.update(step_targets(res))
     return out
 
 
@@ -194,19 +217,44 @@ def summary_lines(res: dict[str, Any]) -> list[str]:
     return lines
 
 
+def step_lines(res: dict[str, Any]) -> list[str]:
+    """The step API and vectorised env lines."""
+    s, v = res["step_api"], res["vec_env"]
+    return [
+        f"step API, 1 world, 1 thread: {s['periods_per_s']:,.0f} control periods/s with fixed actuation, "
+        f"{s['periods_per_s_python_asmc']:,.0f} with the standard ASMC in numpy",
+        f"vectorised env, {v['worlds']:,} worlds, 1 thread: "
+        f"{v['robot_steps_per_s'] / 1e6:,.2f} M robot-steps/s = {v['fraction_of_kernel']:.2f} × "
+        f"the batch kernel's {v['kernel']['robot_steps_per_s'] / 1e6:,.2f} M",
+        *(f"  {'met    ' if t['met'] else 'NOT met'}  {k}: {t['value']:,.2f} (target {t['target']})"
+          for k, t in res["targets"].items()),
+    ]  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m bench``."""
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path, help="write the results as one JSON object to this file")
     ap.add_argument("--quick", action="store_true", help="shorter horizons and fewer repeats (~2 min)")
+    ap.add_argument("--only", choices=("all", "step"), default="all",
+                    help="'step': only the step API and the vectorised env")  # fmt: skip
     args = ap.parse_args(argv)
     import warnings
 
     warnings.filterwarnings("ignore", module="numba")
     console = Console(highlight=False, width=max(Console().width, 150))
+    if args.only == "step":
+        res = measure_step(args.quick, log=lambda s: console.print(f"[dim]{s}[/]"))
+        res["targets"] = step_targets(res)
+        for line in step_lines(res):
+            console.print(line, markup=False)
+        if args.json:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(res, indent=2))
+        return 0
     res = measure(args.quick, log=lambda s: console.print(f"[dim]{s}[/]"))
     console.print(table(res))
-    for line in summary_lines(res):
+    for line in summary_lines(res) + step_lines(res)[:2]:
         console.print(line, markup=False)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

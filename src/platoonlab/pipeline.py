@@ -56,6 +56,11 @@ def run_experiment(
         if progress:
             progress(c.name)
         results[c.name] = run(world, c, log=True)
+    return experiment(world, engine, results)
+
+
+def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResult]) -> Experiment:
+    """The metrics and tables of finished runs (one per controller) of one scenario."""
     metrics = {
         "scenario": world.scenario.name,
         "engine": engine,

@@ -239,3 +239,18 @@ class StepBatch:
         """One :class:`RunResult` per world over the samples actuated so far."""
         self._eb.k = self.k
         return self._eb.results(raise_on_divergence=raise_on_divergence)
+
+
+@njit(cache=True)
+def apply_law(law: Callable[..., None], params: np.ndarray, state: np.ndarray, inp: np.ndarray,
+              period: float, out: np.ndarray, alive: np.ndarray) -> None:  # fmt: skip
+    """A compiled law ``law(p, z, inp, dt, out)`` for every robot of every live world.
+
+    ``params`` (W, R, NP), ``state`` (W, R, ≥ n_state, updated), ``inp`` (W, R, 8) and
+    ``out`` (W, R, 6): what the kernel does between the two phases, for Python code
+    that drives a :class:`StepBatch` with a built-in law (baseline policies).
+    """
+    for w in range(inp.shape[0]):
+        if alive[w]:
+            for r in range(inp.shape[1]):
+                law(params[w, r], state[w, r], inp[w, r], period, out[w, r])
