@@ -222,6 +222,14 @@ class LoadedRun:
     scenario: Scenario | None = None
 
 
+def _read_csv(path: Path) -> pd.DataFrame:
+    """A CSV table; an empty file (a table with no rows, e.g. bumps of a flat arena) is empty."""
+    try:
+        return pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        return pd.DataFrame()
+
+
 def load_run(folder: str | Path) -> LoadedRun:
     """Read any platoonlab output folder back: run, paper, sweep or compare-engines.
 
@@ -246,7 +254,7 @@ def load_run(folder: str | Path) -> LoadedRun:
         if (d / name).is_file():
             metrics = json.loads((d / name).read_text())
             kind = kind or ("compare-engines" if name == "compare.json" else "run")
-    tables = {p.stem: pd.read_csv(p) for p in sorted(d.glob("*.csv"))}
+    tables = {p.stem: _read_csv(p) for p in sorted(d.glob("*.csv"))}
     frame = None
     if (d / "timeseries.parquet").is_file():
         frame = pd.read_parquet(d / "timeseries.parquet")

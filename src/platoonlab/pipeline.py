@@ -6,6 +6,7 @@ user can script the same thing.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
 import math
@@ -69,7 +70,7 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
         "controllers": {n: summarize(r) for n, r in results.items()},
     }
     for n, r in results.items():
-        metrics["controllers"][n]["sliding"] = sliding_metrics(r, world)
+        metrics["controllers"][n]["sliding"] = sliding_metrics(r, _with_controller(world, n))
     if world.n_robots >= 3:
         metrics["string_stability"] = {n: string_stability(m) for n, m in metrics["controllers"].items()}
     sc = world.scenario
@@ -85,6 +86,18 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
         "sliding": tables.sliding_table(metrics),
     }
     return Experiment(world, engine, results, metrics, tbl)
+
+
+def _with_controller(world: CompiledScenario, name: str) -> CompiledScenario:
+    """``world``, or a copy whose scenario lists ``name`` (a run not configured by the
+    scenario: a Python policy) as a law without sliding variables."""
+    if name in world.scenario.controllers:
+        return world
+    from platoonlab.control.base import ConstantConfig
+
+    ctrls = {**world.scenario.controllers, name: ConstantConfig()}
+    sc = world.scenario.model_copy(update={"controllers": ctrls})
+    return dataclasses.replace(world, scenario=sc)
 
 
 def _json_safe(obj: Any) -> Any:

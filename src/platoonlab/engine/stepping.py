@@ -133,6 +133,17 @@ def placeholder(name: str = "python", state_names: Sequence[str] = ()) -> Dynami
     return DynamicController(name, "python", constant_law, np.zeros(2), np.zeros(n), tuple(state_names))
 
 
+def _as_field(u: object, shape: tuple[int, ...]) -> np.ndarray:
+    """``u`` as a C-contiguous float64 array of ``shape`` (broadcast if need be)."""
+    if isinstance(u, np.ndarray) and u.dtype == np.float64 and u.flags.c_contiguous and u.ndim == len(shape) \
+            and all(n in (-1, m) for n, m in zip(shape, u.shape, strict=True)):  # fmt: skip
+        return u
+    arr = np.asarray(u, dtype=np.float64)
+    if -1 in shape:
+        return np.ascontiguousarray(arr.reshape(shape))
+    return np.ascontiguousarray(np.broadcast_to(arr, shape))
+
+
 class StepBatch:
     """W compatible worlds advanced one control period at a time with given actuation.
 
@@ -176,6 +187,7 @@ class StepBatch:
         self._feat = (f.sensing, f.channel, f.payload, f.plant)
         W, R = self.n_worlds, self.n_robots
         self._none = np.zeros((W, R, 0))
+        self._entry: Callable[..., None] | None = None
         self.k = 0
         observe_phase(self.batch, 0, f.sensing, f.channel)
         return self.obs
@@ -228,11 +240,17 @@ class StepBatch:
         if self.done:
             raise RuntimeError("the run is over; call reset()")
         shape = (self.n_worlds, self.n_robots)
-        a = np.ascontiguousarray(np.broadcast_to(np.asarray(u0, dtype=np.float64), shape))
-        c = np.ascontiguousarray(np.broadcast_to(np.asarray(u1, dtype=np.float64), shape))
-        d = self._none if diag is None else np.asarray(diag, dtype=np.float64).reshape(*shape, -1)
-        z = self._none if state is None else np.asarray(state, dtype=np.float64).reshape(*shape, -1)
-        self._act(self.batch, self.k, a, c, WHEELS if wheels else FORCE_TORQUE, d, z, *self._feat)
+        a, c = _as_field(u0, shape), _as_field(u1, shape)
+        d = self._none if diag is None else _as_field(diag, (*shape, -1))
+        z = self._none if state is None else _as_field(state, (*shape, -1))
+        args = (self.batch, self.k, a, c, WHEELS if wheels else FORCE_TORQUE, d, z, *self._feat)
+        if self._entry is None:
+            self._act(*args)
+            # Later calls skip the dispatcher's type resolution of the ~80 batch arrays.
+            sig = tuple(self._act.typeof_pyval(x) for x in args)
+            self._entry = self._act.overloads[sig].entry_point
+        else:
+            self._entry(*args)
         self.k += 1
 
     def results(self, *, raise_on_divergence: bool = True) -> list[RunResult]:
