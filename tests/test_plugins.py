@@ -31,10 +31,15 @@ def pd_law(p, z, inp, dt, out):
 def three_args(p, z, inp):
     pass
 
+@njit
+def untypable(p, z, inp, dt, out):
+    out[0] = p.no_such_attribute
+
 Mine = ControllerPlugin(law=pd_law, config=Gains, pack=lambda c: ([c.kv, c.kw], [0.0]),
                         state_names=("abs_int_ev",))
 Wrong = ControllerPlugin(law=three_args, config=Gains, pack=lambda c: ([c.kv, c.kw], [0.0]))
 NotAPlugin = 3
+Broken = ControllerPlugin(law=untypable, config=Gains, pack=lambda c: ([c.kv], []))
 '''
 
 
@@ -84,6 +89,11 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
                      'values = [10.0, 40.0]\n')  # fmt: skip
     assert _cli("sweep", str(sweep), "--serial", "--out", str(plugin_dir / "sw")) == 0
     assert any((plugin_dir / "sw").rglob("*.parquet"))
+    import platoonlab as pl
+
+    swept = pl.load_run(plugin_dir / "sw")
+    assert swept.kind == "sweep" and swept.frame is not None and len(swept.frame) == 2
+    assert pl.load_run(out).kind == "run"
 
     study = plugin_dir / "study"
     code = _cli("tune", str(scen), "-n", "2", "-c", "mine", "--param", "kv=5:50", "--batch", "2",
@@ -98,6 +108,7 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
         ({"type": "myctl_mod:Missing"}, "the module 'myctl_mod' has no attribute 'Missing'"),
         ({"type": "myctl_mod:NotAPlugin"}, "is a int, not a platoonlab ControllerPlugin"),
         ({"type": "myctl_mod:Wrong"}, "the law takes 3 arguments, expected law(p, z, inp, dt, out)"),
+        ({"type": "myctl_mod:Broken"}, "controllers.mine: myctl_mod:Broken: the law fails on a first call"),
         ({"type": "myctl_mod:Mine", "kv": -1.0}, "controllers.mine.kv"),
         ({"type": "myctl_mod:Mine", "kvv": 1.0}, "controllers.mine.kvv"),
         ({"type": "mine"}, "controllers.mine.type: unknown 'mine'"),

@@ -98,7 +98,20 @@ class PolicyInput:
 
 def run_policy(world: CompiledScenario, policy: Policy, *, name: str = "python",
                log: bool = True) -> RunResult:  # fmt: skip
-    """Run a Python policy (see the module) through the step API on one world."""
+    """Run a Python policy (see the module) through the step API on one world.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    policy : callable
+        ``policy(PolicyInput) -> (F, τ)`` (arrays of shape (R,)), or a dict with
+        ``"tau_r"``, ``"tau_l"`` (wheel torques, N·m).
+    name : str
+        The controller label of the result.
+    log : bool
+        Keep the time series.
+    """
     sb = StepBatch([world], name=name, log=log)
     R = world.n_robots
     while not sb.done:
@@ -144,7 +157,15 @@ class Result:
         return pd.concat([r.to_frame() for r in self.runs.values()], ignore_index=True)
 
     def write(self, out: str | Path, *, figures: bool = True) -> Path:
-        """Write the run folder ``platoonlab run`` writes (metrics, tables, report)."""
+        """Write the run folder ``platoonlab run`` writes (metrics, tables, report).
+
+        Parameters
+        ----------
+        out : str or Path
+            The folder (written completely or not at all).
+        figures : bool
+            Also write the figures and ``report.html``.
+        """
         exp = Experiment(self.world, self.engine, self.runs, self.metrics, self.tables)
         return write_outputs(exp, Path(out), figures=figures)
 
@@ -232,6 +253,11 @@ def _read_csv(path: Path) -> pd.DataFrame:
 
 def load_run(folder: str | Path) -> LoadedRun:
     """Read any platoonlab output folder back: run, paper, sweep or compare-engines.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder.
 
     Raises
     ------

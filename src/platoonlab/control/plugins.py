@@ -79,6 +79,11 @@ def _import(module: str) -> Any:
 def resolve(kind: str) -> ControllerPlugin:
     """The :class:`ControllerPlugin` that a ``type`` value names (see the module).
 
+    Parameters
+    ----------
+    kind : str
+        ``"package.module:Name"`` or the name of an entry point.
+
     Raises
     ------
     PluginError
@@ -147,7 +152,13 @@ def _builder(kind: str, plugin: ControllerPlugin) -> Any:
 
 
 def load_plugin(kind: str) -> ControllerType:
-    """Resolve, check and register the plugin that ``kind`` names; return its type."""
+    """Resolve, check and register the plugin that ``kind`` names; return its type.
+
+    Parameters
+    ----------
+    kind : str
+        ``"package.module:Name"`` or the name of an entry point.
+    """
     if not isinstance(kind, str):
         raise PluginError(f"unknown {kind!r}, {_accepted()}")
     plugin = resolve(kind)

@@ -44,7 +44,17 @@ N_FEATURES = 25
 
 
 def wheel_torques(sb: StepBatch, out: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Saturated wheel torques (W, R) of the laws' (F, τ) in ``out`` and the torque limits."""
+    """Saturated wheel torques (W, R) of the laws' (F, τ) and the torque limits.
+
+    Parameters
+    ----------
+    sb : StepBatch
+        The batch (its robots' wheel radius, half track and torque limit).
+    out : ndarray, shape (W, R, 6)
+        Law outputs; (F, τ) in the first two entries.
+    n : int
+        Worlds W.
+    """
     rob = sb.batch.robots
     rw, L, lim = (a[:, :n].T for a in (rob.wheel_radius, rob.half_track, rob.torque_limit))
     f, tau = out[..., 0], out[..., 1]
@@ -171,11 +181,27 @@ class PlatoonEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+        """Restart at t = 0; ``seed`` draws the zone friction (with a spread).
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seed of the episode's draws.
+        options : dict, optional
+            Unused.
+        """
         super().reset(seed=seed)
         obs = self.core.reset(seed if seed is not None else int(self.np_random.integers(2**31)))
         return self._shape(obs), {"k": 0}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """One control period with ``action`` (wheel torques as fractions of the limit).
+
+        Parameters
+        ----------
+        action : ndarray, shape (2,) or (n, 2)
+            (τ_r, τ_l) / limit per controlled robot.
+        """
         if self.core.ended[0]:
             raise RuntimeError("the episode has ended; call reset()")
         obs, rew, term, trunc = self.core.step(action)
@@ -189,7 +215,13 @@ class PlatoonVecEnv(VectorEnv):
     scenario's duration and the next :meth:`step` resets them all (gymnasium's
     next-step autoreset). A world that diverges reports ``terminated`` once; until the
     batch resets it is frozen, with reward 0 and ``infos["alive"]`` False.
-    Parameters as for :class:`PlatoonEnv`.
+
+    Parameters
+    ----------
+    num_envs : int
+        Worlds in the batch.
+    scenario, robot, baseline, friction_spread, effort_weight, divergence_penalty
+        As for :class:`PlatoonEnv`.
     """
 
     metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
@@ -210,9 +242,25 @@ class PlatoonVecEnv(VectorEnv):
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+        """Restart every world at t = 0.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seed of the draws (zone friction with a spread).
+        options : dict, optional
+            Unused.
+        """
         return self._shape(self.core.reset(seed)), {}
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """One control period of every world.
+
+        Parameters
+        ----------
+        actions : ndarray, shape (num_envs, 2) or (num_envs, n, 2)
+            Wheel torques as fractions of the limit.
+        """
         core = self.core
         if core.ended.all():
             W = self.num_envs
