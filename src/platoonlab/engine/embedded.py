@@ -95,7 +95,9 @@ class EmbeddedBatch:
         self.controllers = list(controllers)
         self.batch, self.features = bt.pack(worlds, controllers, log=log)
         law = controllers[0].law
-        self._run = kernel.kernel_for(law, bool(scalar_math) if scalar_math is not None else kernel.SCALAR)
+        self.lanes = kernel.block_width(len(worlds))
+        scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
+        self._run = kernel.kernel_for(law, scalar, self.lanes)
         self.k = 0
         self.threads = threads
 
@@ -121,7 +123,7 @@ class EmbeddedBatch:
         k1 = last if periods is None else min(last, self.k + max(int(periods), 1) - 1)
         f = self.features
         kernel.run_blocks(self._run, self.batch, self.k, k1, (f.sensing, f.channel, f.payload, f.plant),
-                          self.threads)  # fmt: skip
+                          self.threads, self.lanes)  # fmt: skip
         self.k = k1 + 1
 
     def results(self, *, raise_on_divergence: bool = True) -> list[RunResult]:

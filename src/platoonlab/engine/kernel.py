@@ -51,7 +51,7 @@ from platoonlab.engine.features import (
     wet_factors,
 )
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
-from platoonlab.engine.vecmath import LANES, SCALAR
+from platoonlab.engine.vecmath import LANES, SCALAR, WIDTH
 from platoonlab.scenario.compile import (
     DIST_FORCE,
     DIST_FORCE_AMP,
@@ -68,7 +68,6 @@ from platoonlab.scenario.compile import (
 BUMP_MARGIN = 0.1
 
 
-@njit(cache=True, inline="always")
 def near_bumps(b: Batch, lo: int, r: int) -> bool:
     """Whether any wheel of robot r in worlds lo… can touch a bump during the period.
 
@@ -136,20 +135,19 @@ def _plant_block_py(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload
     tm = b.timing
     t = k * tm.period
     if ext is not None:
-        _plant_point_block(b, lo, k, payload, ext)
+        _POINT(b, lo, k, payload, ext)
         return
     for r in range(b.state.x.shape[0]):
         if payload is not None:
             for i in range(LANES):
                 apply_payload(payload, lo + i, r, t, b.state, b.robots)
-        near = near_bumps(b, lo, r)
-        pl.load_robot(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
-        periodic = pl.disturbances(scr, r, lo, k, b.dist, b.platoon.seed)
+        near = _NEAR(b, lo, r)
+        _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
+        periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
         _ADVANCE(scr, lo, b.arena, near, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
-        pl.store_robot(scr, r, lo, b.state)
+        _STORE(scr, r, lo, b.state)
 
 
-@njit(cache=True)
 def _plant_point_block(b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant) -> None:
     """The point-wise plant, world by world: worlds with plant extensions (and their batch)."""
     tm, st, rob, dist = b.timing, b.state, b.robots, b.dist
@@ -213,21 +211,23 @@ def _plant_point_block(b: Batch, lo: int, k: int, payload: Payload | None, ext: 
             st.omega[r, w] = om
 
 
-def _run_py(b: Batch, blocks: tuple[int, int], k0: int, k1: int, sensing: Sensing | None,
-            channel: Channel | None, payload: Payload | None, ext: ExtendedPlant | None) -> None:  # fmt: skip
+def _run_py(b: Batch, blocks: tuple[int, int], k0: int, k1: int, scratch: np.ndarray,
+            sensing: Sensing | None, channel: Channel | None, payload: Payload | None,
+            ext: ExtendedPlant | None) -> None:  # fmt: skip
     """Advance blocks [blocks[0], blocks[1]) from sample k0 through sample k1.
 
     The control step at each sample, the plant between samples; with k1 < n_ctrl the
     plant of period k1 runs too, so that a later call can start at k1 + 1:
     ``_run(b, blocks, k, k, …)`` is one control period. Releases the GIL, so that
-    threads can run disjoint block ranges (:func:`run_blocks`).
+    threads can run disjoint block ranges (:func:`run_blocks`). ``scratch`` (blocks,
+    NSCRATCH) is the plant's working memory of each block.
     """
     n_ctrl = b.timing.n_ctrl
     for blk in range(blocks[0], blocks[1]):
         lo = blk * LANES
         hi = min(lo + LANES, b.n_worlds)
         if lo < hi:
-            scr = np.zeros(pl.NSCRATCH)
+            scr = scratch[blk]
             for k in range(k0, k1 + 1):
                 _control_block(b, lo, hi, k, sensing, channel)
                 alive = False
@@ -244,9 +244,8 @@ BUILTIN_LAWS: dict[Callable[..., None], str] = {
     constant_law: "constant",
 }  # fmt: skip
 _LAW = proposed_asmc_law
-# Rebound by kernel_for: the control step of the law and the plant of the math path.
-_control_block = _plant_block = None
-_ADVANCE = pl.advance_vector
+# Rebound by kernel_for: the law's control step and the plant of a block width and math path.
+_control_block = _plant_block = _ADVANCE = _LOAD = _STORE = _DISTURB = _NEAR = _POINT = None
 
 
 @functools.cache
@@ -259,44 +258,56 @@ def control_for(law: Callable[..., None]) -> Callable[..., None]:
     if name is None:
         def adapter(p, z, inp, dt, out):  # noqa: ANN001, ANN202
             law(p, z, inp, dt, out)
-        return njit(pp.rebind(_control_block_py, "_control_custom", _LAW=njit(adapter)))
-    return njit(cache=True)(pp.rebind(_control_block_py, f"_control_{name}", _LAW=law))
+        return njit(_nrt=False)(pp.rebind(_control_block_py, "_control_custom", _LAW=njit(adapter)))
+    return njit(cache=True, _nrt=False)(pp.rebind(_control_block_py, f"_control_{name}", _LAW=law))
+
+
+def block_width(n_worlds: int) -> int:
+    """Worlds per block: :data:`LANES` for batches that fill a block, else one."""
+    return LANES if n_worlds >= LANES else 1
 
 
 @functools.cache
-def kernel_for(law: Callable[..., None], scalar: bool = SCALAR) -> Callable[..., None]:
-    """The compiled run loop for a dynamic law, with vector or scalar math.
+def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LANES) -> Callable[..., None]:
+    """The compiled run loop for a dynamic law, a block width and a math path.
 
     Built-in laws are cached on disk (compiled once per machine); a user law gets a loop
     of its own compiled on first use in each process (numba cannot cache a function that
-    closes over another).
+    closes over another). Blocks narrower than the vector width use scalar math.
     """
     name = BUILTIN_LAWS.get(law)
     cache = name is not None
-    tag = f"{name or 'custom'}_{'scalar' if scalar else 'vector'}"
-    advance = pl.advance_scalar if scalar or SCALAR else pl.advance_vector
+    v = pl.variant(lanes, scalar)
+    tag = f"{name or 'custom'}_{lanes}_{'scalar' if scalar or lanes % max(WIDTH, 1) else 'vector'}"
+    near = njit(cache=True, inline="always")(pp.rebind(near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    point = njit(cache=True)(pp.rebind(_plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law)
-    plant = njit(cache=cache)(pp.rebind(_plant_block_py, f"_plant_{tag}", _ADVANCE=advance))
-    return njit(cache=cache, nogil=True)(
-        pp.rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant)
+    plant = njit(cache=cache, _nrt=False)(pp.rebind(
+        _plant_block_py, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot, _STORE=v.store_robot,
+        _DISTURB=v.disturbances, _NEAR=near, _POINT=point, LANES=lanes))  # fmt: skip
+    # No reference counting in the hot loop: the bundles are records of many arrays, and
+    # counting each of them at every inlined helper costs more than the arithmetic.
+    return njit(cache=cache, nogil=True, _nrt=False)(
+        pp.rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
     )
 
 
 def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: tuple,
-               threads: int | None = None) -> None:  # fmt: skip
-    """Run samples k0…k1 of every block, the blocks split over ``threads`` threads.
+               threads: int | None = None, lanes: int = LANES) -> None:  # fmt: skip
+    """Run samples k0…k1 of every block of ``lanes`` worlds, split over ``threads`` threads.
 
     Worlds are independent, so the split changes nothing in the results. The default
     is numba's thread count (``NUMBA_NUM_THREADS``), never more threads than blocks.
     """
-    n_blocks = -(-b.n_worlds // LANES)
+    n_blocks = -(-b.n_worlds // lanes)
     n = min(max(1, threads or numba.config.NUMBA_NUM_THREADS), n_blocks)
+    scratch = np.zeros((n_blocks, pl.layout(lanes)["NSCRATCH"]))
     if n == 1:
-        run(b, (0, n_blocks), k0, k1, *features)
+        run(b, (0, n_blocks), k0, k1, scratch, *features)
         return
     edges = np.linspace(0, n_blocks, n + 1).round().astype(int)
     with ThreadPoolExecutor(n) as pool:
-        jobs = [pool.submit(run, b, (int(edges[i]), int(edges[i + 1])), k0, k1, *features)
+        jobs = [pool.submit(run, b, (int(edges[i]), int(edges[i + 1])), k0, k1, scratch, *features)
                 for i in range(n)]  # fmt: skip
         for job in jobs:
             job.result()

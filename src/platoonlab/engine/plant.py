@@ -22,11 +22,16 @@ run-time alias checks.
 
 from __future__ import annotations
 
+import functools
 import math
+import types
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from platoonlab.engine import vecmath
 from platoonlab.engine.batch import RK4, Arena, Disturbance, PlantState, Robots
 from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.plant_point import rebind
@@ -46,23 +51,31 @@ _ROWS = (
     "dv1", "dw1", "dvm", "dwm", "dv4", "dw4",  # d_v, d_ω at t, t + h/2, t + h
     "noise_v", "noise_w",  # the period's held noise of d_v, d_ω
 )  # fmt: skip
-#: Row name -> offset of its LANES values in the scratch vector.
+#: Offset constant -> scratch row it names (the constants are ``row index × LANES``).
+_CONSTANTS = {
+    "X0": "x0", "Y0": "y0", "TH0": "th0", "V0": "v0", "W0": "w0", "XS": "xs",
+    "K1": "k1_x", "K2": "k2_x", "K3": "k3_x", "K4": "k4_x",  # each 5 rows: ẋ, ẏ, θ̇, v̇, ω̇
+    "COS": "cos", "SIN": "sin", "XR": "xr", "YR": "yr", "XL": "xl", "YL": "yl",
+    "VR": "vr", "VL": "vl", "UR": "ur", "UL": "ul", "TR": "tr", "TL": "tl",
+    "MUR": "mur", "CR": "cr", "MUL": "mul", "CL": "cl",
+    "GXR": "gxr", "GYR": "gyr", "GXL": "gxl", "GYL": "gyl",
+    "FORCE": "force", "TORQUE": "torque", "MASS": "mass", "INERTIA": "inertia",
+    "HALF": "half", "HALF_MG": "half_mg", "EPS": "eps",
+    "DV1": "dv1", "DW1": "dw1", "DVM": "dvm", "DWM": "dwm", "DV4": "dv4", "DW4": "dw4",
+    "NOISE_V": "noise_v", "NOISE_W": "noise_w",
+}  # fmt: skip
+
+
+def layout(lanes: int) -> dict[str, int]:
+    """The scratch layout for blocks of ``lanes`` worlds: every offset constant, ``Q`` (the
+    stride between rows), ``LANES`` and ``NSCRATCH``."""
+    out = {c: _ROWS.index(row) * lanes for c, row in _CONSTANTS.items()}
+    out.update(Q=lanes, LANES=lanes, NSCRATCH=len(_ROWS) * lanes)
+    return out
+
+
+globals().update(layout(LANES))
 ROW = {name: i * LANES for i, name in enumerate(_ROWS)}
-NSCRATCH = len(_ROWS) * LANES
-X0, Y0, TH0, V0, W0 = (ROW[n] for n in ("x0", "y0", "th0", "v0", "w0"))
-XS = ROW["xs"]
-K1, K2, K3, K4 = (ROW[f"k{s}_x"] for s in range(1, 5))  # each 5 rows: ẋ, ẏ, θ̇, v̇, ω̇
-COS, SIN = ROW["cos"], ROW["sin"]
-XR, YR, XL, YL = ROW["xr"], ROW["yr"], ROW["xl"], ROW["yl"]
-VR, VL, UR, UL, TR, TL = (ROW[n] for n in ("vr", "vl", "ur", "ul", "tr", "tl"))
-MUR, CR, MUL, CL = ROW["mur"], ROW["cr"], ROW["mul"], ROW["cl"]
-GXR, GYR, GXL, GYL = ROW["gxr"], ROW["gyr"], ROW["gxl"], ROW["gyl"]
-FORCE, TORQUE, MASS, INERTIA = ROW["force"], ROW["torque"], ROW["mass"], ROW["inertia"]
-HALF, HALF_MG, EPS = ROW["half"], ROW["half_mg"], ROW["eps"]
-DV1, DW1, DVM, DWM, DV4, DW4 = (ROW[n] for n in ("dv1", "dw1", "dvm", "dwm", "dv4", "dw4"))
-NOISE_V, NOISE_W = ROW["noise_v"], ROW["noise_w"]
-#: Offset between consecutive state rows (x, y, θ, v, ω) of a group.
-Q = LANES
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -342,6 +355,53 @@ def _advance_py(scr: np.ndarray, lo: int, arena: Arena, near_bumps: bool, t: flo
             _COS(scr, TH0, COS)
             _SIN(scr, TH0, SIN)
             _euler_pose(scr, dt)
+
+
+class PlantVariant(NamedTuple):
+    """The plant compiled for one block width and math path (see :func:`variant`)."""
+
+    lanes: int
+    nscratch: int
+    load_robot: Callable[..., None]
+    store_robot: Callable[..., None]
+    disturbances: Callable[..., bool]
+    advance: Callable[..., None]
+
+
+_HELPERS = ("load_robot", "store_robot", "disturbances", "periodic_disturbances", "_wheels",
+            "_zones", "_bumps", "_accelerations", "_stage", "_rk4_update", "_euler_update",
+            "_euler_pose", "_derivative_py", "_advance_py")  # fmt: skip
+
+
+@functools.cache
+def variant(lanes: int, scalar: bool) -> PlantVariant:
+    """The plant for blocks of ``lanes`` worlds, with libm (``scalar``) or libmvec math.
+
+    One source: every helper is re-created with the layout of :func:`layout` and the math
+    functions of the path, so a one-world batch runs blocks of one world instead of
+    padding to :data:`LANES`. Vector math needs ``lanes`` to be a multiple of the vector
+    width; narrower blocks use the scalar path.
+    """
+    scalar = scalar or vecmath.SCALAR or lanes % max(vecmath.WIDTH, 1) != 0
+    tag = f"{lanes}_{'scalar' if scalar else 'vector'}"
+    g = dict(globals())
+    g.update(layout(lanes))
+    for name in ("ssin", "scos", "stanh", "vsin", "vcos", "vtanh"):
+        f = getattr(vecmath, name)
+        vg = dict(f.py_func.__globals__)
+        vg["LANES"] = lanes
+        g[name] = njit(cache=True, error_model="numpy", inline="always")(
+            types.FunctionType(f.py_func.__code__, vg, f"{name}_{lanes}"))
+    g["_COS"], g["_SIN"], g["_TANH"] = (
+        (g["scos"], g["ssin"], g["stanh"]) if scalar else (g["vcos"], g["vsin"], g["vtanh"]))
+    for name in _HELPERS:
+        f = globals()[name]
+        py = getattr(f, "py_func", f)
+        g[name] = njit(cache=True, error_model="numpy", inline="always")(
+            types.FunctionType(py.__code__, g, f"{name}_{tag}"))
+    g["_DERIVATIVE"] = g["_derivative_py"]
+    return PlantVariant(lanes, g["NSCRATCH"], g["load_robot"], g["store_robot"], g["disturbances"],
+                        g["_advance_py"])  # fmt: skip
 
 
 # One source, two compiled math paths: libmvec vector calls or libm scalar calls.
