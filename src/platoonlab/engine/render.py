@@ -50,7 +50,8 @@ def _writer(path: Path, fps: float):  # noqa: ANN202
         raise RenderBackendError("writing videos needs imageio: pip install imageio imageio-ffmpeg") from None
     suffix = path.suffix.lower()
     if suffix == ".gif":
-        return imageio.get_writer(path, mode="I", duration=1.0 / fps, loop=0)
+        # imageio's pillow GIF writer takes the frame duration in milliseconds.
+        return imageio.get_writer(path, mode="I", duration=1000.0 / fps, loop=0)
     if suffix == ".mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
