@@ -35,9 +35,10 @@ def test_csv_path(tmp_path) -> None:
     f = tmp_path / "p.csv"
     f.write_text("x,y\n0,0\n3,0\n3,4\n")
     p = from_csv(f, closed=False, spacing=0.05)
-    assert p.length == pytest.approx(7.0)
-    x, y, th = p.point_at(5.0)
-    assert (float(x), float(y)) == pytest.approx((3.0, 2.0))
+    # the waypoints are joined by a spline (tests/test_waypoint_spline.py): it passes each one
+    assert np.hypot(p.x - 3.0, p.y).min() < p.ds
+    assert (float(p.x[-1]), float(p.y[-1])) == pytest.approx((3.0, 4.0))
+    assert 7.0 < p.length < 7.5
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""Paths as point arrays with arc length, tangent and curvature (DESIGN.md §3).
+"""Paths as point arrays with arc length, tangent and curvature (``docs/model.md``, "Paths").
 
 Every path is resampled to uniform arc-length spacing so that the engines look a
 point up by arc length in O(1) (index = s / ds) instead of searching.
@@ -83,21 +83,8 @@ def _closing_turn(path: Path) -> float:
     return float(2 * np.pi * np.round(turn / (2 * np.pi)))
 
 
-def from_points(
-    points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path"
-) -> Path:
-    """Build a :class:`Path` from an ``(n, 2)`` array of points.
-
-    The polyline is resampled to the largest uniform spacing not above ``spacing``;
-    the tangent comes from central differences of the resampled points and the
-    curvature from the derivative of the unwrapped tangent angle.
-
-    Raises
-    ------
-    ScenarioError
-        Fewer than two points, a repeated consecutive point, non-finite values or a
-        non-positive spacing; the message names ``field``.
-    """
+def _checked_points(points: np.ndarray, *, closed: bool, spacing: float, field: str) -> np.ndarray:
+    """Validated ``(n, 2)`` points; a closed path's repeated end point is dropped."""
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ScenarioError(f"{field}: points must be an (n, 2) list of [x, y], got shape {pts.shape}")
@@ -119,6 +106,29 @@ def from_points(
         )
     if closed and pts.shape[0] < 3:
         raise ScenarioError(f"{field}: a closed path needs at least three distinct points")
+    return pts
+
+
+def from_points(
+    points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path"
+) -> Path:
+    """Build a :class:`Path` from a dense ``(n, 2)`` polyline (analytic paths sampled finely).
+
+    The polyline is resampled linearly to the largest uniform spacing not above
+    ``spacing``; the tangent comes from central differences of the resampled points
+    and the curvature from the derivative of the unwrapped tangent angle. That is
+    exact enough only for points much closer than ``spacing``; sparse waypoints go
+    through :func:`from_waypoints` instead (``docs/model.md``, "Paths").
+
+    Raises
+    ------
+    ScenarioError
+        Fewer than two points, a repeated consecutive point, non-finite values or a
+        non-positive spacing; the message names ``field``.
+    """
+    pts = _checked_points(points, closed=closed, spacing=spacing, field=field)
+    seg_pts = np.vstack([pts, pts[:1]]) if closed else pts
+    seg = np.hypot(np.diff(seg_pts[:, 0]), np.diff(seg_pts[:, 1]))
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     length = float(cum[-1])
     n_seg = max(int(np.ceil(length / spacing)), 1 if not closed else 3)
@@ -129,6 +139,50 @@ def from_points(
     y = np.interp(s, cum, seg_pts[:, 1])
     heading, curvature = _tangent_and_curvature(x, y, ds, closed)
     return Path(x=x, y=y, heading=heading, curvature=curvature, ds=ds, length=length, closed=closed)
+
+
+#: Dense samples per output point used to tabulate a spline's arc length.
+_ARC_OVERSAMPLE = 16
+
+
+def from_waypoints(
+    points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path"
+) -> Path:
+    """Build a :class:`Path` through sparse waypoints with a cubic spline.
+
+    A cubic spline (periodic for a closed path, natural for an open one) is fitted
+    through the waypoints over the chord-length parameter u, its arc length s(u) is
+    tabulated, and the path is resampled at uniform arc-length spacing (the largest
+    not above ``spacing``). Heading and curvature come from the spline's derivatives,
+    ``κ = (x′y″ − y′x″) / (x′² + y′²)^{3/2}``, so they are continuous and free of
+    the spikes finite differences give at the waypoints (``docs/model.md``, "Paths").
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`from_points`; the message names ``field``.
+    """
+    from scipy.integrate import cumulative_trapezoid
+    from scipy.interpolate import CubicSpline
+
+    pts = _checked_points(points, closed=closed, spacing=spacing, field=field)
+    knots = np.vstack([pts, pts[:1]]) if closed else pts
+    u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(knots, axis=0).T))])
+    spline = CubicSpline(u, knots, bc_type="periodic" if closed else "natural")
+    d1, d2 = spline.derivative(1), spline.derivative(2)
+    n_dense = (max(int(np.ceil(u[-1] / spacing)), knots.shape[0]) * _ARC_OVERSAMPLE) + 1
+    u_dense = np.linspace(0.0, u[-1], n_dense)
+    s_dense = cumulative_trapezoid(np.hypot(*d1(u_dense).T), u_dense, initial=0.0)
+    length = float(s_dense[-1])
+    n_seg = max(int(np.ceil(length / spacing)), 1 if not closed else 3)
+    ds = length / n_seg
+    s = np.arange(n_seg if closed else n_seg + 1) * ds
+    uk = np.interp(s, s_dense, u_dense)
+    (x, y), (dx, dy), (ddx, ddy) = spline(uk).T, d1(uk).T, d2(uk).T
+    heading = np.unwrap(np.arctan2(dy, dx))
+    curvature = (dx * ddy - dy * ddx) / np.hypot(dx, dy) ** 3
+    return Path(x=x.copy(), y=y.copy(), heading=heading, curvature=curvature, ds=ds, length=length,
+                closed=closed)  # fmt: skip
 
 
 def _tangent_and_curvature(
@@ -177,7 +231,7 @@ def circle(radius: float = 5.0, spacing: float = 0.05, center: tuple[float, floa
 
 
 def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Path:
-    """Load a path from a CSV of points: two columns x, y; a header line is allowed."""
+    """Load waypoints from a CSV (two columns x, y; a header line is allowed) as a spline path."""
     file = FilePath(file)
     if not file.is_file():
         raise ScenarioError(f"path.file: no such file {str(file)!r}")
@@ -203,4 +257,4 @@ def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Pa
                 f"path.file: line {k + 1} of {file.name} has {len(vals)} columns, expected 2 (x, y)"
             )
         rows.append(vals)
-    return from_points(np.array(rows).reshape(-1, 2), closed=closed, spacing=spacing, field="path.file")
+    return from_waypoints(np.array(rows).reshape(-1, 2), closed=closed, spacing=spacing, field="path.file")

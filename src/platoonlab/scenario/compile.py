@@ -129,8 +129,8 @@ def _build_path_cached(config_json: str, file: str, stamp: float) -> paths.Path:
     if pc.kind == "circle":
         return paths.circle(pc.radius, pc.spacing, pc.center)
     if pc.kind == "points":
-        return paths.from_points(np.array(pc.points), closed=pc.closed, spacing=pc.spacing,
-                                 field="path.points")  # fmt: skip
+        return paths.from_waypoints(np.array(pc.points), closed=pc.closed, spacing=pc.spacing,
+                                    field="path.points")  # fmt: skip
     return paths.from_csv(FilePath(file), closed=pc.closed, spacing=pc.spacing)
 
 
