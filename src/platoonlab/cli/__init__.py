@@ -10,7 +10,7 @@ import sys
 
 import typer
 
-from platoonlab.cli import analysis_cmds, core, mujoco_cmds, sweep_cmds
+from platoonlab.cli import analysis_cmds, core, export_cmds, mujoco_cmds, sweep_cmds
 
 app = typer.Typer(
     name="platoonlab",
@@ -23,6 +23,7 @@ core.register(app)
 mujoco_cmds.register(app)
 analysis_cmds.register(app)
 sweep_cmds.register(app)
+export_cmds.register(app)
 
 
 def main() -> None:

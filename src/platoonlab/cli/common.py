@@ -25,7 +25,8 @@ err_console = Console(stderr=True, highlight=False)
 
 #: Optional packages and the extra that installs each.
 OPTIONAL = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco", "dask": "sweep",
-            "distributed": "sweep", "optuna": "tune", "control": "bench"}  # fmt: skip
+            "distributed": "sweep", "optuna": "tune", "control": "bench", "mcap": "export",
+            "rosbags": "export", "zstandard": "export", "lz4": "export"}  # fmt: skip
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3

@@ -1,0 +1,145 @@
+"""A ROS 2 bag of standard messages, written with ``rosbags`` (no ROS install needed).
+
+Per robot and controller, one message per logged sample on each topic:
+
+* ``/<ctrl>/<robot>/odom``: ``nav_msgs/msg/Odometry`` — pose in ``odom``, body twist
+  (v, ω) in ``<ctrl>/<robot>/base_link``, as a TurtleBot3 publishes it;
+* ``/<ctrl>/<robot>/cmd_vel``: ``geometry_msgs/msg/Twist`` — the kinematic controller's
+  commands (v_c, ω_c);
+* ``/<ctrl>/<robot>/reference``: ``geometry_msgs/msg/PoseStamped`` — the reference pose;
+* ``/<ctrl>/<robot>/joint_states``: ``sensor_msgs/msg/JointState`` — wheel speeds (rad/s)
+  and torques (N·m) of ``wheel_right_joint`` / ``wheel_left_joint``;
+* ``/<ctrl>/<robot>/tracking_error``: ``std_msgs/msg/Float64MultiArray`` labelled
+  e_x, e_y (m), e_theta (rad), e_v (m/s), e_omega (rad/s).
+
+The bag is rosbag2 format version 8 with sqlite3 storage (``ros2 bag play DIR``),
+stamped with the simulation time (``docs/model.md``, "Outputs").
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from platoonlab.export.run import RunData, stamp_ns, topic_name, yaw_quaternion
+
+#: Labels of the tracking-error array, in order.
+ERROR_LABELS = ("e_x", "e_y", "e_theta", "e_v", "e_omega")
+#: TurtleBot3's wheel joint names.
+WHEEL_JOINTS = ["wheel_right_joint", "wheel_left_joint"]
+TOPICS = {
+    "odom": "nav_msgs/msg/Odometry",
+    "cmd_vel": "geometry_msgs/msg/Twist",
+    "reference": "geometry_msgs/msg/PoseStamped",
+    "joint_states": "sensor_msgs/msg/JointState",
+    "tracking_error": "std_msgs/msg/Float64MultiArray",
+}
+
+
+def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
+    """Write ``run`` as a ROS 2 bag folder ``out`` (replaced if it exists); return counts per topic."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    T = store.types
+    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
+    Vec3, Point, Quat = (
+        T["geometry_msgs/msg/Vector3"],
+        T["geometry_msgs/msg/Point"],
+        T["geometry_msgs/msg/Quaternion"],
+    )
+    Pose, Twist = T["geometry_msgs/msg/Pose"], T["geometry_msgs/msg/Twist"]
+    PoseCov, TwistCov = T["geometry_msgs/msg/PoseWithCovariance"], T["geometry_msgs/msg/TwistWithCovariance"]
+    Odom, PoseStamped, Joint = (
+        T["nav_msgs/msg/Odometry"],
+        T["geometry_msgs/msg/PoseStamped"],
+        T["sensor_msgs/msg/JointState"],
+    )
+    F64Array, Layout, Dim = (
+        T["std_msgs/msg/Float64MultiArray"],
+        T["std_msgs/msg/MultiArrayLayout"],
+        T["std_msgs/msg/MultiArrayDimension"],
+    )
+    layout = Layout(
+        dim=[Dim(label=",".join(ERROR_LABELS), size=len(ERROR_LABELS), stride=len(ERROR_LABELS))],
+        data_offset=0,
+    )
+    zero_cov = np.zeros(36)
+
+    def pose(x: float, y: float, th: float) -> object:
+        qx, qy, qz, qw = yaw_quaternion(th)
+        return Pose(position=Point(x=x, y=y, z=0.0), orientation=Quat(x=qx, y=qy, z=qz, w=qw))
+
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    counts: dict[str, int] = {}
+    try:
+        with Writer(work / out.name, version=8) as writer:
+            for (c, r), df in run.series.items():
+                conns = {}
+                for leaf, msgtype in TOPICS.items():
+                    topic = topic_name(c, r, leaf)
+                    conns[leaf] = (topic, writer.add_connection(topic, msgtype, typestore=store))
+                    counts[topic] = 0
+                robot = run.world.robots[run.world.names.index(r)]
+                R, L = robot.wheel_radius, robot.half_track
+                col = {k: df[k].to_numpy(dtype=float) for k in df.columns if k not in ("controller", "robot")}
+                err = np.column_stack(
+                    [
+                        col["x_ref"] - col["x"],
+                        col["y_ref"] - col["y"],
+                        (col["theta_ref"] - col["theta"] + math.pi) % (2 * math.pi) - math.pi,
+                        col["e_v"],
+                        col["e_omega"],
+                    ]
+                )
+                base = f"{c}/{r}/base_link"
+                for k in range(len(df)):
+                    ns = stamp_ns(col["t"][k])
+                    stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+                    v, w = float(col["v"][k]), float(col["omega"][k])
+                    msgs = {
+                        "odom": Odom(
+                            header=Header(stamp=stamp, frame_id="odom"),
+                            child_frame_id=base,
+                            pose=PoseCov(
+                                pose=pose(col["x"][k], col["y"][k], col["theta"][k]), covariance=zero_cov
+                            ),
+                            twist=TwistCov(
+                                twist=Twist(linear=Vec3(x=v, y=0.0, z=0.0), angular=Vec3(x=0.0, y=0.0, z=w)),
+                                covariance=zero_cov,
+                            ),
+                        ),
+                        "cmd_vel": Twist(
+                            linear=Vec3(x=float(col["v_c"][k]), y=0.0, z=0.0),
+                            angular=Vec3(x=0.0, y=0.0, z=float(col["omega_c"][k])),
+                        ),
+                        "reference": PoseStamped(
+                            header=Header(stamp=stamp, frame_id="odom"),
+                            pose=pose(col["x_ref"][k], col["y_ref"][k], col["theta_ref"][k]),
+                        ),
+                        "joint_states": Joint(
+                            header=Header(stamp=stamp, frame_id=base),
+                            name=WHEEL_JOINTS,
+                            position=np.zeros(0),
+                            velocity=np.array([(v + w * L) / R, (v - w * L) / R]),
+                            effort=np.array([col["tau_r"][k], col["tau_l"][k]]),
+                        ),
+                        "tracking_error": F64Array(layout=layout, data=err[k].copy()),
+                    }
+                    for leaf, msg in msgs.items():
+                        topic, conn = conns[leaf]
+                        writer.write(conn, ns, store.serialize_cdr(msg, TOPICS[leaf]))
+                        counts[topic] += 1
+        if out.exists():
+            shutil.rmtree(out)
+        (work / out.name).rename(out)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return counts
