@@ -72,7 +72,9 @@ def test_bad_input_exit_2_one_line_no_output(tmp_path) -> None:
     assert p.returncode == 2 and "controller 'nope' is not in this scenario" in p.stderr
     assert not out.exists()
     p = cli("run", "paper", "--engine", "warp", "--out", str(out))
-    assert p.returncode == 2 and "engine: unknown 'warp'" in p.stderr
+    assert p.returncode == 2 and "'--engine'" in p.stderr
+    assert "'warp' is not one of 'embedded', 'mujoco'" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
 
 
 def test_divergence_exit_3_names_the_robot(tmp_path) -> None:
@@ -116,7 +118,7 @@ def test_missing_optional_package_names_the_extra(capsys) -> None:
     argv = _sys.argv
     try:
         _sys.argv = ["platoonlab", "needs-dask"]
-        assert run_app(app) == 1
+        assert run_app(app) == 2
     finally:
         _sys.argv = argv
     err = capsys.readouterr().err

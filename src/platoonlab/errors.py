@@ -28,3 +28,25 @@ class SimulationDiverged(PlatoonlabError, RuntimeError):
         self.cause = cause
         self.world = world
         super().__init__(f"simulation diverged: {robot} at t = {time:.3f} s: {cause}")
+
+
+#: Optional packages and the extra of ``pyproject.toml`` that installs each.
+EXTRAS = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco", "dask": "sweep",
+          "distributed": "sweep", "optuna": "tune", "control": "bench", "mcap": "export",
+          "rosbags": "export", "zstandard": "export", "lz4": "export"}  # fmt: skip
+
+
+class MissingExtra(ScenarioError):
+    """An optional package is not installed; the message names the extra that installs it.
+
+    Parameters
+    ----------
+    package : str
+        The top-level module that failed to import (a key of :data:`EXTRAS`).
+    """
+
+    def __init__(self, package: str) -> None:
+        self.package = package
+        self.extra = EXTRAS.get(package, package)
+        super().__init__(f"this needs the package {package!r}, which is not installed:"
+                         f" pip install 'platoonlab[{self.extra}]'")  # fmt: skip

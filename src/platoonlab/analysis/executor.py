@@ -11,7 +11,7 @@ import contextlib
 from collections.abc import Callable, Iterable
 from typing import Any, Protocol
 
-from platoonlab.errors import ScenarioError
+from platoonlab.errors import MissingExtra, ScenarioError
 
 
 class Executor(Protocol):
@@ -55,10 +55,8 @@ class DaskExecutor:
     def __init__(self, scheduler: str | None = None, workers: int = 2) -> None:
         try:
             from platoonlab.sweep.cluster import dask_client
-        except ModuleNotFoundError:
-            raise ScenarioError(
-                "--scheduler/--workers need dask.distributed: pip install 'platoonlab[sweep]'"
-            ) from None
+        except ModuleNotFoundError as exc:
+            raise MissingExtra((exc.name or "distributed").split(".")[0]) from None
         # The sweep's cluster context, held open until close().
         self._stack = contextlib.ExitStack()
         self.client, _ = self._stack.enter_context(dask_client(scheduler, workers))

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -215,6 +216,7 @@ def tune(
     space: dict[str, Range] | None = None, params: list[str] | None = None,
     weights: dict[str, float] | None = None, variants: list[dict[str, Any]] | None = None,
     executor: Executor | None = None, seed: int = 0, batch: int = 4, base_dir: Path | None = None,
+    on_batch: Callable[[int, int, float], None] | None = None,
 ) -> TuneResult:  # fmt: skip
     """Tune ``controller`` of ``scenario`` (a scenario mapping) over ``trials`` new trials.
 
@@ -240,6 +242,9 @@ def tune(
         TPE seed.
     batch : int
         Trials asked per round (at least the executor's worker count).
+    on_batch : callable, optional
+        Called after each round as ``on_batch(done, trials, best)``: new trials done so far,
+        new trials asked for, and the best objective in the study.
     """
     import optuna
 
@@ -309,6 +314,8 @@ def tune(
         for t, v in zip(asked, values, strict=True):
             study.tell(t, v)
         done += k
+        if on_batch is not None:
+            on_batch(done, trials, float(min(study.best_value, study.user_attrs["start_value"])))
     best = study.best_trial
     best_cfg = with_params(kind, start_cfg, best.params)
     start_value = float(study.user_attrs["start_value"])

@@ -7,18 +7,44 @@ collects them. Bad input ends with a one-line message and exit code 2.
 from __future__ import annotations
 
 import sys
+from typing import Annotated
 
 import typer
 
+from platoonlab import __version__
 from platoonlab.cli import analysis_cmds, core, export_cmds, mujoco_cmds, sweep_cmds
+from platoonlab.cli.common import set_verbosity
 
 app = typer.Typer(
     name="platoonlab",
     help="Simulate, control and evaluate platoons of differential-drive robots.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"platoonlab {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="Print only errors and warnings (on stderr).")
+    ] = False,
+    verbose: Annotated[
+        int, typer.Option("--verbose", "-v", count=True, help="-v: progress lines, timed; -vv: tracebacks.")
+    ] = 0,
+) -> None:
+    """Simulate, control and evaluate platoons of differential-drive robots."""
+    set_verbosity(quiet, verbose)
+
 core.register(app)
 mujoco_cmds.register(app)
 analysis_cmds.register(app)

@@ -5,28 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import pandas as pd
 import typer
-from rich.table import Table
 
-from platoonlab.cli.common import console
+from platoonlab.cli.common import console, print_frame, status
+from platoonlab.cli.progress import TrialProgress
 from platoonlab.errors import ScenarioError
-
-
-def _print_frame(df: pd.DataFrame, title: str, styles: dict[str, str] | None = None) -> None:
-    t = Table(title=title, title_justify="left")
-    for col in df.columns:
-        t.add_column(str(col), justify="left" if df[col].dtype == object else "right")
-    for _, row in df.iterrows():
-        cells = []
-        for v in row:
-            if isinstance(v, float):
-                cells.append(f"{v:.4g}")
-            else:
-                s = str(v)
-                cells.append(f"[{styles[s]}]{s}[/]" if styles and s in styles else s)
-        t.add_row(*cells)
-    console.print(t)
 
 
 def register(app: typer.Typer) -> None:
@@ -48,11 +31,11 @@ def register(app: typer.Typer) -> None:
         """
         from platoonlab.analysis import bounds
 
-        with console.status("checking bounds…"):
+        with status(f"checking the bounds of {run_dir}…"):
             _, results = bounds.check_run(run_dir, controller, scale=scale)
             out = bounds.write_bounds(run_dir, results, plots=plots)
-        _print_frame(bounds.bounds_frame(results), f"Bound check (K* × {scale:g})",
-                     {"hold": "green", "violated": "bold red"})  # fmt: skip
+        print_frame(bounds.bounds_frame(results), f"Bound check (K* × {scale:g})",
+                    styles={"hold": "green", "violated": "bold red"})  # fmt: skip
         for cb in results:
             for rb in cb.robots:
                 for v in rb.first_violations:
@@ -88,7 +71,7 @@ def register(app: typer.Typer) -> None:
 
         world = load_world(scenario)
         name = controller or ablation.default_controller(world)
-        with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
+        with status(f"running the ablation of {name} on {world.scenario.name}…"):
             table = ablation.run_ablation(world, name)
         folder = ablation.write_ablation(
             table, out_dir(out, f"ablate-{world.scenario.name}"),
@@ -97,7 +80,7 @@ def register(app: typer.Typer) -> None:
         )  # fmt: skip
         short = table.rename(columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter",
                                       "diverged": "div"})  # fmt: skip
-        _print_frame(short, f"Ablation of {name} on {world.scenario.name} "
+        print_frame(short, f"Ablation of {name} on {world.scenario.name} "
                      "(means over robots / pairs; RMS in m, chattering N·m/s, effort N·m)")  # fmt: skip
         console.print(f"wrote {folder}/ (ablation.csv, ablation.json)")
 
@@ -121,7 +104,7 @@ def register(app: typer.Typer) -> None:
         ] = None,
         variants_from: Annotated[
             Path | None,
-            typer.Option("--variants-from", help="TOML of [[variant]] tables of dotted overrides."),
+            typer.Option("--variants-from", help=r"TOML of \[\[variant]] tables of dotted overrides."),
         ] = None,
         scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address.")] = None,
         workers: Annotated[int | None, typer.Option("--workers", help="Local Dask workers.")] = None,
@@ -131,10 +114,10 @@ def register(app: typer.Typer) -> None:
         seed: Annotated[int, typer.Option("--seed", help="TPE seed.")] = 0,
         batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
     ) -> None:
-        """Tune a controller's gains with Optuna (TPE); resumable SQLite study.
+        r"""Tune a controller's gains with Optuna (TPE); resumable SQLite study.
 
         Minimises w_tracking·mean(rms_x, rms_y) + w_gap·rms_gap + w_effort·effort and writes
-        DIR/best.toml ([controllers.NAME], ready to paste), study.db, objective.png.
+        DIR/best.toml (\[controllers.NAME], ready to paste), study.db, objective.png.
         """
         from platoonlab.analysis import ablation, variants
         from platoonlab.analysis import tune as tuning
@@ -157,10 +140,11 @@ def register(app: typer.Typer) -> None:
         folder = study or out_dir(None, f"tune-{scen.name}-{name}")
         executor = make_executor(scheduler, workers)
         try:
-            with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
+            with TrialProgress(f"tuning {name} on {scen.name}", trials) as bar:
                 res = tuning.tune(
                     scen.model_dump(mode="json"), name, trials, folder=folder, params=param, weights=w,
                     variants=var_list, executor=executor, seed=seed, batch=batch, base_dir=base,
+                    on_batch=bar.update,
                 )  # fmt: skip
         finally:
             executor.close()

@@ -1,16 +1,24 @@
-"""What every command shares: the console, error handling and scenario loading."""
+"""What every command shares: the console, verbosity, progress, tables, errors, scenario loading."""
 
 from __future__ import annotations
 
+import contextlib
+import enum
+import math
+import time
+import traceback
 import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated
 
+import pandas as pd
 import typer
 from rich.console import Console
 from rich.markup import escape
+from rich.table import Table
 
-from platoonlab.errors import PlatoonlabError, ScenarioError, SimulationDiverged
+from platoonlab.errors import EXTRAS, MissingExtra, PlatoonlabError, ScenarioError, SimulationDiverged
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.load import load_scenario
 
@@ -20,13 +28,77 @@ ControllersOpt = Annotated[
     list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
 ]
 
+
+
+class Engine(enum.StrEnum):
+    """Physics engines (``--engine``)."""
+
+    embedded = "embedded"
+    mujoco = "mujoco"
+
+
+EngineOpt = Annotated[Engine, typer.Option("--engine", help="Physics engine.")]
+
 console = Console(highlight=False)
 err_console = Console(stderr=True, highlight=False)
+#: -v count of the current invocation (0: normal, 1: step timings, 2: tracebacks of errors).
+VERBOSITY = {"level": 0}
 
-#: Optional packages and the extra that installs each.
-OPTIONAL = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco", "dask": "sweep",
-            "distributed": "sweep", "optuna": "tune", "control": "bench", "mcap": "export",
-            "rosbags": "export", "zstandard": "export", "lz4": "export"}  # fmt: skip
+
+def set_verbosity(quiet: bool, verbose: int) -> None:
+    """``-q``: only errors and warnings (stderr); ``-v``/``-vv``: step lines with timings, tracebacks."""
+    console.quiet = quiet
+    VERBOSITY["level"] = 0 if quiet else verbose
+
+
+@contextlib.contextmanager
+def status(message: str) -> Iterator[Callable[[str], None]]:
+    """Show what a command is doing; yield ``update(message)``.
+
+    A spinner on a terminal; plain lines on stderr when stdout is not a terminal (or with
+    ``-v``, with elapsed times); nothing with ``-q``.
+    """
+    t0 = time.perf_counter()
+    if console.quiet:
+        yield lambda _msg: None
+        return
+    if console.is_terminal and VERBOSITY["level"] == 0:
+        with console.status(message) as st:
+            yield st.update
+        return
+
+    def line(msg: str) -> None:
+        err_console.print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", markup=False, soft_wrap=True)
+
+    line(message)
+    yield line
+
+
+def print_frame(df: pd.DataFrame, title: str, *, digits: int = 4,
+                styles: dict[str, str] | None = None) -> None:  # fmt: skip
+    """Print a table that stays readable at any width.
+
+    On a terminal a rich table whose cells wrap (never cut to "…"); otherwise the
+    full table as CSV under a ``# title`` line and above a blank line, for pipes and files.
+    """
+
+    def cell(v: object) -> str:
+        if isinstance(v, float):
+            return "" if math.isnan(v) else f"{v:.{digits}g}"
+        return "" if v is None else str(v)
+
+    if not console.is_terminal:
+        text = df.to_csv(index=False, float_format=f"%.{digits}g", lineterminator="\n")
+        console.print(f"# {title}\n{text}", markup=False, highlight=False, soft_wrap=True)
+        return
+    t = Table(title=title, title_justify="left")
+    for col in df.columns:
+        text_col = df[col].dtype == object
+        t.add_column(str(col), justify="left" if text_col else "right", overflow="fold")
+    for _, row in df.iterrows():
+        cells = [escape(cell(v)) for v in row]
+        t.add_row(*[f"[{styles[c]}]{c}[/]" if styles and c in styles else c for c in cells])
+    console.print(t)
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
@@ -36,15 +108,17 @@ def run_app(app: typer.Typer) -> int:
     """Run the typer app, turning platoonlab errors into one line and an exit code."""
     warnings.filterwarnings("ignore", module="numba")
     try:
-        rc = app(standalone_mode=False)
+        rc = app(standalone_mode=False, prog_name="platoonlab")
     except ScenarioError as exc:
         _error(exc)
+        _traceback()
         return EXIT_BAD_INPUT
     except SimulationDiverged as exc:
         _error(exc)
         return EXIT_DIVERGED
     except PlatoonlabError as exc:
         _error(exc)
+        _traceback()
         return 1
     except typer.Exit as exc:
         return int(exc.exit_code)
@@ -53,22 +127,32 @@ def run_app(app: typer.Typer) -> int:
         return 130
     except ModuleNotFoundError as exc:
         root = (exc.name or "").split(".")[0]
-        if root not in OPTIONAL:
+        if root not in EXTRAS:
             raise
-        _error(f"this command needs the package {root!r}, which is not installed: "
-               f"pip install 'platoonlab[{OPTIONAL[root]}]'")  # fmt: skip
-        return 1
+        _error(MissingExtra(root))
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         err_console.print("interrupted")
         return 130
     except Exception as exc:
         # Usage errors of typer's (vendored) click carry their own message and exit code.
         if hasattr(exc, "show") and hasattr(exc, "exit_code"):
-            exc.show()
+            if not hasattr(exc, "format_message"):
+                exc.show()
+                return int(exc.exit_code)
+            # One line, like every other bad input: the message and where the help is.
+            ctx = getattr(exc, "ctx", None)
+            where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            _error(" ".join(exc.format_message().replace("Value error, ", "").split()) + where)
             return int(exc.exit_code)
         raise
     # Without standalone mode click returns the code of a typer.Exit instead of raising it.
     return rc if isinstance(rc, int) else 0
+
+
+def _traceback() -> None:
+    if VERBOSITY["level"] >= 2:
+        err_console.print(traceback.format_exc(), markup=False, highlight=False)
 
 
 def _error(exc: Exception | str) -> None:

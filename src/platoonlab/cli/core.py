@@ -9,12 +9,19 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
+from platoonlab.cli.common import (
+    ControllersOpt,
+    Engine,
+    EngineOpt,
+    OutOpt,
+    console,
+    load_world,
+    out_dir,
+    status,
+)
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.load import builtin, to_toml
-
-EngineOpt = Annotated[str, typer.Option("--engine", help="Physics engine: embedded or mujoco.")]
 
 
 def _print_tables(exp: Experiment) -> None:
@@ -40,16 +47,17 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
                 figures: bool) -> Experiment:  # fmt: skip
     world = load_world(spec)
     t0 = time.perf_counter()
-    with console.status("running…") as status:
+    with status(f"running {world.scenario.name} ({engine})…") as update:
         exp = run_experiment(
             world, controllers, engine=engine,
-            progress=lambda n: status.update(f"running {world.scenario.name} with {n} ({engine})"),
+            progress=lambda n: update(f"running {world.scenario.name} with {n} ({engine})"),
         )  # fmt: skip
-        status.update("writing outputs…")
+        update("writing outputs…")
         _print_tables(exp)
         write_outputs(exp, out, figures=figures)
-    console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s "
-                  "(metrics.json, tables CSV, timeseries.parquet, figures, report.html)")  # fmt: skip
+    wrote = "metrics.json, tables CSV, timeseries.parquet, scenario.toml"
+    wrote += ", figures, report.html" if figures else "; no figures or report (--no-figures)"
+    console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s ({wrote})")
     return exp
 
 
@@ -59,7 +67,7 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def paper(
         out: OutOpt = None,
-        engine: EngineOpt = "embedded",
+        engine: EngineOpt = Engine.embedded,
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
     ) -> None:
         """Run the paper's experiment with both controllers and print Tables I and II."""
@@ -70,7 +78,7 @@ def register(app: typer.Typer) -> None:
         scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
         controller: ControllersOpt = None,
         out: OutOpt = None,
-        engine: EngineOpt = "embedded",
+        engine: EngineOpt = Engine.embedded,
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
     ) -> None:
         """Run any scenario with its controllers (or those named) and write the outputs."""

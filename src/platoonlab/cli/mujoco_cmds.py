@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import base64
+import enum
 import html
 import io
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 import pandas as pd
 import typer
-from rich.table import Table
 
-from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir
+from platoonlab.cli.common import ControllersOpt, OutOpt, console, load_world, out_dir, print_frame, status
 from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
@@ -27,7 +28,7 @@ ENGINES = ("embedded", "mujoco")
 
 
 def run_both(
-    world: CompiledScenario, controllers: list[str], status: Any = None
+    world: CompiledScenario, controllers: list[str], update: Callable[[str], None] | None = None
 ) -> tuple[dict[tuple[str, str], RunResult], dict[tuple[str, str], dict[str, Any]]]:
     """Run each controller on both engines; a diverged run keeps its samples up to then."""
     results: dict[tuple[str, str], RunResult] = {}
@@ -35,8 +36,8 @@ def run_both(
     for eng in ENGINES:
         run = get_engine(eng)
         for c in controllers:
-            if status is not None:
-                status.update(f"running {world.scenario.name} with {c} ({eng})")
+            if update is not None:
+                update(f"running {world.scenario.name} with {c} ({eng})")
             t0 = time.perf_counter()
             diverged = None
             try:
@@ -192,15 +193,6 @@ def _html(title: str, tables: dict[str, pd.DataFrame], contact: pd.DataFrame, in
     return "\n".join(parts)
 
 
-def _print(df: pd.DataFrame, title: str) -> None:
-    t = Table(title=title, title_justify="left")
-    for col in df.columns:
-        t.add_column(col, justify="left" if df[col].dtype == object else "right")
-    for _, row in df.iterrows():
-        t.add_row(*[f"{v:.4f}" if isinstance(v, float) else str(v) for v in row])
-    console.print(t)
-
-
 def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict[str, Any]:
     """Run a scenario on both engines and write the sim-to-sim report to ``out``."""
     from platoonlab.engine.mjcf import lateral_mu_mismatch
@@ -209,21 +201,21 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict
     names = list(controllers) if controllers else list(world.scenario.controllers)
     for n in names:
         world.controller(n)  # validates the names before running anything
-    with console.status("running…") as status:
-        results, info = run_both(world, names, status)
+    with status(f"running {world.scenario.name} on both engines…") as update:
+        results, info = run_both(world, names, update)
         metrics = {k: summarize(r) for k, r in results.items()}
         tables = comparison_tables(metrics, names)
         contact_rows = [dict(controller=c, **row) for c in names
                         for row in contact_summary(results[("mujoco", c)], world)]  # fmt: skip
         contact = pd.DataFrame(contact_rows)
-        status.update("writing the report…")
+        update("writing the report…")
         figs = comparison_figures(world, results, names)
-    _print(tables["table1_tracking"], "Table I — RMS tracking error (m), embedded vs MuJoCo")
-    _print(tables["table2_gap"], "Table II — RMS gap error along the path (m), embedded vs MuJoCo")
+    print_frame(tables["table1_tracking"], "Table I — RMS tracking error (m), embedded vs MuJoCo")
+    print_frame(tables["table2_gap"], "Table II — RMS gap error along the path (m), embedded vs MuJoCo")
     short = {"controller": "ctrl", "lateral_slip_rms": "lat rms", "lateral_slip_max": "lat max",
              "wheel_slip_rms": "wheel rms", "wheel_slip_max": "wheel max", "pitch_max_deg": "pitch max",
              "bump_speed_transient": "bump |v-v_c|"}  # fmt: skip
-    _print(contact.rename(columns=short),
+    print_frame(contact.rename(columns=short),
            "MuJoCo contact physics: slip (m/s), pitch (deg), bump transient |v − v_c| (m/s)")
     info_rows = [dict(engine=e, controller=c, **v) for (e, c), v in info.items()]
     for row in info_rows:
@@ -262,8 +254,16 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict
     return report
 
 
+class RenderBackend(enum.StrEnum):
+    """Renderers of ``render --backend``: auto picks MuJoCo for a MuJoCo run, else matplotlib."""
+
+    auto = "auto"
+    mujoco = "mujoco"
+    matplotlib = "matplotlib"
+
+
 def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, duration: float | None,
-               controller: str | None, backend: str) -> int:  # fmt: skip
+               controller: str | None, backend: str, arena: bool = False) -> int:  # fmt: skip
     """Render RUN_DIR's recorded run to ``video``; returns the number of frames."""
     from platoonlab.engine import render
 
@@ -275,12 +275,14 @@ def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, durat
         raise ScenarioError(f"--fps: must be > 0, got {fps:g}")
     if duration is not None and duration <= 0:
         raise ScenarioError(f"--duration: must be > 0 s, got {duration:g}")
+    why = "--backend"
     if backend == "auto":
         engine = "embedded"
         mfile = run_dir / "metrics.json"
         if mfile.is_file():
             engine = json.loads(mfile.read_text()).get("engine", "embedded")
         backend = "mujoco" if engine == "mujoco" else "matplotlib"
+        why = f"auto: a run of the {engine} engine"
     if backend not in ("mujoco", "matplotlib"):
         raise ScenarioError(f"--backend: unknown {backend!r}, accepted: auto, mujoco, matplotlib")
     world = load_world(str(scen))
@@ -289,16 +291,18 @@ def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, durat
         raise ScenarioError("RUN_DIR: the robots of timeseries.parquet do not match scenario.toml")
     fn = render.render_mujoco if backend == "mujoco" else render.render_matplotlib
     if backend == "mujoco":
-        render.choose_gl_backend()  # before mujoco is imported: it reads MUJOCO_GL once
-        try:
-            import mujoco  # noqa: F401
-        except ModuleNotFoundError:
-            raise ScenarioError(
-                "--backend mujoco needs the package 'mujoco': pip install 'platoonlab[mujoco]'"
-            ) from None
-    with console.status(f"rendering with {backend}…"):
-        n = fn(world, poses, video, follow=follow, fps=fps, duration=duration)
-    console.print(f"wrote {video} ({n} frames at {fps:g} fps, {backend})")
+        gl = render.choose_gl_backend()  # before mujoco is imported: it reads MUJOCO_GL once
+        import mujoco  # noqa: F401  (a missing extra is reported by the CLI's error handler)
+
+        used = f"MuJoCo offscreen, MUJOCO_GL={gl}"
+    else:
+        used = "matplotlib"
+    if follow and arena:
+        raise ScenarioError("--follow, --arena: give one of them, not both")
+    view = f"following {follow}" if follow else ("whole arena" if arena else "whole platoon framed")
+    with status(f"rendering with {used} ({why}), {view}…"):
+        n = fn(world, poses, video, follow=follow, fps=fps, duration=duration, arena=arena)
+    console.print(f"wrote {video} ({n} frames at {fps:g} fps; renderer: {used}, chosen by {why}; {view})")
     return n
 
 
@@ -319,11 +323,16 @@ def register(app: typer.Typer) -> None:
     def render_cmd(
         run_dir: Annotated[Path, typer.Argument(help="A run folder (platoonlab run/paper output).")],
         video: Annotated[Path, typer.Option("--video", help="Output video: .mp4 or .gif.")],
-        follow: Annotated[str | None, typer.Option("--follow", help="Robot to follow.")] = None,
+        follow: Annotated[
+            str | None, typer.Option("--follow", help="Robot to follow (default: frame the whole platoon).")
+        ] = None,
+        arena: Annotated[bool, typer.Option("--arena", help="Show the whole arena instead.")] = False,
         fps: Annotated[float, typer.Option("--fps", help="Frames per second.")] = 30.0,
         duration: Annotated[float | None, typer.Option("--duration", help="Seconds of the run.")] = None,
         controller: Annotated[str | None, typer.Option("--controller", "-c", help="Which run.")] = None,
-        backend: Annotated[str, typer.Option("--backend", help="auto, mujoco or matplotlib.")] = "auto",
+        backend: Annotated[
+            RenderBackend, typer.Option("--backend", help="Renderer; auto: MuJoCo for a MuJoCo run.")
+        ] = RenderBackend.auto,
     ) -> None:
         """Render a recorded run: MuJoCo offscreen (EGL/OSMesa) or a matplotlib animation."""
-        render_run(run_dir, video, follow, fps, duration, controller, backend)
+        render_run(run_dir, video, follow, fps, duration, controller, backend, arena)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from platoonlab.cli.common import console, out_dir
+from platoonlab.cli.common import console, out_dir, print_frame
 
 
 def register(app: typer.Typer) -> None:
@@ -69,8 +69,12 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path | None, typer.Option("--out", help="Report folder (default: RESULTS).")] = None,
     ) -> None:
         """Summary statistics per controller, robustness maps and distributions of a sweep."""
-        from platoonlab.sweep.report import print_summary, write_report
+        from platoonlab.sweep.report import write_report
 
         rep = write_report(results, out or results, x=x, y=y)
-        print_summary(rep, console)
+        console.print(rep.status.to_string(), markup=False, soft_wrap=True)
+        for ctrl, sub in rep.summary.groupby("controller", sort=False):
+            ok, failed = int(sub["runs_ok"].iloc[0]), int(sub["runs_failed"].iloc[0])
+            cols = sub[["label", "mean", "std", "min", "max", "worst_case"]]
+            print_frame(cols.rename(columns={"label": "metric"}), f"{ctrl}: {ok} finished, {failed} failed")
         console.print(f"wrote {rep.html} (and sweep_summary.csv, PNG figures)")

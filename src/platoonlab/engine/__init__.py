@@ -10,7 +10,7 @@ import importlib
 from collections.abc import Callable
 
 from platoonlab.engine.result import RunResult
-from platoonlab.errors import ScenarioError
+from platoonlab.errors import MissingExtra, ScenarioError
 
 #: engine name -> (module, install hint when its extra is missing)
 ENGINES: dict[str, tuple[str, str]] = {
@@ -23,14 +23,12 @@ def get_engine(name: str) -> Callable[..., RunResult]:
     """The ``run`` function of the named engine, with a clear error if unavailable."""
     if name not in ENGINES:
         raise ScenarioError(f"engine: unknown {name!r}, accepted: {', '.join(ENGINES)}")
-    module, hint = ENGINES[name]
+    module, _hint = ENGINES[name]
     try:
         mod = importlib.import_module(module)
     except ModuleNotFoundError as exc:
         if exc.name and not exc.name.startswith("platoonlab"):
-            raise ScenarioError(
-                f"engine {name!r} needs the package {exc.name!r}, which is not installed: {hint}"
-            ) from None
+            raise MissingExtra(exc.name.split(".")[0]) from None
         raise ScenarioError(f"engine {name!r} is not available in this version") from None
     return mod.run
 

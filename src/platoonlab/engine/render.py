@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from platoonlab.errors import PlatoonlabError, ScenarioError
+from platoonlab.errors import MissingExtra, PlatoonlabError, ScenarioError
 from platoonlab.model.terrain import bump_height
 from platoonlab.scenario.compile import CompiledScenario
 
@@ -47,7 +47,7 @@ def _writer(path: Path, fps: float):  # noqa: ANN202
     try:
         import imageio.v2 as imageio
     except ModuleNotFoundError:
-        raise RenderBackendError("writing videos needs imageio: pip install imageio imageio-ffmpeg") from None
+        raise MissingExtra("imageio") from None
     suffix = path.suffix.lower()
     if suffix == ".gif":
         # imageio's pillow GIF writer takes the frame duration in milliseconds.
@@ -56,7 +56,7 @@ def _writer(path: Path, fps: float):  # noqa: ANN202
         try:
             import imageio_ffmpeg  # noqa: F401
         except ModuleNotFoundError:
-            raise RenderBackendError("writing mp4 needs imageio-ffmpeg: pip install imageio-ffmpeg") from None
+            raise MissingExtra("imageio_ffmpeg") from None
         return imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=8)
     raise ScenarioError(f"--video: use a .mp4 or .gif file name, got {path.name!r}")
 
@@ -77,6 +77,16 @@ def load_poses(run_dir: Path, controller: str | None) -> tuple[str, dict[str, pd
     return controller, {r: sub[sub["robot"] == r].sort_values("t").reset_index(drop=True) for r in robots}
 
 
+def platoon_box(
+    poses: dict[str, pd.DataFrame], k: int, margin: float = 1.5
+) -> tuple[float, float, float, float]:
+    """Centre (cx, cy) and half-extents (hx, hy) of the robots at sample ``k``, plus ``margin`` (m)."""
+    xs = np.array([float(p["x"][k]) for p in poses.values()])
+    ys = np.array([float(p["y"][k]) for p in poses.values()])
+    return ((xs.max() + xs.min()) / 2, (ys.max() + ys.min()) / 2, np.ptp(xs) / 2 + margin,
+            np.ptp(ys) / 2 + margin)  # fmt: skip
+
+
 def _frame_indices(t: np.ndarray, fps: float, duration: float | None) -> np.ndarray:
     end = t[-1] if duration is None else min(t[-1], t[0] + duration)
     times = np.arange(t[0], end + 1e-9, 1.0 / fps)
@@ -86,8 +96,13 @@ def _frame_indices(t: np.ndarray, fps: float, duration: float | None) -> np.ndar
 def render_mujoco(
     world: CompiledScenario, poses: dict[str, pd.DataFrame], out: Path, *, follow: str | None = None,
     fps: float = 30.0, duration: float | None = None, width: int = 960, height: int = 540,
+    arena: bool = False,
 ) -> int:  # fmt: skip
-    """Render the replayed run offscreen with MuJoCo; return the number of frames."""
+    """Render the replayed run offscreen with MuJoCo; return the number of frames.
+
+    The camera follows ``follow`` (a robot name) from behind; without it, it frames the
+    whole platoon at each frame, or the whole arena with ``arena=True``.
+    """
     choose_gl_backend()
     import mujoco
 
@@ -134,9 +149,16 @@ def render_mujoco(
                 cam.lookat[:] = (p["x"][k], p["y"][k], 0.05)
                 cam.distance, cam.elevation = 2.2, -22.0
                 cam.azimuth = math.degrees(float(p["theta"][k])) + 180.0
+            elif arena:
+                cam.lookat[:] = (float(world.path.x.mean()), float(world.path.y.mean()), 0.0)
+                extent = max(np.ptp(world.path.x) / (width / height), np.ptp(world.path.y)) / 2 + 2.0
+                cam.distance, cam.elevation, cam.azimuth = extent / math.tan(math.radians(22.5)), -70.0, 90.0
             else:
-                cam.lookat[:] = (0.0, -2.0, 0.0)
-                cam.distance, cam.elevation, cam.azimuth = 30.0, -60.0, 90.0
+                cx, cy, hx, hy = platoon_box(poses, int(k))
+                extent = max(hx / (width / height), hy)
+                cam.lookat[:] = (cx, cy, 0.05)
+                cam.distance = max(extent / math.tan(math.radians(22.5)), 2.0)
+                cam.elevation, cam.azimuth = -55.0, 90.0
             renderer.update_scene(d, camera=cam)
             writer.append_data(renderer.render())
     finally:
@@ -147,7 +169,7 @@ def render_mujoco(
 
 def _mpl_frames(
     world: CompiledScenario, poses: dict[str, pd.DataFrame], idx: np.ndarray, follow: str | None,
-    width: int, height: int,
+    width: int, height: int, arena: bool = False,
 ) -> Iterator[np.ndarray]:  # fmt: skip
     import matplotlib
 
@@ -157,11 +179,15 @@ def _mpl_frames(
 
     fig, ax = plt.subplots(figsize=(width / 100, height / 100), dpi=100)
     ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    aspect = width / height
     lo = world.surface0[0]
     for z, name in zip(world.zones, world.zone_names, strict=True):
         ax.add_patch(Rectangle((z[0], z[2]), z[1] - z[0], z[3] - z[2], alpha=0.12 + 0.8 * (z[4] - lo),
                                color="tab:brown", lw=0))  # fmt: skip
-        ax.text((z[0] + z[1]) / 2, (z[2] + z[3]) / 2, f"{name} μ={z[4]:g}", ha="center", alpha=0.5)
+        ax.text((z[0] + z[1]) / 2, (z[2] + z[3]) / 2, f"{name} μ={z[4]:g}", ha="center", alpha=0.5,
+                clip_on=True)
     for b in world.bumps:
         cx, cy, axx, ayy, rad, h, half = b
         w2 = math.sqrt(max(rad * rad - (rad - h) ** 2, 0.0))
@@ -192,9 +218,14 @@ def _mpl_frames(
             p = poses[follow]
             ax.set_xlim(p["x"][k] - 4, p["x"][k] + 4)
             ax.set_ylim(p["y"][k] - 2.25, p["y"][k] + 2.25)
-        else:
+        elif arena:
             ax.set_xlim(x0, x1)
             ax.set_ylim(y0, y1)
+        else:
+            cx, cy, hx, hy = platoon_box(poses, int(k))
+            hx = max(hx, hy * aspect)
+            ax.set_xlim(cx - hx, cx + hx)
+            ax.set_ylim(cy - hx / aspect, cy + hx / aspect)
         title.set_text(f"{world.scenario.name}   t = {poses[names[0]]['t'][k]:6.2f} s")
         fig.canvas.draw()
         yield np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy()
@@ -204,15 +235,20 @@ def _mpl_frames(
 def render_matplotlib(
     world: CompiledScenario, poses: dict[str, pd.DataFrame], out: Path, *, follow: str | None = None,
     fps: float = 30.0, duration: float | None = None, width: int = 960, height: int = 540,
+    arena: bool = False,
 ) -> int:  # fmt: skip
-    """A top-down matplotlib animation of the run (for runs of the embedded engine)."""
+    """A top-down matplotlib animation of the run (for runs of the embedded engine).
+
+    The view follows ``follow`` (a robot name); without it, it frames the whole platoon
+    at each frame, or the whole arena with ``arena=True``. Axes in metres.
+    """
     names = list(world.names)
     if follow is not None and follow not in names:
         raise ScenarioError(f"--follow: {follow!r} is not a robot; robots: {', '.join(names)}")
     idx = _frame_indices(poses[names[0]]["t"].to_numpy(), fps, duration)
     writer = _writer(Path(out), fps)
     try:
-        for frame in _mpl_frames(world, poses, idx, follow, width, height):
+        for frame in _mpl_frames(world, poses, idx, follow, width, height, arena):
             writer.append_data(frame)
     finally:
         writer.close()

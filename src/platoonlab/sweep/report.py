@@ -16,8 +16,6 @@ import numpy as np
 import pandas as pd
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
-from rich.console import Console
-from rich.table import Table
 
 from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_write_bytes
@@ -204,16 +202,3 @@ def write_report(results: str | Path, out: str | Path | None = None, *, x: str |
     tables = {"summary per controller": rep.summary.drop(columns="label"), "runs by status": rep.status}
     atomic_write_bytes(rep.html, _html(title, tables, images, notes).encode())
     return rep
-
-
-def print_summary(rep: SweepReport, console: Console) -> None:
-    """The summary as rich tables, one per controller."""
-    console.print(rep.status.to_string())
-    for ctrl, sub in rep.summary.groupby("controller", sort=False):
-        t = Table(title=f"{ctrl}: {int(sub['runs_ok'].iloc[0])} finished, {int(sub['runs_failed'].iloc[0])}"
-                  " failed", title_justify="left")  # fmt: skip
-        for col in ("metric", "mean", "std", "min", "max", "worst_case"):
-            t.add_column(col, justify="left" if col in ("metric", "worst_case") else "right")
-        for _, r in sub.iterrows():
-            t.add_row(r["label"], *[f"{r[c]:.4g}" for c in ("mean", "std", "min", "max")], r["worst_case"])
-        console.print(t)

@@ -1,0 +1,151 @@
+"""CLI conventions: --version, completion, choices in --help, -q, progress and tables when piped,
+one exit code for a missing extra."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+from conftest import scenario_dict
+from rich.console import Console
+
+from platoonlab import __version__
+from platoonlab.scenario import to_toml, validate
+
+CLI = [sys.executable, "-c", "from platoonlab.cli import main; main()"]
+
+
+def cli(*args: str, env: dict[str, str] | None = None, block: str = "") -> subprocess.CompletedProcess[str]:
+    """Run the CLI piped (stdout is not a terminal); ``block`` hides a package as if not installed."""
+    code = f"import sys; sys.modules[{block!r}] = None; " if block else ""
+    cmd = [sys.executable, "-c", code + "from platoonlab.cli import main; main()"] if block else CLI
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=600,
+                          env={**os.environ, "COLUMNS": "200", **(env or {})})  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def short_toml(tmp_path_factory):
+    f = tmp_path_factory.mktemp("scen") / "short.toml"
+    f.write_text(to_toml(validate(scenario_dict("paper", timing__duration=1.0, timing__steady_after=0.5))))
+    return f
+
+
+def test_version() -> None:
+    p = cli("--version")
+    assert p.returncode == 0 and p.stdout.strip() == f"platoonlab {__version__}"
+
+
+def test_shell_completion_completes_commands() -> None:
+    p = cli(env={"_PLATOONLAB_COMPLETE": "complete_bash", "COMP_WORDS": "platoonlab ren", "COMP_CWORD": "1"})
+    assert p.returncode == 0 and p.stdout.split() == ["render"]
+    p = cli("--show-completion", "bash", env={"SHELL": "/bin/bash"})
+    assert p.returncode == 0 and "_PLATOONLAB_COMPLETE" in p.stdout
+
+
+def test_help_lists_choices_and_keeps_brackets() -> None:
+    assert "embedded|mujoco" in cli("run", "--help").stdout
+    assert "embedded|mujoco" in cli("paper", "--help").stdout
+    assert "auto|mujoco|matplotlib" in cli("render", "--help").stdout
+    p = cli("run", "paper-short", "--engine", "bullet")
+    assert p.returncode == 2 and "bullet" in p.stderr
+    tune = cli("tune", "--help").stdout
+    assert "[[variant]]" in tune and "[controllers.NAME]" in tune
+
+
+def test_no_figures_quiet_and_progress_lines(short_toml, tmp_path) -> None:
+    p = cli("run", str(short_toml), "-c", "proposed", "--no-figures", "--out", str(tmp_path / "a"))
+    assert p.returncode == 0, p.stderr
+    last = p.stdout.strip().splitlines()[-1]
+    assert "no figures" in last and "report.html" not in last.split(";")[0]
+    assert not (tmp_path / "a" / "figures").exists() and not (tmp_path / "a" / "report.html").exists()
+    # piped: plain progress lines on stderr, not a spinner
+    assert "running paper with proposed (embedded)" in p.stderr
+    p = cli("-q", "run", str(short_toml), "-c", "proposed", "--no-figures", "--out", str(tmp_path / "b"))
+    assert p.returncode == 0 and p.stdout == "" and p.stderr == ""
+    assert (tmp_path / "b" / "metrics.json").is_file()
+
+
+def test_piped_table_is_full_csv(short_toml, tmp_path) -> None:
+    run = tmp_path / "run"
+    assert cli("run", str(short_toml), "--no-figures", "--out", str(run)).returncode == 0
+    p = cli("check-bounds", str(run), "--no-plots", env={"COLUMNS": "60"})
+    assert p.returncode in (0, 1), p.stderr
+    head = p.stdout.split("# Bound check (K* × 1)\n", 1)[1]
+    rows = head.split("\n\n")[0].strip().splitlines()
+    df = pd.read_csv(pd.io.common.StringIO("\n".join(rows)))
+    want = pd.read_csv(run / "bounds" / "bounds.csv") if (run / "bounds" / "bounds.csv").is_file() else None
+    assert "…" not in p.stdout and len(df) == 2 * 3 and "controller" in df.columns
+    if want is not None:
+        assert list(df.columns) == list(want.columns)
+
+
+def test_terminal_table_wraps_instead_of_cutting(monkeypatch) -> None:
+    from platoonlab.cli import common
+
+    narrow = Console(width=40, force_terminal=True, highlight=False, record=True)
+    monkeypatch.setattr(common, "console", narrow)
+    df = pd.DataFrame({"controller": ["proposed_with_a_long_name"], "rms_tracking_error": [0.0241234],
+                       "rms_gap_error": [0.0123456], "chattering": [123.456]})  # fmt: skip
+    common.print_frame(df, "narrow")
+    text = narrow.export_text()
+    assert "…" not in text
+    # reassemble each column from its wrapped fragments
+    cols: dict[int, str] = {}
+    for line in text.splitlines():
+        sep = "┃" if "┃" in line else "│"
+        for j, part in enumerate(line.split(sep)[1:-1]):
+            cols[j] = cols.get(j, "") + part.strip()
+    assert cols == {0: "controllerproposed_with_a_long_name", 1: "rms_tracking_error0.02412",
+                    2: "rms_gap_error0.01235", 3: "chattering123.5"}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("block", "extra", "args"),
+    [("mujoco", "mujoco", ["compare-engines", "paper-short"]),
+     ("mujoco", "mujoco", ["run", "paper-short", "--engine", "mujoco"]),
+     ("optuna", "tune", ["tune", "paper-short", "-n", "1"]),
+     ("mcap", "export", ["export", "RUN", "--mcap", "OUT/x.mcap"]),
+     ("rosbags", "export", ["export", "RUN", "--rosbag2", "OUT/bag"])],
+)  # fmt: skip
+def test_missing_extra_exit_2_one_line(block, extra, args, short_toml, tmp_path) -> None:
+    run = tmp_path / "run"
+    if "RUN" in args:
+        p = cli("run", str(short_toml), "-c", "proposed", "--no-figures", "--out", str(run))
+        assert p.returncode == 0, p.stderr
+    out = tmp_path / "out"
+    args = [str(run) if a == "RUN" else a.replace("OUT", str(out)) for a in args]
+    if args[0] in ("compare-engines", "run"):
+        args = [*args, "--out", str(out)]
+    p = cli(*args, block=block)
+    assert p.returncode == 2, p.stderr
+    # progress lines may come first; the error is one line, the last
+    errors = [line for line in p.stderr.splitlines() if line.startswith("error")]
+    assert len(errors) == 1 and p.stderr.strip().splitlines()[-1] == errors[0]
+    assert f"package '{block}'" in p.stderr and f"platoonlab[{extra}]" in p.stderr
+    assert not out.exists()
+
+
+def test_render_missing_mujoco_exit_2(short_toml, tmp_path) -> None:
+    pytest.importorskip("imageio")
+    run = tmp_path / "run"
+    assert cli("run", str(short_toml), "-c", "proposed", "--no-figures", "--out", str(run)).returncode == 0
+    p = cli("render", str(run), "--video", str(tmp_path / "a.gif"), "--backend", "mujoco", block="mujoco")
+    if "offscreen rendering needs EGL or OSMesa" in p.stderr:
+        pytest.skip("no offscreen OpenGL library: the GL check comes first")
+    assert p.returncode == 2 and "platoonlab[mujoco]" in p.stderr
+    assert len([line for line in p.stderr.splitlines() if line.startswith("error")]) == 1
+    assert not (tmp_path / "a.gif").exists()
+
+
+def test_tune_reports_trial_n_of_m_and_best_so_far(short_toml, tmp_path) -> None:
+    pytest.importorskip("optuna")
+    p = cli("tune", str(short_toml), "-n", "4", "--batch", "2", "--study", str(tmp_path / "study"))
+    assert p.returncode == 0, p.stderr
+    lines = [line for line in p.stderr.splitlines() if "best so far" in line]
+    assert [line.split("trial ")[1].split(",")[0] for line in lines] == ["2 of 4", "4 of 4"]
+    bests = [float(line.rsplit("best so far ", 1)[1]) for line in lines]
+    assert bests[1] <= bests[0]
+    assert f"best {bests[1]:.6g}" in p.stdout
