@@ -10,7 +10,7 @@ Per robot and controller, one message per logged sample on each topic:
 * ``/<ctrl>/<robot>/wheels``: ``platoonlab.Wheels`` — wheel torques, force and torque (N·m, N);
 
 and one ``foxglove.SceneUpdate`` on ``/arena`` at the first sample: friction zones
-(shaded by μ), bumps and the path (``docs/model.md``, "Outputs").
+(shaded by μ), bumps and the path.
 """
 
 from __future__ import annotations
@@ -223,7 +223,15 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 
 def write_mcap(run: RunData, out: Path) -> dict[str, int]:
-    """Write ``run`` to the MCAP file ``out``; return the message count per topic."""
+    """Write ``run`` to the MCAP file ``out``; return the message count per topic.
+
+    Parameters
+    ----------
+    run : RunData
+        The run, from :func:`platoonlab.export.load_run`.
+    out : pathlib.Path
+        The ``.mcap`` file, written whole or not at all.
+    """
     from mcap.writer import CompressionType, Writer
 
     counts: dict[str, int] = {}

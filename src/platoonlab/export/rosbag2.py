@@ -13,7 +13,7 @@ Per robot and controller, one message per logged sample on each topic:
   e_x, e_y (m), e_theta (rad), e_v (m/s), e_omega (rad/s).
 
 The bag is rosbag2 format version 8 with sqlite3 storage (``ros2 bag play DIR``),
-stamped with the simulation time (``docs/model.md``, "Outputs").
+stamped with the simulation time.
 """
 
 from __future__ import annotations
@@ -41,7 +41,15 @@ TOPICS = {
 
 
 def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
-    """Write ``run`` as a ROS 2 bag folder ``out`` (replaced if it exists); return counts per topic."""
+    """Write ``run`` as a ROS 2 bag folder ``out`` (replaced if it exists); return counts per topic.
+
+    Parameters
+    ----------
+    run : RunData
+        The run, from :func:`platoonlab.export.load_run`.
+    out : pathlib.Path
+        The bag folder; written beside it first and moved into place when complete.
+    """
     from rosbags.rosbag2 import Writer
     from rosbags.typesys import Stores, get_typestore
 

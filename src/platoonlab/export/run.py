@@ -62,6 +62,13 @@ class RunData:
 def load_run(run_dir: Path, controllers: list[str] | None = None) -> RunData:
     """Read a run folder (``platoonlab run/paper --out``) for export.
 
+    Parameters
+    ----------
+    run_dir : pathlib.Path
+        The run folder: ``scenario.toml`` and ``timeseries.parquet``.
+    controllers : list of str, optional
+        Controllers to keep (default: every controller of the run).
+
     Raises
     ------
     ScenarioError
@@ -94,7 +101,13 @@ def load_run(run_dir: Path, controllers: list[str] | None = None) -> RunData:
 
 
 def topic_name(controller: str, robot: str, leaf: str) -> str:
-    """``/<controller>/<robot>/<leaf>`` with characters ROS 2 rejects replaced by ``_``."""
+    """``/<controller>/<robot>/<leaf>`` with characters ROS 2 rejects replaced by ``_``.
+
+    Parameters
+    ----------
+    controller, robot, leaf : str
+        The three parts of the topic name.
+    """
 
     def clean(part: str) -> str:
         s = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in part)
@@ -104,19 +117,39 @@ def topic_name(controller: str, robot: str, leaf: str) -> str:
 
 
 def stamp_ns(t: float) -> int:
-    """Simulation time (s) as integer nanoseconds."""
+    """Simulation time as integer nanoseconds.
+
+    Parameters
+    ----------
+    t : float
+        Time (s).
+    """
     return int(round(t * 1e9))
 
 
 def yaw_quaternion(theta: float) -> tuple[float, float, float, float]:
-    """Quaternion (x, y, z, w) of a rotation by ``theta`` about +z."""
+    """Quaternion (x, y, z, w) of a rotation about +z.
+
+    Parameters
+    ----------
+    theta : float
+        Yaw angle (rad).
+    """
     return 0.0, 0.0, math.sin(theta / 2), math.cos(theta / 2)
 
 
 def zone_boxes(
     world: CompiledScenario, margin: float = 2.0
 ) -> list[tuple[str, float, float, float, float, float]]:
-    """Friction zones as (name, x0, x1, y0, y1, μ), infinite edges cut at the path's box + margin."""
+    """Friction zones as (name, x0, x1, y0, y1, μ), infinite edges cut at the path's box + margin.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario.
+    margin : float
+        Margin around the path's bounding box (m).
+    """
     px, py = world.path.x, world.path.y
     lim = (px.min() - margin, px.max() + margin, py.min() - margin, py.max() + margin)
     out = []
@@ -128,7 +161,13 @@ def zone_boxes(
 
 
 def bump_boxes(world: CompiledScenario) -> list[tuple[float, float, float, float, float, float]]:
-    """Bumps as (cx, cy, yaw of the axis, length, width, height) footprints (m, rad)."""
+    """Bumps as (cx, cy, yaw of the axis, length, width, height) footprints (m, rad).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario.
+    """
     out = []
     for cx, cy, ax, ay, rad, h, half in world.bumps:
         width = 2 * math.sqrt(max(rad * rad - (rad - h) ** 2, 0.0))

@@ -1,4 +1,4 @@
-"""Paths as point arrays with arc length, tangent and curvature (``docs/model.md``, "Paths").
+"""Paths as point arrays with arc length, tangent and curvature (docs/model.md §8.1).
 
 Every path is resampled to uniform arc-length spacing so that the engines look a
 point up by arc length in O(1) (index = s / ds) instead of searching.
@@ -118,7 +118,7 @@ def from_points(
     ``spacing``; the tangent comes from central differences of the resampled points
     and the curvature from the derivative of the unwrapped tangent angle. That is
     exact enough only for points much closer than ``spacing``; sparse waypoints go
-    through :func:`from_waypoints` instead (``docs/model.md``, "Paths").
+    through :func:`from_waypoints` instead (docs/model.md §8.1).
 
     Raises
     ------
@@ -155,7 +155,18 @@ def from_waypoints(
     tabulated, and the path is resampled at uniform arc-length spacing (the largest
     not above ``spacing``). Heading and curvature come from the spline's derivatives,
     ``κ = (x′y″ − y′x″) / (x′² + y′²)^{3/2}``, so they are continuous and free of
-    the spikes finite differences give at the waypoints (``docs/model.md``, "Paths").
+    the spikes finite differences give at the waypoints (docs/model.md §8.1).
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 2)
+        The waypoints (m), in order.
+    closed : bool
+        Whether the path is a loop (a repeated last point is dropped).
+    spacing : float
+        Largest spacing of the resampled points (m).
+    field : str
+        The scenario field named in error messages.
 
     Raises
     ------
