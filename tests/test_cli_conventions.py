@@ -3,6 +3,7 @@ one exit code for a missing extra."""
 
 from __future__ import annotations
 
+import io
 import os
 import subprocess
 import sys
@@ -72,14 +73,13 @@ def test_piped_table_is_full_csv(short_toml, tmp_path) -> None:
     run = tmp_path / "run"
     assert cli("run", str(short_toml), "--no-figures", "--out", str(run)).returncode == 0
     p = cli("check-bounds", str(run), "--no-plots", env={"COLUMNS": "60"})
-    assert p.returncode in (0, 1), p.stderr
-    head = p.stdout.split("# Bound check (K* × 1)\n", 1)[1]
-    rows = head.split("\n\n")[0].strip().splitlines()
-    df = pd.read_csv(pd.io.common.StringIO("\n".join(rows)))
-    want = pd.read_csv(run / "bounds" / "bounds.csv") if (run / "bounds" / "bounds.csv").is_file() else None
-    assert "…" not in p.stdout and len(df) == 2 * 3 and "controller" in df.columns
-    if want is not None:
-        assert list(df.columns) == list(want.columns)
+    assert p.returncode in (0, 4), p.stderr
+    assert "…" not in p.stdout
+    head = p.stdout.split("# Bound check, a-priori K* from the paper's default set\n", 1)[1]
+    df = pd.read_csv(io.StringIO(head.split("\n\n", 1)[0]))
+    # every robot and channel of both controllers, every column, full precision of 4 digits
+    assert len(df) == 2 * 3 * 2 and list(df.columns)[:3] == ["ctrl", "robot", "channel"]
+    assert set(df["verdict"]) <= {"hold", "violated", "NO"} and df["|ε|/bound"].notna().all()
 
 
 def test_terminal_table_wraps_instead_of_cutting(monkeypatch) -> None:

@@ -102,6 +102,8 @@ def print_frame(df: pd.DataFrame, title: str, *, digits: int = 4,
 
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
+#: check-bounds: a hypothesis or the conclusion of the paper's theorem fails on the run.
+EXIT_BOUNDS_VIOLATED = 4
 
 
 def run_app(app: typer.Typer) -> int:
