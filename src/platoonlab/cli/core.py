@@ -14,6 +14,8 @@ from rich.table import Table
 from platoonlab.cli.common import (
     ControllersOpt,
     DpiOpt,
+    Engine,
+    EngineOpt,
     FigureFormat,
     FigureFormatOpt,
     ForceOpt,
@@ -21,6 +23,7 @@ from platoonlab.cli.common import (
     console,
     load_world,
     out_dir,
+    status,
 )  # fmt: skip
 from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output
@@ -28,8 +31,6 @@ from platoonlab.pipeline import Experiment, run_experiment, write_outputs
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.load import builtin, to_toml
 from platoonlab.validation import NAME_RE, shorten
-
-EngineOpt = Annotated[str, typer.Option("--engine", help="Physics engine: embedded or mujoco.")]
 
 
 def _views(df: pd.DataFrame, steady_after: float) -> list[tuple[str, pd.DataFrame]]:
@@ -84,16 +85,17 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
                 dpi: float | None = None) -> Experiment:  # fmt: skip
     world = load_world(spec)
     t0 = time.perf_counter()
-    with claim_output(out, force=force), console.status("running…") as status:
+    with claim_output(out, force=force), status(f"running {world.scenario.name} ({engine})…") as update:
         exp = run_experiment(
             world, controllers, engine=engine,
-            progress=lambda n: status.update(f"running {world.scenario.name} with {n} ({engine})"),
+            progress=lambda n: update(f"running {world.scenario.name} with {n} ({engine})"),
         )  # fmt: skip
-        status.update("writing outputs…")
+        update("writing outputs…")
         _print_tables(exp)
         write_outputs(exp, out, figures=figures, figure_format=figure_format, dpi=dpi)
-    console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s "
-                  "(metrics.json, tables CSV, timeseries.parquet, figures, report.html)")  # fmt: skip
+    wrote = "metrics.json, tables CSV, timeseries.parquet, scenario.toml"
+    wrote += ", figures, report.html" if figures else "; no figures or report (--no-figures)"
+    console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s ({wrote})")
     return exp
 
 
@@ -103,7 +105,7 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def paper(
         out: OutOpt = None,
-        engine: EngineOpt = "embedded",
+        engine: EngineOpt = Engine.embedded,
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
         force: ForceOpt = False,
         figure_format: FigureFormatOpt = FigureFormat.png,
@@ -117,7 +119,7 @@ def register(app: typer.Typer) -> None:
         scenario: Annotated[str, typer.Argument(help="A scenario TOML file or built-in name.")],
         controller: ControllersOpt = None,
         out: OutOpt = None,
-        engine: EngineOpt = "embedded",
+        engine: EngineOpt = Engine.embedded,
         figures: Annotated[bool, typer.Option(help="Write figures and report.html.")] = True,
         force: ForceOpt = False,
         figure_format: FigureFormatOpt = FigureFormat.png,
