@@ -118,7 +118,7 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
             if div is not None:
                 status = STATUS_DIVERGED
                 period = world.scenario.timing.control_period
-                message = str(embedded._diverged(world, np.asarray(div), period))
+                message = str(embedded.diverged_error(world, np.asarray(div), period))
             row = _row(payload["runs"][i], engine, status, message)
             row.update(flatten_metrics(summarize(res)))
             rows[i] = row
