@@ -5,9 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import pandas as pd
 import typer
-from rich.table import Table
 
 from platoonlab.cli.common import (
     EXIT_BOUNDS_VIOLATED,
@@ -15,25 +13,12 @@ from platoonlab.cli.common import (
     console,
     err_console,
     exit_if_diverged,
+    print_frame,
+    status,
 )
+from platoonlab.cli.progress import TrialProgress
 from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output, output_folder
-
-
-def _print_frame(df: pd.DataFrame, title: str, styles: dict[str, str] | None = None) -> None:
-    t = Table(title=title, title_justify="left")
-    for col in df.columns:
-        t.add_column(str(col), justify="left" if df[col].dtype == object else "right")
-    for _, row in df.iterrows():
-        cells = []
-        for v in row:
-            if isinstance(v, float):
-                cells.append(f"{v:.4g}")
-            else:
-                s = str(v)
-                cells.append(f"[{styles[s]}]{s}[/]" if styles and s in styles else s)
-        t.add_row(*cells)
-    console.print(t)
 
 
 def register(app: typer.Typer) -> None:
@@ -58,12 +43,12 @@ def register(app: typer.Typer) -> None:
         """
         from platoonlab.analysis import bounds, bounds_report
 
-        with console.status("checking bounds…"):
+        with status(f"checking the bounds of {run_dir}…"):
             world, results = bounds.check_run(run_dir, controller)
             out = bounds_report.write_bounds(run_dir, world, results, plots=plots)
         src = "the scenario's [uncertainty]" if world.scenario.uncertainty else "the paper's default set"
-        _print_frame(bounds_report.bounds_frame(results), f"Bound check, a-priori K* from {src}",
-                     {"hold": "green", "violated": "bold red", "NO": "bold red"})  # fmt: skip
+        print_frame(bounds_report.bounds_frame(results), f"Bound check, a-priori K* from {src}",
+                    styles={"hold": "green", "violated": "bold red", "NO": "bold red"})  # fmt: skip
         for cc in results:
             for note in cc.notes:
                 console.print(f"[dim]{cc.controller}: {note}[/]", soft_wrap=True)
@@ -96,7 +81,7 @@ def register(app: typer.Typer) -> None:
         name = controller or ablation.default_controller(world)
         target = out_dir(out, f"ablate-{world.scenario.name}")
         with claim_output(target, force=force):
-            with console.status(f"running the ablation of {name} on {world.scenario.name}…"):
+            with status(f"running the ablation of {name} on {world.scenario.name}…"):
                 table = ablation.run_ablation(world, name)
             folder = ablation.write_ablation(
                 table, target,
@@ -105,7 +90,7 @@ def register(app: typer.Typer) -> None:
             )  # fmt: skip
         short = table.rename(columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter",
                                       "diverged": "div"})  # fmt: skip
-        _print_frame(short, f"Ablation of {name} on {world.scenario.name} "
+        print_frame(short, f"Ablation of {name} on {world.scenario.name} "
                      "(means over robots / pairs; RMS in m, chattering N·m/s, effort N·m)")  # fmt: skip
         console.print(f"wrote {folder}/ (ablation.csv, ablation.json)")
 
@@ -129,7 +114,7 @@ def register(app: typer.Typer) -> None:
         ] = None,
         variants_from: Annotated[
             Path | None,
-            typer.Option("--variants-from", help="TOML of [[variant]] tables of dotted overrides."),
+            typer.Option("--variants-from", help=r"TOML of \[\[variant]] tables of dotted overrides."),
         ] = None,
         scheduler: Annotated[str | None, typer.Option("--scheduler", help="Dask scheduler address.")] = None,
         workers: Annotated[int | None, typer.Option("--workers", help="Local Dask workers.")] = None,
@@ -140,10 +125,10 @@ def register(app: typer.Typer) -> None:
         batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
         force: ForceOpt = False,
     ) -> None:
-        """Tune a controller's gains with Optuna (TPE); resumable SQLite study.
+        r"""Tune a controller's gains with Optuna (TPE); resumable SQLite study.
 
         Minimises w_tracking·mean(rms_x, rms_y) + w_gap·rms_gap + w_effort·effort and writes
-        DIR/best.toml ([controllers.NAME], ready to paste), study.db, objective.png.
+        DIR/best.toml (\[controllers.NAME], ready to paste), study.db, objective.png.
         Exit code 3 when any trial diverged (scored with the divergence penalty).
         """
         from platoonlab.analysis import ablation, variants
@@ -168,11 +153,11 @@ def register(app: typer.Typer) -> None:
         with output_folder(folder, force=force, kind="tune"):
             executor = make_executor(scheduler, workers)
             try:
-                with console.status(f"tuning {name} on {scen.name} ({trials} trials)…"):
+                with TrialProgress(f"tuning {name} on {scen.name}", trials) as bar:
                     res = tuning.tune(
                         scen.model_dump(mode="json"), name, trials, folder=folder, params=param,
                         weights=w, variants=var_list, executor=executor, seed=seed, batch=batch,
-                        base_dir=base,
+                        base_dir=base, on_batch=bar.update,
                     )  # fmt: skip
             finally:
                 executor.close()

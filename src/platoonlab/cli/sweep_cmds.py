@@ -15,6 +15,7 @@ from platoonlab.cli.common import (
     console,
     exit_if_diverged,
     out_dir,
+    print_frame,
 )
 from platoonlab.io import output_folder
 
@@ -90,10 +91,14 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Summary statistics per controller, robustness maps and distributions of a sweep."""
         from platoonlab.report.figstyle import DPI
-        from platoonlab.sweep.report import print_summary, write_report
+        from platoonlab.sweep.report import write_report
 
         with output_folder(out or results, force=force, kind="sweep-report"):
             rep = write_report(results, out or results, x=x, y=y, figure_format=figure_format,
                                dpi=DPI if dpi is None else dpi)  # fmt: skip
-        print_summary(rep, console)
+        console.print(rep.status.to_string(), markup=False, soft_wrap=True)
+        for ctrl, sub in rep.summary.groupby("controller", sort=False):
+            ok, failed = int(sub["runs_ok"].iloc[0]), int(sub["runs_failed"].iloc[0])
+            cols = sub[["label", "mean", "std", "min", "max", "worst_case"]]
+            print_frame(cols.rename(columns={"label": "metric"}), f"{ctrl}: {ok} finished, {failed} failed")
         console.print(f"wrote {rep.html} (and sweep_summary.csv, {figure_format.upper()} figures)")
