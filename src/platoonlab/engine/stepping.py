@@ -38,7 +38,7 @@ from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
 from platoonlab.engine.result import RunResult
-from platoonlab.engine.vecmath import LANES
+from platoonlab.engine.vecmath import LANES, WIDTH
 from platoonlab.scenario.compile import CompiledScenario
 
 #: Actuation modes: body force and torque (F, τ), or right and left wheel torques.
@@ -64,7 +64,7 @@ def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | 
 
 
 def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, diag: np.ndarray,
-                  z: np.ndarray, sensing: Sensing | None, channel: Channel | None,
+                  z: np.ndarray, scratch: np.ndarray, sensing: Sensing | None, channel: Channel | None,
                   payload: Payload | None, ext: ExtendedPlant | None) -> None:  # fmt: skip
     """Actuate and record instant k, advance the plant over period k, observe k + 1.
 
@@ -72,6 +72,7 @@ def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, d
     :data:`WHEELS` (saturated at the torque limit either way). ``diag`` (W, R, ≥ 0) and
     ``z`` (W, R, ≥ 0) are the law diagnostics (s_v, s_ω, ρ_v, ρ_ω) and controller state
     written to the time series (their leading entries; missing ones are 0).
+    ``scratch`` (blocks, NSCRATCH) is the plant's working memory of each block.
     """
     rec, tm, rob, mem = b.rec, b.timing, b.robots, b.mem
     logged = rec.log.shape[2] > 0
@@ -105,13 +106,13 @@ def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, d
             record(w, r, k, b.state, rob, mem, rec, b.arena, tm)
     if k >= tm.n_ctrl:
         return
-    scr = np.zeros(pl.NSCRATCH)
-    for lo in range(0, b.n_worlds, LANES):
+    for blk in range(scratch.shape[0]):
+        lo = blk * LANES
         alive = False
         for w in range(lo, min(lo + LANES, b.n_worlds)):
             alive = alive or rec.status[w, STATUS_CAUSE] == OK
         if alive:
-            _PLANT(b, lo, k, scr, payload, ext)
+            _PLANT(b, lo, k, scratch[blk], payload, ext)
     observe_phase(b, k + 1, sensing, channel)
 
 
@@ -119,12 +120,21 @@ _PLANT = None  # rebound by act_phase_for
 
 
 @functools.cache
-def act_phase_for(scalar: bool = kernel.SCALAR) -> Callable[..., None]:
-    """The compiled :func:`_act_phase_py` with the vector (or scalar) math plant."""
-    tag = "scalar" if scalar or kernel.SCALAR else "vector"
-    advance = pl.advance_scalar if tag == "scalar" else pl.advance_vector
-    plant = njit(cache=True)(pp.rebind(kernel._plant_block_py, f"_plant_step_{tag}", _ADVANCE=advance))
-    return njit(cache=True, nogil=True)(pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant))
+def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES) -> Callable[..., None]:
+    """The compiled :func:`_act_phase_py` for blocks of ``lanes`` worlds and a math path.
+
+    Its plant is the kernel's block plant (``kernel._plant_block_py``) bound to the plant
+    variant of that width, as :func:`platoonlab.engine.kernel.kernel_for` binds it.
+    """
+    v = pl.variant(lanes, scalar)
+    tag = f"{lanes}_{'scalar' if scalar or lanes % max(WIDTH, 1) else 'vector'}"
+    near = njit(cache=True, inline="always")(pp.rebind(kernel.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    point = njit(cache=True)(pp.rebind(kernel._plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
+    plant = njit(cache=True, _nrt=False)(pp.rebind(
+        kernel._plant_block_py, f"_plant_step_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
+        _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near, _POINT=point, LANES=lanes))  # fmt: skip
+    return njit(cache=True, nogil=True)(pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant,
+                                                  LANES=lanes))  # fmt: skip
 
 
 def placeholder(name: str = "python", state_names: Sequence[str] = ()) -> DynamicController:
@@ -174,7 +184,9 @@ class StepBatch:
         self.worlds = list(worlds)
         self._ctrl = placeholder(name, state_names)
         self._log = log
-        self._act = act_phase_for(bool(scalar_math) if scalar_math is not None else kernel.SCALAR)
+        self.lanes = kernel.block_width(len(self.worlds))
+        scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
+        self._act = act_phase_for(scalar, self.lanes)
         self.n_worlds = len(self.worlds)
         self.n_robots = self.worlds[0].n_robots if self.worlds else 0
         self.reset()
@@ -184,7 +196,9 @@ class StepBatch:
         self._eb = EmbeddedBatch(self.worlds, [self._ctrl] * len(self.worlds), log=self._log)
         self.batch: Batch = self._eb.batch
         f = self._eb.features
-        self._feat = (f.sensing, f.channel, f.payload, f.plant)
+        n_blocks = -(-self.n_worlds // self.lanes)
+        self._feat = (np.zeros((n_blocks, pl.layout(self.lanes)["NSCRATCH"])), f.sensing, f.channel,
+                      f.payload, f.plant)  # fmt: skip
         W, R = self.n_worlds, self.n_robots
         self._none = np.zeros((W, R, 0))
         self._entry: Callable[..., None] | None = None
