@@ -45,7 +45,9 @@ from platoonlab.scenario.compile import CompiledScenario
 FORCE_TORQUE, WHEELS = 0, 1
 
 
-@njit(cache=True, nogil=True)
+# No reference counting (as in the kernel): the bundles are records of many arrays, and
+# counting each at every inlined helper costs more than the arithmetic.
+@njit(cache=True, nogil=True, _nrt=False)
 def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | None) -> None:
     """Observe instant k for every world that has not diverged, robots leader first.
 
@@ -133,8 +135,8 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES) -> Callable[
     plant = njit(cache=True, _nrt=False)(pp.rebind(
         kernel._plant_block_py, f"_plant_step_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
         _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near, _POINT=point, LANES=lanes))  # fmt: skip
-    return njit(cache=True, nogil=True)(pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant,
-                                                  LANES=lanes))  # fmt: skip
+    return njit(cache=True, nogil=True, _nrt=False)(
+        pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))  # fmt: skip
 
 
 def placeholder(name: str = "python", state_names: Sequence[str] = ()) -> DynamicController:
