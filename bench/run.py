@@ -77,6 +77,13 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
         row = workloads.embedded_batch(n, batch_s, r, None)
         row["one_thread"] = workloads.embedded_batch(n, batch_s, r, 1)
         res["embedded_batch"].append(row)
+    log("embedded engine, per core: vector and scalar math, and the C limit probe …")
+    res["per_core"] = []
+    for n in (1_000, 10_000):
+        secs = batch_s if n == 1_000 else batch_s / 10
+        for scalar in (False, True, False, True):  # alternated: the machine is shared
+            res["per_core"].append(workloads.embedded_batch(n, secs, 1, 1, scalar_math=scalar))
+        res["per_core"].append(_guard(workloads.c_limit, n, secs))
     workloads._set_threads(None)
     log("python-control …")
     res["python_control"] = _guard(workloads.python_control_leader, ode_s, max(reps - 2, 1))
@@ -170,7 +177,29 @@ def table(res: dict[str, Any]) -> Table:
     for key in rows:
         if res.get(key):
             add(res[key], "1")
+    for row in res.get("per_core", []):
+        if row and "real_time_factor" in row:
+            add(row)
     return t
+
+
+def per_core_lines(res: dict[str, Any]) -> list[str]:
+    """Median per-core rates of the vector and scalar paths and the C probe, and ratios."""
+    import statistics
+
+    out = []
+    for n in (1_000, 10_000):
+        rows = [r for r in res.get("per_core", []) if r and r.get("worlds") == n]
+        vec = [r["robot_steps_per_s"] for r in rows if r["label"].endswith("vector math")]
+        sca = [r["robot_steps_per_s"] for r in rows if r["label"].endswith("scalar math")]
+        c = [r["robot_steps_per_s"] for r in rows if r["label"].startswith("C limit")]
+        if vec and sca:
+            v, s = statistics.median(vec), statistics.median(sca)
+            line = f"{n:,} worlds, one core: vector {v / 1e6:.2f} M, scalar {s / 1e6:.2f} M robot-steps/s"
+            if c:
+                line += f", C probe {c[0] / 1e6:.2f} M (vector/C {v / c[0]:.2f}, scalar/C {s / c[0]:.2f})"
+            out.append(line)
+    return out
 
 
 def summary_lines(res: dict[str, Any]) -> list[str]:
@@ -206,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     console = Console(highlight=False, width=max(Console().width, 150))
     res = measure(args.quick, log=lambda s: console.print(f"[dim]{s}[/]"))
     console.print(table(res))
-    for line in summary_lines(res):
+    for line in per_core_lines(res) + summary_lines(res):
         console.print(line, markup=False)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -105,13 +105,46 @@ def embedded_single(duration: float, repeats: int, threads: int | None) -> dict[
     return _row("embedded, 1 world", wall, w.n_robots, tm.duration, tm.dt, threads=n, wall_s_log=wall_log)
 
 
-def embedded_batch(worlds: int, duration: float, repeats: int, threads: int | None) -> dict[str, Any]:
-    """``worlds`` paper worlds (a μ sweep) in one ``run_batch(..., log=False)`` call."""
+def embedded_batch(worlds: int, duration: float, repeats: int, threads: int | None,
+                   scalar_math: bool | None = None) -> dict[str, Any]:  # fmt: skip
+    """``worlds`` paper worlds (a μ sweep) in one ``run_batch(..., log=False)`` call.
+
+    ``scalar_math`` forces libm (True) or the vector library (False); None: the default.
+    """
     n = _set_threads(threads)
     ws, cs = batch_worlds(worlds, duration)
     tm = ws[0].scenario.timing
-    wall, _ = _best(lambda: embedded.run_batch(ws, cs, log=False), repeats)
-    return _row(f"embedded, {worlds:,} worlds", wall, ws[0].n_robots, tm.duration, tm.dt, worlds, threads=n)
+    wall, _ = _best(lambda: embedded.run_batch(ws, cs, log=False, scalar_math=scalar_math), repeats)
+    math = {None: "", True: ", scalar math", False: ", vector math"}[scalar_math]
+    return _row(f"embedded, {worlds:,} worlds{math}", wall, ws[0].n_robots, tm.duration, tm.dt, worlds,
+                threads=n)  # fmt: skip
+
+
+def c_limit(worlds: int, duration: float) -> dict[str, Any] | None:
+    """The scalar C loop of the shared limit probe (``shared/limit/kernel.c``), if gcc is here.
+
+    A measuring stick (same model, RK4 1 ms, control 10 ms, proposed ASMC, three robots),
+    built with ``gcc -O3 -march=native -ffast-math``; None when the file or gcc is missing.
+    """
+    import re
+    import shutil
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[2] / "shared" / "limit" / "kernel.c"
+    if not src.is_file() or shutil.which("gcc") is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "kernel"
+        subprocess.run(["gcc", "-O3", "-march=native", "-ffast-math", "-o", str(exe), str(src), "-lm"],
+                       check=True, capture_output=True)  # fmt: skip
+        out = subprocess.run([str(exe), str(worlds), str(duration)], check=True, capture_output=True,
+                             text=True).stdout  # fmt: skip
+    rate = float(re.search(r"robot-steps/s=([0-9.e+]+)", out).group(1))
+    wall = float(re.search(r"wall=([0-9.]+)s", out).group(1))
+    return {"label": f"C limit probe, {worlds:,} worlds", "wall_s": wall, "robot_steps_per_s": rate,
+            "ns_per_robot_step": 1e9 / rate, "threads": 1, "worlds": worlds}
 
 
 def _ivp_kwargs() -> dict[str, float]:

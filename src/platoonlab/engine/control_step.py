@@ -92,12 +92,12 @@ from platoonlab.platoon import query, reference
 
 
 def _inline(f):  # noqa: ANN001, ANN202
-    """A compiled helper inlined at numba-IR level: no call, no argument passing."""
-    return njit(cache=True, inline="always")(f.py_func)
+    """A compiled helper without reference counting of the arrays it is passed."""
+    return njit(cache=True, _nrt=False)(f.py_func)
 
 
-# The step's helpers, inlined into it: the bundles it passes are records of many arrays,
-# and a real call per robot and instant would copy and reference-count each of them.
+# The step's helpers, compiled without reference counting: the bundles passed around are
+# records of many arrays, and counting each of them at every call costs more than the work.
 kinematic_control = _inline(kinematic.kinematic_control)
 posture_error = _inline(kinematic.posture_error)
 velocity_inputs = _inline(kinematic.velocity_inputs)
@@ -126,7 +126,7 @@ OUT_F, OUT_TAU, OUT_DIAG0 = 0, 1, 2
 N_DIAG = 4
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float, float, float, float, float]:
     """What robot r's controller measures at sample k: the state plus seeded noise.
 
@@ -147,7 +147,7 @@ def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float,
     )  # fmt: skip
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def receive(ch: Channel, w: int, r: int, k: int, ps: float, pp: float, pi: int) -> tuple[float, float, int]:
     """Follower r's view of its predecessor through the channel (``docs/model.md`` §7).
 
@@ -180,7 +180,7 @@ def receive(ch: Channel, w: int, r: int, k: int, ps: float, pp: float, pi: int) 
     return h[MSG_SREF], h[MSG_SMEAS], int(h[MSG_INDEX])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _divergence(st: PlantState, r: int, w: int, pl: Platoon) -> int:
     """The divergence cause of robot r's state at this instant, or OK."""
     x = st.x[r, w]
@@ -280,7 +280,7 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
     return OK
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memory) -> None:
     """Step 3: (F, τ) to saturated wheel torques (``docs/model.md`` §2), held by ``mem``."""
     tq_r, tq_l = wheel_torques(force, torque, rob.wheel_radius[r, w], rob.half_track[r, w],
@@ -289,7 +289,7 @@ def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memor
     mem.tq_l[r, w] = tq_l
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
     """Index of the first zone of world w containing (x, y), or −1 (the default surface)."""
     for z in range(arena.zone_mu.shape[0]):
@@ -299,7 +299,7 @@ def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
     return -1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _region(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
     acc[base] += 1.0
     acc[base + 1] += ex * ex
@@ -394,11 +394,11 @@ def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory,
             _region(a, NACC_BASE + REGION_NP * (Z + 1) + REGION_NP * b, ex, ey, gap2)
 
 
-observe = njit(cache=True, inline="always")(_observe_py)
-record = njit(cache=True, inline="always")(_record_py)
+observe = njit(cache=True, _nrt=False)(_observe_py)
+record = njit(cache=True, _nrt=False)(_record_py)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def fail(rec: Records, w: int, r: int, k: int, cause: int) -> None:
     """Mark world w diverged at sample k, robot r (its later samples stay unrecorded)."""
     rec.status[w, STATUS_CAUSE] = cause
@@ -406,7 +406,7 @@ def fail(rec: Records, w: int, r: int, k: int, cause: int) -> None:
     rec.status[w, STATUS_SAMPLE] = k
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def apply_payload(ev: Payload, w: int, r: int, t: float, st: PlantState, rob: Robots) -> None:
     """Fire robot r's due payload events of world w at instant t: m += Δm, J += ΔJ."""
     events = ev.events[w]

@@ -135,7 +135,7 @@ def _plant_block_py(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload
     tm = b.timing
     t = k * tm.period
     if ext is not None:
-        _POINT(b, lo, k, payload, ext)
+        _POINT(b, lo, k, payload, ext, scr)
         return
     for r in range(b.state.x.shape[0]):
         if payload is not None:
@@ -148,11 +148,15 @@ def _plant_block_py(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload
         _STORE(scr, r, lo, b.state)
 
 
-def _plant_point_block(b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant) -> None:
-    """The point-wise plant, world by world: worlds with plant extensions (and their batch)."""
+def _plant_point_block(b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant,
+                       scr: np.ndarray) -> None:  # fmt: skip
+    """The point-wise plant, world by world: worlds with plant extensions (and their batch).
+
+    ``scr`` is the block's scratch (its first entries hold the disturbance vector).
+    """
     tm, st, rob, dist = b.timing, b.state, b.robots, b.dist
     t = k * tm.period
-    dp = np.empty(DIST_NP)
+    dp = scr[:DIST_NP]
     for i in range(LANES):
         w = lo + i
         xi = ext.xi[w]
@@ -279,8 +283,8 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     cache = name is not None
     v = pl.variant(lanes, scalar)
     tag = f"{name or 'custom'}_{lanes}_{'scalar' if scalar or lanes % max(WIDTH, 1) else 'vector'}"
-    near = njit(cache=True, inline="always")(pp.rebind(near_bumps, f"near_bumps_{lanes}", LANES=lanes))
-    point = njit(cache=True)(pp.rebind(_plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
+    near = njit(cache=True, _nrt=False)(pp.rebind(near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    point = njit(cache=True, _nrt=False)(pp.rebind(_plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law)
     plant = njit(cache=cache, _nrt=False)(pp.rebind(
         _plant_block_py, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot, _STORE=v.store_robot,
@@ -297,10 +301,10 @@ def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: t
     """Run samples k0…k1 of every block of ``lanes`` worlds, split over ``threads`` threads.
 
     Worlds are independent, so the split changes nothing in the results. The default
-    is numba's thread count (``NUMBA_NUM_THREADS``), never more threads than blocks.
+    is numba's thread count (:func:`numba.get_num_threads`), never more threads than blocks.
     """
     n_blocks = -(-b.n_worlds // lanes)
-    n = min(max(1, threads or numba.config.NUMBA_NUM_THREADS), n_blocks)
+    n = min(max(1, threads or numba.get_num_threads()), n_blocks)
     scratch = np.zeros((n_blocks, pl.layout(lanes)["NSCRATCH"]))
     if n == 1:
         run(b, (0, n_blocks), k0, k1, scratch, *features)

@@ -126,7 +126,7 @@ NSCRATCH = _DEFAULT["NSCRATCH"]
 ROW = {name: i * LANES for i, name in enumerate(_ROWS)}
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def load_robot(scr: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots,
                tq_r: np.ndarray, tq_l: np.ndarray, arena: Arena) -> None:  # fmt: skip
     """Copy robot r's state, held actuation and constants of worlds lo… into ``scr``."""
@@ -148,7 +148,7 @@ def load_robot(scr: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots,
         scr[EPS + i] = arena.friction_eps[w]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def store_robot(scr: np.ndarray, r: int, lo: int, st: PlantState) -> None:
     """Write the advanced state of robot r back into the batch."""
     for i in range(LANES):
@@ -160,7 +160,7 @@ def store_robot(scr: np.ndarray, r: int, lo: int, st: PlantState) -> None:
         st.omega[r, w] = scr[W0 + i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def disturbances(scr: np.ndarray, r: int, lo: int, k: int, dist: Disturbance,
                  seed: np.ndarray) -> bool:  # fmt: skip
     """Constant part and held noise of d_v, d_ω of period k; whether any is periodic.
@@ -192,7 +192,7 @@ def disturbances(scr: np.ndarray, r: int, lo: int, k: int, dist: Disturbance,
     return periodic
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def periodic_disturbances(scr: np.ndarray, r: int, lo: int, tj: float, h: float,
                           dist: Disturbance) -> None:  # fmt: skip
     """d_v, d_ω at t_j, t_j + h/2 and t_j + h for a step of length h (sinusoid + noise)."""
@@ -213,7 +213,7 @@ def periodic_disturbances(scr: np.ndarray, r: int, lo: int, tj: float, h: float,
         scr[DW4 + i] = dist.torque[r, w] + ta * se + scr[NOISE_W + i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _wheels(scr: np.ndarray, src: int, lo: int, arena: Arena) -> None:
     """Wheel contact points, rim speeds and v_j/ε; the default surface, flat ground."""
     for i in range(LANES):
@@ -246,7 +246,7 @@ def _wheels(scr: np.ndarray, src: int, lo: int, arena: Arena) -> None:
         scr[GYL + i] = 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _zones(scr: np.ndarray, lo: int, arena: Arena) -> None:
     """μ, c under each wheel: the first zone that contains it (scanned last to first)."""
     for z in range(arena.zone_mu.shape[0] - 1, -1, -1):
@@ -270,7 +270,7 @@ def _zones(scr: np.ndarray, lo: int, arena: Arena) -> None:
             scr[CL + i] = c if in_l else scr[CL + i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _bumps(scr: np.ndarray, lo: int, arena: Arena) -> None:
     """Terrain gradient of the bumps under each wheel (cylinders across the road)."""
     for b in range(arena.bump_cx.shape[0]):
@@ -294,7 +294,7 @@ def _bumps(scr: np.ndarray, lo: int, arena: Arena) -> None:
                 scr[gq + Q + i] = scr[gq + Q + i] + slope * ax if on else scr[gq + Q + i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _accelerations(scr: np.ndarray, src: int, dst: int, dv: int, dw: int) -> None:
     """Friction, gravity along the heading and the right-hand side into rows dst…dst+4."""
     for i in range(LANES):
@@ -342,7 +342,7 @@ def _derivative_py(scr: np.ndarray, src: int, dst: int, dv: int, dw: int, lo: in
     _accelerations(scr, src, dst, dv, dw)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _stage(scr: np.ndarray, dst: int, k: int, h: float) -> None:
     """Stage input rows XS… = state + h · (derivative rows k…)."""
     for q in range(5):
@@ -350,7 +350,7 @@ def _stage(scr: np.ndarray, dst: int, k: int, h: float) -> None:
             scr[dst + q * Q + i] = scr[q * Q + i] + h * scr[k + q * Q + i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rk4_update(scr: np.ndarray, dt: float) -> None:
     """x ← x + dt/6 (k1 + 2 k2 + 2 k3 + k4), for the five state rows."""
     s6 = dt / 6.0
@@ -360,7 +360,7 @@ def _rk4_update(scr: np.ndarray, dt: float) -> None:
                                + scr[K4 + q * Q + i])  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _euler_update(scr: np.ndarray, dt: float) -> None:
     """Semi-implicit Euler: velocities first, then the pose with the new heading."""
     for i in range(LANES):
@@ -369,7 +369,7 @@ def _euler_update(scr: np.ndarray, dt: float) -> None:
         scr[TH0 + i] += dt * scr[W0 + i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _euler_pose(scr: np.ndarray, dt: float) -> None:
     for i in range(LANES):
         scr[X0 + i] += dt * scr[V0 + i] * scr[COS + i]
@@ -436,17 +436,18 @@ def variant(lanes: int, scalar: bool) -> PlantVariant:
     g.update(layout(lanes))
     for name in ("ssin", "scos", "stanh", "vsin", "vcos", "vtanh"):
         f = getattr(vecmath, name)
-        vg = dict(f.py_func.__globals__)
-        vg["LANES"] = lanes
-        g[name] = njit(cache=True, error_model="numpy", inline="always")(
-            types.FunctionType(f.py_func.__code__, vg, f"{name}_{lanes}"))
+        g[name] = njit(cache=True, error_model="numpy", _nrt=False)(
+            rebind(f.py_func, f"{name}_{lanes}", LANES=lanes))
     g["_COS"], g["_SIN"], g["_TANH"] = (
         (g["scos"], g["ssin"], g["stanh"]) if scalar else (g["vcos"], g["vsin"], g["vtanh"]))
     for name in _HELPERS:
         f = globals()[name]
         py = getattr(f, "py_func", f)
-        g[name] = njit(cache=True, error_model="numpy", inline="always")(
-            types.FunctionType(py.__code__, g, f"{name}_{tag}"))
+        # One shared globals dict, so that the helpers call each other's variants; a
+        # distinct qualified name, so that numba's disk cache keeps the variants apart.
+        fn = types.FunctionType(py.__code__, g, f"{name}_{tag}")
+        fn.__qualname__ = f"{name}_{tag}"
+        g[name] = njit(cache=True, error_model="numpy", _nrt=False)(fn)
     g["_DERIVATIVE"] = g["_derivative_py"]
     return PlantVariant(lanes, g["NSCRATCH"], g["load_robot"], g["store_robot"], g["disturbances"],
                         g["_advance_py"])  # fmt: skip
@@ -454,15 +455,15 @@ def variant(lanes: int, scalar: bool) -> PlantVariant:
 
 # One source, two compiled math paths: libmvec vector calls or libm scalar calls.
 _COS, _SIN, _TANH = vcos, vsin, vtanh
-_derivative_vector = njit(cache=True, error_model="numpy", inline="always")(
+_derivative_vector = njit(cache=True, error_model="numpy", _nrt=False)(
     rebind(_derivative_py, "_derivative_vector")
 )
-_derivative_scalar = njit(cache=True, error_model="numpy", inline="always")(
+_derivative_scalar = njit(cache=True, error_model="numpy", _nrt=False)(
     rebind(_derivative_py, "_derivative_scalar", _COS=scos, _SIN=ssin, _TANH=stanh)
 )
 _DERIVATIVE = _derivative_vector
 #: :func:`_advance_py` compiled with vector math and with scalar math.
-advance_vector = njit(cache=True, error_model="numpy", inline="always")(rebind(_advance_py, "advance_vector"))
-advance_scalar = njit(cache=True, error_model="numpy", inline="always")(
+advance_vector = njit(cache=True, error_model="numpy", _nrt=False)(rebind(_advance_py, "advance_vector"))
+advance_scalar = njit(cache=True, error_model="numpy", _nrt=False)(
     rebind(_advance_py, "advance_scalar", _DERIVATIVE=_derivative_scalar, _COS=scos, _SIN=ssin)
 )
