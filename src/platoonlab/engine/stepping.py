@@ -38,7 +38,7 @@ from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
 from platoonlab.engine.result import RunResult
-from platoonlab.engine.vecmath import LANES, WIDTH
+from platoonlab.engine.vecmath import LANES
 from platoonlab.scenario.compile import CompiledScenario
 
 #: Actuation modes: body force and torque (F, τ), or right and left wheel torques.
@@ -125,16 +125,12 @@ _PLANT = None  # rebound by act_phase_for
 def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES) -> Callable[..., None]:
     """The compiled :func:`_act_phase_py` for blocks of ``lanes`` worlds and a math path.
 
-    Its plant is the kernel's block plant (``kernel._plant_block_py``) bound to the plant
-    variant of that width, as :func:`platoonlab.engine.kernel.kernel_for` binds it.
+    Its plant is the very block plant the kernel of that width and math path runs
+    (taken from :func:`platoonlab.engine.kernel.kernel_for`, so the two never differ).
     """
-    v = pl.variant(lanes, scalar)
-    tag = f"{lanes}_{'scalar' if scalar or lanes % max(WIDTH, 1) else 'vector'}"
-    near = njit(cache=True, inline="always")(pp.rebind(kernel.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
-    point = njit(cache=True)(pp.rebind(kernel._plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
-    plant = njit(cache=True, _nrt=False)(pp.rebind(
-        kernel._plant_block_py, f"_plant_step_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
-        _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near, _POINT=point, LANES=lanes))  # fmt: skip
+    run = kernel.kernel_for(constant_law, scalar, lanes)
+    plant = run.py_func.__globals__["_plant_block"]
+    tag = plant.py_func.__name__.removeprefix("_plant_constant_")
     return njit(cache=True, nogil=True, _nrt=False)(
         pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))  # fmt: skip
 
