@@ -125,3 +125,19 @@ def test_bad_plugin_one_line_exit_2(plugin_dir: Path, capsys: pytest.CaptureFixt
     err = capsys.readouterr().err.strip()
     assert expected in err and len(err.splitlines()) == 1, err
     assert not out.exists()
+
+
+def test_entry_point_names_a_plugin(plugin_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``type = "pd_ep"`` resolves through the entry-point group to the module's plugin."""
+    import importlib.metadata as md
+
+    from platoonlab.control import plugins
+    from platoonlab.control.base import CONTROLLER_TYPES
+
+    ep = md.EntryPoint(name="pd_ep", value="myctl_mod:Mine", group=plugins.ENTRY_POINT_GROUP)
+    real = md.entry_points
+    monkeypatch.setattr(md, "entry_points", lambda **kw: [ep] if kw.get("group") == ep.group else real(**kw))
+    monkeypatch.delitem(CONTROLLER_TYPES, "pd_ep", raising=False)
+    sc = validate(_scenario({"type": "pd_ep", "kw": 3.0}))
+    assert sc.controllers["mine"].kw == 3.0 and CONTROLLER_TYPES["pd_ep"].plugin
+    dict.pop(CONTROLLER_TYPES, "pd_ep")
