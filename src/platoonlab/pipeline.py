@@ -6,6 +6,7 @@ user can script the same thing.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
 import math
@@ -17,8 +18,11 @@ from typing import Any
 import pandas as pd
 
 from platoonlab import __version__
+from platoonlab.control.base import DynamicController
 from platoonlab.engine import get_engine
+from platoonlab.engine.layout import STATUS_SAMPLE
 from platoonlab.engine.result import RunResult
+from platoonlab.errors import SimulationDiverged
 from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
 from platoonlab.metrics.string_stability import string_stability
@@ -36,6 +40,67 @@ class Experiment:
     results: dict[str, RunResult]
     metrics: dict[str, Any]
     tables: dict[str, pd.DataFrame]
+    #: Controller name -> how its run diverged (its result holds the samples before).
+    diverged: dict[str, SimulationDiverged] = dataclasses.field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        """``completed`` when every run completed, else ``diverged``."""
+        return "diverged" if self.diverged else "completed"
+
+
+def run_keeping_divergence(
+    world: CompiledScenario, controller: DynamicController, engine: str = "embedded"
+) -> tuple[RunResult, SimulationDiverged | None]:
+    """Run one controller; a diverged run returns its samples before the divergence.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    controller : DynamicController
+        The dynamic controller.
+    engine : str
+        ``embedded`` or ``mujoco``.
+
+    Returns
+    -------
+    (RunResult, SimulationDiverged or None)
+        The result (cut to the samples t < t_divergence when it diverged, docs/model.md
+        §9.10) and the divergence, whose ``result`` is that same result.
+    """
+    if engine == "embedded":
+        from platoonlab.engine import embedded
+
+        res = embedded.run_batch([world], [controller], log=True, raise_on_divergence=False)[0]
+        status = res.extra.pop("diverged", None)
+        if status is None:
+            return res, None
+        err = embedded.diverged_error(world, status, world.scenario.timing.control_period)
+        res = res.head(int(status[STATUS_SAMPLE]))
+        err.result = res  # type: ignore[attr-defined]
+        return res, err
+    try:
+        return get_engine(engine)(world, controller, log=True), None
+    except SimulationDiverged as err:
+        res = getattr(err, "result", None)
+        if res is None:
+            raise
+        return res, err
+
+
+def divergence_record(err: SimulationDiverged | None) -> dict[str, Any]:
+    """The ``runs`` entry of metrics.json: status, and robot, time and cause if it diverged.
+
+    Parameters
+    ----------
+    err : SimulationDiverged or None
+        The run's divergence, if any.
+    """
+    if err is None:
+        return {"status": "completed"}
+    return {"status": "diverged", "robot": err.robot, "time_s": err.time, "cause": err.cause,
+            "message": str(err)}  # fmt: skip
 
 
 def run_experiment(
@@ -48,17 +113,24 @@ def run_experiment(
     """Run ``controllers`` (default: all of the scenario's) on one engine."""
     names = list(controllers) if controllers else list(world.scenario.controllers)
     ctrls = [world.controller(n) for n in names]  # validates the names first
-    run = get_engine(engine)
+    get_engine(engine)  # a clear error for an engine that is not installed, before any run
     results: dict[str, RunResult] = {}
+    diverged: dict[str, SimulationDiverged] = {}
+    runs: dict[str, dict[str, Any]] = {}
     for c in ctrls:
         if progress:
             progress(c.name)
-        results[c.name] = run(world, c, log=True)
+        results[c.name], err = run_keeping_divergence(world, c, engine)
+        runs[c.name] = divergence_record(err)
+        if err is not None:
+            diverged[c.name] = err
     metrics = {
         "scenario": world.scenario.name,
         "engine": engine,
         "platoonlab": __version__,
+        "status": "diverged" if diverged else "completed",
         "duration_s": world.scenario.timing.duration,
+        "runs": runs,
         "controllers": {n: summarize(r) for n, r in results.items()},
     }
     if world.n_robots >= 3:
@@ -73,7 +145,7 @@ def run_experiment(
         "bumps_summary": tables.region_summary(metrics, "bumps"),
         "summary": tables.summary_table(metrics),
     }
-    return Experiment(world, engine, results, metrics, tbl)
+    return Experiment(world, engine, results, metrics, tbl, diverged)
 
 
 def _json_safe(obj: Any) -> Any:
@@ -110,7 +182,7 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True) -> Path:
 
                 figs["string_stability"] = write_string_stability_figure(
                     exp.metrics["string_stability"], tmp / "figures")  # fmt: skip
-            notes = [
+            notes = [*_divergence_notes(exp), *_scheme_notes(exp),
                 f"Engine: {exp.engine}. Generated by platoonlab {__version__} on "
                 f"{_dt.datetime.now().isoformat(timespec='seconds')}.",
                 "RMS errors are sampled at the control instants over the whole run; "
@@ -118,8 +190,49 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True) -> Path:
             ]
             # The page shows the compact region tables; the long ones are in the CSVs.
             shown = {k: v for k, v in exp.tables.items() if k not in ("zones", "bumps")}
+            title = f"{exp.world.scenario.name} — {exp.engine} engine"
+            if exp.diverged:
+                title = f"DIVERGED ({', '.join(exp.diverged)}) — {title}"
             write_report(
-                tmp, f"{exp.world.scenario.name} — {exp.engine} engine", exp.metrics,
+                tmp, title, exp.metrics,
                 shown, figs, scenario_toml, notes,
             )  # fmt: skip
     return Path(out)
+
+
+def _divergence_notes(exp: Experiment) -> list[str]:
+    return [f"DIVERGED: {name}: {err} (its series, tables and metrics cover t < {err.time:.2f} s;"
+            " metrics.json status = diverged)" for name, err in exp.diverged.items()]  # fmt: skip
+
+
+def _scheme_notes(exp: Experiment) -> list[str]:
+    """The platoon scheme and the string-stability verdict of each controller."""
+    pl = exp.world.scenario.platoon
+    if pl.n_robots < 3:
+        return []
+    scheme = describe_scheme(exp.world)
+    out = [f"Platoon scheme: {scheme}."]
+    for name, ss in exp.metrics.get("string_stability", {}).items():
+        if ss["worst_l2_gain"] is None:
+            continue
+        out.append(f"{name}: {ss['verdict']} (worst l2 gain {ss['worst_l2_gain']:.3f} at"
+                   f" {ss['worst_follower']}, last/first pair RMS gap {ss['growth']:.2f},"
+                   f" {exp.metrics['runs'][name]['status']})")  # fmt: skip
+    return out
+
+
+def describe_scheme(world: CompiledScenario) -> str:
+    """One line naming a scenario's platoon scheme (docs/model.md §8.4–§8.6).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    """
+    pl = world.scenario.platoon
+    info = pl.information
+    if pl.information == "predecessor_leader":
+        info += f" (weight {pl.leader_weight:g})"
+    spacing = (f"time_headway d0 {pl.gap:g} m + {pl.headway:g} s·v" if pl.spacing == "time_headway"
+               else f"constant_spacing {pl.gap:g} m")  # fmt: skip
+    return f"{pl.reference}, {info}, {spacing}, feed_forward {pl.feed_forward}"

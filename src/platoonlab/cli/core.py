@@ -53,6 +53,9 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
         write_outputs(exp, out, figures=figures)
     console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s "
                   "(metrics.json, tables CSV, timeseries.parquet, figures, report.html)")  # fmt: skip
+    if exp.diverged:
+        # The folder holds the series up to the divergence; the exit code is still 3.
+        raise next(iter(exp.diverged.values()))
     return exp
 
 

@@ -26,9 +26,10 @@ from platoonlab.cli.common import (
 )
 from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
-from platoonlab.errors import ScenarioError, SimulationDiverged
+from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
+from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.scenario.compile import CompiledScenario
 
 ENGINES = ("embedded", "mujoco")
@@ -41,19 +42,15 @@ def run_both(
     results: dict[tuple[str, str], RunResult] = {}
     info: dict[tuple[str, str], dict[str, Any]] = {}
     for eng in ENGINES:
-        run = get_engine(eng)
+        get_engine(eng)
         for c in controllers:
             if status is not None:
                 status.update(f"running {world.scenario.name} with {c} ({eng})")
             t0 = time.perf_counter()
-            diverged = None
-            try:
-                res = run(world, world.controller(c), log=True)
-            except SimulationDiverged as exc:
-                res = getattr(exc, "result", None)
-                diverged = str(exc)
-                if res is None or res.t.size < 2:
-                    raise
+            res, err = run_keeping_divergence(world, world.controller(c), eng)
+            diverged = None if err is None else str(err)
+            if err is not None and res.t.size < 2:
+                raise err
             wall = time.perf_counter() - t0
             results[(eng, c)] = res
             info[(eng, c)] = {"wall_s": wall, "simulated_s": float(res.t[-1]),
@@ -248,6 +245,7 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict
     ]
     report = {
         "scenario": world.scenario.name,
+        "status": "diverged" if any(r["diverged"] for r in info_rows) else "completed",
         "controllers": names,
         "runs": info_rows,
         "metrics": {f"{e}/{c}": m for (e, c), m in metrics.items()},
@@ -259,12 +257,16 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path) -> dict
         for name, df in tables.items():
             df.to_csv(tmp / f"{name}.csv", index=False)
         contact.to_csv(tmp / "contact.csv", index=False)
+        # The series of every run, a diverged one up to its divergence.
+        pd.concat([r.to_frame().assign(engine=e) for (e, _), r in results.items()],
+                  ignore_index=True).to_parquet(tmp / "timeseries.parquet", index=False)  # fmt: skip
         pd.DataFrame(info_rows).to_csv(tmp / "runs.csv", index=False)
         (tmp / "figures").mkdir()
         for name, png in figs.items():
             (tmp / "figures" / name).write_bytes(png)
         (tmp / "report.html").write_text(
-            _html(f"{world.scenario.name}: embedded vs MuJoCo", tables, contact, info_rows, figs, notes)
+            _html(("DIVERGED — " if report["status"] == "diverged" else "")
+                  + f"{world.scenario.name}: embedded vs MuJoCo", tables, contact, info_rows, figs, notes)
         )
     console.print(f"wrote {out}/ (compare.json, tables CSV, figures, report.html)")
     return report

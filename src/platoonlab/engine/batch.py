@@ -40,7 +40,7 @@ NOUT = len(LAW_OUTPUTS)
 OBSERVATION = (
     "e1", "e2", "e3", "x_meas", "y_meas", "theta_meas", "v_meas", "omega_meas",
     "x_ref", "y_ref", "theta_ref", "v_ref", "omega_ref", "s_path", "s_ref", "gap_error",
-    "gap_error_euclid",
+    "gap_error_euclid", "kappa_ref",
 )  # fmt: skip
 NOBS = len(OBSERVATION)
 OB = {name: i for i, name in enumerate(OBSERVATION)}
@@ -50,6 +50,7 @@ OB_XM, OB_YM, OB_THM, OB_VM, OB_WM = (OB[n] for n in ("x_meas", "y_meas", "theta
 OB_XR, OB_YR, OB_THR, OB_VR, OB_WR = (OB[n] for n in ("x_ref", "y_ref", "theta_ref", "v_ref",
                                                       "omega_ref"))  # fmt: skip
 OB_SP, OB_SR, OB_GAP, OB_GAPE = OB["s_path"], OB["s_ref"], OB["gap_error"], OB["gap_error_euclid"]
+OB_KR = OB["kappa_ref"]
 
 # Reference modes and Algorithm 1 modes (batch-wide).
 REF_TARGET, REF_POSITION = 0, 1
@@ -137,6 +138,9 @@ class Platoon(NamedTuple):
     gap: np.ndarray  # m
     start_s: np.ndarray  # m
     ramp_up: np.ndarray  # s
+    headway: np.ndarray  # h of the time-headway policy, s (0: constant spacing)
+    leader_weight: np.ndarray  # blend of the leader's broadcast (0: predecessor only)
+    feed_forward: np.ndarray  # int64: FF_NONE, FF_SPEED, FF_SPEED_CURVATURE
     max_speed: np.ndarray
     max_yaw_rate: np.ndarray
     max_tracking_error: np.ndarray
@@ -281,7 +285,8 @@ def pack(
     seeds = _world_rows([np.array(w.scenario.seed, dtype=np.int64) for w in worlds], wp)
     platoon = Platoon(
         kin[KIN["k1"]], kin[KIN["k2"]], kin[KIN["k3"]], kin[KIN["speed"]],
-        plat[PLAT["gap"]], plat[PLAT["start_s"]], plat[PLAT["ramp_up"]],
+        plat[PLAT["gap"]], plat[PLAT["start_s"]], plat[PLAT["ramp_up"]], plat[PLAT["headway"]],
+        plat[PLAT["leader_weight"]], np.ascontiguousarray(plat[PLAT["feed_forward"]].astype(np.int64)),
         env[ENV["max_speed"]], env[ENV["max_yaw_rate"]], env[ENV["max_tracking_error"]],
         seeds.astype(np.uint64), int(w0.ref_mode), int(w0.alg_mode),
     )  # fmt: skip

@@ -31,6 +31,7 @@ from platoonlab.engine.batch import (
     OB_E3,
     OB_GAP,
     OB_GAPE,
+    OB_KR,
     OB_SP,
     OB_SR,
     OB_THM,
@@ -54,9 +55,12 @@ from platoonlab.engine.batch import (
     Timing,
 )
 from platoonlab.engine.features import (
+    MSG_CURV,
     MSG_INDEX,
     MSG_SMEAS,
+    MSG_SPEED,
     MSG_SREF,
+    NMSG,
     PAY_DJ,
     PAY_DM,
     PAY_MODE,
@@ -89,6 +93,7 @@ from platoonlab.engine.layout import (
 )
 from platoonlab.model import robot as _robot
 from platoonlab.platoon import query, reference
+from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
 
 
 def _inline(f):  # noqa: ANN001, ANN202
@@ -148,36 +153,70 @@ def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float,
 
 
 @njit(cache=True, inline="always")
-def receive(ch: Channel, w: int, r: int, k: int, ps: float, pp: float, pi: int) -> tuple[float, float, int]:
-    """Follower r's view of its predecessor through the channel (``docs/model.md`` §7).
+def send(ch: Channel, w: int, r: int, k: int, sr: float, sm: float, idx: int, v: float, kap: float) -> None:
+    """Robot r's message at instant k into the channel's ring (``docs/model.md`` §5.4).
 
-    The predecessor's (reference arc length, measured projection, reference index) at
-    instant k enter a ring of ``delay + 1`` slots; the message sent at k − delay
-    arrives if it was a broadcast instant ((k − delay) % period == 0) and was not lost
-    (probability ``loss``, counter-based draw); otherwise the follower holds the last
-    value. Delay 0, period 1, loss 0 returns (ps, pp, pi) unchanged.
+    (reference arc length, measured projection, reference index, measured speed,
+    curvature at the reference); the ring has ``delay + 1`` slots.
     """
+    slot = ch.history[w, r, k % (ch.delay[w] + 1)]
+    slot[MSG_SREF] = sr
+    slot[MSG_SMEAS] = sm
+    slot[MSG_INDEX] = idx
+    slot[MSG_SPEED] = v
+    slot[MSG_CURV] = kap
+
+
+@njit(cache=True, inline="always")
+def _deliver(ch: Channel, w: int, src: int, k: int, held: np.ndarray, draw: np.uint64) -> None:
+    """Copy the message ``src`` sent at k − delay into ``held`` if it was broadcast and not lost."""
     d = ch.delay[w]
-    slot = ch.history[w, r - 1, k % (d + 1)]
-    slot[MSG_SREF] = ps
-    slot[MSG_SMEAS] = pp
-    slot[MSG_INDEX] = pi
-    h = ch.held[w, r]
-    if k == 0:
-        h[MSG_SREF] = ps
-        h[MSG_SMEAS] = pp
-        h[MSG_INDEX] = pi
     ks = k - d
+    if k == 0:
+        held[:] = ch.history[w, src, 0]
     if ks >= 0 and ks % ch.period[w] == 0:
         lost = False
         if ch.loss[w] > 0.0:
-            lost = 0.5 * (hash_uniform(ch.seed[w], np.uint64(r), np.uint64(ks)) + 1.0) < ch.loss[w]
+            lost = 0.5 * (hash_uniform(ch.seed[w], draw, np.uint64(ks)) + 1.0) < ch.loss[w]
         if not lost:
-            src = ch.history[w, r - 1, ks % (d + 1)]
-            h[MSG_SREF] = src[MSG_SREF]
-            h[MSG_SMEAS] = src[MSG_SMEAS]
-            h[MSG_INDEX] = src[MSG_INDEX]
-    return h[MSG_SREF], h[MSG_SMEAS], int(h[MSG_INDEX])
+            held[:] = ch.history[w, src, ks % (d + 1)]
+
+
+@njit(cache=True, inline="always")
+def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> np.ndarray:
+    """Follower r's view of its predecessor (and leader) through the channel (``docs/model.md`` §5.4).
+
+    The messages robots sent (:func:`send`) enter a ring of ``delay + 1`` slots; the
+    message sent at k − delay arrives if it was a broadcast instant ((k − delay) %
+    period == 0) and was not lost (probability ``loss``, a counter-based draw per
+    receiver, source and instant); otherwise the follower holds the last one (at k = 0
+    the current one). Delay 0, period 1, loss 0 passes the current messages unchanged.
+
+    Returns the held row: the predecessor's message (``NMSG`` slots), then the leader's
+    (updated only when ``leader``).
+    """
+    h = ch.held[w, r]
+    _deliver(ch, w, r - 1, k, h[:NMSG], np.uint64(r))
+    if leader:
+        _deliver(ch, w, 0, k, h[NMSG:], np.uint64(r) + np.uint64(1 << 32))
+    return h
+
+
+@njit(cache=True, inline="always")
+def _heard(w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel | None,
+           leader: bool) -> tuple[float, float, int, float, float, float, float, float]:  # fmt: skip
+    """What follower r knows at k: predecessor (s_ref, s_meas, index, v, κ), leader (s_ref, s_meas, v).
+
+    Straight from the senders without a channel, else what the channel delivered.
+    """
+    if channel is not None:
+        if channel.on[w]:
+            h = receive(channel, w, r, k, leader)
+            return (h[MSG_SREF], h[MSG_SMEAS], int(h[MSG_INDEX]), h[MSG_SPEED], h[MSG_CURV],
+                    h[NMSG + MSG_SREF], h[NMSG + MSG_SMEAS], h[NMSG + MSG_SPEED])  # fmt: skip
+    p = r - 1
+    return (mem.s_ref[p, w], mem.s_meas[p, w], int(mem.ref_idx[p, w]), rec.obs[w, p, OB_VM],
+            rec.obs[w, p, OB_KR], mem.s_ref[0, w], mem.s_meas[0, w], rec.obs[w, 0, OB_VM])  # fmt: skip
 
 
 @njit(cache=True, inline="always")
@@ -226,24 +265,32 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
     mem.s_meas[r, w] = spm
     s_lead, vd_t = leader_progress(k * tm.period, pl.speed[w], pl.ramp_up[w])
     snap = False
+    pk = 0.0
     if r == 0:
         sr = pl.start_s[w] + s_lead
         mem.ref_idx[0, w] = int(math.floor((sr % path.length if path.closed else sr) / path.ds))
         sr = clamp_arc(sr, path.length, path.closed, n, path.ds)
     else:
-        ps = mem.s_ref[r - 1, w]
-        pp = mem.s_meas[r - 1, w]
-        pi = mem.ref_idx[r - 1, w]
-        if channel is not None:
-            if channel.on[w]:
-                ps, pp, pi = receive(channel, w, r, k, ps, pp, pi)
+        lw = pl.leader_weight[w]
+        ps, pp, pi, pv, pk, ls, lp, lv = _heard(w, r, k, mem, rec, channel, lw > 0.0)
         target = pl.ref_mode == REF_TARGET
         base = ps if target else pp
         i_pred = pi if target else int(math.floor(base / path.ds))
-        sr, idx, snap = follower_reference(base, i_pred, pl.gap[w], path.ds, n, path.length,
+        # Spacing policy (docs/model.md §8.6): d, or d0 + h·v with the follower's speed.
+        gap = pl.gap[w] + pl.headway[w] * vm
+        if lw > 0.0:
+            # Information (§8.5): where the leader's broadcast puts the predecessor,
+            # r − 1 gaps behind it, blended into the walk's base.
+            lb = (ls if target else lp) - (r - 1) * gap
+            base += lw * wrap_gap(lb - base, path.length, path.closed)
+            i_pred = int(math.floor((base % path.length if path.closed else base) / path.ds))
+            pv += lw * (lv - pv)
+        sr, idx, snap = follower_reference(base, i_pred, gap, path.ds, n, path.length,
                                            path.closed, pl.alg_mode == 1)  # fmt: skip
         if snap:
             mem.ref_idx[r, w] = idx
+        if pl.feed_forward[w] != FF_NONE:
+            vd_t = pv
     mem.s_ref[r, w] = sr
     xr, yr, thr, kap = path_point(sr, path, snap)
     e1, e2, e3 = posture_error(xm, ym, thm, xr, yr, thr)
@@ -253,7 +300,11 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
         return TRACKING
     # On an open path a reference that reached the end stops there.
     vd_r = vd_t if path.closed or sr < (n - 1) * path.ds - 1e-12 else 0.0
-    vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, pl.k1[w], pl.k2[w], pl.k3[w])
+    kap_r = pk if r > 0 and pl.feed_forward[w] == FF_SPEED_CURVATURE else kap
+    if channel is not None:
+        if channel.on[w]:
+            send(channel, w, r, k, sr, spm, mem.ref_idx[r, w], vm, kap)
+    vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap_r, pl.k1[w], pl.k2[w], pl.k3[w])
     velocity_inputs(rec.inp[w, r], vm, omm, vc, wc, mem.vc_prev[r, w], mem.wc_prev[r, w],
                     tm.period, k == 0)  # fmt: skip
     mem.vc_prev[r, w] = vc
@@ -271,12 +322,15 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
     ob[OB_YR] = yr
     ob[OB_THR] = thr
     ob[OB_VR] = vd_r
-    ob[OB_WR] = vd_r * kap
+    ob[OB_WR] = vd_r * kap_r
     ob[OB_SP] = sp
     ob[OB_SR] = sr
+    ob[OB_KR] = kap
     if r > 0:
-        ob[OB_GAP] = pl.gap[w] - wrap_gap(mem.s_proj[r - 1, w] - sp, path.length, path.closed)
-        ob[OB_GAPE] = pl.gap[w] - math.sqrt((st.x[r - 1, w] - x) ** 2 + (st.y[r - 1, w] - y) ** 2)
+        # The desired gap of the spacing policy at the true speed (the metrics' state).
+        want = pl.gap[w] + pl.headway[w] * v
+        ob[OB_GAP] = want - wrap_gap(mem.s_proj[r - 1, w] - sp, path.length, path.closed)
+        ob[OB_GAPE] = want - math.sqrt((st.x[r - 1, w] - x) ** 2 + (st.y[r - 1, w] - y) ** 2)
     return OK
 
 

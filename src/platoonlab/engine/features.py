@@ -50,8 +50,10 @@ WET_PAD = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])  # empty rectangle
 PAYLOAD_FIELDS = ("robot", "mode", "t", "x0", "x1", "y0", "y1", "delta_mass", "delta_inertia")
 PAY_ROBOT, PAY_MODE, PAY_T, PAY_X0, PAY_X1, PAY_Y0, PAY_Y1, PAY_DM, PAY_DJ = range(9)
 PAYLOAD_NP = len(PAYLOAD_FIELDS)
-#: A message of the predecessor channel: (reference arc length, measured projection, index).
-MSG_SREF, MSG_SMEAS, MSG_INDEX = 0, 1, 2
+#: A message of the predecessor channel: (reference arc length, measured projection,
+#: reference index, measured speed, curvature at the reference) (``docs/model.md`` §5.4).
+MSG_SREF, MSG_SMEAS, MSG_INDEX, MSG_SPEED, MSG_CURV = 0, 1, 2, 3, 4
+NMSG = 5
 PAYLOAD_PAD = np.array([-2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # robot −2: nobody
 
 # Per-robot friction state handed to the plant (rx[r]): (mu scale, c scale, z_right, z_left).
@@ -124,8 +126,8 @@ class Channel(NamedTuple):
     period: np.ndarray  # (Wp,) int64
     loss: np.ndarray  # (Wp,) probability
     seed: np.ndarray  # (Wp,) uint64
-    history: np.ndarray  # (Wp, R, max delay + 1, 3): sent (s_ref, s_meas, ref index)
-    held: np.ndarray  # (Wp, R, 3): what each follower holds
+    history: np.ndarray  # (Wp, R, max delay + 1, NMSG): what robot r sent at each instant
+    held: np.ndarray  # (Wp, R, 2 NMSG): what each follower holds of its predecessor, its leader
 
 
 class Payload(NamedTuple):
@@ -206,7 +208,7 @@ def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) ->
             on, delay, np.where(on, xi[:, XI_PERIOD], 1), xp[:, XP_LOSS].copy(),
             np.array([_stream(s, int(x), 0x8CB92BA72F3D8DD7) for s, x in zip(seeds, xi[:, XI_COMM_SEED],
                                                                              strict=True)]),
-            np.zeros((wp, n_robots, int(delay.max()) + 1, 3)), np.zeros((wp, n_robots, 3)),
+            np.zeros((wp, n_robots, int(delay.max()) + 1, NMSG)), np.zeros((wp, n_robots, 2 * NMSG)),
         )  # fmt: skip
     if any(w.payload.shape[0] for w in worlds):
         ev = _pad_world([w.payload.reshape(-1, PAYLOAD_NP) for w in worlds], wp, PAYLOAD_PAD)

@@ -36,7 +36,7 @@ from platoonlab.engine.mjcf import build_mjcf
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.metrics.tracking import acc_from_log
-from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.compile import PLAT, CompiledScenario
 
 EXTRA = ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z")
 _SETTLE_STEPS = 600
@@ -198,6 +198,7 @@ def run(
         acc = acc_from_log(
             lg, gap=gap, steady_from=b.timing.k_steady, zones=world.zones, bumps=world.bumps,
             bump_window=float(arena.bump_window[0]), path_length=path.length if path.closed else None,
+            headway=float(world.plat_p[PLAT["headway"]]),
         )  # fmt: skip
         return RunResult(
             scenario=world.scenario.name, controller=controller.name, engine="mujoco",

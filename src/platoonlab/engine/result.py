@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,6 +58,25 @@ class RunResult:
     gap: float
     duration: float
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def head(self, n: int) -> RunResult:
+        """The run's first ``n`` control samples (t < n·T_c): what a diverged run recorded.
+
+        The metric sums ``acc`` are kept as they are (they cover the samples before the
+        divergence); the time series and engine series are cut to ``n`` samples.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples to keep.
+        """
+        n = max(int(n), 0)
+        dt = float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
+        return dataclasses.replace(
+            self, t=self.t[:n], log=None if self.log is None else self.log[:, :n],
+            duration=max(n - 1, 0) * dt,
+            extra={k: (a[:, :n] if a.ndim == 2 else a) for k, a in self.extra.items()},
+        )  # fmt: skip
 
     def channel(self, name: str) -> np.ndarray:
         """A logged channel as an (R, K) array (``x``, ``tau_r``, ``K_v0``, …)."""

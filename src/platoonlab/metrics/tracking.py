@@ -36,6 +36,7 @@ def acc_from_log(
     bumps: np.ndarray,
     bump_window: float,
     path_length: float | None,
+    headway: float = 0.0,
 ) -> np.ndarray:
     """Metric sums of the kernel's layout from a (R, K, NCH) time series.
 
@@ -59,6 +60,9 @@ def acc_from_log(
     path_length : float or None
         The closed path's length, used to wrap arc-length differences; None for an
         open path.
+    headway : float
+        Headway h of the time-headway spacing policy (s): the desired gap of follower i
+        is then d + h·v_i (docs/model.md §8.6); 0 for constant spacing.
     """
     R, K, _ = log.shape
     Z, B = zones.shape[0], bumps.shape[0]
@@ -82,8 +86,9 @@ def acc_from_log(
     acc[:, ACC["prev_tau_r"]] = tr[:, -1]
     acc[:, ACC["prev_tau_l"]] = tl[:, -1]
     if R > 1:
-        g = gap - _wrap(sp[:-1] - sp[1:], path_length)
-        e = gap - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
+        desired = gap + headway * log[1:, :, CH["v"]]
+        g = desired - _wrap(sp[:-1] - sp[1:], path_length)
+        e = desired - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
         gap2[1:] = g**2
         acc[1:, ACC["gap2"]] = (g**2).sum(1)
         acc[1:, ACC["gap_euclid2"]] = (e**2).sum(1)

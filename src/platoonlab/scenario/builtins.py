@@ -31,6 +31,9 @@ def paper() -> dict[str, Any]:
         "path": {"kind": "lemniscate", "alpha": 10.0, "spacing": 0.05, "closed": True},
         "platoon": {"n_robots": 3, "gap": 1.0, "speed": 2.0, "start_s": 0.0,
                     "reference": "predecessor_target", "algorithm": "interpolated",
+                    # The paper's scheme (docs/model.md §8.5, §8.6), not the defaults.
+                    "information": "predecessor", "spacing": "constant_spacing",
+                    "feed_forward": "none",
                     "robot": {"preset": "paper", "payload": 0.0}},
         "kinematic": {"k1": 5.0, "k2": 3.0, "k3": 2.0},
         "arena": {
@@ -83,7 +86,13 @@ def _ext(name: str, description: str, **changes: Any) -> tuple[Callable[[], dict
     return _variant(name=name, description=description, **changes), description
 
 
-# Issue 6: conditions beyond the paper's arena (see DESIGN.md §1 and the scenario schema).
+# A string-stable scheme (docs/model.md §8.6): the followers' references walk back from the
+# predecessor's measured position by d0 + h·v and move at its communicated speed; at 2 m/s
+# the gap is the paper's 1 m, so 50 robots fit on the 74 m figure-eight.
+_STRING_STABLE = {"platoon__reference": "predecessor_position", "platoon__spacing": "time_headway",
+                  "platoon__gap": 0.5, "platoon__headway": 0.25, "platoon__feed_forward": "speed"}
+
+# Conditions beyond the paper's arena (see docs/model.md §1–§5 and the scenario schema).
 _LOADING_BAY = {"x": [-15.5, -12.5], "y": [-1.0, 1.0]}  # around the left tip of the figure-eight
 _EXTENSIONS = {
     "slope": _ext(
@@ -125,11 +134,18 @@ _EXTENSIONS = {
         "rough-road", "Paper scenario on a rough road: 5 mm RMS height, wavelengths 0.5-5 m",
         arena__rough={"amplitude": 0.005, "wavelength": [0.5, 5.0], "n_waves": 16, "seed": 1}),
     "platoon-10": _ext(
-        "platoon-10", "10 robots in predecessor-position mode on the paper's arena",
-        platoon__n_robots=10, platoon__reference="predecessor_position"),
+        "platoon-10", "10 robots, time headway 0.5 m + 0.25 s·v with speed feed-forward, paper arena",
+        platoon__n_robots=10, **_STRING_STABLE),
     "long-platoon": _ext(
-        "long-platoon", "50 robots 1 m apart in predecessor-position mode on the paper's arena",
+        "long-platoon", "50 robots, time headway 0.5 m + 0.25 s·v with speed feed-forward, paper arena",
+        platoon__n_robots=50, **_STRING_STABLE),
+    "long-platoon-paper": _ext(
+        "long-platoon-paper", "50 robots 1 m apart in the paper's scheme (predecessor position): diverges",
         platoon__n_robots=50, platoon__reference="predecessor_position"),
+    "long-platoon-lossy": _ext(
+        "long-platoon-lossy", "long-platoon with neighbour messages 50 ms late and 10 % lost",
+        platoon__n_robots=50, communication={"delay": 5, "period": 1, "loss": 0.1, "seed": 1},
+        **_STRING_STABLE),
     "long-platoon-target": _ext(
         "long-platoon-target", "50 robots 1 m apart in the paper's predecessor-target mode",
         platoon__n_robots=50),

@@ -15,11 +15,14 @@ from platoonlab.errors import ScenarioError
 from platoonlab.model.robot import RobotParams
 from platoonlab.model.terrain import BUMP_NP, ROUGH_NP, SLOPE_NP, ZONE_NP, rough_components
 from platoonlab.platoon import path as paths
-from platoonlab.scenario.schema import PathConfig, Scenario
+from platoonlab.scenario.schema import PathConfig, PlatoonConfig, Scenario
 
 # Reference and Algorithm 1 modes, as the kernel sees them.
 REF_TARGET, REF_POSITION = 0, 1
 ALG_INTERPOLATED, ALG_INDEX = 0, 1
+#: Feed-forward modes (plat_p's ``feed_forward``): v_d, the predecessor's speed, and its curvature.
+FF_NONE, FF_SPEED, FF_SPEED_CURVATURE = 0, 1, 2
+FEED_FORWARD = {"none": FF_NONE, "speed": FF_SPEED, "speed_curvature": FF_SPEED_CURVATURE}
 
 #: Layouts of the packed per-world vectors below (name -> index); the engine's batch
 #: (:mod:`platoonlab.engine.batch`) unpacks them by these names.
@@ -31,7 +34,7 @@ DIST_NP = len(DIST_FIELDS)
  DIST_TORQUE_NOISE) = range(DIST_NP)  # fmt: skip
 KIN_FIELDS = ("k1", "k2", "k3", "speed")
 KIN = {n: i for i, n in enumerate(KIN_FIELDS)}
-PLAT_FIELDS = ("gap", "start_s", "ramp_up")
+PLAT_FIELDS = ("gap", "start_s", "ramp_up", "headway", "leader_weight", "feed_forward")
 PLAT = {n: i for i, n in enumerate(PLAT_FIELDS)}
 ENV_FIELDS = ("gravity", "friction_eps", "max_speed", "max_yaw_rate", "max_tracking_error",
               "bump_window")  # fmt: skip
@@ -66,8 +69,10 @@ class CompiledScenario:
         Disturbance parameters per robot.
     kin_p : ndarray, shape (4,)
         ``(k1, k2, k3, v_d)``.
-    plat_p : ndarray, shape (3,)
-        ``(gap, start_s, ramp_up)``.
+    plat_p : ndarray, shape (6,)
+        ``(gap, start_s, ramp_up, headway, leader_weight, feed_forward)``: the headway is
+        0 with constant spacing, the leader weight 0 with predecessor-only information
+        (docs/model.md §8.5, §8.6).
     env_p : ndarray, shape (6,)
         ``(g, ε_friction, max_speed, max_yaw_rate, max_tracking_error, bump_window)``.
     slopes, rough, wet, payload : ndarray
@@ -147,6 +152,31 @@ def _build_path_cached(config_json: str, file: str, stamp: float) -> paths.Path:
     return paths.from_csv(FilePath(file), closed=pc.closed, spacing=pc.spacing)
 
 
+def platoon_vector(pl: PlatoonConfig) -> np.ndarray:
+    """The packed platoon parameters (:data:`PLAT_FIELDS`) of a ``[platoon]`` table.
+
+    Parameters
+    ----------
+    pl : PlatoonConfig
+        The validated table.
+    """
+    headway = pl.headway if pl.spacing == "time_headway" else 0.0
+    weight = pl.leader_weight if pl.information == "predecessor_leader" else 0.0
+    return np.array([pl.gap, pl.start_s, pl.ramp_up, headway, weight, FEED_FORWARD[pl.feed_forward]],
+                    dtype=float)  # fmt: skip
+
+
+def cruise_gap(pl: PlatoonConfig) -> float:
+    """The desired gap at the platoon's speed: d, or d0 + h·v_d with time headway (m).
+
+    Parameters
+    ----------
+    pl : PlatoonConfig
+        The validated table.
+    """
+    return pl.gap + (pl.headway * pl.speed if pl.spacing == "time_headway" else 0.0)
+
+
 def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> CompiledScenario:
     """Pack a scenario into engine arrays (one world)."""
     path = build_path(scenario, base_dir)
@@ -161,10 +191,10 @@ def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> Co
                 f" {n} robots {pl.gap:g} m apart needs start_s in [{pl.gap * (n - 1):g},"
                 f" {path.length:.2f}], got {pl.start_s:g}"
             )
-    elif pl.gap * n > path.length:
+    elif cruise_gap(pl) * n > path.length:
         raise ScenarioError(
-            f"platoon.gap: {n} robots {pl.gap:g} m apart do not fit on a closed path of"
-            f" length {path.length:.2f} m"
+            f"platoon.gap: {n} robots {cruise_gap(pl):g} m apart at platoon.speed do not fit on a"
+            f" closed path of length {path.length:.2f} m"
         )
     x0, y0, th0 = path.point_at(s0)
     state0 = np.column_stack([x0, y0, th0, np.zeros(n), np.zeros(n)])
@@ -198,7 +228,7 @@ def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> Co
         dist_p=np.tile(np.array(dist, dtype=float), (n, 1)),
         kin_p=np.array([scenario.kinematic.k1, scenario.kinematic.k2, scenario.kinematic.k3,
                         pl.speed]),  # fmt: skip
-        plat_p=np.array([pl.gap, pl.start_s, pl.ramp_up]),
+        plat_p=platoon_vector(pl),
         env_p=np.array([ar.gravity, ar.friction_smoothing, lim.max_speed, lim.max_yaw_rate,
                         lim.max_tracking_error, ar.bump_window]),  # fmt: skip
         ref_mode=REF_POSITION if pl.reference == "predecessor_position" else REF_TARGET,

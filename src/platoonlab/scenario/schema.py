@@ -197,6 +197,17 @@ class PlatoonConfig(StrictModel):
     ramp_up: NonNegFloat = 0.0
     reference: Literal["predecessor_target", "predecessor_position"] = "predecessor_target"
     algorithm: Literal["interpolated", "index"] = "interpolated"
+    #: What a follower knows (docs/model.md §8.5): its predecessor only (the paper), or
+    #: also the leader's broadcast arc position and speed, blended in with ``leader_weight``.
+    information: Literal["predecessor", "predecessor_leader"] = "predecessor"
+    leader_weight: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.5
+    #: Spacing policy (docs/model.md §8.6): the gap ``gap`` (constant, the paper), or
+    #: ``gap`` + ``headway`` · v with the follower's speed v (time headway).
+    spacing: Literal["constant_spacing", "time_headway"] = "time_headway"
+    headway: Annotated[float, Field(ge=0, le=10, allow_inf_nan=False)] = 0.25
+    #: Reference speed of a follower (docs/model.md §8.6): v_d (none, the paper), the
+    #: predecessor's communicated speed (speed), and also its curvature (speed_curvature).
+    feed_forward: Literal["none", "speed", "speed_curvature"] = "speed"
     robot: RobotConfig = RobotConfig()
     overrides: list[RobotOverride] = []
     names: list[Name] | None = None

@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 
 from platoonlab.engine import embedded
+from platoonlab.engine.layout import STATUS_SAMPLE
+from platoonlab.metrics.string_stability import string_stability
 from platoonlab.metrics.tracking import summarize
 from platoonlab.scenario.compile import compile_scenario
 from platoonlab.scenario.load import validate
@@ -58,6 +60,33 @@ def flatten_metrics(summary: dict[str, Any]) -> dict[str, float]:
     row["mean_rms_gap"] = float(np.mean([p["rms_gap"] for p in pairs])) if pairs else float("nan")
     row["max_max_gap"] = float(np.max([p["max_gap"] for p in pairs])) if pairs else float("nan")
     return row
+
+
+def string_stability_columns(summary: dict[str, Any]) -> dict[str, Any]:
+    """String-stability columns of a sweep row (docs/model.md §9.9).
+
+    ``worst_l2_gain``, ``worst_linf_gain``, ``gap_growth`` (last pair's RMS gap error
+    over the first's), ``rms_gap_first`` / ``rms_gap_last`` and ``string_verdict``; NaN
+    and empty with fewer than 3 robots.
+
+    Parameters
+    ----------
+    summary : dict
+        The output of :func:`platoonlab.metrics.summarize`.
+    """
+    nan = float("nan")
+    pairs = summary["pairs"]
+    out: dict[str, Any] = {"worst_l2_gain": nan, "worst_linf_gain": nan, "gap_growth": nan,
+                           "rms_gap_first": float(pairs[0]["rms_gap"]) if pairs else nan,
+                           "rms_gap_last": float(pairs[-1]["rms_gap"]) if pairs else nan,
+                           "string_verdict": ""}  # fmt: skip
+    if len(pairs) >= 2:
+        ss = string_stability(summary)
+        for key, src in (("worst_l2_gain", "worst_l2_gain"), ("worst_linf_gain", "worst_linf_gain"),
+                         ("gap_growth", "growth")):  # fmt: skip
+            out[key] = nan if ss[src] is None else float(ss[src])
+        out["string_verdict"] = ss["verdict"] or ""
+    return out
 
 
 def _row(run: dict[str, Any], engine: str, status: str, message: str) -> dict[str, Any]:
@@ -113,14 +142,18 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
                 rows[i] = _row(payload["runs"][i], engine, STATUS_ERROR, f"{type(exc).__name__}: {exc}")
             results = []
         for i, world, res in zip(slots, worlds, results, strict=False):
-            div = res.extra.get("diverged")
+            div = res.extra.pop("diverged", None)
             status, message = STATUS_OK, ""
             if div is not None:
+                # The row keeps the metrics and the series the samples before the divergence.
                 status = STATUS_DIVERGED
                 period = world.scenario.timing.control_period
-                message = str(embedded._diverged(world, np.asarray(div), period))
+                message = str(embedded.diverged_error(world, np.asarray(div), period))
+                res = res.head(int(div[STATUS_SAMPLE]))
             row = _row(payload["runs"][i], engine, status, message)
-            row.update(flatten_metrics(summarize(res)))
+            summary = summarize(res)
+            row.update(flatten_metrics(summary))
+            row.update(string_stability_columns(summary))
             rows[i] = row
             if keep:
                 buf = io.BytesIO()
