@@ -81,7 +81,20 @@ def test_divergence_exit_3_names_the_robot(tmp_path) -> None:
     p = cli("run", str(f), "--out", str(tmp_path / "o"))
     assert p.returncode == 3
     assert "diverged: robot" in p.stderr and "limits.max_speed" in p.stderr
-    assert not (tmp_path / "o").exists()
+    # The folder keeps what was run: exactly the samples t < t_divergence, the metrics so
+    # far, the cause, status = diverged, and the report says so at the top.
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert m["status"] == "diverged"
+    ts = pd.read_parquet(tmp_path / "o" / "timeseries.parquet")
+    for name, run in m["runs"].items():
+        assert run["status"] == "diverged" and "limits.max_speed" in run["cause"]
+        t = ts[ts["controller"] == name]
+        n = round(run["time_s"] / 0.01)
+        assert n > 10 and t.groupby("robot")["t"].count().eq(n).all()
+        assert t["t"].max() == pytest.approx((n - 1) * 0.01) and t["v"].abs().max() <= 1.0
+        assert m["controllers"][name]["robots"][0]["rms_x"] > 0
+    html = (tmp_path / "o" / "report.html").read_text()
+    assert html.index("DIVERGED") < html.index("Table")
 
 
 def test_scenario_list_and_show() -> None:

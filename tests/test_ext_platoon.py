@@ -23,7 +23,7 @@ ISSUE6 = ["slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch", 
 
 
 def test_fifty_robot_platoon_runs_and_its_report_comes_from_the_run() -> None:
-    data = scenario_dict("long-platoon", timing__duration=4.0, timing__steady_after=1.0)
+    data = scenario_dict("long-platoon-paper", timing__duration=4.0, timing__steady_after=1.0)
     world = world_from(data)
     assert world.n_robots == 50
     res = embedded.run(world, "proposed")

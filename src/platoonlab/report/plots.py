@@ -227,7 +227,8 @@ def _draw_tracks(ax: Axes, results: dict[str, RunResult], i: int) -> None:
         r = results[name]
         ax.plot(r.channel("x")[i], r.channel("y")[i], color=c, lw=1.2, label=name, zorder=4)
         oxr, oyr = r.channel("x_ref")[i], r.channel("y_ref")[i]
-        if r is not first and not (np.allclose(oxr, xr) and np.allclose(oyr, yr)):
+        n = min(oxr.size, xr.size)  # a diverged run is shorter
+        if r is not first and not (np.allclose(oxr[:n], xr[:n]) and np.allclose(oyr[:n], yr[:n])):
             ax.plot(oxr, oyr, color=c, ls="--", lw=0.8, label=f"reference ({name})", zorder=5)
     ax.plot(xr, yr, color="k", ls="--", lw=0.9, label="reference", zorder=5)
 

@@ -86,11 +86,14 @@ def _ext(name: str, description: str, **changes: Any) -> tuple[Callable[[], dict
     return _variant(name=name, description=description, **changes), description
 
 
-# A string-stable scheme (docs/model.md §8.6): the followers' references walk back from the
-# predecessor's measured position by d0 + h·v and move at its communicated speed; at 2 m/s
-# the gap is the paper's 1 m, so 50 robots fit on the 74 m figure-eight.
-_STRING_STABLE = {"platoon__reference": "predecessor_position", "platoon__spacing": "time_headway",
-                  "platoon__gap": 0.5, "platoon__headway": 0.25, "platoon__feed_forward": "speed"}
+# A scheme that holds a long platoon together (docs/model.md §8.5): followers walk back
+# from the predecessor's measured position blended half-and-half with the leader's
+# broadcast position shifted by their place; 1 m apart as in the paper. Measured on the
+# arena (50 robots): worst l2 gain 1.04 with the standard controller, growth 0.5 from the
+# first pair to the last; time headway 0.5 m + 0.25 s·v with speed feed-forward and
+# predecessor-only information reaches 1.06-1.08.
+_STRING_STABLE = {"platoon__reference": "predecessor_position", "platoon__information": "predecessor_leader",
+                  "platoon__leader_weight": 0.5}
 
 # Conditions beyond the paper's arena (see docs/model.md §1–§5 and the scenario schema).
 _LOADING_BAY = {"x": [-15.5, -12.5], "y": [-1.0, 1.0]}  # around the left tip of the figure-eight
@@ -134,10 +137,10 @@ _EXTENSIONS = {
         "rough-road", "Paper scenario on a rough road: 5 mm RMS height, wavelengths 0.5-5 m",
         arena__rough={"amplitude": 0.005, "wavelength": [0.5, 5.0], "n_waves": 16, "seed": 1}),
     "platoon-10": _ext(
-        "platoon-10", "10 robots, time headway 0.5 m + 0.25 s·v with speed feed-forward, paper arena",
+        "platoon-10", "10 robots 1 m apart, predecessor and leader information, paper arena",
         platoon__n_robots=10, **_STRING_STABLE),
     "long-platoon": _ext(
-        "long-platoon", "50 robots, time headway 0.5 m + 0.25 s·v with speed feed-forward, paper arena",
+        "long-platoon", "50 robots 1 m apart, predecessor and leader information, paper arena",
         platoon__n_robots=50, **_STRING_STABLE),
     "long-platoon-paper": _ext(
         "long-platoon-paper", "50 robots 1 m apart in the paper's scheme (predecessor position): diverges",
