@@ -139,7 +139,7 @@ def _plots(cc: ControllerCheck, folder: Path) -> list[str]:
 def write_bounds(
     run_dir: Path, world: CompiledScenario, results: list[ControllerCheck], *, plots: bool = True
 ) -> Path:
-    """Write RUN_DIR/bounds/ (bounds.json and PNG figures) atomically."""
+    """Write RUN_DIR/bounds/ (bounds.json, PNG figures and report.html) atomically."""
     target = Path(run_dir) / "bounds"
     with atomic_dir(target) as tmp:
         figures: list[str] = []
@@ -157,6 +157,9 @@ def write_bounds(
             "figures": figures,
         }
         (tmp / "bounds.json").write_text(json.dumps(doc, indent=2, allow_nan=True))
+        from platoonlab.report.analysis_pages import write_bounds_page
+
+        write_bounds_page(tmp, bounds_frame(results), doc, figures)
     return target
 
 
