@@ -29,8 +29,8 @@ from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
-from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.metrics.engines import ENGINES, comparison_tables, contact_summary
+from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.report.compare import write_comparison_figures, write_comparison_page
 from platoonlab.report.figstyle import DPI, check_format
 from platoonlab.scenario.compile import CompiledScenario
@@ -142,7 +142,8 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
                   ignore_index=True).to_parquet(tmp / "timeseries.parquet", index=False)  # fmt: skip
         pd.DataFrame(info_rows).to_csv(tmp / "runs.csv", index=False)
         figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format, dpi=dpi)
-        write_comparison_page(tmp / "report.html", ("DIVERGED — " if report["status"] == "diverged" else "") + f"{world.scenario.name}: embedded vs MuJoCo", tables,
+        title = ("DIVERGED — " if report["status"] == "diverged" else "") + f"{world.scenario.name}: embedded vs MuJoCo"
+        write_comparison_page(tmp / "report.html", title, tables,
                               contact, runs, figs, notes,
                               {"scenario": world.scenario.name, "engines": " and ".join(ENGINES),
                                "controllers": ", ".join(names)})  # fmt: skip
