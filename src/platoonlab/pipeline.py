@@ -187,7 +187,8 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
             from platoonlab.report.html import write_report
             from platoonlab.report.plots import write_figures
 
-            figs = write_figures(exp.results, exp.world, tmp / "figures", fmt=figure_format, dpi=dpi)
+            figs = write_figures(_common_length(exp.results), exp.world, tmp / "figures", fmt=figure_format,
+                                 dpi=dpi)  # fmt: skip
             if "string_stability" in exp.metrics:
                 from platoonlab.report.string_stability import write_string_stability_figure
 
@@ -247,3 +248,9 @@ def describe_scheme(world: CompiledScenario) -> str:
     spacing = (f"time_headway d0 {pl.gap:g} m + {pl.headway:g} s·v" if pl.spacing == "time_headway"
                else f"constant_spacing {pl.gap:g} m")  # fmt: skip
     return f"{pl.reference}, {info}, {spacing}, feed_forward {pl.feed_forward}"
+
+
+def _common_length(results: dict[str, RunResult]) -> dict[str, RunResult]:
+    """The runs cut to the shortest one (a diverged run), for figures that overlay them."""
+    n = min(r.t.size for r in results.values())
+    return {k: (r if r.t.size == n else r.head(n)) for k, r in results.items()}

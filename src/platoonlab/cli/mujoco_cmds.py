@@ -141,8 +141,10 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         pd.concat([r.to_frame().assign(engine=e) for (e, _), r in results.items()],
                   ignore_index=True).to_parquet(tmp / "timeseries.parquet", index=False)  # fmt: skip
         pd.DataFrame(info_rows).to_csv(tmp / "runs.csv", index=False)
-        figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format, dpi=dpi)
-        title = ("DIVERGED — " if report["status"] == "diverged" else "") + f"{world.scenario.name}: embedded vs MuJoCo"
+        figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format,
+                                        dpi=dpi)  # fmt: skip
+        title = ("DIVERGED — " if report["status"] == "diverged" else "")
+        title += f"{world.scenario.name}: embedded vs MuJoCo"
         write_comparison_page(tmp / "report.html", title, tables,
                               contact, runs, figs, notes,
                               {"scenario": world.scenario.name, "engines": " and ".join(ENGINES),

@@ -201,7 +201,8 @@ def tracking_error_figure(results: dict[str, RunResult], world: CompiledScenario
         for ax in row:
             ax.axhline(0.0, color="0.5", lw=0.5)
         row[0].set_ylabel(f"{axis}_ref − {axis} (m)")
-        _zoom_time(row[1], row[0], first.t, errs, t0)
+        n = min(e.size for e in errs)  # a diverged run is shorter
+        _zoom_time(row[1], row[0], first.t[:n], [e[:n] for e in errs], t0)
     axes[0, 0].set_title(f"Position tracking error, {first.robots[i]}: whole run")
     axes[0, 1].set_title(f"steady state, t ≥ {t0:g} s (zoomed)")
     for ax in axes[1]:
