@@ -29,10 +29,11 @@ from platoonlab.cli.common import (
 )  # fmt: skip
 from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
-from platoonlab.errors import ScenarioError, SimulationDiverged
+from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
 from platoonlab.metrics.engines import ENGINES, comparison_tables, contact_summary
+from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.report.compare import write_comparison_figures, write_comparison_page
 from platoonlab.report.figstyle import DPI, check_format
 from platoonlab.scenario.compile import CompiledScenario
@@ -56,19 +57,15 @@ def run_both(
     results: dict[tuple[str, str], RunResult] = {}
     info: dict[tuple[str, str], dict[str, Any]] = {}
     for eng in ENGINES:
-        run = get_engine(eng)
+        get_engine(eng)
         for c in controllers:
             if update is not None:
                 update(f"running {world.scenario.name} with {c} ({eng})")
             t0 = time.perf_counter()
-            diverged = None
-            try:
-                res = run(world, world.controller(c), log=True)
-            except SimulationDiverged as exc:
-                res = getattr(exc, "result", None)
-                diverged = str(exc)
-                if res is None or res.t.size < 2:
-                    raise
+            res, err = run_keeping_divergence(world, world.controller(c), eng)
+            diverged = None if err is None else str(err)
+            if err is not None and res.t.size < 2:
+                raise err
             wall = time.perf_counter() - t0
             results[(eng, c)] = res
             info[(eng, c)] = {"wall_s": wall, "simulated_s": float(res.t[-1]),
@@ -120,6 +117,7 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
     ]
     report = {
         "scenario": world.scenario.name,
+        "status": "diverged" if any(r["diverged"] for r in info_rows) else "completed",
         "controllers": names,
         "runs": info_rows,
         "metrics": {f"{e}/{c}": m for (e, c), m in metrics.items()},
@@ -133,9 +131,15 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         for name, df in tables.items():
             df.to_csv(tmp / f"{name}.csv", index=False)
         contact.to_csv(tmp / "contact.csv", index=False)
+        # The series of every run, a diverged one up to its divergence.
+        pd.concat([r.to_frame().assign(engine=e) for (e, _), r in results.items()],
+                  ignore_index=True).to_parquet(tmp / "timeseries.parquet", index=False)  # fmt: skip
         pd.DataFrame(info_rows).to_csv(tmp / "runs.csv", index=False)
-        figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format, dpi=dpi)
-        write_comparison_page(tmp / "report.html", f"{world.scenario.name}: embedded vs MuJoCo", tables,
+        figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format,
+                                        dpi=dpi)  # fmt: skip
+        title = ("DIVERGED — " if report["status"] == "diverged" else "")
+        title += f"{world.scenario.name}: embedded vs MuJoCo"
+        write_comparison_page(tmp / "report.html", title, tables,
                               contact, runs, figs, notes,
                               {"scenario": world.scenario.name, "engines": " and ".join(ENGINES),
                                "controllers": ", ".join(names)})  # fmt: skip

@@ -31,6 +31,9 @@ def paper() -> dict[str, Any]:
         "path": {"kind": "lemniscate", "alpha": 10.0, "spacing": 0.05, "closed": True},
         "platoon": {"n_robots": 3, "gap": 1.0, "speed": 2.0, "start_s": 0.0,
                     "reference": "predecessor_position", "algorithm": "interpolated",
+                    # The paper's scheme (docs/model.md §8.5, §8.6), not the defaults.
+                    "information": "predecessor", "spacing": "constant_spacing",
+                    "feed_forward": "none",
                     "robot": {"preset": "paper", "payload": 0.0}},
         "kinematic": {"k1": 5.0, "k2": 3.0, "k3": 2.0},
         "arena": {
@@ -83,7 +86,16 @@ def _ext(name: str, description: str, **changes: Any) -> tuple[Callable[[], dict
     return _variant(name=name, description=description, **changes), description
 
 
-# Issue 6: conditions beyond the paper's arena (see DESIGN.md §1 and the scenario schema).
+# A scheme that holds a long platoon together (docs/model.md §8.5): followers walk back
+# from the predecessor's measured position blended half-and-half with the leader's
+# broadcast position shifted by their place; 1 m apart as in the paper. Measured on the
+# arena (50 robots): worst l2 gain 1.04 with the standard controller, growth 0.5 from the
+# first pair to the last; time headway 0.5 m + 0.25 s·v with speed feed-forward and
+# predecessor-only information reaches 1.06-1.08.
+_STRING_STABLE = {"platoon__reference": "predecessor_position", "platoon__information": "predecessor_leader",
+                  "platoon__leader_weight": 0.5}
+
+# Conditions beyond the paper's arena (see docs/model.md §1–§5 and the scenario schema).
 _LOADING_BAY = {"x": [-15.5, -12.5], "y": [-1.0, 1.0]}  # around the left tip of the figure-eight
 _EXTENSIONS = {
     "slope": _ext(
@@ -124,11 +136,18 @@ _EXTENSIONS = {
         "rough-road", "Paper scenario on a rough road: 5 mm RMS height, wavelengths 0.5-5 m",
         arena__rough={"amplitude": 0.005, "wavelength": [0.5, 5.0], "n_waves": 16, "seed": 1}),
     "platoon-10": _ext(
-        "platoon-10", "10 robots in predecessor-position mode on the paper's arena",
-        platoon__n_robots=10),
+        "platoon-10", "10 robots 1 m apart, predecessor and leader information, paper arena",
+        platoon__n_robots=10, **_STRING_STABLE),
     "long-platoon": _ext(
-        "long-platoon", "50 robots 1 m apart in predecessor-position mode on the paper's arena",
-        platoon__n_robots=50),
+        "long-platoon", "50 robots 1 m apart, predecessor and leader information, paper arena",
+        platoon__n_robots=50, **_STRING_STABLE),
+    "long-platoon-paper": _ext(
+        "long-platoon-paper", "50 robots 1 m apart in the paper's scheme (predecessor position): diverges",
+        platoon__n_robots=50, platoon__reference="predecessor_position"),
+    "long-platoon-lossy": _ext(
+        "long-platoon-lossy", "long-platoon with neighbour messages 50 ms late and 10 % lost",
+        platoon__n_robots=50, communication={"delay": 5, "period": 1, "loss": 0.1, "seed": 1},
+        **_STRING_STABLE),
     "long-platoon-target": _ext(
         "long-platoon-target", "50 robots 1 m apart in predecessor-target mode",
         platoon__n_robots=50, platoon__reference="predecessor_target"),
