@@ -173,17 +173,21 @@ def _deliver(ch: Channel, w: int, src: int, k: int, held: np.ndarray, draw: np.u
     d = ch.delay[w]
     ks = k - d
     if k == 0:
-        held[:] = ch.history[w, src, 0]
+        first = ch.history[w, src, 0]
+        for q in range(held.shape[0]):
+            held[q] = first[q]
     if ks >= 0 and ks % ch.period[w] == 0:
         lost = False
         if ch.loss[w] > 0.0:
             lost = 0.5 * (hash_uniform(ch.seed[w], draw, np.uint64(ks)) + 1.0) < ch.loss[w]
         if not lost:
-            held[:] = ch.history[w, src, ks % (d + 1)]
+            sent = ch.history[w, src, ks % (d + 1)]
+            for q in range(held.shape[0]):
+                held[q] = sent[q]
 
 
 @njit(cache=True, _nrt=False)
-def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> np.ndarray:
+def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> None:
     """Follower r's view of its predecessor (and leader) through the channel (``docs/model.md`` §5.4).
 
     The messages robots sent (:func:`send`) enter a ring of ``delay + 1`` slots; the
@@ -192,14 +196,13 @@ def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> np.ndarray:
     receiver, source and instant); otherwise the follower holds the last one (at k = 0
     the current one). Delay 0, period 1, loss 0 passes the current messages unchanged.
 
-    Returns the held row: the predecessor's message (``NMSG`` slots), then the leader's
-    (updated only when ``leader``).
+    Updates the held row ``ch.held[w, r]``: the predecessor's message (``NMSG`` slots),
+    then the leader's (updated only when ``leader``).
     """
     h = ch.held[w, r]
     _deliver(ch, w, r - 1, k, h[:NMSG], np.uint64(r))
     if leader:
         _deliver(ch, w, 0, k, h[NMSG:], np.uint64(r) + np.uint64(1 << 32))
-    return h
 
 
 @njit(cache=True, _nrt=False)
@@ -211,7 +214,8 @@ def _heard(w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel |
     """
     if channel is not None:
         if channel.on[w]:
-            h = receive(channel, w, r, k, leader)
+            receive(channel, w, r, k, leader)
+            h = channel.held[w, r]
             return (h[MSG_SREF], h[MSG_SMEAS], int(h[MSG_INDEX]), h[MSG_SPEED], h[MSG_CURV],
                     h[NMSG + MSG_SREF], h[NMSG + MSG_SMEAS], h[NMSG + MSG_SPEED])  # fmt: skip
     p = r - 1
