@@ -42,8 +42,10 @@ def test_version() -> None:
 def test_shell_completion_completes_commands() -> None:
     p = cli(env={"_PLATOONLAB_COMPLETE": "complete_bash", "COMP_WORDS": "platoonlab ren", "COMP_CWORD": "1"})
     assert p.returncode == 0 and p.stdout.split() == ["render"]
-    p = cli("--show-completion", "bash", env={"SHELL": "/bin/bash"})
-    assert p.returncode == 0 and "_PLATOONLAB_COMPLETE" in p.stdout
+    # The script --show-completion prints (asked for explicitly: detecting the parent
+    # shell fails when the tests do not run under one).
+    p = cli(env={"_PLATOONLAB_COMPLETE": "source_bash"})
+    assert p.returncode == 0 and "_PLATOONLAB_COMPLETE" in p.stdout and "complete " in p.stdout
 
 
 def test_help_lists_choices_and_keeps_brackets() -> None:
