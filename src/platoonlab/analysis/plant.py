@@ -14,7 +14,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from platoonlab.engine.features import hash_uniform
-from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.model.terrain import SURF_C, SURF_MU, ZONE_C, ZONE_MU, ZONE_X0, ZONE_X1, ZONE_Y0, ZONE_Y1
+from platoonlab.scenario.compile import (
+    DIST_FORCE,
+    DIST_FORCE_AMP,
+    DIST_FORCE_NOISE,
+    DIST_FREQ,
+    DIST_TORQUE,
+    DIST_TORQUE_AMP,
+    DIST_TORQUE_NOISE,
+    CompiledScenario,
+)
 
 
 def zone_surface(
@@ -30,10 +40,11 @@ def zone_surface(
     y = np.asarray(y, dtype=float)
     idx = np.full(x.shape, -1, dtype=np.int64)
     for z in range(zones.shape[0] - 1, -1, -1):  # reverse, so the first match wins
-        inside = (zones[z, 0] <= x) & (x < zones[z, 1]) & (zones[z, 2] <= y) & (y < zones[z, 3])
+        inside = ((zones[z, ZONE_X0] <= x) & (x < zones[z, ZONE_X1])
+                  & (zones[z, ZONE_Y0] <= y) & (y < zones[z, ZONE_Y1]))
         idx = np.where(inside, z, idx)
-    mu = np.where(idx >= 0, zones[np.maximum(idx, 0), 4] if len(zones) else 0.0, surface0[0])
-    c = np.where(idx >= 0, zones[np.maximum(idx, 0), 5] if len(zones) else 0.0, surface0[1])
+    mu = np.where(idx >= 0, zones[np.maximum(idx, 0), ZONE_MU] if len(zones) else 0.0, surface0[SURF_MU])
+    c = np.where(idx >= 0, zones[np.maximum(idx, 0), ZONE_C] if len(zones) else 0.0, surface0[SURF_C])
     return mu, c, idx
 
 
@@ -136,21 +147,22 @@ def disturbance(world: CompiledScenario, robot: int, t: np.ndarray) -> tuple[np.
     """
     dp = world.dist_p[robot]
     k = np.arange(t.size)
-    sa = np.sin(2.0 * np.pi * dp[4] * t)
+    sa = np.sin(2.0 * np.pi * dp[DIST_FREQ] * t)
     nv = np.zeros(t.size)
     nw = np.zeros(t.size)
-    if dp[5] > 0.0 or dp[6] > 0.0:
+    if dp[DIST_FORCE_NOISE] > 0.0 or dp[DIST_TORQUE_NOISE] > 0.0:
         seed = np.uint64(world.scenario.seed)
         a_v, a_w = np.uint64(2 * robot + 1), np.uint64(2 * robot + 2)
-        nv = dp[5] * np.array([hash_uniform(seed, a_v, np.uint64(i)) for i in k])
-        nw = dp[6] * np.array([hash_uniform(seed, a_w, np.uint64(i)) for i in k])
-    return dp[0] + dp[2] * sa + nv, dp[1] + dp[3] * sa + nw
+        nv = dp[DIST_FORCE_NOISE] * np.array([hash_uniform(seed, a_v, np.uint64(i)) for i in k])
+        nw = dp[DIST_TORQUE_NOISE] * np.array([hash_uniform(seed, a_w, np.uint64(i)) for i in k])
+    return (dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
+            dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw)
 
 
 def disturbance_bound(world: CompiledScenario, robot: int) -> tuple[float, float]:
     """A priori bounds (d̄_v, d̄_ω) of the configured disturbances: |const| + amplitude + noise."""
     dp = world.dist_p[robot]
-    return abs(dp[0]) + dp[2] + dp[5], abs(dp[1]) + dp[3] + dp[6]
+    return abs(dp[0]) + dp[2] + dp[DIST_FORCE_NOISE], abs(dp[1]) + dp[3] + dp[DIST_TORQUE_NOISE]
 
 
 def arena_surfaces(world: CompiledScenario) -> tuple[np.ndarray, np.ndarray]:

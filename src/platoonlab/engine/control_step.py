@@ -83,6 +83,10 @@ from platoonlab.engine.layout import (
     NACC_BASE,
     NONFINITE,
     OK,
+    REGION_EX2,
+    REGION_EY2,
+    REGION_GAP2,
+    REGION_N,
     REGION_NP,
     SPEED,
     STATUS_CAUSE,
@@ -359,10 +363,10 @@ def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
 
 @njit(cache=True, _nrt=False)
 def _region(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
-    acc[base] += 1.0
-    acc[base + 1] += ex * ex
-    acc[base + 2] += ey * ey
-    acc[base + 3] += gap2
+    acc[base + REGION_N] += 1.0
+    acc[base + REGION_EX2] += ex * ex
+    acc[base + REGION_EY2] += ey * ey
+    acc[base + REGION_GAP2] += gap2
 
 
 def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory, rec: Records,

@@ -27,7 +27,7 @@ from platoonlab.engine.layout import (
 )
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
-from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.compile import PLAT, CompiledScenario
 
 _CAUSES = {
     NONFINITE: "state became non-finite (NaN or infinity)",
@@ -139,7 +139,7 @@ class EmbeddedBatch:
                 scenario=w.scenario.name, controller=c.name, engine="embedded", robots=w.names,
                 t=t, log=b.rec.log[i] if logged else None, acc=b.rec.acc[i],
                 zone_names=w.zone_names, n_bumps=w.bumps.shape[0],
-                state_names=c.state_names[: c.state0.size], gap=float(w.plat_p[0]),
+                state_names=c.state_names[: c.state0.size], gap=float(w.plat_p[PLAT["gap"]]),
                 duration=tm.duration if n == b.timing.n_ctrl + 1 else (n - 1) * tm.control_period,
             )  # fmt: skip
             st = b.rec.status[i]

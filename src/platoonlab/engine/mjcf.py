@@ -45,6 +45,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from platoonlab.errors import ScenarioError
+from platoonlab.model.terrain import SURF_MU, ZONE_MU
 from platoonlab.scenario.compile import CompiledScenario
 
 #: Fraction of the robot's weight carried by the rear caster.
@@ -144,7 +145,7 @@ def floor_tiles(world: CompiledScenario, margin: float = MARGIN) -> list[Tile]:
             n = n_strip.get(k, 0)
             n_strip[k] = n + 1
             label = "default" if k < 0 else world.zone_names[k]
-            mu = float(world.surface0[0]) if k < 0 else float(zones[k, 4])
+            mu = float(world.surface0[SURF_MU]) if k < 0 else float(zones[k, ZONE_MU])
             tiles.append(Tile(f"tile_{label}_{n}", xb[i], xb[i2 + 1], yb[j], yb[j + 1], mu, k))
             i = i2 + 1
     return tiles

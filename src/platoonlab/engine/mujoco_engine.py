@@ -190,7 +190,7 @@ def run(
     dof_damping, ctrl, qvel, xfrc = m.dof_damping, d.ctrl, d.qvel, d.xfrc_applied
     disturbed = bool(np.any(world.dist_p != 0.0))
     seed = np.uint64(world.scenario.seed)
-    gap = float(world.plat_p[0])
+    gap = float(world.plat_p[PLAT["gap"]])
     path = world.path
 
     def result(n: int) -> RunResult:

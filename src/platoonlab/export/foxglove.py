@@ -25,6 +25,7 @@ import numpy as np
 
 from platoonlab.export.run import RunData, bump_boxes, stamp_ns, topic_name, yaw_quaternion, zone_boxes
 from platoonlab.io import atomic_write_bytes
+from platoonlab.model.terrain import SURF_MU, ZONE_MU
 
 
 def _obj(props: dict[str, Any], title: str | None = None, desc: str = "") -> dict[str, Any]:
@@ -163,7 +164,8 @@ def _pose(x: float, y: float, th: float, z: float = 0.0) -> dict[str, Any]:
 def _arena(run: RunData, ns: int) -> dict[str, Any]:
     world = run.world
     ts = _time(ns)
-    lo, span = world.surface0[0], max(float(np.ptp(world.zones[:, 4])) if world.zones.size else 0.0, 0.05)
+    mu_range = float(np.ptp(world.zones[:, ZONE_MU])) if world.zones.size else 0.0
+    lo, span = world.surface0[SURF_MU], max(mu_range, 0.05)
     cubes = []
     texts = []
     for name, x0, x1, y0, y1, mu in zone_boxes(world):

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from platoonlab.engine.layout import ACC, CH, NACC_BASE, n_acc
+from platoonlab.engine.layout import ACC, CH, NACC_BASE, REGION_EX2, REGION_EY2, REGION_GAP2, n_acc
 from platoonlab.engine.result import RunResult
 from platoonlab.platoon.geometry import near_bump_mask, wrap_arc
 
@@ -95,16 +95,16 @@ def acc_from_log(
         m = region == reg
         base = NACC_BASE + 4 * reg
         acc[:, base] = m.sum(1)
-        acc[:, base + 1] = np.where(m, ex**2, 0).sum(1)
-        acc[:, base + 2] = np.where(m, ey**2, 0).sum(1)
-        acc[:, base + 3] = np.where(m, gap2, 0).sum(1)
+        acc[:, base + REGION_EX2] = np.where(m, ex**2, 0).sum(1)
+        acc[:, base + REGION_EY2] = np.where(m, ey**2, 0).sum(1)
+        acc[:, base + REGION_GAP2] = np.where(m, gap2, 0).sum(1)
     for b, bump in enumerate(bumps):
         m = near_bump_mask(x, y, bump, bump_window)
         base = NACC_BASE + 4 * (Z + 1) + 4 * b
         acc[:, base] = m.sum(1)
-        acc[:, base + 1] = np.where(m, ex**2, 0).sum(1)
-        acc[:, base + 2] = np.where(m, ey**2, 0).sum(1)
-        acc[:, base + 3] = np.where(m, gap2, 0).sum(1)
+        acc[:, base + REGION_EX2] = np.where(m, ex**2, 0).sum(1)
+        acc[:, base + REGION_EY2] = np.where(m, ey**2, 0).sum(1)
+        acc[:, base + REGION_GAP2] = np.where(m, gap2, 0).sum(1)
     return acc
 
 

@@ -20,6 +20,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon, Rectangle
 
+from platoonlab.model.terrain import SURF_MU, ZONE_MU
 from platoonlab.platoon.geometry import near_bump_mask
 from platoonlab.scenario.compile import CompiledScenario
 
@@ -57,7 +58,7 @@ def zone_intervals(t: np.ndarray, zone: np.ndarray, index: int) -> list[tuple[fl
 def distinct_zones(world: CompiledScenario) -> list[int]:
     """Indices of zones whose Coulomb μ differs from the default surface's."""
     mu0 = float(world.surface0[0])
-    return [k for k in range(world.zones.shape[0]) if not math.isclose(world.zones[k, 4], mu0)]
+    return [k for k in range(world.zones.shape[0]) if not math.isclose(world.zones[k, ZONE_MU], mu0)]
 
 
 def bump_footprint(bump: np.ndarray) -> np.ndarray:
@@ -153,7 +154,7 @@ def view_box(world: CompiledScenario) -> tuple[float, float, float, float]:
 
 def mu_norm(world: CompiledScenario) -> Normalize:
     """The colour scale of Coulomb μ over the zones and the default surface."""
-    mus = np.concatenate([world.zones[:, 4], world.surface0[:1]])
+    mus = np.concatenate([world.zones[:, ZONE_MU], world.surface0[SURF_MU:SURF_MU + 1]])
     lo, hi = float(mus.min()), float(mus.max())
     # Uniform ground: widen so the shading is a light, not saturated, colour.
     return Normalize(lo - 0.05, hi + 0.05) if math.isclose(lo, hi) else Normalize(lo, hi)
@@ -209,9 +210,9 @@ def shade_regions(ax: Axes, t: np.ndarray, x: np.ndarray, y: np.ndarray, zone: n
     """
     cmap, norm = colormaps[_ZONE_CMAP], mu_norm(world)
     for k in distinct_zones(world):
-        label = f"in {world.zone_names[k]} (μ={world.zones[k, 4]:g})" if legend else None
+        label = f"in {world.zone_names[k]} (μ={world.zones[k, ZONE_MU]:g})" if legend else None
         for a, b in zone_intervals(t, zone, k):
-            ax.axvspan(a, b, color=cmap(norm(world.zones[k, 4])), alpha=0.35, lw=0, label=label)
+            ax.axvspan(a, b, color=cmap(norm(world.zones[k, ZONE_MU])), alpha=0.35, lw=0, label=label)
             label = None
     window = world.scenario.arena.bump_window
     label = f"≤ {window:g} m from a bump" if legend else None
