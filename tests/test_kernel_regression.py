@@ -1,9 +1,10 @@
-"""Regression pins of the embedded kernel on ``paper-short`` (performance work guard).
+"""Regression pins of the embedded kernel on ``paper-short``, per controller.
 
-The values were produced by the kernel before the performance changes of issue 5
-(commit 1a6e613); optimisations must reproduce them to a relative tolerance of 1e-9
-(they are meant to be bit-identical). If a deliberate model change moves them,
-regenerate the numbers and say so in the commit message.
+The per-robot RMS, maximum-error and effort metrics and the per-pair gap metrics of a
+``paper-short`` run are pinned to a relative tolerance of 1e-9, and a batched run must
+give the same numbers as single runs. A change meant only to make the kernel faster
+must reproduce them (they are meant to be bit-identical). If a deliberate model change
+moves them, regenerate the numbers and say so in the commit message.
 """
 
 from __future__ import annotations

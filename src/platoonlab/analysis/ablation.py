@@ -1,4 +1,4 @@
-"""Ablations: one scenario under a set of controller variants, tabulated (issue 7).
+"""Ablations: one scenario under a set of controller variants, tabulated.
 
 Factors, each varied alone from the scenario's configuration of the controller:
 ``cross_adaptation`` (paper, lyapunov), ``switching`` (sat, sign), the boundary-layer

@@ -1,6 +1,6 @@
 """The true plant forces evaluated along a logged run, vectorised with numpy.
 
-These are the forces of DESIGN.md §1 (paper eqs. dyn and friction_eq, plus the
+These are the forces of docs/model.md §2.3, §3.1 and §4.1 (paper eqs. dyn and friction_eq, plus the
 terrain term the paper lacks) at arrays of logged states. They mirror the compiled
 kernel's ``_wheel_force`` / ``_deriv`` exactly (same zone rule, same bump slope, same
 smooth sign) and are tested against them, so the analysis sees the plant the
@@ -38,7 +38,7 @@ def zone_surface(
 
 
 def bump_gradient(x: np.ndarray, y: np.ndarray, bumps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Terrain gradient (∂h/∂x, ∂h/∂y) of the bumps at (x, y) (DESIGN.md §1).
+    """Terrain gradient (∂h/∂x, ∂h/∂y) of the bumps at (x, y) (docs/model.md §4.2).
 
     Vectorised :func:`platoonlab.model.terrain.bump_gradient`: across a bump of radius r
     protruding h, ``∂h/∂d = −d / sqrt(r² − d²)`` where ``r² − d² > (r − h)²``.
@@ -111,7 +111,7 @@ def body_forces(
     """Friction and terrain forces on the body at logged states (kernel ``_deriv``).
 
     The right wheel touches at (x + L sin θ, y − L cos θ) with rim speed v + ωL, the
-    left at (x − L sin θ, y + L cos θ) with v − ωL (DESIGN.md §1). ``mass`` may vary
+    left at (x − L sin θ, y + L cos θ) with v − ωL (docs/model.md §2.2). ``mass`` may vary
     along the samples (payload events).
     """
     L = half_track

@@ -1,4 +1,4 @@
-"""Gain tuning with Optuna (TPE, seeded), trials evaluated in batches (issue 7).
+"""Gain tuning with Optuna (TPE, seeded), trials evaluated in batches.
 
 The objective of a controller configuration is
 

@@ -2,7 +2,7 @@
 
 The model is always built from a :class:`~platoonlab.scenario.compile.CompiledScenario`
 (never kept by hand beside it), so the MuJoCo engine sees the same arena and robots as
-the embedded engine (DESIGN.md §1, §4, §5).
+the embedded engine (docs/model.md §10.5).
 
 Floor
     Only box tiles, top face at z = 0, no plane under them: one tile per friction zone
@@ -32,7 +32,7 @@ Robots
     chassis level; a frictionless front stop sphere a few millimetres above the road
     limits forward pitch; two wheel bodies on hinges driven by torque ``<motor>``
     actuators (gear 1, ``ctrlrange`` ± torque limit). Viscous wheel friction is the
-    hinge damping ``c·R²`` (the ground force is then ``c·ωR``, DESIGN.md §1), set per
+    hinge damping ``c·R²`` (the ground force is then ``c·ωR``, docs/model.md §3.1), set per
     control instant by the engine from the zone under each wheel.
 """
 

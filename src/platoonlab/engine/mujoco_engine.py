@@ -8,7 +8,7 @@ and dynamic laws, saturated wheel torques, the time series), and the ``<motor>``
 actuators hold the wheel torques while MuJoCo advances T_c.
 
 Friction: Coulomb friction is the contacts' (a traction limit, not a drag); the
-viscous term of DESIGN.md §1 is the hinge damping ``c·R²`` of each wheel, with c from the
+viscous term of docs/model.md §3.1 is the hinge damping ``c·R²`` of each wheel, with c from the
 zone under the wheel, updated at each control instant, so that the ground force is
 ``c·φ̇R`` (= c·v_j while the wheel rolls).
 

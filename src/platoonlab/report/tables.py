@@ -6,7 +6,7 @@ from typing import Any
 
 import pandas as pd
 
-#: Paper numbers (Gazebo, RMS in m): (standard, proposed), DESIGN.md §4.
+#: Paper numbers (Gazebo, RMS in m): (standard, proposed), on the scenario of docs/model.md §11.
 PAPER_TABLE1 = {
     ("robot1", "x"): (0.081, 0.076), ("robot1", "y"): (0.063, 0.056),
     ("robot2", "x"): (0.079, 0.076), ("robot2", "y"): (0.062, 0.058),

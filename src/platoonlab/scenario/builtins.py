@@ -1,4 +1,4 @@
-"""Built-in scenarios. ``paper`` is DESIGN.md §4; others are variants a user may run."""
+"""Built-in scenarios. ``paper`` is docs/model.md §11; others are variants a user may run."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def _quadrants(mu: tuple[float, float, float, float], c: tuple[float, ...]) -> l
 
 
 def paper() -> dict[str, Any]:
-    """The paper's experiment (DESIGN.md §4): figure-eight, friction quadrants, two bumps."""
+    """The paper's experiment (docs/model.md §11): figure-eight, friction quadrants, two bumps."""
     return {
         "name": "paper",
         "description": "The paper's experiment: 3 robots on the figure-eight, mu 0.13 in Q3, two bumps",
@@ -82,7 +82,7 @@ def _circle() -> dict[str, Any]:
 
 
 def _ext(name: str, description: str, **changes: Any) -> tuple[Callable[[], dict[str, Any]], str]:
-    """An issue-6 variant of the paper scenario: (builder, one-line description)."""
+    """A variant of the paper scenario with an optional feature: (builder, one-line description)."""
     return _variant(name=name, description=description, **changes), description
 
 

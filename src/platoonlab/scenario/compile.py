@@ -76,9 +76,9 @@ class CompiledScenario:
     env_p : ndarray, shape (6,)
         ``(g, ε_friction, max_speed, max_yaw_rate, max_tracking_error, bump_window)``.
     slopes, rough, wet, payload : ndarray
-        Issue 6's terrain slopes (S, SLOPE_NP), rough-road components (M, ROUGH_NP),
-        wet patches (P, WET_NP) and payload events (E, PAYLOAD_NP); see
-        :mod:`platoonlab.engine.features`.
+        Terrain slopes (S, SLOPE_NP), rough-road components (M, ROUGH_NP), wet patches
+        (P, WET_NP) and payload events (E, PAYLOAD_NP) (docs/model.md §4.3, §4.4, §3.6,
+        §5.2); see :mod:`platoonlab.engine.features`.
     xp, xi : ndarray, shapes (NXP,), (NXI,)
         Friction model, wear, sensing and communication parameters.
     """
@@ -282,7 +282,11 @@ def _payload_rows(scenario: Scenario, robots: list[RobotParams]) -> np.ndarray:
 
 
 def _extensions(scenario: Scenario, robots: list[RobotParams]) -> dict[str, np.ndarray]:
-    """Issue 6's arrays of a scenario (defaults when its features are absent)."""
+    """The arrays of a scenario's optional features (defaults when they are absent).
+
+    Terrain slopes, rough road, wet patches and payload events, and the friction-model,
+    wear, sensing and channel parameters (``xp``, ``xi``).
+    """
     ar = scenario.arena
     xp = xt.XP_DEFAULT.copy()
     xi = xt.XI_DEFAULT.copy()

@@ -47,7 +47,7 @@ def _between(lo: float, hi: float, *, lo_open: bool = False) -> Any:
 
 
 class Timing(StrictModel):
-    """Physics step, control period and duration (DESIGN.md §4)."""
+    """Physics step, control period and duration (docs/model.md §10.1)."""
 
     dt: Annotated[float, _between(DT_MIN, DT_MAX)] = 0.001
     control_period: Annotated[float, _between(DT_MIN, PERIOD_MAX)] = 0.01
@@ -158,7 +158,7 @@ class Region(StrictModel):
 
 
 class PayloadEvent(StrictModel):
-    """A load picked up (Δm > 0) or dropped (Δm < 0) by a robot (issue 6).
+    """A load picked up (Δm > 0) or dropped (Δm < 0) by a robot (docs/model.md §5.2).
 
     Fires once per robot: at the first control instant t_k ≥ ``at``, or at the first
     control instant the robot's centre is inside ``region``. The plant's m and J change;
@@ -285,7 +285,7 @@ class Zone(Surface):
 
 
 class Bump(StrictModel):
-    """A cylindrical speed bump (DESIGN.md §4)."""
+    """A cylindrical speed bump (docs/model.md §4.2)."""
 
     center: Point
     axis: Point = (1.0, 1.0)
@@ -313,7 +313,7 @@ def _unit(direction: tuple[float, float]) -> None:
 
 
 class Slope(StrictModel):
-    """A constant slope over an oriented rectangle (issue 6).
+    """A constant slope over an oriented rectangle (docs/model.md §4.3).
 
     Inside the rectangle of ``length`` (along ``direction``) × ``width`` centred at
     ``center`` the ground rises along ``direction`` at ``angle_deg``: ∇h = tan β · u.
@@ -332,7 +332,7 @@ class Slope(StrictModel):
 
 
 class Ramp(StrictModel):
-    """A ramp: an up slope, a flat top of ``top_length`` and a down slope (issue 6).
+    """A ramp: an up slope, a flat top of ``top_length`` and a down slope (docs/model.md §4.3).
 
     Travelling along ``direction`` the ground rises by ``height`` at ``angle_deg``, stays
     flat, and falls back: the height is continuous. ``center`` is the top's centre.
@@ -352,7 +352,7 @@ class Ramp(StrictModel):
 
 
 class RoughRoad(StrictModel):
-    """A seeded rough-road profile: a sum of plane sinusoids (issue 6).
+    """A seeded rough-road profile: a sum of plane sinusoids (docs/model.md §4.4).
 
     ``n_waves`` components with wavelengths log-uniform in ``wavelength``, random
     directions and phases; RMS height ``amplitude``.
@@ -452,7 +452,7 @@ class Disturbance(StrictModel):
 
 
 class Sensing(StrictModel):
-    """Seeded Gaussian noise (standard deviations) on what the controllers measure (issue 6).
+    """Seeded Gaussian noise (standard deviations) on what the controllers measure (docs/model.md §5.3).
 
     Position (m, each of x and y), heading (rad), speed (m/s), yaw rate (rad/s). Drawn
     per robot and control instant from a counter-based generator, so batching does
@@ -467,7 +467,7 @@ class Sensing(StrictModel):
 
 
 class Communication(StrictModel):
-    """The predecessor-to-follower channel of Algorithm 1 (issue 6).
+    """The predecessor-to-follower channel of Algorithm 1 (docs/model.md §5.4).
 
     The predecessor's reference arc length / measured position reach the follower
     ``delay`` control periods late, are broadcast every ``period`` control periods, and

@@ -1,4 +1,4 @@
-"""Sweeps: thousands of scenario variants, batched, on Dask, resumable (DESIGN.md §5).
+"""Sweeps: thousands of scenario variants, batched, on Dask, resumable (docs/architecture.md).
 
 >>> from platoonlab.sweep import read_sweep, expand, run_sweep, load_results
 >>> spec, folder = read_sweep("examples/sweep_q3_payload.toml")   # doctest: +SKIP

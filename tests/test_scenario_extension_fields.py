@@ -1,4 +1,4 @@
-"""Issue 6 scenario fields: bad input names the field; a full example round-trips."""
+"""Scenario fields of the optional features: bad input names the field; a full example round-trips."""
 
 from __future__ import annotations
 

@@ -1,8 +1,10 @@
-"""Issue 6 closing table: built-in scenarios × controllers × mean RMS metrics.
+"""Table of built-in scenarios × controllers × mean RMS metrics.
 
-Usage: ``python scripts/issue6_results.py [OUT.json]``. Not a test: it runs every
-issue-6 built-in for both controllers (75 s each) and prints a Markdown table plus the
-string-stability ratios of the 10- and 50-robot platoons.
+Usage: ``python scripts/builtin_metrics_table.py [OUT.json [SCENARIO ...]]``. Not a test:
+it runs the paper scenarios and the built-ins of the optional features (or the named
+SCENARIOs) for both controllers (75 s each) and prints a Markdown table plus the
+string-stability ratios of the 10- and 50-robot platoons; with OUT.json it also writes
+the rows there.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue 6 plant extensions against closed-form steady states (open-loop constant force).
+"""Optional plant features against closed-form steady states (open-loop constant force).
 
 With the ``constant`` law F = 3 N (or 4 N), τ = 0 on a straight line, a robot of mass m
 reaches the speed where the held force balances friction and gravity:

@@ -1,6 +1,8 @@
-"""Pins of ``paper-short`` metrics from before issue 6: the new features are off by default.
+"""Pins of ``paper-short`` metrics without optional features: they are off by default.
 
-Values computed with the kernel at e0e93c5 (before the extensions); rel tol 1e-9.
+A scenario that names none of the optional plant, terrain, sensing and channel features
+(docs/model.md §3.4–§3.7, §4.3, §4.4, §5) runs the base model; its metrics are pinned to a
+relative tolerance of 1e-9.
 """
 
 from __future__ import annotations
@@ -30,8 +32,8 @@ PINS = {
 
 
 @pytest.mark.parametrize("controller", ["proposed", "standard"])
-def test_paper_short_unchanged_with_extensions_off(controller: str) -> None:
-    # The pins predate predecessor_position as the paper's default: keep their mode.
+def test_paper_short_unchanged_with_features_off(controller: str) -> None:
+    # The pins are of the predecessor_target reference mode (docs/model.md §8.4).
     world = world_from(scenario_dict("paper-short", platoon__reference="predecessor_target"))
     m = summarize(run(world, controller, log=False))
     got = {

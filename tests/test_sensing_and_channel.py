@@ -1,4 +1,4 @@
-"""Issue 6 sensing noise and the predecessor channel (delay, rate, loss)."""
+"""Sensing noise and the predecessor channel (delay, rate, loss), docs/model.md §5.3, §5.4."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Long platoons, the string-stability report and the issue-6 built-ins."""
+"""Long platoons, the string-stability report and the built-ins of the optional features."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from platoonlab.scenario import builtin
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.compile import compile_scenario
 
-ISSUE6 = ["slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch", "stribeck", "lugre",
+FEATURE_BUILTINS = ["slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch", "stribeck", "lugre",
           "noisy-sensing", "lossy-comms", "rough-road", "platoon-10", "long-platoon"]  # fmt: skip
 
 
@@ -61,8 +61,8 @@ def test_closed_path_must_fit_the_platoon() -> None:
         world_from(scenario_dict("long-platoon", platoon__n_robots=80))
 
 
-def test_issue6_builtins_listed_and_compile() -> None:
-    for name in ISSUE6:
+def test_feature_builtins_listed_and_compile() -> None:
+    for name in FEATURE_BUILTINS:
         assert name in BUILTINS and BUILTINS[name][1]
         assert compile_scenario(builtin(name)).scenario.name == name
     assert compile_scenario(builtin("long-platoon")).n_robots == 50
