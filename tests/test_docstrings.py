@@ -23,18 +23,52 @@ import pytest
 
 import platoonlab
 
-#: Module prefixes whose docstrings other work is rewriting right now; their test is an
-#: expected failure until that work lands (then the prefix is removed from this list).
+#: Modules (or prefixes: ``platoonlab.engine`` covers its submodules) whose docstrings
+#: other work is rewriting right now; their test is an expected failure until that
+#: work lands (then the entry is removed from this list).
 PENDING_MODULES = (
-    "platoonlab.analysis",
-    "platoonlab.cli",
+    "platoonlab.analysis.ablation",
+    "platoonlab.analysis.apriori",
+    "platoonlab.analysis.bounds",
+    "platoonlab.analysis.bounds_report",
+    "platoonlab.analysis.executor",
+    "platoonlab.analysis.plant",
+    "platoonlab.analysis.runs",
+    "platoonlab.analysis.tune",
+    "platoonlab.analysis.variants",
+    "platoonlab.cli.analysis_cmds",
+    "platoonlab.cli.common",
+    "platoonlab.cli.core",
+    "platoonlab.cli.export_cmds",
+    "platoonlab.cli.mujoco_cmds",
+    "platoonlab.cli.progress",
+    "platoonlab.cli.sweep_cmds",
     "platoonlab.engine",
     "platoonlab.errors",
     "platoonlab.io",
     "platoonlab.pipeline",
-    "platoonlab.report",
-    "platoonlab.scenario",
-    "platoonlab.sweep",
+    "platoonlab.report.compare",
+    "platoonlab.report.figstyle",
+    "platoonlab.report.html",
+    "platoonlab.report.labels",
+    "platoonlab.report.page",
+    "platoonlab.report.plots",
+    "platoonlab.report.string_stability",
+    "platoonlab.report.tables",
+    "platoonlab.report.timeseries",
+    "platoonlab.scenario.compile",
+    "platoonlab.scenario.load",
+    "platoonlab.scenario.schema",
+    "platoonlab.sweep.batches",
+    "platoonlab.sweep.cluster",
+    "platoonlab.sweep.expand",
+    "platoonlab.sweep.paths",
+    "platoonlab.sweep.progress",
+    "platoonlab.sweep.report",
+    "platoonlab.sweep.runner",
+    "platoonlab.sweep.spec",
+    "platoonlab.sweep.store",
+    "platoonlab.sweep.worker",
     "platoonlab.validation",
 )
 
