@@ -45,7 +45,7 @@ def test_fifty_robot_platoon_runs_and_its_report_comes_from_the_run() -> None:
 
 
 def test_string_stability_of_a_hand_made_summary() -> None:
-    pairs = [{"name": f"r{i}-r{i + 1}", "rms_gap": g, "rms_gap_steady": g / 2}
+    pairs = [{"name": f"r{i}-r{i + 1}", "rms_gap": g, "rms_gap_steady": g / 2, "max_gap": 3 * g}
              for i, g in enumerate([0.1, 0.05, 0.08])]  # fmt: skip
     ss = string_stability({"pairs": pairs})
     assert [f["ratio"] for f in ss["followers"]] == pytest.approx([0.5, 1.6])

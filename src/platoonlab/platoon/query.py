@@ -57,6 +57,20 @@ def project(x: float, y: float, hint: int, path: PathTable) -> tuple[float, int]
 
     A local search (±window points) keeps the projection on the branch the robot is
     on where the figure-eight crosses itself.
+
+    Parameters
+    ----------
+    x, y : float
+        The point (m).
+    hint : int
+        Waypoint index to search around (the robot's nearest waypoint last time).
+    path : PathTable
+        The path tables (:class:`platoonlab.engine.batch.PathTable`).
+
+    Returns
+    -------
+    tuple of (float, int)
+        Arc length of the projection (m) and the nearest waypoint's index.
     """
     px, py, ds, closed, window = path.x, path.y, path.ds, path.closed, path.window
     n = px.shape[0]
@@ -101,7 +115,19 @@ def project(x: float, y: float, hint: int, path: PathTable) -> tuple[float, int]
 
 @njit(cache=True)
 def wrap_gap(g: float, length: float, closed: bool) -> float:
-    """Wrap an arc-length difference to (−length/2, length/2] on a closed path."""
+    """Wrap an arc-length difference to (−length/2, length/2] on a closed path.
+
+    The compiled twin of :func:`platoonlab.platoon.geometry.wrap_arc` (same rule).
+
+    Parameters
+    ----------
+    g : float
+        Arc-length difference (m).
+    length : float
+        Path length (m).
+    closed : bool
+        Whether the path is a loop (an open path leaves ``g`` unchanged).
+    """
     if closed:
         g = g % length
         if g > 0.5 * length:
