@@ -199,7 +199,10 @@ def test_compare_engines_with_diverged_runs_exits_3(tmp_path: Path, capsys: Any,
     data["limits"]["max_tracking_error"] = 0.03  # the references start at speed: diverges at ~0.02 s
     f = write_toml(tmp_path / "s.toml", data)
     rc, _, err = invoke(["compare-engines", f, "-c", "proposed", "--out", tmp_path / "o"], capsys)
-    assert rc == 3 and "simulation diverged: robot1 at t = 0.020 s" in err, err
+    # Both runs diverge; their samples up to the divergence are kept and the folder is
+    # written, and the exit code says so.
+    assert rc == 3 and "2 of 2 runs diverged" in err, err
+    assert (tmp_path / "o" / "compare.json").is_file()
     # A MuJoCo run that diverges keeps its samples and the report is written: still exit 3.
     real = mujoco_cmds.run_both
 

@@ -122,7 +122,7 @@ def test_bad_platoon_options_name_the_field(field: str, value: object, accepts: 
 
 def test_a_platoon_that_does_not_fit_at_speed_is_refused() -> None:
     data = scenario_dict("long-platoon")
-    data["platoon"]["headway"] = 1.0  # 0.5 + 1.0 · 2 = 2.5 m · 50 robots > 74 m
+    data["platoon"].update(spacing="time_headway", headway=1.0, gap=0.5)  # 2.5 m · 50 > 74 m
     with pytest.raises(ScenarioError, match="platoon.gap"):
         world_from(data)
 

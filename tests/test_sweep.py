@@ -119,7 +119,7 @@ def test_groups_zip_and_replicates_set_seeds() -> None:
     [
         ({"arena.zones.Q3.muu": {"values": [0.1]}}, {}, "arena.zones.Q3.muu: unknown key 'muu'"),
         ({"arena.zones.Q9.mu": {"values": [0.1]}}, {}, "Q1, Q2, Q3, Q4"),
-        ({"platoon.robott.payload": {"values": [0.1]}}, {}, "valid keys: algorithm, gap"),
+        ({"platoon.robott.payload": {"values": [0.1]}}, {}, "valid keys: algorithm, feed_forward, gap"),
         ({"platoon.robot.payload": {"values": []}}, {}, "platoon.robot.payload: empty grid"),
         ({"platoon.robot.payload": {"linspace": [0, 1, 0]}}, {}, "platoon.robot.payload: empty grid"),
         ({"platoon.speed": {"dist": "loguniform", "low": 0.0, "high": 1.0, "n": 3}}, {},
