@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 if TYPE_CHECKING:
+    from platoonlab.engine.batch import PlantState, Robots
     from platoonlab.scenario.compile import CompiledScenario
 
 # Friction models (xi[XI_FMODEL]).
@@ -229,3 +230,23 @@ def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) ->
             _pad_world([w.surface0 for w in worlds], wp),
         )  # fmt: skip
     return Features(sensing, channel, payload, plant)
+
+
+@njit(cache=True, _nrt=False)
+def apply_payload(ev: Payload, w: int, r: int, t: float, st: PlantState, rob: Robots) -> None:
+    """Fire robot r's due payload events of world w at instant t: m += Δm, J += ΔJ."""
+    events = ev.events[w]
+    for e in range(events.shape[0]):
+        who = int(events[e, PAY_ROBOT])
+        if ev.fired[w, e, r] or not (who == -1 or who == r):
+            continue
+        if events[e, PAY_MODE] == 0.0:
+            due = t >= events[e, PAY_T] - 1e-9
+        else:
+            x = st.x[r, w]
+            y = st.y[r, w]
+            due = events[e, PAY_X0] <= x < events[e, PAY_X1] and events[e, PAY_Y0] <= y < events[e, PAY_Y1]
+        if due:
+            ev.fired[w, e, r] = True
+            rob.mass[r, w] += events[e, PAY_DM]
+            rob.inertia[r, w] += events[e, PAY_DJ]

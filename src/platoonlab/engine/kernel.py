@@ -32,7 +32,7 @@ from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.engine import plant as pl
 from platoonlab.engine import plant_point as pp
 from platoonlab.engine.batch import Batch
-from platoonlab.engine.control_step import actuate, apply_payload, fail, observe, record
+from platoonlab.engine.control_step import actuate, fail, observe, record
 from platoonlab.engine.features import (
     COULOMB_VISCOUS,
     LUGRE,
@@ -47,6 +47,7 @@ from platoonlab.engine.features import (
     ExtendedPlant,
     Payload,
     Sensing,
+    apply_payload,
     hash_uniform,
     wet_factors,
 )

@@ -28,8 +28,8 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
-from platoonlab.engine.control_step import apply_payload, zone_at
-from platoonlab.engine.features import hash_uniform
+from platoonlab.engine.control_step import zone_at
+from platoonlab.engine.features import apply_payload, hash_uniform
 from platoonlab.engine.kernel import control_for
 from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
 from platoonlab.engine.mjcf import build_mjcf

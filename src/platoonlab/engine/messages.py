@@ -1,0 +1,123 @@
+"""What a robot measures and what it hears: sensing noise and the predecessor channel.
+
+Called by the control step (:mod:`platoonlab.engine.control_step`) of every engine
+(``docs/model.md`` §5.3, §5.4): counter-based draws, so that a world's noise and message
+losses are the same whatever the batch, the thread or the engine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from platoonlab.engine.batch import (
+    OB_KR,
+    OB_VM,
+    Memory,
+    PlantState,
+    Records,
+)
+from platoonlab.engine.features import (
+    MSG_CURV,
+    MSG_INDEX,
+    MSG_SMEAS,
+    MSG_SPEED,
+    MSG_SREF,
+    NMSG,
+    Channel,
+    Sensing,
+    gauss,
+    hash_uniform,
+)
+
+
+@njit(cache=True, _nrt=False)
+def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float, float, float, float, float]:
+    """What robot r's controller measures at sample k: the state plus seeded noise.
+
+    Gaussian noise of the ``[sensing]`` standard deviations on position, heading, speed
+    and yaw rate, counter-based (the same draws whatever the batching or the engine).
+    """
+    seed = sn.seed[w]
+    nz = np.uint64(k)
+    a0 = np.uint64(16 * r + 1)
+    # The counters exactly as the project has always drawn them (a0 + 2 … promote the
+    # same way in every engine), so that seeded runs reproduce.
+    return (  # noqa: E501 (one line per measured quantity)
+        st.x[r, w] + sn.position[w] * gauss(hash_uniform(seed, a0, nz), hash_uniform(seed, a0 + 1, nz)),
+        st.y[r, w] + sn.position[w] * gauss(hash_uniform(seed, a0 + 2, nz), hash_uniform(seed, a0 + 3, nz)),
+        st.theta[r, w] + sn.heading[w] * gauss(hash_uniform(seed, a0 + 4, nz), hash_uniform(seed, a0 + 5, nz)),  # noqa: E501
+        st.v[r, w] + sn.speed[w] * gauss(hash_uniform(seed, a0 + 6, nz), hash_uniform(seed, a0 + 7, nz)),
+        st.omega[r, w] + sn.yaw_rate[w] * gauss(hash_uniform(seed, a0 + 8, nz), hash_uniform(seed, a0 + 9, nz)),  # noqa: E501
+    )  # fmt: skip
+
+
+@njit(cache=True, _nrt=False)
+def send(ch: Channel, w: int, r: int, k: int, sr: float, sm: float, idx: int, v: float, kap: float) -> None:
+    """Robot r's message at instant k into the channel's ring (``docs/model.md`` §5.4).
+
+    (reference arc length, measured projection, reference index, measured speed,
+    curvature at the reference); the ring has ``delay + 1`` slots.
+    """
+    slot = ch.history[w, r, k % (ch.delay[w] + 1)]
+    slot[MSG_SREF] = sr
+    slot[MSG_SMEAS] = sm
+    slot[MSG_INDEX] = idx
+    slot[MSG_SPEED] = v
+    slot[MSG_CURV] = kap
+
+
+@njit(cache=True, _nrt=False)
+def _deliver(ch: Channel, w: int, src: int, k: int, held: np.ndarray, draw: np.uint64) -> None:
+    """Copy the message ``src`` sent at k − delay into ``held`` if it was broadcast and not lost."""
+    d = ch.delay[w]
+    ks = k - d
+    if k == 0:
+        first = ch.history[w, src, 0]
+        for q in range(held.shape[0]):
+            held[q] = first[q]
+    if ks >= 0 and ks % ch.period[w] == 0:
+        lost = False
+        if ch.loss[w] > 0.0:
+            lost = 0.5 * (hash_uniform(ch.seed[w], draw, np.uint64(ks)) + 1.0) < ch.loss[w]
+        if not lost:
+            sent = ch.history[w, src, ks % (d + 1)]
+            for q in range(held.shape[0]):
+                held[q] = sent[q]
+
+
+@njit(cache=True, _nrt=False)
+def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> None:
+    """Follower r's view of its predecessor (and leader) through the channel (``docs/model.md`` §5.4).
+
+    The messages robots sent (:func:`send`) enter a ring of ``delay + 1`` slots; the
+    message sent at k − delay arrives if it was a broadcast instant ((k − delay) %
+    period == 0) and was not lost (probability ``loss``, a counter-based draw per
+    receiver, source and instant); otherwise the follower holds the last one (at k = 0
+    the current one). Delay 0, period 1, loss 0 passes the current messages unchanged.
+
+    Updates the held row ``ch.held[w, r]``: the predecessor's message (``NMSG`` slots),
+    then the leader's (updated only when ``leader``).
+    """
+    h = ch.held[w, r]
+    _deliver(ch, w, r - 1, k, h[:NMSG], np.uint64(r))
+    if leader:
+        _deliver(ch, w, 0, k, h[NMSG:], np.uint64(r) + np.uint64(1 << 32))
+
+
+@njit(cache=True, _nrt=False)
+def heard(w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel | None,
+           leader: bool) -> tuple[float, float, int, float, float, float, float, float]:  # fmt: skip
+    """What follower r knows at k: predecessor (s_ref, s_meas, index, v, κ), leader (s_ref, s_meas, v).
+
+    Straight from the senders without a channel, else what the channel delivered.
+    """
+    if channel is not None:
+        if channel.on[w]:
+            receive(channel, w, r, k, leader)
+            h = channel.held[w, r]
+            return (h[MSG_SREF], h[MSG_SMEAS], int(h[MSG_INDEX]), h[MSG_SPEED], h[MSG_CURV],
+                    h[NMSG + MSG_SREF], h[NMSG + MSG_SMEAS], h[NMSG + MSG_SPEED])  # fmt: skip
+    p = r - 1
+    return (mem.s_ref[p, w], mem.s_meas[p, w], int(mem.ref_idx[p, w]), rec.obs[w, p, OB_VM],
+            rec.obs[w, p, OB_KR], mem.s_ref[0, w], mem.s_meas[0, w], rec.obs[w, 0, OB_VM])  # fmt: skip
