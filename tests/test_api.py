@@ -55,3 +55,10 @@ def test_load_run_refuses_a_plain_folder(tmp_path: Path) -> None:
         pl.load_run(tmp_path)
     with pytest.raises(ScenarioError, match="not a folder"):
         pl.load_run(tmp_path / "nope")
+
+
+def test_a_diverging_policy_is_reported_not_raised(short) -> None:  # noqa: ANN001
+    R = short.n_robots
+    res = pl.run(short, controllers={"full": lambda x: {"tau_r": np.full(R, 1e3), "tau_l": np.full(R, 1e3)}})
+    assert res.metrics["status"] == "diverged" and res.metrics["runs"]["full"]["status"] == "diverged"
+    assert "full" in res.diverged and len(res.runs["full"].t) < 101

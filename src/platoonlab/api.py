@@ -28,12 +28,15 @@ import numpy as np
 import pandas as pd
 
 from platoonlab.control.base import DynamicController, register_controller
+from platoonlab.engine import get_engine
 from platoonlab.engine.batch import LAW_INPUTS, OBSERVATION
+from platoonlab.engine.embedded import diverged_error
+from platoonlab.engine.layout import STATUS_SAMPLE
 from platoonlab.engine.result import RunResult
 from platoonlab.engine.stepping import StepBatch
-from platoonlab.errors import ScenarioError
+from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.io import MARKER
-from platoonlab.pipeline import Experiment, experiment, run_experiment, write_outputs
+from platoonlab.pipeline import Experiment, experiment, run_experiment, run_keeping_divergence, write_outputs
 from platoonlab.scenario import load as _load
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.schema import Scenario
@@ -124,7 +127,7 @@ def run_policy(world: CompiledScenario, policy: Policy, *, name: str = "python",
             sb.step(np.reshape(f, (1, R)), np.reshape(tau, (1, R)))
         if not sb.alive[0]:
             break
-    return sb.results()[0]
+    return sb.results(raise_on_divergence=False)[0]
 
 
 @dataclass
@@ -143,6 +146,8 @@ class Result:
         What ``metrics.json`` holds (per controller, per robot, per zone and bump).
     tables : dict of str to DataFrame
         Tables I and II, per region, the summary (the run folder's CSVs).
+    diverged : dict of str to SimulationDiverged
+        The runs that diverged (their results hold the samples before).
     """
 
     world: CompiledScenario
@@ -150,6 +155,7 @@ class Result:
     runs: dict[str, RunResult]
     metrics: dict[str, Any]
     tables: dict[str, pd.DataFrame]
+    diverged: dict[str, SimulationDiverged] = field(default_factory=dict)
 
     @property
     def frame(self) -> pd.DataFrame:
@@ -166,7 +172,7 @@ class Result:
         figures : bool
             Also write the figures and ``report.html``.
         """
-        exp = Experiment(self.world, self.engine, self.runs, self.metrics, self.tables)
+        exp = Experiment(self.world, self.engine, self.runs, self.metrics, self.tables, self.diverged)
         return write_outputs(exp, Path(out), figures=figures)
 
 
@@ -195,25 +201,32 @@ def run(scenario: Any, controllers: Any = None, *, engine: str = "embedded") -> 
         items = [(None, c) for c in controllers]
     if all(isinstance(c, str) and label is None for label, c in items):
         exp = run_experiment(world, [c for _, c in items], engine=engine)
-        return Result(world, engine, exp.results, exp.metrics, exp.tables)
-    from platoonlab.engine import get_engine
-
+        return Result(world, engine, exp.results, exp.metrics, exp.tables, exp.diverged)
+    get_engine(engine)  # a clear error for an engine that is not installed, before any run
     runs: dict[str, RunResult] = {}
+    diverged: dict[str, SimulationDiverged] = {}
     for i, (label, c) in enumerate(items):
         if isinstance(c, str):
             c = world.controller(c)
         if isinstance(c, DynamicController):
-            res = get_engine(engine)(world, c, log=True)
+            res, err = run_keeping_divergence(world, c, engine)
             res.controller = label or c.name
         elif callable(c):
             if engine != "embedded":
                 raise ScenarioError(f"engine {engine!r}: Python policies run on the embedded engine only")
             res = run_policy(world, c, name=label or getattr(c, "__name__", f"policy{i}"))
+            err = None
+            status = res.extra.pop("diverged", None)
+            if status is not None:
+                err = diverged_error(world, status, world.scenario.timing.control_period)
+                res = res.head(int(status[STATUS_SAMPLE]))
         else:
             raise ScenarioError(f"controllers: {c!r} is not a controller name, controller or callable")
         runs[res.controller] = res
-    exp = experiment(world, engine, runs)
-    return Result(world, engine, runs, exp.metrics, exp.tables)
+        if err is not None:
+            diverged[res.controller] = err
+    exp = experiment(world, engine, runs, diverged)
+    return Result(world, engine, runs, exp.metrics, exp.tables, diverged)
 
 
 @dataclass

@@ -96,6 +96,9 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
     wrote = "metrics.json, tables CSV, timeseries.parquet, scenario.toml"
     wrote += ", figures, report.html" if figures else "; no figures or report (--no-figures)"
     console.print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s ({wrote})")
+    if exp.diverged:
+        # The folder holds the series up to the divergence; the exit code is still 3.
+        raise next(iter(exp.diverged.values()))
     return exp
 
 

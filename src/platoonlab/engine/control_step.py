@@ -31,6 +31,7 @@ from platoonlab.engine.batch import (
     OB_E3,
     OB_GAP,
     OB_GAPE,
+    OB_KR,
     OB_SP,
     OB_SR,
     OB_THM,
@@ -54,23 +55,8 @@ from platoonlab.engine.batch import (
     Timing,
 )
 from platoonlab.engine.features import (
-    MSG_INDEX,
-    MSG_SMEAS,
-    MSG_SREF,
-    PAY_DJ,
-    PAY_DM,
-    PAY_MODE,
-    PAY_ROBOT,
-    PAY_T,
-    PAY_X0,
-    PAY_X1,
-    PAY_Y0,
-    PAY_Y1,
     Channel,
-    Payload,
     Sensing,
-    gauss,
-    hash_uniform,
 )
 from platoonlab.engine.layout import ACC as _ACC
 from platoonlab.engine.layout import (
@@ -79,6 +65,10 @@ from platoonlab.engine.layout import (
     NACC_BASE,
     NONFINITE,
     OK,
+    REGION_EX2,
+    REGION_EY2,
+    REGION_GAP2,
+    REGION_N,
     REGION_NP,
     SPEED,
     STATUS_CAUSE,
@@ -87,8 +77,10 @@ from platoonlab.engine.layout import (
     TRACKING,
     YAW_RATE,
 )
+from platoonlab.engine.messages import heard, measure, send
 from platoonlab.model import robot as _robot
 from platoonlab.platoon import query, reference
+from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
 
 
 def _inline(f):  # noqa: ANN001, ANN202
@@ -124,60 +116,6 @@ C_TQR, C_TQL, C_SP, C_SR, C_ZONE = CH["tau_r"], CH["tau_l"], CH["s_path"], CH["s
 IN_EV, IN_EW, IN_VC, IN_WC = 0, 1, 4, 5
 OUT_F, OUT_TAU, OUT_DIAG0 = 0, 1, 2
 N_DIAG = 4
-
-
-@njit(cache=True, _nrt=False)
-def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float, float, float, float, float]:
-    """What robot r's controller measures at sample k: the state plus seeded noise.
-
-    Gaussian noise of the ``[sensing]`` standard deviations on position, heading, speed
-    and yaw rate, counter-based (the same draws whatever the batching or the engine).
-    """
-    seed = sn.seed[w]
-    nz = np.uint64(k)
-    a0 = np.uint64(16 * r + 1)
-    # The counters exactly as the project has always drawn them (a0 + 2 … promote the
-    # same way in every engine), so that seeded runs reproduce.
-    return (  # noqa: E501 (one line per measured quantity)
-        st.x[r, w] + sn.position[w] * gauss(hash_uniform(seed, a0, nz), hash_uniform(seed, a0 + 1, nz)),
-        st.y[r, w] + sn.position[w] * gauss(hash_uniform(seed, a0 + 2, nz), hash_uniform(seed, a0 + 3, nz)),
-        st.theta[r, w] + sn.heading[w] * gauss(hash_uniform(seed, a0 + 4, nz), hash_uniform(seed, a0 + 5, nz)),  # noqa: E501
-        st.v[r, w] + sn.speed[w] * gauss(hash_uniform(seed, a0 + 6, nz), hash_uniform(seed, a0 + 7, nz)),
-        st.omega[r, w] + sn.yaw_rate[w] * gauss(hash_uniform(seed, a0 + 8, nz), hash_uniform(seed, a0 + 9, nz)),  # noqa: E501
-    )  # fmt: skip
-
-
-@njit(cache=True, _nrt=False)
-def receive(ch: Channel, w: int, r: int, k: int, ps: float, pp: float, pi: int) -> tuple[float, float, int]:
-    """Follower r's view of its predecessor through the channel (``docs/model.md`` §7).
-
-    The predecessor's (reference arc length, measured projection, reference index) at
-    instant k enter a ring of ``delay + 1`` slots; the message sent at k − delay
-    arrives if it was a broadcast instant ((k − delay) % period == 0) and was not lost
-    (probability ``loss``, counter-based draw); otherwise the follower holds the last
-    value. Delay 0, period 1, loss 0 returns (ps, pp, pi) unchanged.
-    """
-    d = ch.delay[w]
-    slot = ch.history[w, r - 1, k % (d + 1)]
-    slot[MSG_SREF] = ps
-    slot[MSG_SMEAS] = pp
-    slot[MSG_INDEX] = pi
-    h = ch.held[w, r]
-    if k == 0:
-        h[MSG_SREF] = ps
-        h[MSG_SMEAS] = pp
-        h[MSG_INDEX] = pi
-    ks = k - d
-    if ks >= 0 and ks % ch.period[w] == 0:
-        lost = False
-        if ch.loss[w] > 0.0:
-            lost = 0.5 * (hash_uniform(ch.seed[w], np.uint64(r), np.uint64(ks)) + 1.0) < ch.loss[w]
-        if not lost:
-            src = ch.history[w, r - 1, ks % (d + 1)]
-            h[MSG_SREF] = src[MSG_SREF]
-            h[MSG_SMEAS] = src[MSG_SMEAS]
-            h[MSG_INDEX] = src[MSG_INDEX]
-    return h[MSG_SREF], h[MSG_SMEAS], int(h[MSG_INDEX])
 
 
 @njit(cache=True, _nrt=False)
@@ -226,24 +164,32 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
     mem.s_meas[r, w] = spm
     s_lead, vd_t = leader_progress(k * tm.period, pl.speed[w], pl.ramp_up[w])
     snap = False
+    pk = 0.0
     if r == 0:
         sr = pl.start_s[w] + s_lead
         mem.ref_idx[0, w] = int(math.floor((sr % path.length if path.closed else sr) / path.ds))
         sr = clamp_arc(sr, path.length, path.closed, n, path.ds)
     else:
-        ps = mem.s_ref[r - 1, w]
-        pp = mem.s_meas[r - 1, w]
-        pi = mem.ref_idx[r - 1, w]
-        if channel is not None:
-            if channel.on[w]:
-                ps, pp, pi = receive(channel, w, r, k, ps, pp, pi)
+        lw = pl.leader_weight[w]
+        ps, pp, pi, pv, pk, ls, lp, lv = heard(w, r, k, mem, rec, channel, lw > 0.0)
         target = pl.ref_mode == REF_TARGET
         base = ps if target else pp
         i_pred = pi if target else int(math.floor(base / path.ds))
-        sr, idx, snap = follower_reference(base, i_pred, pl.gap[w], path.ds, n, path.length,
+        # Spacing policy (docs/model.md §8.6): d, or d0 + h·v with the follower's speed.
+        gap = pl.gap[w] + pl.headway[w] * vm
+        if lw > 0.0:
+            # Information (§8.5): where the leader's broadcast puts the predecessor,
+            # r − 1 gaps behind it, blended into the walk's base.
+            lb = (ls if target else lp) - (r - 1) * gap
+            base += lw * wrap_gap(lb - base, path.length, path.closed)
+            i_pred = int(math.floor((base % path.length if path.closed else base) / path.ds))
+            pv += lw * (lv - pv)
+        sr, idx, snap = follower_reference(base, i_pred, gap, path.ds, n, path.length,
                                            path.closed, pl.alg_mode == 1)  # fmt: skip
         if snap:
             mem.ref_idx[r, w] = idx
+        if pl.feed_forward[w] != FF_NONE:
+            vd_t = pv
     mem.s_ref[r, w] = sr
     xr, yr, thr, kap = path_point(sr, path, snap)
     e1, e2, e3 = posture_error(xm, ym, thm, xr, yr, thr)
@@ -253,7 +199,11 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
         return TRACKING
     # On an open path a reference that reached the end stops there.
     vd_r = vd_t if path.closed or sr < (n - 1) * path.ds - 1e-12 else 0.0
-    vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap, pl.k1[w], pl.k2[w], pl.k3[w])
+    kap_r = pk if r > 0 and pl.feed_forward[w] == FF_SPEED_CURVATURE else kap
+    if channel is not None:
+        if channel.on[w]:
+            send(channel, w, r, k, sr, spm, mem.ref_idx[r, w], vm, kap)
+    vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap_r, pl.k1[w], pl.k2[w], pl.k3[w])
     velocity_inputs(rec.inp[w, r], vm, omm, vc, wc, mem.vc_prev[r, w], mem.wc_prev[r, w],
                     tm.period, k == 0)  # fmt: skip
     mem.vc_prev[r, w] = vc
@@ -271,12 +221,15 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
     ob[OB_YR] = yr
     ob[OB_THR] = thr
     ob[OB_VR] = vd_r
-    ob[OB_WR] = vd_r * kap
+    ob[OB_WR] = vd_r * kap_r
     ob[OB_SP] = sp
     ob[OB_SR] = sr
+    ob[OB_KR] = kap
     if r > 0:
-        ob[OB_GAP] = pl.gap[w] - wrap_gap(mem.s_proj[r - 1, w] - sp, path.length, path.closed)
-        ob[OB_GAPE] = pl.gap[w] - math.sqrt((st.x[r - 1, w] - x) ** 2 + (st.y[r - 1, w] - y) ** 2)
+        # The desired gap of the spacing policy at the true speed (the metrics' state).
+        want = pl.gap[w] + pl.headway[w] * v
+        ob[OB_GAP] = want - wrap_gap(mem.s_proj[r - 1, w] - sp, path.length, path.closed)
+        ob[OB_GAPE] = want - math.sqrt((st.x[r - 1, w] - x) ** 2 + (st.y[r - 1, w] - y) ** 2)
     return OK
 
 
@@ -301,10 +254,10 @@ def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
 
 @njit(cache=True, _nrt=False)
 def _region(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
-    acc[base] += 1.0
-    acc[base + 1] += ex * ex
-    acc[base + 2] += ey * ey
-    acc[base + 3] += gap2
+    acc[base + REGION_N] += 1.0
+    acc[base + REGION_EX2] += ex * ex
+    acc[base + REGION_EY2] += ey * ey
+    acc[base + REGION_GAP2] += gap2
 
 
 def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory, rec: Records,
@@ -404,26 +357,6 @@ def fail(rec: Records, w: int, r: int, k: int, cause: int) -> None:
     rec.status[w, STATUS_CAUSE] = cause
     rec.status[w, STATUS_ROBOT] = r
     rec.status[w, STATUS_SAMPLE] = k
-
-
-@njit(cache=True, _nrt=False)
-def apply_payload(ev: Payload, w: int, r: int, t: float, st: PlantState, rob: Robots) -> None:
-    """Fire robot r's due payload events of world w at instant t: m += Δm, J += ΔJ."""
-    events = ev.events[w]
-    for e in range(events.shape[0]):
-        who = int(events[e, PAY_ROBOT])
-        if ev.fired[w, e, r] or not (who == -1 or who == r):
-            continue
-        if events[e, PAY_MODE] == 0.0:
-            due = t >= events[e, PAY_T] - 1e-9
-        else:
-            x = st.x[r, w]
-            y = st.y[r, w]
-            due = events[e, PAY_X0] <= x < events[e, PAY_X1] and events[e, PAY_Y0] <= y < events[e, PAY_Y1]
-        if due:
-            ev.fired[w, e, r] = True
-            rob.mass[r, w] += events[e, PAY_DM]
-            rob.inertia[r, w] += events[e, PAY_DJ]
 
 
 #: The law's input width (the documented law signature).

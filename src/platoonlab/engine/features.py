@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 if TYPE_CHECKING:
+    from platoonlab.engine.batch import PlantState, Robots
     from platoonlab.scenario.compile import CompiledScenario
 
 # Friction models (xi[XI_FMODEL]).
@@ -50,8 +51,10 @@ WET_PAD = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])  # empty rectangle
 PAYLOAD_FIELDS = ("robot", "mode", "t", "x0", "x1", "y0", "y1", "delta_mass", "delta_inertia")
 PAY_ROBOT, PAY_MODE, PAY_T, PAY_X0, PAY_X1, PAY_Y0, PAY_Y1, PAY_DM, PAY_DJ = range(9)
 PAYLOAD_NP = len(PAYLOAD_FIELDS)
-#: A message of the predecessor channel: (reference arc length, measured projection, index).
-MSG_SREF, MSG_SMEAS, MSG_INDEX = 0, 1, 2
+#: A message of the predecessor channel: (reference arc length, measured projection,
+#: reference index, measured speed, curvature at the reference) (``docs/model.md`` §5.4).
+MSG_SREF, MSG_SMEAS, MSG_INDEX, MSG_SPEED, MSG_CURV = 0, 1, 2, 3, 4
+NMSG = 5
 PAYLOAD_PAD = np.array([-2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # robot −2: nobody
 
 # Per-robot friction state handed to the plant (rx[r]): (mu scale, c scale, z_right, z_left).
@@ -124,8 +127,8 @@ class Channel(NamedTuple):
     period: np.ndarray  # (Wp,) int64
     loss: np.ndarray  # (Wp,) probability
     seed: np.ndarray  # (Wp,) uint64
-    history: np.ndarray  # (Wp, R, max delay + 1, 3): sent (s_ref, s_meas, ref index)
-    held: np.ndarray  # (Wp, R, 3): what each follower holds
+    history: np.ndarray  # (Wp, R, max delay + 1, NMSG): what robot r sent at each instant
+    held: np.ndarray  # (Wp, R, 2 NMSG): what each follower holds of its predecessor, its leader
 
 
 class Payload(NamedTuple):
@@ -206,7 +209,7 @@ def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) ->
             on, delay, np.where(on, xi[:, XI_PERIOD], 1), xp[:, XP_LOSS].copy(),
             np.array([_stream(s, int(x), 0x8CB92BA72F3D8DD7) for s, x in zip(seeds, xi[:, XI_COMM_SEED],
                                                                              strict=True)]),
-            np.zeros((wp, n_robots, int(delay.max()) + 1, 3)), np.zeros((wp, n_robots, 3)),
+            np.zeros((wp, n_robots, int(delay.max()) + 1, NMSG)), np.zeros((wp, n_robots, 2 * NMSG)),
         )  # fmt: skip
     if any(w.payload.shape[0] for w in worlds):
         ev = _pad_world([w.payload.reshape(-1, PAYLOAD_NP) for w in worlds], wp, PAYLOAD_PAD)
@@ -227,3 +230,23 @@ def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) ->
             _pad_world([w.surface0 for w in worlds], wp),
         )  # fmt: skip
     return Features(sensing, channel, payload, plant)
+
+
+@njit(cache=True, _nrt=False)
+def apply_payload(ev: Payload, w: int, r: int, t: float, st: PlantState, rob: Robots) -> None:
+    """Fire robot r's due payload events of world w at instant t: m += Δm, J += ΔJ."""
+    events = ev.events[w]
+    for e in range(events.shape[0]):
+        who = int(events[e, PAY_ROBOT])
+        if ev.fired[w, e, r] or not (who == -1 or who == r):
+            continue
+        if events[e, PAY_MODE] == 0.0:
+            due = t >= events[e, PAY_T] - 1e-9
+        else:
+            x = st.x[r, w]
+            y = st.y[r, w]
+            due = events[e, PAY_X0] <= x < events[e, PAY_X1] and events[e, PAY_Y0] <= y < events[e, PAY_Y1]
+        if due:
+            ev.fired[w, e, r] = True
+            rob.mass[r, w] += events[e, PAY_DM]
+            rob.inertia[r, w] += events[e, PAY_DJ]

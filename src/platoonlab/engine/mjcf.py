@@ -2,7 +2,7 @@
 
 The model is always built from a :class:`~platoonlab.scenario.compile.CompiledScenario`
 (never kept by hand beside it), so the MuJoCo engine sees the same arena and robots as
-the embedded engine (DESIGN.md §1, §4, §5).
+the embedded engine (docs/model.md §10.5).
 
 Floor
     Only box tiles, top face at z = 0, no plane under them: one tile per friction zone
@@ -32,7 +32,7 @@ Robots
     chassis level; a frictionless front stop sphere a few millimetres above the road
     limits forward pitch; two wheel bodies on hinges driven by torque ``<motor>``
     actuators (gear 1, ``ctrlrange`` ± torque limit). Viscous wheel friction is the
-    hinge damping ``c·R²`` (the ground force is then ``c·ωR``, DESIGN.md §1), set per
+    hinge damping ``c·R²`` (the ground force is then ``c·ωR``, docs/model.md §3.1), set per
     control instant by the engine from the zone under each wheel.
 """
 
@@ -45,6 +45,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from platoonlab.errors import ScenarioError
+from platoonlab.model.terrain import SURF_MU, ZONE_MU
 from platoonlab.scenario.compile import CompiledScenario
 
 #: Fraction of the robot's weight carried by the rear caster.
@@ -144,7 +145,7 @@ def floor_tiles(world: CompiledScenario, margin: float = MARGIN) -> list[Tile]:
             n = n_strip.get(k, 0)
             n_strip[k] = n + 1
             label = "default" if k < 0 else world.zone_names[k]
-            mu = float(world.surface0[0]) if k < 0 else float(zones[k, 4])
+            mu = float(world.surface0[SURF_MU]) if k < 0 else float(zones[k, ZONE_MU])
             tiles.append(Tile(f"tile_{label}_{n}", xb[i], xb[i2 + 1], yb[j], yb[j + 1], mu, k))
             i = i2 + 1
     return tiles

@@ -8,7 +8,7 @@ and dynamic laws, saturated wheel torques, the time series), and the ``<motor>``
 actuators hold the wheel torques while MuJoCo advances T_c.
 
 Friction: Coulomb friction is the contacts' (a traction limit, not a drag); the
-viscous term of DESIGN.md §1 is the hinge damping ``c·R²`` of each wheel, with c from the
+viscous term of docs/model.md §3.1 is the hinge damping ``c·R²`` of each wheel, with c from the
 zone under the wheel, updated at each control instant, so that the ground force is
 ``c·φ̇R`` (= c·v_j while the wheel rolls).
 
@@ -28,15 +28,15 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
-from platoonlab.engine.control_step import apply_payload, zone_at
-from platoonlab.engine.features import hash_uniform
+from platoonlab.engine.control_step import zone_at
+from platoonlab.engine.features import apply_payload, hash_uniform
 from platoonlab.engine.kernel import control_for
 from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
 from platoonlab.engine.mjcf import build_mjcf
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.metrics.tracking import acc_from_log
-from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.compile import PLAT, CompiledScenario
 
 EXTRA = ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z")
 _SETTLE_STEPS = 600
@@ -190,7 +190,7 @@ def run(
     dof_damping, ctrl, qvel, xfrc = m.dof_damping, d.ctrl, d.qvel, d.xfrc_applied
     disturbed = bool(np.any(world.dist_p != 0.0))
     seed = np.uint64(world.scenario.seed)
-    gap = float(world.plat_p[0])
+    gap = float(world.plat_p[PLAT["gap"]])
     path = world.path
 
     def result(n: int) -> RunResult:
@@ -198,6 +198,7 @@ def run(
         acc = acc_from_log(
             lg, gap=gap, steady_from=b.timing.k_steady, zones=world.zones, bumps=world.bumps,
             bump_window=float(arena.bump_window[0]), path_length=path.length if path.closed else None,
+            headway=float(world.plat_p[PLAT["headway"]]),
         )  # fmt: skip
         return RunResult(
             scenario=world.scenario.name, controller=controller.name, engine="mujoco",

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from platoonlab.engine.layout import ACC, CH, NACC_BASE, n_acc
+from platoonlab.engine.layout import ACC, CH, NACC_BASE, REGION_EX2, REGION_EY2, REGION_GAP2, n_acc
 from platoonlab.engine.result import RunResult
 from platoonlab.platoon.geometry import near_bump_mask, wrap_arc
 
@@ -30,6 +30,7 @@ def acc_from_log(
     bumps: np.ndarray,
     bump_window: float,
     path_length: float | None,
+    headway: float = 0.0,
 ) -> np.ndarray:
     """Metric sums of the kernel's layout from a (R, K, NCH) time series.
 
@@ -53,6 +54,9 @@ def acc_from_log(
     path_length : float or None
         The closed path's length, used to wrap arc-length differences; None for an
         open path.
+    headway : float
+        Headway h of the time-headway spacing policy (s): the desired gap of follower i
+        is then d + h·v_i (docs/model.md §8.6); 0 for constant spacing.
     """
     R, K, _ = log.shape
     Z, B = zones.shape[0], bumps.shape[0]
@@ -76,8 +80,9 @@ def acc_from_log(
     acc[:, ACC["prev_tau_r"]] = tr[:, -1]
     acc[:, ACC["prev_tau_l"]] = tl[:, -1]
     if R > 1:
-        g = gap - wrap_arc(sp[:-1] - sp[1:], path_length)
-        e = gap - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
+        desired = gap + headway * log[1:, :, CH["v"]]
+        g = desired - wrap_arc(sp[:-1] - sp[1:], path_length)
+        e = desired - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
         gap2[1:] = g**2
         acc[1:, ACC["gap2"]] = (g**2).sum(1)
         acc[1:, ACC["gap_euclid2"]] = (e**2).sum(1)
@@ -90,16 +95,16 @@ def acc_from_log(
         m = region == reg
         base = NACC_BASE + 4 * reg
         acc[:, base] = m.sum(1)
-        acc[:, base + 1] = np.where(m, ex**2, 0).sum(1)
-        acc[:, base + 2] = np.where(m, ey**2, 0).sum(1)
-        acc[:, base + 3] = np.where(m, gap2, 0).sum(1)
+        acc[:, base + REGION_EX2] = np.where(m, ex**2, 0).sum(1)
+        acc[:, base + REGION_EY2] = np.where(m, ey**2, 0).sum(1)
+        acc[:, base + REGION_GAP2] = np.where(m, gap2, 0).sum(1)
     for b, bump in enumerate(bumps):
         m = near_bump_mask(x, y, bump, bump_window)
         base = NACC_BASE + 4 * (Z + 1) + 4 * b
         acc[:, base] = m.sum(1)
-        acc[:, base + 1] = np.where(m, ex**2, 0).sum(1)
-        acc[:, base + 2] = np.where(m, ey**2, 0).sum(1)
-        acc[:, base + 3] = np.where(m, gap2, 0).sum(1)
+        acc[:, base + REGION_EX2] = np.where(m, ex**2, 0).sum(1)
+        acc[:, base + REGION_EY2] = np.where(m, ey**2, 0).sum(1)
+        acc[:, base + REGION_GAP2] = np.where(m, gap2, 0).sum(1)
     return acc
 
 

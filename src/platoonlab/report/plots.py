@@ -140,7 +140,8 @@ def _draw_tracks(ax: Axes, results: dict[str, RunResult], i: int) -> None:
         r = results[name]
         ax.plot(r.channel("x")[i], r.channel("y")[i], color=c, lw=1.2, label=name, zorder=4)
         oxr, oyr = r.channel("x_ref")[i], r.channel("y_ref")[i]
-        if r is not first and not (np.allclose(oxr, xr) and np.allclose(oyr, yr)):
+        n = min(oxr.size, xr.size)  # a diverged run is shorter
+        if r is not first and not (np.allclose(oxr[:n], xr[:n]) and np.allclose(oyr[:n], yr[:n])):
             ax.plot(oxr, oyr, color=c, ls="--", lw=0.8, label=f"reference ({name})", zorder=5)
     ax.plot(xr, yr, color="k", ls="--", lw=0.9, label="reference", zorder=5)
 
@@ -200,7 +201,8 @@ def tracking_error_figure(results: dict[str, RunResult], world: CompiledScenario
         for ax in row:
             ax.axhline(0.0, color="0.5", lw=0.5)
         row[0].set_ylabel(f"{axis}_ref − {axis} (m)")
-        _zoom_time(row[1], row[0], first.t, errs, t0)
+        n = min(e.size for e in errs)  # a diverged run is shorter
+        _zoom_time(row[1], row[0], first.t[:n], [e[:n] for e in errs], t0)
     axes[0, 0].set_title(f"Position tracking error, {first.robots[i]}: whole run")
     axes[0, 1].set_title(f"steady state, t ≥ {t0:g} s (zoomed)")
     for ax in axes[1]:

@@ -1,4 +1,4 @@
-"""Long platoons, the string-stability report and the issue-6 built-ins."""
+"""Long platoons, the string-stability report and the built-ins of the optional features."""
 
 from __future__ import annotations
 
@@ -18,12 +18,12 @@ from platoonlab.scenario import builtin
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.compile import compile_scenario
 
-ISSUE6 = ["slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch", "stribeck", "lugre",
+FEATURE_BUILTINS = ["slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch", "stribeck", "lugre",
           "noisy-sensing", "lossy-comms", "rough-road", "platoon-10", "long-platoon"]  # fmt: skip
 
 
 def test_fifty_robot_platoon_runs_and_its_report_comes_from_the_run() -> None:
-    data = scenario_dict("long-platoon", timing__duration=4.0, timing__steady_after=1.0)
+    data = scenario_dict("long-platoon-paper", timing__duration=4.0, timing__steady_after=1.0)
     world = world_from(data)
     assert world.n_robots == 50
     res = embedded.run(world, "proposed")
@@ -45,7 +45,7 @@ def test_fifty_robot_platoon_runs_and_its_report_comes_from_the_run() -> None:
 
 
 def test_string_stability_of_a_hand_made_summary() -> None:
-    pairs = [{"name": f"r{i}-r{i + 1}", "rms_gap": g, "rms_gap_steady": g / 2}
+    pairs = [{"name": f"r{i}-r{i + 1}", "rms_gap": g, "rms_gap_steady": g / 2, "max_gap": 3 * g}
              for i, g in enumerate([0.1, 0.05, 0.08])]  # fmt: skip
     ss = string_stability({"pairs": pairs})
     assert [f["ratio"] for f in ss["followers"]] == pytest.approx([0.5, 1.6])
@@ -61,8 +61,8 @@ def test_closed_path_must_fit_the_platoon() -> None:
         world_from(scenario_dict("long-platoon", platoon__n_robots=80))
 
 
-def test_issue6_builtins_listed_and_compile() -> None:
-    for name in ISSUE6:
+def test_feature_builtins_listed_and_compile() -> None:
+    for name in FEATURE_BUILTINS:
         assert name in BUILTINS and BUILTINS[name][1]
         assert compile_scenario(builtin(name)).scenario.name == name
     assert compile_scenario(builtin("long-platoon")).n_robots == 50
