@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import platoonlab as pl
+from platoonlab.engine.batch import NOBS
 from platoonlab.errors import ScenarioError
 
 
@@ -47,7 +48,7 @@ def test_policy_sees_named_observations(short) -> None:  # noqa: ANN001
     assert [k for k, *_ in seen] == list(range(101))
     assert seen[0][1][0] == 0.0 and np.all(np.isfinite(np.array([g for _, g, _ in seen])))
     with pytest.raises(KeyError, match="friction|accepted"):
-        pl.PolicyInput(0, 0.0, 0.01, np.zeros((1, 8)), np.zeros((1, 17)))["mu"]
+        pl.PolicyInput(0, 0.0, 0.01, np.zeros((1, 8)), np.zeros((1, NOBS)))["mu"]
 
 
 def test_load_run_refuses_a_plain_folder(tmp_path: Path) -> None:

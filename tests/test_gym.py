@@ -27,7 +27,8 @@ def test_check_env_single_and_all_robots() -> None:
     for robot in (2, None):
         env = gym.make(pg.ENV_ID, robot=robot)
         check_env(env.unwrapped, skip_render_check=True)
-        shape = (25,) if robot is not None else (3, 25)
+        n = pg.env.N_FEATURES
+        shape = (n,) if robot is not None else (3, n)
         assert env.observation_space.shape == shape and env.action_space.shape == shape[:-1] + (2,)
 
 
@@ -64,6 +65,6 @@ def test_vector_env_matches_single_envs() -> None:
     for _ in range(20):
         ov, rv, *_ = vec.step(pol_v(ov))
         os_, rs, *_ = single.step(pol_s(os_))
-    assert ov.shape == (4, 3, 25)
+    assert ov.shape == (4, 3, pg.env.N_FEATURES)
     np.testing.assert_array_equal(ov[2], os_)
     assert rv[3] == pytest.approx(rs, rel=1e-12)

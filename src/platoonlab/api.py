@@ -80,7 +80,7 @@ class PolicyInput:
         Time and control period T_c (s).
     inp : ndarray, shape (R, 8)
         Law inputs ``(e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c)`` per robot.
-    obs : ndarray, shape (R, 17)
+    obs : ndarray, shape (R, NOBS)
         Observation per robot, columns :data:`platoonlab.engine.batch.OBSERVATION`.
     """
 

@@ -7,9 +7,10 @@ T_c; the other robots run a built-in ASMC. Friction is never observed: with
 ``friction_spread = s`` each reset draws every zone's μ from U((1 − s)μ, (1 + s)μ).
 
 **Observation** (float32), per controlled robot: the 8 law inputs
-``(e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c)`` then the 17 entries of
+``(e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c)`` then the entries of
 :data:`platoonlab.engine.batch.OBSERVATION` (posture errors e1–e3, measured state,
-reference, arc lengths, gap errors); shape (25,) for one robot, (n, 25) for n robots
+reference, arc lengths, gap errors, reference curvature): :data:`N_FEATURES` floats,
+shape (N_FEATURES,) for one robot, (n, N_FEATURES) for n robots
 (``docs/model.md`` §4–§8 define them).
 
 **Action** (float32 in [−1, 1]), per controlled robot: right and left wheel torques as
@@ -36,11 +37,12 @@ from gymnasium import spaces
 from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from platoonlab.engine.batch import OB_GAP, OB_XR, OB_YR
+from platoonlab.engine.batch import NIN, NOBS, OB_GAP, OB_XR, OB_YR
 from platoonlab.engine.stepping import StepBatch, apply_law
 from platoonlab.scenario.compile import CompiledScenario
 
-N_FEATURES = 25
+#: Observation width per robot: the law inputs, then the control step's observation.
+N_FEATURES = NIN + NOBS
 
 
 def wheel_torques(sb: StepBatch, out: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
