@@ -12,7 +12,8 @@ trap 'rm -rf "$work"' EXIT
 cd "$work"
 bin="$work/venv/bin"
 "$bin/platoonlab" --version
-"$bin/platoonlab" --show-completion bash | grep -q _PLATOONLAB_COMPLETE
+# The completion script (asked for by name: --show-completion detects the parent shell).
+_PLATOONLAB_COMPLETE=source_bash "$bin/platoonlab" | grep -q _PLATOONLAB_COMPLETE
 "$bin/platoonlab" run paper-short --controller proposed --out "$work/out"
 test -s "$work/out/report.html" && test -s "$work/out/timeseries.parquet"
 "$bin/python" - <<'PY'
