@@ -13,7 +13,8 @@ cd "$work"
 bin="$work/venv/bin"
 "$bin/platoonlab" --version
 # The completion script (asked for by name: --show-completion detects the parent shell).
-_PLATOONLAB_COMPLETE=source_bash "$bin/platoonlab" | grep -q _PLATOONLAB_COMPLETE
+completion=$(_PLATOONLAB_COMPLETE=source_bash "$bin/platoonlab")
+grep -q _PLATOONLAB_COMPLETE <<<"$completion"
 "$bin/platoonlab" run paper-short --controller proposed --out "$work/out"
 test -s "$work/out/report.html" && test -s "$work/out/timeseries.parquet"
 "$bin/python" - <<'PY'
