@@ -59,3 +59,20 @@ def straight_world(*, duration: float = 20.0, force: float = 3.0, torque: float 
 def paper_world() -> CompiledScenario:
     """The paper scenario, compiled."""
     return compile_scenario(builtin("paper"))
+
+
+def cli_exit(*args: str) -> int:
+    """Exit code of ``platoonlab ARGS`` through the console-script entry point (in-process)."""
+    import sys
+
+    from platoonlab.cli import main
+
+    argv = sys.argv
+    sys.argv = ["platoonlab", *args]
+    try:
+        main()
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    finally:
+        sys.argv = argv
+    return 0

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import cli_exit
 
 from platoonlab.analysis import plant
 from platoonlab.engine.plant_point import deriv, wheel_force
@@ -61,22 +62,6 @@ def test_body_forces_match_kernel_deriv() -> None:
         assert out[3] == pytest.approx(-(bf.f_v[i] + bf.g_v[i]) / rp.mass, rel=1e-10, abs=1e-12)
         assert out[4] == pytest.approx(-(bf.f_w[i] + bf.g_w[i]) / rp.inertia, rel=1e-10, abs=1e-12)
 
-
-def _cli(*args: str) -> int:
-    """Exit code of ``platoonlab ARGS`` through the console-script entry point."""
-    import sys
-
-    from platoonlab.cli import main
-
-    argv = sys.argv
-    sys.argv = ["platoonlab", *args]
-    try:
-        main()
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    finally:
-        sys.argv = argv
-    return 0
 
 
 def test_ablation_runs_every_variant(tmp_path: Path) -> None:
@@ -183,7 +168,8 @@ def test_bad_param_strings_name_the_parameter() -> None:
 
 
 def test_tune_cli_bad_param_exit_2(tmp_path: Path) -> None:
-    assert _cli("tune", "paper-short", "-n", "1", "--param", "nope=1:2", "--study", str(tmp_path / "s")) == 2
+    args = ("tune", "paper-short", "-n", "1", "--param", "nope=1:2", "--study", str(tmp_path / "s"))
+    assert cli_exit(*args) == 2
 
 
 def test_variants_file_and_overrides(tmp_path: Path) -> None:

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import cli_exit
 
 from platoonlab.analysis import apriori, bounds, bounds_report
 from platoonlab.cli.common import EXIT_BOUNDS_VIOLATED
@@ -35,20 +35,6 @@ def _world(duration: float | None = None, **changes: object):
         node[leaf] = value
     return compile_scenario(validate(d))
 
-
-def _cli(*args: str) -> int:
-    """Exit code of ``platoonlab ARGS`` through the console-script entry point."""
-    from platoonlab.cli import main
-
-    argv = sys.argv
-    sys.argv = ["platoonlab", *args]
-    try:
-        main()
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    finally:
-        sys.argv = argv
-    return 0
 
 
 @pytest.fixture(scope="module")
@@ -230,7 +216,7 @@ def test_bounds_hold_on_paper(paper_dir: Path) -> None:
     assert doc["holds"] and not doc["uncertainty_declared"]
     assert doc["controllers"]["proposed"]["verdict"] == "hold"
     assert (out / "proposed_gains.png").is_file() and (out / "proposed_lyapunov.png").is_file()
-    assert _cli("check-bounds", str(paper_dir), "--no-plots") == 0
+    assert cli_exit("check-bounds", str(paper_dir), "--no-plots") == 0
 
 
 def test_bounds_fail_outside_the_declared_friction(mu_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -244,7 +230,7 @@ def test_bounds_fail_outside_the_declared_friction(mu_dir: Path, capsys: pytest.
         mu = next(h for h in cc.robots[0].hypotheses if h.name == "mu")
         assert mu.observed[1] == pytest.approx(0.3) and mu.t_first == f.t
     capsys.readouterr()
-    rc = _cli("check-bounds", str(mu_dir), "--no-plots")
+    rc = cli_exit("check-bounds", str(mu_dir), "--no-plots")
     err = capsys.readouterr().err
     assert rc == EXIT_BOUNDS_VIOLATED and rc not in (0, 1, 2, 3)
     assert "robot1" in err and "force and torque channels" in err and "uncertainty.mu" in err
@@ -298,7 +284,7 @@ def test_bad_inputs_name_the_field(tmp_path: Path, paper_dir: Path) -> None:
     with pytest.raises(ScenarioError, match="^controller: 'nope'") as exc:
         bounds.check_run(paper_dir, ["nope"])
     assert "--" not in str(exc.value)  # library errors name no CLI flag
-    assert _cli("check-bounds", str(paper_dir), "-c", "nope") == 2
+    assert cli_exit("check-bounds", str(paper_dir), "-c", "nope") == 2
     d = builtin("paper").model_dump(mode="json")
     for bad, field in (({"mu": [0.2, 0.1]}, "uncertainty.mu"), ({"e1": -1}, "uncertainty.e1"),
                        ({"mass": 1.6}, "uncertainty.mass"), ({"nope": 1}, "uncertainty.nope")):  # fmt: skip

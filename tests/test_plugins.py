@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import cli_exit
 
 from platoonlab.scenario.load import builtin, to_toml, validate
 
@@ -43,19 +44,6 @@ Broken = ControllerPlugin(law=untypable, config=Gains, pack=lambda c: ([c.kv], [
 '''
 
 
-def _cli(*args: str) -> int:
-    from platoonlab.cli import main
-
-    argv = sys.argv
-    sys.argv = ["platoonlab", *args]
-    try:
-        main()
-    except SystemExit as exc:
-        return int(exc.code or 0)
-    finally:
-        sys.argv = argv
-    return 0
-
 
 def _scenario(ctrl: dict) -> dict:
     d = builtin("paper-short").model_dump(mode="json", exclude_none=True)
@@ -79,7 +67,7 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
     scen = plugin_dir / "scen.toml"
     scen.write_text(to_toml(validate(_scenario({"type": "myctl_mod:Mine", "kv": 25.0}))))
     out = plugin_dir / "run"
-    assert _cli("run", str(scen), "--out", str(out), "--no-figures") == 0
+    assert cli_exit("run", str(scen), "--out", str(out), "--no-figures") == 0
     m = json.loads((out / "metrics.json").read_text())["controllers"]["mine"]
     assert m["robots"][0]["rms_x"] > 0.0  # a real run of the plugin's law
     assert "type = \"myctl_mod:Mine\"" in (out / "scenario.toml").read_text()
@@ -87,7 +75,7 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
     sweep = plugin_dir / "sweep.toml"
     sweep.write_text('base = "scen.toml"\nbatch_size = 2\n[factors."controllers.mine.kv"]\n'
                      'values = [10.0, 40.0]\n')  # fmt: skip
-    assert _cli("sweep", str(sweep), "--serial", "--out", str(plugin_dir / "sw")) == 0
+    assert cli_exit("sweep", str(sweep), "--serial", "--out", str(plugin_dir / "sw")) == 0
     assert any((plugin_dir / "sw").rglob("*.parquet"))
     import platoonlab as pl
 
@@ -96,7 +84,7 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
     assert pl.load_run(out).kind == "run"
 
     study = plugin_dir / "study"
-    code = _cli("tune", str(scen), "-n", "2", "-c", "mine", "--param", "kv=5:50", "--batch", "2",
+    code = cli_exit("tune", str(scen), "-n", "2", "-c", "mine", "--param", "kv=5:50", "--batch", "2",
                 "--study", str(study))  # fmt: skip
     assert code == 0 and study.exists()
 
@@ -121,7 +109,7 @@ def test_bad_plugin_one_line_exit_2(plugin_dir: Path, capsys: pytest.CaptureFixt
     scen = plugin_dir / "bad.toml"
     scen.write_text(tomli_w.dumps(_scenario(ctrl)))
     out = plugin_dir / "out"
-    assert _cli("run", str(scen), "--out", str(out), "--no-figures") == 2
+    assert cli_exit("run", str(scen), "--out", str(out), "--no-figures") == 2
     err = capsys.readouterr().err.strip()
     assert expected in err and len(err.splitlines()) == 1, err
     assert not out.exists()
