@@ -10,7 +10,19 @@ from platoonlab.sweep.expand import Run, canonical_json
 
 
 def compat_key(run: Run) -> str:
-    """What runs of one kernel call must share: path, robot count, timing, modes, law."""
+    """What runs of one kernel call must share: path, robot count, timing, modes, law.
+
+    Parameters
+    ----------
+    run : Run
+        One run of the sweep.
+
+    Returns
+    -------
+    str
+        Canonical JSON of the run's path, ``n_robots``, ``timing``, reference mode,
+        Algorithm 1 variant and the controller's law type: equal keys, one batch.
+    """
     s = run.scenario
     pl = s["platoon"]
     law = s["controllers"][run.controller]["type"]
@@ -19,14 +31,42 @@ def compat_key(run: Run) -> str:
 
 @dataclass(frozen=True)
 class Batch:
-    """A unit of work: runs that the engine runs as one (worlds, robots) array call."""
+    """A unit of work: runs that the engine runs as one (worlds, robots) array call.
+
+    Attributes
+    ----------
+    id : str
+        :func:`batch_id` of the runs (names its part file).
+    runs : tuple of Run
+        The runs, all with one :func:`compat_key`.
+    """
 
     id: str
     runs: tuple[Run, ...]
 
     def payload(self, engine: str, base_dir: str | None, threads: int | None,
                 timeseries: bool = False) -> dict[str, Any]:  # fmt: skip
-        """What a worker needs: plain scenario mappings (workers validate and compile)."""
+        """What a worker needs: plain scenario mappings (workers validate and compile).
+
+        Parameters
+        ----------
+        engine : str
+            Engine name recorded in each row (``"embedded"``).
+        base_dir : str or None
+            Folder of the base scenario file, for its relative paths; ``None`` for a
+            built-in.
+        threads : int or None
+            Numba threads the worker may use for the batch; ``None`` leaves its setting.
+        timeseries : bool
+            Whether the worker returns each run's full time series as Parquet bytes.
+
+        Returns
+        -------
+        dict
+            The input of :func:`platoonlab.sweep.worker.execute_batch`: ``id``,
+            ``engine``, ``base_dir``, ``threads``, ``timeseries`` and ``runs`` (each with
+            ``run_hash``, ``variant``, ``controller``, ``factors``, ``scenario``).
+        """
         return {
             "id": self.id,
             "engine": engine,
@@ -42,12 +82,31 @@ class Batch:
 
 
 def batch_id(runs: tuple[Run, ...]) -> str:
-    """Content hash of a batch (its runs' hashes)."""
+    """Content hash of a batch (its runs' hashes).
+
+    Parameters
+    ----------
+    runs : tuple of Run
+        The batch's runs, in order (the order changes the id).
+
+    Returns
+    -------
+    str
+        The first 16 hex digits of the SHA-256 of the comma-joined run hashes.
+    """
     return hashlib.sha256(",".join(r.run_hash for r in runs).encode()).hexdigest()[:16]
 
 
 def make_batches(runs: list[Run], batch_size: int) -> list[Batch]:
-    """Group ``runs`` by :func:`compat_key` (first-seen order) and chunk each group."""
+    """Group ``runs`` by :func:`compat_key` (first-seen order) and chunk each group.
+
+    Parameters
+    ----------
+    runs : list of Run
+        The runs to pack (e.g. those of a plan not yet stored).
+    batch_size : int
+        Most runs per batch (≥ 1); a group's last chunk may be smaller.
+    """
     if batch_size < 1:
         raise ValueError("batch_size must be ≥ 1")
     groups: dict[str, list[Run]] = {}

@@ -21,12 +21,34 @@ from platoonlab.sweep.spec import SweepSpec
 
 
 def canonical_json(obj: Any) -> str:
-    """Deterministic JSON: sorted keys, no whitespace, floats as Python repr."""
+    """Deterministic JSON: sorted keys, no whitespace, floats as Python repr.
+
+    Parameters
+    ----------
+    obj : object
+        JSON-serialisable data (dicts, lists, str, int, finite float, bool, None); a NaN
+        or infinity raises ``ValueError``.
+    """
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 def run_hash(scenario: dict[str, Any], controller: str, engine: str) -> str:
-    """Content hash of one run: the full validated scenario, the controller and the engine."""
+    """Content hash of one run: the full validated scenario, the controller and the engine.
+
+    Parameters
+    ----------
+    scenario : dict
+        The full validated scenario (``Scenario.model_dump(mode="json")``).
+    controller : str
+        Name of the scenario's controller the run uses.
+    engine : str
+        Engine name (``"embedded"``).
+
+    Returns
+    -------
+    str
+        The first 20 hex digits of the SHA-256 of their :func:`canonical_json`.
+    """
     blob = canonical_json({"scenario": scenario, "controller": controller, "engine": engine})
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
@@ -58,7 +80,24 @@ class Run:
 
 @dataclass(frozen=True)
 class SweepPlan:
-    """A fully expanded and validated sweep."""
+    """A fully expanded and validated sweep.
+
+    Attributes
+    ----------
+    spec : SweepSpec
+        The sweep file it was expanded from.
+    base : dict
+        The base scenario, validated, before ``fixed`` and the factors
+        (``Scenario.model_dump(mode="json")``).
+    base_dir : str or None
+        Folder of the base scenario file (for its relative paths, e.g. a path CSV);
+        ``None`` for a built-in.
+    factor_values : dict
+        Dotted path -> the distinct values the factor takes (as the validated scenarios
+        hold them), in first-seen order; with ``replicates`` it includes ``seed``.
+    runs : list of Run
+        Every distinct run (variant × controller), numbered in order.
+    """
 
     spec: SweepSpec
     base: dict[str, Any]
@@ -145,6 +184,24 @@ def _describe(assign: dict[str, Any]) -> str:
 def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
     """Expand and validate every run of a sweep before any work starts.
 
+    Each variant (one combination of the factor axes) is the base scenario with
+    ``fixed`` and the variant's values set, validated; each distinct path and platoon
+    layout is also compiled once and checked against the memory budget. A run repeated
+    by the grid (same scenario, controller and engine) is kept once.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The validated sweep file.
+    folder : Path, optional
+        The sweep file's folder: a ``base`` naming a file is looked up there (a file
+        there shadows a built-in of the same name, with a note); ``None``: ``base`` as is.
+
+    Returns
+    -------
+    SweepPlan
+        The base, the factor values and every run with its hash.
+
     Raises
     ------
     ScenarioError
@@ -219,6 +276,11 @@ def expand_variants(path: str | Path) -> list[tuple[str, dict[str, Any]]]:
     The overrides are the sweep's ``[fixed]`` values plus each variant's factor values
     (controllers are not a variant here); used by ``platoonlab tune --sweep`` to tune
     robustly over the same variants a sweep would run.
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep TOML file.
     """
     from platoonlab.sweep.spec import read_sweep
 

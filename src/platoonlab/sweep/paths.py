@@ -42,7 +42,20 @@ def _step(node: Any, part: str, done: str, full: str, label: str) -> tuple[Any, 
 def resolve(data: dict[str, Any], path: str, label: str = "factors") -> tuple[Any, Any]:
     """Check that ``path`` names a settable value of ``data``; return (parent, key).
 
-    ``label`` prefixes error messages (the sweep-file table the path came from).
+    Parameters
+    ----------
+    data : dict
+        A scenario mapping (``Scenario.model_dump(mode="json")`` or a TOML table).
+    path : str
+        Dotted path such as ``arena.zones.Q3.mu``: table keys, list indices or item names.
+    label : str
+        Prefix of error messages: the sweep-file table the path came from
+        (``factors``, ``fixed``).
+
+    Returns
+    -------
+    (dict or list, str or int)
+        The container holding the value and its key or index.
 
     Raises
     ------
@@ -68,12 +81,34 @@ def resolve(data: dict[str, Any], path: str, label: str = "factors") -> tuple[An
 
 
 def get_path(data: dict[str, Any], path: str, label: str = "factors") -> Any:
-    """The value at ``path``."""
+    """The value at ``path``.
+
+    Parameters
+    ----------
+    data : dict
+        A scenario mapping.
+    path : str
+        Dotted path (see :func:`resolve`).
+    label : str
+        Prefix of error messages (the sweep-file table the path came from).
+    """
     parent, key = resolve(data, path, label)
     return parent[key]
 
 
 def set_path(data: dict[str, Any], path: str, value: Any, label: str = "factors") -> None:
-    """Set the value at ``path`` in place (the path must exist, see :func:`resolve`)."""
+    """Set the value at ``path`` in place (the path must exist, see :func:`resolve`).
+
+    Parameters
+    ----------
+    data : dict
+        A scenario mapping, changed in place.
+    path : str
+        Dotted path of an existing value (see :func:`resolve`).
+    value : object
+        The new value (not validated here; the scenario's validation checks it).
+    label : str
+        Prefix of error messages (the sweep-file table the path came from).
+    """
     parent, key = resolve(data, path, label)
     parent[key] = value

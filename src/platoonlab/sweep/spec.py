@@ -41,7 +41,37 @@ from platoonlab.validation import FiniteFloat, Name, StrictModel, format_validat
 
 
 class Factor(StrictModel):
-    """One varied field: a grid (``values`` or ``linspace``) or a seeded distribution."""
+    """One varied field: a grid (``values`` or ``linspace``) or a seeded distribution.
+
+    Exactly one of ``values``, ``linspace`` and ``dist`` is given. A factor's values are
+    in the unit of the scenario field its dotted path names (e.g. ``arena.zones.Q3.mu``:
+    dimensionless, ``platoon.robot.payload``: kg); the validated scenario checks them.
+
+    Attributes
+    ----------
+    values : list, optional
+        Explicit grid: the values to run, in order (at least one; any type the field
+        accepts).
+    linspace : (float, float, int), optional
+        ``[a, b, n]``: ``n`` ≥ 1 evenly spaced floats from ``a`` to ``b``, both included
+        (:func:`numpy.linspace`).
+    dist : {"uniform", "normal", "loguniform"}, optional
+        A seeded random factor of ``n`` draws: uniform on [``low``, ``high``), normal of
+        ``mean`` and ``sigma``, or log-uniform (``exp`` of a uniform on
+        [ln ``low``, ln ``high``), needs ``low`` > 0).
+    low, high : float, optional
+        Bounds of a uniform or log-uniform ``dist`` (required there, ``high`` > ``low``).
+    mean, sigma : float, optional
+        Mean and standard deviation (> 0) of a normal ``dist`` (required there).
+    n : int, optional
+        Number of draws of a ``dist`` factor (≥ 1; required there).
+    seed : int, optional
+        Seed (≥ 0) of a ``dist`` factor's draws; ``None`` seeds them from the sweep's
+        ``seed`` and the factor's path (see :meth:`expand`).
+    group : str, optional
+        Factors of one group are zipped (their i-th values go together, equal lengths
+        required) instead of entering the cartesian product; ``None``: a factor of its own.
+    """
 
     values: list[Any] | None = None
     linspace: tuple[FiniteFloat, FiniteFloat, int] | None = None
@@ -94,6 +124,20 @@ class Factor(StrictModel):
 
         Without an explicit ``seed`` the draws are seeded by the sweep's ``seed`` and the
         factor's path, so two factors never share a stream by accident.
+
+        Parameters
+        ----------
+        path : str
+            The factor's dotted path (its key in ``[factors]``); its CRC-32 is part of
+            the default seed.
+        sweep_seed : int
+            The sweep file's ``seed``, used when the factor has no ``seed`` of its own.
+
+        Returns
+        -------
+        list
+            The grid as given (``values``), the ``linspace`` points or the ``n`` draws,
+            as Python floats except for ``values``.
         """
         if self.values is not None:
             return list(self.values)
@@ -112,7 +156,44 @@ class Factor(StrictModel):
 
 
 class SweepSpec(StrictModel):
-    """A validated sweep file."""
+    """A validated sweep file.
+
+    Attributes
+    ----------
+    name : str
+        Name of the sweep (a file-name-safe label, shown in the report); default
+        ``"sweep"``.
+    description : str
+        Free text about the sweep.
+    base : str
+        The base scenario every variant starts from: a built-in name (default
+        ``"paper"``) or a scenario TOML file, relative to the sweep file's folder.
+    controllers : list of str, optional
+        Controllers of the base scenario to run on every variant (at least one);
+        ``None``: all of them.
+    engine : {"embedded"}
+        The engine of the runs (sweeps run on the embedded engine only).
+    batch_size : int
+        Most runs (worlds) per batch, i.e. per compiled kernel call (≥ 1, default 64);
+        also what the memory budget is checked against.
+    timeseries : bool
+        Keep each run's full time series (``DIR/timeseries/<run_hash>.parquet``); off
+        (default), a batch keeps only the running metrics.
+    expect_divergence : bool
+        Runs are expected to diverge (e.g. a sweep for the stability limit): diverged
+        runs do not make ``platoonlab sweep`` exit with code 3.
+    replicates : int
+        Runs of each variant (≥ 1, default 1), with scenario seeds s, s + 1, … where s
+        is the scenario's own ``seed`` (after ``fixed``): an extra ``seed`` axis, so no
+        ``seed`` factor may be given.
+    seed : int
+        Seed (≥ 0) of the ``dist`` factors that have no ``seed`` of their own.
+    fixed : dict
+        Dotted path -> value set in every variant (before the factors; a path may not
+        also be a factor).
+    factors : dict of str to Factor
+        Dotted path -> the values it takes, in sweep-file order.
+    """
 
     name: Name = "sweep"
     description: str = ""
@@ -120,11 +201,7 @@ class SweepSpec(StrictModel):
     controllers: list[str] | None = None
     engine: Literal["embedded"] = "embedded"
     batch_size: int = Field(default=64, ge=1)
-    #: Keep each run's full time series (DIR/timeseries/<run_hash>.parquet); off, a
-    #: batch keeps only the running metrics.
     timeseries: bool = False
-    #: Runs are expected to diverge (e.g. a sweep for the stability limit): diverged runs
-    #: do not make ``platoonlab sweep`` exit with code 3.
     expect_divergence: bool = False
     replicates: int = Field(default=1, ge=1)
     seed: int = Field(default=0, ge=0)
@@ -144,7 +221,15 @@ class SweepSpec(StrictModel):
 
 
 def parse_sweep(data: dict[str, Any], source: str = "sweep") -> SweepSpec:
-    """Validate a sweep mapping; raise :class:`ScenarioError` naming the field."""
+    """Validate a sweep mapping; raise :class:`ScenarioError` naming the field.
+
+    Parameters
+    ----------
+    data : dict
+        The sweep file's top-level table (as read from TOML).
+    source : str
+        Prefix of error messages: where the mapping came from (e.g. the file name).
+    """
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: a sweep must be a table, got {type(data).__name__}")
     try:
@@ -154,6 +239,18 @@ def parse_sweep(data: dict[str, Any], source: str = "sweep") -> SweepSpec:
 
 
 def read_sweep(path: str | Path) -> tuple[SweepSpec, Path]:
-    """Read and validate a sweep TOML file; return it and its folder."""
+    """Read and validate a sweep TOML file; return it and its folder.
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep TOML file.
+
+    Returns
+    -------
+    (SweepSpec, Path)
+        The validated sweep and the file's absolute folder (where a relative ``base``
+        is looked up).
+    """
     p = Path(path)
     return parse_sweep(read_toml(p, "sweep file"), source=p.name), p.resolve().parent
