@@ -20,6 +20,26 @@ def dask_client(scheduler: str | None, workers: int | None) -> Iterator[tuple[An
 
     A local cluster has ``workers`` single-threaded worker processes (default: one per
     core); each task then may use ``cores // workers`` numba threads.
+
+    Parameters
+    ----------
+    scheduler : str or None
+        Address of a running Dask scheduler (e.g. ``tcp://host:8786``), reached within
+        10 s; ``None`` or empty: start a local cluster for the duration of the ``with``.
+    workers : int or None
+        Worker processes of the local cluster; ``None`` (or 0): one per core. Ignored
+        with a ``scheduler``.
+
+    Yields
+    ------
+    (dask.distributed.Client, int or None)
+        The client, and the numba threads per task (``None`` with a ``scheduler``:
+        the workers' own setting).
+
+    Raises
+    ------
+    ScenarioError
+        When the scheduler cannot be reached.
     """
     from dask.distributed import Client, LocalCluster
 

@@ -35,7 +35,21 @@ MAP_METRICS = ("mean_rms_gap", "mean_rms_pos")
 
 @dataclass
 class SweepReport:
-    """What :func:`write_report` produced."""
+    """What :func:`write_report` produced.
+
+    Attributes
+    ----------
+    summary : pandas.DataFrame
+        :func:`summary_table` of the sweep (also ``sweep_summary.csv``).
+    status : pandas.DataFrame
+        :func:`status_table` of the sweep (also ``sweep_status.csv``).
+    figures : dict of str to Path
+        Figure key (``map_<metric>``, ``distributions``) -> the file written.
+    html : Path or None
+        The HTML report (``sweep_report.html``).
+    axes : (str, str) or None
+        The factors (x, y) of the robustness maps; ``None`` when there are none.
+    """
 
     summary: pd.DataFrame
     status: pd.DataFrame
@@ -45,7 +59,18 @@ class SweepReport:
 
 
 def factor_columns(results: Path, df: pd.DataFrame) -> list[str]:
-    """The sweep's factor columns (from ``sweep.json``, else inferred)."""
+    """The sweep's factor columns (from ``sweep.json``, else inferred).
+
+    Without ``sweep.json``, a factor column is one with a dot in its name that is not a
+    metric column (``robot…``, ``zone.…``, ``bump.…``) nor a fixed column.
+
+    Parameters
+    ----------
+    results : Path
+        The sweep's results folder.
+    df : pandas.DataFrame
+        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
+    """
     spec = read_spec(results)
     if spec is not None:
         return [f for f in spec["factors"] if f in df.columns]
@@ -60,7 +85,25 @@ def _describe(row: pd.Series, factors: list[str]) -> str:
 
 
 def summary_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
-    """Per controller and metric: runs, mean, std, min, max and the worst case's factors."""
+    """Per controller and metric: runs, mean, std, min, max and the worst case's factors.
+
+    Statistics are over the runs with status ``ok``; std is the sample standard
+    deviation (ddof = 1); the worst case is the run with the largest value. Metrics are
+    those of :data:`METRICS` (m) that the results hold.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
+    factors : list of str
+        The factor columns named in the worst case (:func:`factor_columns`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (controller, metric): ``controller``, ``metric``, ``label``,
+        ``runs_ok``, ``runs_failed``, ``mean``, ``std``, ``min``, ``max``, ``worst_case``.
+    """
     rows = []
     for ctrl, sub in df.groupby("controller", sort=False):
         ok = sub[sub["status"] == "ok"]
@@ -77,13 +120,48 @@ def summary_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
 
 
 def status_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Run counts per controller and status."""
+    """Run counts per controller and status.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``controller``, one column per status (``ok``, ``diverged``, ``error``)
+        that occurs, 0 where none.
+    """
     return df.pivot_table(index="controller", columns="status", values="run_hash", aggfunc="count",
                           fill_value=0, sort=False)  # fmt: skip
 
 
 def map_axes(df: pd.DataFrame, factors: list[str], x: str | None, y: str | None) -> tuple[str, str] | None:
-    """The two factors of the robustness maps: the given ones or the first two numeric ones."""
+    """The two factors of the robustness maps: the given ones or the first two numeric ones.
+
+    A factor fills a missing axis only if it is numeric and takes at least two values.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
+    factors : list of str
+        The sweep's factor columns, in order.
+    x, y : str or None
+        Factors asked for on the horizontal and vertical axis (``--x``, ``--y``);
+        ``None``: chosen as above.
+
+    Returns
+    -------
+    (str, str) or None
+        The (x, y) factors, or ``None`` when fewer than two are available.
+
+    Raises
+    ------
+    ScenarioError
+        When ``x`` or ``y`` is not a factor of the sweep.
+    """
     numeric = [f for f in factors if pd.api.types.is_numeric_dtype(df[f]) and df[f].nunique() > 1]
     for given, name in ((x, "--x"), (y, "--y")):
         if given is not None and given not in factors:
@@ -98,7 +176,20 @@ def map_axes(df: pd.DataFrame, factors: list[str], x: str | None, y: str | None)
 @styled
 def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
     """Heatmaps of ``metric`` over ``x`` × ``y`` (mean over the other factors), one panel per
-    controller and one per ratio to the first controller; blank cells have no finished run."""
+    controller and one per ratio to the first controller; blank cells have no finished run.
+
+    Only runs with status ``ok`` enter the means; a ratio panel is coloured on a
+    diverging scale centred on 1 (below 1: better than the first controller).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
+    x, y : str
+        Factor columns of the horizontal and vertical axis (see :func:`map_axes`).
+    metric : str
+        The metric column shown (e.g. ``mean_rms_gap``, in m).
+    """
     ctrls = list(dict.fromkeys(df["controller"]))
     ok = df[df["status"] == "ok"]
     xs, ys = sorted(df[x].unique()), sorted(df[y].unique())
@@ -136,7 +227,16 @@ def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
 
 @styled
 def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", "mean_rms_gap")) -> Figure:
-    """Histogram and box plot of RMS errors per controller (finished runs only)."""
+    """Histogram and box plot of RMS errors per controller (finished runs only).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
+    metrics : tuple of str
+        Metric columns, one row of panels each (default: the mean RMS tracking and gap
+        errors, m).
+    """
     ok = df[df["status"] == "ok"]
     ctrls = list(dict.fromkeys(df["controller"]))
     fig = Figure(figsize=(10, 3.4 * len(metrics)), layout="constrained")
@@ -183,6 +283,26 @@ def write_report(results: str | Path, out: str | Path | None = None, *, x: str |
 
     ``figure_format`` (png, svg or pdf) and ``dpi`` apply to the figure files; the page
     embeds PNG.
+
+    Parameters
+    ----------
+    results : str or Path
+        The sweep's results folder (as written by :func:`platoonlab.sweep.run_sweep`).
+    out : str or Path, optional
+        Folder for the report files; ``None``: ``results``.
+    x, y : str, optional
+        Factors of the robustness maps' axes (see :func:`map_axes`).
+    figure_format : {"png", "svg", "pdf"}
+        File format of the figure files.
+    dpi : float
+        Resolution of the figure files (20 to 1200 dots per inch).
+
+    Raises
+    ------
+    ValueError
+        For a figure format or dpi not accepted.
+    ScenarioError
+        When ``results`` holds no readable results, or ``x`` / ``y`` is not a factor.
     """
     check_format(figure_format, dpi)
     results = Path(results)

@@ -20,7 +20,23 @@ from platoonlab.sweep.worker import execute_batch
 
 @dataclass(frozen=True)
 class BatchDone:
-    """Progress report after a batch is stored."""
+    """Progress report after a batch is stored.
+
+    Attributes
+    ----------
+    id : str
+        The batch id.
+    n_runs : int
+        Runs in the batch.
+    elapsed : float
+        Wall time the worker spent on the batch (s).
+    pid : int
+        Process id of the worker that ran it.
+    done_runs : int
+        Runs computed so far in this call of :func:`run_sweep`, this batch included.
+    total_runs : int
+        Runs to compute in this call (those not already stored).
+    """
 
     id: str
     n_runs: int

@@ -40,12 +40,43 @@ def _digest(data: bytes) -> str:
 
 
 def part_path(out: Path, batch: str, digest: str) -> Path:
-    """Where the part file of batch ``batch`` with content digest ``digest`` goes."""
+    """Where the part file of batch ``batch`` with content digest ``digest`` goes.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's results folder.
+    batch : str
+        The batch id (:func:`platoonlab.sweep.batches.batch_id`).
+    digest : str
+        Start (16 hex digits) of the SHA-256 of the part file's bytes.
+
+    Returns
+    -------
+    Path
+        ``out/runs/part-<batch>.<digest>.parquet``.
+    """
     return Path(out) / RUNS_DIR / f"part-{batch}.{digest}.parquet"
 
 
 def write_part(out: Path, batch: str, rows: list[dict[str, Any]]) -> Path:
-    """Write one batch's rows as a Parquet part named by its checksum, atomically."""
+    """Write one batch's rows as a Parquet part named by its checksum, atomically.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's results folder.
+    batch : str
+        The batch id.
+    rows : list of dict
+        One row per run (column -> value), as :func:`platoonlab.sweep.worker.execute_batch`
+        returns them; must include the :data:`REQUIRED` columns.
+
+    Returns
+    -------
+    Path
+        The part file written (see :func:`part_path`).
+    """
     buf = io.BytesIO()
     pd.DataFrame(rows).to_parquet(buf, index=False)
     data = buf.getvalue()
@@ -56,6 +87,17 @@ def write_part(out: Path, batch: str, rows: list[dict[str, Any]]) -> Path:
 
 def read_part(path: Path) -> pa.Table:
     """A verified part: checksum, Parquet schema and row count.
+
+    Parameters
+    ----------
+    path : Path
+        A part file ``part-<batch>.<digest>.parquet`` (a name without ``.<digest>`` is
+        read without the checksum test).
+
+    Returns
+    -------
+    pyarrow.Table
+        The part's rows (at least one, with the :data:`REQUIRED` columns).
 
     Raises
     ------
@@ -84,6 +126,11 @@ def verified_parts(out: Path) -> tuple[list[tuple[Path, pa.Table]], list[str]]:
     """The good parts of ``out`` with their tables, and the names of the parts set aside.
 
     A bad part is moved to ``runs/corrupt/`` and reported with a :class:`PlatoonlabNote`.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's results folder.
     """
     good: list[tuple[Path, pa.Table]] = []
     bad: list[str] = []
@@ -102,12 +149,36 @@ def verified_parts(out: Path) -> tuple[list[tuple[Path, pa.Table]], list[str]]:
 
 
 def write_spec(out: Path, plan_json: dict[str, Any]) -> None:
-    """Write the expanded sweep (``sweep.json``)."""
+    """Write the expanded sweep (``sweep.json``), atomically.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's results folder.
+    plan_json : dict
+        The expanded sweep (:meth:`platoonlab.sweep.expand.SweepPlan.to_json`).
+    """
     atomic_write_bytes(Path(out) / SPEC_FILE, json.dumps(plan_json, indent=1).encode())
 
 
 def read_spec(out: Path) -> dict[str, Any] | None:
-    """The expanded sweep of a results folder, if any."""
+    """The expanded sweep of a results folder, if any.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's results folder.
+
+    Returns
+    -------
+    dict or None
+        The content of ``out/sweep.json``; ``None`` when the folder has none.
+
+    Raises
+    ------
+    ScenarioError
+        When ``sweep.json`` is unreadable or has no ``runs`` list.
+    """
     p = Path(out) / SPEC_FILE
     if not p.is_file():
         return None
@@ -125,12 +196,24 @@ def _parts(out: Path) -> list[Path]:
 
 
 def stored_hashes(out: Path) -> set[str]:
-    """Run hashes stored in the verified parts of ``out`` (bad parts are set aside)."""
+    """Run hashes stored in the verified parts of ``out`` (bad parts are set aside).
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's results folder.
+    """
     return check_store(out)[0]
 
 
 def check_store(out: Path) -> tuple[set[str], list[str]]:
-    """Run hashes of the verified parts of ``out``, and the names of the parts set aside."""
+    """Run hashes of the verified parts of ``out``, and the names of the parts set aside.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's results folder.
+    """
     good, bad = verified_parts(out)
     done: set[str] = set()
     for _, table in good:

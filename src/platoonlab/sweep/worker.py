@@ -39,6 +39,16 @@ def flatten_metrics(summary: dict[str, Any]) -> dict[str, float]:
     counts ``….n``), and the aggregates ``mean_rms_x``, ``mean_rms_y``, ``mean_rms_pos``
     (mean over robots of the RMS position error), ``mean_rms_gap``, ``max_max_pos`` and
     ``max_max_gap``.
+
+    Parameters
+    ----------
+    summary : dict
+        The output of :func:`platoonlab.metrics.summarize` for one run (errors in m).
+
+    Returns
+    -------
+    dict of str to float
+        Column -> value, with NaN for the pair aggregates of a lone robot.
     """
     row: dict[str, float] = {}
     for block in ("robots", "pairs"):
@@ -109,6 +119,13 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
 
     Runs that fail to compile and worlds that diverge become rows with status
     ``error`` / ``diverged`` and a message; they never fail the batch.
+
+    Parameters
+    ----------
+    payload : dict
+        :meth:`~platoonlab.sweep.batches.Batch.payload`: ``id``, ``engine``,
+        ``base_dir``, ``threads`` (numba threads, ``None``: unchanged), ``timeseries``
+        and ``runs``, whose scenarios are validated and compiled here.
 
     Returns
     -------
