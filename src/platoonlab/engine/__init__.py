@@ -20,7 +20,25 @@ ENGINES: dict[str, tuple[str, str]] = {
 
 
 def get_engine(name: str) -> Callable[..., RunResult]:
-    """The ``run`` function of the named engine, with a clear error if unavailable."""
+    """The ``run`` function of the named engine, with a clear error if unavailable.
+
+    Parameters
+    ----------
+    name : str
+        An engine of :data:`ENGINES`: ``"embedded"`` or ``"mujoco"``.
+
+    Returns
+    -------
+    callable
+        ``run(world, controller, *, log=True) -> RunResult``.
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown engine name.
+    MissingExtra
+        When the engine's optional dependency (e.g. ``mujoco``) is not installed.
+    """
     if name not in ENGINES:
         raise ScenarioError(f"engine: unknown {name!r}, accepted: {', '.join(ENGINES)}")
     module, _hint = ENGINES[name]

@@ -71,7 +71,21 @@ _COLORS = ("0.85 0.25 0.2 1", "0.2 0.45 0.85 1", "0.25 0.7 0.3 1", "0.9 0.65 0.1
 
 @dataclass(frozen=True)
 class Tile:
-    """A floor tile: rectangle, friction and the zone it belongs to (-1: default)."""
+    """A floor tile: rectangle, friction and the zone it belongs to (-1: default).
+
+    Attributes
+    ----------
+    name : str
+        MJCF geom name: ``tile_<zone>`` for a whole zone, ``tile_<zone or default>_<n>``
+        for the n-th strip of one.
+    xmin, xmax, ymin, ymax : float
+        The tile's rectangle in the world frame (m).
+    mu : float
+        Coulomb friction coefficient of the tile's surface (sliding friction of its
+        contacts, docs/model.md §3.3).
+    zone : int
+        Index of the zone in ``world.zones``; -1 for the default surface.
+    """
 
     name: str
     xmin: float
@@ -87,7 +101,22 @@ def _f(v: float) -> str:
 
 
 def arena_bounds(world: CompiledScenario, margin: float = MARGIN) -> tuple[float, float, float, float]:
-    """Bounding box (xmin, xmax, ymin, ymax) of zones, path and bumps, plus ``margin``."""
+    """Bounding box (xmin, xmax, ymin, ymax) of zones, path and bumps, plus ``margin``.
+
+    A bump counts as the square of half-side (half length + radius) about its centre.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario (zones, bumps, path and robots in the engines' layout).
+    margin : float
+        Added on every side (m); default :data:`MARGIN`.
+
+    Returns
+    -------
+    (float, float, float, float)
+        ``(xmin, xmax, ymin, ymax)`` in m.
+    """
     xs = [world.path.x.min(), world.path.x.max()]
     ys = [world.path.y.min(), world.path.y.max()]
     for z in world.zones:
@@ -107,6 +136,13 @@ def floor_tiles(world: CompiledScenario, margin: float = MARGIN) -> list[Tile]:
     zone containing it (or the default surface). A zone that owns all cells of its
     rectangle becomes one tile; default cells (and cells of overlapped zones) are merged
     into horizontal strips.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario (zones, bumps, path and robots in the engines' layout).
+    margin : float
+        Margin of default surface around :func:`arena_bounds` (m).
     """
     x0, x1, y0, y1 = arena_bounds(world, margin)
     zones = world.zones
@@ -152,7 +188,19 @@ def floor_tiles(world: CompiledScenario, margin: float = MARGIN) -> list[Tile]:
 
 
 def lateral_mu_mismatch(world: CompiledScenario) -> list[str]:
-    """Surfaces whose μ differs from ``arena.lateral_mu`` (lateral = longitudinal here)."""
+    """Surfaces whose μ differs from ``arena.lateral_mu`` (lateral = longitudinal here).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario (zones, bumps, path and robots in the engines' layout).
+
+    Returns
+    -------
+    list of str
+        Names of those zones, in zone order, then ``"default"`` if the default surface
+        is one; empty when the MuJoCo model honours ``lateral_mu`` everywhere.
+    """
     lat = world.scenario.arena.lateral_mu
     out = [n for n, z in zip(world.zone_names, world.zones, strict=True) if abs(z[4] - lat) > 1e-12]
     if abs(world.surface0[0] - lat) > 1e-12:
@@ -225,6 +273,16 @@ def build_mjcf(world: CompiledScenario) -> str:
     Names: tiles ``tile_*``, bumps ``bump_<k>`` (k from 0), robots by their scenario
     names with ``<robot>_root`` (free joint), ``<robot>_hinge_r``/``_l`` and motors
     ``<robot>_motor_r``/``_l``.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario (zones, bumps, path and robots in the engines' layout).
+
+    Raises
+    ------
+    ScenarioError
+        When a robot's yaw inertia J is too small for the modelled wheels.
     """
     tm = world.scenario.timing
     tiles = floor_tiles(world)

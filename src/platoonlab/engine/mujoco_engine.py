@@ -55,13 +55,20 @@ class MujocoWorld:
 
     Attributes
     ----------
+    world : CompiledScenario
+        The scenario.
+    xml : str
+        Its MJCF model (:func:`platoonlab.engine.mjcf.build_mjcf`).
     model, data : mujoco.MjModel, mujoco.MjData
+        The compiled model and its simulation state.
     qadr, vadr : ndarray of int
         Free-joint qpos / qvel addresses of each robot's chassis.
     wheel_qadr, wheel_dof : ndarray of int, shape (R, 2)
         Right and left hinge qpos / dof addresses.
     act : ndarray of int, shape (R, 2)
         Right and left actuator indices.
+    body : ndarray of int, shape (R,)
+        Body id of each robot's chassis (where disturbances are applied).
     """
 
     def __init__(self, world: CompiledScenario, *, settle: bool = True) -> None:
@@ -94,7 +101,17 @@ class MujocoWorld:
             self.settle()
 
     def settle(self, steps: int = _SETTLE_STEPS) -> None:
-        """Step with wheels and planar motion held until the contacts carry the weight."""
+        """Step with wheels and planar motion held until the contacts carry the weight.
+
+        The x, y and yaw velocities and the wheel speeds are zeroed after every step, so
+        the robots only sink onto their wheels and caster; afterwards x and y are put
+        back to the initial pose, all velocities zeroed and the time reset to 0.
+
+        Parameters
+        ----------
+        steps : int
+            MuJoCo steps of ``timing.dt`` to take (default 600: 0.6 s at 1 ms).
+        """
         m, d = self.model, self.data
         d.ctrl[:] = 0.0
         wd = self.wheel_dof.reshape(-1)
@@ -114,7 +131,21 @@ class MujocoWorld:
         mujoco.mj_forward(m, d)
 
     def pose(self, r: int) -> tuple[float, float, float, float, float, float, float, float]:
-        """(x, y, yaw, v, ω, lateral velocity, pitch, z) of robot r (world yaw rate ω)."""
+        """(x, y, yaw, v, ω, lateral velocity, pitch, z) of robot r (world yaw rate ω).
+
+        Parameters
+        ----------
+        r : int
+            Robot index (0: the leader).
+
+        Returns
+        -------
+        tuple of float
+            Position x, y of the axle centre (m); yaw (rad, in (−π, π]); forward speed
+            v and lateral velocity (m/s): the world velocity along and across the
+            heading; yaw rate ω about world z (rad/s); pitch (rad, positive nose
+            down); z, the height of the axle centre above z = 0 (m).
+        """
         q = self.data.qpos
         u = self.data.qvel
         a = self.qadr[r]
@@ -131,7 +162,20 @@ class MujocoWorld:
 
 
 def unsupported_features(world: CompiledScenario) -> list[str]:
-    """Scenario fields set to something the MuJoCo engine does not model (yet)."""
+    """Scenario fields set to something the MuJoCo engine does not model (yet).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+
+    Returns
+    -------
+    list of str
+        Dotted field names among ``arena.slopes``, ``arena.ramps``, ``arena.rough``,
+        ``arena.wear``, ``arena.wet_patches`` and ``arena.friction_model`` (anything
+        but ``coulomb_viscous``); empty when the MuJoCo engine can run the scenario.
+    """
     sc = world.scenario
     ar = sc.arena
     found = {
@@ -270,7 +314,34 @@ def run(
 def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) -> tuple[float, float]:
     """(d_v, d_ω) of robot r at time t in control period k, held over the period.
 
-    Constant + sinusoid + the embedded engine's counter-based noise of the period.
+    Constant + sinusoid + the embedded engine's counter-based noise of the period
+    (docs/model.md §5.1):
+
+        d_v = d_v0 + a_v sin(2π f t) + n_v · u(seed, 2r + 1, k)
+        d_ω = d_ω0 + a_ω sin(2π f t) + n_ω · u(seed, 2r + 2, k)
+
+    with u the counter-based uniform in [−1, 1)
+    (:func:`platoonlab.engine.features.hash_uniform`). Unlike the embedded engine, which
+    evaluates the sinusoid at each RK4 stage, the MuJoCo engine holds it over the period.
+
+    Parameters
+    ----------
+    dp : ndarray, shape (7,)
+        The robot's row of ``CompiledScenario.dist_p``: (d_v0 (N), d_ω0 (N·m),
+        a_v (N), a_ω (N·m), f (Hz), n_v (N), n_ω (N·m)).
+    seed : numpy.uint64
+        The scenario's ``seed``.
+    r : int
+        Robot index (0: the leader).
+    k : int
+        Control period index (the noise is drawn once per period).
+    t : float
+        Time at which the sinusoid is evaluated (s); the engine passes t_k = k·T_c.
+
+    Returns
+    -------
+    (float, float)
+        d_v (N) and d_ω (N·m).
     """
     f, tq, fa, ta, freq, fn, tn = (float(v) for v in dp)
     sa = math.sin(2.0 * math.pi * freq * t)

@@ -62,7 +62,27 @@ def _writer(path: Path, fps: float):  # noqa: ANN202
 
 
 def load_poses(run_dir: Path, controller: str | None) -> tuple[str, dict[str, pd.DataFrame]]:
-    """Per-robot pose tables (t, x, y, theta, v, omega) of one controller's run."""
+    """Per-robot pose tables (t, x, y, theta, v, omega) of one controller's run.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run folder (written by ``platoonlab run``) with its ``timeseries.parquet``.
+    controller : str or None
+        The controller whose run to replay; ``None``: the first one in the file.
+
+    Returns
+    -------
+    (str, dict of str to pandas.DataFrame)
+        The controller, and robot name -> its samples sorted by time, with the columns
+        ``controller``, ``robot``, ``t`` (s), ``x``, ``y`` (m), ``theta`` (rad),
+        ``v`` (m/s) and ``omega`` (rad/s).
+
+    Raises
+    ------
+    ScenarioError
+        When the folder has no ``timeseries.parquet`` or not that controller.
+    """
     ts = Path(run_dir) / "timeseries.parquet"
     if not ts.is_file():
         raise ScenarioError(f"RUN_DIR: {str(run_dir)!r} has no timeseries.parquet (not a run folder)")
@@ -80,7 +100,23 @@ def load_poses(run_dir: Path, controller: str | None) -> tuple[str, dict[str, pd
 def platoon_box(
     poses: dict[str, pd.DataFrame], k: int, margin: float = 1.5
 ) -> tuple[float, float, float, float]:
-    """Centre (cx, cy) and half-extents (hx, hy) of the robots at sample ``k``, plus ``margin`` (m)."""
+    """Centre (cx, cy) and half-extents (hx, hy) of the robots at sample ``k``, plus ``margin`` (m).
+
+    Parameters
+    ----------
+    poses : dict of str to pandas.DataFrame
+        Robot name -> pose table (:func:`load_poses`).
+    k : int
+        Row (sample index) of the pose tables.
+    margin : float
+        Added to each half-extent (m).
+
+    Returns
+    -------
+    (float, float, float, float)
+        ``(cx, cy, hx, hy)`` in m: the centre of the robots' bounding box and its
+        half-widths along x and y plus ``margin``.
+    """
     xs = np.array([float(p["x"][k]) for p in poses.values()])
     ys = np.array([float(p["y"][k]) for p in poses.values()])
     return ((xs.max() + xs.min()) / 2, (ys.max() + ys.min()) / 2, np.ptp(xs) / 2 + margin,
@@ -102,6 +138,43 @@ def render_mujoco(
 
     The camera follows ``follow`` (a robot name) from behind; without it, it frames the
     whole platoon at each frame, or the whole arena with ``arena=True``.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The run's scenario (arena, bumps, robots), compiled from the run folder's
+        ``scenario.toml``.
+    poses : dict of str to pandas.DataFrame
+        Robot name -> its pose table, as :func:`load_poses` returns it; every robot of
+        ``world`` must have one, all on the same time samples.
+    out : Path
+        The video file: ``.mp4`` (needs ``imageio-ffmpeg``) or ``.gif``.
+    follow : str, optional
+        Name of the robot the camera follows; ``None``: the whole platoon or arena.
+    fps : float
+        Frames per second of the video; frames are taken every 1/fps s of simulated
+        time (the nearest logged sample at or after it), so the video plays in real time.
+    duration : float, optional
+        Simulated time (s) rendered from the start of the run; ``None``: all of it.
+    width, height : int
+        Frame size in pixels.
+    arena : bool
+        Without ``follow``: frame the whole path (seen from above at 70°) instead of the platoon.
+
+    Returns
+    -------
+    int
+        The number of frames written.
+
+    Raises
+    ------
+    ScenarioError
+        When ``follow`` is not a robot of ``world`` or ``out`` is neither ``.mp4`` nor
+        ``.gif``.
+    MissingExtra
+        When ``imageio`` (or, for ``.mp4``, ``imageio-ffmpeg``) is not installed.
+    RenderBackendError
+        When no offscreen OpenGL context can be opened (neither EGL nor OSMesa).
     """
     choose_gl_backend()
     import mujoco
@@ -241,6 +314,41 @@ def render_matplotlib(
 
     The view follows ``follow`` (a robot name); without it, it frames the whole platoon
     at each frame, or the whole arena with ``arena=True``. Axes in metres.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The run's scenario (arena, bumps, robots), compiled from the run folder's
+        ``scenario.toml``.
+    poses : dict of str to pandas.DataFrame
+        Robot name -> its pose table, as :func:`load_poses` returns it; every robot of
+        ``world`` must have one, all on the same time samples.
+    out : Path
+        The video file: ``.mp4`` (needs ``imageio-ffmpeg``) or ``.gif``.
+    follow : str, optional
+        Name of the robot the view (8 m × 4.5 m) follows; ``None``: the whole platoon or arena.
+    fps : float
+        Frames per second of the video; frames are taken every 1/fps s of simulated
+        time (the nearest logged sample at or after it), so the video plays in real time.
+    duration : float, optional
+        Simulated time (s) rendered from the start of the run; ``None``: all of it.
+    width, height : int
+        Frame size in pixels.
+    arena : bool
+        Without ``follow``: frame the whole path (plus 2 m) instead of the platoon.
+
+    Returns
+    -------
+    int
+        The number of frames written.
+
+    Raises
+    ------
+    ScenarioError
+        When ``follow`` is not a robot of ``world`` or ``out`` is neither ``.mp4`` nor
+        ``.gif``.
+    MissingExtra
+        When ``imageio`` (or, for ``.mp4``, ``imageio-ffmpeg``) is not installed.
     """
     names = list(world.names)
     if follow is not None and follow not in names:

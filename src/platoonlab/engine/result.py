@@ -79,7 +79,21 @@ class RunResult:
         )  # fmt: skip
 
     def channel(self, name: str) -> np.ndarray:
-        """A logged channel as an (R, K) array (``x``, ``tau_r``, ``K_v0``, …)."""
+        """A logged channel as an (R, K) array (``x``, ``tau_r``, ``K_v0``, …).
+
+        Parameters
+        ----------
+        name : str
+            A channel of :data:`platoonlab.engine.layout.CHANNELS` (in its SI unit), a
+            controller state name of :attr:`state_names`, or a key of :attr:`extra`.
+
+        Raises
+        ------
+        ValueError
+            When the run kept no time series (``log=False``).
+        KeyError
+            For a name that is none of these.
+        """
         if self.log is None:
             raise ValueError("this run kept no time series (log=False)")
         if name in self.state_names:

@@ -9,10 +9,10 @@ where the compiled law sits in the embedded engine's loop (``docs/model.md`` §4
    ``batch.rec.inp`` and the observation (posture errors, measured state, references,
    gap errors — never the true friction) in ``batch.rec.obs``;
 2. the caller computes the actuation of instant k from those arrays;
-3. :func:`act_phase` — the given (F, τ) or wheel torques are saturated and held
-   (:func:`~platoonlab.engine.control_step.actuate`), the sample is recorded
-   (:func:`~platoonlab.engine.control_step.record`), the plant advances over the period
-   (the kernel's block plant), and instant k + 1 is observed.
+3. the act phase (:func:`act_phase_for`) — the given (F, τ) or wheel torques are
+   saturated and held (:func:`~platoonlab.engine.control_step.actuate`), the sample is
+   recorded (:func:`~platoonlab.engine.control_step.record`), the plant advances over the
+   period (the kernel's block plant), and instant k + 1 is observed.
 
 The actuation of instant k changes no observation of instant k, so observing every
 robot first and actuating every robot afterwards gives exactly what the compiled loop
@@ -52,7 +52,24 @@ def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | 
     """Observe instant k for every world that has not diverged, robots leader first.
 
     A robot whose state diverges marks its world failed (cause, robot, sample k); the
-    robots before it were observed and are actuated and recorded by :func:`act_phase`.
+    robots before it were observed and are actuated and recorded by the act phase
+    (:func:`act_phase_for`). This is the first half of the control step of docs/model.md §10.1 (measure,
+    project, receive, reference, kinematic law).
+
+    Parameters
+    ----------
+    b : Batch
+        The batch's arrays (:class:`platoonlab.engine.batch.Batch`); the law inputs of
+        instant k are written to ``b.rec.inp``, the observation to ``b.rec.obs``.
+    k : int
+        The control instant observed (t_k = k·T_c), 0 … n_ctrl.
+    sensing : Sensing or None
+        Measurement noise of the batch's worlds (docs/model.md §5.3); ``None`` when no
+        world has sensing noise (the measured state is the true one).
+    channel : Channel or None
+        The predecessor channel of the batch's worlds (docs/model.md §5.4); ``None``
+        when no world has one (the ideal channel: each follower gets its predecessor's
+        message of the same instant).
     """
     rec = b.rec
     for w in range(b.n_worlds):
@@ -136,7 +153,22 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES) -> Callable[
 
 
 def placeholder(name: str = "python", state_names: Sequence[str] = ()) -> DynamicController:
-    """The controller record of a Python controller (its law never runs in the kernel)."""
+    """The controller record of a Python controller (its law never runs in the kernel).
+
+    Parameters
+    ----------
+    name : str
+        The controller label of the results.
+    state_names : sequence of str
+        Names of the controller state the caller logs (as z0…, at most 8); the record's
+        initial state is that many zeros.
+
+    Returns
+    -------
+    DynamicController
+        Of type ``"python"``, carrying :func:`~platoonlab.control.baselines.constant_law`
+        as a stand-in law.
+    """
     n = len(state_names)
     return DynamicController(name, "python", constant_law, np.zeros(2), np.zeros(n), tuple(state_names))
 
@@ -266,7 +298,15 @@ class StepBatch:
         self.k += 1
 
     def results(self, *, raise_on_divergence: bool = True) -> list[RunResult]:
-        """One :class:`RunResult` per world over the samples actuated so far."""
+        """One :class:`RunResult` per world over the samples actuated so far.
+
+        Parameters
+        ----------
+        raise_on_divergence : bool
+            Raise :class:`~platoonlab.errors.SimulationDiverged` for the first world
+            that diverged; ``False``: return its result too, with
+            ``extra["diverged"]`` = (cause, robot, sample).
+        """
         self._eb.k = self.k
         return self._eb.results(raise_on_divergence=raise_on_divergence)
 
@@ -276,9 +316,30 @@ def apply_law(law: Callable[..., None], params: np.ndarray, state: np.ndarray, i
               period: float, out: np.ndarray, alive: np.ndarray) -> None:  # fmt: skip
     """A compiled law ``law(p, z, inp, dt, out)`` for every robot of every live world.
 
-    ``params`` (W, R, NP), ``state`` (W, R, ≥ n_state, updated), ``inp`` (W, R, 8) and
-    ``out`` (W, R, 6): what the kernel does between the two phases, for Python code
-    that drives a :class:`StepBatch` with a built-in law (baseline policies).
+    What the kernel does between the two phases, for Python code that drives a
+    :class:`StepBatch` with a built-in law (baseline policies). The law is sampled and
+    held: it runs once per control period (docs/model.md §7.5).
+
+    Parameters
+    ----------
+    law : callable
+        A numba ``@njit`` law ``law(p, z, inp, dt, out)`` (see
+        :mod:`platoonlab.control.asmc`).
+    params : ndarray, shape (W, R, NP)
+        Each robot's packed law parameters.
+    state : ndarray, shape (W, R, ≥ n_state)
+        Each robot's controller state, updated in place.
+    inp : ndarray, shape (W, R, 8)
+        Law inputs of the instant, in the order of ``LAW_INPUTS``:
+        (e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c) in m/s, rad/s, m/s², rad/s²
+        (:attr:`StepBatch.inp`).
+    period : float
+        Control period T_c (s).
+    out : ndarray, shape (W, R, 6)
+        Written with (F, τ, s_v, s_ω, ρ_v, ρ_ω): body force (N), torque (N·m) and the
+        law's diagnostics.
+    alive : ndarray of bool, shape (W,)
+        Worlds to compute (:attr:`StepBatch.alive`); the others are left as they are.
     """
     for w in range(inp.shape[0]):
         if alive[w]:
