@@ -16,6 +16,8 @@ NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 #: A Coulomb friction coefficient in [0, 2].
 FrictionCoeff = Annotated[float, Field(ge=0, le=2, allow_inf_nan=False)]
+#: A point or a direction ``[x, y]`` in the plane of the road (m): two finite floats.
+Point = tuple[FiniteFloat, FiniteFloat]
 
 
 #: Longest name (robot, controller, zone, wet patch, scenario, sweep).

@@ -15,7 +15,8 @@ from platoonlab.errors import ScenarioError
 from platoonlab.model.robot import RobotParams
 from platoonlab.model.terrain import BUMP_NP, ROUGH_NP, SLOPE_NP, ZONE_NP, rough_components
 from platoonlab.platoon import path as paths
-from platoonlab.scenario.schema import PathConfig, PlatoonConfig, Scenario
+from platoonlab.scenario.platoon import PlatoonConfig
+from platoonlab.scenario.schema import PathConfig, Scenario
 
 # Reference and Algorithm 1 modes, as the kernel sees them.
 REF_TARGET, REF_POSITION = 0, 1
