@@ -32,13 +32,37 @@ MAX_SHOWN = 60
 
 
 def shorten(value: Any, limit: int = MAX_SHOWN) -> str:
-    """``repr(value)`` cut to ``limit`` characters (with an ellipsis)."""
+    """``repr(value)`` cut to ``limit`` characters (with an ellipsis).
+
+    Parameters
+    ----------
+    value : object
+        What to show, typically a user's input quoted in an error message.
+    limit : int
+        Longest text returned (characters), the ellipsis included.
+    """
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 def check_name(value: str) -> str:
-    """Accept a name usable as a file name and in labels (:data:`NAME_RULE`)."""
+    """Accept a name usable as a file name and in labels (:data:`NAME_RULE`).
+
+    Parameters
+    ----------
+    value : str
+        The name to check.
+
+    Returns
+    -------
+    str
+        ``value`` unchanged.
+
+    Raises
+    ------
+    ValueError
+        When ``value`` breaks :data:`NAME_RULE`.
+    """
     if not NAME_RE.fullmatch(value):
         raise ValueError(f"a name must be {NAME_RULE}")
     return value
@@ -49,7 +73,13 @@ Name = Annotated[str, AfterValidator(check_name)]
 
 
 def repeated(names: Iterable[str]) -> list[str]:
-    """Names that occur more than once, sorted."""
+    """Names that occur more than once, sorted.
+
+    Parameters
+    ----------
+    names : iterable of str
+        The names to check (zones, robots, …).
+    """
     seen: set[str] = set()
     dup: set[str] = set()
     for n in names:
@@ -58,7 +88,15 @@ def repeated(names: Iterable[str]) -> list[str]:
 
 
 def join_problems(lines: list[str], limit: int = MAX_ERRORS) -> str:
-    """The first ``limit`` problems joined by ``; `` then ``and N more``."""
+    """The first ``limit`` problems joined by ``; `` then ``and N more``.
+
+    Parameters
+    ----------
+    lines : list of str
+        One problem each; a line over 240 characters is cut (with an ellipsis).
+    limit : int
+        Most problems listed.
+    """
     lines = [ln if len(ln) <= 240 else ln[:239] + "…" for ln in lines]
     if len(lines) <= limit:
         return "; ".join(lines)
@@ -105,6 +143,18 @@ def format_validation_error(
     """Problems as ``field.path: what is wrong (got VALUE)``, at most :data:`MAX_ERRORS`.
 
     Unknown keys list the keys accepted at that place; long values are shortened.
+    A validator's message that starts with its own ``field:`` is kept as it is.
+
+    Parameters
+    ----------
+    exc : pydantic.ValidationError
+        The error pydantic raised.
+    prefix : str
+        Dotted path put before every field path (e.g. ``controllers.proposed``); empty:
+        the paths are the model's own.
+    model : type of pydantic.BaseModel or None
+        The model validated, used to list the accepted keys after an unknown one; None:
+        no list.
     """
     lines = []
     for err in exc.errors(include_url=False):
