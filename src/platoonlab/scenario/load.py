@@ -23,6 +23,28 @@ def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True
 
     Also refuses scenarios over the resource budget (:mod:`platoonlab.budget`); ``log``
     says whether a run keeps its time series.
+
+    Parameters
+    ----------
+    data : dict
+        The scenario as parsed from TOML: a table per section (``timing``, ``path``,
+        ``platoon``, …); see :class:`~platoonlab.scenario.schema.Scenario`.
+    source : str
+        What the data came from (a file name, a built-in's name), put before every
+        error message.
+    log : bool
+        Whether the run keeps its time series: the memory budget counts them.
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
+
+    Raises
+    ------
+    ScenarioError
+        When ``data`` is not a valid scenario or exceeds the budget; the message names
+        the field and what it accepts.
     """
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: a scenario must be a table of sections, got {type(data).__name__}")
@@ -41,7 +63,18 @@ def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True
 
 
 def builtin(name: str) -> Scenario:
-    """A built-in scenario by name (``platoonlab scenario list``)."""
+    """A built-in scenario by name (``platoonlab scenario list``).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`~platoonlab.scenario.builtins.BUILTINS` (``paper``, ``circle``, …).
+
+    Returns
+    -------
+    Scenario
+        A fresh validated copy of the built-in.
+    """
     if name not in BUILTINS:
         raise ScenarioError(f"unknown built-in scenario {name!r}; built-ins: {', '.join(BUILTINS)}")
     return validate(BUILTINS[name][0](), source=name)
@@ -52,7 +85,24 @@ def resolve_ref(spec: str | Path, what: str = "scenario") -> Path | None:
 
     A built-in name is the built-in unless an existing *file* of that name is here (a
     folder never shadows a built-in); when both exist a :class:`PlatoonlabNote` says
-    which was taken.
+    which was taken. Any other name must end in ``.toml`` or exist.
+
+    Parameters
+    ----------
+    spec : str or pathlib.Path
+        A built-in's name or the path of a scenario file.
+    what : str
+        What the reference is called in the note and the error (``scenario``, …).
+
+    Returns
+    -------
+    pathlib.Path or None
+        The file to read, or None for the built-in of that name.
+
+    Raises
+    ------
+    ScenarioError
+        When ``spec`` is neither a built-in's name nor a plausible scenario file.
     """
     p = Path(spec)
     name = str(spec)
@@ -77,8 +127,19 @@ def resolve_ref(spec: str | Path, what: str = "scenario") -> Path | None:
 def load_scenario(spec: str | Path, *, log: bool = True) -> tuple[Scenario, Path | None]:
     """Load a scenario from a TOML file or a built-in name (see :func:`resolve_ref`).
 
-    Returns the scenario and the folder that relative paths in it (``path.file``) are
-    resolved against (``None`` for built-ins).
+    Parameters
+    ----------
+    spec : str or pathlib.Path
+        A built-in's name or the path of a TOML scenario file.
+    log : bool
+        Whether the run keeps its time series (see :func:`validate`); a built-in is
+        always checked as a logged run.
+
+    Returns
+    -------
+    (Scenario, pathlib.Path or None)
+        The scenario and the folder that relative paths in it (``path.file``) are
+        resolved against (``None`` for built-ins).
     """
     p = resolve_ref(spec)
     if p is None:
@@ -99,5 +160,14 @@ def _inline_arrays(text: str) -> str:
 
 
 def to_toml(scenario: Scenario) -> str:
-    """The scenario as TOML a user can copy and edit (round-trips through :func:`validate`)."""
+    """The scenario as TOML a user can copy and edit (round-trips through :func:`validate`).
+
+    Fields whose value is None (absent optional tables) are left out; short arrays of
+    numbers are written on one line.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario.
+    """
     return _inline_arrays(tomli_w.dumps(scenario.model_dump(mode="json", exclude_none=True)))
