@@ -54,6 +54,8 @@ class CompiledScenario:
         The resampled path.
     robots : list of RobotParams
         Resolved parameters of each robot, leader first.
+    names : list of str
+        Name of each robot, leader first (``platoon.names`` or robot1, robot2, …).
     robot_p : ndarray, shape (R, 5)
         Packed robot parameters (see :mod:`platoonlab.model.robot`).
     state0 : ndarray, shape (R, 5)
@@ -62,6 +64,8 @@ class CompiledScenario:
         Initial arc length of each robot.
     zones : ndarray, shape (Z, 6)
         ``(xmin, xmax, ymin, ymax, μ, c)`` per zone.
+    zone_names : list of str
+        Name of each zone, in the order of ``zones``.
     surface0 : ndarray, shape (2,)
         Default surface (μ, c).
     bumps : ndarray, shape (B, 7)
@@ -76,6 +80,12 @@ class CompiledScenario:
         (docs/model.md §8.5, §8.6).
     env_p : ndarray, shape (6,)
         ``(g, ε_friction, max_speed, max_yaw_rate, max_tracking_error, bump_window)``.
+    ref_mode : int
+        :data:`REF_TARGET` or :data:`REF_POSITION`, from ``platoon.reference``
+        (docs/model.md §8.4).
+    alg_mode : int
+        :data:`ALG_INTERPOLATED` or :data:`ALG_INDEX`, from ``platoon.algorithm``
+        (docs/model.md §8.3).
     slopes, rough, wet, payload : ndarray
         Terrain slopes (S, SLOPE_NP), rough-road components (M, ROUGH_NP), wet patches
         (P, WET_NP) and payload events (E, PAYLOAD_NP) (docs/model.md §4.3, §4.4, §3.6,
@@ -114,7 +124,18 @@ class CompiledScenario:
         return len(self.robots)
 
     def controller(self, name: str) -> DynamicController:
-        """The named controller of the scenario, built for the engines."""
+        """The named controller of the scenario, built for the engines.
+
+        Parameters
+        ----------
+        name : str
+            A key of the scenario's ``controllers`` table.
+
+        Raises
+        ------
+        ScenarioError
+            When the scenario has no controller of that name.
+        """
         ctrls = self.scenario.controllers
         if name not in ctrls:
             raise ScenarioError(
@@ -128,6 +149,14 @@ def build_path(scenario: Scenario, base_dir: FilePath | None = None) -> paths.Pa
 
     Paths are memoised by their configuration (and a CSV file's modification time):
     resampling costs ~20 ms, and a batch's worlds must share one path anyway.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario; only its ``path`` table is used.
+    base_dir : pathlib.Path or None
+        Folder a relative ``path.file`` is resolved against (the scenario file's);
+        None: the current folder.
     """
     pc = scenario.path
     file: FilePath | None = None
@@ -179,7 +208,23 @@ def cruise_gap(pl: PlatoonConfig) -> float:
 
 
 def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> CompiledScenario:
-    """Pack a scenario into engine arrays (one world)."""
+    """Pack a scenario into engine arrays (one world).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    base_dir : pathlib.Path or None
+        Folder a relative ``path.file`` is resolved against (see :func:`build_path`).
+
+    Raises
+    ------
+    ScenarioError
+        When the path cannot be built (e.g. an unreadable CSV), when the platoon does
+        not fit on it (on an open path ``start_s`` must leave room for every robot; on
+        a closed one R robots at the cruise gap must fit in its length), or when the
+        payload events would leave a robot's mass or inertia ≤ 0.
+    """
     path = build_path(scenario, base_dir)
     pl = scenario.platoon
     n = pl.n_robots
