@@ -45,7 +45,16 @@ def _umask() -> int:
 
 
 def read_input_text(path: Path, what: str) -> str:
-    """The text of an input file; missing, unreadable, huge or non-UTF-8 files raise ScenarioError."""
+    """The text of an input file; missing, unreadable, huge or non-UTF-8 files raise ScenarioError.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file; at most :data:`MAX_INPUT_BYTES` bytes of UTF-8 text.
+    what : str
+        What the file is (``scenario file``, ``path.file:``, …), put at the start of
+        every error message.
+    """
     path = Path(path)
     if not path.is_file():
         kind = "is a folder, not a file" if path.is_dir() else "does not exist"
@@ -69,7 +78,20 @@ def read_input_text(path: Path, what: str) -> str:
 
 
 def check_depth(doc: Any, where: str, limit: int = MAX_DEPTH) -> None:
-    """Raise ScenarioError when tables / arrays of ``doc`` nest deeper than ``limit``."""
+    """Raise ScenarioError when tables / arrays of ``doc`` nest deeper than ``limit``.
+
+    Walks the document with an explicit stack, so a deep document cannot exhaust the
+    interpreter's recursion limit.
+
+    Parameters
+    ----------
+    doc : object
+        A parsed document: dicts and lists, nested, with anything else as leaves.
+    where : str
+        What the document is (a file name), put before the error message.
+    limit : int
+        Deepest nesting accepted (levels of dicts and lists).
+    """
     stack: list[tuple[Any, int]] = [(doc, 0)]
     while stack:
         node, depth = stack.pop()
@@ -82,7 +104,21 @@ def check_depth(doc: Any, where: str, limit: int = MAX_DEPTH) -> None:
 
 
 def read_toml(path: Path, what: str) -> dict[str, Any]:
-    """Parse a TOML input file; every failure raises ScenarioError naming ``what``."""
+    """Parse a TOML input file; every failure raises ScenarioError naming the file.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The TOML file, read by :func:`read_input_text`.
+    what : str
+        What the file is (``scenario file``, ``sweep file``, …), in the messages of a
+        file that cannot be read; a file that does not parse is named by its name.
+
+    Returns
+    -------
+    dict
+        The parsed document, nested no deeper than :data:`MAX_DEPTH`.
+    """
     path = Path(path)
     text = read_input_text(path, what)
     try:
@@ -163,7 +199,13 @@ def _clean_scratch(parent: Path, own: str) -> None:
 
 
 def is_platoonlab_output(folder: Path) -> bool:
-    """True when ``folder`` holds platoonlab's marker file."""
+    """True when ``folder`` holds platoonlab's marker file.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        The folder to look in for :data:`MARKER`.
+    """
     return (Path(folder) / MARKER).is_file()
 
 
@@ -184,6 +226,19 @@ def claim_output(target: Path, *, force: bool = False) -> Iterator[Path]:
     Refuses (``ScenarioError``) an existing folder that is not a platoonlab output unless
     ``force``; raises :class:`~platoonlab.errors.OutputBusy` at once when another process
     holds it; removes scratch folders of killed runs beside it. Re-entrant in one process.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The output folder (need not exist yet; its parent is created).
+    force : bool
+        Accept an existing non-empty folder that has no :data:`MARKER` (it will be
+        replaced or written into).
+
+    Yields
+    ------
+    pathlib.Path
+        ``target`` as an absolute path.
     """
     target = Path(os.path.abspath(target))
     key = str(target)
@@ -214,7 +269,18 @@ def claim_output(target: Path, *, force: bool = False) -> Iterator[Path]:
 
 
 def write_marker(folder: Path, kind: str) -> None:
-    """Mark ``folder`` as a platoonlab output of ``kind`` (``run``, ``sweep``, …)."""
+    """Mark ``folder`` as a platoonlab output of ``kind`` (``run``, ``sweep``, …).
+
+    Writes :data:`MARKER` there: JSON with ``written_by``, the package ``version`` and
+    ``kind``.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        An existing folder.
+    kind : str
+        What wrote it (``run``, ``sweep``, …).
+    """
     from platoonlab import __version__
 
     doc = {"written_by": "platoonlab", "version": __version__, "kind": kind}
@@ -227,6 +293,21 @@ def atomic_dir(target: Path, *, force: bool = False, kind: str = "run") -> Itera
 
     On any exception the scratch folder is removed and ``target`` is left as it was.
     The folder is claimed (:func:`claim_output`) and marked (:data:`MARKER`).
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The output folder that the scratch folder replaces on success.
+    force : bool
+        Replace an existing folder that is not a platoonlab output (see
+        :func:`claim_output`).
+    kind : str
+        The marker's kind (see :func:`write_marker`).
+
+    Yields
+    ------
+    pathlib.Path
+        The scratch folder to write into.
     """
     with claim_output(target, force=force) as target:
         tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}{_TMP}", dir=target.parent))
@@ -250,7 +331,26 @@ def atomic_dir(target: Path, *, force: bool = False, kind: str = "run") -> Itera
 
 @contextlib.contextmanager
 def output_folder(target: Path, *, force: bool = False, kind: str) -> Iterator[Path]:
-    """Claim and mark a folder written in place over time (a sweep store, a tune study)."""
+    """Claim and mark a folder written in place over time (a sweep store, a tune study).
+
+    Unlike :func:`atomic_dir` the folder is written directly and what is in it is kept;
+    the marker is written only if the folder has none.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The output folder, created if missing.
+    force : bool
+        Accept an existing folder that is not a platoonlab output (see
+        :func:`claim_output`).
+    kind : str
+        The marker's kind (see :func:`write_marker`).
+
+    Yields
+    ------
+    pathlib.Path
+        ``target`` as an absolute path.
+    """
     with claim_output(target, force=force) as target:
         target.mkdir(parents=True, exist_ok=True)
         if not is_platoonlab_output(target):
@@ -259,7 +359,18 @@ def output_folder(target: Path, *, force: bool = False, kind: str) -> Iterator[P
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename (mode from the umask)."""
+    """Write ``data`` to ``path`` through a temporary file and a rename (mode from the umask).
+
+    A reader sees the old file or the new one, never a part; the parent folder is
+    created if missing.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file to write.
+    data : bytes
+        Its new content.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
