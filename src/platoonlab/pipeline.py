@@ -35,14 +35,34 @@ from platoonlab.scenario.load import to_toml
 
 @dataclass
 class Experiment:
-    """The runs of one scenario, their metrics and tables."""
+    """The runs of one scenario, their metrics and tables.
+
+    Attributes
+    ----------
+    world : CompiledScenario
+        The scenario the runs used.
+    engine : str
+        The engine that ran them (``embedded``, ``mujoco``).
+    results : dict of str to RunResult
+        Controller name → its run (a diverged run holds the samples before).
+    metrics : dict
+        What metrics.json holds: ``scenario``, ``engine``, ``platoonlab`` (version),
+        ``status``, ``duration_s`` (s), ``runs`` (status of each run), ``controllers``
+        (the summary of each run, its sliding-mode figures included) and, with 3 or
+        more robots, ``string_stability``.
+    tables : dict of str to pandas.DataFrame
+        The report's tables by file stem: ``table1_tracking``, ``table2_gap``,
+        ``zones``, ``bumps``, ``zones_summary``, ``bumps_summary``, ``summary``,
+        ``sliding``.
+    diverged : dict of str to SimulationDiverged
+        Controller name → how its run diverged; empty when every run completed.
+    """
 
     world: CompiledScenario
     engine: str
     results: dict[str, RunResult]
     metrics: dict[str, Any]
     tables: dict[str, pd.DataFrame]
-    #: Controller name -> how its run diverged (its result holds the samples before).
     diverged: dict[str, SimulationDiverged] = dataclasses.field(default_factory=dict)
 
     @property
@@ -112,7 +132,29 @@ def run_experiment(
     engine: str = "embedded",
     progress: Callable[[str], None] | None = None,
 ) -> Experiment:
-    """Run ``controllers`` (default: all of the scenario's) on one engine."""
+    """Run ``controllers`` (default: all of the scenario's) on one engine.
+
+    A run that diverges is kept (cut at the divergence, docs/model.md §9.10) and the
+    others still run; see :attr:`Experiment.diverged`.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    controllers : sequence of str or None
+        Names of the scenario's controllers to run, in order; None or empty: all of
+        them.
+    engine : str
+        ``embedded`` or ``mujoco`` (needs the ``mujoco`` extra).
+    progress : callable or None
+        Called with each controller's name before its run (e.g. to show progress).
+
+    Raises
+    ------
+    ScenarioError
+        For a controller the scenario lacks or an engine that is not available,
+        before any run.
+    """
     names = list(controllers) if controllers else list(world.scenario.controllers)
     ctrls = [world.controller(n) for n in names]  # validates the names first
     get_engine(engine)  # a clear error for an engine that is not installed, before any run
@@ -199,8 +241,29 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
                   dpi: float | None = None) -> Path:  # fmt: skip
     """Write metrics.json, tables (CSV), time series (Parquet), figures and report.html.
 
-    The folder is written completely or not at all (see :func:`platoonlab.io.atomic_dir`).
-    ``figure_format`` (png, svg or pdf) and ``dpi`` apply to the figures.
+    The folder is written completely or not at all (see :func:`platoonlab.io.atomic_dir`),
+    and also holds the scenario as scenario.toml.
+
+    Parameters
+    ----------
+    exp : Experiment
+        The finished runs.
+    out : pathlib.Path
+        The output folder; an existing one is replaced only if platoonlab wrote it.
+    figures : bool
+        Write the figures and report.html; False: metrics, tables, time series and
+        the scenario only.
+    figure_format : str
+        File format of the figures: ``png``, ``svg`` or ``pdf`` (a PDF also gets a PNG
+        for the page).
+    dpi : float or None
+        Resolution of the figures (dots per inch), 20 … 1200; None:
+        :data:`platoonlab.report.figstyle.DPI` (150).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
     """
     from platoonlab.report.figstyle import DPI, check_format
 
