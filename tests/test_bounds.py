@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import cli_exit
 
-from platoonlab.analysis import apriori, bounds, bounds_report
+from platoonlab.analysis import apriori, bounds, bounds_report, lyapunov
 from platoonlab.cli.common import EXIT_BOUNDS_VIOLATED
 from platoonlab.engine import embedded
 from platoonlab.errors import ScenarioError
@@ -180,12 +180,12 @@ def test_follower_reference_speed_bound_only_in_position_mode() -> None:
 def test_ultimate_bound_valid_and_as_printed() -> None:
     cfg = builtin("paper").controllers["proposed"]
     K = dict.fromkeys(apriori.K_NAMES, 1.0)
-    beta, rho, kappa = apriori.ultimate_bound(K, cfg, 1.64, 0.024)
+    beta, rho, kappa = lyapunov.ultimate_bound(K, cfg, 1.64, 0.024)
     # Valid ϱ: min(2Λ_v/m, α_v·) = 2.5 and min(2Λ_ω/J, α_ω·) = 1.5.
     assert rho == pytest.approx(1.5) and kappa == pytest.approx(0.75)
-    alphas = sum(getattr(cfg, apriori.ALPHA_OF[k]) for k in apriori.K_NAMES)
+    alphas = sum(getattr(cfg, lyapunov.ALPHA_OF[k]) for k in apriori.K_NAMES)
     assert beta == pytest.approx(alphas / 1.5)
-    _, rho_p, _ = apriori.ultimate_bound(K, cfg, 1.64, 0.024, as_printed=True)
+    _, rho_p, _ = lyapunov.ultimate_bound(K, cfg, 1.64, 0.024, as_printed=True)
     assert rho_p == pytest.approx(min(1.5 / 0.5, 2.5 / 0.82))
 
 

@@ -1,7 +1,9 @@
-"""A-priori constants of the paper's uncertainty bounds and the Lyapunov analysis.
+"""A-priori constants of the paper's uncertainty bounds, and the lumped uncertainty.
 
 Pure functions over numbers and arrays: no run data enters the constants, no files,
 no figures. docs/bounds.md derives every formula; the section numbers below are its.
+The Lyapunov function and the ultimate bound built on these constants are in
+:mod:`platoonlab.analysis.lyapunov`.
 
 The paper (§Force Control, §Torque Control) bounds the lumped uncertainties
 
@@ -27,9 +29,6 @@ from platoonlab.scenario.uncertainty import UncertaintySet
 K_NAMES = ("K_v0", "K_v1", "K_w2", "K_w0", "K_w1", "K_v2")
 #: The constants of each channel's bound.
 CHANNEL_K = {"force": ("K_v0", "K_v1", "K_w2"), "torque": ("K_w0", "K_w1", "K_v2")}
-#: Constant -> its α in the proposed ASMC config.
-ALPHA_OF = {"K_v0": "alpha_v0", "K_v1": "alpha_v1", "K_w2": "alpha_w2",
-            "K_w0": "alpha_w0", "K_w1": "alpha_w1", "K_v2": "alpha_v2"}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -57,7 +56,29 @@ class PathStats:
 def path_stats(
     curvature: np.ndarray, ds: float, closed: bool, speed: float, ramp_up: float = 0.0
 ) -> PathStats:
-    """sup |κ| and sup |dκ/ds| of a sampled path (central differences, wrapped if closed)."""
+    """sup |κ| and sup |dκ/ds| of a sampled path (central differences, wrapped if closed).
+
+    Parameters
+    ----------
+    curvature : ndarray, shape (N,)
+        Signed curvature κ (1/m) at the path's points, uniformly spaced in arc length
+        (``Path.curvature``, docs/model.md §8.1).
+    ds : float
+        Arc-length spacing of the points (m).
+    closed : bool
+        True for a closed path: dκ/ds wraps round its end. An open path takes one-sided
+        differences at its ends (``numpy.gradient``); under 3 points dκ/ds is taken as 0.
+    speed : float
+        Reference speed v_d (m/s, ``platoon.speed``).
+    ramp_up : float, optional
+        Time T_r (s) over which the reference speed rises linearly from 0 to v_d
+        (docs/model.md §8.2), giving sup |v̇_d| = v_d / T_r; 0 (the default, the paper's
+        step start) gives 0.
+
+    Returns
+    -------
+    PathStats
+    """
     k = np.asarray(curvature, dtype=float)
     if k.size < 3:
         dk = np.zeros_like(k)
@@ -76,7 +97,32 @@ class CommandBounds:
     ``|v_c| ≤ vc``, ``|ω_c| ≤ wc``; the reference point moves along the path at a speed
     σ with ``|σ| ≤ sigma`` and ``|σ − v_d| ≤ dsigma``; ``|σκ − ω_c| ≤ e3dot``; and
 
-        |v̇_c| ≤ a_v + k1 |e_v| + c_vw |e_ω|,   |ω̇_c| ≤ a_w + b_w |e_ω|.
+        |v̇_c| ≤ a_v + c_vv |e_v| + c_vw |e_ω|,   |ω̇_c| ≤ a_w + b_w |e_ω|.
+
+    Attributes
+    ----------
+    vc : float
+        V̄c = v_d + k1 ē1, bound of |v_c| (m/s).
+    wc : float
+        W̄c = v_d κ̄ + k2 v_d ē2 + k3 v_d sin ē3, bound of |ω_c| (rad/s).
+    sigma : float
+        σ̄, bound of the speed of the reference point along the path (m/s): v_d when the
+        reference moves at the law's speed, (V̄c + ē_v)/(1 − κ̄ d̄) when it is walked back
+        from the predecessor's projection (d̄ = √(ē1² + ē2²)).
+    dsigma : float
+        Δσ̄, bound of |σ − v_d| (m/s): 0, or σ̄ + v_d when following the projection.
+    e3dot : float
+        Ė3 = Δσ̄ κ̄ + k2 v_d ē2 + k3 v_d sin ē3, bound of |σκ − ω_c| (rad/s).
+    a_v : float
+        A_v, the state-independent part of the |v̇_c| bound (m/s²).
+    c_vv : float
+        Coefficient of |e_v| in the |v̇_c| bound, k1 (1/s).
+    c_vw : float
+        Coefficient of |e_ω| in the |v̇_c| bound, v_d sin ē3 + k1 ē2 (m/rad).
+    a_w : float
+        A_ω, the state-independent part of the |ω̇_c| bound (rad/s²).
+    b_w : float
+        Coefficient of |e_ω| in the |ω̇_c| bound, k2 v_d ē1 + k3 v_d (1/s).
     """
 
     vc: float
@@ -96,9 +142,39 @@ def command_bounds(
 ) -> CommandBounds:
     """Bounds of v_c, ω_c, v̇_c and ω̇_c under the posture-error hypotheses (docs/bounds.md §3).
 
-    ``follows_position``: the reference is walked back from the predecessor's projected
-    position (a follower in ``predecessor_position`` mode), so it moves at the speed of
-    that projection, bounded through the predecessor's own error hypotheses.
+    For the kinematic law v_c = v_d cos e3 + k1 e1, ω_c = v_d κ + k2 v_d e2 + k3 v_d sin e3
+    (docs/model.md §6.2) with |e_i| ≤ ē_i, and with ē3 taken no larger than π/2:
+
+        A_v = a_d + v_d sin ē3 Ė3 + k1 (k1 ē1 + Δσ̄ + W̄c ē2),
+        A_ω = v_d κ̄' σ̄ + a_d (κ̄ + k2 ē2 + k3 sin ē3) + k2 v_d (W̄c ē1 + σ̄ sin ē3) + k3 v_d Ė3,
+
+    with a_d = sup |v̇_d|, κ̄ = sup |κ|, κ̄' = sup |dκ/ds| (see :class:`CommandBounds` for
+    the other symbols).
+
+    Parameters
+    ----------
+    u : UncertaintySet
+        The declared set; its error hypotheses ``e1``, ``e2`` (m), ``e3`` (rad) and
+        ``e_v`` (m/s) enter.
+    ps : PathStats
+        v_d, κ̄, κ̄' and a_d of the path and reference (:func:`path_stats`).
+    k1, k2, k3 : float
+        Gains of the kinematic law (1/s, rad/m², rad/m; docs/model.md §6.2).
+    follows_position : bool
+        True when the reference is walked back from the predecessor's projected
+        position (a follower in ``predecessor_position`` mode), so it moves at the speed
+        of that projection, bounded through the predecessor's own error hypotheses;
+        False when it moves at v_d (the leader, or ``predecessor_target`` mode).
+
+    Returns
+    -------
+    CommandBounds
+
+    Raises
+    ------
+    ScenarioError
+        With ``follows_position``, when κ̄ d̄ ≥ 1: a predecessor that far off the path
+        may be past its centre of curvature, and its projection is not smooth.
     """
     vd, kap, s3 = ps.speed, ps.kappa_max, math.sin(min(u.e3, math.pi / 2))
     vc = vd + k1 * u.e1
@@ -129,6 +205,20 @@ class APriori:
 
     ``terms[K]`` maps each named contribution (docs/bounds.md §4) to its value, so
     ``K[name] == sum(terms[name].values())``.
+
+    Attributes
+    ----------
+    K : dict of str to float
+        The six constants K*, keyed by :data:`K_NAMES`: ``K_v0`` (N), ``K_v1`` and
+        ``K_w2`` (N per unit of |ξ_v|, |ξ_ω|), ``K_w0`` (N·m), ``K_w1`` and ``K_v2``
+        (N·m per unit of |ξ_ω|, |ξ_v|).
+    terms : dict of str to dict of str to float
+        For each constant, its contributions by label (``"coulomb mu*m*g"``, …), in the
+        constant's unit.
+    commands : CommandBounds
+        The command bounds the constants were built from.
+    path : PathStats
+        The path quantities the constants were built from.
     """
 
     K: dict[str, float]
@@ -149,8 +239,39 @@ def constants(
     """K*_v0 … K*_v2 of paper eqs. varphiv and varphiw from the declared set (docs/bounds.md §4).
 
     Every factor is the set's worst case: m̄ = mass_max + payload_max, J̄, L̄, μ̄, c̄,
-    Δc = c_max − c_min, sin of the steepest slope, d̄_v, d̄_ω; the command terms come
-    from :func:`command_bounds`.
+    Δc = c_max − c_min, s_θ the sine of the steepest slope, d̄_v, d̄_ω; V̄c, W̄c, A_v,
+    A_ω and the coefficients come from :func:`command_bounds` (s3 = sin ē3):
+
+        K*_v0 = d̄_v + m̄ A_v + μ̄ m̄ g + m̄ g s_θ + 2c̄ V̄c + L̄ Δc W̄c
+        K*_v1 = m̄ (φ_v + k1) + 2c̄
+        K*_ω2 = m̄ (v_d s3 + k1 ē2) + L̄ Δc
+        K*_ω0 = d̄_ω + J̄ A_ω + L̄ m̄ g (μ̄ + s_θ) + L̄ Δc V̄c + 2 L̄² c̄ W̄c
+        K*_ω1 = J̄ (φ_ω + k2 v_d ē1 + k3 v_d) + 2 L̄² c̄
+        K*_v2 = L̄ Δc
+
+    so that |ε_v| and |ε_ω| of docs/model.md §7.8 stay under :func:`bound_structure`
+    for every state of the set.
+
+    Parameters
+    ----------
+    u : UncertaintySet
+        The declared set (plant ranges and error hypotheses).
+    ps : PathStats
+        The path and reference quantities (:func:`path_stats`).
+    k1, k2, k3 : float
+        Gains of the kinematic law (1/s, rad/m², rad/m; docs/model.md §6.2).
+    phi_v, phi_w : float
+        Integral weights φ_v, φ_ω of the sliding variables (1/s; docs/model.md §7.1);
+        0 for a law without them.
+    gravity : float
+        Gravitational acceleration g (m/s², ``arena.gravity``).
+    follows_position : bool
+        True for a follower whose reference is walked back from its predecessor's
+        projection (``predecessor_position`` mode); see :func:`command_bounds`.
+
+    Returns
+    -------
+    APriori
     """
     cb = command_bounds(u, ps, k1, k2, k3, follows_position=follows_position)
     m = u.mass[1] + u.payload[1]
@@ -178,7 +299,24 @@ def constants(
 def bound_structure(
     K: dict[str, float], xi_v: np.ndarray, xi_w: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Right-hand sides of paper eqs. varphiv and varphiw for given constants."""
+    """Right-hand sides of paper eqs. varphiv and varphiw for given constants.
+
+        b_v = K*_v0 + K*_v1 |ξ_v| + K*_ω2 |ξ_ω|,   b_ω = K*_ω0 + K*_ω1 |ξ_ω| + K*_v2 |ξ_v|
+
+    (docs/model.md §7.8), the bounds of |ε_v| (N) and |ε_ω| (N·m).
+
+    Parameters
+    ----------
+    K : dict of str to float
+        The constants K*, keyed by :data:`K_NAMES` (e.g. :attr:`APriori.K`).
+    xi_v, xi_w : ndarray
+        Norms |ξ_v| = |[e_v, ∫e_v]| and |ξ_ω| = |[e_ω, ∫e_ω]| (mixed units, as in the
+        paper; docs/model.md §7.1), broadcast against each other.
+
+    Returns
+    -------
+    b_v, b_w : ndarray
+    """
     bv = K["K_v0"] + K["K_v1"] * np.asarray(xi_v) + K["K_w2"] * np.asarray(xi_w)
     bw = K["K_w0"] + K["K_w1"] * np.asarray(xi_w) + K["K_v2"] * np.asarray(xi_v)
     return bv, bw
@@ -191,61 +329,43 @@ def uncertainty(
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Lumped uncertainties of paper eqs. msvdot and mswdot, with the terrain terms.
 
-    ``ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v)`` and
-    ``ε_ω = −(d_ω + J ω̇_c + f_ω + g_ω − J φ_ω e_ω)``, so that ``m ṡ_v = F + ε_v`` and
-    ``J ṡ_ω = τ + ε_ω`` for the plant of docs/bounds.md §2.
+        ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v),
+        ε_ω = −(d_ω + J ω̇_c + f_ω + g_ω − J φ_ω e_ω),
+
+    so that ``m ṡ_v = F + ε_v`` and ``J ṡ_ω = τ + ε_ω`` for the plant of docs/model.md
+    §2.3 (docs/model.md §7.8). All arrays are broadcast against each other (typically
+    shape (K,), one value per control sample).
+
+    Parameters
+    ----------
+    mass : float or ndarray
+        True mass m (kg), payload included; an array when payload events change it.
+    inertia : float or ndarray
+        True yaw inertia J (kg·m²).
+    phi_v, phi_w : float
+        Integral weights φ_v, φ_ω of the sliding variables (1/s).
+    dvc, dwc : ndarray
+        Command derivatives v̇_c (m/s²) and ω̇_c (rad/s²).
+    e_v, e_w : ndarray
+        Velocity errors e_v = v − v_c (m/s) and e_ω = ω − ω_c (rad/s).
+    f_v, f_w : ndarray
+        Friction force (N) and torque (N·m) on the body (docs/model.md §3.2).
+    g_v, g_w : ndarray
+        Terrain force (N) and torque (N·m) along the heading (docs/model.md §4.1).
+    d_v, d_w : ndarray
+        External disturbance force (N) and torque (N·m) (docs/model.md §5.1).
+
+    Returns
+    -------
+    eps_v, eps_w : ndarray
+        ε_v (N) and ε_ω (N·m).
     """
     eps_v = -(d_v + mass * dvc + f_v + g_v - mass * phi_v * e_v)
     eps_w = -(d_w + inertia * dwc + f_w + g_w - inertia * phi_w * e_w)
     return eps_v, eps_w
 
 
-def lyapunov(
-    s_v: np.ndarray, s_w: np.ndarray, gains: dict[str, np.ndarray], K: dict[str, float],
-    mass: np.ndarray | float, inertia: np.ndarray | float,
-) -> np.ndarray:  # fmt: skip
-    """Lyapunov function of paper eq. lyp, V = V_v + V_ω.
-
-    ``V_v = ½[m s_v² + (K̂_v0 − K*_v0)² + (K̂_v1 − K*_v1)² + (K̂_ω2 − K*_ω2)²]`` and
-    ``V_ω = ½[J s_ω² + (K̂_ω0 − K*_ω0)² + (K̂_ω1 − K*_ω1)² + (K̂_v2 − K*_v2)²]``.
-    """
-    V = 0.5 * (mass * np.asarray(s_v) ** 2 + inertia * np.asarray(s_w) ** 2)
-    for k in K_NAMES:
-        V = V + 0.5 * (gains[k] - K[k]) ** 2
-    return V
-
-
-def ultimate_bound(
-    K: dict[str, float], cfg: Any, mass: float, inertia: float, *, as_printed: bool = False
-) -> tuple[float, float, float]:
-    """Ultimate bound β of the paper's stability analysis, with κ = ϱ/2 (docs/bounds.md §5).
-
-    ``β = Σ α K*² / (2(ϱ − κ))`` with ϱ = min(ϱ_v, ϱ_ω). The dissipation step
-    ``Λ s² + ½ Σ α K̃² ≥ ϱ V`` holds for ``ϱ_v = min(2Λ_v/m, α_v0, α_v1, α_ω2)`` (and
-    the mirror with J); ``as_printed`` gives the paper's
-    ``ϱ_v = min(Λ_v, α_v0, α_v1, α_ω2)/max(m/2, 1/2)``, which exceeds the valid value
-    when an α is the minimum (it divides α by 1/2). ``mass`` and ``inertia`` are the
-    set's largest, which give the smallest ϱ.
-
-    Returns
-    -------
-    beta, rho, kappa : float
-    """
-    a_v = min(cfg.alpha_v0, cfg.alpha_v1, cfg.alpha_w2)
-    a_w = min(cfg.alpha_w0, cfg.alpha_w1, cfg.alpha_v2)
-    if as_printed:
-        rho_v = min(cfg.lambda_v, a_v) / max(mass / 2, 0.5)
-        rho_w = min(cfg.lambda_w, a_w) / max(inertia / 2, 0.5)
-    else:
-        rho_v = min(2 * cfg.lambda_v / mass, a_v)
-        rho_w = min(2 * cfg.lambda_w / inertia, a_w)
-    rho = min(rho_v, rho_w)
-    kappa = rho / 2
-    total = sum(getattr(cfg, ALPHA_OF[k]) * K[k] ** 2 for k in K_NAMES)
-    return total / (2 * (rho - kappa)), rho, kappa
-
-
 __all__ = [
-    "ALPHA_OF", "APriori", "CHANNEL_K", "CommandBounds", "K_NAMES", "PathStats", "bound_structure",
-    "command_bounds", "constants", "lyapunov", "path_stats", "ultimate_bound", "uncertainty",
+    "APriori", "CHANNEL_K", "CommandBounds", "K_NAMES", "PathStats", "bound_structure",
+    "command_bounds", "constants", "path_stats", "uncertainty",
 ]  # fmt: skip

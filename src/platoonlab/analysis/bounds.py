@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from platoonlab.analysis import apriori, plant
+from platoonlab.analysis import apriori, lyapunov, plant
 from platoonlab.analysis.runs import load_run, series_from_frame, series_from_result
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import CompiledScenario
@@ -359,8 +359,8 @@ def analyse(
         gains = {nm: series[nm][r] for j, nm in enumerate(state_names) if j in ctrl.adaptive}
         rc = RobotCheck(name, pre[r], hyps, channels, gains, findings=findings)
         if kind == "proposed_asmc":
-            rc.V = apriori.lyapunov(series["s_v"][r], series["s_w"][r], gains, K, m, J)
-            rc.beta, rc.rho, _ = apriori.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1])
+            rc.V = lyapunov.lyapunov(series["s_v"][r], series["s_w"][r], gains, K, m, J)
+            rc.beta, rc.rho, _ = lyapunov.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1])
             level = max(float(rc.V[0]), rc.beta)
             over = np.flatnonzero(rc.V > level * (1 + _TOL))
             if over.size:
@@ -368,7 +368,7 @@ def analyse(
                 findings.append(Finding(name, ("Lyapunov function",), float(t[j]),
                                         "conclusion V ≤ max(V(0), β)",
                                         f"V = {rc.V[j]:.4g} exceeds max(V(0), β) = {level:.4g}"))  # fmt: skip
-            supply = 0.5 * sum(getattr(cfg, apriori.ALPHA_OF[k]) * K[k] ** 2 for k in apriori.K_NAMES)
+            supply = 0.5 * sum(getattr(cfg, lyapunov.ALPHA_OF[k]) * K[k] ** 2 for k in apriori.K_NAMES)
             v_dot = np.gradient(rc.V, dt)
             slack = supply - rc.rho * rc.V - v_dot
             rc.dissipation_slack = float(slack.min())
@@ -379,7 +379,7 @@ def analyse(
                                         "dissipation dV/dt ≤ −ϱV + ½ΣαK*²",
                                         f"dV/dt = {v_dot[j]:.4g} exceeds −ϱV + ½ΣαK*² = "
                                         f"{supply - rc.rho * rc.V[j]:.4g}"))  # fmt: skip
-            b_p, rho_p, _ = apriori.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1],
+            b_p, rho_p, _ = lyapunov.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1],
                                                    as_printed=True)  # fmt: skip
             rc.printed = {"rho": rho_p, "beta": b_p,
                           "dissipation_fails": float(np.mean(supply - rho_p * rc.V - v_dot < 0))}  # fmt: skip
