@@ -12,68 +12,55 @@ then tests, per robot and channel:
    true plant (worst ratio |ε|/bound and where);
 3. the conclusion (proposed ASMC): V(t) ≤ max(V(0), β).
 
-Every failure is a :class:`Finding` naming robot, channel, time and hypothesis.
+Every failure is a :class:`Finding` naming robot, channel, time and hypothesis. The
+hypotheses themselves (the records, the scenario's class, the range checks) are in
+:mod:`platoonlab.analysis.bounds_hypotheses`, the plant along the run in
+:mod:`platoonlab.analysis.plant`; what ``check-bounds`` writes is
+:mod:`platoonlab.analysis.bounds_report`'s.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from platoonlab.analysis import apriori, lyapunov, plant
+from platoonlab.analysis.bounds_hypotheses import (
+    BOTH,
+    TOL,
+    Finding,
+    Hypothesis,
+    check_hypotheses,
+    class_findings,
+    declared_set,
+    posture_errors,
+)
+from platoonlab.analysis.plant import mass_timeline
 from platoonlab.analysis.runs import load_run, series_from_frame, series_from_result
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import CompiledScenario
-from platoonlab.scenario.uncertainty import UncertaintySet
-
-BOTH = ("force", "torque")
-_TOL = 1e-9
-
-
-@dataclass(frozen=True)
-class Finding:
-    """One violated hypothesis or conclusion: robot, channel(s), time and what failed."""
-
-    robot: str
-    channels: tuple[str, ...]
-    t: float
-    hypothesis: str
-    text: str
-
-    def line(self) -> str:
-        """The one line a user reads: robot, channel, time, what failed and the hypothesis."""
-        if self.channels == BOTH:
-            where = "force and torque channels"
-        elif len(self.channels) == 1 and self.channels[0] in BOTH:
-            where = f"{self.channels[0]} channel"
-        else:
-            where = " and ".join(self.channels)
-        return f"{self.robot}, {where}, t = {self.t:.2f} s: {self.text} [{self.hypothesis}]"
-
-
-@dataclass
-class Hypothesis:
-    """One hypothesis along a run: the range it took, the allowed range, first time outside."""
-
-    name: str
-    channels: tuple[str, ...]
-    observed: tuple[float, float]
-    allowed: tuple[float, float]
-    t_first: float | None
-
-    @property
-    def holds(self) -> bool:
-        """True when the run never left the allowed range."""
-        return self.t_first is None
 
 
 @dataclass
 class ChannelCheck:
-    """|ε| against its a-priori bound in one channel of one robot."""
+    """|ε| against its a-priori bound in one channel of one robot.
+
+    Attributes
+    ----------
+    name : str
+        ``"force"`` (ε_v) or ``"torque"`` (ε_ω).
+    eps : ndarray, shape (K,)
+        The lumped uncertainty at each sample, from the true plant (N or N·m;
+        docs/model.md §7.8).
+    bound : ndarray, shape (K,)
+        Its a-priori bound K*_0 + K*_1|ξ| + K*_2|ξ'| at each sample, same unit.
+    ratio : float
+        The worst |ε|/bound over the run (> 1: the bound was exceeded).
+    t_worst : float
+        Time of the worst ratio (s).
+    """
 
     name: str
     eps: np.ndarray
@@ -84,7 +71,38 @@ class ChannelCheck:
 
 @dataclass
 class RobotCheck:
-    """The whole check of one robot under one controller."""
+    """The whole check of one robot under one controller.
+
+    Attributes
+    ----------
+    name : str
+        The robot's name.
+    apriori : APriori
+        The a-priori constants of its role (leader or follower).
+    hypotheses : list of Hypothesis
+        Every hypothesis tested along its run, held or not.
+    channels : dict of str to ChannelCheck
+        ``"force"`` and ``"torque"``: |ε| against its bound.
+    gains : dict of str to ndarray
+        The controller's adaptive gains K̂ along the run, by state name (``K_v0`` …
+        ``K_v2`` for the proposed ASMC, ``K_v``, ``K_w`` for the standard one; none for
+        a law without adaptive gains), each of shape (K,).
+    V : ndarray or None
+        Lyapunov function V(t) with the a-priori K* (proposed ASMC only).
+    beta : float or None
+        Ultimate bound β with the valid ϱ (proposed ASMC only).
+    rho : float or None
+        The valid decay rate ϱ (1/s; proposed ASMC only).
+    dissipation_slack : float or None
+        min over the samples of −ϱV + ½ΣαK*² − V̇, the slack of the proof's
+        dissipation step (≥ 0 when it holds; proposed ASMC only).
+    printed : dict of str to float
+        ``rho`` and ``beta`` as the paper prints them and ``dissipation_fails``, the
+        fraction of samples at which the dissipation step fails with that ϱ (empty
+        unless proposed ASMC).
+    findings : list of Finding
+        This robot's violations, hypotheses first, then bounds, then the conclusion.
+    """
 
     name: str
     apriori: apriori.APriori
@@ -94,16 +112,32 @@ class RobotCheck:
     V: np.ndarray | None = None
     beta: float | None = None
     rho: float | None = None
-    #: min over samples of −ϱV + ½ΣαK*² − V̇ (the proof's dissipation step; ≥ 0 when it holds).
     dissipation_slack: float | None = None
-    #: ϱ, β as the paper prints them, and the fraction of samples where the step fails with them.
     printed: dict[str, float] = field(default_factory=dict)
     findings: list[Finding] = field(default_factory=list)
 
 
 @dataclass
 class ControllerCheck:
-    """The check of every robot of one controller's run."""
+    """The check of every robot of one controller's run.
+
+    Attributes
+    ----------
+    controller : str
+        The controller's name in the scenario.
+    kind : str
+        Its registered type (``"proposed_asmc"``, ``"standard_asmc"``, ``"pid"``, …).
+    t : ndarray, shape (K,)
+        The control instants checked (s).
+    robots : list of RobotCheck
+        One per robot, leader first.
+    findings : list of Finding
+        Scenario features outside the class or the declared set (t = 0), from
+        :func:`~platoonlab.analysis.bounds_hypotheses.class_findings`.
+    notes : list of str
+        What the check does not cover for this controller (e.g. a ``sat`` switching
+        function where the proof is for ``sign``).
+    """
 
     controller: str
     kind: str
@@ -123,13 +157,25 @@ class ControllerCheck:
         return min(every, key=lambda f: f.t) if every else None
 
 
-def declared_set(world: CompiledScenario) -> UncertaintySet:
-    """The scenario's ``[uncertainty]`` table, or the paper's set when it has none."""
-    return world.scenario.uncertainty or UncertaintySet()
-
-
 def apriori_constants(world: CompiledScenario, controller: str) -> list[apriori.APriori]:
-    """K* of every robot from the declared set, the path and the gains: no run data."""
+    """K* of every robot from the declared set, the path and the gains: no run data.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario: its path, platoon speed and ramp-up, kinematic gains,
+        gravity, reference mode and declared uncertainty set.
+    controller : str
+        Name of a controller of the scenario; its φ_v, φ_w enter (0 for a law without
+        them).
+
+    Returns
+    -------
+    list of APriori
+        One per robot, in the world's order: the leader's constants for every robot,
+        except that followers in ``predecessor_position`` mode get those of a
+        reference walked back from the predecessor (``follows_position``).
+    """
     sc = world.scenario
     cfg = sc.controllers[controller]
     u = declared_set(world)
@@ -145,127 +191,6 @@ def apriori_constants(world: CompiledScenario, controller: str) -> list[apriori.
     return [roles[position and r > 0] for r in range(world.n_robots)]
 
 
-def class_findings(world: CompiledScenario) -> list[Finding]:
-    """Scenario features outside the theorem's class or the declared set (t = 0)."""
-    sc, u = world.scenario, declared_set(world)
-    ar = sc.arena
-    out = []
-
-    def bad(field: str, text: str, robot: str = "all", ch: tuple[str, ...] = BOTH) -> None:
-        out.append(Finding(robot, ch, 0.0, field, text))
-
-    if ar.friction_model != "coulomb_viscous":
-        bad("arena.friction_model", f"friction model {ar.friction_model!r} is not the declared "
-            "Coulomb + viscous class")  # fmt: skip
-    for name in ("slopes", "ramps", "wet_patches"):
-        if getattr(ar, name):
-            bad(f"arena.{name}", f"{name.replace('_', ' ')}: terrain the bound check does not model")
-    for name in ("rough", "wear"):
-        if getattr(ar, name) is not None:
-            bad(f"arena.{name}", f"{name}: a plant change the bound check does not model")
-    sn = sc.sensing
-    if sn is not None and (sn.position or sn.heading or sn.speed or sn.yaw_rate):
-        bad("sensing", "measurement noise: the theorem assumes exact measurements")
-    cm = sc.communication
-    if cm is not None and (cm.delay or cm.period > 1 or cm.loss > 0):
-        bad("communication", "a delayed / held predecessor channel makes the reference jump")
-    if sc.platoon.algorithm == "index" and world.n_robots > 1:
-        bad("platoon.algorithm", "index stepping makes the reference jump (Assumption 1: smooth "
-            "reference)")  # fmt: skip
-    for r, name in enumerate(world.names):
-        rp = world.robots[r]
-        body = rp.mass - _static_payload(sc, r)
-        for fld, val, (lo, hi), ch in (("mass", body, u.mass, BOTH),
-                                       ("half_track", rp.half_track, u.half_track, ("torque",))):  # fmt: skip
-            if not lo - _TOL <= val <= hi + _TOL:
-                bad(f"uncertainty.{fld}", f"{fld.replace('_', ' ')} {val:.4g} is outside the declared "
-                    f"[{lo:g}, {hi:g}]", name, ch)  # fmt: skip
-        dbv, dbw = plant.disturbance_bound(world, r)
-        if dbv > u.force_disturbance + _TOL:
-            bad("uncertainty.force_disturbance", f"force disturbance bound {dbv:.4g} N exceeds the "
-                f"declared {u.force_disturbance:g} N", name, ("force",))  # fmt: skip
-        if dbw > u.torque_disturbance + _TOL:
-            bad("uncertainty.torque_disturbance", f"torque disturbance bound {dbw:.4g} N·m exceeds the "
-                f"declared {u.torque_disturbance:g} N·m", name, ("torque",))  # fmt: skip
-    return out
-
-
-def _static_payload(scenario: Any, robot: int) -> float:
-    """The payload robot ``robot`` starts with (the platoon's, or its override's)."""
-    pl = scenario.platoon
-    payload = pl.robot.payload
-    for o in pl.overrides:
-        if o.index == robot and "payload" in o.model_fields_set:
-            payload = o.payload
-    return float(payload)
-
-
-def mass_timeline(
-    world: CompiledScenario, robot: int, t: np.ndarray, x: np.ndarray, y: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mass, inertia and payload of ``robot`` at each sample, with its payload events fired.
-
-    An event fires at the first control instant t_k ≥ ``at``, or at the first one whose
-    logged position is inside ``region``; the plant carries it from t_k on.
-    """
-    rp = world.robots[robot]
-    m = np.full(t.size, rp.mass)
-    J = np.full(t.size, rp.inertia)
-    p = np.full(t.size, _static_payload(world.scenario, robot))
-    for e in world.scenario.platoon.payload_events:
-        if e.robot != "all" and e.robot != robot:
-            continue
-        if e.at is not None:
-            due = t >= e.at - 1e-9
-        else:
-            (x0, x1), (y0, y1) = e.region.x, e.region.y  # type: ignore[union-attr]
-            due = (x0 <= x) & (x < x1) & (y0 <= y) & (y < y1)
-        hits = np.flatnonzero(due)
-        if hits.size:
-            k = hits[0]
-            m[k:] += e.delta_mass
-            J[k:] += e.delta_inertia
-            p[k:] += e.delta_mass
-    return m, J, p
-
-
-def posture_errors(series: dict[str, np.ndarray], r: int) -> tuple[np.ndarray, ...]:
-    """(e1, e2, e3) of paper eq. e from the logged pose and reference, e3 wrapped to (−π, π]."""
-    th = series["theta"][r]
-    dx, dy = series["x_ref"][r] - series["x"][r], series["y_ref"][r] - series["y"][r]
-    c, s = np.cos(th), np.sin(th)
-    e3 = np.angle(np.exp(1j * (series["theta_ref"][r] - th)))
-    return c * dx + s * dy, -s * dx + c * dy, e3
-
-
-def _hypothesis(
-    name: str, ch: tuple[str, ...], t: np.ndarray, value: np.ndarray, lo: float, hi: float
-) -> Hypothesis:
-    value = np.asarray(value, dtype=float)
-    out = (value < lo - _TOL) | (value > hi + _TOL)
-    first = float(t[np.flatnonzero(out)[0]]) if out.any() else None
-    return Hypothesis(name, ch, (float(value.min()), float(value.max())), (lo, hi), first)
-
-
-_TEXT = {
-    "mu": "μ under a wheel", "c": "c under a wheel (N·s/m)", "slope_deg": "slope under a wheel (°)",
-    "payload": "payload (kg)", "inertia": "inertia (kg·m²)", "e1": "|e1| (m)", "e2": "|e2| (m)",
-    "e3": "|e3| (rad)", "e_v": "|e_v| (m/s)", "torque_limit": "|wheel torque| (N·m)",
-}  # fmt: skip
-
-
-_UPPER_ONLY = {"slope_deg", "e1", "e2", "e3", "e_v", "torque_limit"}
-
-
-def _finding(robot: str, t: np.ndarray, h: Hypothesis, value_at: np.ndarray) -> Finding:
-    k = int(np.searchsorted(t, h.t_first))
-    lo, hi = h.allowed
-    rng = f"≤ {hi:g}" if h.name in _UPPER_ONLY else f"[{lo:g}, {hi:g}]"
-    where = "limits: no wheel-torque saturation" if h.name == "torque_limit" else f"uncertainty.{h.name}"
-    return Finding(robot, h.channels, float(t[k]), where,
-                   f"{_TEXT[h.name]} = {float(value_at[k]):.4g} is outside the declared {rng}")
-
-
 def analyse(
     world: CompiledScenario, controller: str, t: np.ndarray, series: dict[str, np.ndarray]
 ) -> ControllerCheck:
@@ -278,9 +203,11 @@ def analyse(
     controller : str
         The scenario's controller name the run used.
     t : ndarray, shape (K,)
-        Control instants.
+        Control instants (s), spaced by the scenario's control period.
     series : dict
-        Logged channels as (R, K) arrays (``x``, ``v_c``, ``s_v``, controller states …).
+        Logged channels as (R, K) arrays (``x``, ``v_c``, ``s_v``, controller states …),
+        as :func:`~platoonlab.analysis.runs.series_from_frame` or
+        :func:`~platoonlab.analysis.runs.series_from_result` return them.
     """
     sc = world.scenario
     cfg = sc.controllers[controller]
@@ -331,15 +258,7 @@ def analyse(
             # Saturated torques: the applied F, τ are not the law's (strictly below the limit).
             ("torque_limit", BOTH, torque, 0.0, rp.torque_limit * (1 - 1e-9)),
         ]  # fmt: skip
-        hyps, findings = [], []
-        for nm, ch, val, lo, hi in checks:
-            pair = val if isinstance(val, tuple) else (val,)
-            each = [_hypothesis(nm, ch, t, p, lo, hi) for p in pair]
-            first = min(each, key=lambda q: math.inf if q.t_first is None else q.t_first)
-            observed = (min(q.observed[0] for q in each), max(q.observed[1] for q in each))
-            hyps.append(Hypothesis(nm, ch, observed, (lo, hi), first.t_first))
-            if not first.holds:
-                findings.append(_finding(name, t, first, pair[each.index(first)]))
+        hyps, findings = check_hypotheses(name, t, checks)
         K = pre[r].K
         iv, iw = series[state_names[0]][r], series[state_names[1]][r]
         xi_v, xi_w = np.hypot(e_v, iv), np.hypot(e_w, iw)
@@ -350,7 +269,7 @@ def analyse(
             ratio = np.abs(eps) / bnd
             k = int(np.argmax(ratio))
             channels[ch] = ChannelCheck(ch, eps, bnd, float(ratio[k]), float(t[k]))
-            over = np.flatnonzero(ratio > 1 + _TOL)
+            over = np.flatnonzero(ratio > 1 + TOL)
             if over.size:
                 j = over[0]
                 findings.append(Finding(name, (ch,), float(t[j]), "bound (paper eq. varphi)",
@@ -362,7 +281,7 @@ def analyse(
             rc.V = lyapunov.lyapunov(series["s_v"][r], series["s_w"][r], gains, K, m, J)
             rc.beta, rc.rho, _ = lyapunov.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1])
             level = max(float(rc.V[0]), rc.beta)
-            over = np.flatnonzero(rc.V > level * (1 + _TOL))
+            over = np.flatnonzero(rc.V > level * (1 + TOL))
             if over.size:
                 j = over[0]
                 findings.append(Finding(name, ("Lyapunov function",), float(t[j]),
@@ -390,7 +309,29 @@ def analyse(
 def check_run(
     run_dir: Path, controllers: list[str] | None = None
 ) -> tuple[CompiledScenario, list[ControllerCheck]]:
-    """Check every (or the named) controller of a run folder."""
+    """Check every (or the named) controller of a run folder.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run folder holding ``scenario.toml`` and ``timeseries.parquet``.
+    controllers : list of str, optional
+        Controllers to check; None (or empty) checks every controller in the run's
+        time series.
+
+    Returns
+    -------
+    world : CompiledScenario
+        The run's scenario, recompiled.
+    checks : list of ControllerCheck
+        One per controller, in the order checked.
+
+    Raises
+    ------
+    ScenarioError
+        When ``run_dir`` is not a run folder, or a controller is not in the scenario or
+        not in the run.
+    """
     world, frame = load_run(run_dir)
     names = controllers or [str(c) for c in frame["controller"].unique()]
     out = []

@@ -13,7 +13,8 @@ import numpy as np
 import pandas as pd
 
 from platoonlab.analysis.apriori import CHANNEL_K
-from platoonlab.analysis.bounds import ControllerCheck, Finding, RobotCheck, declared_set
+from platoonlab.analysis.bounds import ControllerCheck, RobotCheck
+from platoonlab.analysis.bounds_hypotheses import Finding, declared_set
 from platoonlab.io import atomic_dir
 from platoonlab.scenario.compile import CompiledScenario
 
@@ -24,7 +25,21 @@ def _finding(f: Finding) -> dict[str, Any]:
 
 
 def robot_summary(rc: RobotCheck) -> dict[str, Any]:
-    """JSON-ready check of one robot: hypotheses, per-channel ratios, V against β."""
+    """JSON-ready check of one robot: hypotheses, per-channel ratios, V against β.
+
+    Parameters
+    ----------
+    rc : RobotCheck
+        The robot's check, from :func:`platoonlab.analysis.bounds.analyse`.
+
+    Returns
+    -------
+    dict
+        ``name``, ``holds``, ``a_priori`` (K*, terms, command and path bounds),
+        ``hypotheses``, ``channels`` (worst ratio, its time, max |ε|, the channel's K*),
+        the final and largest K̂, ``findings`` and, for the proposed ASMC, ``lyapunov``
+        (V(0), max V, β, ϱ, κ, the dissipation slack and the paper's printed ϱ and β).
+    """
     out: dict[str, Any] = {
         "name": rc.name,
         "holds": not rc.findings,
@@ -52,7 +67,20 @@ def robot_summary(rc: RobotCheck) -> dict[str, Any]:
 
 
 def controller_summary(cc: ControllerCheck) -> dict[str, Any]:
-    """JSON-ready verdict of one controller."""
+    """JSON-ready verdict of one controller.
+
+    Parameters
+    ----------
+    cc : ControllerCheck
+        The controller's check, from :func:`platoonlab.analysis.bounds.analyse`.
+
+    Returns
+    -------
+    dict
+        ``controller``, ``type``, ``verdict`` (``"hold"`` or ``"violated"``), the
+        ``first_violation``, the ``scenario_findings``, the ``notes`` and one
+        :func:`robot_summary` per robot.
+    """
     first = cc.first_violation()
     return {
         "controller": cc.controller, "type": cc.kind, "verdict": "hold" if cc.holds else "violated",
@@ -63,7 +91,21 @@ def controller_summary(cc: ControllerCheck) -> dict[str, Any]:
 
 
 def bounds_frame(results: list[ControllerCheck]) -> pd.DataFrame:
-    """One row per controller, robot and channel: the verdict table the command prints."""
+    """One row per controller, robot and channel: the verdict table the command prints.
+
+    Parameters
+    ----------
+    results : list of ControllerCheck
+        The checks of a run's controllers.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``ctrl``, ``robot``, ``channel``, ``in set`` (``"yes"`` when every
+        hypothesis of the channel held), ``|ε|/bound`` (worst ratio), ``t (s)`` (its
+        time), ``V/max(V0,β)`` (NaN for a law other than the proposed ASMC) and
+        ``verdict`` (``"hold"`` or ``"violated"``).
+    """
     rows = []
     for cc in results:
         for rc in cc.robots:
@@ -139,7 +181,29 @@ def _plots(cc: ControllerCheck, folder: Path) -> list[str]:
 def write_bounds(
     run_dir: Path, world: CompiledScenario, results: list[ControllerCheck], *, plots: bool = True
 ) -> Path:
-    """Write RUN_DIR/bounds/ (bounds.json, PNG figures and report.html) atomically."""
+    """Write RUN_DIR/bounds/ (bounds.json, PNG figures and report.html) atomically.
+
+    The figures, per controller: ``*_uncertainty.png`` (|ε| and its a-priori bound),
+    ``*_gains.png`` (K̂(t) against K*, for a law with adaptive gains) and
+    ``*_lyapunov.png`` (V(t) against β, proposed ASMC only).
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run folder; ``bounds/`` in it is replaced as a whole.
+    world : CompiledScenario
+        The run's scenario (its declared uncertainty set goes into ``bounds.json``).
+    results : list of ControllerCheck
+        The checks to write, from :func:`platoonlab.analysis.bounds.check_run`.
+    plots : bool, optional
+        Draw the PNG figures (default True); False writes only ``bounds.json`` and
+        the page.
+
+    Returns
+    -------
+    Path
+        ``run_dir / "bounds"``.
+    """
     target = Path(run_dir) / "bounds"
     with atomic_dir(target) as tmp:
         figures: list[str] = []
