@@ -26,14 +26,34 @@ from platoonlab.metrics import summarize
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.load import validate
 
+#: Boundary-layer widths ε_v = ε_ω tried (m/s and rad/s).
 EPS_VALUES = (0.01, 0.05, 0.2)
+#: Control periods T_c tried (s).
 PERIODS = (0.005, 0.01, 0.02)
+#: Initial values K̂(0) tried, the same for every adaptive gain.
 INITIAL_GAINS = (0.01, 1.0, 10.0)
 
 
 @dataclass(frozen=True)
 class Variant:
-    """One ablation row: a factor, its value, and the scenario overrides that make it."""
+    """One ablation row: a factor, its value, and the scenario overrides that make it.
+
+    Attributes
+    ----------
+    factor : str
+        What is varied: ``"baseline"``, ``"cross_adaptation"``, ``"switching"``,
+        ``"boundary_layer"``, ``"control_period"``, ``"initial_gains"``, or
+        ``"reference"`` for another controller of the scenario run unchanged.
+    value : str
+        The factor's value as the table shows it (``"lyapunov"``, ``"20 ms"``, …; the
+        other controller's name for a reference row).
+    controller : str
+        The controller that runs in this row.
+    overrides : dict
+        Dotted-path overrides of the scenario mapping that make the variant
+        (:func:`~platoonlab.analysis.variants.apply_overrides`); empty for the
+        baseline and reference rows.
+    """
 
     factor: str
     value: str
@@ -42,7 +62,13 @@ class Variant:
 
 
 def default_controller(world: CompiledScenario) -> str:
-    """The scenario's first proposed-ASMC controller (else its first controller)."""
+    """The scenario's first proposed-ASMC controller (else its first controller).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario.
+    """
     ctrls = world.scenario.controllers
     for name, cfg in ctrls.items():
         if cfg.type == "proposed_asmc":
@@ -51,7 +77,27 @@ def default_controller(world: CompiledScenario) -> str:
 
 
 def variants(world: CompiledScenario, controller: str) -> list[Variant]:
-    """The ablation variants of ``controller`` in ``world`` (factors its type supports)."""
+    """The ablation variants of ``controller`` in ``world`` (factors its type supports).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario; the variants start from its configuration.
+    controller : str
+        Name of the controller to vary.
+
+    Returns
+    -------
+    list of Variant
+        The baseline, one row per value of each factor whose field the controller's
+        config has (the control period always), then the scenario's other
+        controllers as reference rows.
+
+    Raises
+    ------
+    ScenarioError
+        When ``controller`` is not in the scenario.
+    """
     ctrls = world.scenario.controllers
     if controller not in ctrls:
         raise ScenarioError(
@@ -84,8 +130,20 @@ def variants(world: CompiledScenario, controller: str) -> list[Variant]:
 def run_ablation(world: CompiledScenario, controller: str | None = None) -> pd.DataFrame:
     """Run every variant and return one row per variant with its headline metrics.
 
-    Columns: factor, value, controller, rms_x, rms_y (means over robots), rms_gap (mean
-    over pairs), chattering (N·m/s) and effort (RMS wheel torque, N·m), diverged.
+    Columns: factor, value, controller, rms_x, rms_y (means over robots, m), rms_gap
+    (mean over pairs, m), chattering (N·m/s) and effort (RMS wheel torque, N·m), diverged.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario to vary.
+    controller : str, optional
+        The controller to vary; None: :func:`default_controller`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per :func:`variants` entry, in their order.
     """
     controller = controller or default_controller(world)
     base = world.scenario.model_dump(mode="json")
@@ -116,7 +174,23 @@ def run_ablation(world: CompiledScenario, controller: str | None = None) -> pd.D
 
 
 def write_ablation(table: pd.DataFrame, out: Path, meta: dict[str, Any]) -> Path:
-    """Write ``ablation.csv`` and ``ablation.json`` into ``out`` atomically."""
+    """Write ``ablation.csv`` and ``ablation.json`` into ``out`` atomically.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The ablation table (:func:`run_ablation`).
+    out : Path
+        The output folder, replaced as a whole.
+    meta : dict
+        JSON-ready fields written at the top of ``ablation.json`` (scenario, controller,
+        duration …), before its ``rows``.
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
     with atomic_dir(Path(out)) as tmp:
         table.to_csv(tmp / "ablation.csv", index=False)
         doc = {**meta, "rows": table.to_dict(orient="records")}

@@ -14,7 +14,26 @@ from platoonlab.scenario.load import load_scenario
 
 
 def load_run(run_dir: Path) -> tuple[CompiledScenario, pd.DataFrame]:
-    """The scenario (recompiled from RUN_DIR/scenario.toml) and the time series of a run folder."""
+    """The scenario (recompiled from RUN_DIR/scenario.toml) and the time series of a run folder.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run folder as the pipeline writes it, holding ``scenario.toml`` and
+        ``timeseries.parquet``.
+
+    Returns
+    -------
+    world : CompiledScenario
+        The run's scenario, recompiled (relative paths resolved against ``run_dir``).
+    frame : pandas.DataFrame
+        The long time series: one row per controller, robot and control sample.
+
+    Raises
+    ------
+    ScenarioError
+        When ``run_dir`` is not a folder or lacks one of the two files.
+    """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ScenarioError(f"RUN_DIR: {str(run_dir)!r} is not a folder")
@@ -28,7 +47,31 @@ def load_run(run_dir: Path) -> tuple[CompiledScenario, pd.DataFrame]:
 def series_from_frame(
     frame: pd.DataFrame, world: CompiledScenario, controller: str
 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(t, channels as (R, K) arrays in the world's robot order) of one controller's rows."""
+    """(t, channels as (R, K) arrays in the world's robot order) of one controller's rows.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A run's long time series (:func:`load_run`), with ``controller``, ``robot``
+        and ``t`` columns and one numeric column per channel.
+    world : CompiledScenario
+        The run's scenario; its robot names fix the row order of the arrays.
+    controller : str
+        The controller whose rows are taken.
+
+    Returns
+    -------
+    t : ndarray, shape (K,)
+        The control instants (s).
+    series : dict of str to ndarray
+        Every numeric channel (logged states, commands, controller states …) as an
+        (R, K) array, leader first.
+
+    Raises
+    ------
+    ScenarioError
+        When the run has no rows of ``controller``.
+    """
     sub = frame[frame["controller"] == controller]
     if sub.empty:
         have = ", ".join(map(str, frame["controller"].unique()))
@@ -45,7 +88,21 @@ def series_from_frame(
 
 
 def series_from_result(result: Any) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(t, channels as (R, K) arrays) of an in-memory :class:`RunResult`."""
+    """(t, channels as (R, K) arrays) of an in-memory :class:`RunResult`.
+
+    Parameters
+    ----------
+    result : RunResult
+        A run that kept its time series (``log=True``).
+
+    Returns
+    -------
+    t : ndarray, shape (K,)
+        The control instants (s).
+    series : dict of str to ndarray
+        The logged channels before the controller-state slots, and the controller's
+        states by name (``int_ev``, ``K_v0``, …), each an (R, K) array.
+    """
     from platoonlab.engine.layout import CH, CHANNELS
 
     names = list(CHANNELS[: CH["z0"]]) + list(result.state_names)

@@ -28,7 +28,23 @@ def apply_overrides(
     """A deep copy of scenario mapping ``data`` with dotted-path ``overrides`` applied.
 
     Paths are those of sweep files (list items by index or by ``name``, e.g.
-    ``arena.zones.Q3.mu``); an unknown path raises ScenarioError naming it.
+    ``arena.zones.Q3.mu``); an unknown path raises ScenarioError naming it. The value
+    is not validated here (validate the result as a scenario).
+
+    Parameters
+    ----------
+    data : dict
+        A scenario's JSON mapping (``Scenario.model_dump(mode="json")``); not modified.
+    overrides : dict
+        Dotted path -> new value, applied in order. A top-level key without a dot whose
+        value is a table (``{"timing": {...}}``) replaces that whole section.
+    source : str, optional
+        Prefix of error messages, naming where the overrides came from.
+
+    Returns
+    -------
+    dict
+        The changed copy.
     """
     from platoonlab.sweep.paths import set_path
 
@@ -53,7 +69,25 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def load_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
-    """Read a variants file: ``[[variant]]`` tables of dotted overrides -> [(name, overrides)]."""
+    """Read a variants file: ``[[variant]]`` tables of dotted overrides -> [(name, overrides)].
+
+    Parameters
+    ----------
+    path : Path
+        The TOML file (``tune --variants-from``). A variant without ``name`` is called
+        ``variant1``, ``variant2``, … by its place; nested tables are flattened to
+        dotted keys.
+
+    Returns
+    -------
+    list of (str, dict)
+        Each variant's name and its dotted overrides, in file order.
+
+    Raises
+    ------
+    ScenarioError
+        When the file cannot be read or has no ``[[variant]]`` table.
+    """
     path = Path(path)
     doc = read_toml(path, "--variants-from: file")
     tables = doc.get("variant")
@@ -70,7 +104,25 @@ def load_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
 
 
 def parse_weights(spec: str | None) -> dict[str, float]:
-    """``tracking=1,gap=1,effort=0.01`` -> weights (missing names keep their defaults)."""
+    """``tracking=1,gap=1,effort=0.01`` -> weights (missing names keep their defaults).
+
+    Parameters
+    ----------
+    spec : str or None
+        Comma-separated ``NAME=VALUE`` pairs (``--weights``), NAME one of
+        :data:`WEIGHT_NAMES` and VALUE ≥ 0; None or empty gives the defaults
+        (tracking 1, gap 1, effort 0.01).
+
+    Returns
+    -------
+    dict of str to float
+        A weight for each of :data:`WEIGHT_NAMES`.
+
+    Raises
+    ------
+    ScenarioError
+        On an unknown name, a value that is not a number or a negative value.
+    """
     w = {"tracking": 1.0, "gap": 1.0, "effort": 0.01}
     if not spec:
         return w
@@ -91,7 +143,19 @@ def parse_weights(spec: str | None) -> dict[str, float]:
 
 
 def headline(metrics: dict[str, Any]) -> dict[str, float]:
-    """Means over robots / pairs of a :func:`platoonlab.metrics.summarize` result."""
+    """Means over robots / pairs of a :func:`platoonlab.metrics.summarize` result.
+
+    Parameters
+    ----------
+    metrics : dict
+        A run's summary, with its ``robots`` and ``pairs`` rows.
+
+    Returns
+    -------
+    dict of str to float
+        ``rms_x``, ``rms_y`` (m), ``chattering`` (N·m/s) and ``effort`` (N·m) averaged
+        over the robots, and ``rms_gap`` (m) over the pairs (0 without pairs).
+    """
     robots, pairs = metrics["robots"], metrics["pairs"]
 
     def mean(rows: list[dict[str, Any]], key: str) -> float:
@@ -105,7 +169,21 @@ def headline(metrics: dict[str, Any]) -> dict[str, float]:
 
 
 def objective(head: dict[str, float], weights: dict[str, float], diverged: bool = False) -> float:
-    """Tuning objective: w_t·mean(rms_x, rms_y) + w_g·rms_gap + w_e·effort (means over robots)."""
+    """Tuning objective: w_t·mean(rms_x, rms_y) + w_g·rms_gap + w_e·effort (means over robots).
+
+        J = w_t ½(rms_x + rms_y) + w_g rms_gap + w_e effort,
+
+    or :data:`DIVERGED_PENALTY` for a diverged run.
+
+    Parameters
+    ----------
+    head : dict of str to float
+        Headline metrics of a run (:func:`headline`).
+    weights : dict of str to float
+        The weights w_t, w_g, w_e under ``tracking``, ``gap`` and ``effort``.
+    diverged : bool, optional
+        True when the run diverged.
+    """
     if diverged:
         return DIVERGED_PENALTY
     tracking = 0.5 * (head["rms_x"] + head["rms_y"])
@@ -114,7 +192,19 @@ def objective(head: dict[str, float], weights: dict[str, float], diverged: bool 
 
 
 def sweep_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:
-    """The distinct variants of a sweep file (see :func:`platoonlab.sweep.expand_variants`)."""
+    """The distinct variants of a sweep file (see :func:`platoonlab.sweep.expand_variants`).
+
+    Parameters
+    ----------
+    path : Path
+        The sweep file (``tune --sweep``).
+
+    Returns
+    -------
+    list of (str, dict)
+        Each variant's name and its dotted overrides (the sweep's fixed values and the
+        variant's factor values).
+    """
     from platoonlab.sweep.expand import expand_variants
 
     return expand_variants(Path(path))
