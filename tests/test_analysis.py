@@ -133,11 +133,12 @@ def test_tuning_beats_poor_start_and_resumes(tmp_path: Path) -> None:
 
 def test_evaluate_reassembles_chunks_in_order() -> None:
     from platoonlab.analysis import tune as tuning
+    from platoonlab.analysis import tune_space
 
     scen = _poor_scenario()
     scen["timing"].update(duration=1.0, steady_after=0.5)
     base = validate(scen).controllers["proposed"].model_dump(mode="json")
-    configs = [tuning.with_params("proposed_asmc", base, {"lambda_v": lv}) for lv in (0.5, 1, 2, 4, 8)]
+    configs = [tune_space.with_params("proposed_asmc", base, {"lambda_v": lv}) for lv in (0.5, 1, 2, 4, 8)]
     task = {"scenarios": [scen], "controller": "proposed", "weights": {"tracking": 1, "gap": 1,
                                                                          "effort": 0}}  # fmt: skip
     serial = tuning.evaluate_task({**task, "configs": configs})
@@ -146,20 +147,20 @@ def test_evaluate_reassembles_chunks_in_order() -> None:
 
 
 def test_bad_param_strings_name_the_parameter() -> None:
-    from platoonlab.analysis import tune as tuning
+    from platoonlab.analysis import tune_space
 
     msg = r"--param lambda_x: unknown parameter; accepted: phi_v,.*lambda_v"
     with pytest.raises(ScenarioError, match=msg):
-        tuning.build_space("proposed_asmc", {}, ["lambda_x=1:2"])
+        tune_space.build_space("proposed_asmc", {}, ["lambda_x=1:2"])
     with pytest.raises(ScenarioError, match=r"--param: expected NAME=LOW:HIGH\[:log\].*accepted"):
-        tuning.build_space("proposed_asmc", {}, ["lambda_v"])
+        tune_space.build_space("proposed_asmc", {}, ["lambda_v"])
     with pytest.raises(ScenarioError, match="--param lambda_v: needs finite LOW < HIGH"):
-        tuning.build_space("proposed_asmc", {}, ["lambda_v=3:1"])
+        tune_space.build_space("proposed_asmc", {}, ["lambda_v=3:1"])
     with pytest.raises(ScenarioError, match="--param lambda_v: a log range needs LOW > 0"):
-        tuning.build_space("proposed_asmc", {}, ["lambda_v=0:1:log"])
+        tune_space.build_space("proposed_asmc", {}, ["lambda_v=0:1:log"])
     with pytest.raises(ScenarioError, match="--param lambda_v: LOW and HIGH must be numbers"):
-        tuning.build_space("proposed_asmc", {}, ["lambda_v=a:b"])
-    space = tuning.build_space("standard_asmc", {}, ["alpha_v=1:2", "initial_gains.K_v=0.01:1:log"])
+        tune_space.build_space("proposed_asmc", {}, ["lambda_v=a:b"])
+    space = tune_space.build_space("standard_asmc", {}, ["alpha_v=1:2", "initial_gains.K_v=0.01:1:log"])
     assert space["alpha_v"] == (1.0, 2.0, False) and space["initial_gains.K_v"] == (0.01, 1.0, True)
     from platoonlab.analysis.variants import parse_weights
 

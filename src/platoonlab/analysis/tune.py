@@ -11,13 +11,13 @@ variants when tuning robustly. Trials are asked in batches, evaluated as
 :func:`evaluate_task` calls through an :mod:`~platoonlab.analysis.executor` (each call
 one :func:`~platoonlab.engine.embedded.run_batch` per variant), and told back. The
 study lives in ``DIR/study.db`` (SQLite), so running again with the same ``--study``
-resumes it and continues its trial count.
+resumes it and continues its trial count. The search space (default ranges,
+``--param`` specs, configs from a trial's values) is :mod:`platoonlab.analysis.tune_space`'s.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,9 +25,16 @@ from typing import Any
 
 import numpy as np
 import tomli_w
-from pydantic import BaseModel, ValidationError
 
 from platoonlab.analysis.executor import Executor, SerialExecutor
+from platoonlab.analysis.tune_space import (
+    Range,
+    build_space,
+    config_value,
+    parse_param,
+    tunable_names,
+    with_params,
+)
 from platoonlab.analysis.variants import DIVERGED_PENALTY, apply_overrides, headline, objective
 from platoonlab.control.base import CONTROLLER_TYPES, build_controller
 from platoonlab.engine import embedded
@@ -36,109 +43,9 @@ from platoonlab.io import atomic_write_bytes
 from platoonlab.metrics import summarize
 from platoonlab.scenario.compile import compile_scenario
 from platoonlab.scenario.load import validate
-from platoonlab.validation import format_validation_error
 
-#: A search range: (low, high, log).
-Range = tuple[float, float, bool]
-
-_ALPHA = (0.1, 20.0, True)
-#: Default search space per controller type (user-settable with ``--param``).
-DEFAULT_SPACES: dict[str, dict[str, Range]] = {
-    "proposed_asmc": {
-        "phi_v": (0.05, 5.0, True), "phi_w": (0.01, 2.0, True),
-        "lambda_v": (0.3, 30.0, True), "lambda_w": (0.1, 20.0, True),
-        "alpha_v0": _ALPHA, "alpha_v1": _ALPHA, "alpha_w2": _ALPHA,
-        "alpha_w0": _ALPHA, "alpha_w1": _ALPHA, "alpha_v2": _ALPHA,
-    },
-    "standard_asmc": {
-        "phi_v": (0.05, 5.0, True), "phi_w": (0.01, 2.0, True),
-        "lambda_v": (0.3, 30.0, True), "lambda_w": (0.1, 20.0, True),
-        "alpha_v": _ALPHA, "alpha_w": _ALPHA,
-    },
-    "pid": {"kp_v": (0.1, 100.0, True), "ki_v": (0.01, 50.0, True),
-            "kp_w": (0.01, 20.0, True), "ki_w": (0.01, 10.0, True)},
-}  # fmt: skip
-_EXCLUDED = {"gain_floor"}
+#: Name of the Optuna study inside ``study.db``.
 STUDY_NAME = "platoonlab-tune"
-
-
-# ---------------------------------------------------------------- search space
-
-
-def tunable_names(config_cls: type[BaseModel]) -> list[str]:
-    """Numeric fields of a controller config that tuning may vary (nested as ``a.b``)."""
-    out = []
-    for name, info in config_cls.model_fields.items():
-        ann = info.annotation
-        if name in _EXCLUDED:
-            continue
-        if ann in (float, int):
-            out.append(name)
-        elif isinstance(ann, type) and issubclass(ann, BaseModel):
-            out += [f"{name}.{n}" for n in tunable_names(ann)]
-    return out
-
-
-def _get(cfg: dict[str, Any], dotted: str) -> Any:
-    node: Any = cfg
-    for part in dotted.split("."):
-        node = node[part]
-    return node
-
-
-def default_space(kind: str, config: dict[str, Any]) -> dict[str, Range]:
-    """The default space of a controller type; other types: ×/÷ 10 around the current values."""
-    if kind in DEFAULT_SPACES:
-        return dict(DEFAULT_SPACES[kind])
-    space = {}
-    for n in tunable_names(CONTROLLER_TYPES[kind].config):
-        v = float(_get(config, n))
-        if v > 0:
-            space[n] = (v / 10, v * 10, True)
-    return space
-
-
-def parse_param(spec: str, accepted: list[str]) -> tuple[str, Range]:
-    """Parse ``NAME=LOW:HIGH[:log]`` (raise :class:`ScenarioError` naming the parameter)."""
-    name, sep, rng = spec.partition("=")
-    name = name.strip()
-    hint = f"accepted: {', '.join(accepted)}"
-    if not sep or not name:
-        raise ScenarioError(f"--param: expected NAME=LOW:HIGH[:log], got {spec!r}; {hint}")
-    if name not in accepted:
-        raise ScenarioError(f"--param {name}: unknown parameter; {hint}")
-    parts = rng.split(":")
-    if len(parts) not in (2, 3) or (len(parts) == 3 and parts[2].strip().lower() not in ("log", "lin")):
-        raise ScenarioError(f"--param {name}: expected LOW:HIGH or LOW:HIGH:log, got {rng!r}")
-    try:
-        low, high = float(parts[0]), float(parts[1])
-    except ValueError:
-        raise ScenarioError(f"--param {name}: LOW and HIGH must be numbers, got {rng!r}") from None
-    log = len(parts) == 3 and parts[2].strip().lower() == "log"
-    if not (math.isfinite(low) and math.isfinite(high) and low < high):
-        raise ScenarioError(f"--param {name}: needs finite LOW < HIGH, got {low:g}:{high:g}")
-    if log and low <= 0:
-        raise ScenarioError(f"--param {name}: a log range needs LOW > 0, got {low:g}")
-    return name, (low, high, log)
-
-
-def build_space(kind: str, config: dict[str, Any], params: list[str] | None) -> dict[str, Range]:
-    """Default space of ``kind`` with the user's ``--param`` ranges replacing or adding entries."""
-    space = default_space(kind, config)
-    accepted = tunable_names(CONTROLLER_TYPES[kind].config)
-    for spec in params or []:
-        name, rng = parse_param(spec, accepted)
-        space[name] = rng
-    return space
-
-
-def with_params(kind: str, config: dict[str, Any], params: dict[str, float]) -> dict[str, Any]:
-    """The config mapping with tuned values set (validated by the controller's schema)."""
-    cfg = apply_overrides(config, params, source="tune")
-    try:
-        return CONTROLLER_TYPES[kind].config.model_validate(cfg).model_dump(mode="json")
-    except ValidationError as exc:
-        raise ScenarioError(f"tune: {format_validation_error(exc, prefix='controller')}") from None
 
 
 # ---------------------------------------------------------------- evaluation
@@ -147,9 +54,23 @@ def with_params(kind: str, config: dict[str, Any], params: dict[str, float]) -> 
 def evaluate_task(task: dict[str, Any]) -> list[float]:
     """Objective of each controller config of ``task`` (module-level: picklable for Dask).
 
-    ``task``: ``scenarios`` (scenario mappings, one per variant), ``controller`` (name),
-    ``configs`` (controller config mappings), ``weights``, ``base_dir`` (or None).
-    Each variant is one :func:`run_batch` over the configs; the mean over variants is returned.
+    Each variant is one :func:`~platoonlab.engine.embedded.run_batch` over the configs
+    (no time series kept, a diverged run scored with the penalty); the mean over the
+    variants is returned.
+
+    Parameters
+    ----------
+    task : dict
+        Plain data: ``scenarios`` (scenario mappings, one per variant),
+        ``controller`` (the controller's name in them), ``configs`` (controller config
+        mappings, each with its ``type``), ``weights`` (see
+        :func:`~platoonlab.analysis.variants.objective`) and ``base_dir`` (the folder
+        relative paths in the scenarios are resolved against, or None).
+
+    Returns
+    -------
+    list of float
+        The objective of each config, in order (empty without configs).
     """
     configs = task["configs"]
     if not configs:
@@ -169,7 +90,25 @@ def evaluate_task(task: dict[str, Any]) -> list[float]:
 def evaluate(
     executor: Executor, base_task: dict[str, Any], configs: list[dict[str, Any]]
 ) -> list[float]:
-    """Evaluate configs, split in one chunk per worker, through ``executor``."""
+    """Evaluate configs, split in one chunk per worker, through ``executor``.
+
+    Config i goes to chunk i mod n (n = min(workers, configs)); the values come back in
+    the order of ``configs``.
+
+    Parameters
+    ----------
+    executor : Executor
+        Where the chunks run (one :func:`evaluate_task` call each).
+    base_task : dict
+        A task of :func:`evaluate_task` without its ``configs``.
+    configs : list of dict
+        Controller config mappings to evaluate.
+
+    Returns
+    -------
+    list of float
+        The objective of each config.
+    """
     n = max(1, min(executor.n_workers, len(configs)))
     chunks = [configs[i::n] for i in range(n)]
     out = executor.map(evaluate_task, [{**base_task, "configs": c} for c in chunks])
@@ -185,7 +124,32 @@ def evaluate(
 
 @dataclass
 class TuneResult:
-    """Outcome of a tuning session."""
+    """Outcome of a tuning session.
+
+    Attributes
+    ----------
+    best_value : float
+        The study's best objective, or the starting gains' when no trial beat them.
+    best_params : dict of str to float
+        The best trial's values of the searched fields.
+    best_config : dict
+        The controller config to use: the best trial's, or the starting config when
+        no trial beat it.
+    start_value : float
+        Objective of the starting config itself (the study's trial 0 is that config
+        clipped into the space).
+    n_trials : int
+        Trials in the study, those of earlier sessions included.
+    new_trials : int
+        Trials run in this session.
+    folder : Path
+        The study folder.
+    snippet : str
+        The content of ``best.toml``: a comment with the objectives and a
+        ``[controllers.NAME]`` table ready to paste into a scenario.
+    diverged_trials : int
+        Trials of the study in which a run diverged (scored with the divergence penalty).
+    """
 
     best_value: float
     best_params: dict[str, float]
@@ -195,7 +159,6 @@ class TuneResult:
     new_trials: int
     folder: Path
     snippet: str
-    #: Trials of the study in which a run diverged (scored with the divergence penalty).
     diverged_trials: int = 0
 
 
@@ -233,17 +196,21 @@ def tune(
     folder : Path
         Study folder: ``study.db``, ``best.toml``, ``objective.png``, ``trials.csv``.
     space, params
-        The search space (default :func:`build_space` of the type) and ``--param`` specs.
+        The search space (default :func:`~platoonlab.analysis.tune_space.build_space` of
+        the type with ``params``) and ``--param`` specs. A resumed study keeps its space;
+        ``params`` may change or add ranges but not change a scale.
     weights : dict
-        Objective weights (``tracking``, ``gap``, ``effort``).
+        Objective weights (``tracking``, ``gap``, ``effort``); default 1, 1, 0.01.
     variants : list of dict
         Dotted overrides, one per scenario variant (robust tuning); None: the scenario alone.
     executor : Executor
         Where evaluations run (default serial).
     seed : int
-        TPE seed.
+        TPE seed (offset by the trials already in a resumed study).
     batch : int
         Trials asked per round (at least the executor's worker count).
+    base_dir : Path, optional
+        The folder relative paths in the scenario (``path.file``) are resolved against.
     on_batch : callable, optional
         Called after each round as ``on_batch(done, trials, best)``: new trials done so far,
         new trials asked for, and the best objective in the study.
@@ -300,7 +267,7 @@ def tune(
         study.set_user_attr("weights", weights)
         study.set_user_attr("start_config", start_cfg)
         # Trial 0 is the starting point (clipped into the space), an anchor for TPE.
-        study.enqueue_trial({n: float(min(max(float(_get(start_cfg, n)), lo), hi))
+        study.enqueue_trial({n: float(min(max(float(config_value(start_cfg, n)), lo), hi))
                              for n, (lo, hi, _) in space.items()})  # fmt: skip
         extra = [start_cfg]
     done = 0
@@ -338,7 +305,18 @@ def tune(
 
 
 def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
-    """``trials.csv``, ``tune.json``, the objective plot ``objective.png`` and ``report.html``."""
+    """``trials.csv``, ``tune.json``, the objective plot ``objective.png`` and ``report.html``.
+
+    Parameters
+    ----------
+    study : optuna.Study
+        The study, with its ``controller``, ``scenario`` and other user attributes.
+    folder : Path
+        The study folder; the files are written into it atomically, one by one, and
+        ``best.toml`` there (if any) is shown on the page.
+    start_value : float
+        Objective of the starting gains, drawn as a reference line.
+    """
     import io
 
     from matplotlib.figure import Figure
