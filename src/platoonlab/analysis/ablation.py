@@ -181,7 +181,7 @@ def write_ablation(table: pd.DataFrame, out: Path, meta: dict[str, Any]) -> Path
     table : pandas.DataFrame
         The ablation table (:func:`run_ablation`).
     out : Path
-        The output folder, replaced as a whole.
+        The output folder, replaced as a whole once both files are written.
     meta : dict
         JSON-ready fields written at the top of ``ablation.json`` (scenario, controller,
         duration …), before its ``rows``.

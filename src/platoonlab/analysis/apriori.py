@@ -118,7 +118,7 @@ class CommandBounds:
     c_vv : float
         Coefficient of |e_v| in the |v̇_c| bound, k1 (1/s).
     c_vw : float
-        Coefficient of |e_ω| in the |v̇_c| bound, v_d sin ē3 + k1 ē2 (m/rad).
+        Coefficient of |e_ω| in the |v̇_c| bound, v_d sin ē3 + k1 ē2 (m/s).
     a_w : float
         A_ω, the state-independent part of the |ω̇_c| bound (rad/s²).
     b_w : float

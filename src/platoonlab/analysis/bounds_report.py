@@ -190,7 +190,7 @@ def write_bounds(
     Parameters
     ----------
     run_dir : Path
-        The run folder; ``bounds/`` in it is replaced as a whole.
+        The run folder; ``bounds/`` in it is replaced as a whole once all is written.
     world : CompiledScenario
         The run's scenario (its declared uncertainty set goes into ``bounds.json``).
     results : list of ControllerCheck
