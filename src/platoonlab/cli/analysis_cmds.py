@@ -22,7 +22,13 @@ from platoonlab.io import claim_output, output_folder
 
 
 def register(app: typer.Typer) -> None:
-    """Add the analysis commands to ``app``."""
+    """Add the analysis commands ``check-bounds``, ``ablate`` and ``tune`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The application the commands are registered on (:data:`platoonlab.cli.app`).
+    """
 
     @app.command("check-bounds")
     def check_bounds(

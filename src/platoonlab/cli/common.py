@@ -40,7 +40,20 @@ ControllersOpt = Annotated[
 
 #: Options of every command that writes figures (names shared by all of them).
 class FigureFormat(enum.StrEnum):
-    """File formats of the figures."""
+    """File formats of the figures (``--figure-format``): ``png``, ``svg`` or ``pdf``.
+
+    Each member equals its name as a string. A PDF gets a PNG beside it, which the HTML
+    report embeds.
+
+    Parameters
+    ----------
+    value : str
+        Looks a member up by its value: ``FigureFormat("svg")`` is ``FigureFormat.svg``;
+        any other string raises ValueError.
+    names, module, qualname, type, start, boundary
+        Arguments of :class:`enum.Enum`'s functional API, which makes a new enum; not
+        used with this class, which has its members.
+    """
 
     png = "png"
     svg = "svg"
@@ -58,7 +71,20 @@ DpiOpt = Annotated[
 
 
 class Engine(enum.StrEnum):
-    """Physics engines (``--engine``)."""
+    """Physics engines (``--engine``): ``embedded`` (the model of docs/model.md) or ``mujoco``.
+
+    Each member equals its name as a string, the name :func:`platoonlab.engine.get_engine`
+    takes.
+
+    Parameters
+    ----------
+    value : str
+        Looks a member up by its value: ``Engine("mujoco")`` is ``Engine.mujoco``; any
+        other string raises ValueError.
+    names, module, qualname, type, start, boundary
+        Arguments of :class:`enum.Enum`'s functional API, which makes a new enum; not
+        used with this class, which has its members.
+    """
 
     embedded = "embedded"
     mujoco = "mujoco"
@@ -73,7 +99,17 @@ VERBOSITY = {"level": 0}
 
 
 def set_verbosity(quiet: bool, verbose: int) -> None:
-    """``-q``: only errors and warnings (stderr); ``-v``/``-vv``: step lines with timings, tracebacks."""
+    """Set the verbosity of the current invocation from the root options.
+
+    Parameters
+    ----------
+    quiet : bool
+        ``-q``: silence :data:`console` (stdout); errors and warnings still go to stderr.
+        Wins over ``verbose``.
+    verbose : int
+        Count of ``-v``: 0 normal, 1 step lines with elapsed times on stderr, 2 also the
+        traceback of an error. Stored in :data:`VERBOSITY`.
+    """
     console.quiet = quiet
     VERBOSITY["level"] = 0 if quiet else verbose
 
@@ -83,7 +119,17 @@ def status(message: str) -> Iterator[Callable[[str], None]]:
     """Show what a command is doing; yield ``update(message)``.
 
     A spinner on a terminal; plain lines on stderr when stdout is not a terminal (or with
-    ``-v``, with elapsed times); nothing with ``-q``.
+    ``-v``), each with the seconds elapsed since the start; nothing with ``-q``.
+
+    Parameters
+    ----------
+    message : str
+        The first status line; ``update(message)`` replaces it.
+
+    Yields
+    ------
+    callable
+        ``update(message: str) -> None``, to report the next step.
     """
     t0 = time.perf_counter()
     if console.quiet:
@@ -107,6 +153,18 @@ def print_frame(df: pd.DataFrame, title: str, *, digits: int = 4,
 
     On a terminal a rich table whose cells wrap (never cut to "…"); otherwise the
     full table as CSV under a ``# title`` line and above a blank line, for pipes and files.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table; its index is not printed. NaN and None cells print empty.
+    title : str
+        Title above the table (the ``# title`` line in CSV).
+    digits : int
+        Significant digits of float cells (``%.<digits>g``).
+    styles : dict of str to str, optional
+        Rich style by cell text, e.g. ``{"violated": "bold red"}``: a cell whose text is a key is
+        printed in that style (terminal only).
     """
 
     def cell(v: object) -> str:
@@ -147,8 +205,21 @@ _default_showwarning = warnings.showwarning
 def run_app(app: typer.Typer, args: list[str] | None = None) -> int:
     """Run the typer app, turning platoonlab errors into one line and an exit code.
 
-    Exit codes: 0 success, 1 another failure (a busy output folder, violated bounds),
-    2 bad input (nothing is written), 3 a run diverged, 130 interrupted.
+    Exit codes: 0 success, 1 another failure (e.g. a busy output folder), 2 bad input
+    (nothing is written), 3 a run diverged, 4 violated bounds (``check-bounds``), 130
+    interrupted. A command's own ``typer.Exit`` code is passed through.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The application, :data:`platoonlab.cli.app`.
+    args : list of str, optional
+        Command-line arguments without the program name; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit code.
     """
     warnings.filterwarnings("ignore", module="numba")
     warnings.simplefilter("always", PlatoonlabNote)
@@ -207,18 +278,48 @@ def _error(exc: Exception | str) -> None:
 
 
 def load_world(spec: str) -> CompiledScenario:
-    """Load and compile a scenario given as a TOML file or a built-in name."""
+    """Load and compile a scenario given as a TOML file or a built-in name.
+
+    Parameters
+    ----------
+    spec : str
+        Path of a scenario TOML file, or the name of a built-in (``platoonlab scenario
+        list``).
+
+    Returns
+    -------
+    CompiledScenario
+        The validated, compiled scenario; bad input raises ScenarioError.
+    """
     scenario, base = load_scenario(spec)
     return compile_scenario(scenario, base)
 
 
 def exit_if_diverged(diverged: int, total: int, what: str = "runs") -> None:
-    """Say how many of ``total`` runs diverged; exit with :data:`EXIT_DIVERGED` if any did."""
+    """Say how many of ``total`` runs diverged; exit with :data:`EXIT_DIVERGED` if any did.
+
+    Parameters
+    ----------
+    diverged : int
+        Number of diverged runs; 0 prints nothing and returns.
+    total : int
+        Number of runs in all.
+    what : str
+        What was counted, for the message ("runs", "trials", ...).
+    """
     if diverged:
         err_console.print(f"[bold yellow]{diverged} of {total} {what} diverged[/]", soft_wrap=True)
         raise typer.Exit(EXIT_DIVERGED)
 
 
 def out_dir(given: Path | None, default: str) -> Path:
-    """The output folder: the user's, or ``results/<default>``."""
+    """The output folder: the user's, or ``results/<default>``.
+
+    Parameters
+    ----------
+    given : Path or None
+        The ``--out`` option; returned unchanged when given.
+    default : str
+        Folder name under ``results/`` (relative to the working directory) otherwise.
+    """
     return given if given is not None else Path("results") / default

@@ -103,7 +103,13 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
 
 
 def register(app: typer.Typer) -> None:
-    """Add the core commands to ``app``."""
+    """Add the core commands ``paper``, ``run`` and ``scenario list|show`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The application the commands are registered on (:data:`platoonlab.cli.app`).
+    """
 
     @app.command()
     def paper(

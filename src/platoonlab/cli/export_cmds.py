@@ -12,7 +12,13 @@ from platoonlab.errors import ScenarioError
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``export`` to ``app``."""
+    """Add ``export`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The application the commands are registered on (:data:`platoonlab.cli.app`).
+    """
 
     @app.command("export")
     def export_cmd(

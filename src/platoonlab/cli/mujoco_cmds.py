@@ -53,7 +53,31 @@ def _json_safe(obj: Any) -> Any:
 def run_both(
     world: CompiledScenario, controllers: list[str], update: Callable[[str], None] | None = None
 ) -> tuple[dict[tuple[str, str], RunResult], dict[tuple[str, str], dict[str, Any]]]:
-    """Run each controller on both engines; a diverged run keeps its samples up to then."""
+    """Run each controller on both engines; a diverged run keeps its samples up to then.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario to run.
+    controllers : list of str
+        Controller labels of the scenario, each run on the embedded and the MuJoCo engine.
+    update : callable, optional
+        Called with a status line before each run (``update`` of :func:`status`).
+
+    Returns
+    -------
+    results : dict of (str, str) to RunResult
+        ``(engine, controller)`` -> the run; a diverged run is cut at its divergence.
+    info : dict of (str, str) to dict
+        ``(engine, controller)`` -> ``wall_s`` (s), ``simulated_s`` (s),
+        ``real_time_factor`` (simulated over wall time, None for a zero wall time) and
+        ``diverged`` (the divergence message, or None).
+
+    Raises
+    ------
+    SimulationDiverged
+        When a run diverged before its second sample (nothing to report).
+    """
     results: dict[tuple[str, str], RunResult] = {}
     info: dict[tuple[str, str], dict[str, Any]] = {}
     for eng in ENGINES:
@@ -76,7 +100,33 @@ def run_both(
 
 def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figure_format: str = "png",
                     dpi: float | None = None) -> dict[str, Any]:  # fmt: skip
-    """Run a scenario on both engines and write the sim-to-sim report to ``out``."""
+    """Run a scenario on both engines and write the sim-to-sim report to ``out``.
+
+    Prints Tables I and II and the contact table, then writes, replacing ``out``
+    atomically: ``compare.json``, the tables as CSV, ``contact.csv``, ``runs.csv``,
+    ``timeseries.parquet``, ``figures/`` and ``report.html``.
+
+    Parameters
+    ----------
+    spec : str
+        A scenario TOML file or built-in name.
+    controllers : list of str or None
+        Controllers to run; None or empty: the scenario's own.
+    out : Path
+        Output folder.
+    figure_format : {"png", "svg", "pdf"}
+        File format of the figures.
+    dpi : float, optional
+        Raster resolution (dots per inch); None: :data:`platoonlab.report.figstyle.DPI`.
+
+    Returns
+    -------
+    dict
+        The content of ``compare.json``: ``scenario``, ``status`` (``"completed"`` or
+        ``"diverged"``), ``controllers``, ``runs`` (one row per engine and controller,
+        as ``info`` of :func:`run_both`), ``metrics`` (``"<engine>/<controller>"`` ->
+        :func:`platoonlab.metrics.summarize`), ``contact`` and ``notes``.
+    """
     from platoonlab.engine.mjcf import lateral_mu_mismatch
 
     dpi = DPI if dpi is None else dpi
@@ -148,7 +198,19 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
 
 
 class RenderBackend(enum.StrEnum):
-    """Renderers of ``render --backend``: auto picks MuJoCo for a MuJoCo run, else matplotlib."""
+    """Renderers of ``render --backend``: auto picks MuJoCo for a MuJoCo run, else matplotlib.
+
+    Each member equals its name as a string.
+
+    Parameters
+    ----------
+    value : str
+        Looks a member up by its value: ``RenderBackend("mujoco")`` is
+        ``RenderBackend.mujoco``; any other string raises ValueError.
+    names, module, qualname, type, start, boundary
+        Arguments of :class:`enum.Enum`'s functional API, which makes a new enum; not
+        used with this class, which has its members.
+    """
 
     auto = "auto"
     mujoco = "mujoco"
@@ -157,7 +219,35 @@ class RenderBackend(enum.StrEnum):
 
 def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, duration: float | None,
                controller: str | None, backend: str, arena: bool = False) -> int:  # fmt: skip
-    """Render RUN_DIR's recorded run to ``video``; returns the number of frames."""
+    """Render RUN_DIR's recorded run to ``video``; returns the number of frames.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run folder written by ``platoonlab run`` or ``paper`` (``scenario.toml`` and
+        ``timeseries.parquet``).
+    video : Path
+        Output file, ``.mp4`` or ``.gif``.
+    follow : str or None
+        Name of a robot the camera follows; None frames the whole platoon.
+    fps : float
+        Frames per second of the video (> 0).
+    duration : float or None
+        Seconds of the run to render (> 0); None: all of it.
+    controller : str or None
+        Which controller's run of the folder; None: the first one in
+        ``timeseries.parquet``.
+    backend : {"auto", "mujoco", "matplotlib"}
+        Renderer; ``auto`` picks MuJoCo when ``metrics.json`` names the MuJoCo engine,
+        matplotlib otherwise.
+    arena : bool
+        Show the whole arena; not together with ``follow``.
+
+    Returns
+    -------
+    int
+        Number of frames written.
+    """
     from platoonlab.engine import render
 
     run_dir = Path(run_dir)
@@ -200,7 +290,13 @@ def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, durat
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``compare-engines`` and ``render`` to ``app``."""
+    """Add ``compare-engines`` and ``render`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The application the commands are registered on (:data:`platoonlab.cli.app`).
+    """
 
     @app.command("compare-engines")
     def compare_cmd(

@@ -13,7 +13,15 @@ class TrialProgress:
     """``with TrialProgress(label, total) as bar: ... bar.update(done, total, best)``.
 
     On a terminal a rich bar reading "trial N of M, best so far …"; when stdout is not
-    a terminal (or with ``-v``) one line per update on stderr; nothing with ``-q``.
+    a terminal (or with ``-v``) one line per update on stderr, each with the seconds
+    since the bar was made; nothing with ``-q``.
+
+    Parameters
+    ----------
+    label : str
+        What is being run, shown before the bar and in every line.
+    total : int
+        Number of trials expected; :meth:`update` may change it.
     """
 
     def __init__(self, label: str, total: int) -> None:
@@ -41,7 +49,17 @@ class TrialProgress:
         err_console.print(f"[{time.perf_counter() - self.t0:7.1f} s] {msg}", markup=False, soft_wrap=True)
 
     def update(self, done: int, total: int, best: float) -> None:
-        """A round of trials finished: ``done`` of ``total`` new trials, ``best`` objective so far."""
+        """A round of trials finished (``on_batch`` of :func:`platoonlab.analysis.tune.tune`).
+
+        Parameters
+        ----------
+        done : int
+            New trials finished so far.
+        total : int
+            New trials asked for.
+        best : float
+            Lowest objective value so far, the starting gains' value included.
+        """
         self.progress.update(self.task, completed=done, total=total, best=f"{best:.6g}")
         if not self.live and not console.quiet:
             self._line(f"{self.label}: trial {done} of {total}, best so far {best:.6g}")

@@ -21,7 +21,13 @@ from platoonlab.io import output_folder
 
 
 def register(app: typer.Typer) -> None:
-    """Add the sweep commands to ``app``."""
+    """Add the sweep commands ``sweep`` and ``sweep-report`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The application the commands are registered on (:data:`platoonlab.cli.app`).
+    """
 
     @app.command("sweep")
     def sweep_cmd(
