@@ -63,13 +63,27 @@ def _lookup(key: str) -> tuple[str, str] | None:
 
 
 def caption_for(key: str) -> str:
-    """Caption of a figure key of :func:`platoonlab.report.plots.write_figures`."""
+    """Caption of a figure key of :func:`platoonlab.report.plots.write_figures`.
+
+    Parameters
+    ----------
+    key : str
+        Figure key (``arena``, ``trajectory_<robot>``, ...); unknown keys give the key
+        with spaces for underscores.
+    """
     found = _lookup(key)
     return found[1] if found else key.replace("_", " ")
 
 
 def figure_title(key: str) -> str:
-    """Human title of a figure key (unknown keys: underscores become spaces)."""
+    """Human title of a figure key (unknown keys: underscores become spaces).
+
+    Parameters
+    ----------
+    key : str
+        Figure key, as :func:`caption_for`; ``trajectory_robot2`` gives "Trajectory of
+        robot2".
+    """
     found = _lookup(key)
     return found[0] if found else key.replace("_", " ").capitalize()
 
@@ -85,7 +99,18 @@ def _json_default(v: Any) -> Any:
 def report_sections(metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
                     figures: dict[str, Path], scenario_toml: str,
                     notes: list[str] | None = None) -> list[Section]:  # fmt: skip
-    """The sections of the run report (see :func:`write_report`)."""
+    """The sections of the run report: Tables, Figures, Scenario and metrics, Notes.
+
+    Parameters
+    ----------
+    metrics, tables, figures, scenario_toml, notes
+        As :func:`write_report`.
+
+    Returns
+    -------
+    list of Section
+        For :func:`platoonlab.report.page.render_page`.
+    """
     tsec = Section("Tables")
     if any(any(str(c).startswith("paper ") for c in df.columns) for df in tables.values()):
         tsec.paragraphs.append(f"Columns marked “{PAPER_MARK}” (grey, italic) are the paper's"
@@ -111,7 +136,13 @@ def _meta(metrics: dict[str, Any]) -> dict[str, Any]:
 def render_report(title: str, metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
                   figures: dict[str, Path], scenario_toml: str,
                   notes: list[str] | None = None) -> str:  # fmt: skip
-    """The report page as a string (see :func:`write_report`)."""
+    """The report page as a string (see :func:`write_report`).
+
+    Parameters
+    ----------
+    title, metrics, tables, figures, scenario_toml, notes
+        As :func:`write_report`.
+    """
     return render_page(title, report_sections(metrics, tables, figures, scenario_toml, notes),
                        meta=_meta(metrics))  # fmt: skip
 

@@ -66,7 +66,16 @@ def table_title(key: str) -> str:
 
 
 def with_unit(text: str, unit: str | None) -> str:
-    """``text (unit)``; unchanged when ``unit`` is None or already present."""
+    """``text (unit)``; unchanged when ``unit`` is None or already present.
+
+    Parameters
+    ----------
+    text : str
+        A heading.
+    unit : str or None
+        Its unit (``"m"``, ``"N·m"``, ...); None or ``""`` adds nothing, nor does a
+        ``text`` that already ends in ``(unit)``.
+    """
     if not unit or text.endswith(f"({unit})"):
         return text
     return f"{text} ({unit})"

@@ -33,7 +33,17 @@ MISSING = "—"
 
 @dataclass
 class Column:
-    """A table heading and its CSS class (``text`` left-aligned, ``ref`` the paper's)."""
+    """A table heading and its CSS class.
+
+    Attributes
+    ----------
+    label : str
+        The heading as shown, with its unit (:func:`platoonlab.report.labels.column_label`).
+    css : str
+        CSS class of the heading and its cells: ``""`` a number (right-aligned),
+        ``"text"`` text (left-aligned), ``"text long"`` text that may wrap, ``"ref"`` the
+        paper's published numbers (grey, italic).
+    """
 
     label: str
     css: str = ""
@@ -41,7 +51,21 @@ class Column:
 
 @dataclass
 class TableBlock:
-    """A rendered table: title, headings and formatted cells."""
+    """A rendered table: title, headings and formatted cells (see :func:`table_block`).
+
+    Attributes
+    ----------
+    title : str
+        Human title, an ``<h3>`` and an entry of the page's contents.
+    columns : list of Column
+        The headings, one per column.
+    rows : list of list of str
+        The cells as text, one list per row, one cell per column; no rows: only the note.
+    note : str
+        A line under the table; empty for none.
+    id : str
+        HTML id of the title; empty: made from the title when the page is rendered.
+    """
 
     title: str
     columns: list[Column]
@@ -52,7 +76,19 @@ class TableBlock:
 
 @dataclass
 class FigureBlock:
-    """An embedded figure with a title and caption."""
+    """An embedded figure with a title and caption (see :func:`figure_block`).
+
+    Attributes
+    ----------
+    title : str
+        Human title, shown bold before the caption and listed in the contents.
+    caption : str
+        What the figure shows (also the image's alt text, after the title).
+    uri : str
+        The image as a ``data:`` URI (:func:`data_uri`).
+    id : str
+        HTML id; empty: made from the title when the page is rendered.
+    """
 
     title: str
     caption: str
@@ -62,7 +98,28 @@ class FigureBlock:
 
 @dataclass
 class Section:
-    """One ``<h2>`` section of a page; its tables and figures appear in the contents."""
+    """One ``<h2>`` section of a page; its tables and figures appear in the contents.
+
+    Shown in this order: paragraphs, tables, figures, items, details; a section with
+    none of them is left out of the page.
+
+    Attributes
+    ----------
+    title : str
+        Human title of the section.
+    paragraphs : list of str
+        Notes under the title.
+    tables : list of TableBlock
+        Tables (:func:`table_block`).
+    figures : list of FigureBlock
+        Figures (:func:`figure_block`).
+    items : list of str
+        A bulleted list.
+    details : list of (str, str)
+        Collapsible blocks, ``(summary, preformatted text)``.
+    id : str
+        HTML id; empty: made from the title when the page is rendered.
+    """
 
     title: str
     paragraphs: list[str] = field(default_factory=list)
@@ -78,13 +135,29 @@ class Section:
 
 
 def slug(text: str) -> str:
-    """A lower-case HTML id made of ASCII letters, digits and dashes."""
+    """A lower-case HTML id made of ASCII letters, digits and dashes.
+
+    Parameters
+    ----------
+    text : str
+        A title; every run of other characters becomes one dash, and a title with no
+        ASCII letter or digit gives ``"x"``.
+    """
     s = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
     return s or "x"
 
 
 def format_cell(v: Any, fmt: Callable[[float], str]) -> str:
-    """One cell as text: floats through ``fmt``, missing values (None, NaN) as a dash."""
+    """One cell as text: floats through ``fmt``, missing values (None, NaN) as a dash.
+
+    Parameters
+    ----------
+    v : object
+        The cell. None and NaN give :data:`MISSING`, booleans ``yes``/``no``, ±inf
+        ``inf``/``-inf``, NumPy integers their int; anything else ``str(v)``.
+    fmt : callable
+        Formatter of finite floats, ``float -> str`` (e.g. :func:`four_decimals`).
+    """
     if v is None or (isinstance(v, float | np.floating) and math.isnan(v)):
         return MISSING
     if isinstance(v, bool | np.bool_):
@@ -97,7 +170,13 @@ def format_cell(v: Any, fmt: Callable[[float], str]) -> str:
 
 
 def four_decimals(v: float) -> str:
-    """The default float format of the report tables: four decimals."""
+    """The default float format of the report tables: four decimals.
+
+    Parameters
+    ----------
+    v : float
+        The number; ``0.07612`` gives ``"0.0761"``.
+    """
     return f"{v:.4f}"
 
 
@@ -142,7 +221,21 @@ def table_block(df: pd.DataFrame, title: str, *, unit: str | None = None, note: 
 
 
 def data_uri(source: Path | bytes, suffix: str | None = None) -> str:
-    """An image file (PNG, JPEG or SVG), or its bytes with ``suffix``, as a ``data:`` URI."""
+    """An image file (PNG, JPEG or SVG), or its bytes with ``suffix``, as a ``data:`` URI.
+
+    Parameters
+    ----------
+    source : Path or bytes
+        The image file, or its content.
+    suffix : str, optional
+        Type of ``source`` given as bytes (``".png"``, ``".jpg"``, ``".jpeg"``,
+        ``".svg"``; default ``".png"``); a file's type is its suffix.
+
+    Returns
+    -------
+    str
+        ``data:<mime>;base64,...``; another type raises ValueError.
+    """
     if isinstance(source, bytes | bytearray):
         data, ext = bytes(source), (suffix or ".png")
         name = f"<bytes{ext}>"
@@ -156,7 +249,19 @@ def data_uri(source: Path | bytes, suffix: str | None = None) -> str:
 
 
 def figure_block(title: str, caption: str, source: Path | bytes, suffix: str | None = None) -> FigureBlock:
-    """A figure from a file or bytes (see :func:`data_uri`)."""
+    """A figure from a file or bytes (see :func:`data_uri`).
+
+    Parameters
+    ----------
+    title : str
+        Human title of the figure.
+    caption : str
+        What it shows.
+    source : Path or bytes
+        The image (PNG, JPEG or SVG), a file or its content.
+    suffix : str, optional
+        Type of ``source`` given as bytes (default ``".png"``).
+    """
     return FigureBlock(title, caption, data_uri(source, suffix))
 
 
@@ -217,7 +322,20 @@ def render_page(title: str, sections: Iterable[Section], *, meta: dict[str, Any]
 
 def write_page(target: Path, title: str, sections: Iterable[Section], *,
                meta: dict[str, Any] | None = None, intro: Iterable[str] = ()) -> Path:  # fmt: skip
-    """Render a page (:func:`render_page`) and write it atomically to ``target``."""
+    """Render a page (:func:`render_page`) and write it atomically to ``target``.
+
+    Parameters
+    ----------
+    target : Path
+        The HTML file; replaced atomically, its folder created if missing.
+    title, sections, meta, intro
+        As :func:`render_page`.
+
+    Returns
+    -------
+    Path
+        ``target``.
+    """
     page = render_page(title, sections, meta=meta, intro=intro)
     atomic_write_bytes(Path(target), page.encode("utf-8"))
     return Path(target)

@@ -16,6 +16,8 @@ from platoonlab.report.figstyle import DPI, new_figure, save_figure, styled
 def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool = False) -> Figure:
     """RMS gap error of pair (k−1, k) against follower position k, one line per controller.
 
+    Log y-axis; each controller's label carries its worst ℓ2 gain (docs/model.md §9.9).
+
     Parameters
     ----------
     report : dict
@@ -44,7 +46,21 @@ def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool =
 
 def write_string_stability_figure(report: dict[str, dict[str, Any]], folder: Path, *,
                                   fmt: str = "png", dpi: float = DPI) -> Path:  # fmt: skip
-    """Write ``string_stability.<fmt>`` into ``folder``; returns its path."""
+    """Write ``string_stability.<fmt>`` into ``folder``; returns its path.
+
+    The whole-run figure of :func:`string_stability_figure`.
+
+    Parameters
+    ----------
+    report : dict
+        Controller name -> :func:`platoonlab.metrics.string_stability.string_stability`.
+    folder : Path
+        Output folder (created if missing).
+    fmt : {"png", "svg", "pdf"}
+        File format; a PDF also gets a PNG beside it.
+    dpi : float
+        Resolution of raster output (dots per inch).
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     return save_figure(string_stability_figure(report), folder / "string_stability", fmt, dpi)

@@ -25,7 +25,16 @@ def paper_comparable(name: str, duration: float, n_robots: int) -> bool:
     """Whether a run is the paper's own experiment, so that its numbers may stand beside it.
 
     Only the built-in ``paper`` (its name, its 75 s, its three robots) qualifies: a cut,
-    a variant or a longer platoon measures something the paper did not.
+    a variant or a longer platoon measures something the paper did not (docs/model.md §11).
+
+    Parameters
+    ----------
+    name : str
+        Scenario name.
+    duration : float
+        Simulated time (s), ``timing.duration``.
+    n_robots : int
+        Number of robots in the platoon.
     """
     return (name, float(duration), int(n_robots)) == PAPER_SCENARIO
 
@@ -59,7 +68,25 @@ def table1(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
 
     Whole run and steady (from ``timing.steady_after``), each with the paper's
     comparison ``proposed/standard`` when both controllers ran; with ``with_paper`` the
-    paper's numbers and their ratio beside them.
+    paper's numbers and their ratio beside them. The errors are x_r − x and y_r − y
+    (m, docs/model.md §9.3).
+
+    Parameters
+    ----------
+    metrics : dict
+        A run's metrics, ``{"controllers": {label: summarize(result)}}`` as in
+        ``metrics.json`` (:func:`platoonlab.metrics.summarize`); every controller ran the
+        same robots.
+    with_paper : bool
+        Add the paper's Gazebo numbers (:data:`PAPER_TABLE1`; None where the paper has
+        none) and their ratio; only for the paper's own experiment (:func:`paper_comparable`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Two rows per robot (``position`` x, y); columns ``robot``, ``position``, one per
+        controller, ``proposed/standard``, the ``<controller> steady`` columns and their
+        ratio, then the ``paper …`` columns.
     """
     rows = []
     ctrls = list(metrics["controllers"])
@@ -83,9 +110,27 @@ def table1(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
 def table2(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
     """Table II: RMS gap error per pair and controller, along the path and (line) straight.
 
-    Columns as :func:`table1`. With three or more robots a last row
-    ``"<last pair> / <first pair>"`` holds every column's growth down the platoon (the
-    paper's pair 2–3 over pair 1–2); its ratio columns are then ratios of growths.
+    Columns as :func:`table1`, plus ``<controller> (line)`` and ``<controller> (line)
+    steady`` for the straight-line gap error. The gap error is d − wrap(s_{i−1} − s_i)
+    along the path and d − |p_{i−1} − p_i| straight (m, docs/model.md §9.4). With three
+    or more robots a last row ``"<last pair> / <first pair>"`` holds every column's
+    growth down the platoon (the paper's pair 2–3 over pair 1–2); its ratio columns are
+    then ratios of growths.
+
+    Parameters
+    ----------
+    metrics : dict
+        A run's metrics, ``{"controllers": {label: summarize(result)}}`` as in
+        ``metrics.json`` (:func:`platoonlab.metrics.summarize`); every controller ran the
+        same robots.
+    with_paper : bool
+        Add the paper's Gazebo numbers (:data:`PAPER_TABLE2`; None where the paper has
+        none) and their ratio; only for the paper's own experiment (:func:`paper_comparable`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per pair ``pair`` (``"robot1-robot2"``, ...), then the growth row.
     """
     rows = []
     ctrls = list(metrics["controllers"])
@@ -113,7 +158,23 @@ def table2(metrics: dict[str, Any], with_paper: bool = True) -> pd.DataFrame:
 
 
 def region_table(metrics: dict[str, Any], kind: str) -> pd.DataFrame:
-    """Long table of the per-zone (``kind="zones"``) or per-bump metrics."""
+    """Long table of the per-zone (``kind="zones"``) or per-bump metrics.
+
+    Parameters
+    ----------
+    metrics : dict
+        A run's metrics, ``{"controllers": {label: summarize(result)}}`` as in
+        ``metrics.json`` (:func:`platoonlab.metrics.summarize`); every controller ran the
+        same robots.
+    kind : {"zones", "bumps"}
+        Per friction zone (and the default surface) or per bump (docs/model.md §9.5).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per controller, region and robot (``samples``, ``rms_x``, ``rms_y``, m),
+        then per controller, region and pair (``samples``, ``rms_gap``, m).
+    """
     rows = []
     for c, m in metrics["controllers"].items():
         for region, block in m[kind].items():
@@ -127,7 +188,17 @@ def region_table(metrics: dict[str, Any], kind: str) -> pd.DataFrame:
 
 
 def summary_table(metrics: dict[str, Any]) -> pd.DataFrame:
-    """Per robot and controller: steady RMS, max error, effort and chattering."""
+    """Per robot and controller: every per-robot metric of :func:`platoonlab.metrics.summarize`.
+
+    RMS x, y errors whole run and steady, max position error, effort and chattering.
+
+    Parameters
+    ----------
+    metrics : dict
+        A run's metrics, ``{"controllers": {label: summarize(result)}}`` as in
+        ``metrics.json`` (:func:`platoonlab.metrics.summarize`); every controller ran the
+        same robots.
+    """
     rows = []
     for c, m in metrics["controllers"].items():
         for r in m["robots"]:
@@ -140,7 +211,16 @@ def sliding_table(metrics: dict[str, Any]) -> pd.DataFrame:
 
     Fractions of control samples (whole run and steady) with ``|s| ≤ ε`` and with
     ``ρ ≥ |ε_true|`` per channel (v, ω), and total variation per second of F, τ and each
-    wheel torque (see :mod:`platoonlab.metrics.sliding`).
+    wheel torque (docs/model.md §9.7, §9.8; :mod:`platoonlab.metrics.sliding`).
+
+    Parameters
+    ----------
+    metrics : dict
+        A run's metrics, ``{"controllers": {label: summarize(result)}}`` as in
+        ``metrics.json`` (:func:`platoonlab.metrics.summarize`); every controller ran the
+        same robots. Reads each controller's ``sliding`` block
+        (:func:`platoonlab.metrics.sliding.sliding_metrics`, added by the pipeline); a
+        controller without one adds no rows.
     """
     rows = []
     for c, m in metrics["controllers"].items():
@@ -154,7 +234,24 @@ def region_summary(metrics: dict[str, Any], kind: str) -> pd.DataFrame:
     """Compact per-region table: RMS x, y (pooled over robots) and gap (over pairs).
 
     One row per zone (``kind="zones"``) or bump that some robot entered, one column
-    per metric and controller; RMS values are pooled by sample count.
+    per metric and controller; RMS values are pooled by sample count,
+    √(Σ n_i rms_i² / Σ n_i).
+
+    Parameters
+    ----------
+    metrics : dict
+        A run's metrics, ``{"controllers": {label: summarize(result)}}`` as in
+        ``metrics.json`` (:func:`platoonlab.metrics.summarize`); every controller ran the
+        same robots.
+    kind : {"zones", "bumps"}
+        Per friction zone (and the default surface) or per bump (docs/model.md §9.5).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``region``, ``robot-samples`` (the most robot-samples of any
+        controller), then ``rms_x <controller>``, ``rms_y <controller>`` and
+        ``rms_gap <controller>`` (m; NaN with no samples).
     """
     rows = []
     ctrls = list(metrics["controllers"])
