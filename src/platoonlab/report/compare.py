@@ -28,7 +28,7 @@ from platoonlab.report.figstyle import (
 )  # fmt: skip
 from platoonlab.report.labels import TABLES
 from platoonlab.report.page import Section, figure_block, table_block, write_page
-from platoonlab.report.plots import gap_error_series
+from platoonlab.report.series import gap_error_series
 from platoonlab.scenario.compile import CompiledScenario
 
 _STYLE = {"embedded": "-", "mujoco": "--"}
@@ -64,7 +64,22 @@ def _shade_leader(ax: Axes, r: RunResult, world: CompiledScenario, legend: bool)
 @styled
 def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                         controllers: list[str]) -> Figure:  # fmt: skip
-    """Per controller: the arena with both engines' trajectories and a zoom where they part."""
+    """Per controller: the arena with both engines' trajectories and a zoom where they part.
+
+    The zoom is centred on the sample where the leader's two paths are farthest apart,
+    at least :data:`ZOOM_MIN_HALF` wide on each side.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario of the runs (arena, zones, bumps).
+    results : dict of (str, str) to RunResult
+        ``(engine, controller)`` -> run with its time series, for both engines
+        (:data:`platoonlab.metrics.engines.ENGINES`) and every controller; a diverged
+        run is drawn up to its divergence.
+    controllers : list of str
+        Controller labels, one row (or column) of panels each, in this order.
+    """
     fig = new_figure(11.0, 4.6 * len(controllers) + 0.6)
     axes = fig.subplots(len(controllers), 2, squeeze=False, width_ratios=[2.2, 1])
     for row, c in zip(axes, controllers, strict=True):
@@ -90,7 +105,23 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
 @styled
 def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                   controllers: list[str]) -> Figure:  # fmt: skip
-    """Position error per robot and gap error along the path per pair, both engines."""
+    """Position error per robot and gap error along the path per pair, both engines.
+
+    Top row ‖(x_ref − x, y_ref − y)‖ (m, docs/model.md §9.3); bottom row the gap error
+    along the path (m, docs/model.md §9.4); one column per controller, solid embedded,
+    dashed MuJoCo.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario of the runs (arena, zones, bumps).
+    results : dict of (str, str) to RunResult
+        ``(engine, controller)`` -> run with its time series, for both engines
+        (:data:`platoonlab.metrics.engines.ENGINES`) and every controller; a diverged
+        run is drawn up to its divergence.
+    controllers : list of str
+        Controller labels, one row (or column) of panels each, in this order.
+    """
     fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 6.5)
     axes = fig.subplots(2, len(controllers), squeeze=False, sharex=True)
     for j, c in enumerate(controllers):
@@ -119,7 +150,21 @@ def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRes
 @styled
 def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                    controllers: list[str]) -> Figure:  # fmt: skip
-    """MuJoCo's lateral slip, wheel slip and speed per robot, with bump-window shading."""
+    """MuJoCo's lateral slip, wheel slip and speed per robot, with bump-window shading.
+
+    Reads the MuJoCo runs' ``lateral_slip``, ``wheel_slip_r`` and ``wheel_slip_l``
+    series (m/s) and the forward speed ``v`` (m/s); one column per controller.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario of the runs (arena, zones, bumps).
+    results : dict of (str, str) to RunResult
+        ``(engine, controller)`` -> run with its time series; only the
+        ``("mujoco", controller)`` runs are read.
+    controllers : list of str
+        Controller labels, one row (or column) of panels each, in this order.
+    """
     fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 8.0)
     axes = fig.subplots(3, len(controllers), squeeze=False, sharex=True)
     for j, c in enumerate(controllers):
@@ -147,7 +192,30 @@ def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRe
 def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                              controllers: list[str], folder: Path, *, fmt: str = "png",
                              dpi: float = DPI) -> dict[str, Path]:  # fmt: skip
-    """Write ``trajectories``, ``errors`` and ``contact`` into ``folder``; key -> file."""
+    """Write ``trajectories``, ``errors`` and ``contact`` into ``folder``; key -> file.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario of the runs (arena, zones, bumps).
+    results : dict of (str, str) to RunResult
+        ``(engine, controller)`` -> run with its time series, for both engines
+        (:data:`platoonlab.metrics.engines.ENGINES`) and every controller; a diverged
+        run is drawn up to its divergence.
+    controllers : list of str
+        Controller labels, one row (or column) of panels each, in this order.
+    folder : Path
+        Output folder (created if missing).
+    fmt : {"png", "svg", "pdf"}
+        File format; a PDF also gets a PNG beside it for the HTML page.
+    dpi : float
+        Resolution of raster output (dots per inch).
+
+    Returns
+    -------
+    dict of str to Path
+        Figure key -> file, for :func:`write_comparison_page`.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     builders = {"trajectories": trajectories_figure, "errors": errors_figure, "contact": contact_figure}
@@ -157,7 +225,36 @@ def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, s
 def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFrame],
                           contact: pd.DataFrame, runs: pd.DataFrame, figures: dict[str, Path],
                           notes: list[str], meta: dict[str, Any]) -> Path:  # fmt: skip
-    """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures)."""
+    """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures).
+
+    Parameters
+    ----------
+    target : Path
+        The HTML file (replaced atomically).
+    title : str
+        Page title.
+    tables : dict of str to pandas.DataFrame
+        Tables I and II by short name (``table1_tracking``, ``table2_gap``), from
+        :func:`platoonlab.metrics.engines.comparison_tables`; values in metres.
+    contact : pandas.DataFrame
+        MuJoCo contact metrics per controller and robot
+        (:func:`platoonlab.metrics.engines.contact_summary`).
+    runs : pandas.DataFrame
+        One row per engine and controller: wall and simulated time (s), real-time
+        factor, and ``diverged`` (the divergence, or ``"no"``).
+    figures : dict of str to Path
+        Figure key (``trajectories``, ``errors``, ``contact``) -> file, from
+        :func:`write_comparison_figures`.
+    notes : list of str
+        Remarks listed at the end.
+    meta : dict
+        Key facts under the title (scenario, engines, controllers).
+
+    Returns
+    -------
+    Path
+        ``target``.
+    """
     runs_sec = Section("Runs", tables=[table_block(runs, "Runs on each engine", fmt=lambda v: f"{v:.3f}",
                                                    note="A diverged run is reported up to its divergence.")])
     tsec = Section("Tables", paragraphs=["Columns: controller and engine; values in metres."])

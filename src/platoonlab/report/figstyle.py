@@ -42,7 +42,21 @@ STYLE = {
 
 
 def mask_intervals(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
-    """Time intervals ``[t_first, t_last]`` of the runs of True samples in ``mask``."""
+    """Time intervals ``[t_first, t_last]`` of the runs of True samples in ``mask``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (K,)
+        Sample times (s).
+    mask : array_like of bool, shape (K,)
+        Which samples are inside the region.
+
+    Returns
+    -------
+    list of (float, float)
+        One ``(t_first, t_last)`` per run of consecutive True samples, in time order;
+        both ends are sample times (a single sample gives ``t_first == t_last``).
+    """
     m = np.asarray(mask, dtype=bool)
     edges = np.diff(np.concatenate([[False], m, [False]]).astype(np.int8))
     starts = np.flatnonzero(edges == 1)
@@ -51,12 +65,40 @@ def mask_intervals(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]
 
 
 def zone_intervals(t: np.ndarray, zone: np.ndarray, index: int) -> list[tuple[float, float]]:
-    """Intervals during which one robot's logged ``zone`` channel equals ``index``."""
+    """Intervals during which one robot's logged ``zone`` channel equals ``index``.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (K,)
+        Sample times (s).
+    zone : array_like, shape (K,)
+        The robot's logged ``zone`` channel (zone index as a float; rounded here).
+    index : int
+        Zone index in ``world.zone_names`` order; ``len(world.zone_names)`` is the
+        default surface.
+
+    Returns
+    -------
+    list of (float, float)
+        As :func:`mask_intervals`.
+    """
     return mask_intervals(t, np.rint(np.asarray(zone)).astype(int) == index)
 
 
 def distinct_zones(world: CompiledScenario) -> list[int]:
-    """Indices of zones whose Coulomb μ differs from the default surface's."""
+    """Indices of zones whose Coulomb μ differs from the default surface's.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario (``zones`` and ``surface0``, docs/model.md §3.3).
+
+    Returns
+    -------
+    list of int
+        Zone indices in ``world.zone_names`` order; zones whose μ equals the default's
+        (only their viscous c differs, or nothing) are left out.
+    """
     mu0 = float(world.surface0[0])
     return [k for k in range(world.zones.shape[0]) if not math.isclose(world.zones[k, ZONE_MU], mu0)]
 
@@ -65,7 +107,19 @@ def bump_footprint(bump: np.ndarray) -> np.ndarray:
     """Corners (4, 2) of a bump's ground footprint.
 
     Across the axis the cylinder of radius r protruding h meets the road at a chord of
-    width ``2·sqrt(r² − (r − h)²)``; along the axis it spans its length.
+    width ``2·sqrt(r² − (r − h)²)``; along the axis it spans its length
+    (docs/model.md §4.2).
+
+    Parameters
+    ----------
+    bump : array_like, shape (7,)
+        One row of the compiled bumps: ``(cx, cy, ax, ay, r, h, half)`` — centre (m),
+        unit axis, radius (m), height (m) and half-length (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 2)
+        The corners (m), in order around the rectangle.
     """
     cx, cy, ax, ay, r, h, half = bump
     w = math.sqrt(max(r * r - (r - h) ** 2, 0.0))
@@ -75,10 +129,21 @@ def bump_footprint(bump: np.ndarray) -> np.ndarray:
                      ((-1, -1), (1, -1), (1, 1), (-1, 1))])  # fmt: skip
 
 
-
-
 def new_figure(width: float, height: float, layout: str = "constrained") -> Figure:
-    """A figure in the shared :data:`STYLE`, bound to an Agg canvas (no pyplot)."""
+    """A figure in the shared :data:`STYLE`, bound to an Agg canvas (no pyplot).
+
+    Parameters
+    ----------
+    width, height : float
+        Figure size (inches).
+    layout : str
+        Matplotlib layout engine (``"constrained"``, ``"tight"``, ``"none"``, ...).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        At :data:`DPI` dots per inch.
+    """
     with mpl.rc_context(STYLE):
         fig = Figure(figsize=(width, height), dpi=DPI, layout=layout)
     FigureCanvasAgg(fig)  # bind the Agg canvas explicitly: no pyplot, no global backend
@@ -86,7 +151,14 @@ def new_figure(width: float, height: float, layout: str = "constrained") -> Figu
 
 
 def styled(build):  # type: ignore[no-untyped-def]
-    """Decorator: run a figure builder inside the shared :data:`STYLE`."""
+    """Decorator: run a figure builder inside the shared :data:`STYLE`.
+
+    Parameters
+    ----------
+    build : callable
+        A function returning a :class:`~matplotlib.figure.Figure`; the wrapper (with
+        its name and docstring) makes its artists under the style's rc parameters.
+    """
     import functools
 
     @functools.wraps(build)
@@ -98,13 +170,44 @@ def styled(build):  # type: ignore[no-untyped-def]
 
 
 def colours(names) -> dict[str, tuple]:  # type: ignore[no-untyped-def]
-    """One tab10 colour per name, in order."""
+    """One tab10 colour per name, in order: name -> RGB tuple.
+
+    Parameters
+    ----------
+    names : iterable of str
+        Controller labels (a dict gives its keys); colours repeat after ten.
+    """
     cycle = colormaps["tab10"].colors
     return {c: cycle[i % len(cycle)] for i, c in enumerate(names)}
 
 
+def legend_below(fig: Figure, ax: Axes, ncols: int = 4) -> None:
+    """One legend for the figure, below the panels (never over a trace).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (with a constrained layout, which makes room for the legend).
+    ax : matplotlib.axes.Axes
+        The panel whose labelled artists the legend lists; none: no legend.
+    ncols : int
+        Most columns of legend entries.
+    """
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(ncols, len(handles)))
+
+
 def check_format(fmt: str, dpi: float) -> None:
-    """Raise ValueError naming the field when ``fmt`` or ``dpi`` is not accepted."""
+    """Raise ValueError naming the field when ``fmt`` or ``dpi`` is not accepted.
+
+    Parameters
+    ----------
+    fmt : str
+        File format; one of :data:`FIGURE_FORMATS`.
+    dpi : float
+        Resolution (dots per inch), a number from 20 to 1200.
+    """
     if fmt not in FIGURE_FORMATS:
         raise ValueError(f"figure format: {fmt!r} is not one of {', '.join(FIGURE_FORMATS)}")
     if not (isinstance(dpi, int | float) and 20 <= dpi <= 1200):
@@ -115,6 +218,17 @@ def save_figure(fig: Figure, stem: Path, fmt: str = "png", dpi: float = DPI) -> 
     """Save ``fig`` as ``stem.<fmt>`` and free its artists; returns the path.
 
     A PDF also gets a PNG beside it (``stem.png``), which the HTML pages embed.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure; cleared after saving.
+    stem : Path
+        File path without its suffix (a suffix it has is replaced by ``.<fmt>``).
+    fmt : {"png", "svg", "pdf"}
+        File format.
+    dpi : float
+        Resolution of raster output (dots per inch, 20 to 1200).
     """
     check_format(fmt, dpi)
     path = Path(stem).with_suffix(f".{fmt}")
@@ -126,14 +240,38 @@ def save_figure(fig: Figure, stem: Path, fmt: str = "png", dpi: float = DPI) -> 
 
 
 def embeddable(path: Path) -> Path:
-    """The file an HTML page embeds for a figure file: the PNG beside a PDF."""
+    """The file an HTML page embeds for a figure file: the PNG beside a PDF.
+
+    Parameters
+    ----------
+    path : Path
+        A figure file from :func:`save_figure`; any suffix but ``.pdf`` is returned as is.
+    """
     path = Path(path)
     return path.with_suffix(".png") if path.suffix.lower() == ".pdf" else path
 
 
 def steady_limits(t: np.ndarray, series: list[np.ndarray], t0: float,
                   pad: float = 0.15) -> tuple[float, float] | None:  # fmt: skip
-    """y-limits that show ``series`` from time ``t0`` on (None when no sample is there)."""
+    """y-limits that show ``series`` from time ``t0`` on (None when no sample is there).
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (K,)
+        Sample times (s).
+    series : list of numpy.ndarray
+        Arrays whose last axis is time (shape (..., K)); non-finite values are ignored.
+    t0 : float
+        Start of the window (s), usually ``timing.steady_after``.
+    pad : float
+        Margin added below and above, as a fraction of the range (the range is taken as
+        at least 1e-6, so a constant series still gets a band).
+
+    Returns
+    -------
+    (float, float) or None
+        ``(ymin, ymax)``; None when no finite sample has t ≥ t0.
+    """
     m = np.asarray(t) >= t0
     vals = [np.asarray(s)[..., m].ravel() for s in series]
     vals = [v[np.isfinite(v)] for v in vals if v.size]
@@ -146,14 +284,26 @@ def steady_limits(t: np.ndarray, series: list[np.ndarray], t0: float,
 
 
 def view_box(world: CompiledScenario) -> tuple[float, float, float, float]:
-    """(x0, x1, y0, y1) of the arena view: the path's bounding box plus a margin (m)."""
+    """(x0, x1, y0, y1) of the arena view: the path's bounding box plus a margin (m).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario; the margin is :data:`VIEW_MARGIN` on each side.
+    """
     p = world.path
     return (float(p.x.min()) - VIEW_MARGIN, float(p.x.max()) + VIEW_MARGIN,
             float(p.y.min()) - VIEW_MARGIN, float(p.y.max()) + VIEW_MARGIN)  # fmt: skip
 
 
 def mu_norm(world: CompiledScenario) -> Normalize:
-    """The colour scale of Coulomb μ over the zones and the default surface."""
+    """The colour scale of Coulomb μ over the zones and the default surface.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario; with one μ everywhere the scale is widened by ±0.05.
+    """
     mus = np.concatenate([world.zones[:, ZONE_MU], world.surface0[SURF_MU:SURF_MU + 1]])
     lo, hi = float(mus.min()), float(mus.max())
     # Uniform ground: widen so the shading is a light, not saturated, colour.
@@ -162,7 +312,29 @@ def mu_norm(world: CompiledScenario) -> Normalize:
 
 def draw_arena(ax: Axes, world: CompiledScenario, *, alpha: float = 0.6,
                labels: bool = True, path: bool = True) -> Normalize:  # fmt: skip
-    """Zones shaded by μ, bump footprints and the path on ``ax``; returns the μ scale."""
+    """Zones shaded by μ, bump footprints and the path on ``ax``; returns the μ scale.
+
+    The axes get the :func:`view_box`, equal aspect and x, y labels in metres.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw on.
+    world : CompiledScenario
+        The compiled scenario (zones, bumps, path).
+    alpha : float
+        Opacity of the zone patches (the default surface gets 0.6 of it, bumps 0.3 more,
+        at most 1).
+    labels : bool
+        Write each zone's name, μ and viscous c (N·s/m) in it.
+    path : bool
+        Draw the path, dotted, labelled ``path`` for a legend.
+
+    Returns
+    -------
+    matplotlib.colors.Normalize
+        The μ scale of :func:`mu_norm`, for a colour bar.
+    """
     x0, x1, y0, y1 = view_box(world)
     norm, cmap = mu_norm(world), colormaps[_ZONE_CMAP]
     ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=cmap(norm(world.surface0[0])),

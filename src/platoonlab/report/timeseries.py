@@ -18,7 +18,7 @@ import pyarrow.parquet as pq
 
 from platoonlab import __version__
 from platoonlab.engine.result import RunResult
-from platoonlab.platoon.geometry import wrap_arc
+from platoonlab.report.series import gap_error_series, straight_gap_error_series
 from platoonlab.scenario.compile import CompiledScenario
 
 #: Column -> (unit, description); "–" marks a dimensionless or categorical column.
@@ -62,20 +62,45 @@ COLUMNS: dict[str, tuple[str, str]] = {
 def gap_error_columns(result: RunResult, world: CompiledScenario) -> tuple[np.ndarray, np.ndarray]:
     """Per-robot gap errors, shape (R, K) each: along the path and straight-line.
 
-    Row k is the gap from robot k−1 to robot k; row 0 (the leader) is NaN.
+    Row k is the gap error of pair (k−1, k), desired minus actual gap (docs/model.md
+    §9.4, :func:`~platoonlab.report.series.gap_error_series`); row 0 (the leader) is NaN.
+
+    Parameters
+    ----------
+    result : RunResult
+        A run with its time series.
+    world : CompiledScenario
+        The compiled scenario of the run (path length for the arc-length wrap).
+
+    Returns
+    -------
+    along, line : numpy.ndarray, shape (R, K)
+        Gap error (m) along the path and in a straight line.
     """
-    s, x, y = result.channel("s_path"), result.channel("x"), result.channel("y")
+    s = result.channel("s_path")
     along = np.full(s.shape, np.nan)
     line = np.full(s.shape, np.nan)
     if s.shape[0] > 1:
-        length = world.path.length if world.path.closed else None
-        along[1:] = result.gap - wrap_arc(s[:-1] - s[1:], length)
-        line[1:] = result.gap - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
+        along[1:] = gap_error_series(result, world)
+        line[1:] = straight_gap_error_series(result)
     return along, line
 
 
 def run_frame(result: RunResult, world: CompiledScenario) -> pd.DataFrame:
-    """The run's long table with the zone names and gap errors added."""
+    """The run's long table with the zone names and gap errors added.
+
+    :meth:`RunResult.to_frame <platoonlab.engine.result.RunResult.to_frame>` (one row
+    per robot and control sample), with ``zone_name`` after ``zone`` and the
+    ``gap_error`` and ``gap_error_line`` columns of :func:`gap_error_columns`; units and
+    meanings in :data:`COLUMNS`.
+
+    Parameters
+    ----------
+    result : RunResult
+        A run with its time series.
+    world : CompiledScenario
+        The compiled scenario of the run.
+    """
     df = result.to_frame()
     names = [*result.zone_names, "default"]
     zone = np.clip(df["zone"].to_numpy().astype(int), 0, len(names) - 1)
@@ -88,7 +113,14 @@ def run_frame(result: RunResult, world: CompiledScenario) -> pd.DataFrame:
 
 
 def schema_metadata(df: pd.DataFrame) -> dict[str, dict[str, str]]:
-    """Column -> ``{"unit", "description"}`` for the columns of ``df``."""
+    """Column -> ``{"unit", "description"}`` for the columns of ``df``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`run_frame`; a column missing from :data:`COLUMNS` gets unit
+        and description ``"?"``.
+    """
     return {c: {"unit": COLUMNS.get(c, ("?", ""))[0], "description": COLUMNS.get(c, ("?", "?"))[1]}
             for c in df.columns}  # fmt: skip
 
