@@ -138,6 +138,7 @@ def _plant_block_py(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload
     if ext is not None:
         _POINT(b, lo, k, payload, ext, scr)
         return
+    _LOAD_WORLD(scr, lo, b.arena)
     for r in range(b.state.x.shape[0]):
         if payload is not None:
             for i in range(LANES):
@@ -145,7 +146,7 @@ def _plant_block_py(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload
         near = _NEAR(b, lo, r)
         _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
         periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
-        _ADVANCE(scr, lo, b.arena, near, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
+        _ADVANCE(scr, lo, near, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
         _STORE(scr, r, lo, b.state)
 
 
@@ -250,7 +251,7 @@ BUILTIN_LAWS: dict[Callable[..., None], str] = {
 }  # fmt: skip
 _LAW = proposed_asmc_law
 # Rebound by kernel_for: the law's control step and the plant of a block width and math path.
-_control_block = _plant_block = _ADVANCE = _LOAD = _STORE = _DISTURB = _NEAR = _POINT = None
+_control_block = _plant_block = _ADVANCE = _LOAD = _LOAD_WORLD = _STORE = _DISTURB = _NEAR = _POINT = None
 
 
 @functools.cache
@@ -273,7 +274,8 @@ def block_width(n_worlds: int) -> int:
 
 
 @functools.cache
-def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LANES) -> Callable[..., None]:
+def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LANES, n_zones: int = 0,
+               n_bumps: int = 0) -> Callable[..., None]:  # fmt: skip
     """The compiled run loop for a dynamic law, a block width and a math path.
 
     Built-in laws are cached on disk (compiled once per machine); a user law gets a loop
@@ -282,13 +284,15 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     """
     name = BUILTIN_LAWS.get(law)
     cache = name is not None
-    v = pl.variant(lanes, scalar)
-    tag = f"{name or 'custom'}_{lanes}_{'scalar' if scalar or lanes % max(WIDTH, 1) else 'vector'}"
+    v = pl.variant(lanes, scalar, n_zones, n_bumps)
+    math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
+    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}"
     near = njit(cache=True, _nrt=False)(pp.rebind(near_bumps, f"near_bumps_{lanes}", LANES=lanes))
     point = njit(cache=True, _nrt=False)(pp.rebind(_plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law)
     plant = njit(cache=cache, _nrt=False)(pp.rebind(
-        _plant_block_py, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot, _STORE=v.store_robot,
+        _plant_block_py, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot, _LOAD_WORLD=v.load_world,
+        _STORE=v.store_robot,
         _DISTURB=v.disturbances, _NEAR=near, _POINT=point, LANES=lanes))  # fmt: skip
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
@@ -306,7 +310,7 @@ def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: t
     """
     n_blocks = -(-b.n_worlds // lanes)
     n = min(max(1, threads or numba.get_num_threads()), n_blocks)
-    scratch = np.zeros((n_blocks, pl.layout(lanes)["NSCRATCH"]))
+    scratch = np.zeros((n_blocks, pl.layout(lanes, *pl.counts(b.arena))["NSCRATCH"]))
     if n == 1:
         run(b, (0, n_blocks), k0, k1, scratch, *features)
         return

@@ -1,23 +1,26 @@
 """The embedded plant over a block of worlds: the model's right-hand side and RK4, once.
 
-For one robot and a block of ``nb`` consecutive worlds ``lo … lo+nb−1`` of a
+For one robot and a block of ``LANES`` consecutive worlds ``lo … lo+LANES−1`` of a
 :class:`~platoonlab.engine.batch.Batch`, :func:`advance` integrates the model of
-``docs/model.md`` §1–§3 over one control period with the wheel torques held:
+``docs/model.md`` §2–§4 over one control period with the wheel torques held
+(``docs/model.md`` §10.1):
 
     ẋ = v cos θ,  ẏ = v sin θ,  θ̇ = ω,
     m v̇ = F − f_v − d_v − g_v,  J ω̇ = τ − f_ω − d_ω − g_ω,
 
 with per-wheel Coulomb + viscous friction ``f_j = μ_j N_j tanh(v_j/ε) + c_j v_j`` from the
-zone under each wheel and the bumps' slope along the heading. Every step is a loop over
-the block's worlds (innermost, unit stride) that the compiler vectorizes; sin, cos and
-tanh go through :mod:`platoonlab.engine.vecmath`. The arithmetic is, operation for
-operation, that of the point-wise plant (:func:`platoonlab.engine.plant_point.deriv`), so
-with scalar math both give the same bits.
+zone under each wheel (``docs/model.md`` §3.1, §3.3) and the bumps' slope along the heading
+(§4.1–§4.2). The arithmetic is, operation for operation, that of the point-wise plant
+(:func:`platoonlab.engine.plant_point.deriv`), so with scalar math both give the same bits.
 
-Blocks are :data:`~platoonlab.engine.vecmath.LANES` worlds wide. Working rows live in one
-scratch vector ``scr``, row after row of LANES values at the offsets :data:`ROW` names:
-constant offsets and trip counts are what lets the compiler vectorize every loop without
-run-time alias checks.
+How it is fast: a whole integration step of one world is the body of a loop over the
+block's worlds, written as plain scalar code (:func:`derivative`, :func:`wheel_forces`,
+inlined), which the compiler vectorizes, worlds across the vector lanes; sin, cos and
+tanh are the vectorizable functions of :mod:`platoonlab.engine.vecmath`. Everything the
+loop reads lives in one scratch vector per block at offsets known when it is compiled
+(:func:`layout`): the robot's state and constants, the worlds' friction zones and bumps,
+the period's disturbances. The zone and bump counts are part of the compiled variant
+(:func:`variant`), so their loops unroll and nothing in the body is a loop.
 """
 
 from __future__ import annotations
@@ -31,439 +34,279 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from platoonlab.engine import vecmath
-from platoonlab.engine.batch import RK4, Arena, Disturbance, PlantState, Robots
-from platoonlab.engine.features import hash_uniform
-from platoonlab.engine.plant_point import rebind
-from platoonlab.engine.vecmath import LANES, scos, ssin, stanh, vcos, vsin, vtanh
-
-# --- scratch rows: the state at the start of the step, a stage's input, the four stage
-# derivatives, then the wheel quantities of one derivative evaluation and the robot's
-# per-world constants over the period.
-_ROWS = (
-    "x0", "y0", "th0", "v0", "w0",  # the state at the start of the step
-    "xs", "ys", "ths", "vs", "ws",  # a stage's input
-    *(f"k{s}_{q}" for s in range(1, 5) for q in ("x", "y", "th", "v", "w")),  # stage derivatives
-    "cos", "sin", "xr", "yr", "xl", "yl",  # heading; wheel contact points (right at −L)
-    "vr", "vl", "ur", "ul", "tr", "tl",  # rim speeds v ± ωL, v_j/ε, tanh(v_j/ε)
-    "mur", "cr", "mul", "cl", "gxr", "gyr", "gxl", "gyl",  # surface and slope under each wheel
-    "force", "torque", "mass", "inertia", "half", "half_mg", "eps",  # the robot over the period
-    "dv1", "dw1", "dvm", "dwm", "dv4", "dw4",  # d_v, d_ω at t, t + h/2, t + h
-    "noise_v", "noise_w",  # the period's held noise of d_v, d_ω
+from platoonlab.engine import scratch, vecmath
+from platoonlab.engine.batch import RK4, Disturbance
+from platoonlab.engine.plant_point import SOURCE_DIGEST
+from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the helpers use)
+    BUMPS,
+    C0,
+    DV1,
+    DV4,
+    DVM,
+    DW1,
+    DW4,
+    DWM,
+    EPS,
+    FORCE,
+    HALF_MG,
+    HALF_TRACK,
+    INERTIA,
+    LANES,
+    MASS,
+    MU0,
+    NB,
+    NOISE_V,
+    NOISE_W,
+    NSCRATCH,
+    NZ,
+    OMEGA,
+    THETA,
+    TORQUE,
+    ZONES,
+    Q,
+    V,
+    X,
+    Y,
+    counts,
+    disturbances,
+    layout,
+    load_robot,
+    load_world,
+    periodic_disturbances,
+    store_robot,
 )  # fmt: skip
-#: Offset constant -> scratch row it names (the constants are ``row index × LANES``).
-_CONSTANTS = {
-    "X0": "x0", "Y0": "y0", "TH0": "th0", "V0": "v0", "W0": "w0", "XS": "xs",
-    "K1": "k1_x", "K2": "k2_x", "K3": "k3_x", "K4": "k4_x",  # each 5 rows: ẋ, ẏ, θ̇, v̇, ω̇
-    "COS": "cos", "SIN": "sin", "XR": "xr", "YR": "yr", "XL": "xl", "YL": "yl",
-    "VR": "vr", "VL": "vl", "UR": "ur", "UL": "ul", "TR": "tr", "TL": "tl",
-    "MUR": "mur", "CR": "cr", "MUL": "mul", "CL": "cl",
-    "GXR": "gxr", "GYR": "gyr", "GXL": "gxl", "GYL": "gyl",
-    "FORCE": "force", "TORQUE": "torque", "MASS": "mass", "INERTIA": "inertia",
-    "HALF": "half", "HALF_MG": "half_mg", "EPS": "eps",
-    "DV1": "dv1", "DW1": "dw1", "DVM": "dvm", "DWM": "dwm", "DV4": "dv4", "DW4": "dw4",
-    "NOISE_V": "noise_v", "NOISE_W": "noise_w",
-}  # fmt: skip
+
+#: The math functions of the world loops; variant() binds libm or libmvec.
+SIN, COS, TANH = vecmath.vsin, vecmath.vcos, vecmath.vtanh
 
 
-def layout(lanes: int) -> dict[str, int]:
-    """The scratch layout for blocks of ``lanes`` worlds: every offset constant, ``Q`` (the
-    stride between rows), ``LANES`` and ``NSCRATCH``."""
-    out = {c: _ROWS.index(row) * lanes for c, row in _CONSTANTS.items()}
-    out.update(Q=lanes, LANES=lanes, NSCRATCH=len(_ROWS) * lanes)
-    return out
+@njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: float, sn: float,
+                 near: bool) -> tuple[float, float]:  # fmt: skip
+    """Friction and slope force (N) of one wheel of world ``lo + i``.
 
+    ``f = μ (N/n) tanh(v_j/ε) + c v_j`` with μ, c of the first zone containing the wheel
+    (the default surface outside all zones) and ``N = m g/2`` reduced by the slope's normal
+    ``n = √(1 + |∇h|²)``; ``g = N (∇h · (cos θ, sin θ))/n`` (``docs/model.md`` §3.1, §3.3,
+    §4.1–§4.2). Bumps are cylinders across the road: ``h = √(r² − p²) − (r − height)`` within
+    the half length, ``p`` the distance from the axis.
 
-# The default layout (blocks of LANES worlds); variant() re-creates the helpers for others.
-_DEFAULT = layout(LANES)
-X0 = _DEFAULT["X0"]
-Y0 = _DEFAULT["Y0"]
-TH0 = _DEFAULT["TH0"]
-V0 = _DEFAULT["V0"]
-W0 = _DEFAULT["W0"]
-XS = _DEFAULT["XS"]
-K1 = _DEFAULT["K1"]
-K2 = _DEFAULT["K2"]
-K3 = _DEFAULT["K3"]
-K4 = _DEFAULT["K4"]
-COS = _DEFAULT["COS"]
-SIN = _DEFAULT["SIN"]
-XR = _DEFAULT["XR"]
-YR = _DEFAULT["YR"]
-XL = _DEFAULT["XL"]
-YL = _DEFAULT["YL"]
-VR = _DEFAULT["VR"]
-VL = _DEFAULT["VL"]
-UR = _DEFAULT["UR"]
-UL = _DEFAULT["UL"]
-TR = _DEFAULT["TR"]
-TL = _DEFAULT["TL"]
-MUR = _DEFAULT["MUR"]
-CR = _DEFAULT["CR"]
-MUL = _DEFAULT["MUL"]
-CL = _DEFAULT["CL"]
-GXR = _DEFAULT["GXR"]
-GYR = _DEFAULT["GYR"]
-GXL = _DEFAULT["GXL"]
-GYL = _DEFAULT["GYL"]
-FORCE = _DEFAULT["FORCE"]
-TORQUE = _DEFAULT["TORQUE"]
-MASS = _DEFAULT["MASS"]
-INERTIA = _DEFAULT["INERTIA"]
-HALF = _DEFAULT["HALF"]
-HALF_MG = _DEFAULT["HALF_MG"]
-EPS = _DEFAULT["EPS"]
-DV1 = _DEFAULT["DV1"]
-DW1 = _DEFAULT["DW1"]
-DVM = _DEFAULT["DVM"]
-DWM = _DEFAULT["DWM"]
-DV4 = _DEFAULT["DV4"]
-DW4 = _DEFAULT["DW4"]
-NOISE_V = _DEFAULT["NOISE_V"]
-NOISE_W = _DEFAULT["NOISE_W"]
-Q = _DEFAULT["Q"]
-NSCRATCH = _DEFAULT["NSCRATCH"]
-ROW = {name: i * LANES for i, name in enumerate(_ROWS)}
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def load_robot(scr: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots,
-               tq_r: np.ndarray, tq_l: np.ndarray, arena: Arena) -> None:  # fmt: skip
-    """Copy robot r's state, held actuation and constants of worlds lo… into ``scr``."""
-    for i in range(LANES):
-        w = lo + i
-        scr[X0 + i] = st.x[r, w]
-        scr[Y0 + i] = st.y[r, w]
-        scr[TH0 + i] = st.theta[r, w]
-        scr[V0 + i] = st.v[r, w]
-        scr[W0 + i] = st.omega[r, w]
-        rw = rob.wheel_radius[r, w]
-        L = rob.half_track[r, w]
-        scr[FORCE + i] = (tq_r[r, w] + tq_l[r, w]) / rw
-        scr[TORQUE + i] = (tq_r[r, w] - tq_l[r, w]) * L / rw
-        scr[MASS + i] = rob.mass[r, w]
-        scr[INERTIA + i] = rob.inertia[r, w]
-        scr[HALF + i] = L
-        scr[HALF_MG + i] = 0.5 * rob.mass[r, w] * arena.gravity[w]
-        scr[EPS + i] = arena.friction_eps[w]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def store_robot(scr: np.ndarray, r: int, lo: int, st: PlantState) -> None:
-    """Write the advanced state of robot r back into the batch."""
-    for i in range(LANES):
-        w = lo + i
-        st.x[r, w] = scr[X0 + i]
-        st.y[r, w] = scr[Y0 + i]
-        st.theta[r, w] = scr[TH0 + i]
-        st.v[r, w] = scr[V0 + i]
-        st.omega[r, w] = scr[W0 + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def disturbances(scr: np.ndarray, r: int, lo: int, k: int, dist: Disturbance,
-                 seed: np.ndarray) -> bool:  # fmt: skip
-    """Constant part and held noise of d_v, d_ω of period k; whether any is periodic.
-
-    The noise of robot r in period k is a counter-based draw (same in any batch); the
-    sinusoids are added per stage by :func:`periodic_disturbances`.
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch (read).
+    i : int
+        Lane (world ``lo + i``).
+    xq, yq : float
+        Wheel contact point (m).
+    vq : float
+        Rim speed v ± ωL (m/s).
+    c, sn : float
+        cos θ and sin θ of the heading.
+    near : bool
+        Whether any bump can be reached in the period; false skips the (then zero) bump terms.
     """
-    periodic = False
-    for i in range(LANES):
-        w = lo + i
-        nv = 0.0
-        nw = 0.0
-        if dist.force_noise[r, w] > 0.0 or dist.torque_noise[r, w] > 0.0:
-            nv = dist.force_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 1), np.uint64(k))
-            nw = dist.torque_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 2), np.uint64(k))
-        # The same expression as a zero-amplitude sinusoid: d + A·0 + n.
-        scr[DV1 + i] = dist.force[r, w] + dist.force_amplitude[r, w] * 0.0 + nv
-        scr[DW1 + i] = dist.torque[r, w] + dist.torque_amplitude[r, w] * 0.0 + nw
-        scr[NOISE_V + i] = nv
-        scr[NOISE_W + i] = nw
-        if dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0:
-            periodic = True
-    if not periodic:
-        for i in range(LANES):
-            scr[DVM + i] = scr[DV1 + i]
-            scr[DWM + i] = scr[DW1 + i]
-            scr[DV4 + i] = scr[DV1 + i]
-            scr[DW4 + i] = scr[DW1 + i]
-    return periodic
+    mu = s[MU0 + i]
+    cc = s[C0 + i]
+    for z in range(NZ - 1, -1, -1):
+        o = ZONES + 6 * Q * z + i
+        inside = (s[o] <= xq) & (xq < s[o + Q]) & (s[o + 2 * Q] <= yq) & (yq < s[o + 3 * Q])
+        # Loaded unconditionally: a load under the condition would stop the vectorizer.
+        zone_mu = s[o + 4 * Q]
+        zone_c = s[o + 5 * Q]
+        mu = zone_mu if inside else mu
+        cc = zone_c if inside else cc
+    gx = 0.0
+    gy = 0.0
+    if near:
+        for b in range(NB):
+            o = BUMPS + 7 * Q * b + i
+            ax = s[o + 2 * Q]
+            ay = s[o + 3 * Q]
+            dx = xq - s[o]
+            dy = yq - s[o + Q]
+            along = dx * ax + dy * ay
+            perp = -dx * ay + dy * ax
+            root2 = s[o + 5 * Q] - perp * perp
+            on = (abs(along) <= s[o + 4 * Q]) & (root2 > s[o + 6 * Q])
+            slope = -perp / math.sqrt(root2 if on else 1.0)
+            gx = gx + slope * -ay if on else gx
+            gy = gy + slope * ax if on else gy
+    inv = 1.0 if (gx == 0.0) & (gy == 0.0) else 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
+    hmg = s[HALF_MG + i]
+    f = mu * (hmg * inv) * TANH(vq / s[EPS + i]) + cc * vq
+    g = hmg * (gx * c + gy * sn) * inv
+    return f, g
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
-def periodic_disturbances(scr: np.ndarray, r: int, lo: int, tj: float, h: float,
-                          dist: Disturbance) -> None:  # fmt: skip
-    """d_v, d_ω at t_j, t_j + h/2 and t_j + h for a step of length h (sinusoid + noise)."""
-    for i in range(LANES):
-        w = lo + i
-        periodic = dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0
-        f = dist.frequency[r, w]
-        sa = math.sin(2.0 * math.pi * f * tj) if periodic else 0.0
-        sm = math.sin(2.0 * math.pi * f * (tj + 0.5 * h)) if periodic else 0.0
-        se = math.sin(2.0 * math.pi * f * (tj + h)) if periodic else 0.0
-        fa = dist.force_amplitude[r, w]
-        ta = dist.torque_amplitude[r, w]
-        scr[DV1 + i] = dist.force[r, w] + fa * sa + scr[NOISE_V + i]
-        scr[DW1 + i] = dist.torque[r, w] + ta * sa + scr[NOISE_W + i]
-        scr[DVM + i] = dist.force[r, w] + fa * sm + scr[NOISE_V + i]
-        scr[DWM + i] = dist.torque[r, w] + ta * sm + scr[NOISE_W + i]
-        scr[DV4 + i] = dist.force[r, w] + fa * se + scr[NOISE_V + i]
-        scr[DW4 + i] = dist.torque[r, w] + ta * se + scr[NOISE_W + i]
+@njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, om: float, dv: float,
+               dw: float, near: bool) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """The right-hand side (ẋ, ẏ, θ̇, v̇, ω̇) of world ``lo + i`` (``docs/model.md`` §2.1, §2.3).
 
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _wheels(scr: np.ndarray, src: int, lo: int, arena: Arena) -> None:
-    """Wheel contact points, rim speeds and v_j/ε; the default surface, flat ground."""
-    for i in range(LANES):
-        x = scr[src + i]
-        y = scr[src + 1 * Q + i]
-        v = scr[src + 3 * Q + i]
-        w = scr[src + 4 * Q + i]
-        L = scr[HALF + i]
-        c = scr[COS + i]
-        s = scr[SIN + i]
-        scr[XR + i] = x + L * s
-        scr[YR + i] = y - L * c
-        scr[XL + i] = x - L * s
-        scr[YL + i] = y + L * c
-        vr = v + w * L
-        vl = v - w * L
-        scr[VR + i] = vr
-        scr[VL + i] = vl
-        scr[UR + i] = vr / scr[EPS + i]
-        scr[UL + i] = vl / scr[EPS + i]
-        mu0 = arena.default_mu[lo + i]
-        c0 = arena.default_c[lo + i]
-        scr[MUR + i] = mu0
-        scr[CR + i] = c0
-        scr[MUL + i] = mu0
-        scr[CL + i] = c0
-        scr[GXR + i] = 0.0
-        scr[GYR + i] = 0.0
-        scr[GXL + i] = 0.0
-        scr[GYL + i] = 0.0
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _zones(scr: np.ndarray, lo: int, arena: Arena) -> None:
-    """μ, c under each wheel: the first zone that contains it (scanned last to first)."""
-    for z in range(arena.zone_mu.shape[0] - 1, -1, -1):
-        for i in range(LANES):
-            w = lo + i
-            x0 = arena.zone_x0[z, w]
-            x1 = arena.zone_x1[z, w]
-            y0 = arena.zone_y0[z, w]
-            y1 = arena.zone_y1[z, w]
-            mu = arena.zone_mu[z, w]
-            c = arena.zone_c[z, w]
-            xr = scr[XR + i]
-            yr = scr[YR + i]
-            in_r = (x0 <= xr) & (xr < x1) & (y0 <= yr) & (yr < y1)
-            scr[MUR + i] = mu if in_r else scr[MUR + i]
-            scr[CR + i] = c if in_r else scr[CR + i]
-            xl = scr[XL + i]
-            yl = scr[YL + i]
-            in_l = (x0 <= xl) & (xl < x1) & (y0 <= yl) & (yl < y1)
-            scr[MUL + i] = mu if in_l else scr[MUL + i]
-            scr[CL + i] = c if in_l else scr[CL + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _bumps(scr: np.ndarray, lo: int, arena: Arena) -> None:
-    """Terrain gradient of the bumps under each wheel (cylinders across the road)."""
-    for b in range(arena.bump_cx.shape[0]):
-        for side in range(2):
-            xq = XR if side == 0 else XL
-            gq = GXR if side == 0 else GXL
-            for i in range(LANES):
-                w = lo + i
-                ax = arena.bump_ax[b, w]
-                ay = arena.bump_ay[b, w]
-                dx = scr[xq + i] - arena.bump_cx[b, w]
-                dy = scr[xq + Q + i] - arena.bump_cy[b, w]
-                along = dx * ax + dy * ay
-                perp = -dx * ay + dy * ax
-                r = arena.bump_radius[b, w]
-                sink = r - arena.bump_height[b, w]
-                root2 = r * r - perp * perp
-                on = (abs(along) <= arena.bump_half_length[b, w]) & (root2 > sink * sink)
-                slope = -perp / math.sqrt(root2 if on else 1.0)
-                scr[gq + i] = scr[gq + i] + slope * -ay if on else scr[gq + i]
-                scr[gq + Q + i] = scr[gq + Q + i] + slope * ax if on else scr[gq + Q + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _accelerations(scr: np.ndarray, src: int, dst: int, dv: int, dw: int) -> None:
-    """Friction, gravity along the heading and the right-hand side into rows dst…dst+4."""
-    for i in range(LANES):
-        c = scr[COS + i]
-        s = scr[SIN + i]
-        hmg = scr[HALF_MG + i]
-        gxr = scr[GXR + i]
-        gyr = scr[GYR + i]
-        gxl = scr[GXL + i]
-        gyl = scr[GYL + i]
-        inv_r = 1.0 if (gxr == 0.0) & (gyr == 0.0) else 1.0 / math.sqrt(1.0 + gxr * gxr + gyr * gyr)
-        inv_l = 1.0 if (gxl == 0.0) & (gyl == 0.0) else 1.0 / math.sqrt(1.0 + gxl * gxl + gyl * gyl)
-        fr = scr[MUR + i] * (hmg * inv_r) * scr[TR + i] + scr[CR + i] * scr[VR + i]
-        fl = scr[MUL + i] * (hmg * inv_l) * scr[TL + i] + scr[CL + i] * scr[VL + i]
-        gr = hmg * (gxr * c + gyr * s) * inv_r
-        gl = hmg * (gxl * c + gyl * s) * inv_l
-        L = scr[HALF + i]
-        fv = fr + fl
-        fw = (fr - fl) * L
-        gv = gr + gl
-        gw = (gr - gl) * L
-        v = scr[src + 3 * Q + i]
-        scr[dst + i] = v * c
-        scr[dst + 1 * Q + i] = v * s
-        scr[dst + 2 * Q + i] = scr[src + 4 * Q + i]
-        scr[dst + 3 * Q + i] = (scr[FORCE + i] - fv - scr[dv + i] - gv) / scr[MASS + i]
-        scr[dst + 4 * Q + i] = (scr[TORQUE + i] - fw - scr[dw + i] - gw) / scr[INERTIA + i]
-
-
-def _derivative_py(scr: np.ndarray, src: int, dst: int, dv: int, dw: int, lo: int,
-                   arena: Arena, near_bumps: bool) -> None:  # fmt: skip
-    """The model's right-hand side at the states in rows src…src+4 into rows dst…dst+4.
-
-    ``near_bumps`` false skips the bump terms: exact when no wheel of the block can reach
-    a bump within the period (see :func:`platoonlab.engine.kernel.near_bumps`).
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch (robot constants, surface, zones, bumps; read).
+    i : int
+        Lane (world ``lo + i``).
+    x, y, th, v, om : float
+        The state: position (m), heading (rad), speed (m/s), turn rate (rad/s).
+    dv, dw : float
+        Disturbance force (N) and torque (N·m) at this stage.
+    near : bool
+        Whether the bump terms are evaluated (see :func:`wheel_forces`).
     """
-    _COS(scr, src + 2 * Q, COS)
-    _SIN(scr, src + 2 * Q, SIN)
-    _wheels(scr, src, lo, arena)
-    _zones(scr, lo, arena)
-    if near_bumps:
-        _bumps(scr, lo, arena)
-    _TANH(scr, UR, TR)
-    _TANH(scr, UL, TL)
-    _accelerations(scr, src, dst, dv, dw)
+    c = COS(th)
+    sn = SIN(th)
+    L = s[HALF_TRACK + i]
+    fr, gr = wheel_forces(s, i, x + L * sn, y - L * c, v + om * L, c, sn, near)
+    fl, gl = wheel_forces(s, i, x - L * sn, y + L * c, v - om * L, c, sn, near)
+    fv = fr + fl
+    fw = (fr - fl) * L
+    gv = gr + gl
+    gw = (gr - gl) * L
+    return (v * c, v * sn, om, (s[FORCE + i] - fv - dv - gv) / s[MASS + i],
+            (s[TORQUE + i] - fw - dw - gw) / s[INERTIA + i])  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def _stage(scr: np.ndarray, dst: int, k: int, h: float) -> None:
-    """Stage input rows XS… = state + h · (derivative rows k…)."""
-    for q in range(5):
-        for i in range(LANES):
-            scr[dst + q * Q + i] = scr[q * Q + i] + h * scr[k + q * Q + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _rk4_update(scr: np.ndarray, dt: float) -> None:
-    """x ← x + dt/6 (k1 + 2 k2 + 2 k3 + k4), for the five state rows."""
-    s6 = dt / 6.0
-    for q in range(5):
-        for i in range(LANES):
-            scr[q * Q + i] += s6 * (scr[K1 + q * Q + i] + 2 * scr[K2 + q * Q + i] + 2 * scr[K3 + q * Q + i]
-                               + scr[K4 + q * Q + i])  # fmt: skip
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _euler_update(scr: np.ndarray, dt: float) -> None:
-    """Semi-implicit Euler: velocities first, then the pose with the new heading."""
-    for i in range(LANES):
-        scr[V0 + i] += dt * scr[K1 + 3 * Q + i]
-        scr[W0 + i] += dt * scr[K1 + 4 * Q + i]
-        scr[TH0 + i] += dt * scr[W0 + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _euler_pose(scr: np.ndarray, dt: float) -> None:
-    for i in range(LANES):
-        scr[X0 + i] += dt * scr[V0 + i] * scr[COS + i]
-        scr[Y0 + i] += dt * scr[V0 + i] * scr[SIN + i]
-
-
-def _advance_py(scr: np.ndarray, lo: int, arena: Arena, near_bumps: bool, t: float,
-                dt: float, n_sub: int, integrator: int, periodic: bool, r: int,
-                dist: Disturbance) -> None:  # fmt: skip
-    """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of the rows X0… of ``scr``.
-
-    The robot's constants and the period's disturbances are already in ``scr``
-    (:func:`load_robot`, :func:`disturbances`).
-    """
+def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
+    """One classical RK4 step of every world of the block (``docs/model.md`` §10.1)."""
     h = 0.5 * dt
+    s6 = dt / 6.0
+    for i in range(LANES):
+        x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
+        a1, b1, c1, d1, e1 = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near)
+        a2, b2, c2, d2, e2 = derivative(s, i, x + h * a1, y + h * b1, th + h * c1, v + h * d1,
+                                        om + h * e1, s[DVM + i], s[DWM + i], near)  # fmt: skip
+        a3, b3, c3, d3, e3 = derivative(s, i, x + h * a2, y + h * b2, th + h * c2, v + h * d2,
+                                        om + h * e2, s[DVM + i], s[DWM + i], near)  # fmt: skip
+        a4, b4, c4, d4, e4 = derivative(s, i, x + dt * a3, y + dt * b3, th + dt * c3, v + dt * d3,
+                                        om + dt * e3, s[DV4 + i], s[DW4 + i], near)  # fmt: skip
+        s[X + i] = x + s6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        s[Y + i] = y + s6 * (b1 + 2 * b2 + 2 * b3 + b4)
+        s[THETA + i] = th + s6 * (c1 + 2 * c2 + 2 * c3 + c4)
+        s[V + i] = v + s6 * (d1 + 2 * d2 + 2 * d3 + d4)
+        s[OMEGA + i] = om + s6 * (e1 + 2 * e2 + 2 * e3 + e4)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _euler_step(s: np.ndarray, dt: float, near: bool) -> None:
+    """One semi-implicit Euler step: velocities first, then the pose with the new heading
+    (``docs/model.md`` §10.2)."""
+    for i in range(LANES):
+        x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
+        _, _, _, dvdt, dwdt = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near)
+        v = v + dt * dvdt
+        om = om + dt * dwdt
+        th = th + dt * om
+        s[V + i] = v
+        s[OMEGA + i] = om
+        s[THETA + i] = th
+        s[X + i] = x + dt * v * COS(th)
+        s[Y + i] = y + dt * v * SIN(th)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int, integrator: int,
+            periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
+    """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of robot r's state rows in ``s``.
+
+    The robot's constants, the worlds' surface and the period's disturbances are already in
+    ``s`` (:func:`load_robot`, :func:`load_world`, :func:`disturbances`).
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch; its state rows are advanced in place.
+    lo : int
+        First world of the block.
+    near : bool
+        Whether any wheel of the block can reach a bump in the period.
+    t : float
+        Start of the period (s).
+    dt : float
+        Integration step (s).
+    n_sub : int
+        Steps per control period.
+    integrator : int
+        :data:`~platoonlab.engine.batch.RK4` or semi-implicit Euler.
+    periodic : bool
+        Whether some world's disturbance has a sinusoid (then it is evaluated per step).
+    r : int
+        Robot index.
+    dist : Disturbance
+        Disturbance parameters per robot (R, Wp).
+    """
     for j in range(n_sub):
-        tj = t + j * dt
         if periodic:
-            periodic_disturbances(scr, r, lo, tj, dt, dist)
-        _DERIVATIVE(scr, X0, K1, DV1, DW1, lo, arena, near_bumps)
+            periodic_disturbances(s, r, lo, t + j * dt, dt, dist)
         if integrator == RK4:
-            _stage(scr, XS, K1, h)
-            _DERIVATIVE(scr, XS, K2, DVM, DWM, lo, arena, near_bumps)
-            _stage(scr, XS, K2, h)
-            _DERIVATIVE(scr, XS, K3, DVM, DWM, lo, arena, near_bumps)
-            _stage(scr, XS, K3, dt)
-            _DERIVATIVE(scr, XS, K4, DV4, DW4, lo, arena, near_bumps)
-            _rk4_update(scr, dt)
+            _rk4_step(s, dt, near)
         else:
-            _euler_update(scr, dt)
-            _COS(scr, TH0, COS)
-            _SIN(scr, TH0, SIN)
-            _euler_pose(scr, dt)
+            _euler_step(s, dt, near)
 
 
 class PlantVariant(NamedTuple):
-    """The plant compiled for one block width and math path (see :func:`variant`)."""
+    """The plant compiled for one block width, zone and bump count and math path.
+
+    Attributes
+    ----------
+    lanes : int
+        Worlds per block.
+    nscratch : int
+        Length of a block's scratch vector.
+    load_world, load_robot, store_robot, disturbances, advance : callable
+        The compiled :func:`load_world`, :func:`load_robot`, :func:`store_robot`,
+        :func:`disturbances` and :func:`advance` of this variant.
+    """
 
     lanes: int
     nscratch: int
+    load_world: Callable[..., None]
     load_robot: Callable[..., None]
     store_robot: Callable[..., None]
     disturbances: Callable[..., bool]
     advance: Callable[..., None]
 
 
-_HELPERS = ("load_robot", "store_robot", "disturbances", "periodic_disturbances", "_wheels",
-            "_zones", "_bumps", "_accelerations", "_stage", "_rk4_update", "_euler_update",
-            "_euler_pose", "_derivative_py", "_advance_py")  # fmt: skip
+_HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
+            "wheel_forces", "derivative", "_rk4_step", "_euler_step", "advance")  # fmt: skip
+_INLINE = ("wheel_forces", "derivative")
 
 
 @functools.cache
-def variant(lanes: int, scalar: bool) -> PlantVariant:
-    """The plant for blocks of ``lanes`` worlds, with libm (``scalar``) or libmvec math.
+def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> PlantVariant:
+    """The plant for blocks of ``lanes`` worlds with ``n_zones`` zones and ``n_bumps`` bumps.
 
-    One source: every helper is re-created with the layout of :func:`layout` and the math
-    functions of the path, so a one-world batch runs blocks of one world instead of
-    padding to :data:`LANES`. Vector math needs ``lanes`` to be a multiple of the vector
-    width; narrower blocks use the scalar path.
+    One source: every helper is re-created with the constants of :func:`layout` and the
+    math functions of the path, under a distinct name (suffixed with
+    :data:`~platoonlab.engine.plant_point.SOURCE_DIGEST`) so that numba's disk cache keeps the
+    variants apart and fresh.
+
+    Parameters
+    ----------
+    lanes : int
+        Worlds per block (a one-world batch runs blocks of one world instead of padding).
+    scalar : bool
+        Use libm (``math.sin`` …) instead of the vectorizable libmvec functions; forced
+        when :data:`~platoonlab.engine.vecmath.SCALAR` is set or ``lanes`` is not a multiple
+        of the vector width.
+    n_zones, n_bumps : int
+        Zones and bumps per world of the batch (:func:`counts`).
     """
     scalar = scalar or vecmath.SCALAR or lanes % max(vecmath.WIDTH, 1) != 0
-    tag = f"{lanes}_{'scalar' if scalar else 'vector'}"
-    g = dict(globals())
-    g.update(layout(lanes))
-    for name in ("ssin", "scos", "stanh", "vsin", "vcos", "vtanh"):
-        f = getattr(vecmath, name)
-        g[name] = njit(cache=True, error_model="numpy", _nrt=False)(
-            rebind(f.py_func, f"{name}_{lanes}", LANES=lanes))
-    g["_COS"], g["_SIN"], g["_TANH"] = (
-        (g["scos"], g["ssin"], g["stanh"]) if scalar else (g["vcos"], g["vsin"], g["vtanh"]))
+    tag = f"{lanes}_{n_zones}_{n_bumps}_{'scalar' if scalar else 'vector'}"
+    g = {**vars(scratch), **globals()}
+    g.update(layout(lanes, n_zones, n_bumps))
+    vector = (vecmath.vsin, vecmath.vcos, vecmath.vtanh)
+    g["SIN"], g["COS"], g["TANH"] = (vecmath.ssin, vecmath.scos, vecmath.stanh) if scalar else vector
     for name in _HELPERS:
-        f = globals()[name]
-        py = getattr(f, "py_func", f)
-        # One shared globals dict, so that the helpers call each other's variants; a
-        # distinct qualified name, so that numba's disk cache keeps the variants apart.
-        fn = types.FunctionType(py.__code__, g, f"{name}_{tag}")
-        fn.__qualname__ = f"{name}_{tag}"
-        g[name] = njit(cache=True, error_model="numpy", _nrt=False)(fn)
-    g["_DERIVATIVE"] = g["_derivative_py"]
-    return PlantVariant(lanes, g["NSCRATCH"], g["load_robot"], g["store_robot"], g["disturbances"],
-                        g["_advance_py"])  # fmt: skip
-
-
-# One source, two compiled math paths: libmvec vector calls or libm scalar calls.
-_COS, _SIN, _TANH = vcos, vsin, vtanh
-_derivative_vector = njit(cache=True, error_model="numpy", _nrt=False)(
-    rebind(_derivative_py, "_derivative_vector")
-)
-_derivative_scalar = njit(cache=True, error_model="numpy", _nrt=False)(
-    rebind(_derivative_py, "_derivative_scalar", _COS=scos, _SIN=ssin, _TANH=stanh)
-)
-_DERIVATIVE = _derivative_vector
-#: :func:`_advance_py` compiled with vector math and with scalar math.
-advance_vector = njit(cache=True, error_model="numpy", _nrt=False)(rebind(_advance_py, "advance_vector"))
-advance_scalar = njit(cache=True, error_model="numpy", _nrt=False)(
-    rebind(_advance_py, "advance_scalar", _DERIVATIVE=_derivative_scalar, _COS=scos, _SIN=ssin)
-)
+        py = globals()[name].py_func
+        # One shared globals dict, so that the helpers call each other's variants.
+        fn = types.FunctionType(py.__code__, g, f"{name}_{tag}_{SOURCE_DIGEST}")
+        fn.__qualname__ = fn.__name__
+        g[name] = njit(cache=True, error_model="numpy", _nrt=False, forceinline=name in _INLINE)(fn)
+    return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
+                        g["disturbances"], g["advance"])  # fmt: skip

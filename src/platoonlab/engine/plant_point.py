@@ -12,9 +12,11 @@ compiled once for each (:data:`advance_plain`, :data:`advance_extended`). The mo
 
 from __future__ import annotations
 
+import hashlib
 import math
 import types
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -322,16 +324,47 @@ def _lugre_off(
     """No bristle state on the plain plant."""
 
 
+def _source_digest() -> str:
+    """A short digest of every compiled source of the package (engine, control, model, platoon).
+
+    Compiled loops inline functions of other modules, and numba's disk cache checks only
+    the file that defines a function: a loop cached before ``plant.py`` changed would keep
+    the old plant. Names carrying this digest make every change a new cache entry.
+    """
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha1()
+    for sub in ("engine", "control", "model", "platoon"):
+        for f in sorted((root / sub).glob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:10]
+
+
+#: Appended to the name of every re-created function (see :func:`rebind`).
+SOURCE_DIGEST = _source_digest()
+
+
 def rebind(fn: Callable[..., object], name: str, **names: object) -> Callable[..., object]:
     """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
 
-    One source, two compiled specialisations: numba cannot cache a kernel that takes a
-    function argument. The distinct name keeps their on-disk caches apart.
+    One source, several compiled specialisations: numba cannot cache a kernel that takes a
+    function argument. The distinct name, suffixed with :data:`SOURCE_DIGEST`, keeps their
+    on-disk caches apart and fresh.
+
+    Parameters
+    ----------
+    fn : callable
+        A plain Python function (not a dispatcher).
+    name : str
+        Name of the copy (unique per specialisation).
+    **names : object
+        Globals of the copy that replace those of ``fn``'s module.
     """
     glb = dict(fn.__globals__)
     glb.update(names)
-    out = types.FunctionType(fn.__code__, glb, name, fn.__defaults__)
-    out.__qualname__ = name
+    qualname = f"{name}_{SOURCE_DIGEST}"
+    out = types.FunctionType(fn.__code__, glb, qualname, fn.__defaults__)
+    out.__qualname__ = qualname
     return out
 
 

@@ -139,13 +139,24 @@ _PLANT = None  # rebound by act_phase_for
 
 
 @functools.cache
-def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES) -> Callable[..., None]:
+def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int = 0,
+                  n_bumps: int = 0) -> Callable[..., None]:  # fmt: skip
     """The compiled :func:`_act_phase_py` for blocks of ``lanes`` worlds and a math path.
 
-    Its plant is the very block plant the kernel of that width and math path runs
-    (taken from :func:`platoonlab.engine.kernel.kernel_for`, so the two never differ).
+    Its plant is the very block plant the kernel of that width, arena shape and math path
+    runs (taken from :func:`platoonlab.engine.kernel.kernel_for`, so the two never differ).
+
+    Parameters
+    ----------
+    scalar : bool
+        Use libm instead of the vector math library.
+    lanes : int
+        Worlds per block.
+    n_zones, n_bumps : int
+        Friction zones and bumps per world of the batch
+        (:func:`platoonlab.engine.plant.counts`).
     """
-    run = kernel.kernel_for(constant_law, scalar, lanes)
+    run = kernel.kernel_for(constant_law, scalar, lanes, n_zones, n_bumps)
     plant = run.py_func.__globals__["_plant_block"]
     tag = plant.py_func.__name__.removeprefix("_plant_constant_")
     return njit(cache=True, nogil=True, _nrt=False)(
@@ -215,8 +226,7 @@ class StepBatch:
         self._ctrl = placeholder(name, state_names)
         self._log = log
         self.lanes = kernel.block_width(len(self.worlds))
-        scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
-        self._act = act_phase_for(scalar, self.lanes)
+        self._scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
         self.n_worlds = len(self.worlds)
         self.n_robots = self.worlds[0].n_robots if self.worlds else 0
         self.reset()
@@ -227,7 +237,9 @@ class StepBatch:
         self.batch: Batch = self._eb.batch
         f = self._eb.features
         n_blocks = -(-self.n_worlds // self.lanes)
-        self._feat = (np.zeros((n_blocks, pl.layout(self.lanes)["NSCRATCH"])), f.sensing, f.channel,
+        shape = pl.counts(self.batch.arena)
+        self._act = act_phase_for(self._scalar, self.lanes, *shape)
+        self._feat = (np.zeros((n_blocks, pl.layout(self.lanes, *shape)["NSCRATCH"])), f.sensing, f.channel,
                       f.payload, f.plant)  # fmt: skip
         W, R = self.n_worlds, self.n_robots
         self._none = np.zeros((W, R, 0))

@@ -1,15 +1,20 @@
 """Vector math over blocks of worlds: glibc's libmvec where the platform has it, else libm.
 
-The plant evaluates sin, cos and tanh for every world of a block at once
-(:mod:`platoonlab.engine.plant`). On Linux with glibc ≥ 2.35 these go to libmvec's SIMD
-variants (``_ZGVeN8v_sin`` with AVX-512, ``_ZGVdN4v_sin`` with AVX2), called through a
-small numba intrinsic on ``WIDTH`` contiguous doubles; elsewhere, or when
-``PLATOONLAB_SCALAR_MATH=1`` is set, :data:`SCALAR` selects the scalar loop over
-:func:`math.sin` etc. Blocks are padded to a multiple of :data:`LANES`, so each world goes
-through the same vector function whatever the batch it is in.
+The plant (:mod:`platoonlab.engine.plant`) is a loop over the worlds of a block whose body
+is plain scalar code; the compiler vectorizes it, worlds across the vector lanes. What it
+cannot vectorize on its own are calls to sin, cos and tanh: :func:`vsin`, :func:`vcos` and
+:func:`vtanh` are scalar functions that carry the vector function ABI's
+``vector-function-abi-variant`` attribute, which tells LLVM's loop vectorizer that glibc's
+libmvec has 2-, 4- (and with AVX-512 8-) lane versions (``_ZGVdN4v_sin`` and so on). A
+vectorized loop then calls those; a loop that is not vectorized (a block of one world)
+calls libm through the scalar body.
 
-libmvec is accurate to a few ulp, libm to < 1 ulp: the two paths agree to rounding in
-each call; see ``docs/model.md`` (integration) for what that means for chaotic runs.
+libmvec is used on Linux with glibc ≥ 2.35 on CPUs with AVX2 or AVX-512; elsewhere, or when
+``PLATOONLAB_SCALAR_MATH=1`` is set, :data:`SCALAR` is true and the plant is compiled with
+:func:`math.sin` etc. instead. libmvec is accurate to a few ulp, libm to < 1 ulp: the two
+paths agree to rounding in each call; ``docs/model.md`` §10.4 says what that means for
+chaotic runs. Blocks are padded to :data:`LANES` worlds, so a world goes through the same
+vector function whatever the batch it is in.
 """
 
 from __future__ import annotations
@@ -20,14 +25,13 @@ import math
 import os
 from collections.abc import Callable
 
-import numpy as np
 from llvmlite import binding as llvm
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-#: Lanes every block is padded to (the widest vector variant used, 8 doubles).
+#: Worlds per block (a multiple of every vector width used).
 LANES = 16
 
 
@@ -42,8 +46,12 @@ def _cpu_flags() -> set[str]:
     return set()
 
 
+#: libmvec's ISA letters and lane counts, widest last: SSE4 (b), AVX2 (d), AVX-512 (e).
+_VARIANTS = {"d": (("b", 2), ("d", 4)), "e": (("b", 2), ("d", 4), ("e", 8))}
+
+
 def _detect() -> tuple[int, str]:
-    """(vector width, libmvec ISA letter), or (0, "") when no vector library is usable."""
+    """(widest vector width, libmvec ISA letter), or (0, "") when no vector library is usable."""
     if os.environ.get("PLATOONLAB_SCALAR_MATH", "") not in ("", "0"):
         return 0, ""
     name = ctypes.util.find_library("mvec")
@@ -55,16 +63,17 @@ def _detect() -> tuple[int, str]:
         return 0, ""
     flags = _cpu_flags()
     if "avx512f" in flags:
-        width, isa = 8, "e"
+        isa = "e"
     elif "avx2" in flags:
-        width, isa = 4, "d"
+        isa = "d"
     else:
         return 0, ""
     for fn in ("sin", "cos", "tanh"):
-        if not hasattr(lib, f"_ZGV{isa}N{width}v_{fn}"):
-            return 0, ""
+        for letter, n in _VARIANTS[isa]:
+            if not hasattr(lib, f"_ZGV{letter}N{n}v_{fn}"):
+                return 0, ""
     llvm.load_library_permanently(name)
-    return width, isa
+    return _VARIANTS[isa][-1][1], isa
 
 
 WIDTH, _ISA = _detect()
@@ -72,76 +81,58 @@ WIDTH, _ISA = _detect()
 SCALAR = WIDTH == 0
 
 
-def _vector_call(fn: str) -> Callable[..., None]:
-    """An intrinsic ``call(a, src, dst)``: a[dst:dst+WIDTH] = fn(a[src:src+WIDTH]) via libmvec."""
-    width = max(WIDTH, 1)
-    symbol = f"_ZGV{_ISA}N{width}v_{fn}"
+def _vectorizable(fn: str) -> Callable[[float], float]:
+    """A scalar ``fn(x)`` (libm) that LLVM's loop vectorizer may replace by libmvec's variants.
+
+    The call goes to a small wrapper ``platoonlab_vm_<fn>`` around libm's function (a name
+    LLVM does not treat as the math built-in, which it would turn into an intrinsic and
+    scalarize again), marked free of side effects and tagged with the vector variants; the
+    variants' declarations are kept alive by weak globals until the vectorizer has run.
+    """
+    wrapper = f"platoonlab_vm_{fn}"
 
     @intrinsic
-    def call(typingctx, a, src, dst):  # noqa: ANN001, ANN202, ARG001
-        sig = types.void(a, types.intp, types.intp)
+    def call(typingctx, x):  # noqa: ANN001, ANN202, ARG001
+        sig = types.float64(types.float64)
 
         def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202, ARG001
-            arr = context.make_array(signature.args[0])(context, builder, args[0])
-            vty = ir.VectorType(ir.DoubleType(), width)
-            src_ptr = builder.bitcast(builder.gep(arr.data, [args[1]]), vty.as_pointer())
-            dst_ptr = builder.bitcast(builder.gep(arr.data, [args[2]]), vty.as_pointer())
-            vec = builder.load(src_ptr, align=8)
-            f = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vty, [vty]), symbol)
-            builder.store(builder.call(f, [vec]), dst_ptr, align=8)
-            return context.get_dummy_value()
+            mod = builder.module
+            d = ir.DoubleType()
+            w = mod.globals.get(wrapper)
+            if w is None:
+                base = cgutils.get_or_insert_function(mod, ir.FunctionType(d, [d]), fn)
+                w = ir.Function(mod, ir.FunctionType(d, [d]), wrapper)
+                w.linkage = "linkonce_odr"
+                body = ir.IRBuilder(w.append_basic_block())
+                body.ret(body.call(base, w.args))
+                tags = []
+                for letter, n in _VARIANTS.get(_ISA, ()):
+                    name = f"_ZGV{letter}N{n}v_{fn}"
+                    vty = ir.VectorType(d, n)
+                    vf = cgutils.get_or_insert_function(mod, ir.FunctionType(vty, [vty]), name)
+                    keep = ir.GlobalVariable(mod, vf.type, f"platoonlab_keep_{name}")
+                    keep.linkage = "weak"
+                    keep.initializer = vf
+                    tags.append(f"_ZGV_LLVM_N{n}v_{wrapper}({name})")
+                attrs = ["noinline", "nounwind", "willreturn", "memory(none)"]
+                if tags:
+                    attrs.append('"vector-function-abi-variant"="' + ",".join(tags) + '"')
+                for a in attrs:
+                    # String attributes are not in llvmlite's list of known ones: add as is.
+                    set.add(w.attributes, a)
+            return builder.call(w, args)
 
         return sig, codegen
 
     return call
 
 
-_vsin = _vector_call("sin")
-_vcos = _vector_call("cos")
-_vtanh = _vector_call("tanh")
-_W = max(WIDTH, 1)
-
-
-@njit(cache=True, inline="always")
-def vsin(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = sin(a[src:src+LANES])`` with libmvec."""
-    for i in range(0, LANES, _W):
-        _vsin(a, src + i, dst + i)
-
-
-@njit(cache=True, inline="always")
-def vcos(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = cos(a[src:src+LANES])`` with libmvec."""
-    for i in range(0, LANES, _W):
-        _vcos(a, src + i, dst + i)
-
-
-@njit(cache=True, inline="always")
-def vtanh(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = tanh(a[src:src+LANES])`` with libmvec."""
-    for i in range(0, LANES, _W):
-        _vtanh(a, src + i, dst + i)
-
-
-@njit(cache=True, inline="always")
-def ssin(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = sin(a[src:src+LANES])`` with libm."""
-    for i in range(LANES):
-        a[dst + i] = math.sin(a[src + i])
-
-
-@njit(cache=True, inline="always")
-def scos(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = cos(a[src:src+LANES])`` with libm."""
-    for i in range(LANES):
-        a[dst + i] = math.cos(a[src + i])
-
-
-@njit(cache=True, inline="always")
-def stanh(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = tanh(a[src:src+LANES])`` with libm."""
-    for i in range(LANES):
-        a[dst + i] = math.tanh(a[src + i])
+#: sin, cos, tanh for the plant's world loops: libmvec in vectorized loops, else libm.
+vsin = _vectorizable("sin")
+vcos = _vectorizable("cos")
+vtanh = _vectorizable("tanh")
+#: The scalar path's functions, under the names the plant binds (libm through numba).
+ssin, scos, stanh = math.sin, math.cos, math.tanh
 
 
 def padded(n: int) -> int:

@@ -1,0 +1,269 @@
+"""The scratch of a block of worlds: its layout, and what is copied in and out of it.
+
+The block plant (:mod:`platoonlab.engine.plant`) reads everything from one vector per
+block, row after row of ``LANES`` values at offsets fixed when it is compiled, so that its
+world loop needs no run-time alias checks and vectorizes: the robot's state and constants,
+the worlds' surface, friction zones and bumps, and the period's disturbances. This module
+names those rows (:func:`layout`) and fills and empties them from the batch's bundles.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from platoonlab.engine.batch import Arena, Disturbance, PlantState, Robots
+from platoonlab.engine.features import hash_uniform
+from platoonlab.engine.vecmath import LANES
+
+#: Scratch rows of one robot: its state, then its constants over the period.
+ROBOT_ROWS = ("x", "y", "theta", "v", "omega", "force", "torque", "mass", "inertia", "half_track",
+              "half_mg")  # fmt: skip
+#: Scratch rows of the block's worlds: the smoothing speed and default surface.
+WORLD_ROWS = ("eps", "mu0", "c0")
+#: Scratch rows of the period's disturbances: d_v, d_ω at t, t + h/2, t + h, and the noise.
+DIST_ROWS = ("dv1", "dw1", "dvm", "dwm", "dv4", "dw4", "noise_v", "noise_w")
+#: Rows of each friction zone (a rectangle [x0, x1) × [y0, y1) with μ and c).
+ZONE_ROWS = ("x0", "x1", "y0", "y1", "mu", "c")
+#: Rows of each bump: centre, unit axis, half length, r² and (r − height)².
+BUMP_ROWS = ("cx", "cy", "ax", "ay", "half_length", "r2", "sink2")
+
+
+def layout(lanes: int, n_zones: int, n_bumps: int) -> dict[str, int]:
+    """The scratch layout of a block: the offset of every row and the scratch size.
+
+    Parameters
+    ----------
+    lanes : int
+        Worlds per block (the stride between rows).
+    n_zones, n_bumps : int
+        Friction zones and bumps per world (padded to the batch's largest).
+
+    Returns
+    -------
+    dict
+        ``X`` … ``HALF_MG``, ``EPS``, ``MU0``, ``C0``, ``DV1`` … ``NOISE_W`` (upper-case row
+        names) → offset; ``ZONES`` and ``BUMPS`` → first row of zone 0 and bump 0 (zone z's
+        row q is at ``ZONES + (6 z + q) · Q``); ``Q`` (= lanes), ``LANES``, ``NZ``, ``NB``
+        and ``NSCRATCH`` (the scratch length).
+    """
+    rows = [*ROBOT_ROWS, *WORLD_ROWS, *DIST_ROWS]
+    out = {name.upper(): i * lanes for i, name in enumerate(rows)}
+    out["ZONES"] = len(rows) * lanes
+    out["BUMPS"] = out["ZONES"] + len(ZONE_ROWS) * n_zones * lanes
+    out["NSCRATCH"] = out["BUMPS"] + len(BUMP_ROWS) * n_bumps * lanes
+    out.update(Q=lanes, LANES=lanes, NZ=n_zones, NB=n_bumps)
+    return out
+
+
+def counts(arena: Arena) -> tuple[int, int]:
+    """(zones, bumps) per world of a packed arena: the shape a plant variant is built for.
+
+    Parameters
+    ----------
+    arena : Arena
+        The batch's arena bundle.
+    """
+    return int(arena.zone_mu.shape[0]), int(arena.bump_cx.shape[0])
+
+
+# The names the helpers use, bound per variant by variant(); these defaults (blocks of
+# LANES worlds, no zones, no bumps) make the module's own functions a valid variant.
+_DEFAULT = layout(LANES, 0, 0)
+X, Y, THETA, V, OMEGA, FORCE, TORQUE, MASS, INERTIA, HALF_TRACK, HALF_MG = (
+    _DEFAULT[n.upper()] for n in ROBOT_ROWS)
+EPS, MU0, C0 = (_DEFAULT[n.upper()] for n in WORLD_ROWS)
+DV1, DW1, DVM, DWM, DV4, DW4, NOISE_V, NOISE_W = (_DEFAULT[n.upper()] for n in DIST_ROWS)
+ZONES, BUMPS, NSCRATCH, Q, NZ, NB = (_DEFAULT[n] for n in ("ZONES", "BUMPS", "NSCRATCH", "Q", "NZ", "NB"))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
+    """Copy the surface, zones and bumps of worlds lo… into the scratch ``s``.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch (:func:`layout`).
+    lo : int
+        First world of the block.
+    arena : Arena
+        The batch's arena: zones (Z, Wp), bumps (B, Wp), per-world constants (Wp,).
+    """
+    for i in range(LANES):
+        w = lo + i
+        s[EPS + i] = arena.friction_eps[w]
+        s[MU0 + i] = arena.default_mu[w]
+        s[C0 + i] = arena.default_c[w]
+        for z in range(NZ):
+            o = ZONES + 6 * Q * z + i
+            s[o] = arena.zone_x0[z, w]
+            s[o + Q] = arena.zone_x1[z, w]
+            s[o + 2 * Q] = arena.zone_y0[z, w]
+            s[o + 3 * Q] = arena.zone_y1[z, w]
+            s[o + 4 * Q] = arena.zone_mu[z, w]
+            s[o + 5 * Q] = arena.zone_c[z, w]
+        for b in range(NB):
+            o = BUMPS + 7 * Q * b + i
+            r = arena.bump_radius[b, w]
+            sink = r - arena.bump_height[b, w]
+            s[o] = arena.bump_cx[b, w]
+            s[o + Q] = arena.bump_cy[b, w]
+            s[o + 2 * Q] = arena.bump_ax[b, w]
+            s[o + 3 * Q] = arena.bump_ay[b, w]
+            s[o + 4 * Q] = arena.bump_half_length[b, w]
+            s[o + 5 * Q] = r * r
+            s[o + 6 * Q] = sink * sink
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r: np.ndarray,
+               tq_l: np.ndarray, arena: Arena) -> None:  # fmt: skip
+    """Copy robot r's state, held actuation and constants of worlds lo… into ``s``.
+
+    The wheel torques become the body force and torque ``F = (τ_r + τ_l)/r_w``,
+    ``τ = (τ_r − τ_l) L / r_w`` (``docs/model.md`` §2.4), and the normal load of a wheel
+    ``m g / 2``.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch (:func:`layout`).
+    r : int
+        Robot index (0 is the leader).
+    lo : int
+        First world of the block.
+    st : PlantState
+        The batch's plant state (R, Wp) arrays (read).
+    rob : Robots
+        Mass (kg), inertia (kg·m²), wheel radius and half track (m) per robot (R, Wp).
+    tq_r, tq_l : ndarray
+        Held right and left wheel torques (N·m), (R, Wp).
+    arena : Arena
+        The batch's arena (its gravity, m/s², is read).
+    """
+    for i in range(LANES):
+        w = lo + i
+        s[X + i] = st.x[r, w]
+        s[Y + i] = st.y[r, w]
+        s[THETA + i] = st.theta[r, w]
+        s[V + i] = st.v[r, w]
+        s[OMEGA + i] = st.omega[r, w]
+        rw = rob.wheel_radius[r, w]
+        L = rob.half_track[r, w]
+        s[FORCE + i] = (tq_r[r, w] + tq_l[r, w]) / rw
+        s[TORQUE + i] = (tq_r[r, w] - tq_l[r, w]) * L / rw
+        s[MASS + i] = rob.mass[r, w]
+        s[INERTIA + i] = rob.inertia[r, w]
+        s[HALF_TRACK + i] = L
+        s[HALF_MG + i] = 0.5 * rob.mass[r, w] * arena.gravity[w]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def store_robot(s: np.ndarray, r: int, lo: int, st: PlantState) -> None:
+    """Write the advanced state of robot r in worlds lo… back into the batch.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch (:func:`layout`).
+    r : int
+        Robot index.
+    lo : int
+        First world of the block.
+    st : PlantState
+        The batch's plant state (written).
+    """
+    for i in range(LANES):
+        w = lo + i
+        st.x[r, w] = s[X + i]
+        st.y[r, w] = s[Y + i]
+        st.theta[r, w] = s[THETA + i]
+        st.v[r, w] = s[V + i]
+        st.omega[r, w] = s[OMEGA + i]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed: np.ndarray) -> bool:
+    """Constant part and held noise of d_v, d_ω over period k; whether any is periodic.
+
+    ``d = d₀ + A sin(2π f t) + n_k`` (``docs/model.md`` §5.1): the noise ``n_k`` of robot r in
+    period k is a counter-based draw (the same in any batch); the sinusoid is added per
+    stage by :func:`periodic_disturbances` when some world has one.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch (rows DV1 … NOISE_W are written).
+    r : int
+        Robot index.
+    lo : int
+        First world of the block.
+    k : int
+        Control period.
+    dist : Disturbance
+        Disturbance parameters per robot (R, Wp): constant force (N) and torque (N·m),
+        amplitudes, frequency (Hz), noise amplitudes.
+    seed : ndarray
+        Per-world noise seed (Wp,).
+    """
+    periodic = False
+    for i in range(LANES):
+        w = lo + i
+        nv = 0.0
+        nw = 0.0
+        if dist.force_noise[r, w] > 0.0 or dist.torque_noise[r, w] > 0.0:
+            nv = dist.force_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 1), np.uint64(k))
+            nw = dist.torque_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 2), np.uint64(k))
+        # The same expression as a zero-amplitude sinusoid: d + A·0 + n.
+        s[DV1 + i] = dist.force[r, w] + dist.force_amplitude[r, w] * 0.0 + nv
+        s[DW1 + i] = dist.torque[r, w] + dist.torque_amplitude[r, w] * 0.0 + nw
+        s[NOISE_V + i] = nv
+        s[NOISE_W + i] = nw
+        if dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0:
+            periodic = True
+    if not periodic:
+        for i in range(LANES):
+            s[DVM + i] = s[DV1 + i]
+            s[DWM + i] = s[DW1 + i]
+            s[DV4 + i] = s[DV1 + i]
+            s[DW4 + i] = s[DW1 + i]
+    return periodic
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def periodic_disturbances(s: np.ndarray, r: int, lo: int, tj: float, h: float, dist: Disturbance) -> None:
+    """d_v, d_ω at t_j, t_j + h/2 and t_j + h for a step of length h (sinusoid + held noise).
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch (rows DV1 … DW4 are written, NOISE_V/NOISE_W read).
+    r : int
+        Robot index.
+    lo : int
+        First world of the block.
+    tj : float
+        Start of the step (s).
+    h : float
+        Step length (s).
+    dist : Disturbance
+        Disturbance parameters per robot (R, Wp).
+    """
+    for i in range(LANES):
+        w = lo + i
+        periodic = dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0
+        f = dist.frequency[r, w]
+        sa = math.sin(2.0 * math.pi * f * tj) if periodic else 0.0
+        sm = math.sin(2.0 * math.pi * f * (tj + 0.5 * h)) if periodic else 0.0
+        se = math.sin(2.0 * math.pi * f * (tj + h)) if periodic else 0.0
+        fa = dist.force_amplitude[r, w]
+        ta = dist.torque_amplitude[r, w]
+        s[DV1 + i] = dist.force[r, w] + fa * sa + s[NOISE_V + i]
+        s[DW1 + i] = dist.torque[r, w] + ta * sa + s[NOISE_W + i]
+        s[DVM + i] = dist.force[r, w] + fa * sm + s[NOISE_V + i]
+        s[DWM + i] = dist.torque[r, w] + ta * sm + s[NOISE_W + i]
+        s[DV4 + i] = dist.force[r, w] + fa * se + s[NOISE_V + i]
+        s[DW4 + i] = dist.torque[r, w] + ta * se + s[NOISE_W + i]
