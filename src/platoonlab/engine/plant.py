@@ -1,29 +1,32 @@
-"""The embedded plant over a block of worlds: the model's right-hand side and RK4, once.
+"""The embedded plant over a block of worlds: RK4 (or Euler) over a period, and its variants.
 
 For one robot and a block of ``nb`` consecutive worlds ``lo … lo+nb−1`` of a
-:class:`~platoonlab.engine.batch.Batch`, :func:`advance` integrates the model of
-``docs/model.md`` §1–§3 over one control period with the wheel torques held:
+:class:`~platoonlab.engine.batch.Batch`, the plant integrates the model of
+``docs/model.md`` §2–§4 over one control period with the wheel torques held (§10.1):
 
     ẋ = v cos θ,  ẏ = v sin θ,  θ̇ = ω,
     m v̇ = F − f_v − d_v − g_v,  J ω̇ = τ − f_ω − d_ω − g_ω,
 
 with per-wheel Coulomb + viscous friction ``f_j = μ_j N_j tanh(v_j/ε) + c_j v_j`` from the
-zone under each wheel and the bumps' slope along the heading. Every step is a loop over
-the block's worlds (innermost, unit stride) that the compiler vectorizes; sin, cos and
-tanh go through :mod:`platoonlab.engine.vecmath`. The arithmetic is, operation for
-operation, that of the point-wise plant (:func:`platoonlab.engine.plant_point.deriv`), so
-with scalar math both give the same bits.
+zone under each wheel and the bumps' slope along the heading. A period is
+:func:`~platoonlab.engine.plant_load.load_robot` and
+:func:`~platoonlab.engine.plant_load.disturbances` (the period's inputs into the scratch),
+:func:`_advance_py` (``n_sub`` fixed steps, this module) and
+:func:`~platoonlab.engine.plant_load.store_robot`; the right-hand side's terms are
+:mod:`platoonlab.engine.plant_rhs`, composed here by :func:`_derivative_py`.
+:func:`variant` compiles all of them for one block width and math path.
 
-Blocks are :data:`~platoonlab.engine.vecmath.LANES` worlds wide. Working rows live in one
-scratch vector ``scr``, row after row of LANES values at the offsets :data:`ROW` names:
-constant offsets and trip counts are what lets the compiler vectorize every loop without
-run-time alias checks.
+Every step is a loop over the block's worlds (innermost, unit stride) that the compiler
+vectorizes; sin, cos and tanh go through :mod:`platoonlab.engine.vecmath`. The
+arithmetic is, operation for operation, that of the point-wise plant
+(:func:`platoonlab.engine.plant_point.deriv`), so with scalar math both give the same
+bits. Working rows live in one scratch vector ``scr`` at the offsets of
+:mod:`platoonlab.engine.scratch`.
 """
 
 from __future__ import annotations
 
 import functools
-import math
 import types
 from collections.abc import Callable
 from typing import NamedTuple
@@ -31,320 +34,63 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from platoonlab.engine import vecmath
-from platoonlab.engine.batch import RK4, Arena, Disturbance, PlantState, Robots
-from platoonlab.engine.features import hash_uniform
+from platoonlab.engine import plant_load, plant_rhs, vecmath
+from platoonlab.engine.batch import RK4, Arena, Disturbance
+from platoonlab.engine.plant_load import periodic_disturbances
 from platoonlab.engine.plant_point import rebind
+from platoonlab.engine.plant_rhs import accelerations, bump_slopes, wheels, zone_surface
+from platoonlab.engine.scratch import layout
 from platoonlab.engine.vecmath import LANES, scos, ssin, stanh, vcos, vsin, vtanh
 
-# --- scratch rows: the state at the start of the step, a stage's input, the four stage
-# derivatives, then the wheel quantities of one derivative evaluation and the robot's
-# per-world constants over the period.
-_ROWS = (
-    "x0", "y0", "th0", "v0", "w0",  # the state at the start of the step
-    "xs", "ys", "ths", "vs", "ws",  # a stage's input
-    *(f"k{s}_{q}" for s in range(1, 5) for q in ("x", "y", "th", "v", "w")),  # stage derivatives
-    "cos", "sin", "xr", "yr", "xl", "yl",  # heading; wheel contact points (right at −L)
-    "vr", "vl", "ur", "ul", "tr", "tl",  # rim speeds v ± ωL, v_j/ε, tanh(v_j/ε)
-    "mur", "cr", "mul", "cl", "gxr", "gyr", "gxl", "gyl",  # surface and slope under each wheel
-    "force", "torque", "mass", "inertia", "half", "half_mg", "eps",  # the robot over the period
-    "dv1", "dw1", "dvm", "dwm", "dv4", "dw4",  # d_v, d_ω at t, t + h/2, t + h
-    "noise_v", "noise_w",  # the period's held noise of d_v, d_ω
+# The scratch offsets the helpers read as globals; variant() rebinds them per block width.
+from platoonlab.engine.scratch import (  # isort: skip
+    COS, DV1, DV4, DVM, DW1, DW4, DWM, K1, K2, K3, K4, SIN, TH0, TL, TR, UL, UR, V0, W0, X0, XS, Y0, Q,
 )  # fmt: skip
-#: Offset constant -> scratch row it names (the constants are ``row index × LANES``).
-_CONSTANTS = {
-    "X0": "x0", "Y0": "y0", "TH0": "th0", "V0": "v0", "W0": "w0", "XS": "xs",
-    "K1": "k1_x", "K2": "k2_x", "K3": "k3_x", "K4": "k4_x",  # each 5 rows: ẋ, ẏ, θ̇, v̇, ω̇
-    "COS": "cos", "SIN": "sin", "XR": "xr", "YR": "yr", "XL": "xl", "YL": "yl",
-    "VR": "vr", "VL": "vl", "UR": "ur", "UL": "ul", "TR": "tr", "TL": "tl",
-    "MUR": "mur", "CR": "cr", "MUL": "mul", "CL": "cl",
-    "GXR": "gxr", "GYR": "gyr", "GXL": "gxl", "GYL": "gyl",
-    "FORCE": "force", "TORQUE": "torque", "MASS": "mass", "INERTIA": "inertia",
-    "HALF": "half", "HALF_MG": "half_mg", "EPS": "eps",
-    "DV1": "dv1", "DW1": "dw1", "DVM": "dvm", "DWM": "dwm", "DV4": "dv4", "DW4": "dw4",
-    "NOISE_V": "noise_v", "NOISE_W": "noise_w",
-}  # fmt: skip
-
-
-def layout(lanes: int) -> dict[str, int]:
-    """The scratch layout for blocks of ``lanes`` worlds: every offset constant, ``Q`` (the
-    stride between rows), ``LANES`` and ``NSCRATCH``."""
-    out = {c: _ROWS.index(row) * lanes for c, row in _CONSTANTS.items()}
-    out.update(Q=lanes, LANES=lanes, NSCRATCH=len(_ROWS) * lanes)
-    return out
-
-
-# The default layout (blocks of LANES worlds); variant() re-creates the helpers for others.
-_DEFAULT = layout(LANES)
-X0 = _DEFAULT["X0"]
-Y0 = _DEFAULT["Y0"]
-TH0 = _DEFAULT["TH0"]
-V0 = _DEFAULT["V0"]
-W0 = _DEFAULT["W0"]
-XS = _DEFAULT["XS"]
-K1 = _DEFAULT["K1"]
-K2 = _DEFAULT["K2"]
-K3 = _DEFAULT["K3"]
-K4 = _DEFAULT["K4"]
-COS = _DEFAULT["COS"]
-SIN = _DEFAULT["SIN"]
-XR = _DEFAULT["XR"]
-YR = _DEFAULT["YR"]
-XL = _DEFAULT["XL"]
-YL = _DEFAULT["YL"]
-VR = _DEFAULT["VR"]
-VL = _DEFAULT["VL"]
-UR = _DEFAULT["UR"]
-UL = _DEFAULT["UL"]
-TR = _DEFAULT["TR"]
-TL = _DEFAULT["TL"]
-MUR = _DEFAULT["MUR"]
-CR = _DEFAULT["CR"]
-MUL = _DEFAULT["MUL"]
-CL = _DEFAULT["CL"]
-GXR = _DEFAULT["GXR"]
-GYR = _DEFAULT["GYR"]
-GXL = _DEFAULT["GXL"]
-GYL = _DEFAULT["GYL"]
-FORCE = _DEFAULT["FORCE"]
-TORQUE = _DEFAULT["TORQUE"]
-MASS = _DEFAULT["MASS"]
-INERTIA = _DEFAULT["INERTIA"]
-HALF = _DEFAULT["HALF"]
-HALF_MG = _DEFAULT["HALF_MG"]
-EPS = _DEFAULT["EPS"]
-DV1 = _DEFAULT["DV1"]
-DW1 = _DEFAULT["DW1"]
-DVM = _DEFAULT["DVM"]
-DWM = _DEFAULT["DWM"]
-DV4 = _DEFAULT["DV4"]
-DW4 = _DEFAULT["DW4"]
-NOISE_V = _DEFAULT["NOISE_V"]
-NOISE_W = _DEFAULT["NOISE_W"]
-Q = _DEFAULT["Q"]
-NSCRATCH = _DEFAULT["NSCRATCH"]
-ROW = {name: i * LANES for i, name in enumerate(_ROWS)}
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def load_robot(scr: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots,
-               tq_r: np.ndarray, tq_l: np.ndarray, arena: Arena) -> None:  # fmt: skip
-    """Copy robot r's state, held actuation and constants of worlds lo… into ``scr``."""
-    for i in range(LANES):
-        w = lo + i
-        scr[X0 + i] = st.x[r, w]
-        scr[Y0 + i] = st.y[r, w]
-        scr[TH0 + i] = st.theta[r, w]
-        scr[V0 + i] = st.v[r, w]
-        scr[W0 + i] = st.omega[r, w]
-        rw = rob.wheel_radius[r, w]
-        L = rob.half_track[r, w]
-        scr[FORCE + i] = (tq_r[r, w] + tq_l[r, w]) / rw
-        scr[TORQUE + i] = (tq_r[r, w] - tq_l[r, w]) * L / rw
-        scr[MASS + i] = rob.mass[r, w]
-        scr[INERTIA + i] = rob.inertia[r, w]
-        scr[HALF + i] = L
-        scr[HALF_MG + i] = 0.5 * rob.mass[r, w] * arena.gravity[w]
-        scr[EPS + i] = arena.friction_eps[w]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def store_robot(scr: np.ndarray, r: int, lo: int, st: PlantState) -> None:
-    """Write the advanced state of robot r back into the batch."""
-    for i in range(LANES):
-        w = lo + i
-        st.x[r, w] = scr[X0 + i]
-        st.y[r, w] = scr[Y0 + i]
-        st.theta[r, w] = scr[TH0 + i]
-        st.v[r, w] = scr[V0 + i]
-        st.omega[r, w] = scr[W0 + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def disturbances(scr: np.ndarray, r: int, lo: int, k: int, dist: Disturbance,
-                 seed: np.ndarray) -> bool:  # fmt: skip
-    """Constant part and held noise of d_v, d_ω of period k; whether any is periodic.
-
-    The noise of robot r in period k is a counter-based draw (same in any batch); the
-    sinusoids are added per stage by :func:`periodic_disturbances`.
-    """
-    periodic = False
-    for i in range(LANES):
-        w = lo + i
-        nv = 0.0
-        nw = 0.0
-        if dist.force_noise[r, w] > 0.0 or dist.torque_noise[r, w] > 0.0:
-            nv = dist.force_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 1), np.uint64(k))
-            nw = dist.torque_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 2), np.uint64(k))
-        # The same expression as a zero-amplitude sinusoid: d + A·0 + n.
-        scr[DV1 + i] = dist.force[r, w] + dist.force_amplitude[r, w] * 0.0 + nv
-        scr[DW1 + i] = dist.torque[r, w] + dist.torque_amplitude[r, w] * 0.0 + nw
-        scr[NOISE_V + i] = nv
-        scr[NOISE_W + i] = nw
-        if dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0:
-            periodic = True
-    if not periodic:
-        for i in range(LANES):
-            scr[DVM + i] = scr[DV1 + i]
-            scr[DWM + i] = scr[DW1 + i]
-            scr[DV4 + i] = scr[DV1 + i]
-            scr[DW4 + i] = scr[DW1 + i]
-    return periodic
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def periodic_disturbances(scr: np.ndarray, r: int, lo: int, tj: float, h: float,
-                          dist: Disturbance) -> None:  # fmt: skip
-    """d_v, d_ω at t_j, t_j + h/2 and t_j + h for a step of length h (sinusoid + noise)."""
-    for i in range(LANES):
-        w = lo + i
-        periodic = dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0
-        f = dist.frequency[r, w]
-        sa = math.sin(2.0 * math.pi * f * tj) if periodic else 0.0
-        sm = math.sin(2.0 * math.pi * f * (tj + 0.5 * h)) if periodic else 0.0
-        se = math.sin(2.0 * math.pi * f * (tj + h)) if periodic else 0.0
-        fa = dist.force_amplitude[r, w]
-        ta = dist.torque_amplitude[r, w]
-        scr[DV1 + i] = dist.force[r, w] + fa * sa + scr[NOISE_V + i]
-        scr[DW1 + i] = dist.torque[r, w] + ta * sa + scr[NOISE_W + i]
-        scr[DVM + i] = dist.force[r, w] + fa * sm + scr[NOISE_V + i]
-        scr[DWM + i] = dist.torque[r, w] + ta * sm + scr[NOISE_W + i]
-        scr[DV4 + i] = dist.force[r, w] + fa * se + scr[NOISE_V + i]
-        scr[DW4 + i] = dist.torque[r, w] + ta * se + scr[NOISE_W + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _wheels(scr: np.ndarray, src: int, lo: int, arena: Arena) -> None:
-    """Wheel contact points, rim speeds and v_j/ε; the default surface, flat ground."""
-    for i in range(LANES):
-        x = scr[src + i]
-        y = scr[src + 1 * Q + i]
-        v = scr[src + 3 * Q + i]
-        w = scr[src + 4 * Q + i]
-        L = scr[HALF + i]
-        c = scr[COS + i]
-        s = scr[SIN + i]
-        scr[XR + i] = x + L * s
-        scr[YR + i] = y - L * c
-        scr[XL + i] = x - L * s
-        scr[YL + i] = y + L * c
-        vr = v + w * L
-        vl = v - w * L
-        scr[VR + i] = vr
-        scr[VL + i] = vl
-        scr[UR + i] = vr / scr[EPS + i]
-        scr[UL + i] = vl / scr[EPS + i]
-        mu0 = arena.default_mu[lo + i]
-        c0 = arena.default_c[lo + i]
-        scr[MUR + i] = mu0
-        scr[CR + i] = c0
-        scr[MUL + i] = mu0
-        scr[CL + i] = c0
-        scr[GXR + i] = 0.0
-        scr[GYR + i] = 0.0
-        scr[GXL + i] = 0.0
-        scr[GYL + i] = 0.0
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _zones(scr: np.ndarray, lo: int, arena: Arena) -> None:
-    """μ, c under each wheel: the first zone that contains it (scanned last to first)."""
-    for z in range(arena.zone_mu.shape[0] - 1, -1, -1):
-        for i in range(LANES):
-            w = lo + i
-            x0 = arena.zone_x0[z, w]
-            x1 = arena.zone_x1[z, w]
-            y0 = arena.zone_y0[z, w]
-            y1 = arena.zone_y1[z, w]
-            mu = arena.zone_mu[z, w]
-            c = arena.zone_c[z, w]
-            xr = scr[XR + i]
-            yr = scr[YR + i]
-            in_r = (x0 <= xr) & (xr < x1) & (y0 <= yr) & (yr < y1)
-            scr[MUR + i] = mu if in_r else scr[MUR + i]
-            scr[CR + i] = c if in_r else scr[CR + i]
-            xl = scr[XL + i]
-            yl = scr[YL + i]
-            in_l = (x0 <= xl) & (xl < x1) & (y0 <= yl) & (yl < y1)
-            scr[MUL + i] = mu if in_l else scr[MUL + i]
-            scr[CL + i] = c if in_l else scr[CL + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _bumps(scr: np.ndarray, lo: int, arena: Arena) -> None:
-    """Terrain gradient of the bumps under each wheel (cylinders across the road)."""
-    for b in range(arena.bump_cx.shape[0]):
-        for side in range(2):
-            xq = XR if side == 0 else XL
-            gq = GXR if side == 0 else GXL
-            for i in range(LANES):
-                w = lo + i
-                ax = arena.bump_ax[b, w]
-                ay = arena.bump_ay[b, w]
-                dx = scr[xq + i] - arena.bump_cx[b, w]
-                dy = scr[xq + Q + i] - arena.bump_cy[b, w]
-                along = dx * ax + dy * ay
-                perp = -dx * ay + dy * ax
-                r = arena.bump_radius[b, w]
-                sink = r - arena.bump_height[b, w]
-                root2 = r * r - perp * perp
-                on = (abs(along) <= arena.bump_half_length[b, w]) & (root2 > sink * sink)
-                slope = -perp / math.sqrt(root2 if on else 1.0)
-                scr[gq + i] = scr[gq + i] + slope * -ay if on else scr[gq + i]
-                scr[gq + Q + i] = scr[gq + Q + i] + slope * ax if on else scr[gq + Q + i]
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _accelerations(scr: np.ndarray, src: int, dst: int, dv: int, dw: int) -> None:
-    """Friction, gravity along the heading and the right-hand side into rows dst…dst+4."""
-    for i in range(LANES):
-        c = scr[COS + i]
-        s = scr[SIN + i]
-        hmg = scr[HALF_MG + i]
-        gxr = scr[GXR + i]
-        gyr = scr[GYR + i]
-        gxl = scr[GXL + i]
-        gyl = scr[GYL + i]
-        inv_r = 1.0 if (gxr == 0.0) & (gyr == 0.0) else 1.0 / math.sqrt(1.0 + gxr * gxr + gyr * gyr)
-        inv_l = 1.0 if (gxl == 0.0) & (gyl == 0.0) else 1.0 / math.sqrt(1.0 + gxl * gxl + gyl * gyl)
-        fr = scr[MUR + i] * (hmg * inv_r) * scr[TR + i] + scr[CR + i] * scr[VR + i]
-        fl = scr[MUL + i] * (hmg * inv_l) * scr[TL + i] + scr[CL + i] * scr[VL + i]
-        gr = hmg * (gxr * c + gyr * s) * inv_r
-        gl = hmg * (gxl * c + gyl * s) * inv_l
-        L = scr[HALF + i]
-        fv = fr + fl
-        fw = (fr - fl) * L
-        gv = gr + gl
-        gw = (gr - gl) * L
-        v = scr[src + 3 * Q + i]
-        scr[dst + i] = v * c
-        scr[dst + 1 * Q + i] = v * s
-        scr[dst + 2 * Q + i] = scr[src + 4 * Q + i]
-        scr[dst + 3 * Q + i] = (scr[FORCE + i] - fv - scr[dv + i] - gv) / scr[MASS + i]
-        scr[dst + 4 * Q + i] = (scr[TORQUE + i] - fw - scr[dw + i] - gw) / scr[INERTIA + i]
 
 
 def _derivative_py(scr: np.ndarray, src: int, dst: int, dv: int, dw: int, lo: int,
                    arena: Arena, near_bumps: bool) -> None:  # fmt: skip
-    """The model's right-hand side at the states in rows src…src+4 into rows dst…dst+4.
+    """The model's right-hand side at the states in rows src… into rows dst….
 
-    ``near_bumps`` false skips the bump terms: exact when no wheel of the block can reach
-    a bump within the period (see :func:`platoonlab.engine.kernel.near_bumps`).
+    cos θ and sin θ, the wheels (:func:`~platoonlab.engine.plant_rhs.wheels`), the zone
+    under each (:func:`~platoonlab.engine.plant_rhs.zone_surface`), the bumps' slope
+    (:func:`~platoonlab.engine.plant_rhs.bump_slopes`), tanh(v_j/ε) and then
+    (ẋ, ẏ, θ̇, v̇, ω̇) (:func:`~platoonlab.engine.plant_rhs.accelerations`, which writes the
+    equations of ``docs/model.md`` §2.1, §2.3, §3.1 and §4.1).
+
+    Parameters
+    ----------
+    scr : ndarray
+        The block's scratch vector, ``(NSCRATCH,)`` floats (:mod:`platoonlab.engine.scratch`).
+    src : int
+        First of the five rows of the state evaluated: ``X0`` or ``XS``.
+    dst : int
+        First of the five rows that receive the derivative: one of ``K1`` … ``K4``.
+    dv, dw : int
+        Rows of d_v and d_ω at the stage's time (``DV1``/``DW1``, ``DVM``/``DWM`` or
+        ``DV4``/``DW4``).
+    lo : int
+        The block's first world.
+    arena : Arena
+        The batch's arena (default surface, zones, bumps).
+    near_bumps : bool
+        False skips the bump terms: exact when no wheel of the block can reach a bump
+        within the period (see :func:`platoonlab.engine.kernel.near_bumps`).
     """
     _COS(scr, src + 2 * Q, COS)
     _SIN(scr, src + 2 * Q, SIN)
-    _wheels(scr, src, lo, arena)
-    _zones(scr, lo, arena)
+    wheels(scr, src, lo, arena)
+    zone_surface(scr, lo, arena)
     if near_bumps:
-        _bumps(scr, lo, arena)
+        bump_slopes(scr, lo, arena)
     _TANH(scr, UR, TR)
     _TANH(scr, UL, TL)
-    _accelerations(scr, src, dst, dv, dw)
+    accelerations(scr, src, dst, dv, dw)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _stage(scr: np.ndarray, dst: int, k: int, h: float) -> None:
-    """Stage input rows XS… = state + h · (derivative rows k…)."""
+    """A stage's input: rows dst… = state rows X0… + h · derivative rows k… (five rows)."""
     for q in range(5):
         for i in range(LANES):
             scr[dst + q * Q + i] = scr[q * Q + i] + h * scr[k + q * Q + i]
@@ -371,6 +117,7 @@ def _euler_update(scr: np.ndarray, dt: float) -> None:
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _euler_pose(scr: np.ndarray, dt: float) -> None:
+    """Semi-implicit Euler, the pose: x, y advanced with the new v and cos θ, sin θ."""
     for i in range(LANES):
         scr[X0 + i] += dt * scr[V0 + i] * scr[COS + i]
         scr[Y0 + i] += dt * scr[V0 + i] * scr[SIN + i]
@@ -379,10 +126,46 @@ def _euler_pose(scr: np.ndarray, dt: float) -> None:
 def _advance_py(scr: np.ndarray, lo: int, arena: Arena, near_bumps: bool, t: float,
                 dt: float, n_sub: int, integrator: int, periodic: bool, r: int,
                 dist: Disturbance) -> None:  # fmt: skip
-    """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of the rows X0… of ``scr``.
+    """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of the state rows X0… of ``scr``.
 
-    The robot's constants and the period's disturbances are already in ``scr``
-    (:func:`load_robot`, :func:`disturbances`).
+    With f the right-hand side (:func:`_derivative_py`) and the step h = dt, each step
+    from t_j = t + j·dt is the classical RK4 (``docs/model.md`` §10.1),
+
+        k1 = f(t_j, q),  k2 = f(t_j + h/2, q + (h/2) k1),  k3 = f(t_j + h/2, q + (h/2) k2),
+        k4 = f(t_j + h, q + h k3),   q ← q + (h/6)(k1 + 2 k2 + 2 k3 + k4),
+
+    where the time enters only through the disturbance, or semi-implicit Euler (§10.2):
+    v ← v + h v̇, ω ← ω + h ω̇, then θ ← θ + h ω, x ← x + h v cos θ, y ← y + h v sin θ with
+    the new values. The robot's constants and the period's disturbances are already in
+    ``scr`` (:mod:`platoonlab.engine.plant_load`). Compiled per block width and math
+    path by :func:`variant`.
+
+    Parameters
+    ----------
+    scr : ndarray
+        The block's scratch vector; rows ``X0`` … ``W0`` hold the advanced state on return.
+    lo : int
+        The block's first world.
+    arena : Arena
+        The batch's arena, read by the right-hand side.
+    near_bumps : bool
+        Whether to evaluate the bump terms (see :func:`_derivative_py`).
+    t : float
+        Time at the start of the period, s (k·T_c).
+    dt : float
+        The physics step, s.
+    n_sub : int
+        Physics steps per control period (T_c/dt).
+    integrator : int
+        :data:`~platoonlab.engine.batch.RK4` or :data:`~platoonlab.engine.batch.EULER`.
+    periodic : bool
+        Whether a disturbance sinusoid is on in the block (what
+        :func:`~platoonlab.engine.plant_load.disturbances` returned); then d_v, d_ω are
+        re-evaluated at each step's stage times.
+    r : int
+        The robot (for its disturbance parameters).
+    dist : Disturbance
+        The disturbance parameters, read when ``periodic``.
     """
     h = 0.5 * dt
     for j in range(n_sub):
@@ -406,7 +189,21 @@ def _advance_py(scr: np.ndarray, lo: int, arena: Arena, near_bumps: bool, t: flo
 
 
 class PlantVariant(NamedTuple):
-    """The plant compiled for one block width and math path (see :func:`variant`)."""
+    """The plant compiled for one block width and math path (see :func:`variant`).
+
+    Attributes
+    ----------
+    lanes : int
+        Worlds per block.
+    nscratch : int
+        Length of each block's scratch vector (``NSCRATCH`` of the layout).
+    load_robot, store_robot, disturbances : callable
+        :func:`~platoonlab.engine.plant_load.load_robot`,
+        :func:`~platoonlab.engine.plant_load.store_robot` and
+        :func:`~platoonlab.engine.plant_load.disturbances` for this width.
+    advance : callable
+        :func:`_advance_py` for this width and math path.
+    """
 
     lanes: int
     nscratch: int
@@ -416,8 +213,9 @@ class PlantVariant(NamedTuple):
     advance: Callable[..., None]
 
 
-_HELPERS = ("load_robot", "store_robot", "disturbances", "periodic_disturbances", "_wheels",
-            "_zones", "_bumps", "_accelerations", "_stage", "_rk4_update", "_euler_update",
+#: The helpers variant() re-creates: plant_load's, plant_rhs's and this module's.
+_HELPERS = ("load_robot", "store_robot", "disturbances", "periodic_disturbances", "wheels",
+            "zone_surface", "bump_slopes", "accelerations", "_stage", "_rk4_update", "_euler_update",
             "_euler_pose", "_derivative_py", "_advance_py")  # fmt: skip
 
 
@@ -425,23 +223,43 @@ _HELPERS = ("load_robot", "store_robot", "disturbances", "periodic_disturbances"
 def variant(lanes: int, scalar: bool) -> PlantVariant:
     """The plant for blocks of ``lanes`` worlds, with libm (``scalar``) or libmvec math.
 
-    One source: every helper is re-created with the layout of :func:`layout` and the math
-    functions of the path, so a one-world batch runs blocks of one world instead of
-    padding to :data:`LANES`. Vector math needs ``lanes`` to be a multiple of the vector
-    width; narrower blocks use the scalar path.
+    One source: every helper (:data:`_HELPERS`) is re-created with the offsets of
+    :func:`~platoonlab.engine.scratch.layout` and the math functions of the path, so a
+    one-world batch runs blocks of one world instead of padding to :data:`LANES`. Vector
+    math needs ``lanes`` to be a multiple of the vector width; narrower blocks use the
+    scalar path. Cached: each variant is built once per process.
+
+    Parameters
+    ----------
+    lanes : int
+        Worlds per block (:data:`LANES`, or 1 for batches that do not fill a block).
+    scalar : bool
+        Use libm's scalar sin, cos and tanh; forced when the platform has no vector math
+        (:data:`~platoonlab.engine.vecmath.SCALAR`) or ``lanes`` is not a multiple of its
+        width.
+
+    Returns
+    -------
+    PlantVariant
+        The compiled helpers and the scratch length for this width.
     """
     scalar = scalar or vecmath.SCALAR or lanes % max(vecmath.WIDTH, 1) != 0
     tag = f"{lanes}_{'scalar' if scalar else 'vector'}"
-    g = dict(globals())
+    # The three modules' globals (this one's win), so that every helper finds the others
+    # and the names its code reads; then the offsets of this width.
+    base = {**vars(plant_load), **vars(plant_rhs), **globals()}
+    g = dict(base)
     g.update(layout(lanes))
     for name in ("ssin", "scos", "stanh", "vsin", "vcos", "vtanh"):
         f = getattr(vecmath, name)
         g[name] = njit(cache=True, error_model="numpy", _nrt=False)(
-            rebind(f.py_func, f"{name}_{lanes}", LANES=lanes))
+            rebind(f.py_func, f"{name}_{lanes}", LANES=lanes)
+        )
     g["_COS"], g["_SIN"], g["_TANH"] = (
-        (g["scos"], g["ssin"], g["stanh"]) if scalar else (g["vcos"], g["vsin"], g["vtanh"]))
+        (g["scos"], g["ssin"], g["stanh"]) if scalar else (g["vcos"], g["vsin"], g["vtanh"])
+    )
     for name in _HELPERS:
-        f = globals()[name]
+        f = base[name]
         py = getattr(f, "py_func", f)
         # One shared globals dict, so that the helpers call each other's variants; a
         # distinct qualified name, so that numba's disk cache keeps the variants apart.
