@@ -31,6 +31,7 @@ from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.engine import plant as pl
 from platoonlab.engine import plant_point as pp
+from platoonlab.engine import point_advance as pa
 from platoonlab.engine.batch import Batch
 from platoonlab.engine.control_step import actuate, fail, observe, record
 from platoonlab.engine.features import (
@@ -203,9 +204,9 @@ def _plant_point_block(b: Batch, lo: int, k: int, payload: Payload | None, ext: 
             steps = (t, tm.dt, tm.n_sub, tm.integrator)
             surface = (ext.zones[w], ext.surface[w], ext.bumps[w], b.arena.friction_eps[w])
             if plain:
-                x, y, th, v, om = pp.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
+                x, y, th, v, om = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
             else:
-                x, y, th, v, om = pp.advance_extended(state, body, noise, steps, surface, features, rx,
+                x, y, th, v, om = pa.advance_extended(state, body, noise, steps, surface, features, rx,
                                                       lugre)  # fmt: skip
             if wear:
                 ext.travelled[r, w] += math.hypot(x - x0, y - y0)

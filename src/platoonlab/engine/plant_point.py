@@ -1,13 +1,15 @@
-"""The plant at one point: one robot's right-hand side and its fixed-step integrator.
+"""The plant at one point: one robot's right-hand side, wheel by wheel.
 
 The batch plant (:mod:`platoonlab.engine.plant`) advances blocks of worlds at once; this
 module is the same model for one robot at a time, used where a point-wise evaluation is
 what is wanted: worlds with plant extensions (slopes, rough road, wear, wet patches,
 Stribeck and LuGre friction: :func:`deriv_extended`), the analyses and the tests. Two
 right-hand sides: the paper's plant (zone friction and bumps: :func:`deriv`) and the
-extended one; :func:`_advance_py` integrates one robot over a control period and is
-compiled once for each (:data:`advance_plain`, :data:`advance_extended`). The model is
-``docs/model.md`` §1–§3.
+extended one, built from the forces of each wheel (:func:`wheel_force`), plus the LuGre
+bristle step (:func:`lugre_step`); :mod:`platoonlab.engine.point_advance` integrates
+one robot over a control period with them. The model is ``docs/model.md`` §2–§4
+(robot, friction, terrain). :func:`rebind`, the one-source, many-specialisations tool
+the engines compile their kernels with, lives here too.
 """
 
 from __future__ import annotations
@@ -35,13 +37,6 @@ from platoonlab.model.terrain import (
     bump_gradient,
     terrain_gradient,
     zone_index,
-)
-from platoonlab.scenario.compile import (
-    DIST_FORCE,
-    DIST_FORCE_AMP,
-    DIST_FREQ,
-    DIST_TORQUE,
-    DIST_TORQUE_AMP,
 )
 
 # The wheel-force chain (_wheel_force_extended, _wheel_surface and the zone, terrain and
@@ -103,6 +98,37 @@ def wheel_force(
 
     The paper's plant: zone friction (paper eq. friction_eq) and bump slopes only. The
     kernel's fast path; equal to :func:`_wheel_force_extended` with every extension off.
+    With (μ, c) of the surface under the wheel (§3.3) and ∇h of the bumps there (§4.2),
+    ``docs/model.md`` §3.1 and §4.1:
+
+        cos β = 1/√(1 + |∇h|²),   N = (m g/2) cos β,
+        f = μ N tanh(v_w/ε) + c v_w,   g = (m g/2) (∇h · (cos θ, sin θ)) cos β.
+
+    Parameters
+    ----------
+    xw, yw : float
+        The wheel's contact point (m).
+    vw : float
+        The wheel's rim speed v ± ωL (m/s).
+    cth, sth : float
+        cos θ and sin θ of the robot's heading.
+    half_mg : float
+        The wheel's share of the weight on flat ground, m g/2 (N).
+    zones : ndarray
+        The world's friction zones, ``(Z, ZONE_NP)`` rows ``(x0, x1, y0, y1, μ, c)``
+        (:mod:`platoonlab.model.terrain`).
+    surf0 : ndarray
+        The default surface ``(μ, c)``, ``(2,)``.
+    bumps : ndarray
+        The world's bumps, ``(B, BUMP_NP)`` rows ``(cx, cy, ax, ay, radius, height,
+        half_length)``.
+    eps : float
+        The smoothing speed ε of the friction sign (m/s).
+
+    Returns
+    -------
+    tuple of float
+        (f, g): the wheel's friction force and its gravity force along the heading (N).
     """
     mu, c = _surface(xw, yw, zones, surf0)
     gx, gy = _bump_gradient(xw, yw, bumps)
@@ -139,12 +165,36 @@ def _wheel_force_extended(
 
 
 @njit(cache=True)
-def _lugre_step(
+def lugre_step(
     x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
     zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
     h: float,
 ) -> None:  # fmt: skip
-    """Advance both wheels' LuGre bristle states (``rx``) over one physics step h."""
+    """Advance both wheels' LuGre bristle states (``rx``) over one physics step h.
+
+    The exact solution of the bristle ODE with the rim speed v_j frozen at the step's
+    start (``docs/model.md`` §3.5, through :func:`platoonlab.model.friction.lugre_advance`):
+
+        z ← z_ss + (z − z_ss) e^{−a h},   a = σ0 |v_j| / g(v_j),   z_ss = v_j / a,
+
+    with F_c = μ N and F_s = μ_s N of the surface under each wheel (wear and wet
+    patches applied).
+
+    Parameters
+    ----------
+    x, y, th, v, w : float
+        The robot's state at the step's start: x, y (m), θ (rad), v (m/s), ω (rad/s).
+    L, half_mg : float
+        Half track (m) and m g/2 (N).
+    zones, surf0, bumps : ndarray
+        The world's zones, default surface and bumps (see :func:`wheel_force`).
+    ext, rx
+        The world's extensions and the robot's friction state (see
+        :func:`deriv_extended`); the bristle entries ``rx[RX_ZR]``, ``rx[RX_ZL]`` (m) are
+        advanced in place.
+    h : float
+        The physics step (s).
+    """
     cth = math.cos(th)
     sth = math.sin(th)
     xp = ext[4]
@@ -164,10 +214,41 @@ def deriv(
     m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
     zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
 ) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """Right-hand side of docs/model.md §1 with no plant extension on (the fast path).
+    """Right-hand side of the model with no plant extension on (the fast path).
 
-    Kinematics (paper eq. kin) and eq. dyn: ``m v̇ = F − f_v − d_v − g_v``,
-    ``J ω̇ = τ − f_ω − d_ω − g_ω``; equal to :func:`deriv_extended` with every extension off.
+    Kinematics (paper eq. kin) and eq. dyn (``docs/model.md`` §2.1, §2.3), with the wheels
+    at (x ± L sin θ, y ∓ L cos θ) and rim speeds v ± ωL (right, left; §2.2):
+
+        ẋ = v cos θ,  ẏ = v sin θ,  θ̇ = ω,
+        m v̇ = F − f_v − d_v − g_v,   J ω̇ = τ − f_ω − d_ω − g_ω,
+        f_v = f_r + f_l,  f_ω = (f_r − f_l) L  (and g alike, §3.2, §4.1),
+
+    each wheel's f and g from :func:`wheel_force`. Equal to :func:`deriv_extended` with
+    every extension off.
+
+    Parameters
+    ----------
+    th, v, w : float
+        Heading θ (rad), forward speed v (m/s) and yaw rate ω (rad/s).
+    x, y : float
+        Position of the axle centre (m).
+    force, torque : float
+        The held body force F (N) and yaw torque τ (N·m) of the wheel torques.
+    m, J : float
+        Mass (kg) and yaw inertia about the axle centre (kg·m²).
+    L : float
+        Half track: axle centre to a wheel's contact point (m).
+    half_mg : float
+        m g/2 (N), each wheel's share of the weight on flat ground.
+    dv, dw : float
+        The disturbances d_v (N) and d_ω (N·m) at this time (§5.1).
+    zones, surf0, bumps, eps
+        The world's zones, default surface, bumps and ε (see :func:`wheel_force`).
+
+    Returns
+    -------
+    tuple of float
+        (ẋ, ẏ, θ̇, v̇, ω̇) in m/s, m/s, rad/s, m/s², rad/s².
     """
     cth = math.cos(th)
     sth = math.sin(th)
@@ -187,12 +268,31 @@ def deriv_extended(
     zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
     ext: tuple, rx: np.ndarray,
 ) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """Right-hand side of docs/model.md §1: kinematics (paper eq. kin) and eq. dyn.
+    """Right-hand side of the model with the plant extensions: kinematics and eq. dyn.
 
-    ``m v̇ = F − f_v − d_v − g_v``, ``J ω̇ = τ − f_ω − d_ω − g_ω`` with per-wheel
-    friction from the zone under each wheel (right wheel at −L, left at +L laterally).
-    ``ext`` = (slopes, rough, wet patches now, xi row, xp row) and ``rx`` the robot's
-    friction state (see :mod:`platoonlab.engine.features`).
+    The equations of :func:`deriv` (``docs/model.md`` §2.1, §2.3), each wheel's force
+    from the zone under it scaled by tyre wear and wet patches (§3.6, §3.7), the
+    friction model of the world (Coulomb + viscous §3.1, Stribeck §3.4 or LuGre §3.5)
+    and the gradient of bumps, slopes and rough road (§4).
+
+    Parameters
+    ----------
+    th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps
+        As for :func:`deriv`.
+    ext : tuple
+        The world's extensions ``(slopes, rough, wet_now, xi, xp)``: slopes
+        ``(S, SLOPE_NP)`` and rough-road waves ``(M, ROUGH_NP)``
+        (:mod:`platoonlab.model.terrain`), the wet patches with their current scales
+        ``(P, WET_NP)``, and the world's ``xi`` and ``xp`` parameter rows
+        (:mod:`platoonlab.engine.features`: friction model, Stribeck and LuGre constants).
+    rx : ndarray
+        The robot's friction state ``(NRX,)``: wear scales of μ and c, then the right
+        and left LuGre bristle deflections (m).
+
+    Returns
+    -------
+    tuple of float
+        (ẋ, ẏ, θ̇, v̇, ω̇), as :func:`deriv`.
     """
     cth = math.cos(th)
     sth = math.sin(th)
@@ -205,147 +305,28 @@ def deriv_extended(
     return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
 
 
-def _advance_py(
-    state: tuple, body: tuple, noise: tuple, steps: tuple, surface: tuple, ext: tuple,
-    rxr: np.ndarray, lugre: bool,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """Integrate one robot over a control period with its wheel torques held.
-
-    ``n_sub`` fixed steps of RK4 (``integrator`` 0) or semi-implicit Euler of the plant
-    ``_RHS`` (docs/model.md §1). Compiled twice, as :func:`advance_plain` and
-    :func:`advance_extended`, with ``_RHS`` bound to the fast or the extended right-hand side.
-
-    Parameters
-    ----------
-    state : tuple
-        (x, y, θ, v, ω) at the start of the period.
-    body : tuple
-        (F, τ, m, J, L, m g / 2): held body force and torque and the robot's constants.
-    noise : tuple
-        (disturbance vector of :data:`platoonlab.scenario.compile.DIST_FIELDS`, held noise
-        of d_v, held noise of d_ω, whether the sinusoid is on).
-    steps : tuple
-        (t at the start, physics step dt, steps per period, integrator).
-    surface : tuple
-        (zones (Z, ZONE_NP), default surface (μ, c), bumps (B, BUMP_NP), ε of the sign).
-    ext : tuple
-        (slopes, rough road, wet patches now, xi row, xp row) of the world.
-    rxr : ndarray
-        The robot's friction state (wear scales, LuGre bristles).
-    lugre : bool
-        Whether the LuGre bristle states are advanced.
-    """
-    x, y, th, v, om = state
-    force, torque, m, J, L, half_mg = body
-    dp, nv, nw, periodic = noise
-    t, dt, n_sub, integrator = steps
-    zw, sw, bw, eps = surface
-    for j in range(n_sub):
-        tj = t + j * dt
-        if integrator == 0:
-            sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
-            sm = math.sin(2.0 * math.pi * dp[DIST_FREQ] * (tj + 0.5 * dt)) if periodic else 0.0
-            se = math.sin(2.0 * math.pi * dp[DIST_FREQ] * (tj + dt)) if periodic else 0.0
-            a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg,
-                dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw, zw, sw, bw, eps, ext,
-                rxr)  # fmt: skip
-            h = 0.5 * dt
-            a2, b2, c2, d2, e2_ = _RHS(
-                th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
-                torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sm + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-            a3, b3, c3, d3, e3_ = _RHS(
-                th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
-                torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sm + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-            a4, b4, c4, d4, e4_ = _RHS(
-                th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
-                force, torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * se + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * se + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
-            if lugre:
-                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
-            s6 = dt / 6.0
-            x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
-            y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
-            th += s6 * (c1 + 2 * c2 + 2 * c3 + c4)
-            v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
-            om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
-        else:
-            sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
-            a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg,
-                dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw, zw, sw, bw, eps, ext,
-                rxr)  # fmt: skip
-            if lugre:
-                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
-            # Semi-implicit (symplectic) Euler: velocities first, then the pose.
-            v += dt * d1
-            om += dt * e1_
-            th += dt * om
-            x += dt * v * math.cos(th)
-            y += dt * v * math.sin(th)
-    return x, y, th, v, om
-
-
-@njit(cache=True, inline="always")
-def _rhs_plain(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
-    rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """:func:`deriv` with the extension arguments ignored (never read)."""
-    return deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps)
-
-
-@njit(cache=True, inline="always")
-def _rhs_ext(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
-    rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """:func:`deriv_extended`: the plant with plant extensions."""
-    return deriv_extended(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps,
-                    eps, ext, rx)  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _lugre_off(
-    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
-    h: float,
-) -> None:  # fmt: skip
-    """No bristle state on the plain plant."""
-
-
 def rebind(fn: Callable[..., object], name: str, **names: object) -> Callable[..., object]:
     """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
 
     One source, two compiled specialisations: numba cannot cache a kernel that takes a
     function argument. The distinct name keeps their on-disk caches apart.
+
+    Parameters
+    ----------
+    fn : callable
+        A plain Python function (for a numba dispatcher, its ``py_func``).
+    name : str
+        The copy's ``__name__`` and ``__qualname__``, distinct per specialisation.
+    **names : object
+        Globals to rebind in the copy (the original's other globals are shared by value).
+
+    Returns
+    -------
+    callable
+        The copy, not compiled (wrap it in ``njit``).
     """
     glb = dict(fn.__globals__)
     glb.update(names)
     out = types.FunctionType(fn.__code__, glb, name, fn.__defaults__)
     out.__qualname__ = name
     return out
-
-
-# _advance_py's plant and bristle step; each compiled copy rebinds them.
-_RHS = _rhs_ext
-_LUGRE = _lugre_step
-
-# Reading the extension arrays inside every RK4 stage costs ~1.5x, so the plain plant
-# gets its own integrator in which they are never touched.
-advance_plain = njit(cache=True)(
-    rebind(_advance_py, "advance_plain", _RHS=_rhs_plain, _LUGRE=_lugre_off)
-)
-advance_extended = njit(cache=True)(
-    rebind(_advance_py, "advance_extended", _RHS=_rhs_ext, _LUGRE=_lugre_step)
-)
-
-

@@ -1,0 +1,176 @@
+"""One robot over a control period: the point-wise plant's fixed-step integrator.
+
+:func:`_advance_py` integrates one robot of one world over a control period with its
+wheel torques held, ``n_sub`` fixed steps of RK4 or semi-implicit Euler
+(``docs/model.md`` §10.1, §10.2) of a right-hand side of
+:mod:`platoonlab.engine.plant_point`. It is compiled twice: :data:`advance_plain` with
+the paper's plant (:func:`~platoonlab.engine.plant_point.deriv`) and
+:data:`advance_extended` with the plant extensions
+(:func:`~platoonlab.engine.plant_point.deriv_extended`) and the LuGre bristle step. The
+embedded kernel calls them for the worlds of a batch that use a plant extension
+(:func:`platoonlab.engine.kernel._plant_point_block`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from platoonlab.engine.plant_point import deriv, deriv_extended, lugre_step, rebind
+from platoonlab.scenario.compile import (
+    DIST_FORCE,
+    DIST_FORCE_AMP,
+    DIST_FREQ,
+    DIST_TORQUE,
+    DIST_TORQUE_AMP,
+)
+
+
+def _advance_py(
+    state: tuple, body: tuple, noise: tuple, steps: tuple, surface: tuple, ext: tuple,
+    rxr: np.ndarray, lugre: bool,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """Integrate one robot over a control period with its wheel torques held.
+
+    ``n_sub`` fixed steps of RK4 (``integrator`` 0) or semi-implicit Euler of the plant
+    ``_RHS``, with q = (x, y, θ, v, ω), h = dt and t_j = t + j·dt (``docs/model.md``
+    §10.1, §10.2):
+
+        RK4:    k1 = f(t_j, q),  k2 = f(t_j + h/2, q + (h/2) k1),
+                k3 = f(t_j + h/2, q + (h/2) k2),  k4 = f(t_j + h, q + h k3),
+                q ← q + (h/6)(k1 + 2 k2 + 2 k3 + k4);
+        Euler:  v ← v + h v̇,  ω ← ω + h ω̇,  θ ← θ + h ω,  x ← x + h v cos θ,
+                y ← y + h v sin θ  (the new values);
+
+    the time enters f through the disturbance d = d_0 + a sin(2π f t) + n (§5.1). With
+    ``lugre`` the bristle states advance once per step
+    (:func:`~platoonlab.engine.plant_point.lugre_step`), held through the stages.
+    Compiled twice, as :data:`advance_plain` and :data:`advance_extended`, with ``_RHS``
+    bound to the fast or the extended right-hand side.
+
+    Parameters
+    ----------
+    state : tuple
+        (x, y, θ, v, ω) at the start of the period (m, m, rad, m/s, rad/s).
+    body : tuple
+        (F, τ, m, J, L, m g / 2): held body force (N) and torque (N·m) and the robot's
+        constants (kg, kg·m², m, N).
+    noise : tuple
+        (disturbance vector of :data:`platoonlab.scenario.compile.DIST_FIELDS`, held noise
+        of d_v, held noise of d_ω, whether the sinusoid is on).
+    steps : tuple
+        (t at the start (s), physics step dt (s), steps per period, integrator:
+        0 RK4, 1 semi-implicit Euler).
+    surface : tuple
+        (zones (Z, ZONE_NP), default surface (μ, c), bumps (B, BUMP_NP), ε of the sign
+        (m/s)).
+    ext : tuple
+        (slopes, rough road, wet patches now, xi row, xp row) of the world.
+    rxr : ndarray
+        The robot's friction state ``(NRX,)`` (wear scales, LuGre bristles); the bristles
+        are advanced in place when ``lugre``.
+    lugre : bool
+        Whether the LuGre bristle states are advanced.
+
+    Returns
+    -------
+    tuple of float
+        (x, y, θ, v, ω) at the end of the period.
+    """
+    x, y, th, v, om = state
+    force, torque, m, J, L, half_mg = body
+    dp, nv, nw, periodic = noise
+    t, dt, n_sub, integrator = steps
+    zw, sw, bw, eps = surface
+    for j in range(n_sub):
+        tj = t + j * dt
+        if integrator == 0:
+            sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
+            sm = math.sin(2.0 * math.pi * dp[DIST_FREQ] * (tj + 0.5 * dt)) if periodic else 0.0
+            se = math.sin(2.0 * math.pi * dp[DIST_FREQ] * (tj + dt)) if periodic else 0.0
+            a1, b1, c1, d1, e1_ = _RHS(
+                th, v, om, x, y, force, torque, m, J, L, half_mg,
+                dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
+                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw, zw, sw, bw, eps, ext,
+                rxr)  # fmt: skip
+            h = 0.5 * dt
+            a2, b2, c2, d2, e2_ = _RHS(
+                th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
+                torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sm + nv,
+                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+            a3, b3, c3, d3, e3_ = _RHS(
+                th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
+                torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sm + nv,
+                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+            a4, b4, c4, d4, e4_ = _RHS(
+                th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
+                force, torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * se + nv,
+                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * se + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+            if lugre:
+                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
+            s6 = dt / 6.0
+            x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
+            y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
+            th += s6 * (c1 + 2 * c2 + 2 * c3 + c4)
+            v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
+            om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
+        else:
+            sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
+            a1, b1, c1, d1, e1_ = _RHS(
+                th, v, om, x, y, force, torque, m, J, L, half_mg,
+                dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
+                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw, zw, sw, bw, eps, ext,
+                rxr)  # fmt: skip
+            if lugre:
+                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
+            # Semi-implicit (symplectic) Euler: velocities first, then the pose.
+            v += dt * d1
+            om += dt * e1_
+            th += dt * om
+            x += dt * v * math.cos(th)
+            y += dt * v * math.sin(th)
+    return x, y, th, v, om
+
+
+@njit(cache=True, inline="always")
+def _rhs_plain(
+    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
+    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
+    rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """:func:`~platoonlab.engine.plant_point.deriv`, the extension arguments ignored (never read)."""
+    return deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps)
+
+
+@njit(cache=True, inline="always")
+def _rhs_ext(
+    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
+    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
+    rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:  # fmt: skip
+    """:func:`~platoonlab.engine.plant_point.deriv_extended`: the plant with plant extensions."""
+    return deriv_extended(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps,
+                    eps, ext, rx)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _lugre_off(
+    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
+    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
+    h: float,
+) -> None:  # fmt: skip
+    """No bristle state on the plain plant."""
+
+
+# _advance_py's plant and bristle step; each compiled copy rebinds them.
+_RHS = _rhs_ext
+_LUGRE = lugre_step
+
+# Reading the extension arrays inside every RK4 stage costs ~1.5x, so the plain plant
+# gets its own integrator in which they are never touched.
+advance_plain = njit(cache=True)(rebind(_advance_py, "advance_plain", _RHS=_rhs_plain, _LUGRE=_lugre_off))
+advance_extended = njit(cache=True)(rebind(_advance_py, "advance_extended", _RHS=_rhs_ext, _LUGRE=lugre_step))
