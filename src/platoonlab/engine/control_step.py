@@ -1,7 +1,7 @@
 """The control step, written once and called by every engine.
 
 At each control instant t_k = k·T_c and for each robot, leader first
-(``docs/model.md`` §4–§8):
+(``docs/model.md`` §10.1, with §5.3–§5.4, §6 and §8):
 
 1. :func:`observe` — check the state for divergence, project the robot on the path,
    measure (seeded sensing noise), build its reference by Algorithm 1 from what its
@@ -10,7 +10,12 @@ At each control instant t_k = k·T_c and for each robot, leader first
 2. the dynamic law ``law(p, z, inp, T_c, out)`` (the engines' kernels call it between
    the two halves, so that a Python policy can be put there instead);
 3. :func:`actuate` — (F, τ) to saturated wheel torques, held over the period;
-4. :func:`record` — the time series row (when kept) and the running metric sums.
+4. :func:`~platoonlab.engine.recording.record` — the time series row (when kept) and the
+   running metric sums (:mod:`platoonlab.engine.recording`; re-exported here, with
+   :func:`~platoonlab.engine.recording.zone_at`, for the engines that import them from
+   this module).
+
+A robot whose state has diverged (§9.10) stops its world: :func:`fail` marks it.
 
 An engine supplies only the plant: it writes the measured-by-physics state into
 ``batch.state`` before the step and advances it with the held torques after it.
@@ -45,7 +50,6 @@ from platoonlab.engine.batch import (
     OB_YM,
     OB_YR,
     REF_TARGET,
-    Arena,
     Memory,
     PathTable,
     PlantState,
@@ -58,18 +62,9 @@ from platoonlab.engine.features import (
     Channel,
     Sensing,
 )
-from platoonlab.engine.layout import ACC as _ACC
 from platoonlab.engine.layout import (
-    CH,
-    DIAG0,
-    NACC_BASE,
     NONFINITE,
     OK,
-    REGION_EX2,
-    REGION_EY2,
-    REGION_GAP2,
-    REGION_N,
-    REGION_NP,
     SPEED,
     STATUS_CAUSE,
     STATUS_ROBOT,
@@ -78,6 +73,8 @@ from platoonlab.engine.layout import (
     YAW_RATE,
 )
 from platoonlab.engine.messages import heard, measure, send
+from platoonlab.engine.recording import record as record  # step 4, re-exported
+from platoonlab.engine.recording import zone_at as zone_at
 from platoonlab.model import robot as _robot
 from platoonlab.platoon import query, reference
 from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
@@ -101,22 +98,6 @@ clamp_arc = _inline(reference.clamp_arc)
 follower_reference = _inline(reference.follower_reference)
 leader_progress = _inline(reference.leader_progress)
 
-A_N, A_EX2, A_EY2 = _ACC["n"], _ACC["ex2"], _ACC["ey2"]
-A_NS, A_EX2S, A_EY2S = _ACC["n_steady"], _ACC["ex2_steady"], _ACC["ey2_steady"]
-A_MAXPOS, A_EFFORT, A_TV = _ACC["max_pos"], _ACC["effort2"], _ACC["tv_torque"]
-A_PREV_R, A_PREV_L = _ACC["prev_tau_r"], _ACC["prev_tau_l"]
-A_GAP2, A_GAPE2, A_GAP2S, A_GAPE2S = (_ACC[n] for n in ("gap2", "gap_euclid2", "gap2_steady",
-                                                        "gap_euclid2_steady"))  # fmt: skip
-A_MAXGAP, A_MAXGAPE = _ACC["max_gap"], _ACC["max_gap_euclid"]
-C_X, C_Y, C_TH, C_V, C_W = CH["x"], CH["y"], CH["theta"], CH["v"], CH["omega"]
-C_XR, C_YR, C_THR, C_VC, C_WC = CH["x_ref"], CH["y_ref"], CH["theta_ref"], CH["v_c"], CH["omega_c"]
-C_EV, C_EW, C_F, C_TAU = CH["e_v"], CH["e_omega"], CH["F"], CH["tau"]
-C_TQR, C_TQL, C_SP, C_SR, C_ZONE = CH["tau_r"], CH["tau_l"], CH["s_path"], CH["s_ref"], CH["zone"]
-# Slots of the law's input and output vectors.
-IN_EV, IN_EW, IN_VC, IN_WC = 0, 1, 4, 5
-OUT_F, OUT_TAU, OUT_DIAG0 = 0, 1, 2
-N_DIAG = 4
-
 
 @njit(cache=True, _nrt=False)
 def _divergence(st: PlantState, r: int, w: int, pl: Platoon) -> int:
@@ -139,10 +120,53 @@ def _divergence(st: PlantState, r: int, w: int, pl: Platoon) -> int:
 def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Platoon,
                 mem: Memory, rec: Records, tm: Timing, sensing: Sensing | None,
                 channel: Channel | None) -> int:  # fmt: skip
-    """Steps 1 of the control step for robot r of world w at instant k (see the module).
+    """Step 1 of the control step for robot r of world w at instant k (see the module).
 
-    Returns OK, or the divergence cause (non-finite state, runaway speed or yaw rate,
-    tracking error beyond the limit); then nothing of this robot is recorded.
+    In order: the divergence check (``docs/model.md`` §9.10); the projection of the true
+    position on the path (§8.1) into ``mem.s_proj``; with sensing on, the measured state
+    (§5.3) and its projection (``mem.s_meas``); the reference, for the leader
+    s_r = s_0 + s_lead(t_k) (§8.2), for a follower Algorithm 1 (§8.3, §8.4) from what it
+    hears of its predecessor (§5.4), with the gap d + h·v of the spacing policy (§8.6) and
+    the leader's broadcast blended in (§8.5), into ``mem.s_ref`` (and ``mem.ref_idx``);
+    the tracking-error check; the robot's own message into the channel; the kinematic
+    law (§6.2) and the dynamic law's inputs (§6.3); the observation row, with the gap
+    errors of §9.4 at the true state.
+
+    Parameters
+    ----------
+    w, r, k : int
+        The world, the robot (0 the leader; a follower after its predecessor) and the
+        control instant (t_k = k·T_c).
+    st : PlantState
+        The true plant state, each field ``(R, Wp)``; read.
+    path : PathTable
+        The shared path as uniform arc-length tables (§8.1).
+    pl : Platoon
+        Per world: the kinematic gains k1, k2, k3, the reference speed and its ramp, the
+        gap, headway, leader weight and feed-forward mode, the divergence limits; the
+        batch's reference and Algorithm 1 modes.
+    mem : Memory
+        What the step keeps between instants; robot r's ``s_proj``, ``hint``, ``s_meas``,
+        ``s_ref``, ``ref_idx``, ``vc_prev`` and ``wc_prev`` are updated (a follower reads
+        its predecessor's, written earlier in the same instant).
+    rec : Records
+        ``rec.inp[w, r]`` (the law's inputs, :data:`~platoonlab.engine.batch.LAW_INPUTS`)
+        and ``rec.obs[w, r]`` (:data:`~platoonlab.engine.batch.OBSERVATION`) are written;
+        without a channel a follower reads its predecessor's ``rec.obs``.
+    tm : Timing
+        The batch's timing; reads the control period T_c (s).
+    sensing : Sensing or None
+        Measurement noise per world (§5.3); ``None`` when no world of the batch has any
+        (its code is then not compiled).
+    channel : Channel or None
+        The predecessor channel per world (§5.4); ``None`` when no world has one.
+
+    Returns
+    -------
+    int
+        ``OK``, or the divergence cause (``NONFINITE``, ``SPEED``, ``YAW_RATE`` or
+        ``TRACKING`` of :mod:`platoonlab.engine.layout`); then nothing of this robot is
+        recorded and the engine calls :func:`fail`.
     """
     cause = _divergence(st, r, w, pl)
     if cause != OK:
@@ -235,125 +259,46 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
 
 @njit(cache=True, _nrt=False)
 def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memory) -> None:
-    """Step 3: (F, τ) to saturated wheel torques (``docs/model.md`` §2), held by ``mem``."""
+    """Step 3: (F, τ) to saturated wheel torques, held over the period by ``mem``.
+
+    The inverse of the wheel map, each torque clipped to ±τ_max (``docs/model.md`` §2.4):
+
+        τ_r = (R/2)(F + τ/L),   τ_l = (R/2)(F − τ/L).
+
+    Parameters
+    ----------
+    w, r : int
+        The world and the robot.
+    force, torque : float
+        The law's body force F (N) and yaw torque τ (N·m).
+    rob : Robots
+        The robots' parameters; reads ``wheel_radius`` R, ``half_track`` L (m) and
+        ``torque_limit`` τ_max (N·m).
+    mem : Memory
+        ``mem.tq_r[r, w]``, ``mem.tq_l[r, w]`` receive the clipped torques (N·m).
+    """
     tq_r, tq_l = wheel_torques(force, torque, rob.wheel_radius[r, w], rob.half_track[r, w],
                                rob.torque_limit[r, w])  # fmt: skip
     mem.tq_r[r, w] = tq_r
     mem.tq_l[r, w] = tq_l
 
 
-@njit(cache=True, _nrt=False)
-def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
-    """Index of the first zone of world w containing (x, y), or −1 (the default surface)."""
-    for z in range(arena.zone_mu.shape[0]):
-        if (arena.zone_x0[z, w] <= x < arena.zone_x1[z, w]
-                and arena.zone_y0[z, w] <= y < arena.zone_y1[z, w]):  # fmt: skip
-            return z
-    return -1
-
-
-@njit(cache=True, _nrt=False)
-def _region(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
-    acc[base + REGION_N] += 1.0
-    acc[base + REGION_EX2] += ex * ex
-    acc[base + REGION_EY2] += ey * ey
-    acc[base + REGION_GAP2] += gap2
-
-
-def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory, rec: Records,
-               arena: Arena, tm: Timing) -> None:  # fmt: skip
-    """Step 4: the time series row (when kept) and the running metric sums of robot r.
-
-    The row's controller-state slots are written by the engine before the law runs (the
-    state the law used at t_k).
-    """
-    x = st.x[r, w]
-    y = st.y[r, w]
-    ob = rec.obs[w, r]
-    ex = ob[OB_XR] - x
-    ey = ob[OB_YR] - y
-    epos = math.sqrt(ex * ex + ey * ey)
-    tq_r = mem.tq_r[r, w]
-    tq_l = mem.tq_l[r, w]
-    zone = zone_at(x, y, w, arena)
-    if rec.log.shape[2] > 0:
-        row = rec.log[w, r, k]
-        rw = rob.wheel_radius[r, w]
-        L = rob.half_track[r, w]
-        row[C_X] = x
-        row[C_Y] = y
-        row[C_TH] = st.theta[r, w]
-        row[C_V] = st.v[r, w]
-        row[C_W] = st.omega[r, w]
-        row[C_XR] = ob[OB_XR]
-        row[C_YR] = ob[OB_YR]
-        row[C_THR] = ob[OB_THR]
-        inp = rec.inp[w, r]
-        row[C_VC] = inp[IN_VC]
-        row[C_WC] = inp[IN_WC]
-        row[C_EV] = inp[IN_EV]
-        row[C_EW] = inp[IN_EW]
-        row[C_F] = (tq_r + tq_l) / rw
-        row[C_TAU] = (tq_r - tq_l) * L / rw
-        row[C_TQR] = tq_r
-        row[C_TQL] = tq_l
-        row[C_SP] = ob[OB_SP]
-        row[C_SR] = ob[OB_SR]
-        row[C_ZONE] = zone
-        for q in range(N_DIAG):
-            row[DIAG0 + q] = rec.out[w, r, OUT_DIAG0 + q]
-    a = rec.acc[w, r]
-    a[A_N] += 1.0
-    a[A_EX2] += ex * ex
-    a[A_EY2] += ey * ey
-    if k >= tm.k_steady:
-        a[A_NS] += 1.0
-        a[A_EX2S] += ex * ex
-        a[A_EY2S] += ey * ey
-    a[A_MAXPOS] = max(a[A_MAXPOS], epos)
-    a[A_EFFORT] += 0.5 * (tq_r * tq_r + tq_l * tq_l)
-    if k > 0:
-        a[A_TV] += abs(tq_r - a[A_PREV_R]) + abs(tq_l - a[A_PREV_L])
-    a[A_PREV_R] = tq_r
-    a[A_PREV_L] = tq_l
-    gap2 = 0.0
-    if r > 0:
-        g_err = ob[OB_GAP]
-        e_err = ob[OB_GAPE]
-        gap2 = g_err * g_err
-        a[A_GAP2] += gap2
-        a[A_GAPE2] += e_err * e_err
-        a[A_MAXGAP] = max(a[A_MAXGAP], abs(g_err))
-        if k >= tm.k_steady:
-            a[A_GAP2S] += gap2
-            a[A_GAPE2S] += e_err * e_err
-        a[A_MAXGAPE] = max(a[A_MAXGAPE], abs(e_err))
-    Z = arena.zone_mu.shape[0]
-    region = zone if zone >= 0 else Z
-    _region(a, NACC_BASE + REGION_NP * region, ex, ey, gap2)
-    for b in range(arena.bump_cx.shape[0]):
-        # Near a bump: within the arena's bump window of its axis segment.
-        half = arena.bump_half_length[b, w]
-        if half < 0.0:
-            continue
-        dx = x - arena.bump_cx[b, w]
-        dy = y - arena.bump_cy[b, w]
-        ax = arena.bump_ax[b, w]
-        ay = arena.bump_ay[b, w]
-        along = min(max(dx * ax + dy * ay, -half), half)
-        qx = dx - along * ax
-        qy = dy - along * ay
-        if qx * qx + qy * qy <= arena.bump_window[w] ** 2:
-            _region(a, NACC_BASE + REGION_NP * (Z + 1) + REGION_NP * b, ex, ey, gap2)
-
-
 observe = njit(cache=True, _nrt=False)(_observe_py)
-record = njit(cache=True, _nrt=False)(_record_py)
 
 
 @njit(cache=True, _nrt=False)
 def fail(rec: Records, w: int, r: int, k: int, cause: int) -> None:
-    """Mark world w diverged at sample k, robot r (its later samples stay unrecorded)."""
+    """Mark world w diverged at sample k, robot r (its later samples stay unrecorded).
+
+    Parameters
+    ----------
+    rec : Records
+        The batch's records; row ``rec.status[w]`` receives (cause, robot, sample).
+    w, r, k : int
+        The world, the robot that diverged and the control sample.
+    cause : int
+        The divergence cause :func:`observe` returned (:mod:`platoonlab.engine.layout`).
+    """
     rec.status[w, STATUS_CAUSE] = cause
     rec.status[w, STATUS_ROBOT] = r
     rec.status[w, STATUS_SAMPLE] = k
