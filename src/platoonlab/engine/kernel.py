@@ -33,7 +33,7 @@ from platoonlab.engine import plant as pl
 from platoonlab.engine import plant_point as pp
 from platoonlab.engine import point_advance as pa
 from platoonlab.engine.batch import Batch
-from platoonlab.engine.control_step import actuate, fail, observe, record
+from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.features import (
     COULOMB_VISCOUS,
     LUGRE,
@@ -53,6 +53,7 @@ from platoonlab.engine.features import (
     wet_factors,
 )
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
+from platoonlab.engine.recording import record
 from platoonlab.engine.vecmath import LANES, SCALAR, WIDTH
 from platoonlab.scenario.compile import (
     DIST_FORCE,
@@ -75,7 +76,30 @@ def near_bumps(b: Batch, lo: int, r: int) -> bool:
 
     Conservative: the reach is twice the distance the robot can travel in a period at its
     current speed plus what its wheel torques, friction and disturbance can add, plus the
-    half track and :data:`BUMP_MARGIN`; any non-finite state counts as near.
+    half track and :data:`BUMP_MARGIN`; any non-finite state counts as near. With the
+    largest μ of the world's surfaces, the period T_c and the step dt,
+
+        a = (2 τ_max/R + |d_v,0| + |a_v| + n_v,max)/m + 2 μ_max g,
+        reach = 2 (|v| + a T_c)(T_c + dt) + L + BUMP_MARGIN,
+
+    the robot is near bump b when its centre's offsets along the bump's axis and across
+    it satisfy |along| ≤ ℓ + reach and |d| ≤ √(r² − (r − h_b)²) + reach, the bump's half
+    base (``docs/model.md`` §4.2). Called before each robot's
+    plant period by the kernel; False lets the plant skip the bump terms.
+
+    Parameters
+    ----------
+    b : Batch
+        The batch; reads the state, robots, arena, disturbances and timing.
+    lo : int
+        The block's first world (the block is worlds ``lo`` … ``lo + LANES − 1``).
+    r : int
+        The robot.
+
+    Returns
+    -------
+    bool
+        Whether any world of the block may have a wheel of robot r on a bump this period.
     """
     st, rob, ar, dist, tm = b.state, b.robots, b.arena, b.dist, b.timing
     tc = tm.period
@@ -259,17 +283,31 @@ def control_for(law: Callable[..., None]) -> Callable[..., None]:
     """The compiled control step of a law for worlds lo…hi−1 at one instant.
 
     ``control(batch, lo, hi, k, sensing, channel)``: what every engine calls at t_k.
+
+    Parameters
+    ----------
+    law : callable
+        The dynamic law ``law(p, z, inp, dt, out)`` (a built-in of :data:`BUILTIN_LAWS`,
+        cached on disk, or a user's numba-compilable function, compiled per process).
     """
     name = BUILTIN_LAWS.get(law)
     if name is None:
+
         def adapter(p, z, inp, dt, out):  # noqa: ANN001, ANN202
             law(p, z, inp, dt, out)
+
         return njit(_nrt=False)(pp.rebind(_control_block_py, "_control_custom", _LAW=njit(adapter)))
     return njit(cache=True, _nrt=False)(pp.rebind(_control_block_py, f"_control_{name}", _LAW=law))
 
 
 def block_width(n_worlds: int) -> int:
-    """Worlds per block: :data:`LANES` for batches that fill a block, else one."""
+    """Worlds per block: :data:`LANES` for batches that fill a block, else one.
+
+    Parameters
+    ----------
+    n_worlds : int
+        Worlds in the batch (before padding).
+    """
     return LANES if n_worlds >= LANES else 1
 
 
@@ -280,6 +318,22 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     Built-in laws are cached on disk (compiled once per machine); a user law gets a loop
     of its own compiled on first use in each process (numba cannot cache a function that
     closes over another). Blocks narrower than the vector width use scalar math.
+
+    Parameters
+    ----------
+    law : callable
+        The dynamic law (see :func:`control_for`).
+    scalar : bool
+        Use libm's scalar sin, cos and tanh (default: the platform's choice,
+        :data:`~platoonlab.engine.vecmath.SCALAR`).
+    lanes : int
+        Worlds per block (:func:`block_width`).
+
+    Returns
+    -------
+    callable
+        ``run(batch, (first_block, end_block), k0, k1, scratch, sensing, channel, payload,
+        plant)``, compiled (see :func:`_run_py`).
     """
     name = BUILTIN_LAWS.get(law)
     cache = name is not None
@@ -304,6 +358,23 @@ def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: t
 
     Worlds are independent, so the split changes nothing in the results. The default
     is numba's thread count (:func:`numba.get_num_threads`), never more threads than blocks.
+
+    Parameters
+    ----------
+    run : callable
+        The compiled run loop of :func:`kernel_for` (built for ``lanes``).
+    b : Batch
+        The batch, advanced in place (state, memory, records).
+    k0, k1 : int
+        The first and the last control sample to run; with k1 < n_ctrl the plant of
+        period k1 runs too, so that the next call starts at k1 + 1.
+    features : tuple
+        The optional bundles ``(sensing, channel, payload, plant)`` of
+        :class:`~platoonlab.engine.features.Features`, ``None`` where unused.
+    threads : int, optional
+        Threads over blocks (default: numba's thread count).
+    lanes : int
+        Worlds per block, as ``run`` was compiled for.
     """
     n_blocks = -(-b.n_worlds // lanes)
     n = min(max(1, threads or numba.get_num_threads()), n_blocks)
