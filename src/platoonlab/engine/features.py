@@ -66,7 +66,21 @@ NRX = 4
 def wet_factors(wet: np.ndarray, t: float, out: np.ndarray) -> None:
     """Rectangles and current (μ, c) scales of the wet patches at time t (into ``out``).
 
-    The scale goes linearly from 1 at t_start to its full value at t_end, then stays.
+    The scale goes linearly from 1 at t_start to its full value at t_end, then stays
+    (``docs/model.md`` §3.6): with u = clip((t − t_start)/(t_end − t_start), 0, 1),
+
+        scale(t) = 1 + (scale − 1) u.
+
+    Parameters
+    ----------
+    wet : ndarray
+        The world's wet patches, ``(P, WET_NP)`` rows ``(xmin, xmax, ymin, ymax,
+        mu_scale, c_scale, t_start, t_end)`` (m, –, –, s).
+    t : float
+        The time (s).
+    out : ndarray
+        ``(P, WET_NP)``; receives each patch's rectangle and its current μ and c scales
+        (columns 6, 7 are left as they are).
     """
     for p in range(wet.shape[0]):
         t0 = wet[p, 6]
@@ -85,7 +99,15 @@ def wet_factors(wet: np.ndarray, t: float, out: np.ndarray) -> None:
 
 @njit(cache=True)
 def gauss(u1: float, u2: float) -> float:
-    """Standard normal from two uniforms in [−1, 1) (Box–Muller)."""
+    """Standard normal from two uniforms in [−1, 1) (Box–Muller).
+
+    With a = 1 − (u1 + 1)/2 ∈ (0, 1] and φ = π (u2 + 1): n = √(−2 ln a) cos φ.
+
+    Parameters
+    ----------
+    u1, u2 : float
+        Independent uniforms in [−1, 1) (:func:`hash_uniform`).
+    """
     a = 1.0 - 0.5 * (u1 + 1.0)  # (0, 1]
     return math.sqrt(-2.0 * math.log(a)) * math.cos(math.pi * (u2 + 1.0))
 
@@ -94,7 +116,15 @@ def gauss(u1: float, u2: float) -> float:
 def hash_uniform(seed: np.uint64, a: np.uint64, b: np.uint64) -> float:
     """Counter-based uniform in [-1, 1): SplitMix64 of (seed, a, b).
 
-    Counter-based so a world's noise does not depend on batching, threads or the engine.
+    Counter-based so a world's noise does not depend on batching, threads or the engine
+    (``docs/model.md`` §10.4): the same (seed, a, b) always gives the same number.
+
+    Parameters
+    ----------
+    seed : uint64
+        The noise stream (the scenario seed, mixed with a feature's own seed).
+    a, b : uint64
+        The two counters, e.g. a per robot and quantity, b the control instant.
     """
     z = seed ^ (a * np.uint64(0x9E3779B97F4A7C15)) ^ (b * np.uint64(0xBF58476D1CE4E5B9))
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
@@ -168,7 +198,14 @@ class Features(NamedTuple):
 
 
 def extended_plant(world: CompiledScenario) -> bool:
-    """Whether a world needs the extended plant (any plant extension on)."""
+    """Whether a world needs the extended plant (any plant extension on).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The world: a friction model other than Coulomb + viscous, tyre wear, wet patches,
+        slopes or a rough road each count.
+    """
     return bool(world.xi[XI_FMODEL] != COULOMB_VISCOUS or world.xi[XI_WEAR] != 0
                 or world.wet.shape[0] or world.slopes.shape[0] or world.rough.shape[0])  # fmt: skip
 
@@ -187,7 +224,23 @@ def _pad_world(arrs: list[np.ndarray], wp: int, fill: np.ndarray | None = None) 
 
 
 def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) -> Features:
-    """The optional bundles of a batch of worlds (padded to ``wp`` worlds)."""
+    """The optional bundles of a batch of worlds (padded to ``wp`` worlds).
+
+    Parameters
+    ----------
+    worlds : sequence of CompiledScenario
+        The batch's worlds, in order.
+    wp : int
+        The padded world count (a multiple of the block width); padding worlds copy
+        world 0.
+    n_robots : int
+        Robots per world.
+
+    Returns
+    -------
+    Features
+        Each bundle, or ``None`` when no world of the batch uses it.
+    """
     from platoonlab.model.terrain import BUMP_NP, BUMP_PAD, ROUGH_NP, SLOPE_NP, ZONE_NP, ZONE_PAD
 
     xi = _pad_world([w.xi for w in worlds], wp)
@@ -234,7 +287,25 @@ def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) ->
 
 @njit(cache=True, _nrt=False)
 def apply_payload(ev: Payload, w: int, r: int, t: float, st: PlantState, rob: Robots) -> None:
-    """Fire robot r's due payload events of world w at instant t: m += Δm, J += ΔJ."""
+    """Fire robot r's due payload events of world w at instant t: m += Δm, J += ΔJ.
+
+    An event is due at the first control instant t ≥ its time (mode 0) or at the first
+    one with the robot's centre inside its rectangle (mode 1), and fires once per robot
+    (``docs/model.md`` §5.2).
+
+    Parameters
+    ----------
+    ev : Payload
+        The worlds' events ``(Wp, E, PAYLOAD_NP)``; ``ev.fired[w, e, r]`` is set.
+    w, r : int
+        The world and the robot.
+    t : float
+        The control instant (s).
+    st : PlantState
+        The plant state (the robot's position, m); read.
+    rob : Robots
+        The robots' parameters; ``mass`` (kg) and ``inertia`` (kg·m²) of robot r change.
+    """
     events = ev.events[w]
     for e in range(events.shape[0]):
         who = int(events[e, PAY_ROBOT])

@@ -36,7 +36,29 @@ def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float,
     """What robot r's controller measures at sample k: the state plus seeded noise.
 
     Gaussian noise of the ``[sensing]`` standard deviations on position, heading, speed
-    and yaw rate, counter-based (the same draws whatever the batching or the engine).
+    and yaw rate, counter-based (the same draws whatever the batching or the engine;
+    ``docs/model.md`` §5.3):
+
+        x_m = x + σ_pos n_1,  y_m = y + σ_pos n_2,  θ_m = θ + σ_θ n_3,
+        v_m = v + σ_v n_4,  ω_m = ω + σ_ω n_5,
+
+    each n_i standard normal by Box–Muller from two counter-based uniforms
+    (:func:`~platoonlab.engine.features.gauss`, counters 16 r + 1 … 16 r + 10 and k).
+
+    Parameters
+    ----------
+    st : PlantState
+        The true plant state, each field ``(R, Wp)``; read.
+    r, w, k : int
+        The robot, the world and the control sample.
+    sn : Sensing
+        The worlds' noise: standard deviations ``position`` (m), ``heading`` (rad),
+        ``speed`` (m/s), ``yaw_rate`` (rad/s) and the noise stream ``seed``, each ``(Wp,)``.
+
+    Returns
+    -------
+    tuple of float
+        The measured (x, y, θ, v, ω).
     """
     seed = sn.seed[w]
     nz = np.uint64(k)
@@ -57,7 +79,25 @@ def send(ch: Channel, w: int, r: int, k: int, sr: float, sm: float, idx: int, v:
     """Robot r's message at instant k into the channel's ring (``docs/model.md`` §5.4).
 
     (reference arc length, measured projection, reference index, measured speed,
-    curvature at the reference); the ring has ``delay + 1`` slots.
+    curvature at the reference); the ring has ``delay + 1`` slots, and instant k writes
+    slot k mod (delay + 1).
+
+    Parameters
+    ----------
+    ch : Channel
+        The worlds' channels; writes ``ch.history[w, r, k % (delay + 1)]``.
+    w, r, k : int
+        The world, the sending robot and the control instant.
+    sr : float
+        The robot's reference arc length s_r (m).
+    sm : float
+        The arc length of its measured projection on the path (m).
+    idx : int
+        Its reference's waypoint index (index stepping, §8.3).
+    v : float
+        Its measured speed (m/s), for the feed-forward of §8.6.
+    kap : float
+        The path's curvature at its reference (1/m).
     """
     slot = ch.history[w, r, k % (ch.delay[w] + 1)]
     slot[MSG_SREF] = sr
@@ -98,6 +138,17 @@ def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> None:
 
     Updates the held row ``ch.held[w, r]``: the predecessor's message (``NMSG`` slots),
     then the leader's (updated only when ``leader``).
+
+    Parameters
+    ----------
+    ch : Channel
+        The worlds' channels: ``delay``, ``period`` (control periods), ``loss``
+        (probability) and ``seed`` per world; reads ``history``, writes ``held``.
+    w, r, k : int
+        The world, the receiving follower (r ≥ 1) and the control instant.
+    leader : bool
+        Whether the leader's broadcast is received too (a platoon with leader
+        information, §8.5).
     """
     h = ch.held[w, r]
     _deliver(ch, w, r - 1, k, h[:NMSG], np.uint64(r))
@@ -110,7 +161,29 @@ def heard(w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel | 
            leader: bool) -> tuple[float, float, int, float, float, float, float, float]:  # fmt: skip
     """What follower r knows at k: predecessor (s_ref, s_meas, index, v, κ), leader (s_ref, s_meas, v).
 
-    Straight from the senders without a channel, else what the channel delivered.
+    Straight from the senders without a channel (or where the world's channel is off),
+    else what the channel delivered (:func:`receive`, ``docs/model.md`` §5.4).
+
+    Parameters
+    ----------
+    w, r, k : int
+        The world, the follower (r ≥ 1) and the control instant.
+    mem : Memory
+        Read without a channel: the predecessor's and the leader's ``s_ref``, ``s_meas``
+        and ``ref_idx`` of this instant.
+    rec : Records
+        Read without a channel: the measured speed and the curvature in ``rec.obs``.
+    channel : Channel or None
+        The worlds' channels, or ``None`` when no world of the batch has one.
+    leader : bool
+        Whether the leader's message is received through the channel too (otherwise its
+        held slots are returned as they are).
+
+    Returns
+    -------
+    tuple
+        (s_ref (m), s_meas (m), index, v (m/s), κ (1/m)) of the predecessor, then
+        (s_ref, s_meas, v) of the leader.
     """
     if channel is not None:
         if channel.on[w]:

@@ -104,46 +104,100 @@ _W = max(WIDTH, 1)
 
 @njit(cache=True, inline="always")
 def vsin(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = sin(a[src:src+LANES])`` with libmvec."""
+    """``a[dst:dst+LANES] = sin(a[src:src+LANES])`` with libmvec.
+
+    Parameters
+    ----------
+    a : ndarray
+        A float64 vector (the plant's scratch); the two ranges must not overlap partly.
+    src, dst : int
+        Offsets of the input and the output range, each :data:`LANES` values.
+    """
     for i in range(0, LANES, _W):
         _vsin(a, src + i, dst + i)
 
 
 @njit(cache=True, inline="always")
 def vcos(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = cos(a[src:src+LANES])`` with libmvec."""
+    """``a[dst:dst+LANES] = cos(a[src:src+LANES])`` with libmvec.
+
+    Parameters
+    ----------
+    a : ndarray
+        A float64 vector (the plant's scratch); the two ranges must not overlap partly.
+    src, dst : int
+        Offsets of the input and the output range, each :data:`LANES` values.
+    """
     for i in range(0, LANES, _W):
         _vcos(a, src + i, dst + i)
 
 
 @njit(cache=True, inline="always")
 def vtanh(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = tanh(a[src:src+LANES])`` with libmvec."""
+    """``a[dst:dst+LANES] = tanh(a[src:src+LANES])`` with libmvec.
+
+    Parameters
+    ----------
+    a : ndarray
+        A float64 vector (the plant's scratch); the two ranges must not overlap partly.
+    src, dst : int
+        Offsets of the input and the output range, each :data:`LANES` values.
+    """
     for i in range(0, LANES, _W):
         _vtanh(a, src + i, dst + i)
 
 
 @njit(cache=True, inline="always")
 def ssin(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = sin(a[src:src+LANES])`` with libm."""
+    """``a[dst:dst+LANES] = sin(a[src:src+LANES])`` with libm.
+
+    Parameters
+    ----------
+    a : ndarray
+        A float64 vector (the plant's scratch); the two ranges must not overlap partly.
+    src, dst : int
+        Offsets of the input and the output range, each :data:`LANES` values.
+    """
     for i in range(LANES):
         a[dst + i] = math.sin(a[src + i])
 
 
 @njit(cache=True, inline="always")
 def scos(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = cos(a[src:src+LANES])`` with libm."""
+    """``a[dst:dst+LANES] = cos(a[src:src+LANES])`` with libm.
+
+    Parameters
+    ----------
+    a : ndarray
+        A float64 vector (the plant's scratch); the two ranges must not overlap partly.
+    src, dst : int
+        Offsets of the input and the output range, each :data:`LANES` values.
+    """
     for i in range(LANES):
         a[dst + i] = math.cos(a[src + i])
 
 
 @njit(cache=True, inline="always")
 def stanh(a: np.ndarray, src: int, dst: int) -> None:
-    """``a[dst:dst+LANES] = tanh(a[src:src+LANES])`` with libm."""
+    """``a[dst:dst+LANES] = tanh(a[src:src+LANES])`` with libm.
+
+    Parameters
+    ----------
+    a : ndarray
+        A float64 vector (the plant's scratch); the two ranges must not overlap partly.
+    src, dst : int
+        Offsets of the input and the output range, each :data:`LANES` values.
+    """
     for i in range(LANES):
         a[dst + i] = math.tanh(a[src + i])
 
 
 def padded(n: int) -> int:
-    """``n`` rounded up to a multiple of :data:`LANES`."""
+    """``n`` rounded up to a multiple of :data:`LANES`.
+
+    Parameters
+    ----------
+    n : int
+        A number of worlds.
+    """
     return -(-n // LANES) * LANES
