@@ -225,7 +225,13 @@ def _padded_rows(rows: list[np.ndarray], width: int, fill: np.ndarray) -> list[n
 
 
 def path_table(world: CompiledScenario) -> PathTable:
-    """The path of a world in the engines' table form."""
+    """The path of a world in the engines' table form.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The world; its resampled path (uniform arc-length spacing, ``docs/model.md`` §8.1).
+    """
     p = world.path
     turn = float(2 * np.pi * np.round((p.heading[-1] - p.heading[0]) / (2 * np.pi)))
     return PathTable(p.x, p.y, p.heading, p.curvature, float(p.ds), float(p.length),
@@ -233,7 +239,18 @@ def path_table(world: CompiledScenario) -> PathTable:
 
 
 def pack_arena(worlds: Sequence[CompiledScenario], wp: int) -> Arena:
-    """The worlds' zones and bumps as (Z, Wp) / (B, Wp) fields."""
+    """The worlds' zones and bumps as (Z, Wp) / (B, Wp) fields.
+
+    Worlds with fewer zones or bumps than the most are padded with inert rows (an empty
+    zone, a bump of negative half length), padding worlds copy world 0.
+
+    Parameters
+    ----------
+    worlds : sequence of CompiledScenario
+        The batch's worlds, in order.
+    wp : int
+        The padded world count.
+    """
     zones = _padded_rows([w.zones for w in worlds], tr.ZONE_NP, tr.ZONE_PAD)
     bumps = _padded_rows([w.bumps for w in worlds], tr.BUMP_NP, tr.BUMP_PAD)
     z = _world_rows(zones, wp)  # (Z, 6, Wp)

@@ -116,6 +116,11 @@ class EmbeddedBatch:
 
         Each sample is the shared control step at t_k for every world and robot, then
         the plant over the period (none after the last sample).
+
+        Parameters
+        ----------
+        periods : int, optional
+            Control samples to run (at least 1); ``None`` runs to the end of the run.
         """
         last = self.batch.timing.n_ctrl
         if self.done:
@@ -127,7 +132,14 @@ class EmbeddedBatch:
         self.k = k1 + 1
 
     def results(self, *, raise_on_divergence: bool = True) -> list[RunResult]:
-        """One :class:`RunResult` per world, covering the samples run so far."""
+        """One :class:`RunResult` per world, covering the samples run so far.
+
+        Parameters
+        ----------
+        raise_on_divergence : bool
+            Raise :class:`SimulationDiverged` for the first diverged world; otherwise its
+            result carries ``extra["diverged"]`` = (cause, robot, sample).
+        """
         b = self.batch
         tm = self.worlds[0].scenario.timing
         n = min(self.k, b.timing.n_ctrl + 1)
@@ -188,7 +200,17 @@ def run_batch(
 
 
 def diverged_error(w: CompiledScenario, st: np.ndarray, period: float) -> SimulationDiverged:
-    """The :class:`SimulationDiverged` of a world's status row (cause, robot, sample)."""
+    """The :class:`SimulationDiverged` of a world's status row (cause, robot, sample).
+
+    Parameters
+    ----------
+    w : CompiledScenario
+        The world (its robot names and divergence limits word the message).
+    st : ndarray
+        Its status row ``(NSTATUS,)`` int64: cause, robot, control sample.
+    period : float
+        The control period T_c (s), to turn the sample into a time.
+    """
     lim = w.scenario.limits
     cause = _CAUSES[int(st[STATUS_CAUSE])].format(
         maxv=lim.max_speed, maxw=lim.max_yaw_rate, maxe=lim.max_tracking_error
@@ -196,9 +218,7 @@ def diverged_error(w: CompiledScenario, st: np.ndarray, period: float) -> Simula
     return SimulationDiverged(w.names[int(st[STATUS_ROBOT])], float(st[STATUS_SAMPLE]) * period, cause)
 
 
-def run(
-    world: CompiledScenario, controller: DynamicController | str, *, log: bool = True
-) -> RunResult:
+def run(world: CompiledScenario, controller: DynamicController | str, *, log: bool = True) -> RunResult:
     """Run one scenario with one controller (by object or by its scenario name).
 
     Parameters

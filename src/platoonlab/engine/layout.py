@@ -41,12 +41,25 @@ REGION_NP = 4
 
 
 def n_acc(n_zones: int, n_bumps: int) -> int:
-    """Length of the accumulator row of one robot (zones + default surface + bumps)."""
+    """Length of the accumulator row of one robot (zones + default surface + bumps).
+
+    Parameters
+    ----------
+    n_zones, n_bumps : int
+        Friction zones and bumps of the (padded) arena.
+    """
     return NACC_BASE + REGION_NP * (n_zones + 1) + REGION_NP * n_bumps
 
 
 def region_column(region: int) -> int:
-    """First accumulator column of region ``region`` (zones, default, then bumps)."""
+    """First accumulator column of region ``region`` (zones, default, then bumps).
+
+    Parameters
+    ----------
+    region : int
+        The region: zone i is i, the default surface ``n_zones``, bump b
+        ``n_zones + 1 + b``.
+    """
     return NACC_BASE + REGION_NP * region
 
 
