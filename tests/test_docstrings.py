@@ -23,55 +23,6 @@ import pytest
 
 import platoonlab
 
-#: Modules (or prefixes: ``platoonlab.engine`` covers its submodules) whose docstrings
-#: other work is rewriting right now; their test is an expected failure until that
-#: work lands (then the entry is removed from this list).
-PENDING_MODULES = (
-    "platoonlab.analysis.ablation",
-    "platoonlab.analysis.apriori",
-    "platoonlab.analysis.bounds",
-    "platoonlab.analysis.bounds_report",
-    "platoonlab.analysis.executor",
-    "platoonlab.analysis.plant",
-    "platoonlab.analysis.runs",
-    "platoonlab.analysis.tune",
-    "platoonlab.analysis.variants",
-    "platoonlab.cli.analysis_cmds",
-    "platoonlab.cli.common",
-    "platoonlab.cli.core",
-    "platoonlab.cli.export_cmds",
-    "platoonlab.cli.mujoco_cmds",
-    "platoonlab.cli.progress",
-    "platoonlab.cli.sweep_cmds",
-    "platoonlab.engine",
-    "platoonlab.errors",
-    "platoonlab.io",
-    "platoonlab.pipeline",
-    "platoonlab.report.compare",
-    "platoonlab.report.figstyle",
-    "platoonlab.report.html",
-    "platoonlab.report.labels",
-    "platoonlab.report.page",
-    "platoonlab.report.plots",
-    "platoonlab.report.string_stability",
-    "platoonlab.report.tables",
-    "platoonlab.report.timeseries",
-    "platoonlab.scenario.compile",
-    "platoonlab.scenario.load",
-    "platoonlab.scenario.schema",
-    "platoonlab.sweep.batches",
-    "platoonlab.sweep.cluster",
-    "platoonlab.sweep.expand",
-    "platoonlab.sweep.paths",
-    "platoonlab.sweep.progress",
-    "platoonlab.sweep.report",
-    "platoonlab.sweep.runner",
-    "platoonlab.sweep.spec",
-    "platoonlab.sweep.store",
-    "platoonlab.sweep.worker",
-    "platoonlab.validation",
-)
-
 #: Callables whose parameters are obvious from their name and one-line summary.
 OBVIOUS: dict[str, str] = {}
 
@@ -84,10 +35,6 @@ def _modules() -> list[str]:
         if not any(part.startswith("_") for part in info.name.split(".")):
             names.append(info.name)
     return sorted(names)
-
-
-def _pending(module: str) -> bool:
-    return any(module == p or module.startswith(p + ".") for p in PENDING_MODULES)
 
 
 def _unwrap(obj: Any) -> Any:
@@ -182,18 +129,7 @@ def problems_of(module_name: str) -> list[str]:
     return problems
 
 
-@pytest.mark.parametrize(
-    "module_name",
-    [
-        pytest.param(
-            m,
-            marks=pytest.mark.xfail(reason="docstrings being rewritten (PENDING_MODULES)", strict=False),
-        )
-        if _pending(m)
-        else m
-        for m in _modules()
-    ],
-)
+@pytest.mark.parametrize("module_name", _modules())
 def test_parameters_documented(module_name: str) -> None:
     problems = problems_of(module_name)
     assert not problems, "\n".join(problems)

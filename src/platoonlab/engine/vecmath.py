@@ -136,5 +136,11 @@ ssin, scos, stanh = math.sin, math.cos, math.tanh
 
 
 def padded(n: int) -> int:
-    """``n`` rounded up to a multiple of :data:`LANES`."""
+    """``n`` rounded up to a multiple of :data:`LANES`.
+
+    Parameters
+    ----------
+    n : int
+        A number of worlds.
+    """
     return -(-n // LANES) * LANES
