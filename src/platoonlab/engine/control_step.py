@@ -82,7 +82,7 @@ from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
 
 def _inline(f):  # noqa: ANN001, ANN202
     """A compiled helper without reference counting of the arrays it is passed."""
-    return njit(cache=True, _nrt=False)(f.py_func)
+    return njit(cache=True, _nrt=False, forceinline=True)(f.py_func)
 
 
 # The step's helpers, compiled without reference counting: the bundles passed around are
@@ -283,7 +283,7 @@ def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memor
     mem.tq_l[r, w] = tq_l
 
 
-observe = njit(cache=True, _nrt=False)(_observe_py)
+observe = njit(cache=True, _nrt=False, forceinline=True)(_observe_py)
 
 
 @njit(cache=True, _nrt=False)

@@ -214,4 +214,4 @@ def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory,
             _region(a, NACC_BASE + REGION_NP * (Z + 1) + REGION_NP * b, ex, ey, gap2)
 
 
-record = njit(cache=True, _nrt=False)(_record_py)
+record = njit(cache=True, _nrt=False, forceinline=True)(_record_py)
