@@ -41,7 +41,7 @@ def write_bounds_page(folder: Path, frame: pd.DataFrame, doc: dict[str, Any],
     folder : Path
         The bounds folder (holds the figure files named in ``figures``).
     frame : pandas.DataFrame
-        One row per controller and robot (``analysis.bounds.bounds_frame``).
+        One row per controller and robot (:func:`platoonlab.analysis.bounds_report.bounds_frame`).
     doc : dict
         The content of ``bounds.json``.
     figures : list of str

@@ -30,7 +30,7 @@ _FIGURES = {
     "arena": ("Arena", "Friction zones shaded by Coulomb μ, speed-bump footprints and the path."),
     "trajectory": ("Trajectory of {robot}",
                    "Reference (dashed) and actual path per controller over the arena; the right"
-                   " panel zooms on the largest error, the inset on the start."),
+                   " panel zooms on the sample of the largest error."),
     "tracking_error": (
         "Tracking error of {robot}",
         "Position tracking error (x_ref − x, y_ref − y) over the whole run (left) and from"
