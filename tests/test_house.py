@@ -57,5 +57,6 @@ def test_the_checks_find_what_they_look_for(tmp_path: Path) -> None:
     short.write_text("x = 1\n" * MAX_LINES)
     assert long_modules([long, short]) == [f"long.py: {MAX_LINES + 1} lines"]
     cited = tmp_path / "cited.py"
-    cited.write_text("# fixed in Is" + "sue 7\nok = 1\n# see " + "DESIGN" + ".md §3\n# tis" + "sue 5 is fine\n")
+    lines = ["# fixed in Is" + "sue 7", "ok = 1", "# see " + "DESIGN" + ".md §3", "# tis" + "sue 5 is fine"]
+    cited.write_text("\n".join(lines) + "\n")
     assert [line.split(":")[1] for line in history_lines([cited])] == ["1", "3"]

@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from platoonlab.control import kinematic
 from platoonlab.engine.batch import (
@@ -62,6 +61,7 @@ from platoonlab.engine.features import (
     Channel,
     Sensing,
 )
+from platoonlab.engine.jit import inner
 from platoonlab.engine.layout import (
     NONFINITE,
     OK,
@@ -82,7 +82,7 @@ from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
 
 def _inline(f):  # noqa: ANN001, ANN202
     """A compiled helper without reference counting of the arrays it is passed."""
-    return njit(cache=True, _nrt=False, forceinline=True)(f.py_func)
+    return inner(f.py_func, forceinline=True)
 
 
 # The step's helpers, compiled without reference counting: the bundles passed around are
@@ -99,7 +99,7 @@ follower_reference = _inline(reference.follower_reference)
 leader_progress = _inline(reference.leader_progress)
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def _divergence(st: PlantState, r: int, w: int, pl: Platoon) -> int:
     """The divergence cause of robot r's state at this instant, or OK."""
     x = st.x[r, w]
@@ -257,7 +257,7 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
     return OK
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memory) -> None:
     """Step 3: (F, τ) to saturated wheel torques, held over the period by ``mem``.
 
@@ -283,10 +283,10 @@ def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memor
     mem.tq_l[r, w] = tq_l
 
 
-observe = njit(cache=True, _nrt=False, forceinline=True)(_observe_py)
+observe = inner(_observe_py, forceinline=True)
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def fail(rec: Records, w: int, r: int, k: int, cause: int) -> None:
     """Mark world w diverged at sample k, robot r (its later samples stay unrecorded).
 

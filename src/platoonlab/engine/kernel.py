@@ -52,6 +52,7 @@ from platoonlab.engine.features import (
     hash_uniform,
     wet_factors,
 )
+from platoonlab.engine.jit import entry, inner
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.recording import record
 from platoonlab.engine.vecmath import LANES, SCALAR, WIDTH
@@ -279,8 +280,7 @@ _LAW = proposed_asmc_law
 _control_block = _plant_block = _ADVANCE = _LOAD = _LOAD_WORLD = _STORE = _DISTURB = _NEAR = _POINT = None
 
 
-@functools.cache
-def control_for(law: Callable[..., None]) -> Callable[..., None]:
+def control_for(law: Callable[..., None], from_python: bool = True) -> Callable[..., None]:
     """The compiled control step of a law for worlds lo…hi−1 at one instant.
 
     ``control(batch, lo, hi, k, sensing, channel)``: what every engine calls at t_k.
@@ -290,15 +290,25 @@ def control_for(law: Callable[..., None]) -> Callable[..., None]:
     law : callable
         The dynamic law ``law(p, z, inp, dt, out)`` (a built-in of :data:`BUILTIN_LAWS`,
         cached on disk, or a user's numba-compilable function, compiled per process).
+    from_python : bool
+        Whether Python calls it (the MuJoCo engine; the default) or only compiled code
+        (the embedded kernel, which then skips compiling the Python wrapper).
     """
+    return _control_for(law, from_python)
+
+
+@functools.cache
+def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., None]:
     name = BUILTIN_LAWS.get(law)
+    wrap = entry if from_python else inner
+    where = "" if from_python else "_inner"
     if name is None:
 
         def adapter(p, z, inp, dt, out):  # noqa: ANN001, ANN202
             law(p, z, inp, dt, out)
 
-        return njit(_nrt=False)(pp.rebind(_control_block_py, "_control_custom", _LAW=njit(adapter)))
-    return njit(cache=True, _nrt=False)(pp.rebind(_control_block_py, f"_control_{name}", _LAW=law))
+        return wrap(cache=False)(pp.rebind(_control_block_py, f"_control_custom{where}", _LAW=njit(adapter)))
+    return wrap(pp.rebind(_control_block_py, f"_control_{name}{where}", _LAW=law))
 
 
 def block_width(n_worlds: int) -> int:
@@ -345,16 +355,16 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     v = pl.variant(lanes, scalar, n_zones, n_bumps)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
     tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}"
-    near = njit(cache=True, _nrt=False)(pp.rebind(near_bumps, f"near_bumps_{lanes}", LANES=lanes))
-    point = njit(cache=True, _nrt=False)(pp.rebind(_plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
-    control = control_for(law)
-    plant = njit(cache=cache, _nrt=False)(pp.rebind(
+    near = inner(pp.rebind(near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    point = inner(pp.rebind(_plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
+    control = control_for(law, from_python=False)
+    plant = inner(cache=cache)(pp.rebind(
         _plant_block_py, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot, _LOAD_WORLD=v.load_world,
         _STORE=v.store_robot,
         _DISTURB=v.disturbances, _NEAR=near, _POINT=point, LANES=lanes))  # fmt: skip
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
-    return njit(cache=cache, nogil=True, _nrt=False)(
+    return entry(cache=cache, nogil=True)(
         pp.rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
     )
 

@@ -8,7 +8,6 @@ losses are the same whatever the batch, the thread or the engine.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from platoonlab.engine.batch import (
     OB_KR,
@@ -29,9 +28,10 @@ from platoonlab.engine.features import (
     gauss,
     hash_uniform,
 )
+from platoonlab.engine.jit import inner
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float, float, float, float, float]:
     """What robot r's controller measures at sample k: the state plus seeded noise.
 
@@ -74,7 +74,7 @@ def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float,
     )  # fmt: skip
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def send(ch: Channel, w: int, r: int, k: int, sr: float, sm: float, idx: int, v: float, kap: float) -> None:
     """Robot r's message at instant k into the channel's ring (``docs/model.md`` §5.4).
 
@@ -107,7 +107,7 @@ def send(ch: Channel, w: int, r: int, k: int, sr: float, sm: float, idx: int, v:
     slot[MSG_CURV] = kap
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def _deliver(ch: Channel, w: int, src: int, k: int, held: np.ndarray, draw: np.uint64) -> None:
     """Copy the message ``src`` sent at k − delay into ``held`` if it was broadcast and not lost."""
     d = ch.delay[w]
@@ -126,7 +126,7 @@ def _deliver(ch: Channel, w: int, src: int, k: int, held: np.ndarray, draw: np.u
                 held[q] = sent[q]
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> None:
     """Follower r's view of its predecessor (and leader) through the channel (``docs/model.md`` §5.4).
 
@@ -156,7 +156,7 @@ def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> None:
         _deliver(ch, w, 0, k, h[NMSG:], np.uint64(r) + np.uint64(1 << 32))
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def heard(w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel | None,
            leader: bool) -> tuple[float, float, int, float, float, float, float, float]:  # fmt: skip
     """What follower r knows at k: predecessor (s_ref, s_meas, index, v, κ), leader (s_ref, s_meas, v).

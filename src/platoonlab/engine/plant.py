@@ -32,10 +32,10 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from platoonlab.engine import scratch, vecmath
 from platoonlab.engine.batch import RK4, Disturbance
+from platoonlab.engine.jit import inner
 from platoonlab.engine.plant_point import SOURCE_DIGEST
 from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the helpers use)
     BUMPS,
@@ -80,7 +80,7 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
 SIN, COS, TANH = vecmath.vsin, vecmath.vcos, vecmath.vtanh
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+@inner(error_model="numpy", forceinline=True)
 def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: float, sn: float,
                  near: bool) -> tuple[float, float]:  # fmt: skip
     """Friction and slope force (N) of one wheel of world ``lo + i``.
@@ -139,7 +139,7 @@ def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: floa
     return f, g
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+@inner(error_model="numpy", forceinline=True)
 def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, om: float, dv: float,
                dw: float, near: bool) -> tuple[float, float, float, float, float]:  # fmt: skip
     """The right-hand side (ẋ, ẏ, θ̇, v̇, ω̇) of world ``lo + i`` (``docs/model.md`` §2.1, §2.3).
@@ -170,7 +170,7 @@ def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, o
             (s[TORQUE + i] - fw - dw - gw) / s[INERTIA + i])  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
     """One classical RK4 step of every world of the block (``docs/model.md`` §10.1)."""
     h = 0.5 * dt
@@ -191,7 +191,7 @@ def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
         s[OMEGA + i] = om + s6 * (e1 + 2 * e2 + 2 * e3 + e4)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def _euler_step(s: np.ndarray, dt: float, near: bool) -> None:
     """One semi-implicit Euler step: velocities first, then the pose with the new heading
     (``docs/model.md`` §10.2)."""
@@ -208,7 +208,7 @@ def _euler_step(s: np.ndarray, dt: float, near: bool) -> None:
         s[Y + i] = y + dt * v * SIN(th)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int, integrator: int,
             periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
     """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of robot r's state rows in ``s``.
@@ -307,6 +307,6 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> Pla
         # One shared globals dict, so that the helpers call each other's variants.
         fn = types.FunctionType(py.__code__, g, f"{name}_{tag}_{SOURCE_DIGEST}")
         fn.__qualname__ = fn.__name__
-        g[name] = njit(cache=True, error_model="numpy", _nrt=False, forceinline=name in _INLINE)(fn)
+        g[name] = inner(error_model="numpy", forceinline=name in _INLINE)(fn)
     return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
                         g["disturbances"], g["advance"])  # fmt: skip

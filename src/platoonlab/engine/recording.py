@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from platoonlab.engine.batch import (
     OB_GAP,
@@ -32,6 +31,7 @@ from platoonlab.engine.batch import (
     Robots,
     Timing,
 )
+from platoonlab.engine.jit import entry, inner
 from platoonlab.engine.layout import ACC as _ACC
 from platoonlab.engine.layout import (
     CH,
@@ -62,7 +62,7 @@ OUT_F, OUT_TAU, OUT_DIAG0 = 0, 1, 2
 N_DIAG = 4
 
 
-@njit(cache=True, _nrt=False)
+@entry
 def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
     """Index of the first zone of world w containing (x, y), or −1 (the default surface).
 
@@ -90,7 +90,7 @@ def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
     return -1
 
 
-@njit(cache=True, _nrt=False)
+@inner
 def _region(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
     """Add one sample to a region's block of ``acc`` at ``base``: (n, Σex², Σey², Σgap²)."""
     acc[base + REGION_N] += 1.0
@@ -214,4 +214,4 @@ def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory,
             _region(a, NACC_BASE + REGION_NP * (Z + 1) + REGION_NP * b, ex, ey, gap2)
 
 
-record = njit(cache=True, _nrt=False, forceinline=True)(_record_py)
+record = inner(_record_py, forceinline=True)

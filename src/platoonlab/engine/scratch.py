@@ -12,10 +12,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from platoonlab.engine.batch import Arena, Disturbance, PlantState, Robots
 from platoonlab.engine.features import hash_uniform
+from platoonlab.engine.jit import inner
 from platoonlab.engine.vecmath import LANES
 
 #: Scratch rows of one robot: its state, then its constants over the period.
@@ -79,7 +79,7 @@ DV1, DW1, DVM, DWM, DV4, DW4, NOISE_V, NOISE_W = (_DEFAULT[n.upper()] for n in D
 ZONES, BUMPS, NSCRATCH, Q, NZ, NB = (_DEFAULT[n] for n in ("ZONES", "BUMPS", "NSCRATCH", "Q", "NZ", "NB"))
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
     """Copy the surface, zones and bumps of worlds lo… into the scratch ``s``.
 
@@ -118,7 +118,7 @@ def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
             s[o + 6 * Q] = sink * sink
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r: np.ndarray,
                tq_l: np.ndarray, arena: Arena) -> None:  # fmt: skip
     """Copy robot r's state, held actuation and constants of worlds lo… into ``s``.
@@ -161,7 +161,7 @@ def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r
         s[HALF_MG + i] = 0.5 * rob.mass[r, w] * arena.gravity[w]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def store_robot(s: np.ndarray, r: int, lo: int, st: PlantState) -> None:
     """Write the advanced state of robot r in worlds lo… back into the batch.
 
@@ -185,7 +185,7 @@ def store_robot(s: np.ndarray, r: int, lo: int, st: PlantState) -> None:
         st.omega[r, w] = s[OMEGA + i]
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed: np.ndarray) -> bool:
     """Constant part and held noise of d_v, d_ω over period k; whether any is periodic.
 
@@ -233,7 +233,7 @@ def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed
     return periodic
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@inner(error_model="numpy")
 def periodic_disturbances(s: np.ndarray, r: int, lo: int, tj: float, h: float, dist: Disturbance) -> None:
     """d_v, d_ω at t_j, t_j + h/2 and t_j + h for a step of length h (sinusoid + held noise).
 

@@ -36,6 +36,7 @@ from platoonlab.engine.batch import Batch
 from platoonlab.engine.control_step import actuate, fail, observe, record
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
+from platoonlab.engine.jit import entry
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
 from platoonlab.engine.result import RunResult
 from platoonlab.engine.vecmath import LANES
@@ -47,7 +48,7 @@ FORCE_TORQUE, WHEELS = 0, 1
 
 # No reference counting (as in the kernel): the bundles are records of many arrays, and
 # counting each at every inlined helper costs more than the arithmetic.
-@njit(cache=True, nogil=True, _nrt=False)
+@entry(nogil=True)
 def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | None) -> None:
     """Observe instant k for every world that has not diverged, robots leader first.
 
@@ -159,7 +160,7 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int
     run = kernel.kernel_for(constant_law, scalar, lanes, n_zones, n_bumps)
     plant = run.py_func.__globals__["_plant_block"]
     tag = plant.py_func.__name__.removeprefix("_plant_constant_")
-    return njit(cache=True, nogil=True, _nrt=False)(
+    return entry(nogil=True)(
         pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))  # fmt: skip
 
 
