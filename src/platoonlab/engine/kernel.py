@@ -19,7 +19,6 @@ Nothing is allocated per step.
 from __future__ import annotations
 
 import functools
-import math
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
@@ -29,107 +28,21 @@ from numba import njit
 
 from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
+from platoonlab.engine import period
 from platoonlab.engine import plant as pl
 from platoonlab.engine import plant_point as pp
-from platoonlab.engine import point_advance as pa
 from platoonlab.engine.batch import Batch
 from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.features import (
-    COULOMB_VISCOUS,
-    LUGRE,
-    RX_C,
-    RX_MU,
-    XI_FMODEL,
-    XI_WEAR,
-    XP_WEAR_C,
-    XP_WEAR_FLOOR,
-    XP_WEAR_MU,
     Channel,
     ExtendedPlant,
     Payload,
     Sensing,
-    apply_payload,
-    hash_uniform,
-    wet_factors,
 )
 from platoonlab.engine.jit import entry, inner
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.recording import record
 from platoonlab.engine.vecmath import LANES, SCALAR, WIDTH
-from platoonlab.scenario.compile import (
-    DIST_FORCE,
-    DIST_FORCE_AMP,
-    DIST_FORCE_NOISE,
-    DIST_FREQ,
-    DIST_NP,
-    DIST_TORQUE,
-    DIST_TORQUE_AMP,
-    DIST_TORQUE_NOISE,
-)
-
-#: Margin (m) added to the distance a wheel can travel in a period when deciding that a
-#: block is far from every bump.
-BUMP_MARGIN = 0.1
-
-
-def near_bumps(b: Batch, lo: int, r: int) -> bool:
-    """Whether any wheel of robot r in worlds lo… can touch a bump during the period.
-
-    Conservative: the reach is twice the distance the robot can travel in a period at its
-    current speed plus what its wheel torques, friction and disturbance can add, plus the
-    half track and :data:`BUMP_MARGIN`; any non-finite state counts as near. With the
-    largest μ of the world's surfaces, the period T_c and the step dt,
-
-        a = (2 τ_max/R + |d_v,0| + |a_v| + n_v,max)/m + 2 μ_max g,
-        reach = 2 (|v| + a T_c)(T_c + dt) + L + BUMP_MARGIN,
-
-    the robot is near bump b when its centre's offsets along the bump's axis and across
-    it satisfy |along| ≤ ℓ + reach and |d| ≤ √(r² − (r − h_b)²) + reach, the bump's half
-    base (``docs/model.md`` §4.2). Called before each robot's
-    plant period by the kernel; False lets the plant skip the bump terms.
-
-    Parameters
-    ----------
-    b : Batch
-        The batch; reads the state, robots, arena, disturbances and timing.
-    lo : int
-        The block's first world (the block is worlds ``lo`` … ``lo + LANES − 1``).
-    r : int
-        The robot.
-
-    Returns
-    -------
-    bool
-        Whether any world of the block may have a wheel of robot r on a bump this period.
-    """
-    st, rob, ar, dist, tm = b.state, b.robots, b.arena, b.dist, b.timing
-    tc = tm.period
-    for i in range(LANES):
-        w = lo + i
-        m = rob.mass[r, w]
-        mu = ar.default_mu[w]
-        for z in range(ar.zone_mu.shape[0]):
-            mu = max(mu, ar.zone_mu[z, w])
-        drive = 2.0 * rob.torque_limit[r, w] / rob.wheel_radius[r, w]
-        push = abs(dist.force[r, w]) + abs(dist.force_amplitude[r, w]) + abs(dist.force_noise[r, w])
-        a = (drive + push) / m + 2.0 * mu * ar.gravity[w]
-        reach = 2.0 * (abs(st.v[r, w]) + a * tc) * (tc + tm.dt) + rob.half_track[r, w] + BUMP_MARGIN
-        if not np.isfinite(reach + st.x[r, w] + st.y[r, w]):
-            return True
-        for q in range(ar.bump_cx.shape[0]):
-            half = ar.bump_half_length[q, w]
-            if half < 0.0:
-                continue
-            dx = st.x[r, w] - ar.bump_cx[q, w]
-            dy = st.y[r, w] - ar.bump_cy[q, w]
-            along = dx * ar.bump_ax[q, w] + dy * ar.bump_ay[q, w]
-            perp = -dx * ar.bump_ay[q, w] + dy * ar.bump_ax[q, w]
-            rad = ar.bump_radius[q, w]
-            sink = rad - ar.bump_height[q, w]
-            width = math.sqrt(max(rad * rad - sink * sink, 0.0))
-            if abs(along) <= half + reach and abs(perp) <= width + reach:
-                return True
-    return False
 
 
 def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | None,
@@ -154,93 +67,6 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
             _LAW(ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
             actuate(w, r, out[0], out[1], b.robots, b.mem)
             record(w, r, k, b.state, b.robots, b.mem, rec, b.arena, tm)
-
-
-def _plant_block_py(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | None,
-                    ext: ExtendedPlant | None) -> None:  # fmt: skip
-    """Advance worlds lo…lo+LANES−1 over control period k with the held wheel torques."""
-    tm = b.timing
-    t = k * tm.period
-    if ext is not None:
-        _POINT(b, lo, k, payload, ext, scr)
-        return
-    _LOAD_WORLD(scr, lo, b.arena)
-    for r in range(b.state.x.shape[0]):
-        if payload is not None:
-            for i in range(LANES):
-                apply_payload(payload, lo + i, r, t, b.state, b.robots)
-        near = _NEAR(b, lo, r)
-        _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
-        periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
-        _ADVANCE(scr, lo, near, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
-        _STORE(scr, r, lo, b.state)
-
-
-def _plant_point_block(b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant,
-                       scr: np.ndarray) -> None:  # fmt: skip
-    """The point-wise plant, world by world: worlds with plant extensions (and their batch).
-
-    ``scr`` is the block's scratch (its first entries hold the disturbance vector).
-    """
-    tm, st, rob, dist = b.timing, b.state, b.robots, b.dist
-    t = k * tm.period
-    dp = scr[:DIST_NP]
-    for i in range(LANES):
-        w = lo + i
-        xi = ext.xi[w]
-        xp = ext.xp[w]
-        wet_factors(ext.wet[w], t, ext.wet_now[w])
-        wear = xi[XI_WEAR] != 0
-        lugre = xi[XI_FMODEL] == LUGRE
-        plain = (xi[XI_FMODEL] == COULOMB_VISCOUS and not wear and ext.wet.shape[1] == 0
-                 and ext.slopes.shape[1] == 0 and ext.rough.shape[1] == 0)  # fmt: skip
-        features = (ext.slopes[w], ext.rough[w], ext.wet_now[w], xi, xp)
-        seed = b.platoon.seed[w]
-        for r in range(st.x.shape[0]):
-            if payload is not None:
-                apply_payload(payload, w, r, t, st, rob)
-            rx = ext.rx[w, r]
-            if wear:
-                d_tr = ext.travelled[r, w]
-                rx[RX_MU] = max(xp[XP_WEAR_FLOOR], 1.0 - xp[XP_WEAR_MU] * d_tr)
-                rx[RX_C] = max(xp[XP_WEAR_FLOOR], 1.0 - xp[XP_WEAR_C] * d_tr)
-            dp[DIST_FORCE] = dist.force[r, w]
-            dp[DIST_TORQUE] = dist.torque[r, w]
-            dp[DIST_FORCE_AMP] = dist.force_amplitude[r, w]
-            dp[DIST_TORQUE_AMP] = dist.torque_amplitude[r, w]
-            dp[DIST_FREQ] = dist.frequency[r, w]
-            dp[DIST_FORCE_NOISE] = dist.force_noise[r, w]
-            dp[DIST_TORQUE_NOISE] = dist.torque_noise[r, w]
-            nv = 0.0
-            nw = 0.0
-            if dist.force_noise[r, w] > 0.0 or dist.torque_noise[r, w] > 0.0:
-                nv = dist.force_noise[r, w] * hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
-                nw = dist.torque_noise[r, w] * hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
-            periodic = dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0
-            x0 = st.x[r, w]
-            y0 = st.y[r, w]
-            m = rob.mass[r, w]
-            L = rob.half_track[r, w]
-            rw = rob.wheel_radius[r, w]
-            force = (b.mem.tq_r[r, w] + b.mem.tq_l[r, w]) / rw
-            torque = (b.mem.tq_r[r, w] - b.mem.tq_l[r, w]) * L / rw
-            state = (x0, y0, st.theta[r, w], st.v[r, w], st.omega[r, w])
-            body = (force, torque, m, rob.inertia[r, w], L, 0.5 * m * b.arena.gravity[w])
-            noise = (dp, nv, nw, periodic)
-            steps = (t, tm.dt, tm.n_sub, tm.integrator)
-            surface = (ext.zones[w], ext.surface[w], ext.bumps[w], b.arena.friction_eps[w])
-            if plain:
-                x, y, th, v, om = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
-            else:
-                x, y, th, v, om = pa.advance_extended(state, body, noise, steps, surface, features, rx,
-                                                      lugre)  # fmt: skip
-            if wear:
-                ext.travelled[r, w] += math.hypot(x - x0, y - y0)
-            st.x[r, w] = x
-            st.y[r, w] = y
-            st.theta[r, w] = th
-            st.v[r, w] = v
-            st.omega[r, w] = om
 
 
 def _run_py(b: Batch, blocks: tuple[int, int], k0: int, k1: int, scratch: np.ndarray,
@@ -277,7 +103,7 @@ BUILTIN_LAWS: dict[Callable[..., None], str] = {
 }  # fmt: skip
 _LAW = proposed_asmc_law
 # Rebound by kernel_for: the law's control step and the plant of a block width and math path.
-_control_block = _plant_block = _ADVANCE = _LOAD = _LOAD_WORLD = _STORE = _DISTURB = _NEAR = _POINT = None
+_control_block = _plant_block = None
 
 
 def control_for(law: Callable[..., None], from_python: bool = True) -> Callable[..., None]:
@@ -355,13 +181,13 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     v = pl.variant(lanes, scalar, n_zones, n_bumps)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
     tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}"
-    near = inner(pp.rebind(near_bumps, f"near_bumps_{lanes}", LANES=lanes))
-    point = inner(pp.rebind(_plant_point_block, f"_plant_point_{lanes}", LANES=lanes))
+    near = inner(pp.rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    point = inner(pp.rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)
     plant = inner(cache=cache)(pp.rebind(
-        _plant_block_py, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot, _LOAD_WORLD=v.load_world,
-        _STORE=v.store_robot,
-        _DISTURB=v.disturbances, _NEAR=near, _POINT=point, LANES=lanes))  # fmt: skip
+        period.plant_period, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
+        _LOAD_WORLD=v.load_world, _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near,
+        _POINT=point, LANES=lanes))  # fmt: skip
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
     return entry(cache=cache, nogil=True)(

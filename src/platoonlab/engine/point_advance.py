@@ -8,7 +8,7 @@ the paper's plant (:func:`~platoonlab.engine.plant_point.deriv`) and
 :data:`advance_extended` with the plant extensions
 (:func:`~platoonlab.engine.plant_point.deriv_extended`) and the LuGre bristle step. The
 embedded kernel calls them for the worlds of a batch that use a plant extension
-(:func:`platoonlab.engine.kernel._plant_point_block`).
+(:func:`platoonlab.engine.period.point_period`).
 """
 
 from __future__ import annotations
