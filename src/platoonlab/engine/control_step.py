@@ -73,6 +73,7 @@ from platoonlab.engine.layout import (
     YAW_RATE,
 )
 from platoonlab.engine.messages import heard, measure, send
+from platoonlab.engine.plant_point import rebind
 from platoonlab.engine.recording import record as record  # step 4, re-exported
 from platoonlab.engine.recording import zone_at as zone_at
 from platoonlab.model import robot as _robot
@@ -81,8 +82,13 @@ from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
 
 
 def _inline(f):  # noqa: ANN001, ANN202
-    """A compiled helper without reference counting of the arrays it is passed."""
-    return inner(f.py_func, forceinline=True)
+    """A copy of a compiled helper for the step: inlined, no reference counting, no wrappers.
+
+    The copy gets a name of its own: numba's disk cache keys a function by its name and
+    file, not by its options, so a same-named copy would share (and overwrite) the cache
+    entry of the original, which Python calls and which needs its wrapper.
+    """
+    return inner(rebind(f.py_func, f"{f.py_func.__name__}_in_step"), forceinline=True)
 
 
 # The step's helpers, compiled without reference counting: the bundles passed around are

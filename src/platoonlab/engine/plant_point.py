@@ -47,11 +47,7 @@ from platoonlab.model.terrain import (
 # inline, and the calls cost ~20% of a step. Same operations in the same order, so
 # bit-identical. deriv_extended itself stays a call: inlining its five RK4/Euler call sites
 # too gains ~8% more but doubles the cold compile. Stribeck/LuGre stay calls.
-_zone_index = njit(cache=True, inline="always")(zone_index.py_func)
-_terrain_gradient = njit(cache=True, inline="always")(terrain_gradient.py_func)
-_wheel_friction = njit(cache=True, inline="always")(wheel_friction.py_func)
-_body_friction = njit(cache=True, inline="always")(body_friction.py_func)
-_bump_gradient = njit(cache=True, inline="always")(bump_gradient.py_func)
+# (The copies are made below rebind(), under names of their own: see rebind.)
 
 
 @njit(cache=True, inline="always")
@@ -355,3 +351,14 @@ def rebind(fn: Callable[..., object], name: str, **names: object) -> Callable[..
     out = types.FunctionType(fn.__code__, glb, qualname, fn.__defaults__)
     out.__qualname__ = qualname
     return out
+
+
+def _inline_copy(f):  # noqa: ANN001, ANN202
+    return njit(cache=True, inline="always")(rebind(f.py_func, f"{f.py_func.__name__}_in_point"))
+
+
+_zone_index = _inline_copy(zone_index)
+_terrain_gradient = _inline_copy(terrain_gradient)
+_wheel_friction = _inline_copy(wheel_friction)
+_body_friction = _inline_copy(body_friction)
+_bump_gradient = _inline_copy(bump_gradient)
