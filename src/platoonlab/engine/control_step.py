@@ -11,9 +11,7 @@ At each control instant t_k = k·T_c and for each robot, leader first
    the two halves, so that a Python policy can be put there instead);
 3. :func:`actuate` — (F, τ) to saturated wheel torques, held over the period;
 4. :func:`~platoonlab.engine.recording.record` — the time series row (when kept) and the
-   running metric sums (:mod:`platoonlab.engine.recording`; re-exported here, with
-   :func:`~platoonlab.engine.recording.zone_at`, for the engines that import them from
-   this module).
+   running metric sums (:mod:`platoonlab.engine.recording`).
 
 A robot whose state has diverged (§9.10) stops its world: :func:`fail` marks it.
 
@@ -74,8 +72,6 @@ from platoonlab.engine.layout import (
 )
 from platoonlab.engine.messages import heard, measure, send
 from platoonlab.engine.plant_point import rebind
-from platoonlab.engine.recording import record as record  # step 4, re-exported
-from platoonlab.engine.recording import zone_at as zone_at
 from platoonlab.model import robot as _robot
 from platoonlab.platoon import query, reference
 from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE

@@ -28,11 +28,11 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
-from platoonlab.engine.control_step import zone_at
 from platoonlab.engine.features import apply_payload, hash_uniform
 from platoonlab.engine.kernel import control_for
 from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
 from platoonlab.engine.mjcf import build_mjcf
+from platoonlab.engine.recording import zone_at
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.metrics.tracking import acc_from_log

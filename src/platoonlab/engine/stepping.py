@@ -33,11 +33,12 @@ from platoonlab.engine import kernel
 from platoonlab.engine import plant as pl
 from platoonlab.engine import plant_point as pp
 from platoonlab.engine.batch import Batch
-from platoonlab.engine.control_step import actuate, fail, observe, record
+from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
 from platoonlab.engine.jit import entry
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
+from platoonlab.engine.recording import record
 from platoonlab.engine.result import RunResult
 from platoonlab.engine.vecmath import LANES
 from platoonlab.scenario.compile import CompiledScenario
