@@ -38,6 +38,13 @@ from platoonlab.engine.batch import RK4, Disturbance
 from platoonlab.engine.jit import inner
 from platoonlab.engine.plant_point import SOURCE_DIGEST
 from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the helpers use)
+    B_AX,
+    B_AY,
+    B_CX,
+    B_CY,
+    B_HALF,
+    B_R2,
+    B_SINK2,
     BUMPS,
     C0,
     DV1,
@@ -55,13 +62,21 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     MASS,
     MU0,
     NB,
+    NBR,
     NOISE_V,
     NOISE_W,
     NSCRATCH,
     NZ,
+    NZR,
     OMEGA,
     THETA,
     TORQUE,
+    Z_C,
+    Z_MU,
+    Z_X0,
+    Z_X1,
+    Z_Y0,
+    Z_Y1,
     ZONES,
     Q,
     V,
@@ -109,26 +124,27 @@ def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: floa
     mu = s[MU0 + i]
     cc = s[C0 + i]
     for z in range(NZ - 1, -1, -1):
-        o = ZONES + 6 * Q * z + i
-        inside = (s[o] <= xq) & (xq < s[o + Q]) & (s[o + 2 * Q] <= yq) & (yq < s[o + 3 * Q])
+        o = ZONES + NZR * Q * z + i
+        inside = ((s[o + Z_X0 * Q] <= xq) & (xq < s[o + Z_X1 * Q]) & (s[o + Z_Y0 * Q] <= yq)
+                  & (yq < s[o + Z_Y1 * Q]))
         # Loaded unconditionally: a load under the condition would stop the vectorizer.
-        zone_mu = s[o + 4 * Q]
-        zone_c = s[o + 5 * Q]
+        zone_mu = s[o + Z_MU * Q]
+        zone_c = s[o + Z_C * Q]
         mu = zone_mu if inside else mu
         cc = zone_c if inside else cc
     gx = 0.0
     gy = 0.0
     if near:
         for b in range(NB):
-            o = BUMPS + 7 * Q * b + i
-            ax = s[o + 2 * Q]
-            ay = s[o + 3 * Q]
-            dx = xq - s[o]
-            dy = yq - s[o + Q]
+            o = BUMPS + NBR * Q * b + i
+            ax = s[o + B_AX * Q]
+            ay = s[o + B_AY * Q]
+            dx = xq - s[o + B_CX * Q]
+            dy = yq - s[o + B_CY * Q]
             along = dx * ax + dy * ay
             perp = -dx * ay + dy * ax
-            root2 = s[o + 5 * Q] - perp * perp
-            on = (abs(along) <= s[o + 4 * Q]) & (root2 > s[o + 6 * Q])
+            root2 = s[o + B_R2 * Q] - perp * perp
+            on = (abs(along) <= s[o + B_HALF * Q]) & (root2 > s[o + B_SINK2 * Q])
             slope = -perp / math.sqrt(root2 if on else 1.0)
             gx = gx + slope * -ay if on else gx
             gy = gy + slope * ax if on else gy

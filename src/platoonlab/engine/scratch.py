@@ -29,6 +29,11 @@ DIST_ROWS = ("dv1", "dw1", "dvm", "dwm", "dv4", "dw4", "noise_v", "noise_w")
 ZONE_ROWS = ("x0", "x1", "y0", "y1", "mu", "c")
 #: Rows of each bump: centre, unit axis, half length, r² and (r − height)².
 BUMP_ROWS = ("cx", "cy", "ax", "ay", "half_length", "r2", "sink2")
+#: Row of each field within a zone's and a bump's rows (zone z's μ is at
+#: ``ZONES + (len(ZONE_ROWS)·z + Z_MU)·Q``).
+Z_X0, Z_X1, Z_Y0, Z_Y1, Z_MU, Z_C = range(len(ZONE_ROWS))
+B_CX, B_CY, B_AX, B_AY, B_HALF, B_R2, B_SINK2 = range(len(BUMP_ROWS))
+NZR, NBR = len(ZONE_ROWS), len(BUMP_ROWS)
 
 
 def layout(lanes: int, n_zones: int, n_bumps: int) -> dict[str, int]:
@@ -98,24 +103,24 @@ def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
         s[MU0 + i] = arena.default_mu[w]
         s[C0 + i] = arena.default_c[w]
         for z in range(NZ):
-            o = ZONES + 6 * Q * z + i
-            s[o] = arena.zone_x0[z, w]
-            s[o + Q] = arena.zone_x1[z, w]
-            s[o + 2 * Q] = arena.zone_y0[z, w]
-            s[o + 3 * Q] = arena.zone_y1[z, w]
-            s[o + 4 * Q] = arena.zone_mu[z, w]
-            s[o + 5 * Q] = arena.zone_c[z, w]
+            o = ZONES + NZR * Q * z + i
+            s[o + Z_X0 * Q] = arena.zone_x0[z, w]
+            s[o + Z_X1 * Q] = arena.zone_x1[z, w]
+            s[o + Z_Y0 * Q] = arena.zone_y0[z, w]
+            s[o + Z_Y1 * Q] = arena.zone_y1[z, w]
+            s[o + Z_MU * Q] = arena.zone_mu[z, w]
+            s[o + Z_C * Q] = arena.zone_c[z, w]
         for b in range(NB):
-            o = BUMPS + 7 * Q * b + i
+            o = BUMPS + NBR * Q * b + i
             r = arena.bump_radius[b, w]
             sink = r - arena.bump_height[b, w]
-            s[o] = arena.bump_cx[b, w]
-            s[o + Q] = arena.bump_cy[b, w]
-            s[o + 2 * Q] = arena.bump_ax[b, w]
-            s[o + 3 * Q] = arena.bump_ay[b, w]
-            s[o + 4 * Q] = arena.bump_half_length[b, w]
-            s[o + 5 * Q] = r * r
-            s[o + 6 * Q] = sink * sink
+            s[o + B_CX * Q] = arena.bump_cx[b, w]
+            s[o + B_CY * Q] = arena.bump_cy[b, w]
+            s[o + B_AX * Q] = arena.bump_ax[b, w]
+            s[o + B_AY * Q] = arena.bump_ay[b, w]
+            s[o + B_HALF * Q] = arena.bump_half_length[b, w]
+            s[o + B_R2 * Q] = r * r
+            s[o + B_SINK2 * Q] = sink * sink
 
 
 @inner(error_model="numpy")
