@@ -14,8 +14,7 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
-from platoonlab.engine import kernel
-from platoonlab.engine import plant as pl
+from platoonlab.engine import kernel, scratch
 from platoonlab.engine.layout import (
     NONFINITE,
     OK,
@@ -98,7 +97,7 @@ class EmbeddedBatch:
         law = controllers[0].law
         self.lanes = kernel.block_width(len(worlds))
         scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
-        self._run = kernel.kernel_for(law, scalar, self.lanes, *pl.counts(self.batch.arena))
+        self._run = kernel.kernel_for(law, scalar, self.lanes, *scratch.counts(self.batch.arena))
         self.k = 0
         self.threads = threads
 

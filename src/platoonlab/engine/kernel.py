@@ -42,6 +42,8 @@ from platoonlab.engine.features import (
 from platoonlab.engine.jit import entry, inner
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.recording import record
+from platoonlab.engine.scratch import counts
+from platoonlab.engine.scratch import layout as scratch_layout
 from platoonlab.engine.vecmath import LANES, SCALAR, WIDTH
 
 
@@ -168,7 +170,7 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
         Worlds per block (:func:`block_width`).
     n_zones, n_bumps : int
         Friction zones and bumps per world of the batch
-        (:func:`platoonlab.engine.plant.counts`): the plant is compiled for them.
+        (:func:`platoonlab.engine.scratch.counts`): the plant is compiled for them.
 
     Returns
     -------
@@ -221,7 +223,7 @@ def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: t
     """
     n_blocks = -(-b.n_worlds // lanes)
     n = min(max(1, threads or numba.get_num_threads()), n_blocks)
-    scratch = np.zeros((n_blocks, pl.layout(lanes, *pl.counts(b.arena))["NSCRATCH"]))
+    scratch = np.zeros((n_blocks, scratch_layout(lanes, *counts(b.arena))["NSCRATCH"]))
     if n == 1:
         run(b, (0, n_blocks), k0, k1, scratch, *features)
         return

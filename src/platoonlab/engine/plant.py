@@ -82,7 +82,6 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     V,
     X,
     Y,
-    counts,
     disturbances,
     layout,
     load_robot,
@@ -310,7 +309,7 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> Pla
         when :data:`~platoonlab.engine.vecmath.SCALAR` is set or ``lanes`` is not a multiple
         of the vector width.
     n_zones, n_bumps : int
-        Zones and bumps per world of the batch (:func:`counts`).
+        Zones and bumps per world of the batch (:func:`platoonlab.engine.scratch.counts`).
     """
     scalar = scalar or vecmath.SCALAR or lanes % max(vecmath.WIDTH, 1) != 0
     tag = f"{lanes}_{n_zones}_{n_bumps}_{'scalar' if scalar else 'vector'}"

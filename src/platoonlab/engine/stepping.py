@@ -29,8 +29,7 @@ from numba import njit
 
 from platoonlab.control.base import DynamicController
 from platoonlab.control.baselines import constant_law
-from platoonlab.engine import kernel
-from platoonlab.engine import plant as pl
+from platoonlab.engine import kernel, scratch
 from platoonlab.engine import plant_point as pp
 from platoonlab.engine.batch import Batch
 from platoonlab.engine.control_step import actuate, fail, observe
@@ -156,7 +155,7 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int
         Worlds per block.
     n_zones, n_bumps : int
         Friction zones and bumps per world of the batch
-        (:func:`platoonlab.engine.plant.counts`).
+        (:func:`platoonlab.engine.scratch.counts`).
     """
     run = kernel.kernel_for(constant_law, scalar, lanes, n_zones, n_bumps)
     plant = run.py_func.__globals__["_plant_block"]
@@ -239,10 +238,10 @@ class StepBatch:
         self.batch: Batch = self._eb.batch
         f = self._eb.features
         n_blocks = -(-self.n_worlds // self.lanes)
-        shape = pl.counts(self.batch.arena)
+        shape = scratch.counts(self.batch.arena)
         self._act = act_phase_for(self._scalar, self.lanes, *shape)
-        self._feat = (np.zeros((n_blocks, pl.layout(self.lanes, *shape)["NSCRATCH"])), f.sensing, f.channel,
-                      f.payload, f.plant)  # fmt: skip
+        work = np.zeros((n_blocks, scratch.layout(self.lanes, *shape)["NSCRATCH"]))
+        self._feat = (work, f.sensing, f.channel, f.payload, f.plant)
         W, R = self.n_worlds, self.n_robots
         self._none = np.zeros((W, R, 0))
         self._entry: Callable[..., None] | None = None
