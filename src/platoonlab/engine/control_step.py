@@ -59,7 +59,7 @@ from platoonlab.engine.features import (
     Channel,
     Sensing,
 )
-from platoonlab.engine.jit import inner
+from platoonlab.engine.jit import inner, rebind
 from platoonlab.engine.layout import (
     NONFINITE,
     OK,
@@ -71,7 +71,6 @@ from platoonlab.engine.layout import (
     YAW_RATE,
 )
 from platoonlab.engine.messages import heard, measure, send
-from platoonlab.engine.plant_point import rebind
 from platoonlab.model import robot as _robot
 from platoonlab.platoon import query, reference
 from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE

@@ -10,7 +10,10 @@ arrays from Python objects is about a second of compile time, and the C wrapper 
 
 from __future__ import annotations
 
+import hashlib
+import types
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from numba import njit
@@ -44,3 +47,57 @@ def entry(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
     """
     opts = {"cache": True, "_nrt": False, "no_cfunc_wrapper": True, **options}
     return njit(**opts)(fn) if fn is not None else njit(**opts)
+
+
+def _source_digest() -> str:
+    """A short digest of every compiled source of the package (engine, control, model, platoon).
+
+    Compiled loops inline functions of other modules, and numba's disk cache checks only
+    the file that defines a function: a loop cached before ``plant.py`` changed would keep
+    the old plant. Names carrying this digest make every change a new cache entry.
+    """
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha1()
+    for sub in ("engine", "control", "model", "platoon"):
+        for f in sorted((root / sub).glob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:10]
+
+
+#: Appended to the name of every re-created function (see :func:`rebind`).
+SOURCE_DIGEST = _source_digest()
+
+
+def rebind(fn: Callable[..., object], name: str, *, namespace: dict | None = None,
+           **names: object) -> Callable[..., object]:  # fmt: skip
+    """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
+
+    One source, several compiled specialisations: numba cannot cache a kernel that takes a
+    function argument. The distinct name, suffixed with :data:`SOURCE_DIGEST`, keeps their
+    on-disk caches apart and fresh.
+
+    Parameters
+    ----------
+    fn : callable
+        A plain Python function (for a numba dispatcher, its ``py_func``).
+    name : str
+        Distinct per specialisation; the copy's ``__name__`` and ``__qualname__`` are
+        ``name`` followed by :data:`SOURCE_DIGEST`.
+    namespace : dict, optional
+        The copy's globals (shared with other copies that should call each other); by
+        default a copy of ``fn``'s module globals.
+    **names : object
+        Globals to rebind in the copy (the original's other globals are shared by value).
+
+    Returns
+    -------
+    callable
+        The copy, not compiled (wrap it in ``njit``).
+    """
+    glb = dict(fn.__globals__) if namespace is None else namespace
+    glb.update(names)
+    qualname = f"{name}_{SOURCE_DIGEST}"
+    out = types.FunctionType(fn.__code__, glb, qualname, fn.__defaults__)
+    out.__qualname__ = qualname
+    return out

@@ -30,7 +30,6 @@ from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.engine import period
 from platoonlab.engine import plant as pl
-from platoonlab.engine import plant_point as pp
 from platoonlab.engine.batch import Batch
 from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.features import (
@@ -39,7 +38,7 @@ from platoonlab.engine.features import (
     Payload,
     Sensing,
 )
-from platoonlab.engine.jit import entry, inner
+from platoonlab.engine.jit import entry, inner, rebind
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.recording import record
 from platoonlab.engine.scratch import counts
@@ -135,8 +134,8 @@ def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., N
         def adapter(p, z, inp, dt, out):  # noqa: ANN001, ANN202
             law(p, z, inp, dt, out)
 
-        return wrap(cache=False)(pp.rebind(_control_block_py, f"_control_custom{where}", _LAW=njit(adapter)))
-    return wrap(pp.rebind(_control_block_py, f"_control_{name}{where}", _LAW=law))
+        return wrap(cache=False)(rebind(_control_block_py, f"_control_custom{where}", _LAW=njit(adapter)))
+    return wrap(rebind(_control_block_py, f"_control_{name}{where}", _LAW=law))
 
 
 def block_width(n_worlds: int) -> int:
@@ -183,17 +182,17 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     v = pl.variant(lanes, scalar, n_zones, n_bumps)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
     tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}"
-    near = inner(pp.rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
-    point = inner(pp.rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
+    near = inner(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)
-    plant = inner(cache=cache)(pp.rebind(
+    plant = inner(cache=cache)(rebind(
         period.plant_period, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
         _LOAD_WORLD=v.load_world, _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near,
         _POINT=point, LANES=lanes))  # fmt: skip
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
     return entry(cache=cache, nogil=True)(
-        pp.rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
+        rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
     )
 
 

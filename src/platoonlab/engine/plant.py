@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import functools
 import math
-import types
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -35,8 +34,7 @@ import numpy as np
 
 from platoonlab.engine import scratch, vecmath
 from platoonlab.engine.batch import RK4, Disturbance
-from platoonlab.engine.jit import inner
-from platoonlab.engine.plant_point import SOURCE_DIGEST
+from platoonlab.engine.jit import inner, rebind
 from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the helpers use)
     B_AX,
     B_AY,
@@ -296,9 +294,8 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> Pla
     """The plant for blocks of ``lanes`` worlds with ``n_zones`` zones and ``n_bumps`` bumps.
 
     One source: every helper is re-created with the constants of :func:`layout` and the
-    math functions of the path, under a distinct name (suffixed with
-    :data:`~platoonlab.engine.plant_point.SOURCE_DIGEST`) so that numba's disk cache keeps the
-    variants apart and fresh.
+    math functions of the path, under a distinct name (:func:`~platoonlab.engine.jit.rebind`)
+    so that numba's disk cache keeps the variants apart and fresh.
 
     Parameters
     ----------
@@ -319,9 +316,8 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> Pla
     g["SIN"], g["COS"], g["TANH"] = (vecmath.ssin, vecmath.scos, vecmath.stanh) if scalar else vector
     for name in _HELPERS:
         py = globals()[name].py_func
-        # One shared globals dict, so that the helpers call each other's variants.
-        fn = types.FunctionType(py.__code__, g, f"{name}_{tag}_{SOURCE_DIGEST}")
-        fn.__qualname__ = fn.__name__
+        # One shared namespace, so that the helpers call each other's variants.
+        fn = rebind(py, f"{name}_{tag}", namespace=g)
         g[name] = inner(error_model="numpy", forceinline=name in _INLINE)(fn)
     return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
                         g["disturbances"], g["advance"])  # fmt: skip

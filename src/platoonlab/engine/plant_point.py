@@ -14,16 +14,13 @@ the engines compile their kernels with, lives here too.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import types
-from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 from platoonlab.engine import features as xt
+from platoonlab.engine.jit import rebind
 from platoonlab.model.friction import (
     body_friction,
     lugre_advance,
@@ -301,56 +298,6 @@ def deriv_extended(
     fv, fw = _body_friction(fr, fl, L)
     gv, gw = _body_friction(gr, gl, L)
     return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
-
-
-def _source_digest() -> str:
-    """A short digest of every compiled source of the package (engine, control, model, platoon).
-
-    Compiled loops inline functions of other modules, and numba's disk cache checks only
-    the file that defines a function: a loop cached before ``plant.py`` changed would keep
-    the old plant. Names carrying this digest make every change a new cache entry.
-    """
-    root = Path(__file__).resolve().parents[1]
-    h = hashlib.sha1()
-    for sub in ("engine", "control", "model", "platoon"):
-        for f in sorted((root / sub).glob("*.py")):
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
-    return h.hexdigest()[:10]
-
-
-#: Appended to the name of every re-created function (see :func:`rebind`).
-SOURCE_DIGEST = _source_digest()
-
-
-def rebind(fn: Callable[..., object], name: str, **names: object) -> Callable[..., object]:
-    """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
-
-    One source, several compiled specialisations: numba cannot cache a kernel that takes a
-    function argument. The distinct name, suffixed with :data:`SOURCE_DIGEST`, keeps their
-    on-disk caches apart and fresh.
-
-    Parameters
-    ----------
-    fn : callable
-        A plain Python function (for a numba dispatcher, its ``py_func``).
-    name : str
-        Distinct per specialisation; the copy's ``__name__`` and ``__qualname__`` are
-        ``name`` followed by :data:`SOURCE_DIGEST`.
-    **names : object
-        Globals to rebind in the copy (the original's other globals are shared by value).
-
-    Returns
-    -------
-    callable
-        The copy, not compiled (wrap it in ``njit``).
-    """
-    glb = dict(fn.__globals__)
-    glb.update(names)
-    qualname = f"{name}_{SOURCE_DIGEST}"
-    out = types.FunctionType(fn.__code__, glb, qualname, fn.__defaults__)
-    out.__qualname__ = qualname
-    return out
 
 
 def _inline_copy(f):  # noqa: ANN001, ANN202

@@ -18,7 +18,8 @@ import math
 import numpy as np
 from numba import njit
 
-from platoonlab.engine.plant_point import deriv, deriv_extended, lugre_step, rebind
+from platoonlab.engine.jit import rebind
+from platoonlab.engine.plant_point import deriv, deriv_extended, lugre_step
 from platoonlab.scenario.compile import (
     DIST_FORCE,
     DIST_FORCE_AMP,

@@ -30,12 +30,11 @@ from numba import njit
 from platoonlab.control.base import DynamicController
 from platoonlab.control.baselines import constant_law
 from platoonlab.engine import kernel, scratch
-from platoonlab.engine import plant_point as pp
 from platoonlab.engine.batch import Batch
 from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
-from platoonlab.engine.jit import entry
+from platoonlab.engine.jit import entry, rebind
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
 from platoonlab.engine.recording import record
 from platoonlab.engine.result import RunResult
@@ -161,7 +160,7 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int
     plant = run.py_func.__globals__["_plant_block"]
     tag = plant.py_func.__name__.removeprefix("_plant_constant_")
     return entry(nogil=True)(
-        pp.rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))  # fmt: skip
+        rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))  # fmt: skip
 
 
 def placeholder(name: str = "python", state_names: Sequence[str] = ()) -> DynamicController:
