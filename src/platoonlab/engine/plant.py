@@ -186,6 +186,7 @@ def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, o
 @inner(error_model="numpy")
 def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
     """One classical RK4 step of every world of the block (``docs/model.md`` §10.1)."""
+    vecmath.wide_vectors()
     h = 0.5 * dt
     s6 = dt / 6.0
     for i in range(LANES):
@@ -208,6 +209,7 @@ def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
 def _euler_step(s: np.ndarray, dt: float, near: bool) -> None:
     """One semi-implicit Euler step: velocities first, then the pose with the new heading
     (``docs/model.md`` §10.2)."""
+    vecmath.wide_vectors()
     for i in range(LANES):
         x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
         _, _, _, dvdt, dwdt = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near)
@@ -252,6 +254,7 @@ def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int,
     dist : Disturbance
         Disturbance parameters per robot (R, Wp).
     """
+    vecmath.wide_vectors()
     for j in range(n_sub):
         if periodic:
             periodic_disturbances(s, r, lo, t + j * dt, dt, dist)

@@ -127,6 +127,24 @@ def _vectorizable(fn: str) -> Callable[[float], float]:
     return call
 
 
+@intrinsic
+def wide_vectors(typingctx):  # noqa: ANN001, ANN201, ARG001
+    """Let the vectorizer use the full register width in the function that calls this.
+
+    LLVM's tuning for recent x86 server cores prefers 256-bit vectors even where AVX-512
+    is present; the world loops are pure arithmetic that runs about 1.5× faster with
+    512-bit ones. The call marks its caller's LLVM function with
+    ``"prefer-vector-width"="512"`` (a no-op without AVX-512) and emits no code.
+    """
+
+    def codegen(context, builder, signature, args):  # noqa: ANN001, ANN202, ARG001
+        if _ISA == "e":
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+
+    return types.none(), codegen
+
+
 #: sin, cos, tanh for the plant's world loops: libmvec in vectorized loops, else libm.
 vsin = _vectorizable("sin")
 vcos = _vectorizable("cos")

@@ -76,16 +76,23 @@ def project(x: float, y: float, hint: int, path: PathTable) -> tuple[float, int]
     n = px.shape[0]
     best = hint
     best_d = 1e300
-    for off in range(-window, window + 1):
-        i = hint + off
-        if closed:
-            i = i % n
-        elif i < 0 or i >= n:
-            continue
+    # Candidates hint − window … hint + window in that order (the first nearest wins); on
+    # a closed path the index wraps by a comparison, not a division per candidate.
+    lo = hint - window
+    hi = hint + window + 1
+    if closed:
+        i = lo % n
+    else:
+        i = max(lo, 0)
+        hi = min(hi, n)
+    for _ in range(max(hi - (lo if closed else i), 0)):
         d = (px[i] - x) ** 2 + (py[i] - y) ** 2
         if d < best_d:
             best_d = d
             best = i
+        i += 1
+        if i == n:
+            i = 0
     # Refine on the two segments around the nearest point.
     s_best = best * ds
     d_best = best_d
