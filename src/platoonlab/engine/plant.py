@@ -185,7 +185,21 @@ def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, o
 
 @inner(error_model="numpy")
 def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
-    """One classical RK4 step of every world of the block (``docs/model.md`` §10.1)."""
+    """One classical RK4 step of every world of the block (``docs/model.md`` §10.1).
+
+    Two copies of the world loop, with and without the bump terms: the flag is a constant
+    in each, so the loop that runs away from bumps has none of their arithmetic.
+    """
+    vecmath.wide_vectors()
+    if near:
+        _rk4_lanes(s, dt, True)
+    else:
+        _rk4_lanes(s, dt, False)
+
+
+@inner(error_model="numpy", forceinline=True)
+def _rk4_lanes(s: np.ndarray, dt: float, near: bool) -> None:
+    """The world loop of :func:`_rk4_step`."""
     vecmath.wide_vectors()
     h = 0.5 * dt
     s6 = dt / 6.0
@@ -208,7 +222,17 @@ def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
 @inner(error_model="numpy")
 def _euler_step(s: np.ndarray, dt: float, near: bool) -> None:
     """One semi-implicit Euler step: velocities first, then the pose with the new heading
-    (``docs/model.md`` §10.2)."""
+    (``docs/model.md`` §10.2); the world loop twice, as in :func:`_rk4_step`."""
+    vecmath.wide_vectors()
+    if near:
+        _euler_lanes(s, dt, True)
+    else:
+        _euler_lanes(s, dt, False)
+
+
+@inner(error_model="numpy", forceinline=True)
+def _euler_lanes(s: np.ndarray, dt: float, near: bool) -> None:
+    """The world loop of :func:`_euler_step`."""
     vecmath.wide_vectors()
     for i in range(LANES):
         x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
@@ -288,8 +312,9 @@ class PlantVariant(NamedTuple):
 
 
 _HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
-            "wheel_forces", "derivative", "_rk4_step", "_euler_step", "advance")  # fmt: skip
-_INLINE = ("wheel_forces", "derivative")
+            "wheel_forces", "derivative", "_rk4_lanes", "_rk4_step", "_euler_lanes", "_euler_step",
+            "advance")  # fmt: skip
+_INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
 
 
 @functools.cache
