@@ -135,7 +135,10 @@ def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., N
             law(p, z, inp, dt, out)
 
         return wrap(cache=False)(rebind(_control_block_py, f"_control_custom{where}", _LAW=njit(adapter)))
-    return wrap(rebind(_control_block_py, f"_control_{name}{where}", _LAW=law))
+    # The built-in law inlined into the step (a call through its array arguments costs more
+    # than the law's own arithmetic); its copy is named apart from the one Python calls.
+    step_law = inner(rebind(law.py_func, f"{law.py_func.__name__}_in_step"), forceinline=True)
+    return wrap(rebind(_control_block_py, f"_control_{name}{where}", _LAW=step_law))
 
 
 def block_width(n_worlds: int) -> int:
