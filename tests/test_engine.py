@@ -69,6 +69,11 @@ def test_divergence_stops_with_robot_time_and_cause() -> None:
     # in a batch, diverged worlds are flagged instead
     res = embedded.run_batch([world], [world.controller("proposed")], raise_on_divergence=False)
     assert res[0].extra["diverged"][0] == 2
+    # raised from a batch, the error names the world that diverged (the second here)
+    calm = world_from(scenario_dict("paper-short"))
+    with pytest.raises(SimulationDiverged) as info:
+        embedded.run_batch([calm, world], [calm.controller("proposed"), world.controller("proposed")])
+    assert info.value.world == 1
 
 
 def test_runaway_and_non_finite_states_are_reported() -> None:

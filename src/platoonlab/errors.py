@@ -21,8 +21,8 @@ class SimulationDiverged(PlatoonlabError, RuntimeError):
     cause : str
         Human readable cause (e.g. ``"speed 31.2 m/s exceeds the runaway limit 20 m/s"``).
     world : int
-        Index of the world in its batch (0 for a run on its own); the built-in
-        engines always leave it at 0.
+        Index of the world in its batch (0 for a run on its own, and on the MuJoCo
+        engine, which runs one world at a time).
     """
 
     def __init__(self, robot: str, time: float, cause: str, world: int = 0) -> None:

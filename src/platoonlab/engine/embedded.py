@@ -156,7 +156,7 @@ class EmbeddedBatch:
             )  # fmt: skip
             st = b.rec.status[i]
             if st[STATUS_CAUSE] != OK:
-                err = diverged_error(w, st, tm.control_period)
+                err = diverged_error(w, st, tm.control_period, i)
                 if raise_on_divergence:
                     raise err
                 res.extra["diverged"] = np.array([st[STATUS_CAUSE], st[STATUS_ROBOT], st[STATUS_SAMPLE]])
@@ -199,7 +199,8 @@ def run_batch(
     return eb.results(raise_on_divergence=raise_on_divergence)
 
 
-def diverged_error(w: CompiledScenario, st: np.ndarray, period: float) -> SimulationDiverged:
+def diverged_error(w: CompiledScenario, st: np.ndarray, period: float,
+                   index: int = 0) -> SimulationDiverged:  # fmt: skip
     """The :class:`SimulationDiverged` of a world's status row (cause, robot, sample).
 
     Parameters
@@ -210,12 +211,15 @@ def diverged_error(w: CompiledScenario, st: np.ndarray, period: float) -> Simula
         Its status row ``(NSTATUS,)`` int64: cause, robot, control sample.
     period : float
         The control period T_c (s), to turn the sample into a time.
+    index : int
+        The world's index in its batch (0 for a run on its own).
     """
     lim = w.scenario.limits
     cause = _CAUSES[int(st[STATUS_CAUSE])].format(
         maxv=lim.max_speed, maxw=lim.max_yaw_rate, maxe=lim.max_tracking_error
     )
-    return SimulationDiverged(w.names[int(st[STATUS_ROBOT])], float(st[STATUS_SAMPLE]) * period, cause)
+    return SimulationDiverged(w.names[int(st[STATUS_ROBOT])], float(st[STATUS_SAMPLE]) * period, cause,
+                              index)  # fmt: skip
 
 
 def run(world: CompiledScenario, controller: DynamicController | str, *, log: bool = True) -> RunResult:
