@@ -40,7 +40,7 @@ def leader_rhs(
     x, y, th, v, om, iv, iw = X[0], X[1], X[2], X[3], X[4], X[5], X[6]
     k1, k2, k3, vd = kin[0], kin[1], kin[2], kin[3]
     xr, yr, thr, kap = path_point(start + vd * t,
-                                   PathTable(px, py, pth, pk, ds, length, True, turn, 0), False)
+                                   PathTable(px, py, pth, pk, ds, length, True, turn, 0, px[:1]), False)
     e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
     vc, wc = kinematic_control(e1, e2, e3, vd, vd * kap, k1, k2, k3)
     ev = v - vc

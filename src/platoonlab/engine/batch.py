@@ -71,6 +71,7 @@ class PathTable(NamedTuple):
     closed: bool
     turn: float  # heading gained over a closed loop, rad
     window: int  # projection search half-width, points
+    reach: np.ndarray  # (2·window + 1,) m: reach[m] ≤ distance of any two waypoints ≥ m steps apart
 
 
 class PlantState(NamedTuple):
@@ -234,8 +235,38 @@ def path_table(world: CompiledScenario) -> PathTable:
     """
     p = world.path
     turn = float(2 * np.pi * np.round((p.heading[-1] - p.heading[0]) / (2 * np.pi)))
+    window = int(1.0 / p.ds) + 2
     return PathTable(p.x, p.y, p.heading, p.curvature, float(p.ds), float(p.length),
-                     bool(p.closed), turn, int(1.0 / p.ds) + 2)  # fmt: skip
+                     bool(p.closed), turn, window, chord_reach(p.x, p.y, bool(p.closed), window))  # fmt: skip
+
+
+def chord_reach(x: np.ndarray, y: np.ndarray, closed: bool, window: int) -> np.ndarray:
+    """Lower bounds of the straight distance between waypoints by their steps apart.
+
+    ``reach[m] = min over m ≤ k ≤ 2·window of min_i |p_{i+k} − p_i|`` (indices wrapped on a
+    closed path), ``reach[0] = 0``: non-decreasing, it is what lets the projection skip
+    waypoints that cannot be nearest (:func:`platoonlab.platoon.query.nearest_waypoint`).
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Waypoints (m), shape (N,).
+    closed : bool
+        Whether the path is a loop.
+    window : int
+        The projection's search half-width (points).
+    """
+    n = x.shape[0]
+    steps = 2 * window
+    chord = np.full(steps + 1, np.inf)
+    chord[0] = 0.0
+    for k in range(1, min(steps, n - 1) + 1):
+        if closed:
+            chord[k] = np.hypot(np.roll(x, -k) - x, np.roll(y, -k) - y).min()
+        else:
+            chord[k] = np.hypot(x[k:] - x[:-k], y[k:] - y[:-k]).min()
+    # Steps the path does not have (k ≥ N) cannot occur: the suffix minimum ignores them.
+    return np.minimum.accumulate(chord[::-1])[::-1].copy()
 
 
 def pack_arena(worlds: Sequence[CompiledScenario], wp: int) -> Arena:

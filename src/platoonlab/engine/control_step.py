@@ -76,14 +76,15 @@ from platoonlab.platoon import query, reference
 from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
 
 
-def _inline(f):  # noqa: ANN001, ANN202
+def _inline(f, **names):  # noqa: ANN001, ANN003, ANN202
     """A copy of a compiled helper for the step: inlined, no reference counting, no wrappers.
 
     The copy gets a name of its own: numba's disk cache keys a function by its name and
     file, not by its options, so a same-named copy would share (and overwrite) the cache
-    entry of the original, which Python calls and which needs its wrapper.
+    entry of the original, which Python calls and which needs its wrapper. ``names`` rebinds
+    the helpers it calls in turn to their own step copies.
     """
-    return inner(rebind(f.py_func, f"{f.py_func.__name__}_in_step"), forceinline=True)
+    return inner(rebind(f.py_func, f"{f.py_func.__name__}_in_step", **names), forceinline=True)
 
 
 # The step's helpers, compiled without reference counting: the bundles passed around are
@@ -93,7 +94,8 @@ posture_error = _inline(kinematic.posture_error)
 velocity_inputs = _inline(kinematic.velocity_inputs)
 wheel_torques = _inline(_robot.wheel_torques)
 path_point = _inline(query.path_point)
-project = _inline(query.project)
+project = _inline(query.project, nearest_waypoint=_inline(
+    query.nearest_waypoint, reach_steps=_inline(query.reach_steps), scan_window=_inline(query.scan_window)))
 wrap_gap = _inline(query.wrap_gap)
 clamp_arc = _inline(reference.clamp_arc)
 follower_reference = _inline(reference.follower_reference)

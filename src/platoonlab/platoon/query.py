@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
 from numba import njit
 
 if TYPE_CHECKING:
@@ -52,11 +53,137 @@ def path_point(s: float, path: PathTable, snap: bool) -> tuple[float, float, flo
 
 
 @njit(cache=True)
+def scan_window(x: float, y: float, hint: int, path: PathTable) -> tuple[int, float]:
+    """Nearest waypoint to (x, y) among hint − window … hint + window, every one tried.
+
+    In that order, the first of equal distances wins.
+
+    Parameters
+    ----------
+    x, y : float
+        The point (m).
+    hint : int
+        Waypoint index the search window is centred on.
+    path : PathTable
+        The path tables (:class:`platoonlab.engine.batch.PathTable`).
+
+    Returns
+    -------
+    tuple of (int, float)
+        The waypoint's index and squared distance (m²); ``hint`` and 1e300 when no
+        distance is finite.
+    """
+    px, py, window = path.x, path.y, path.window
+    n = px.shape[0]
+    best = hint
+    best_d = 1e300
+    lo = hint - window
+    hi = hint + window + 1
+    if path.closed:
+        i = lo % n
+    else:
+        i = max(lo, 0)
+        hi = min(hi, n)
+    for _ in range(max(hi - (lo if path.closed else i), 0)):
+        d = (px[i] - x) ** 2 + (py[i] - y) ** 2
+        if d < best_d:
+            best_d = d
+            best = i
+        i += 1
+        if i == n:
+            i = 0
+    return best, best_d
+
+
+@njit(cache=True)
+def reach_steps(reach: np.ndarray, b: float) -> int:
+    """Fewest steps m ≥ 1 whose waypoints are all farther than 2b apart, or 0 if none is.
+
+    Parameters
+    ----------
+    reach : ndarray
+        ``PathTable.reach``: lower bounds of the distance of waypoints m or more steps apart.
+    b : float
+        Distance of the nearest waypoint found so far (m).
+    """
+    lim = 2.0 * b * (1.0 + 1e-9) + 1e-12
+    for m in range(1, reach.shape[0]):
+        if reach[m] > lim:
+            return m
+    return 0
+
+
+@njit(cache=True)
+def nearest_waypoint(x: float, y: float, hint: int, path: PathTable) -> tuple[int, float]:
+    """What :func:`scan_window` returns, from the few candidates that can be nearest.
+
+    ``path.reach[m]`` bounds from below the distance between any two waypoints m or more
+    steps apart (within the search window). With b the distance to the nearest waypoint
+    found so far, one m steps from it is at least ``reach[m] − b`` away, farther than b once
+    ``reach[m] > 2b`` (with a relative margin of 1e-9 for rounding): only the waypoints
+    nearer in steps are tried, around the best so far until it stops improving, then the
+    first of them at the nearest distance in the window's order is taken — the same index
+    and distance as trying all of them. Far from the path, where no m qualifies, every
+    candidate is tried.
+
+    Parameters
+    ----------
+    x, y : float
+        The point (m).
+    hint : int
+        Waypoint index the search window is centred on.
+    path : PathTable
+        The path tables, with ``reach`` (:func:`platoonlab.engine.batch.path_table`).
+
+    Returns
+    -------
+    tuple of (int, float)
+        The nearest waypoint's index and its squared distance (m²).
+    """
+    px, py, window = path.x, path.y, path.window
+    n = px.shape[0]
+    # Window positions q = 0 … cnt − 1 in the search order, waypoint first + q (mod n).
+    if path.closed:
+        first = (hint - window) % n
+        cnt = 2 * window + 1
+        if cnt > n:
+            return scan_window(x, y, hint, path)
+    else:
+        first = max(hint - window, 0)
+        cnt = min(hint + window + 1, n) - first
+    if not 0 <= hint < n:
+        return scan_window(x, y, hint, path)
+    qb = hint - first if not path.closed else window
+    i = first + qb - n if first + qb >= n else first + qb
+    db = (px[i] - x) ** 2 + (py[i] - y) ** 2
+    while True:
+        m = reach_steps(path.reach, math.sqrt(db))
+        if m == 0:
+            return scan_window(x, y, hint, path)
+        centre = qb
+        for q in range(max(centre - m + 1, 0), min(centre + m, cnt)):
+            i = first + q - n if first + q >= n else first + q
+            d = (px[i] - x) ** 2 + (py[i] - y) ** 2
+            if d < db:
+                db = d
+                qb = q
+        if qb == centre:
+            break
+    # Every waypoint m or more steps from the nearest is farther: the first at db is within.
+    for q in range(max(qb - m + 1, 0), qb + 1):
+        i = first + q - n if first + q >= n else first + q
+        if (px[i] - x) ** 2 + (py[i] - y) ** 2 == db:
+            return i, db
+    return first + qb - n if first + qb >= n else first + qb, db
+
+
+@njit(cache=True)
 def project(x: float, y: float, hint: int, path: PathTable) -> tuple[float, int]:
     """Arc length of the projection of (x, y) on the path, searched near ``hint``.
 
     A local search (±window points) keeps the projection on the branch the robot is
-    on where the figure-eight crosses itself.
+    on where the figure-eight crosses itself: the nearest waypoint of the window
+    (:func:`nearest_waypoint`), then the nearest point of the two segments beside it.
 
     Parameters
     ----------
@@ -72,27 +199,9 @@ def project(x: float, y: float, hint: int, path: PathTable) -> tuple[float, int]
     tuple of (float, int)
         Arc length of the projection (m) and the nearest waypoint's index.
     """
-    px, py, ds, closed, window = path.x, path.y, path.ds, path.closed, path.window
+    px, py, ds, closed = path.x, path.y, path.ds, path.closed
     n = px.shape[0]
-    best = hint
-    best_d = 1e300
-    # Candidates hint − window … hint + window in that order (the first nearest wins); on
-    # a closed path the index wraps by a comparison, not a division per candidate.
-    lo = hint - window
-    hi = hint + window + 1
-    if closed:
-        i = lo % n
-    else:
-        i = max(lo, 0)
-        hi = min(hi, n)
-    for _ in range(max(hi - (lo if closed else i), 0)):
-        d = (px[i] - x) ** 2 + (py[i] - y) ** 2
-        if d < best_d:
-            best_d = d
-            best = i
-        i += 1
-        if i == n:
-            i = 0
+    best, best_d = nearest_waypoint(x, y, hint, path)
     # Refine on the two segments around the nearest point.
     s_best = best * ds
     d_best = best_d
