@@ -156,6 +156,52 @@ def test_bump_gives_velocity_transient():
     assert np.abs(bumpy.extra["pitch"][0][near]).max() > 1.0
 
 
+def _paper_cut(duration: float):
+    return _world(timing={"duration": duration, "steady_after": min(5.0, duration / 2)})
+
+
+def test_paper_step_start_is_grip_limited_on_mujoco():
+    # Same first command on both engines (F = 6.0 N: 0.20 N·m on each right wheel, 8x the
+    # 0.025 N·m a wheel transmits on mu = 0.1): the embedded plant, which has no grip
+    # limit (docs/model.md §3.1), accelerates at 3.4 m/s², MuJoCo's at 0.66-0.69 m/s²
+    # (< mu·g), its right wheels slipping by 0.43 m/s after one period (§10.5).
+    w = _paper_cut(0.02)
+    emb, mj = get_engine("embedded")(w, "proposed"), run(w, "proposed")
+    assert emb.log[:, 0] == pytest.approx(mj.log[:, 0], abs=1e-6)  # same start (after settling), same command
+    tc = w.scenario.timing.control_period
+    mu_g = 0.10 * w.scenario.arena.gravity
+    a_emb, a_mj = emb.channel("v")[:, 1] / tc, mj.channel("v")[:, 1] / tc
+    assert (a_emb > 3.0 * mu_g).all()
+    assert (a_mj < 1.05 * mu_g).all()
+    assert (mj.extra["wheel_slip_r"][:, 1] > 0.1).all()  # the right wheel spins from the start
+
+
+def test_paper_on_mujoco_tracks_like_embedded_once_the_grip_suffices(monkeypatch):
+    # The paper's step start asks for a grip of 0.8-1.0 in its first second with this law
+    # (the embedded trajectory's force per wheel, m·a and m·v·ω averaged over 0.1 s, over
+    # its normal force), so on mu = 0.1 tiles MuJoCo loses robot1 at 6.6 s. With every
+    # ground geom's grip raised to 2 and nothing else changed, the MuJoCo plant (masses,
+    # inertia, wheel mapping, zones, read-back) runs the same 8 s as the embedded one
+    # (RMS 1.02-1.28x): the divergence is the grip, not the model (docs/model.md §10.5).
+    from platoonlab.engine import mujoco_engine
+
+    class Grippy(MujocoWorld):
+        def __init__(self, world, **kwargs):
+            super().__init__(world, **kwargs)
+            m = self.model
+            for g in range(m.ngeom):
+                if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(("tile_", "bump_")):
+                    m.geom_friction[g, 0] = 2.0
+
+    w = _paper_cut(8.0)
+    emb = summarize(get_engine("embedded")(w, "proposed"))
+    monkeypatch.setattr(mujoco_engine, "MujocoWorld", Grippy)
+    mj = summarize(run(w, "proposed"))  # raises SimulationDiverged on the paper's grip
+    for re_, rm in zip(emb["robots"], mj["robots"], strict=True):
+        for key in ("rms_x", "rms_y"):
+            assert re_[key] / 1.5 < rm[key] < 1.5 * re_[key], key
+
+
 def test_run_short_slow_paper_has_finite_metrics():
     # paper-slow cut to 10 s, in predecessor_target mode (in predecessor_position robot 3
     # falls behind on MuJoCo and the run diverges at 23-30 s)
