@@ -141,6 +141,12 @@ def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., N
     return wrap(rebind(_control_block_py, f"_control_{name}{where}", _LAW=step_law))
 
 
+@inner
+def _never(s: np.ndarray) -> bool:
+    """A ``start_sharp`` that never tries the period without tanh."""
+    return False
+
+
 def block_width(n_worlds: int) -> int:
     """Worlds per block: :data:`LANES` for batches that fill a block, else one.
 
@@ -154,7 +160,7 @@ def block_width(n_worlds: int) -> int:
 
 @functools.cache
 def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LANES, n_zones: int = 0,
-               n_bumps: int = 0) -> Callable[..., None]:  # fmt: skip
+               n_bumps: int = 0, sharp: bool = True) -> Callable[..., None]:  # fmt: skip
     """The compiled run loop for a dynamic law, a block width, an arena shape and a math path.
 
     Built-in laws are cached on disk (compiled once per machine); a user law gets a loop
@@ -173,6 +179,10 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     n_zones, n_bumps : int
         Friction zones and bumps per world of the batch
         (:func:`platoonlab.engine.scratch.counts`): the plant is compiled for them.
+    sharp : bool
+        Run a period without tanh where every wheel's tanh is exactly ±1
+        (:func:`platoonlab.engine.plant.advance`); False always evaluates it, to check that
+        the shortcut changes no bit.
 
     Returns
     -------
@@ -184,14 +194,15 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     cache = name is not None
     v = pl.variant(lanes, scalar, n_zones, n_bumps)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
-    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}"
+    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}{'' if sharp else '_smooth'}"
     near = inner(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
     point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)
     plant = inner(cache=cache)(rebind(
         period.plant_period, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
         _LOAD_WORLD=v.load_world, _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near,
-        _POINT=point, LANES=lanes))  # fmt: skip
+        _POINT=point, _SHARP=v.start_sharp if sharp else _never, _SLOW=v.restore_if_slow,
+        LANES=lanes))  # fmt: skip
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
     return entry(cache=cache, nogil=True)(

@@ -144,7 +144,12 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         near = _NEAR(b, lo, r)
         _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
         periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
-        _ADVANCE(scr, lo, near, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
+        # Away from bumps and with every wheel rolling fast, tanh(v_j/ε) is exactly ±1: try
+        # the period without it, and run it again with it if some wheel was not saturated.
+        sharp = not near and _SHARP(scr)
+        _ADVANCE(scr, lo, near, sharp, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
+        if sharp and _SLOW(scr):
+            _ADVANCE(scr, lo, near, False, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
         _STORE(scr, r, lo, b.state)
 
 
@@ -235,4 +240,4 @@ def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: Extend
 
 # Bound by the kernel per plant variant: the block plant's functions, near_bumps and the
 # point-wise block.
-_ADVANCE = _LOAD = _LOAD_WORLD = _STORE = _DISTURB = _NEAR = _POINT = None
+_ADVANCE = _LOAD = _LOAD_WORLD = _STORE = _DISTURB = _NEAR = _POINT = _SHARP = _SLOW = None

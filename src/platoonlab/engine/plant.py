@@ -20,7 +20,10 @@ tanh are the vectorizable functions of :mod:`platoonlab.engine.vecmath`. Everyth
 loop reads lives in one scratch vector per block at offsets known when it is compiled
 (:func:`layout`): the robot's state and constants, the worlds' friction zones and bumps,
 the period's disturbances. The zone and bump counts are part of the compiled variant
-(:func:`variant`), so their loops unroll and nothing in the body is a loop.
+(:func:`variant`), so their loops unroll and nothing in the body is a loop. The loop
+exists three times (:func:`_rk4_step`): with the bump terms, without them for blocks far
+from every bump, and without them and with tanh(v_j/ε) as its sign where every wheel rolls
+fast enough for tanh to be exactly ±1 (checked as it runs; ``docs/model.md`` §10.4).
 """
 
 from __future__ import annotations
@@ -67,6 +70,8 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     NZ,
     NZR,
     OMEGA,
+    SATURATED,
+    SLOW_WHEEL,
     THETA,
     TORQUE,
     Z_C,
@@ -85,6 +90,8 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     load_robot,
     load_world,
     periodic_disturbances,
+    restore_if_slow,
+    start_sharp,
     store_robot,
 )  # fmt: skip
 
@@ -94,7 +101,7 @@ SIN, COS, TANH = vecmath.vsin, vecmath.vcos, vecmath.vtanh
 
 @inner(error_model="numpy", forceinline=True)
 def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: float, sn: float,
-                 near: bool) -> tuple[float, float]:  # fmt: skip
+                 near: bool, sharp: bool) -> tuple[float, float, bool]:  # fmt: skip
     """Friction and slope force (N) of one wheel of world ``lo + i``.
 
     ``f = μ (N/n) tanh(v_j/ε) + c v_j`` with μ, c of the first zone containing the wheel
@@ -117,6 +124,15 @@ def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: floa
         cos θ and sin θ of the heading.
     near : bool
         Whether any bump can be reached in the period; false skips the (then zero) bump terms.
+    sharp : bool
+        Take tanh(v_j/ε) as sign(v_j/ε), which it is exactly for |v_j/ε| ≥ ``SATURATED``;
+        the third value returned says whether that held.
+
+    Returns
+    -------
+    tuple of (float, float, bool)
+        The friction f and slope force g (N), and whether tanh was saturated (always true
+        without ``sharp``).
     """
     mu = s[MU0 + i]
     cc = s[C0 + i]
@@ -147,15 +163,24 @@ def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: floa
             gy = gy + slope * ax if on else gy
     inv = 1.0 if (gx == 0.0) & (gy == 0.0) else 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
     hmg = s[HALF_MG + i]
-    f = mu * (hmg * inv) * TANH(vq / s[EPS + i]) + cc * vq
+    u = vq / s[EPS + i]
+    saturated = True
+    if sharp:
+        th = 1.0 if u > 0.0 else -1.0
+        saturated = abs(u) >= SATURATED
+    else:
+        th = TANH(u)
+    f = mu * (hmg * inv) * th + cc * vq
     g = hmg * (gx * c + gy * sn) * inv
-    return f, g
+    return f, g, saturated
 
 
 @inner(error_model="numpy", forceinline=True)
 def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, om: float, dv: float,
-               dw: float, near: bool) -> tuple[float, float, float, float, float]:  # fmt: skip
-    """The right-hand side (ẋ, ẏ, θ̇, v̇, ω̇) of world ``lo + i`` (``docs/model.md`` §2.1, §2.3).
+               dw: float, near: bool,
+               sharp: bool) -> tuple[float, float, float, float, float, bool]:  # fmt: skip
+    """The right-hand side (ẋ, ẏ, θ̇, v̇, ω̇) of world ``lo + i`` (``docs/model.md`` §2.1, §2.3),
+    and whether both wheels' tanh was saturated (see :func:`wheel_forces`).
 
     Parameters
     ----------
@@ -167,76 +192,88 @@ def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, o
         The state: position (m), heading (rad), speed (m/s), turn rate (rad/s).
     dv, dw : float
         Disturbance force (N) and torque (N·m) at this stage.
-    near : bool
-        Whether the bump terms are evaluated (see :func:`wheel_forces`).
+    near, sharp : bool
+        Whether the bump terms are evaluated, and tanh taken as a sign (see
+        :func:`wheel_forces`).
     """
     c = COS(th)
     sn = SIN(th)
     L = s[HALF_TRACK + i]
-    fr, gr = wheel_forces(s, i, x + L * sn, y - L * c, v + om * L, c, sn, near)
-    fl, gl = wheel_forces(s, i, x - L * sn, y + L * c, v - om * L, c, sn, near)
+    fr, gr, ok_r = wheel_forces(s, i, x + L * sn, y - L * c, v + om * L, c, sn, near, sharp)
+    fl, gl, ok_l = wheel_forces(s, i, x - L * sn, y + L * c, v - om * L, c, sn, near, sharp)
     fv = fr + fl
     fw = (fr - fl) * L
     gv = gr + gl
     gw = (gr - gl) * L
     return (v * c, v * sn, om, (s[FORCE + i] - fv - dv - gv) / s[MASS + i],
-            (s[TORQUE + i] - fw - dw - gw) / s[INERTIA + i])  # fmt: skip
+            (s[TORQUE + i] - fw - dw - gw) / s[INERTIA + i], ok_r & ok_l)  # fmt: skip
 
 
 @inner(error_model="numpy")
-def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
+def _rk4_step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     """One classical RK4 step of every world of the block (``docs/model.md`` §10.1).
 
-    Two copies of the world loop, with and without the bump terms: the flag is a constant
-    in each, so the loop that runs away from bumps has none of their arithmetic.
+    Three copies of the world loop: with the bump terms; without them; without them and
+    with tanh taken as a sign (see :func:`wheel_forces`). The flags are constants in each,
+    so a loop has only the arithmetic it needs.
     """
     vecmath.wide_vectors()
     if near:
-        _rk4_lanes(s, dt, True)
+        _rk4_lanes(s, dt, True, False)
+    elif sharp:
+        _rk4_lanes(s, dt, False, True)
     else:
-        _rk4_lanes(s, dt, False)
+        _rk4_lanes(s, dt, False, False)
 
 
 @inner(error_model="numpy", forceinline=True)
-def _rk4_lanes(s: np.ndarray, dt: float, near: bool) -> None:
-    """The world loop of :func:`_rk4_step`."""
+def _rk4_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
+    """The world loop of :func:`_rk4_step`; with ``sharp``, flags ``SLOW_WHEEL`` where tanh
+    was not saturated."""
     vecmath.wide_vectors()
     h = 0.5 * dt
     s6 = dt / 6.0
     for i in range(LANES):
         x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
-        a1, b1, c1, d1, e1 = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near)
-        a2, b2, c2, d2, e2 = derivative(s, i, x + h * a1, y + h * b1, th + h * c1, v + h * d1,
-                                        om + h * e1, s[DVM + i], s[DWM + i], near)  # fmt: skip
-        a3, b3, c3, d3, e3 = derivative(s, i, x + h * a2, y + h * b2, th + h * c2, v + h * d2,
-                                        om + h * e2, s[DVM + i], s[DWM + i], near)  # fmt: skip
-        a4, b4, c4, d4, e4 = derivative(s, i, x + dt * a3, y + dt * b3, th + dt * c3, v + dt * d3,
-                                        om + dt * e3, s[DV4 + i], s[DW4 + i], near)  # fmt: skip
+        a1, b1, c1, d1, e1, ok1 = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near,
+                                             sharp)  # fmt: skip
+        a2, b2, c2, d2, e2, ok2 = derivative(s, i, x + h * a1, y + h * b1, th + h * c1, v + h * d1,
+                                             om + h * e1, s[DVM + i], s[DWM + i], near, sharp)  # fmt: skip
+        a3, b3, c3, d3, e3, ok3 = derivative(s, i, x + h * a2, y + h * b2, th + h * c2, v + h * d2,
+                                             om + h * e2, s[DVM + i], s[DWM + i], near, sharp)  # fmt: skip
+        a4, b4, c4, d4, e4, ok4 = derivative(s, i, x + dt * a3, y + dt * b3, th + dt * c3,
+                                             v + dt * d3, om + dt * e3, s[DV4 + i], s[DW4 + i],
+                                             near, sharp)  # fmt: skip
         s[X + i] = x + s6 * (a1 + 2 * a2 + 2 * a3 + a4)
         s[Y + i] = y + s6 * (b1 + 2 * b2 + 2 * b3 + b4)
         s[THETA + i] = th + s6 * (c1 + 2 * c2 + 2 * c3 + c4)
         s[V + i] = v + s6 * (d1 + 2 * d2 + 2 * d3 + d4)
         s[OMEGA + i] = om + s6 * (e1 + 2 * e2 + 2 * e3 + e4)
+        if sharp:
+            s[SLOW_WHEEL + i] = s[SLOW_WHEEL + i] if ok1 & ok2 & ok3 & ok4 else 1.0
 
 
 @inner(error_model="numpy")
-def _euler_step(s: np.ndarray, dt: float, near: bool) -> None:
+def _euler_step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     """One semi-implicit Euler step: velocities first, then the pose with the new heading
-    (``docs/model.md`` §10.2); the world loop twice, as in :func:`_rk4_step`."""
+    (``docs/model.md`` §10.2); the world loop three times, as in :func:`_rk4_step`."""
     vecmath.wide_vectors()
     if near:
-        _euler_lanes(s, dt, True)
+        _euler_lanes(s, dt, True, False)
+    elif sharp:
+        _euler_lanes(s, dt, False, True)
     else:
-        _euler_lanes(s, dt, False)
+        _euler_lanes(s, dt, False, False)
 
 
 @inner(error_model="numpy", forceinline=True)
-def _euler_lanes(s: np.ndarray, dt: float, near: bool) -> None:
+def _euler_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     """The world loop of :func:`_euler_step`."""
     vecmath.wide_vectors()
     for i in range(LANES):
         x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
-        _, _, _, dvdt, dwdt = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near)
+        _, _, _, dvdt, dwdt, ok = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near,
+                                             sharp)  # fmt: skip
         v = v + dt * dvdt
         om = om + dt * dwdt
         th = th + dt * om
@@ -245,11 +282,13 @@ def _euler_lanes(s: np.ndarray, dt: float, near: bool) -> None:
         s[THETA + i] = th
         s[X + i] = x + dt * v * COS(th)
         s[Y + i] = y + dt * v * SIN(th)
+        if sharp:
+            s[SLOW_WHEEL + i] = s[SLOW_WHEEL + i] if ok else 1.0
 
 
 @inner(error_model="numpy")
-def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int, integrator: int,
-            periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
+def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float, n_sub: int,
+            integrator: int, periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
     """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of robot r's state rows in ``s``.
 
     The robot's constants, the worlds' surface and the period's disturbances are already in
@@ -263,6 +302,10 @@ def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int,
         First world of the block.
     near : bool
         Whether any wheel of the block can reach a bump in the period.
+    sharp : bool
+        Take tanh(v_j/ε) as its sign (exact where saturated; ``SLOW_WHEEL`` flags the worlds
+        where it was not, :func:`~platoonlab.engine.scratch.restore_if_slow`); only
+        without ``near``.
     t : float
         Start of the period (s).
     dt : float
@@ -283,9 +326,9 @@ def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int,
         if periodic:
             periodic_disturbances(s, r, lo, t + j * dt, dt, dist)
         if integrator == RK4:
-            _rk4_step(s, dt, near)
+            _rk4_step(s, dt, near, sharp)
         else:
-            _euler_step(s, dt, near)
+            _euler_step(s, dt, near, sharp)
 
 
 class PlantVariant(NamedTuple):
@@ -300,6 +343,10 @@ class PlantVariant(NamedTuple):
     load_world, load_robot, store_robot, disturbances, advance : callable
         The compiled :func:`load_world`, :func:`load_robot`, :func:`store_robot`,
         :func:`disturbances` and :func:`advance` of this variant.
+    start_sharp, restore_if_slow : callable
+        The compiled :func:`~platoonlab.engine.scratch.start_sharp` and
+        :func:`~platoonlab.engine.scratch.restore_if_slow` (a period without tanh, undone
+        where a wheel was not saturated).
     """
 
     lanes: int
@@ -309,11 +356,13 @@ class PlantVariant(NamedTuple):
     store_robot: Callable[..., None]
     disturbances: Callable[..., bool]
     advance: Callable[..., None]
+    start_sharp: Callable[..., bool]
+    restore_if_slow: Callable[..., bool]
 
 
 _HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
             "wheel_forces", "derivative", "_rk4_lanes", "_rk4_step", "_euler_lanes", "_euler_step",
-            "advance")  # fmt: skip
+            "advance", "start_sharp", "restore_if_slow")  # fmt: skip
 _INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
 
 
@@ -348,4 +397,4 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> Pla
         fn = rebind(py, f"{name}_{tag}", namespace=g)
         g[name] = inner(error_model="numpy", forceinline=name in _INLINE)(fn)
     return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
-                        g["disturbances"], g["advance"])  # fmt: skip
+                        g["disturbances"], g["advance"], g["start_sharp"], g["restore_if_slow"])  # fmt: skip

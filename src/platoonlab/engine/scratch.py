@@ -25,6 +25,12 @@ ROBOT_ROWS = ("x", "y", "theta", "v", "omega", "force", "torque", "mass", "inert
 WORLD_ROWS = ("eps", "mu0", "c0")
 #: Scratch rows of the period's disturbances: d_v, d_ω at t, t + h/2, t + h, and the noise.
 DIST_ROWS = ("dv1", "dw1", "dvm", "dwm", "dv4", "dw4", "noise_v", "noise_w")
+#: Scratch rows of a period run without tanh: the state at its start (to run it again) and
+#: a flag per world, set where a wheel's tanh argument came within :data:`SATURATED` of zero.
+RETRY_ROWS = ("x_start", "y_start", "theta_start", "v_start", "omega_start", "slow_wheel")
+#: |u| from which libm's and libmvec's tanh(u) are exactly ±1 (both are from |u| ≈ 19.1 on;
+#: ``tests/test_vector_path.py`` checks it on the machine).
+SATURATED = 22.0
 #: Rows of each friction zone (a rectangle [x0, x1) × [y0, y1) with μ and c).
 ZONE_ROWS = ("x0", "x1", "y0", "y1", "mu", "c")
 #: Rows of each bump: centre, unit axis, half length, r² and (r − height)².
@@ -49,12 +55,12 @@ def layout(lanes: int, n_zones: int, n_bumps: int) -> dict[str, int]:
     Returns
     -------
     dict
-        ``X`` … ``HALF_MG``, ``EPS``, ``MU0``, ``C0``, ``DV1`` … ``NOISE_W`` (upper-case row
-        names) → offset; ``ZONES`` and ``BUMPS`` → first row of zone 0 and bump 0 (zone z's
-        row q is at ``ZONES + (6 z + q) · Q``); ``Q`` (= lanes), ``LANES``, ``NZ``, ``NB``
-        and ``NSCRATCH`` (the scratch length).
+        ``X`` … ``HALF_MG``, ``EPS``, ``MU0``, ``C0``, ``DV1`` … ``NOISE_W``, ``X_START`` …
+        ``SLOW_WHEEL`` (upper-case row names) → offset; ``ZONES`` and ``BUMPS`` → first row
+        of zone 0 and bump 0 (zone z's row q is at ``ZONES + (6 z + q) · Q``); ``Q``
+        (= lanes), ``LANES``, ``NZ``, ``NB`` and ``NSCRATCH`` (the scratch length).
     """
-    rows = [*ROBOT_ROWS, *WORLD_ROWS, *DIST_ROWS]
+    rows = [*ROBOT_ROWS, *WORLD_ROWS, *DIST_ROWS, *RETRY_ROWS]
     out = {name.upper(): i * lanes for i, name in enumerate(rows)}
     out["ZONES"] = len(rows) * lanes
     out["BUMPS"] = out["ZONES"] + len(ZONE_ROWS) * n_zones * lanes
@@ -81,6 +87,8 @@ X, Y, THETA, V, OMEGA, FORCE, TORQUE, MASS, INERTIA, HALF_TRACK, HALF_MG = (
     _DEFAULT[n.upper()] for n in ROBOT_ROWS)
 EPS, MU0, C0 = (_DEFAULT[n.upper()] for n in WORLD_ROWS)
 DV1, DW1, DVM, DWM, DV4, DW4, NOISE_V, NOISE_W = (_DEFAULT[n.upper()] for n in DIST_ROWS)
+X_START, Y_START, THETA_START, V_START, OMEGA_START, SLOW_WHEEL = (
+    _DEFAULT[n.upper()] for n in RETRY_ROWS)
 ZONES, BUMPS, NSCRATCH, Q, NZ, NB = (_DEFAULT[n] for n in ("ZONES", "BUMPS", "NSCRATCH", "Q", "NZ", "NB"))
 
 
@@ -272,3 +280,55 @@ def periodic_disturbances(s: np.ndarray, r: int, lo: int, tj: float, h: float, d
         s[DWM + i] = dist.torque[r, w] + ta * sm + s[NOISE_W + i]
         s[DV4 + i] = dist.force[r, w] + fa * se + s[NOISE_V + i]
         s[DW4 + i] = dist.torque[r, w] + ta * se + s[NOISE_W + i]
+
+
+@inner(error_model="numpy")
+def start_sharp(s: np.ndarray) -> bool:
+    """Whether to try the period without tanh; if so, keep its start state and clear the flags.
+
+    A guess, checked afterwards (:func:`restore_if_slow`): every world's wheels roll at rim
+    speeds |v| − |ω| L of at least twice ``SATURATED · ε``, where tanh(v_j/ε) is ±1.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch, loaded for the period (:func:`load_robot`, :func:`load_world`).
+    """
+    fast = True
+    for i in range(LANES):
+        rim = abs(s[V + i]) - abs(s[OMEGA + i]) * s[HALF_TRACK + i]
+        fast = fast & (rim >= 2.0 * SATURATED * s[EPS + i])
+    if fast:
+        for i in range(LANES):
+            s[X_START + i] = s[X + i]
+            s[Y_START + i] = s[Y + i]
+            s[THETA_START + i] = s[THETA + i]
+            s[V_START + i] = s[V + i]
+            s[OMEGA_START + i] = s[OMEGA + i]
+            s[SLOW_WHEEL + i] = 0.0
+    return fast
+
+
+@inner(error_model="numpy")
+def restore_if_slow(s: np.ndarray) -> bool:
+    """After a period without tanh: if any wheel's argument was not saturated, undo it.
+
+    Returns whether the period must run again with tanh (its start state is then back in
+    the state rows); otherwise every tanh of the period was exactly ±1 and its result stands.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch after the period.
+    """
+    slow = False
+    for i in range(LANES):
+        slow = slow | (s[SLOW_WHEEL + i] != 0.0)
+    if slow:
+        for i in range(LANES):
+            s[X + i] = s[X_START + i]
+            s[Y + i] = s[Y_START + i]
+            s[THETA + i] = s[THETA_START + i]
+            s[V + i] = s[V_START + i]
+            s[OMEGA + i] = s[OMEGA_START + i]
+    return slow

@@ -1,0 +1,118 @@
+"""The plant's period without tanh changes no bit.
+
+Away from bumps and with every wheel rolling fast, the block plant takes tanh(v_j/ε) as
+its sign (``docs/model.md`` §3.1: the friction is then exactly μN sign(v_j) + c v_j), and
+runs the period again with tanh if any evaluated argument was below ``SATURATED``. That is
+exact only because libm's and libmvec's tanh are exactly ±1 there: checked first, on
+this machine; then whole batches with the shortcut against the same batches without it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+
+from platoonlab.engine import embedded, kernel, scratch, vecmath
+from platoonlab.engine import plant as pl
+from platoonlab.scenario import builtin
+from platoonlab.scenario.compile import compile_scenario
+
+VTANH = vecmath.vtanh
+
+
+@njit(error_model="numpy")
+def _vector_tanh(x: np.ndarray, out: np.ndarray) -> None:
+    vecmath.wide_vectors()
+    for i in range(x.shape[0]):
+        out[i] = VTANH(x[i])
+
+
+def test_tanh_is_exactly_one_where_the_plant_says_so() -> None:
+    rng = np.random.default_rng(5)
+    x = np.concatenate([np.linspace(scratch.SATURATED, 60.0, 200_001),
+                        scratch.SATURATED + rng.exponential(100.0, 100_000), [1e300, np.inf]])  # fmt: skip
+    x = np.concatenate([x, -x])
+    assert all(math.tanh(v) == math.copysign(1.0, v) for v in x[::97])
+    if not vecmath.SCALAR:
+        out = np.empty_like(x)
+        _vector_tanh(x, out)
+        assert np.array_equal(out, np.sign(x))
+    # Just below, it is not: the threshold is not arbitrary.
+    assert math.tanh(18.0) != 1.0
+
+
+def _batch(name: str, n: int, sharp: bool, scalar: bool):  # noqa: ANN202
+    w = compile_scenario(builtin(name))
+    eb = embedded.EmbeddedBatch([w] * n, [w.controller("proposed")] * n, log=True, scalar_math=scalar)
+    if not sharp:
+        eb._run = kernel.kernel_for(w.controller("proposed").law, scalar, eb.lanes,
+                                    *scratch.counts(eb.batch.arena), sharp=False)  # fmt: skip
+    eb.advance()
+    return eb.results(raise_on_divergence=False)
+
+
+@pytest.mark.parametrize("scalar", [False, True])
+def test_batches_with_and_without_the_shortcut_are_bit_equal(scalar: bool) -> None:
+    a = _batch("paper-short", vecmath.LANES, True, scalar)
+    b = _batch("paper-short", vecmath.LANES, False, scalar)
+    for ra, rb in zip(a, b, strict=True):
+        assert np.array_equal(ra.log, rb.log, equal_nan=True)
+        assert np.array_equal(ra.acc, rb.acc)
+
+
+def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
+    v = pl.variant(vecmath.LANES, vecmath.SCALAR, 4, 2)
+    load_world, load_robot, advance = v.load_world, v.load_robot, v.advance
+    start_sharp, restore_if_slow = v.start_sharp, v.restore_if_slow
+
+    # The variant's functions are callable from compiled code only.
+    @njit
+    def load(s, b):  # noqa: ANN001, ANN202
+        load_world(s, 0, b.arena)
+        load_robot(s, 0, 0, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
+
+    @njit
+    def period(s, b, sharp):  # noqa: ANN001, ANN202
+        tm = b.timing
+        advance(s, 0, False, sharp, 0.0, tm.dt, tm.n_sub, tm.integrator, False, 0, b.dist)
+
+    @njit
+    def try_sharp(s):  # noqa: ANN001, ANN202
+        return start_sharp(s)
+
+    @njit
+    def undo(s):  # noqa: ANN001, ANN202
+        return restore_if_slow(s)
+
+    w = compile_scenario(builtin("paper-short"))
+    eb = embedded.EmbeddedBatch([w] * vecmath.LANES, [w.controller("proposed")] * vecmath.LANES)
+    eb.advance(200)  # cruising at about 2 m/s
+    b = eb.batch
+    lay = scratch.layout(vecmath.LANES, 4, 2)
+    rows = slice(lay["X"], lay["OMEGA"] + vecmath.LANES)
+    s = np.zeros(v.nscratch)
+    load(s, b)
+    start = s[rows].copy()
+    smooth = s.copy()
+    period(smooth, b, False)
+    assert try_sharp(s)
+    period(s, b, True)
+    assert not undo(s)  # every tanh was ±1: the sharp period stands …
+    assert np.array_equal(s[rows], smooth[rows])  # … with the same bits
+    assert not np.array_equal(s[rows], start)
+    # One world at rest: not tried; forced anyway, flagged and undone.
+    s2 = np.zeros(v.nscratch)
+    load(s2, b)
+    s2[lay["V"] + 3] = 0.0
+    s2[lay["OMEGA"] + 3] = 0.0
+    assert not try_sharp(s2)
+    s2[lay["X_START"]:lay["X_START"] + 5 * vecmath.LANES] = s2[rows]
+    before = s2[rows].copy()
+    period(s2, b, True)
+    flags = s2[lay["SLOW_WHEEL"]:lay["SLOW_WHEEL"] + vecmath.LANES]
+    assert flags[3] == 1.0 and flags.sum() == 1.0
+    assert undo(s2)
+    assert np.array_equal(s2[rows], before)
