@@ -161,6 +161,14 @@ def targets(res: dict[str, Any]) -> dict[str, dict[str, Any]]:
         if res.get(key) and goal:
             v = res[key]["embedded_speedup"]
             out[f"vs_{key}"] = {"value": v, "target": f">= {goal:g}x", "met": v >= goal}
+    med = per_core_medians(res, 1_000)
+    if med:
+        # The engine's targets, for 1,000 worlds × 10 s (the full run; --quick runs 1 s, in
+        # which the robots still accelerate from rest).
+        out["per_core_vector_1k_msteps"] = {"value": med[0] / 1e6, "target": ">= 15", "met": med[0] >= 15e6}
+        out["per_core_scalar_1k_msteps"] = {"value": med[1] / 1e6, "target": ">= 8", "met": med[1] >= 8e6}
+    cold = res["compile"]["cold_s"]
+    out["cold_start_engine_s"] = {"value": cold, "target": "<= 5", "met": cold <= 5.0}
     wall = res["cli_paper"].get("wall_s")
     out["cli_paper_s"] = {"value": wall, "target": "< 5", "met": wall is not None and wall < 5.0}
     out.update(step_targets(res))
@@ -206,21 +214,33 @@ def table(res: dict[str, Any]) -> Table:
     return t
 
 
-def per_core_lines(res: dict[str, Any]) -> list[str]:
-    """Median per-core rates of the vector and scalar paths and the C probe, and ratios."""
+def per_core_medians(res: dict[str, Any], worlds: int) -> tuple[float, float, float | None] | None:
+    """(vector, scalar, C probe) robot-steps/s of the per-core rows for ``worlds`` worlds.
+
+    Medians of the alternated runs; None when the rows are missing, the C probe None when
+    gcc was not found.
+    """
     import statistics
 
+    rows = [r for r in res.get("per_core", []) if r and r.get("worlds") == worlds]
+    vec = [r["robot_steps_per_s"] for r in rows if r["label"].endswith("vector math")]
+    sca = [r["robot_steps_per_s"] for r in rows if r["label"].endswith("scalar math")]
+    c = [r["robot_steps_per_s"] for r in rows if r["label"].startswith("C limit")]
+    if not (vec and sca):
+        return None
+    return statistics.median(vec), statistics.median(sca), (c[0] if c else None)
+
+
+def per_core_lines(res: dict[str, Any]) -> list[str]:
+    """Median per-core rates of the vector and scalar paths and the C probe, and ratios."""
     out = []
     for n in (1_000, 10_000):
-        rows = [r for r in res.get("per_core", []) if r and r.get("worlds") == n]
-        vec = [r["robot_steps_per_s"] for r in rows if r["label"].endswith("vector math")]
-        sca = [r["robot_steps_per_s"] for r in rows if r["label"].endswith("scalar math")]
-        c = [r["robot_steps_per_s"] for r in rows if r["label"].startswith("C limit")]
-        if vec and sca:
-            v, s = statistics.median(vec), statistics.median(sca)
+        med = per_core_medians(res, n)
+        if med:
+            v, s, c = med
             line = f"{n:,} worlds, one core: vector {v / 1e6:.2f} M, scalar {s / 1e6:.2f} M robot-steps/s"
             if c:
-                line += f", C probe {c[0] / 1e6:.2f} M (vector/C {v / c[0]:.2f}, scalar/C {s / c[0]:.2f})"
+                line += f", C probe {c / 1e6:.2f} M (vector/C {v / c:.2f}, scalar/C {s / c:.2f})"
             out.append(line)
     return out
 
