@@ -221,8 +221,10 @@ def _world_rows(values: list[np.ndarray], wp: int) -> np.ndarray:
 
 def _padded_rows(rows: list[np.ndarray], width: int, fill: np.ndarray) -> list[np.ndarray]:
     """Per-world row tables padded to the same count with inert ``fill`` rows."""
-    n = max([r.shape[0] for r in rows] + [0])
-    return [np.vstack([r.reshape(-1, width), np.tile(fill, (n - r.shape[0], 1))]) for r in rows]
+    tables = [r.reshape(-1, width) for r in rows]
+    n = max([t.shape[0] for t in tables] + [0])
+    # Only the short tables are padded (a sweep's worlds mostly share one shape).
+    return [t if t.shape[0] == n else np.vstack([t, np.tile(fill, (n - t.shape[0], 1))]) for t in tables]
 
 
 def path_table(world: CompiledScenario) -> PathTable:
