@@ -192,9 +192,9 @@ def _rk4_step(s: np.ndarray, dt: float, near: bool) -> None:
     """
     vecmath.wide_vectors()
     if near:
-        _rk4_lanes(s, dt, True)
+        _rk4_lanes(s, dt, near)
     else:
-        _rk4_lanes(s, dt, False)
+        _rk4_lanes(s, dt, near)
 
 
 @inner(error_model="numpy", forceinline=True)
@@ -225,9 +225,9 @@ def _euler_step(s: np.ndarray, dt: float, near: bool) -> None:
     (``docs/model.md`` §10.2); the world loop twice, as in :func:`_rk4_step`."""
     vecmath.wide_vectors()
     if near:
-        _euler_lanes(s, dt, True)
+        _euler_lanes(s, dt, near)
     else:
-        _euler_lanes(s, dt, False)
+        _euler_lanes(s, dt, near)
 
 
 @inner(error_model="numpy", forceinline=True)
