@@ -97,7 +97,8 @@ class EmbeddedBatch:
         law = controllers[0].law
         self.lanes = kernel.block_width(len(worlds))
         scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
-        self._run = kernel.kernel_for(law, scalar, self.lanes, *scratch.counts(self.batch.arena))
+        self._run = kernel.kernel_for(law, scalar, self.lanes, *scratch.counts(self.batch.arena),
+                                      self.batch.timing.integrator)  # fmt: skip
         self.k = 0
         self.threads = threads
 

@@ -30,7 +30,7 @@ from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.engine import period
 from platoonlab.engine import plant as pl
-from platoonlab.engine.batch import Batch
+from platoonlab.engine.batch import RK4, Batch
 from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.features import (
     Channel,
@@ -151,8 +151,8 @@ def block_width(n_worlds: int) -> int:
 
 @functools.cache
 def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LANES, n_zones: int = 0,
-               n_bumps: int = 0) -> Callable[..., None]:  # fmt: skip
-    """The compiled run loop for a dynamic law, a block width, an arena shape and a math path.
+               n_bumps: int = 0, integrator: int = RK4) -> Callable[..., None]:  # fmt: skip
+    """The compiled run loop for a dynamic law, a block width, an arena shape, a math path and an integrator.
 
     Built-in laws are cached on disk (compiled once per machine); a user law gets a loop
     of its own compiled on first use in each process (numba cannot cache a function that
@@ -170,6 +170,9 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     n_zones, n_bumps : int
         Friction zones and bumps per world of the batch
         (:func:`platoonlab.engine.scratch.counts`): the plant is compiled for them.
+    integrator : int
+        The batch's ``timing.integrator`` (:data:`~platoonlab.engine.batch.RK4` or
+        :data:`~platoonlab.engine.batch.EULER`): only its step is compiled.
 
     Returns
     -------
@@ -179,9 +182,10 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     """
     name = BUILTIN_LAWS.get(law)
     cache = name is not None
-    v = pl.variant(lanes, scalar, n_zones, n_bumps)
+    v = pl.variant(lanes, scalar, n_zones, n_bumps, integrator)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
-    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}"
+    method = "rk4" if integrator == RK4 else "euler"
+    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}"
     near = inner(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
     point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)

@@ -144,7 +144,7 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         near = _NEAR(b, lo, r)
         _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
         periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
-        _ADVANCE(scr, lo, near, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
+        _ADVANCE(scr, lo, near, t, tm.dt, tm.n_sub, periodic, r, b.dist)
         _STORE(scr, r, lo, b.state)
 
 

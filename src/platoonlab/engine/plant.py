@@ -248,9 +248,12 @@ def _euler_lanes(s: np.ndarray, dt: float, near: bool) -> None:
 
 
 @inner(error_model="numpy")
-def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int, integrator: int,
-            periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
-    """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of robot r's state rows in ``s``.
+def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int, periodic: bool,
+            r: int, dist: Disturbance) -> None:  # fmt: skip
+    """``n_sub`` fixed steps of robot r's state rows in ``s``, by the variant's integrator.
+
+    The integrator (RK4 or semi-implicit Euler) is part of the variant (:func:`variant`):
+    only its step is compiled.
 
     The robot's constants, the worlds' surface and the period's disturbances are already in
     ``s`` (:func:`load_robot`, :func:`load_world`, :func:`disturbances`).
@@ -269,8 +272,6 @@ def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int,
         Integration step (s).
     n_sub : int
         Steps per control period.
-    integrator : int
-        :data:`~platoonlab.engine.batch.RK4` or semi-implicit Euler.
     periodic : bool
         Whether some world's disturbance has a sinusoid (then it is evaluated per step).
     r : int
@@ -282,10 +283,11 @@ def advance(s: np.ndarray, lo: int, near: bool, t: float, dt: float, n_sub: int,
     for j in range(n_sub):
         if periodic:
             periodic_disturbances(s, r, lo, t + j * dt, dt, dist)
-        if integrator == RK4:
-            _rk4_step(s, dt, near)
-        else:
-            _euler_step(s, dt, near)
+        _STEP(s, dt, near)
+
+
+#: The integrator step advance() takes; variant() binds the one of its integrator.
+_STEP = _rk4_step
 
 
 class PlantVariant(NamedTuple):
@@ -318,7 +320,8 @@ _INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
 
 
 @functools.cache
-def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> PlantVariant:
+def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0,
+            integrator: int = RK4) -> PlantVariant:  # fmt: skip
     """The plant for blocks of ``lanes`` worlds with ``n_zones`` zones and ``n_bumps`` bumps.
 
     One source: every helper is re-created with the constants of :func:`layout` and the
@@ -335,9 +338,13 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> Pla
         of the vector width.
     n_zones, n_bumps : int
         Zones and bumps per world of the batch (:func:`platoonlab.engine.scratch.counts`).
+    integrator : int
+        :data:`~platoonlab.engine.batch.RK4` or :data:`~platoonlab.engine.batch.EULER`
+        (the batch's ``timing.integrator``); only its step is compiled.
     """
     scalar = scalar or vecmath.SCALAR or lanes % max(vecmath.WIDTH, 1) != 0
-    tag = f"{lanes}_{n_zones}_{n_bumps}_{'scalar' if scalar else 'vector'}"
+    method = "rk4" if integrator == RK4 else "euler"
+    tag = f"{lanes}_{n_zones}_{n_bumps}_{'scalar' if scalar else 'vector'}_{method}"
     g = {**vars(scratch), **globals()}
     g.update(layout(lanes, n_zones, n_bumps))
     vector = (vecmath.vsin, vecmath.vcos, vecmath.vtanh)
@@ -347,5 +354,6 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> Pla
         # One shared namespace, so that the helpers call each other's variants.
         fn = rebind(py, f"{name}_{tag}", namespace=g)
         g[name] = inner(error_model="numpy", forceinline=name in _INLINE)(fn)
+    g["_STEP"] = g["_rk4_step" if integrator == RK4 else "_euler_step"]
     return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
                         g["disturbances"], g["advance"])  # fmt: skip

@@ -30,7 +30,7 @@ from numba import njit
 from platoonlab.control.base import DynamicController
 from platoonlab.control.baselines import constant_law
 from platoonlab.engine import kernel, scratch
-from platoonlab.engine.batch import Batch
+from platoonlab.engine.batch import RK4, Batch
 from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
@@ -140,11 +140,11 @@ _PLANT = None  # rebound by act_phase_for
 
 @functools.cache
 def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int = 0,
-                  n_bumps: int = 0) -> Callable[..., None]:  # fmt: skip
+                  n_bumps: int = 0, integrator: int = RK4) -> Callable[..., None]:  # fmt: skip
     """The compiled :func:`_act_phase_py` for blocks of ``lanes`` worlds and a math path.
 
-    Its plant is the very block plant the kernel of that width, arena shape and math path
-    runs (taken from :func:`platoonlab.engine.kernel.kernel_for`, so the two never differ).
+    Its plant is the very block plant the kernel of that width, arena shape, math path and
+    integrator runs (taken from :func:`platoonlab.engine.kernel.kernel_for`, so the two never differ).
 
     Parameters
     ----------
@@ -155,8 +155,11 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int
     n_zones, n_bumps : int
         Friction zones and bumps per world of the batch
         (:func:`platoonlab.engine.scratch.counts`).
+    integrator : int
+        The batch's ``timing.integrator`` (:data:`~platoonlab.engine.batch.RK4` or
+        :data:`~platoonlab.engine.batch.EULER`).
     """
-    run = kernel.kernel_for(constant_law, scalar, lanes, n_zones, n_bumps)
+    run = kernel.kernel_for(constant_law, scalar, lanes, n_zones, n_bumps, integrator)
     plant = run.py_func.__globals__["_plant_block"]
     tag = plant.py_func.__name__.removeprefix("_plant_constant_")
     return entry(nogil=True)(
@@ -238,7 +241,7 @@ class StepBatch:
         f = self._eb.features
         n_blocks = -(-self.n_worlds // self.lanes)
         shape = scratch.counts(self.batch.arena)
-        self._act = act_phase_for(self._scalar, self.lanes, *shape)
+        self._act = act_phase_for(self._scalar, self.lanes, *shape, self.batch.timing.integrator)
         work = np.zeros((n_blocks, scratch.layout(self.lanes, *shape)["NSCRATCH"]))
         self._feat = (work, f.sensing, f.channel, f.payload, f.plant)
         W, R = self.n_worlds, self.n_robots
