@@ -186,10 +186,12 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
     method = "rk4" if integrator == RK4 else "euler"
     tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}"
-    near = inner(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    # The plant period and near_bumps have one call site each: inlined in numba's IR they
+    # are not compiled (optimised, code-generated) once alone and again inside the loop.
+    near = inner(inline="always")(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
     point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)
-    plant = inner(cache=cache)(rebind(
+    plant = inner(inline="always")(rebind(
         period.plant_period, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
         _LOAD_WORLD=v.load_world, _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near,
         _POINT=point, LANES=lanes))  # fmt: skip

@@ -317,6 +317,10 @@ _HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic
             "wheel_forces", "derivative", "_rk4_lanes", "_rk4_step", "_euler_lanes", "_euler_step",
             "advance")  # fmt: skip
 _INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
+# Called once, by the plant period: inlined into it in numba's IR, advance is no compiled
+# function of its own (each is optimised and code-generated for itself, then again inside
+# every caller that links it in).
+_IR_INLINE = ("advance",)
 
 
 @functools.cache
@@ -353,7 +357,8 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0,
         py = globals()[name].py_func
         # One shared namespace, so that the helpers call each other's variants.
         fn = rebind(py, f"{name}_{tag}", namespace=g)
-        g[name] = inner(error_model="numpy", forceinline=name in _INLINE)(fn)
+        opts = {"inline": "always"} if name in _IR_INLINE else {"forceinline": name in _INLINE}
+        g[name] = inner(error_model="numpy", **opts)(fn)
     g["_STEP"] = g["_rk4_step" if integrator == RK4 else "_euler_step"]
     return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
                         g["disturbances"], g["advance"])  # fmt: skip
