@@ -76,14 +76,15 @@ from platoonlab.platoon import query, reference
 from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
 
 
-def _inline(f):  # noqa: ANN001, ANN202
+def _inline(f, **names):  # noqa: ANN001, ANN003, ANN202
     """A copy of a compiled helper for the step: inlined, no reference counting, no wrappers.
 
     The copy gets a name of its own: numba's disk cache keys a function by its name and
     file, not by its options, so a same-named copy would share (and overwrite) the cache
-    entry of the original, which Python calls and which needs its wrapper.
+    entry of the original, which Python calls and which needs its wrapper. ``names`` rebinds
+    the helpers it calls to their step copies.
     """
-    return inner(rebind(f.py_func, f"{f.py_func.__name__}_in_step"), forceinline=True)
+    return inner(rebind(f.py_func, f"{f.py_func.__name__}_in_step", **names), forceinline=True)
 
 
 # The step's helpers, compiled without reference counting: the bundles passed around are
@@ -96,7 +97,7 @@ path_point = _inline(query.path_point)
 project = _inline(query.project)
 wrap_gap = _inline(query.wrap_gap)
 clamp_arc = _inline(reference.clamp_arc)
-follower_reference = _inline(reference.follower_reference)
+follower_reference = _inline(reference.follower_reference, clamp_arc=clamp_arc)
 leader_progress = _inline(reference.leader_progress)
 
 
@@ -284,7 +285,7 @@ def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memor
     mem.tq_l[r, w] = tq_l
 
 
-observe = inner(_observe_py, forceinline=True)
+observe = inner(_observe_py, inline="always")
 
 
 @inner

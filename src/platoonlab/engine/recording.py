@@ -31,7 +31,7 @@ from platoonlab.engine.batch import (
     Robots,
     Timing,
 )
-from platoonlab.engine.jit import entry, inner
+from platoonlab.engine.jit import entry, inner, rebind
 from platoonlab.engine.layout import ACC as _ACC
 from platoonlab.engine.layout import (
     CH,
@@ -90,6 +90,11 @@ def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
     return -1
 
 
+# The step's own copy (no Python wrapper to compile, no call): zone_at keeps its wrapper for
+# the MuJoCo engine, which calls it from Python.
+_zone_at = inner(inline="always")(rebind(zone_at.py_func, "zone_at_in_record"))
+
+
 @inner
 def _region(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> None:
     """Add one sample to a region's block of ``acc`` at ``base``: (n, Σex², Σey², Σgap²)."""
@@ -142,7 +147,7 @@ def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory,
     epos = math.sqrt(ex * ex + ey * ey)
     tq_r = mem.tq_r[r, w]
     tq_l = mem.tq_l[r, w]
-    zone = zone_at(x, y, w, arena)
+    zone = _zone_at(x, y, w, arena)
     if rec.log.shape[2] > 0:
         row = rec.log[w, r, k]
         rw = rob.wheel_radius[r, w]
@@ -214,4 +219,4 @@ def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory,
             _region(a, NACC_BASE + REGION_NP * (Z + 1) + REGION_NP * b, ex, ey, gap2)
 
 
-record = inner(_record_py, forceinline=True)
+record = inner(_record_py, inline="always")
