@@ -50,12 +50,15 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
                       channel: Channel | None) -> None:  # fmt: skip
     """The control step at instant k for worlds lo…hi−1 that have not diverged."""
     rec, ctrl, tm = b.rec, b.ctrl, b.timing
+    # Taken out once, not in the loop: each use of the batch loads its whole record, which
+    # LLVM must then take apart (about a quarter of the step's optimisation time).
+    st, path, plat, mem, rob, arena = b.state, b.path, b.platoon, b.mem, b.robots, b.arena
     logged = rec.log.shape[2] > 0
     for w in range(lo, hi):
         if rec.status[w, STATUS_CAUSE] != OK:
             continue
         for r in range(ctrl.state.shape[1]):
-            cause = observe(w, r, k, b.state, b.path, b.platoon, b.mem, rec, tm, sensing, channel)
+            cause = observe(w, r, k, st, path, plat, mem, rec, tm, sensing, channel)
             if cause != OK:
                 fail(rec, w, r, k, cause)
                 break
@@ -66,8 +69,8 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
                     rec.log[w, r, k, Z0 + q] = z[q]
             out = rec.out[w, r]
             _LAW(ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
-            actuate(w, r, out[0], out[1], b.robots, b.mem)
-            record(w, r, k, b.state, b.robots, b.mem, rec, b.arena, tm)
+            actuate(w, r, out[0], out[1], rob, mem)
+            record(w, r, k, st, rob, mem, rec, arena, tm)
 
 
 def _run_py(b: Batch, blocks: tuple[int, int], k0: int, k1: int, scratch: np.ndarray,
