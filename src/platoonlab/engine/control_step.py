@@ -285,7 +285,7 @@ def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memor
     mem.tq_l[r, w] = tq_l
 
 
-observe = inner(_observe_py, inline="always")
+observe = inner(_observe_py, forceinline=True)
 
 
 @inner

@@ -219,4 +219,4 @@ def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory,
             _region(a, NACC_BASE + REGION_NP * (Z + 1) + REGION_NP * b, ex, ey, gap2)
 
 
-record = inner(_record_py, inline="always")
+record = inner(_record_py, forceinline=True)
