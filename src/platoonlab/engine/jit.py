@@ -7,11 +7,12 @@ compiled code calls is compiled without the wrappers that a call from Python (or
 a C function pointer) needs: for a function taking the batch, unboxing its hundred-odd
 arrays from Python objects is about a second of compile time, and the C wrapper another.
 
-A function with a single call site is best inlined in numba's IR (``inline="always"``):
+A small function with a single call site is best inlined in numba's IR (``inline="always"``):
 numba links each separately compiled function into its caller, where LLVM optimises and
-code-generates it again. Helpers called from several places stay separate functions
-inlined by LLVM (``forceinline``): numba's own passes grow faster than linearly with the
-size of a function, so inlining those in its IR costs more than it saves.
+code-generates it again. Large ones (the control step's observe and record) and helpers
+called from several places stay separate functions inlined by LLVM (``forceinline``):
+inlining in numba's IR re-runs its untyped passes on the callee at each call site, which
+for those costs more than it saves.
 """
 
 from __future__ import annotations
