@@ -15,8 +15,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from platoonlab.engine import embedded, kernel, scratch, vecmath
-from platoonlab.engine import plant as pl
+from platoonlab.engine import embedded, kernel, plant_variant, scratch, vecmath
 from platoonlab.scenario import builtin
 from platoonlab.scenario.compile import compile_scenario
 
@@ -49,7 +48,8 @@ def _batch(name: str, n: int, sharp: bool, scalar: bool):  # noqa: ANN202
     eb = embedded.EmbeddedBatch([w] * n, [w.controller("proposed")] * n, log=True, scalar_math=scalar)
     if not sharp:
         eb._run = kernel.kernel_for(w.controller("proposed").law, scalar, eb.lanes,
-                                    *scratch.counts(eb.batch.arena), sharp=False)  # fmt: skip
+                                    *scratch.counts(eb.batch.arena), eb.batch.timing.integrator,
+                                    sharp=False)  # fmt: skip
     eb.advance()
     return eb.results(raise_on_divergence=False)
 
@@ -64,7 +64,7 @@ def test_batches_with_and_without_the_shortcut_are_bit_equal(scalar: bool) -> No
 
 
 def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
-    v = pl.variant(vecmath.LANES, vecmath.SCALAR, 4, 2)
+    v = plant_variant.variant(vecmath.LANES, vecmath.SCALAR, 4, 2)
     load_world, load_robot, advance = v.load_world, v.load_robot, v.advance
     start_sharp, restore_if_slow = v.start_sharp, v.restore_if_slow
 
@@ -77,7 +77,7 @@ def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
     @njit
     def period(s, b, sharp):  # noqa: ANN001, ANN202
         tm = b.timing
-        advance(s, 0, False, sharp, 0.0, tm.dt, tm.n_sub, tm.integrator, False, 0, b.dist)
+        advance(s, 0, False, sharp, 0.0, tm.dt, tm.n_sub, False, 0, b.dist)
 
     @njit
     def try_sharp(s):  # noqa: ANN001, ANN202

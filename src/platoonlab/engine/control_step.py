@@ -82,7 +82,7 @@ def _inline(f, **names):  # noqa: ANN001, ANN003, ANN202
     The copy gets a name of its own: numba's disk cache keys a function by its name and
     file, not by its options, so a same-named copy would share (and overwrite) the cache
     entry of the original, which Python calls and which needs its wrapper. ``names`` rebinds
-    the helpers it calls in turn to their own step copies.
+    the helpers it calls to their step copies.
     """
     return inner(rebind(f.py_func, f"{f.py_func.__name__}_in_step", **names), forceinline=True)
 
@@ -98,7 +98,7 @@ project = _inline(query.project, nearest_waypoint=_inline(
     query.nearest_waypoint, reach_steps=_inline(query.reach_steps), scan_window=_inline(query.scan_window)))
 wrap_gap = _inline(query.wrap_gap)
 clamp_arc = _inline(reference.clamp_arc)
-follower_reference = _inline(reference.follower_reference)
+follower_reference = _inline(reference.follower_reference, clamp_arc=clamp_arc)
 leader_progress = _inline(reference.leader_progress)
 
 

@@ -6,6 +6,13 @@ counting each at every call costs more than the arithmetic). A function that onl
 compiled code calls is compiled without the wrappers that a call from Python (or through
 a C function pointer) needs: for a function taking the batch, unboxing its hundred-odd
 arrays from Python objects is about a second of compile time, and the C wrapper another.
+
+A small function with a single call site is best inlined in numba's IR (``inline="always"``):
+numba links each separately compiled function into its caller, where LLVM optimises and
+code-generates it again. Large ones (the control step's observe and record) and helpers
+called from several places stay separate functions inlined by LLVM (``forceinline``):
+inlining in numba's IR re-runs its untyped passes on the callee at each call site, which
+for those costs more than it saves.
 """
 
 from __future__ import annotations

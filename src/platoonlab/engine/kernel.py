@@ -29,8 +29,7 @@ from numba import njit
 from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.engine import period
-from platoonlab.engine import plant as pl
-from platoonlab.engine.batch import Batch
+from platoonlab.engine.batch import RK4, Batch
 from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.features import (
     Channel,
@@ -40,6 +39,7 @@ from platoonlab.engine.features import (
 )
 from platoonlab.engine.jit import entry, inner, rebind
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
+from platoonlab.engine.plant_variant import variant as plant_variant
 from platoonlab.engine.recording import record
 from platoonlab.engine.scratch import counts
 from platoonlab.engine.scratch import layout as scratch_layout
@@ -50,12 +50,15 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
                       channel: Channel | None) -> None:  # fmt: skip
     """The control step at instant k for worlds lo…hi−1 that have not diverged."""
     rec, ctrl, tm = b.rec, b.ctrl, b.timing
+    # Taken out once, not in the loop: each use of the batch loads its whole record, which
+    # LLVM must then take apart (about a quarter of the step's optimisation time).
+    st, path, plat, mem, rob, arena = b.state, b.path, b.platoon, b.mem, b.robots, b.arena
     logged = rec.log.shape[2] > 0
     for w in range(lo, hi):
         if rec.status[w, STATUS_CAUSE] != OK:
             continue
         for r in range(ctrl.state.shape[1]):
-            cause = observe(w, r, k, b.state, b.path, b.platoon, b.mem, rec, tm, sensing, channel)
+            cause = observe(w, r, k, st, path, plat, mem, rec, tm, sensing, channel)
             if cause != OK:
                 fail(rec, w, r, k, cause)
                 break
@@ -66,8 +69,8 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
                     rec.log[w, r, k, Z0 + q] = z[q]
             out = rec.out[w, r]
             _LAW(ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
-            actuate(w, r, out[0], out[1], b.robots, b.mem)
-            record(w, r, k, b.state, b.robots, b.mem, rec, b.arena, tm)
+            actuate(w, r, out[0], out[1], rob, mem)
+            record(w, r, k, st, rob, mem, rec, arena, tm)
 
 
 def _run_py(b: Batch, blocks: tuple[int, int], k0: int, k1: int, scratch: np.ndarray,
@@ -160,8 +163,9 @@ def block_width(n_worlds: int) -> int:
 
 @functools.cache
 def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LANES, n_zones: int = 0,
-               n_bumps: int = 0, sharp: bool = True) -> Callable[..., None]:  # fmt: skip
-    """The compiled run loop for a dynamic law, a block width, an arena shape and a math path.
+               n_bumps: int = 0, integrator: int = RK4,
+               sharp: bool = True) -> Callable[..., None]:  # fmt: skip
+    """The compiled run loop for a dynamic law, a block width, an arena shape, a math path and an integrator.
 
     Built-in laws are cached on disk (compiled once per machine); a user law gets a loop
     of its own compiled on first use in each process (numba cannot cache a function that
@@ -179,6 +183,9 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     n_zones, n_bumps : int
         Friction zones and bumps per world of the batch
         (:func:`platoonlab.engine.scratch.counts`): the plant is compiled for them.
+    integrator : int
+        The batch's ``timing.integrator`` (:data:`~platoonlab.engine.batch.RK4` or
+        :data:`~platoonlab.engine.batch.EULER`): only its step is compiled.
     sharp : bool
         Run a period without tanh where every wheel's tanh is exactly ±1
         (:func:`platoonlab.engine.plant.advance`); False always evaluates it, to check that
@@ -192,13 +199,16 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     """
     name = BUILTIN_LAWS.get(law)
     cache = name is not None
-    v = pl.variant(lanes, scalar, n_zones, n_bumps)
+    v = plant_variant(lanes, scalar, n_zones, n_bumps, integrator)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
-    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}{'' if sharp else '_smooth'}"
-    near = inner(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
+    method = "rk4" if integrator == RK4 else "euler"
+    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}{'' if sharp else '_smooth'}"
+    # The plant period and near_bumps have one call site each: inlined in numba's IR they
+    # are not compiled (optimised, code-generated) once alone and again inside the loop.
+    near = inner(inline="always")(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
     point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)
-    plant = inner(cache=cache)(rebind(
+    plant = inner(inline="always")(rebind(
         period.plant_period, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
         _LOAD_WORLD=v.load_world, _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near,
         _POINT=point, _SHARP=v.start_sharp if sharp else _never, _SLOW=v.restore_if_slow,

@@ -147,9 +147,9 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         # Away from bumps and with every wheel rolling fast, tanh(v_j/ε) is exactly ±1: try
         # the period without it, and run it again with it if some wheel was not saturated.
         sharp = not near and _SHARP(scr)
-        _ADVANCE(scr, lo, near, sharp, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
+        _ADVANCE(scr, lo, near, sharp, t, tm.dt, tm.n_sub, periodic, r, b.dist)
         if sharp and _SLOW(scr):
-            _ADVANCE(scr, lo, near, False, t, tm.dt, tm.n_sub, tm.integrator, periodic, r, b.dist)
+            _ADVANCE(scr, lo, near, False, t, tm.dt, tm.n_sub, periodic, r, b.dist)
         _STORE(scr, r, lo, b.state)
 
 

@@ -20,24 +20,21 @@ tanh are the vectorizable functions of :mod:`platoonlab.engine.vecmath`. Everyth
 loop reads lives in one scratch vector per block at offsets known when it is compiled
 (:func:`layout`): the robot's state and constants, the worlds' friction zones and bumps,
 the period's disturbances. The zone and bump counts are part of the compiled variant
-(:func:`variant`), so their loops unroll and nothing in the body is a loop. The loop
-exists three times (:func:`_rk4_step`): with the bump terms, without them for blocks far
-from every bump, and without them and with tanh(v_j/ε) as its sign where every wheel rolls
+(:func:`~platoonlab.engine.plant_variant.variant`), so their loops unroll and nothing in
+the body is a loop. The loop exists three times (:func:`_rk4_step`): with the bump terms,
+without them for blocks far from every bump, and without them and with tanh(v_j/ε) as its sign where every wheel rolls
 fast enough for tanh to be exactly ±1 (checked as it runs; ``docs/model.md`` §10.4).
 """
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Callable
-from typing import NamedTuple
 
 import numpy as np
 
-from platoonlab.engine import scratch, vecmath
-from platoonlab.engine.batch import RK4, Disturbance
-from platoonlab.engine.jit import inner, rebind
+from platoonlab.engine import vecmath
+from platoonlab.engine.batch import Disturbance
+from platoonlab.engine.jit import inner
 from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the helpers use)
     B_AX,
     B_AY,
@@ -95,7 +92,7 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     store_robot,
 )  # fmt: skip
 
-#: The math functions of the world loops; variant() binds libm or libmvec.
+#: The math functions of the world loops; plant_variant.variant() binds libm or libmvec.
 SIN, COS, TANH = vecmath.vsin, vecmath.vcos, vecmath.vtanh
 
 
@@ -219,11 +216,11 @@ def _rk4_step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     """
     vecmath.wide_vectors()
     if near:
-        _rk4_lanes(s, dt, True, False)
+        _rk4_lanes(s, dt, near, sharp)
     elif sharp:
-        _rk4_lanes(s, dt, False, True)
+        _rk4_lanes(s, dt, near, sharp)
     else:
-        _rk4_lanes(s, dt, False, False)
+        _rk4_lanes(s, dt, near, sharp)
 
 
 @inner(error_model="numpy", forceinline=True)
@@ -259,11 +256,11 @@ def _euler_step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     (``docs/model.md`` §10.2); the world loop three times, as in :func:`_rk4_step`."""
     vecmath.wide_vectors()
     if near:
-        _euler_lanes(s, dt, True, False)
+        _euler_lanes(s, dt, near, sharp)
     elif sharp:
-        _euler_lanes(s, dt, False, True)
+        _euler_lanes(s, dt, near, sharp)
     else:
-        _euler_lanes(s, dt, False, False)
+        _euler_lanes(s, dt, near, sharp)
 
 
 @inner(error_model="numpy", forceinline=True)
@@ -288,8 +285,11 @@ def _euler_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
 
 @inner(error_model="numpy")
 def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float, n_sub: int,
-            integrator: int, periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
-    """``n_sub`` fixed steps (RK4 or semi-implicit Euler) of robot r's state rows in ``s``.
+            periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
+    """``n_sub`` fixed steps of robot r's state rows in ``s``, by the variant's integrator.
+
+    The integrator (RK4 or semi-implicit Euler) is part of the variant
+    (:func:`~platoonlab.engine.plant_variant.variant`): only its step is compiled.
 
     The robot's constants, the worlds' surface and the period's disturbances are already in
     ``s`` (:func:`load_robot`, :func:`load_world`, :func:`disturbances`).
@@ -312,8 +312,6 @@ def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float
         Integration step (s).
     n_sub : int
         Steps per control period.
-    integrator : int
-        :data:`~platoonlab.engine.batch.RK4` or semi-implicit Euler.
     periodic : bool
         Whether some world's disturbance has a sinusoid (then it is evaluated per step).
     r : int
@@ -325,76 +323,8 @@ def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float
     for j in range(n_sub):
         if periodic:
             periodic_disturbances(s, r, lo, t + j * dt, dt, dist)
-        if integrator == RK4:
-            _rk4_step(s, dt, near, sharp)
-        else:
-            _euler_step(s, dt, near, sharp)
+        _STEP(s, dt, near, sharp)
 
 
-class PlantVariant(NamedTuple):
-    """The plant compiled for one block width, zone and bump count and math path.
-
-    Attributes
-    ----------
-    lanes : int
-        Worlds per block.
-    nscratch : int
-        Length of a block's scratch vector.
-    load_world, load_robot, store_robot, disturbances, advance : callable
-        The compiled :func:`load_world`, :func:`load_robot`, :func:`store_robot`,
-        :func:`disturbances` and :func:`advance` of this variant.
-    start_sharp, restore_if_slow : callable
-        The compiled :func:`~platoonlab.engine.scratch.start_sharp` and
-        :func:`~platoonlab.engine.scratch.restore_if_slow` (a period without tanh, undone
-        where a wheel was not saturated).
-    """
-
-    lanes: int
-    nscratch: int
-    load_world: Callable[..., None]
-    load_robot: Callable[..., None]
-    store_robot: Callable[..., None]
-    disturbances: Callable[..., bool]
-    advance: Callable[..., None]
-    start_sharp: Callable[..., bool]
-    restore_if_slow: Callable[..., bool]
-
-
-_HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
-            "wheel_forces", "derivative", "_rk4_lanes", "_rk4_step", "_euler_lanes", "_euler_step",
-            "advance", "start_sharp", "restore_if_slow")  # fmt: skip
-_INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
-
-
-@functools.cache
-def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0) -> PlantVariant:
-    """The plant for blocks of ``lanes`` worlds with ``n_zones`` zones and ``n_bumps`` bumps.
-
-    One source: every helper is re-created with the constants of :func:`layout` and the
-    math functions of the path, under a distinct name (:func:`~platoonlab.engine.jit.rebind`)
-    so that numba's disk cache keeps the variants apart and fresh.
-
-    Parameters
-    ----------
-    lanes : int
-        Worlds per block (a one-world batch runs blocks of one world instead of padding).
-    scalar : bool
-        Use libm (``math.sin`` …) instead of the vectorizable libmvec functions; forced
-        when :data:`~platoonlab.engine.vecmath.SCALAR` is set or ``lanes`` is not a multiple
-        of the vector width.
-    n_zones, n_bumps : int
-        Zones and bumps per world of the batch (:func:`platoonlab.engine.scratch.counts`).
-    """
-    scalar = scalar or vecmath.SCALAR or lanes % max(vecmath.WIDTH, 1) != 0
-    tag = f"{lanes}_{n_zones}_{n_bumps}_{'scalar' if scalar else 'vector'}"
-    g = {**vars(scratch), **globals()}
-    g.update(layout(lanes, n_zones, n_bumps))
-    vector = (vecmath.vsin, vecmath.vcos, vecmath.vtanh)
-    g["SIN"], g["COS"], g["TANH"] = (vecmath.ssin, vecmath.scos, vecmath.stanh) if scalar else vector
-    for name in _HELPERS:
-        py = globals()[name].py_func
-        # One shared namespace, so that the helpers call each other's variants.
-        fn = rebind(py, f"{name}_{tag}", namespace=g)
-        g[name] = inner(error_model="numpy", forceinline=name in _INLINE)(fn)
-    return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
-                        g["disturbances"], g["advance"], g["start_sharp"], g["restore_if_slow"])  # fmt: skip
+#: The integrator step advance() takes; plant_variant.variant() binds the one of its integrator.
+_STEP = _rk4_step

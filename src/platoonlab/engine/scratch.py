@@ -80,7 +80,7 @@ def counts(arena: Arena) -> tuple[int, int]:
     return int(arena.zone_mu.shape[0]), int(arena.bump_cx.shape[0])
 
 
-# The names the helpers use, bound per variant by variant(); these defaults (blocks of
+# The names the helpers use, bound per variant by plant_variant.variant(); these defaults (blocks of
 # LANES worlds, no zones, no bumps) make the module's own functions a valid variant.
 _DEFAULT = layout(LANES, 0, 0)
 X, Y, THETA, V, OMEGA, FORCE, TORQUE, MASS, INERTIA, HALF_TRACK, HALF_MG = (
