@@ -22,8 +22,9 @@ loop reads lives in one scratch vector per block at offsets known when it is com
 the period's disturbances. The zone and bump counts are part of the compiled variant
 (:func:`~platoonlab.engine.plant_variant.variant`), so their loops unroll and nothing in
 the body is a loop. The loop exists three times (:func:`_rk4_step`): with the bump terms,
-without them for blocks far from every bump, and without them and with tanh(v_j/ε) as its sign where every wheel rolls
-fast enough for tanh to be exactly ±1 (checked as it runs; ``docs/model.md`` §10.4).
+without them for blocks far from every bump, and without them and with tanh(v_j/ε) as its
+sign where every wheel rolls fast enough for tanh to be exactly ±1 (checked as it runs;
+``docs/model.md`` §10.4).
 """
 
 from __future__ import annotations
