@@ -83,6 +83,7 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     V,
     X,
     Y,
+    copy_state,
     disturbances,
     layout,
     load_robot,

@@ -49,8 +49,8 @@ class PlantVariant(NamedTuple):
 
 _HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
             "wheel_forces", "derivative", "_rk4_lanes", "_rk4_step", "_euler_lanes", "_euler_step",
-            "advance", "start_sharp", "restore_if_slow")  # fmt: skip
-_INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
+            "advance", "copy_state", "start_sharp", "restore_if_slow")  # fmt: skip
+_INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes", "copy_state")
 # Called once, by the plant period: inlined into it in numba's IR, advance is no compiled
 # function of its own (each is optimised and code-generated for itself, then again inside
 # every caller that links it in).

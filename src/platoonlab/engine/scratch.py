@@ -299,12 +299,8 @@ def start_sharp(s: np.ndarray) -> bool:
         rim = abs(s[V + i]) - abs(s[OMEGA + i]) * s[HALF_TRACK + i]
         fast = fast & (rim >= 2.0 * SATURATED * s[EPS + i])
     if fast:
+        copy_state(s, X_START, X)
         for i in range(LANES):
-            s[X_START + i] = s[X + i]
-            s[Y_START + i] = s[Y + i]
-            s[THETA_START + i] = s[THETA + i]
-            s[V_START + i] = s[V + i]
-            s[OMEGA_START + i] = s[OMEGA + i]
             s[SLOW_WHEEL + i] = 0.0
     return fast
 
@@ -325,10 +321,20 @@ def restore_if_slow(s: np.ndarray) -> bool:
     for i in range(LANES):
         slow = slow | (s[SLOW_WHEEL + i] != 0.0)
     if slow:
-        for i in range(LANES):
-            s[X + i] = s[X_START + i]
-            s[Y + i] = s[Y_START + i]
-            s[THETA + i] = s[THETA_START + i]
-            s[V + i] = s[V_START + i]
-            s[OMEGA + i] = s[OMEGA_START + i]
+        copy_state(s, X, X_START)
     return slow
+
+
+@inner(error_model="numpy", forceinline=True)
+def copy_state(s: np.ndarray, to: int, frm: int) -> None:
+    """Copy the five consecutive state rows (x, y, θ, v, ω) at offset ``frm`` to ``to``.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch.
+    to, frm : int
+        Offsets of the first row (``X`` or ``X_START`` of :func:`layout`).
+    """
+    for j in range(5 * LANES):
+        s[to + j] = s[frm + j]
