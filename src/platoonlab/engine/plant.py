@@ -21,7 +21,7 @@ loop reads lives in one scratch vector per block at offsets known when it is com
 (:func:`layout`): the robot's state and constants, the worlds' friction zones and bumps,
 the period's disturbances. The zone and bump counts are part of the compiled variant
 (:func:`~platoonlab.engine.plant_variant.variant`), so their loops unroll and nothing in
-the body is a loop. The loop exists three times (:func:`_rk4_step`): with the bump terms,
+the body is a loop. The loop exists three times (:func:`step`): with the bump terms,
 without them for blocks far from every bump, and without them and with tanh(v_j/ε) as its
 sign where every wheel rolls fast enough for tanh to be exactly ±1 (checked as it runs;
 ``docs/model.md`` §10.4).
@@ -208,27 +208,10 @@ def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, o
             (s[TORQUE + i] - fw - dw - gw) / s[INERTIA + i], ok_r & ok_l)  # fmt: skip
 
 
-@inner(error_model="numpy")
-def _rk4_step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
-    """One classical RK4 step of every world of the block (``docs/model.md`` §10.1).
-
-    Three copies of the world loop: with the bump terms; without them; without them and
-    with tanh taken as a sign (see :func:`wheel_forces`). The flags are constants in each,
-    so a loop has only the arithmetic it needs.
-    """
-    vecmath.wide_vectors()
-    if near:
-        _rk4_lanes(s, dt, near, sharp)
-    elif sharp:
-        _rk4_lanes(s, dt, near, sharp)
-    else:
-        _rk4_lanes(s, dt, near, sharp)
-
-
 @inner(error_model="numpy", forceinline=True)
 def _rk4_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
-    """The world loop of :func:`_rk4_step`; with ``sharp``, flags ``SLOW_WHEEL`` where tanh
-    was not saturated."""
+    """One classical RK4 step of every world of the block (``docs/model.md`` §10.1); with
+    ``sharp``, flags ``SLOW_WHEEL`` where tanh was not saturated."""
     vecmath.wide_vectors()
     h = 0.5 * dt
     s6 = dt / 6.0
@@ -252,22 +235,10 @@ def _rk4_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
             s[SLOW_WHEEL + i] = s[SLOW_WHEEL + i] if ok1 & ok2 & ok3 & ok4 else 1.0
 
 
-@inner(error_model="numpy")
-def _euler_step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
-    """One semi-implicit Euler step: velocities first, then the pose with the new heading
-    (``docs/model.md`` §10.2); the world loop three times, as in :func:`_rk4_step`."""
-    vecmath.wide_vectors()
-    if near:
-        _euler_lanes(s, dt, near, sharp)
-    elif sharp:
-        _euler_lanes(s, dt, near, sharp)
-    else:
-        _euler_lanes(s, dt, near, sharp)
-
-
 @inner(error_model="numpy", forceinline=True)
 def _euler_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
-    """The world loop of :func:`_euler_step`."""
+    """One semi-implicit Euler step of every world of the block: velocities first, then the
+    pose with the new heading (``docs/model.md`` §10.2)."""
     vecmath.wide_vectors()
     for i in range(LANES):
         x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
@@ -283,6 +254,33 @@ def _euler_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
         s[Y + i] = y + dt * v * SIN(th)
         if sharp:
             s[SLOW_WHEEL + i] = s[SLOW_WHEEL + i] if ok else 1.0
+
+
+@inner(error_model="numpy")
+def step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
+    """One integration step of every world of the block, by the variant's integrator.
+
+    Three copies of its world loop (:func:`_rk4_lanes` or :func:`_euler_lanes`): with the
+    bump terms; without them; without them and with tanh taken as a sign (see
+    :func:`wheel_forces`). The flags are constants in each, so a loop has only the
+    arithmetic it needs.
+
+    Parameters
+    ----------
+    s : ndarray
+        The block's scratch; its state rows are advanced in place.
+    dt : float
+        Integration step (s).
+    near, sharp : bool
+        As in :func:`advance`.
+    """
+    vecmath.wide_vectors()
+    if near:
+        _LANES(s, dt, near, sharp)
+    elif sharp:
+        _LANES(s, dt, near, sharp)
+    else:
+        _LANES(s, dt, near, sharp)
 
 
 @inner(error_model="numpy")
@@ -325,8 +323,8 @@ def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float
     for j in range(n_sub):
         if periodic:
             periodic_disturbances(s, r, lo, t + j * dt, dt, dist)
-        _STEP(s, dt, near, sharp)
+        step(s, dt, near, sharp)
 
 
-#: The integrator step advance() takes; plant_variant.variant() binds the one of its integrator.
-_STEP = _rk4_step
+#: The world loop step() runs; plant_variant.variant() binds the one of its integrator.
+_LANES = _rk4_lanes

@@ -48,7 +48,7 @@ class PlantVariant(NamedTuple):
 
 
 _HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
-            "wheel_forces", "derivative", "_rk4_lanes", "_rk4_step", "_euler_lanes", "_euler_step",
+            "wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes", "step",
             "advance", "copy_state", "start_sharp", "restore_if_slow")  # fmt: skip
 _INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes", "copy_state")
 # Called once, by the plant period: inlined into it in numba's IR, advance is no compiled
@@ -93,6 +93,6 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0,
         fn = rebind(py, f"{name}_{tag}", namespace=g)
         opts = {"inline": "always"} if name in _IR_INLINE else {"forceinline": name in _INLINE}
         g[name] = inner(error_model="numpy", **opts)(fn)
-    g["_STEP"] = g["_rk4_step" if integrator == RK4 else "_euler_step"]
+    g["_LANES"] = g["_rk4_lanes" if integrator == RK4 else "_euler_lanes"]
     return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
                         g["disturbances"], g["advance"], g["start_sharp"], g["restore_if_slow"])  # fmt: skip
