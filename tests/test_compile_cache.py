@@ -10,8 +10,13 @@ wrapper-less entry crashes the interpreter. Every copy must carry a name of its 
 from __future__ import annotations
 
 import importlib
+import json
+import os
 import pkgutil
+import subprocess
+import sys
 from collections import defaultdict
+from pathlib import Path
 
 from numba.core.registry import CPUDispatcher
 
@@ -56,3 +61,34 @@ def test_clash_detector_finds_a_shared_name() -> None:
 
     assert clashes([njit(cache=True)(f), njit(cache=True, _nrt=False)(f)]) != []
     assert clashes([njit(cache=True)(f), njit(cache=True)(f)]) == []
+
+
+_COLD_COMPILE = """
+import gc, json, warnings
+warnings.filterwarnings("ignore")
+from numba.core.registry import CPUDispatcher
+from platoonlab.engine import embedded
+from platoonlab.scenario import builtin
+from platoonlab.scenario.compile import compile_scenario
+sc = builtin("paper")
+sc = sc.model_copy(update={"timing": sc.timing.model_copy(update={"duration": sc.timing.control_period})})
+embedded.run(compile_scenario(sc), "proposed", log=False)
+disps = [o for o in gc.get_objects() if isinstance(o, CPUDispatcher) and o.overloads]
+print(json.dumps({d.py_func.__qualname__: [str(s) for s in d.overloads] for d in disps}))
+"""
+
+
+def test_a_cold_compile_types_each_function_once(tmp_path: Path) -> None:
+    """On an empty cache, the paper's kernel compiles each function for one signature only.
+
+    A literal argument (``f(x, False)``) types, and compiles, a callee and everything it
+    calls a second time, beside its run-time ``bool`` signature: the plant's world loop
+    was compiled twice that way, a tenth of the cold start.
+    """
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    proc = subprocess.run([sys.executable, "-c", _COLD_COMPILE], env=env, capture_output=True, text=True,
+                          check=True, timeout=600)  # fmt: skip
+    compiled = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert len(compiled) > 20, "the kernel was loaded, not compiled"
+    twice = {name: sigs for name, sigs in compiled.items() if len(sigs) > 1}
+    assert not twice, twice

@@ -149,7 +149,9 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         sharp = not near and _SHARP(scr)
         _ADVANCE(scr, lo, near, sharp, t, tm.dt, tm.n_sub, periodic, r, b.dist)
         if sharp and _SLOW(scr):
-            _ADVANCE(scr, lo, near, False, t, tm.dt, tm.n_sub, periodic, r, b.dist)
+            # ``not sharp`` (False here) is a run-time bool: a literal False would type, and
+            # compile, the whole world loop a second time.
+            _ADVANCE(scr, lo, near, not sharp, t, tm.dt, tm.n_sub, periodic, r, b.dist)
         _STORE(scr, r, lo, b.state)
 
 

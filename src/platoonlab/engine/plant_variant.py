@@ -50,11 +50,12 @@ class PlantVariant(NamedTuple):
 _HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
             "wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes", "step",
             "advance", "copy_state", "start_sharp", "restore_if_slow")  # fmt: skip
-_INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes", "copy_state")
-# Called once, by the plant period: inlined into it in numba's IR, advance is no compiled
-# function of its own (each is optimised and code-generated for itself, then again inside
-# every caller that links it in).
-_IR_INLINE = ("advance",)
+_INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
+# Inlined in numba's IR, these are no compiled functions of their own (each would be
+# optimised and code-generated for itself, then again inside every caller that links it
+# in): advance, called once by the plant period; copy_state, called with literal row
+# offsets that would compile it once per pair.
+_IR_INLINE = ("advance", "copy_state")
 
 
 @functools.cache
