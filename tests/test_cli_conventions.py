@@ -151,3 +151,21 @@ def test_tune_reports_trial_n_of_m_and_best_so_far(short_toml, tmp_path) -> None
     bests = [float(line.rsplit("best so far ", 1)[1]) for line in lines]
     assert bests[1] <= bests[0]
     assert f"best {bests[1]:.6g}" in p.stdout
+
+
+def test_status_notes_a_compile_not_a_cached_function() -> None:
+    """The status says "compiling" once per outermost numba compile, never for compiled code."""
+    from numba import njit
+
+    from platoonlab.cli.common import noting_compiles
+
+    inner = njit(cache=False)(lambda x: x + 1.0)
+    outer = njit(cache=False)(lambda x: inner(x) * 2.0)
+    notes: list[int] = []
+    with noting_compiles(lambda: notes.append(1)):
+        assert outer(1.0) == 4.0  # compiles outer, and inner inside it: one note
+        assert outer(2.0) == 6.0  # already compiled: none
+    assert notes == [1]
+    outside = njit(cache=False)(lambda x: x - 1.0)
+    assert outside(1.0) == 0.0  # after the context: not noted
+    assert notes == [1]

@@ -114,12 +114,50 @@ def set_verbosity(quiet: bool, verbose: int) -> None:
     VERBOSITY["level"] = 0 if quiet else verbose
 
 
+#: Added to the status while numba compiles (not when it loads from its disk cache).
+COMPILING = "compiling the engine for this machine (once; later runs load it from the cache)"
+
+
+@contextlib.contextmanager
+def noting_compiles(say: Callable[[], None]) -> Iterator[None]:
+    """Call ``say()`` when numba starts compiling, while the context is active.
+
+    numba reports a compile, and not a load from its disk cache, as a ``numba:compile``
+    event; only the outermost compile of a nest calls ``say``.
+
+    Parameters
+    ----------
+    say : callable
+        Called with no argument at the start of each outermost compile.
+    """
+    from numba.core import event
+
+    depth = [0]
+
+    class _Outermost(event.Listener):
+        def on_start(self, ev: event.Event) -> None:
+            depth[0] += 1
+            if depth[0] == 1:
+                say()
+
+        def on_end(self, ev: event.Event) -> None:
+            depth[0] -= 1
+
+    listener = _Outermost()
+    event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        event.unregister("numba:compile", listener)
+
+
 @contextlib.contextmanager
 def status(message: str) -> Iterator[Callable[[str], None]]:
     """Show what a command is doing; yield ``update(message)``.
 
     A spinner on a terminal; plain lines on stderr when stdout is not a terminal (or with
-    ``-v``), each with the seconds elapsed since the start; nothing with ``-q``.
+    ``-v``), each with the seconds elapsed since the start; nothing with ``-q``. While
+    numba compiles (a first run on a machine), the status says so (:data:`COMPILING`).
 
     Parameters
     ----------
@@ -135,16 +173,26 @@ def status(message: str) -> Iterator[Callable[[str], None]]:
     if console.quiet:
         yield lambda _msg: None
         return
+    current = [message]
     if console.is_terminal and VERBOSITY["level"] == 0:
         with console.status(message) as st:
-            yield st.update
+
+            def update(msg: str) -> None:
+                current[0] = msg
+                st.update(msg)
+
+            with noting_compiles(lambda: st.update(f"{current[0]} — {COMPILING}")):
+                yield update
         return
 
     def line(msg: str) -> None:
+        current[0] = msg
         err_console.print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", markup=False, soft_wrap=True)
 
     line(message)
-    yield line
+    with noting_compiles(lambda: err_console.print(f"[{time.perf_counter() - t0:7.1f} s] {COMPILING}",
+                                                   markup=False, soft_wrap=True)):  # fmt: skip
+        yield line
 
 
 def print_frame(df: pd.DataFrame, title: str, *, digits: int = 4,
