@@ -126,3 +126,15 @@ def test_divergence_stops_a_world(world) -> None:  # noqa: ANN001
     res = sb.results(raise_on_divergence=False)[0]
     cause, robot, sample = res.extra["diverged"]
     assert sample == sb.k and cause > 0  # observed diverged at the instant after the last step
+
+
+def test_the_engine_starts_without_pandas() -> None:
+    """Stepping a batch needs numpy and numba only: pandas (0.3–0.4 s) loads with the first table."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import platoonlab.engine.embedded, platoonlab.engine.stepping, "
+            "platoonlab.scenario.compile; print(sorted(m for m in ('pandas', 'pyarrow', 'matplotlib') "
+            "if m in sys.modules))")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

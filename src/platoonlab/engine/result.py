@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from platoonlab.engine.layout import CH, CHANNELS
+
+if TYPE_CHECKING:  # pandas is imported by to_frame, not by the engine's start-up
+    import pandas as pd
 
 
 @dataclass
@@ -104,6 +107,8 @@ class RunResult:
 
     def to_frame(self) -> pd.DataFrame:
         """Long table: one row per robot and control sample, one column per channel."""
+        import pandas as pd
+
         if self.log is None:
             raise ValueError("this run kept no time series (log=False)")
         R, K, _ = self.log.shape
