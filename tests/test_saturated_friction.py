@@ -72,7 +72,7 @@ def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
     @njit
     def load(s, b):  # noqa: ANN001, ANN202
         load_world(s, 0, b.arena)
-        load_robot(s, 0, 0, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
+        load_robot(s, 0, 0, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena.gravity)
 
     @njit
     def period(s, b, sharp):  # noqa: ANN001, ANN202

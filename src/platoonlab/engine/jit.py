@@ -13,6 +13,11 @@ code-generates it again. Large ones (the control step's observe and record) and 
 called from several places stay separate functions inlined by LLVM (``forceinline``):
 inlining in numba's IR re-runs its untyped passes on the callee at each call site, which
 for those costs more than it saves.
+
+A constant argument (``f(s, False)``, or a module-level row offset) reaches a separately
+compiled callee as a literal type, so numba types and compiles that callee, and all it
+calls, once more beside its run-time signature: compiled code passes run-time values to
+such callees, or inlines them in numba's IR.
 """
 
 from __future__ import annotations

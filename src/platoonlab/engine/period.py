@@ -142,7 +142,7 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
             for i in range(LANES):
                 apply_payload(payload, lo + i, r, t, b.state, b.robots)
         near = _NEAR(b, lo, r)
-        _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena)
+        _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena.gravity)
         periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
         # Away from bumps and with every wheel rolling fast, tanh(v_j/ε) is exactly ±1: try
         # the period without it, and run it again with it if some wheel was not saturated.

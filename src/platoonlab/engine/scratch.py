@@ -132,7 +132,7 @@ def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
 
 @inner(error_model="numpy")
 def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r: np.ndarray,
-               tq_l: np.ndarray, arena: Arena) -> None:  # fmt: skip
+               tq_l: np.ndarray, gravity: np.ndarray) -> None:  # fmt: skip
     """Copy robot r's state, held actuation and constants of worlds lo… into ``s``.
 
     The wheel torques become the body force and torque ``F = (τ_r + τ_l)/r_w``,
@@ -153,8 +153,9 @@ def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r
         Mass (kg), inertia (kg·m²), wheel radius and half track (m) per robot (R, Wp).
     tq_r, tq_l : ndarray
         Held right and left wheel torques (N·m), (R, Wp).
-    arena : Arena
-        The batch's arena (its gravity, m/s², is read).
+    gravity : ndarray
+        Gravity per world (m/s², the arena's ``gravity``); only it is passed, not the arena,
+        whose eighteen arrays would each be an argument of the compiled call.
     """
     for i in range(LANES):
         w = lo + i
@@ -170,7 +171,7 @@ def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r
         s[MASS + i] = rob.mass[r, w]
         s[INERTIA + i] = rob.inertia[r, w]
         s[HALF_TRACK + i] = L
-        s[HALF_MG + i] = 0.5 * rob.mass[r, w] * arena.gravity[w]
+        s[HALF_MG + i] = 0.5 * rob.mass[r, w] * gravity[w]
 
 
 @inner(error_model="numpy")
