@@ -9,7 +9,12 @@ this machine; then whole batches with the shortcut against the same batches with
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -116,3 +121,48 @@ def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
     assert flags[3] == 1.0 and flags.sum() == 1.0
     assert undo(s2)
     assert np.array_equal(s2[rows], before)
+
+
+
+_MATH_CALLS = """
+import json, re, sys
+import numpy as np
+from numba import njit
+from platoonlab.engine import plant_variant
+lanes, scalar = int(sys.argv[1]), sys.argv[2] == "1"
+v = plant_variant.variant(lanes, scalar, 4, 2)
+step = v.advance.py_func.__globals__["step"]
+call = njit(lambda s, near, sharp: step(s, 0.001, near, sharp))
+call(np.zeros(v.nscratch), False, False)
+ir = next(iter(step.overloads.values())).library.get_llvm_str()
+names = re.findall(r"call [^\\n]*@([\\w.]+)\\(", ir)
+count = {f: sum(1 for n in names if re.search(rf"(^|_|\\.){f}(\\.|$)", n)) for f in ("sin", "tanh")}
+print(json.dumps(count))
+"""
+
+
+def _math_calls(lanes: int, scalar: bool, cache: Path) -> dict[str, int]:
+    """Calls to sin and tanh (libmvec or LLVM intrinsic) in a plant variant's compiled step.
+
+    Compiled in a fresh process on an empty cache: a step loaded from numba's disk cache
+    has no LLVM IR to read.
+    """
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    out = subprocess.run([sys.executable, "-c", _MATH_CALLS, str(lanes), "1" if scalar else "0"], env=env,
+                         capture_output=True, text=True, check=True, timeout=300)  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("scalar", [False, True])
+def test_the_period_without_tanh_calls_no_tanh(scalar: bool, tmp_path: Path) -> None:
+    """Of the step's three copies of the world loop only two evaluate tanh.
+
+    Each copy takes one sin per RK4 stage, the two with tanh one tanh per wheel (two) and
+    stage: 3·tanh = 4·sin. On the vector path the calls go to libmvec, whose declarations
+    must say that they are pure, or the unused tanh of the third copy stays in it.
+    """
+    if not scalar and vecmath.SCALAR:
+        pytest.skip("no vector math on this machine")
+    calls = _math_calls(vecmath.LANES, scalar, tmp_path / "numba")
+    assert calls["sin"] > 0
+    assert 3 * calls["tanh"] == 4 * calls["sin"], calls

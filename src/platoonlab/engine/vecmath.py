@@ -81,6 +81,10 @@ WIDTH, _ISA = _detect()
 SCALAR = WIDTH == 0
 
 
+#: Attributes of the math functions' declarations: no side effect, no memory access.
+_PURE = ("nounwind", "willreturn", "memory(none)")
+
+
 def _vectorizable(fn: str) -> Callable[[float], float]:
     """A scalar ``fn(x)`` (libm) that LLVM's loop vectorizer may replace by libmvec's variants.
 
@@ -110,11 +114,15 @@ def _vectorizable(fn: str) -> Callable[[float], float]:
                     name = f"_ZGV{letter}N{n}v_{fn}"
                     vty = ir.VectorType(d, n)
                     vf = cgutils.get_or_insert_function(mod, ir.FunctionType(vty, [vty]), name)
+                    # Pure, like the scalar function: a vector call whose result is not used
+                    # (tanh in the period that takes it as its sign) is then deleted.
+                    for a in _PURE:
+                        set.add(vf.attributes, a)
                     keep = ir.GlobalVariable(mod, vf.type, f"platoonlab_keep_{name}")
                     keep.linkage = "weak"
                     keep.initializer = vf
                     tags.append(f"_ZGV_LLVM_N{n}v_{wrapper}({name})")
-                attrs = ["noinline", "nounwind", "willreturn", "memory(none)"]
+                attrs = ["noinline", *_PURE]
                 if tags:
                     attrs.append('"vector-function-abi-variant"="' + ",".join(tags) + '"')
                 for a in attrs:
