@@ -173,8 +173,8 @@ def status(message: str) -> Iterator[Callable[[str], None]]:
     if console.quiet:
         yield lambda _msg: None
         return
-    current = [message]
     if console.is_terminal and VERBOSITY["level"] == 0:
+        current = [message]
         with console.status(message) as st:
 
             def update(msg: str) -> None:
@@ -186,12 +186,10 @@ def status(message: str) -> Iterator[Callable[[str], None]]:
         return
 
     def line(msg: str) -> None:
-        current[0] = msg
         err_console.print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", markup=False, soft_wrap=True)
 
     line(message)
-    with noting_compiles(lambda: err_console.print(f"[{time.perf_counter() - t0:7.1f} s] {COMPILING}",
-                                                   markup=False, soft_wrap=True)):  # fmt: skip
+    with noting_compiles(lambda: line(COMPILING)):
         yield line
 
 
