@@ -18,10 +18,10 @@ from typing import Any
 import pandas as pd
 
 from platoonlab import __version__
-from platoonlab.control.base import DynamicController
 from platoonlab.engine import get_engine
-from platoonlab.engine.layout import STATUS_SAMPLE
+from platoonlab.engine.outcome import divergence_record, run_keeping_divergence
 from platoonlab.engine.result import RunResult
+from platoonlab.ensemble.study import Study, study
 from platoonlab.errors import SimulationDiverged
 from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
@@ -29,6 +29,7 @@ from platoonlab.metrics.sliding import sliding_metrics
 from platoonlab.metrics.string_stability import string_stability
 from platoonlab.report import tables
 from platoonlab.report.timeseries import write_timeseries
+from platoonlab.report.verdict import claims_frame
 from platoonlab.scenario.compile import CompiledScenario
 from platoonlab.scenario.load import to_toml
 
@@ -51,11 +52,16 @@ class Experiment:
         (the summary of each run, its sliding-mode figures included) and, with 3 or
         more robots, ``string_stability``.
     tables : dict of str to pandas.DataFrame
-        The report's tables by file stem: ``table1_tracking``, ``table2_gap``,
-        ``zones``, ``bumps``, ``zones_summary``, ``bumps_summary``, ``summary``,
-        ``sliding``.
+        The report's tables by file stem: ``claims`` (the verdicts), ``table1_tracking``,
+        ``table2_gap``, ``zones``, ``bumps``, ``zones_summary``, ``bumps_summary``,
+        ``summary``, ``sliding`` and, for an ensemble, ``ensemble_values`` (every value of
+        Tables I and II with its interval).
     diverged : dict of str to SimulationDiverged
         Controller name → how its run diverged; empty when every run completed.
+    answer : Study or None
+        The sensitivity probe, the ensemble's replicas and the claims' verdicts
+        (docs/model.md §12); metrics.json holds them under ``sensitivity``, ``ensemble``
+        and ``claims``, the tables under ``claims`` and ``ensemble_*``.
     """
 
     world: CompiledScenario
@@ -64,65 +70,12 @@ class Experiment:
     metrics: dict[str, Any]
     tables: dict[str, pd.DataFrame]
     diverged: dict[str, SimulationDiverged] = dataclasses.field(default_factory=dict)
+    answer: Study | None = None
 
     @property
     def status(self) -> str:
         """``completed`` when every run completed, else ``diverged``."""
         return "diverged" if self.diverged else "completed"
-
-
-def run_keeping_divergence(
-    world: CompiledScenario, controller: DynamicController, engine: str = "embedded"
-) -> tuple[RunResult, SimulationDiverged | None]:
-    """Run one controller; a diverged run returns its samples before the divergence.
-
-    Parameters
-    ----------
-    world : CompiledScenario
-        The scenario.
-    controller : DynamicController
-        The dynamic controller.
-    engine : str
-        ``embedded`` or ``mujoco``.
-
-    Returns
-    -------
-    (RunResult, SimulationDiverged or None)
-        The result (cut to the samples t < t_divergence when it diverged, docs/model.md
-        §9.10) and the divergence, whose ``result`` is that same result.
-    """
-    if engine == "embedded":
-        from platoonlab.engine import embedded
-
-        res = embedded.run_batch([world], [controller], log=True, raise_on_divergence=False)[0]
-        status = res.extra.pop("diverged", None)
-        if status is None:
-            return res, None
-        err = embedded.diverged_error(world, status, world.scenario.timing.control_period)
-        res = res.head(int(status[STATUS_SAMPLE]))
-        err.result = res  # type: ignore[attr-defined]
-        return res, err
-    try:
-        return get_engine(engine)(world, controller, log=True), None
-    except SimulationDiverged as err:
-        res = getattr(err, "result", None)
-        if res is None:
-            raise
-        return res, err
-
-
-def divergence_record(err: SimulationDiverged | None) -> dict[str, Any]:
-    """The ``runs`` entry of metrics.json: status, and robot, time and cause if it diverged.
-
-    Parameters
-    ----------
-    err : SimulationDiverged or None
-        The run's divergence, if any.
-    """
-    if err is None:
-        return {"status": "completed"}
-    return {"status": "diverged", "robot": err.robot, "time_s": err.time, "cause": err.cause,
-            "message": str(err)}  # fmt: skip
 
 
 def run_experiment(
@@ -131,6 +84,8 @@ def run_experiment(
     *,
     engine: str = "embedded",
     progress: Callable[[str], None] | None = None,
+    ensemble: int | None = None,
+    detail: Callable[[str], None] | None = None,
 ) -> Experiment:
     """Run ``controllers`` (default: all of the scenario's) on one engine.
 
@@ -148,6 +103,12 @@ def run_experiment(
         ``embedded`` or ``mujoco`` (needs the ``mujoco`` extra).
     progress : callable or None
         Called with each controller's name before its run (e.g. to show progress).
+    ensemble : int or None
+        Replicas of the scenario (docs/model.md §12.2); None: the scenario's
+        ``[ensemble]`` size, 1 without that table. Replica 0 is the run with time series;
+        the sensitivity probe runs in any case unless ``ensemble.sensitivity_twins = 0``.
+    detail : callable or None
+        Called with a line of what runs after the nominal runs (probe, replicas).
 
     Raises
     ------
@@ -166,11 +127,14 @@ def run_experiment(
         results[c.name], err = run_keeping_divergence(world, c, engine)
         if err is not None:
             diverged[c.name] = err
-    return experiment(world, engine, results, diverged)
+    records = {n: divergence_record(diverged.get(n)) for n in results}
+    st = study(world, results, records, engine, ensemble, detail)
+    return experiment(world, engine, results, diverged, st)
 
 
 def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResult],
-               diverged: dict[str, SimulationDiverged] | None = None) -> Experiment:  # fmt: skip
+               diverged: dict[str, SimulationDiverged] | None = None,
+               answer: Study | None = None) -> Experiment:  # fmt: skip
     """The metrics and tables of finished runs (one per controller) of one scenario.
 
     Parameters
@@ -183,9 +147,14 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
         Controller label -> its run.
     diverged : dict of str to SimulationDiverged, optional
         The runs that diverged (their results hold the samples before).
+    answer : Study, optional
+        The sensitivity probe, replicas and claims (:func:`platoonlab.ensemble.study.study`);
+        None: the claims of these single runs, without a probe.
     """
     diverged = dict(diverged or {})
     runs = {n: divergence_record(diverged.get(n)) for n in results}
+    if answer is None:
+        answer = study(world, results, runs, engine, 1, sensitivity=False)
     metrics = {
         "scenario": world.scenario.name,
         "engine": engine,
@@ -211,7 +180,11 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
         "summary": tables.summary_table(metrics),
         "sliding": tables.sliding_table(metrics),
     }
-    return Experiment(world, engine, results, metrics, tbl, diverged)
+    metrics.update(answer.as_dict())
+    tbl = {"claims": claims_frame(answer.claims), **tbl}
+    if answer.config.size > 1:
+        tbl["ensemble_values"] = answer.values_table()
+    return Experiment(world, engine, results, metrics, tbl, diverged, answer)
 
 
 def _with_controller(world: CompiledScenario, name: str) -> CompiledScenario:
@@ -293,16 +266,36 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
                 "RMS errors are sampled at the control instants over the whole run; "
                 "'steady' columns start at timing.steady_after.",
             ]
-            # The page shows the compact region tables; the long ones are in the CSVs.
-            shown = {k: v for k, v in exp.tables.items() if k not in ("zones", "bumps")}
+            if exp.answer is not None and exp.answer.sensitivity:
+                from platoonlab.report.sensitivity_plot import write_sensitivity_figure
+
+                figs["sensitivity"] = write_sensitivity_figure(exp.answer.sensitivity, tmp / "figures",
+                                                               fmt=figure_format, dpi=dpi)  # fmt: skip
+            lead, shown = _page_tables(exp)
             title = f"{exp.world.scenario.name} — {exp.engine} engine"
             if exp.diverged:
                 title = f"DIVERGED ({', '.join(exp.diverged)}) — {title}"
             write_report(
                 tmp, title, exp.metrics,
-                shown, figs, scenario_toml, notes,
+                shown, figs, scenario_toml, notes, lead,
             )  # fmt: skip
     return Path(out)
+
+
+def _page_tables(exp: Experiment) -> tuple[list, dict[str, pd.DataFrame]]:
+    """The verdict section and the tables the page shows (the long region tables and the
+    ensemble's long table stay in the CSVs; the ensemble's Tables I and II are shown)."""
+    from platoonlab.report.verdict import ensemble_display, verdict_section
+
+    lead = [verdict_section(exp.metrics, exp.tables["claims"])]
+    shown: dict[str, pd.DataFrame] = {}
+    if "ensemble_values" in exp.tables:
+        values = exp.tables["ensemble_values"]
+        shown["ensemble_table1"] = ensemble_display(values, "table1_tracking")
+        shown["ensemble_table2"] = ensemble_display(values, "table2_gap")
+    hidden = ("zones", "bumps", "claims", "ensemble_values")
+    shown.update({k: v for k, v in exp.tables.items() if k not in hidden})
+    return lead, shown
 
 
 def _divergence_notes(exp: Experiment) -> list[str]:

@@ -37,6 +37,13 @@ ForceOpt = Annotated[
 ControllersOpt = Annotated[
     list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
 ]
+EnsembleOpt = Annotated[
+    int | None,
+    typer.Option("--ensemble", min=1, max=4096, help=(
+        "Replicas N of the scenario (its ensemble table says what differs; default: starts moved "
+        "by 5 mm, own noise seeds); tables as mean with a confidence interval, claims as paired "
+        "comparisons. Default: the scenario's ensemble.size, 1 without one.")),
+]  # fmt: skip
 
 #: Options of every command that writes figures (names shared by all of them).
 class FigureFormat(enum.StrEnum):

@@ -16,6 +16,7 @@ from platoonlab.cli.common import (
     DpiOpt,
     Engine,
     EngineOpt,
+    EnsembleOpt,
     FigureFormat,
     FigureFormatOpt,
     ForceOpt,
@@ -44,7 +45,29 @@ def _views(df: pd.DataFrame, steady_after: float) -> list[tuple[str, pd.DataFram
             (f"steady, t ≥ {steady_after:g} s", df[keys + list(steady) + paper].rename(columns=steady))]
 
 
+def _print_ensemble_tables(exp: Experiment) -> None:
+    """Tables I and II over the ensemble: mean ± CI half-width (the CSVs have the ends)."""
+    from platoonlab.report.verdict import ensemble_display
+
+    n = exp.metrics["ensemble"]["size"]
+    for key, title in (("table1_tracking", "Table I — RMS tracking error (m)"),
+                       ("table2_gap", "Table II — RMS gap error (m)")):  # fmt: skip
+        df = ensemble_display(exp.tables["ensemble_values"], key, digits=3, hw_digits=1)
+        t = Table(title=f"{title}, mean ± CI half-width over {n} replicas", title_justify="left",
+                  box=box.SIMPLE_HEAD, padding=(0, 1))  # fmt: skip
+        for col in df.columns:
+            t.add_column(_short(col), justify="left" if col in ("row", "quantity") else "right", no_wrap=True)
+        for _, row in df.iterrows():
+            t.add_row(*[_cell(v) for v in row])
+        console.print(t)
+    console.print("[dim]The nominal run's tables (replica 0): table1_tracking.csv, table2_gap.csv; every "
+                  "value with its interval: ensemble_values.csv.[/]")  # fmt: skip
+
+
 def _print_tables(exp: Experiment) -> None:
+    if "ensemble_values" in exp.tables:
+        _print_ensemble_tables(exp)
+        return
     steady_after = exp.world.scenario.timing.steady_after
     for key, title in (("table1_tracking", "Table I — RMS tracking error (m)"),
                        ("table2_gap", "Table II — RMS gap error along the path (m)")):  # fmt: skip
@@ -67,6 +90,30 @@ def _print_tables(exp: Experiment) -> None:
                       "table2_gap.csv.[/]")  # fmt: skip
 
 
+def _print_verdict(exp: Experiment) -> None:
+    """The answer first: the claims' verdicts and what they rest on (docs/model.md §12)."""
+    from platoonlab.report.verdict import answer_lines
+
+    claims = exp.tables["claims"]
+    if len(claims):
+        t = Table(title="The paper's claims, proposed vs standard ASMC (prop − std < 0: proposed better; "
+                  "claims.csv has their words and units)", title_justify="left", box=box.SIMPLE_HEAD,
+                  padding=(0, 1))  # fmt: skip
+        for col in ("claim", "window", "verdict", "n", "std", "prop", "prop − std"):
+            left = col in ("claim", "window", "verdict")
+            t.add_column(col, justify="left" if left else "right", no_wrap=True)
+        for _, r in claims.iterrows():
+            hw = (r["difference high"] - r["difference low"]) / 2
+            diff = f"{r['difference mean']:.3g}" + (f" ±{hw:.2g}" if hw == hw else "")
+            t.add_row(r["key"], r["window"], r["verdict"].replace(" (single run, no CI)", "*"), str(r["n"]),
+                      f"{r['standard mean']:.3g}", f"{r['proposed mean']:.3g}", diff)  # fmt: skip
+        console.print(t)
+        if r["n"] == 1:
+            console.print("[dim]* a single run: no confidence interval (--ensemble N gives one)[/]")
+    for line in answer_lines(exp.metrics):
+        console.print(f"[dim]{line}[/]" if "SENSITIVE" not in line else f"[yellow]{line}[/]", soft_wrap=True)
+
+
 def _short(name: str) -> str:
     """Column headers that fit 80 columns: standard → std, proposed → prop."""
     short = name.replace("standard", "std").replace("proposed", "prop").replace("position", "axis")
@@ -82,15 +129,17 @@ def _cell(v: object) -> str:
 
 def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path, figures: bool,
                 force: bool = False, figure_format: str = "png",
-                dpi: float | None = None) -> Experiment:  # fmt: skip
+                dpi: float | None = None, ensemble: int | None = None) -> Experiment:  # fmt: skip
     world = load_world(spec)
     t0 = time.perf_counter()
     with claim_output(out, force=force), status(f"running {world.scenario.name} ({engine})…") as update:
         exp = run_experiment(
             world, controllers, engine=engine,
             progress=lambda n: update(f"running {world.scenario.name} with {n} ({engine})"),
+            ensemble=ensemble, detail=update,
         )  # fmt: skip
         update("writing outputs…")
+        _print_verdict(exp)
         _print_tables(exp)
         write_outputs(exp, out, figures=figures, figure_format=figure_format, dpi=dpi)
     wrote = "metrics.json, tables CSV, timeseries.parquet, scenario.toml"
@@ -119,9 +168,11 @@ def register(app: typer.Typer) -> None:
         force: ForceOpt = False,
         figure_format: FigureFormatOpt = FigureFormat.png,
         dpi: DpiOpt = None,
+        ensemble: EnsembleOpt = None,
     ) -> None:
-        """Run the paper's experiment with both controllers and print Tables I and II."""
-        _experiment("paper", None, engine, out_dir(out, "paper"), figures, force, figure_format, dpi)
+        """Run the paper's experiment with both controllers: the claims' verdicts, Tables I and II."""
+        _experiment("paper", None, engine, out_dir(out, "paper"), figures, force, figure_format, dpi,
+                    ensemble)  # fmt: skip
 
     @app.command("run")
     def run_cmd(
@@ -133,12 +184,14 @@ def register(app: typer.Typer) -> None:
         force: ForceOpt = False,
         figure_format: FigureFormatOpt = FigureFormat.png,
         dpi: DpiOpt = None,
+        ensemble: EnsembleOpt = None,
     ) -> None:
         """Run any scenario with its controllers (or those named) and write the outputs."""
         name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
         if out is None and not NAME_RE.fullmatch(name):
             raise ScenarioError(f"--out: needed, {shorten(name)} does not make a folder name")
-        _experiment(scenario, controller, engine, out_dir(out, name), figures, force, figure_format, dpi)
+        _experiment(scenario, controller, engine, out_dir(out, name), figures, force, figure_format, dpi,
+                    ensemble)  # fmt: skip
 
     scen = typer.Typer(help="Built-in scenarios.", no_args_is_help=True)
     app.add_typer(scen, name="scenario")

@@ -23,6 +23,7 @@ from platoonlab.report.page import (
     table_block,
     write_page,
 )  # fmt: skip
+from platoonlab.report.verdict import ENSEMBLE_LABELS
 
 __all__ = ["PAPER_MARK", "caption_for", "data_uri", "figure_title", "render_report", "write_report"]
 
@@ -46,6 +47,10 @@ _FIGURES = {
                       "Right and left wheel torque per controller, each in its own panel."),
     "zone_rms": ("Error per zone and bump",
                  "RMS tracking error per friction zone and near each bump (robots pooled)."),
+    "sensitivity": ("Sensitivity to the start",
+                    "Separation of each twin run (start moved by δ) from the nominal run, over δ; "
+                    "a ratio that grows by orders of magnitude marks a hypersensitive closed loop "
+                    "whose single-run tables are one sample of a distribution."),
     "string_stability": ("String stability",
                          "RMS gap error of each pair against the follower's position in the platoon."),
 }  # fmt: skip
@@ -98,12 +103,13 @@ def _json_default(v: Any) -> Any:
 
 def report_sections(metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
                     figures: dict[str, Path], scenario_toml: str,
-                    notes: list[str] | None = None) -> list[Section]:  # fmt: skip
+                    notes: list[str] | None = None,
+                    lead: list[Section] | None = None) -> list[Section]:  # fmt: skip
     """The sections of the run report: Tables, Figures, Scenario and metrics, Notes.
 
     Parameters
     ----------
-    metrics, tables, figures, scenario_toml, notes
+    metrics, tables, figures, scenario_toml, notes, lead
         As :func:`write_report`.
 
     Returns
@@ -117,7 +123,8 @@ def report_sections(metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
                                " published numbers, for comparison; all other numbers come from this run.")
     for key, df in tables.items():
         _, unit, note = TABLES.get(key, ("", "m", ""))
-        tsec.tables.append(table_block(df, table_title(key), unit=unit, note=note))
+        labels = ENSEMBLE_LABELS if key.startswith("ensemble_") else None
+        tsec.tables.append(table_block(df, table_title(key), unit=unit, note=note, labels=labels))
     fsec = Section("Figures")
     for key, path in figures.items():
         fsec.figures.append(figure_block(figure_title(key), caption_for(key), embeddable(path)))
@@ -125,7 +132,7 @@ def report_sections(metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
         ("Scenario (TOML)", scenario_toml),
         ("All metrics (JSON)", json.dumps(metrics, indent=1, default=_json_default)),
     ])  # fmt: skip
-    return [tsec, fsec, scen, Section("Notes", items=list(notes or []))]
+    return [*(lead or []), tsec, fsec, scen, Section("Notes", items=list(notes or []))]
 
 
 def _meta(metrics: dict[str, Any]) -> dict[str, Any]:
@@ -135,21 +142,21 @@ def _meta(metrics: dict[str, Any]) -> dict[str, Any]:
 
 def render_report(title: str, metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
                   figures: dict[str, Path], scenario_toml: str,
-                  notes: list[str] | None = None) -> str:  # fmt: skip
+                  notes: list[str] | None = None, lead: list[Section] | None = None) -> str:  # fmt: skip
     """The report page as a string (see :func:`write_report`).
 
     Parameters
     ----------
-    title, metrics, tables, figures, scenario_toml, notes
+    title, metrics, tables, figures, scenario_toml, notes, lead
         As :func:`write_report`.
     """
-    return render_page(title, report_sections(metrics, tables, figures, scenario_toml, notes),
+    return render_page(title, report_sections(metrics, tables, figures, scenario_toml, notes, lead),
                        meta=_meta(metrics))  # fmt: skip
 
 
 def write_report(out_dir: Path, title: str, metrics: dict[str, Any],
                  tables: dict[str, pd.DataFrame], figures: dict[str, Path], scenario_toml: str,
-                 notes: list[str] | None = None) -> Path:  # fmt: skip
+                 notes: list[str] | None = None, lead: list[Section] | None = None) -> Path:  # fmt: skip
     """Write a self-contained ``out_dir/report.html``.
 
     Parameters
@@ -170,11 +177,13 @@ def write_report(out_dir: Path, title: str, metrics: dict[str, Any],
         The scenario as TOML, shown escaped in a collapsible block.
     notes : list of str, optional
         Free-text remarks, listed at the end.
+    lead : list of Section, optional
+        Sections shown before the tables (the verdict, :mod:`platoonlab.report.verdict`).
 
     Returns
     -------
     Path
         The written file, replaced atomically.
     """
-    sections = report_sections(metrics, tables, figures, scenario_toml, notes)
+    sections = report_sections(metrics, tables, figures, scenario_toml, notes, lead)
     return write_page(Path(out_dir) / "report.html", title, sections, meta=_meta(metrics))

@@ -43,6 +43,11 @@ TABLES: dict[str, tuple[str, str, str]] = {
     "summary": ("Per-robot summary", "m", "Steady columns start at timing.steady_after."),
     "zones": ("Error per friction zone, per robot and pair", "m", ""),
     "bumps": ("Error near each bump, per robot and pair", "m", ""),
+    "ensemble_table1": ("Table I over the ensemble — RMS position tracking error", "m",
+                        "Mean over the replicas ± the half-width of its confidence interval; "
+                        "diverged replicas are left out and counted."),
+    "ensemble_table2": ("Table II over the ensemble — RMS gap error", "m",
+                        "gap: along the path; gap_line: straight line; mean ± CI half-width as above."),
 }  # fmt: skip
 
 #: Marker of the columns that hold the paper's published numbers, not ours.

@@ -117,6 +117,8 @@ class Section:
         A bulleted list.
     details : list of (str, str)
         Collapsible blocks, ``(summary, preformatted text)``.
+    links : list of (str, str)
+        Links shown after the paragraphs, ``(text, href)`` (``#id`` for a place on the page).
     id : str
         HTML id; empty: made from the title when the page is rendered.
     """
@@ -127,6 +129,7 @@ class Section:
     figures: list[FigureBlock] = field(default_factory=list)
     items: list[str] = field(default_factory=list)
     details: list[tuple[str, str]] = field(default_factory=list)
+    links: list[tuple[str, str]] = field(default_factory=list)
     id: str = ""
 
     def entries(self) -> list[TableBlock | FigureBlock]:

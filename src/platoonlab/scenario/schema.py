@@ -8,7 +8,7 @@ This module holds the top level, :class:`Scenario`, and its small tables (timing
 path, kinematic gains, disturbance, sensing, communication, limits). The two large
 tables have their own modules: ``[platoon]`` in :mod:`platoonlab.scenario.platoon`,
 ``[arena]`` in :mod:`platoonlab.scenario.arena`; ``[uncertainty]`` is in
-:mod:`platoonlab.scenario.uncertainty`.
+:mod:`platoonlab.scenario.uncertainty`, ``[ensemble]`` in :mod:`platoonlab.scenario.ensemble`.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from platoonlab.control.base import CONTROLLER_TYPES
 from platoonlab.control.plugins import PluginError
 from platoonlab.scenario.arena import ArenaConfig
+from platoonlab.scenario.ensemble import EnsembleConfig
 from platoonlab.scenario.platoon import PlatoonConfig
 from platoonlab.scenario.uncertainty import UncertaintySet
 from platoonlab.validation import (
@@ -315,6 +316,10 @@ class Scenario(StrictModel):
         Runaway limits of a run.
     uncertainty : UncertaintySet or None
         The declared uncertainty set of the bound check; ``None``: the paper's set.
+    ensemble : EnsembleConfig or None
+        Replicas of the scenario and what differs between them
+        (:mod:`platoonlab.scenario.ensemble`); None: one run, and the sensitivity probe
+        with its defaults.
     controllers : dict of str to controller config
         Controller name → its ``[controllers.NAME]`` table, validated by the registered
         type named in its ``type`` key (built-in or plugin); at least one.
@@ -333,6 +338,7 @@ class Scenario(StrictModel):
     communication: Communication | None = None
     limits: Limits = Limits()
     uncertainty: UncertaintySet | None = None
+    ensemble: EnsembleConfig | None = None
     controllers: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("controllers", mode="before")
