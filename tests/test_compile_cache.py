@@ -9,6 +9,7 @@ wrapper-less entry crashes the interpreter. Every copy must carry a name of its 
 
 from __future__ import annotations
 
+import ast
 import importlib
 import json
 import os
@@ -18,9 +19,11 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
+from numba.core.caching import NullCache
 from numba.core.registry import CPUDispatcher
 
 import platoonlab
+from platoonlab.engine.jit import PACKAGE_ROOT, PackageCacheLocator
 
 
 def dispatchers() -> list[CPUDispatcher]:
@@ -53,6 +56,42 @@ def test_no_two_option_sets_share_a_cache_name() -> None:
     assert not clashes(disps), "\n".join(clashes(disps))
 
 
+def test_every_cached_function_carries_the_package_stamp() -> None:
+    """Each cached dispatcher of the package is stamped with the digest of the whole package.
+
+    numba's own stamp covers the defining file only, not the helpers compiled code inlines
+    from other modules (``tests/test_cache_freshness.py`` shows what that breaks).
+    """
+    cached = [d for d in dispatchers() if not isinstance(d._cache, NullCache)]
+    assert len(cached) > 50
+    other = [d.py_func.__qualname__ for d in cached
+             if not isinstance(d._cache._impl.locator, PackageCacheLocator)]  # fmt: skip
+    assert not other, other
+
+
+def _numba_decorators(path: Path) -> list[str]:
+    """``njit``/``jit`` taken from numba itself in a source (rather than from ``engine/jit.py``)."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module == "numba":
+            found += [a.name for a in node.names if a.name in ("njit", "jit", "generated_jit")]
+        elif (isinstance(node, ast.Attribute) and node.attr in ("njit", "jit")
+              and isinstance(node.value, ast.Name) and node.value.id == "numba"):  # fmt: skip
+            found.append(f"numba.{node.attr}")
+    return found
+
+
+def test_compiling_modules_take_njit_from_the_jit_module() -> None:
+    """Importing ``engine/jit.py`` first puts the package's locator in front of numba's.
+
+    A module decorating with numba's ``njit`` before that import would get numba's stamp:
+    whether it does would depend on which module a process imports first.
+    """
+    direct = {str(p.relative_to(PACKAGE_ROOT)): names for p in sorted(PACKAGE_ROOT.rglob("*.py"))
+              if p.name != "jit.py" and (names := _numba_decorators(p))}  # fmt: skip
+    assert not direct, direct
+
+
 def test_clash_detector_finds_a_shared_name() -> None:
     from numba import njit
 
@@ -66,6 +105,7 @@ def test_clash_detector_finds_a_shared_name() -> None:
 _COLD_COMPILE = """
 import gc, json, warnings
 warnings.filterwarnings("ignore")
+from numba.core.caching import NullCache
 from numba.core.registry import CPUDispatcher
 from platoonlab.engine import embedded
 from platoonlab.scenario import builtin

@@ -17,7 +17,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from platoonlab.engine.jit import njit
 
 PROPOSED_PARAMS = (
     "phi_v", "phi_w", "lambda_v", "lambda_w", "eps_v", "eps_w",

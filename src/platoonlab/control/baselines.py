@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from platoonlab.engine.jit import njit
 
 PID_PARAMS = ("kp_v", "ki_v", "kp_w", "ki_w")
 PID_STATE = ("int_ev", "int_ew")

@@ -23,7 +23,8 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from numba import njit
+
+from platoonlab.engine.jit import njit
 
 if TYPE_CHECKING:
     from platoonlab.engine.batch import PlantState, Robots

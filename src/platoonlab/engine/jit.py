@@ -18,17 +18,37 @@ A constant argument (``f(s, False)``, or a module-level row offset) reaches a se
 compiled callee as a literal type, so numba types and compiles that callee, and all it
 calls, once more beside its run-time signature: compiled code passes run-time values to
 such callees, or inlines them in numba's IR.
+
+numba's disk cache stamps a function's entry with its defining file only, but compiled
+code inlines helpers of other modules (Algorithm 1 of ``platoon/reference.py`` into the
+control step, the friction laws of ``model/friction.py`` into the plant): after
+an edit of a helper, or a new version of the package, its cached callers would run the
+old helper. Here every cached function of the package is stamped instead with
+:func:`package_digest`, a digest of all the package's sources, through
+:class:`PackageCacheLocator`, put first in numba's locators when this module is imported
+(every module of the package that compiles takes ``njit`` from here). Any edit of the
+package makes every entry of the package stale: numba compiles it again and overwrites
+it, in the folder numba picks anyway (``NUMBA_CACHE_DIR`` or ``__pycache__``).
+A plugin's law lives outside the package and keeps numba's stamp of its own file; the
+plugin kernel that calls it is not cached (docs/architecture.md).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import os
 import types
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from numba import njit
+from numba.core import caching
+from numba.core.caching import _CacheLocator
+
+# Older numba versions name it _CacheImpl.
+_CacheImpl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
 
 
 def inner(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
@@ -61,24 +81,92 @@ def entry(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
     return njit(**opts)(fn) if fn is not None else njit(**opts)
 
 
-def _source_digest() -> str:
-    """A short digest of every compiled source of the package (engine, control, model, platoon).
+#: The package's folder: every source that compiled code of the package can inline.
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 
-    Compiled loops inline functions of other modules, and numba's disk cache checks only
-    the file that defines a function: a loop cached before ``plant.py`` changed would keep
-    the old plant. Names carrying this digest make every change a new cache entry.
+
+@functools.cache
+def package_digest() -> str:
+    """A digest of every source of the package (all ``*.py`` under it: names and bytes).
+
+    Computed once per process (a few milliseconds for the whole package). It is the disk
+    cache's validity stamp of every compiled function of the package (see the module).
+
+    Returns
+    -------
+    str
+        A hex SHA-1 digest.
     """
-    root = Path(__file__).resolve().parents[1]
+    files = []
+    for folder, subs, names in os.walk(PACKAGE_ROOT):
+        subs[:] = [d for d in subs if d != "__pycache__"]
+        rel = Path(folder).relative_to(PACKAGE_ROOT).as_posix()
+        files += [(n if rel == "." else f"{rel}/{n}", os.path.join(folder, n))
+                  for n in names if n.endswith(".py")]  # fmt: skip
     h = hashlib.sha1()
-    for sub in ("engine", "control", "model", "platoon"):
-        for f in sorted((root / sub).glob("*.py")):
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
-    return h.hexdigest()[:10]
+    for rel, path in sorted(files):
+        with open(path, "rb", buffering=0) as f:  # unbuffered: half the cost of read_bytes
+            h.update(rel.encode() + b"\0" + f.read() + b"\0")
+    return h.hexdigest()
 
 
-#: Appended to the name of every re-created function (see :func:`rebind`).
-SOURCE_DIGEST = _source_digest()
+@functools.cache
+def _in_package(py_file: str) -> bool:
+    """Whether ``py_file`` is a source file of this package (not a plugin, not a placeholder)."""
+    if not os.path.isfile(py_file):
+        return False
+    return Path(os.path.realpath(py_file)).is_relative_to(PACKAGE_ROOT)
+
+
+class PackageCacheLocator(_CacheLocator):
+    """numba's own choice of cache folder for a function of the package, under the package's stamp.
+
+    numba stamps an index with the defining file only; this stamp is
+    :func:`package_digest`, so an edit of any source of the package (or a new version of
+    it) makes every cached function of the package stale: numba recompiles it, helpers
+    it inlines included, and overwrites its entry. The folder, file names and
+    disambiguator are those of the locator numba would have picked (``NUMBA_CACHE_DIR``,
+    the ``__pycache__`` beside the source, or the user-wide folder).
+
+    Parameters
+    ----------
+    base : numba.core.caching._CacheLocator
+        The locator numba picked for the function.
+    """
+
+    def __init__(self, base: _CacheLocator) -> None:
+        self._base = base
+
+    def ensure_cache_path(self) -> None:
+        self._base.ensure_cache_path()
+
+    def get_cache_path(self) -> str:
+        return self._base.get_cache_path()
+
+    def get_source_stamp(self) -> object:
+        return ("platoonlab", package_digest())
+
+    def get_disambiguator(self) -> str:
+        return self._base.get_disambiguator()
+
+    @classmethod
+    def from_function(cls, py_func: Callable[..., Any], py_file: str) -> PackageCacheLocator | None:
+        """The locator for ``py_func`` if it is defined in the package, else ``None`` (numba's turn)."""
+        if not _in_package(py_file):
+            return None
+        for other in _LOCATORS:
+            if other is not cls:
+                base = other.from_function(py_func, py_file)
+                if base is not None:
+                    return cls(base)
+        return None
+
+
+#: numba's list of locator classes, tried in order when a cached function is decorated
+#: (``NUMBA_CACHE_LOCATOR_CLASSES`` replaces it, this locator included). Every module of
+#: the package that compiles imports ``njit`` from here, so this comes first.
+_LOCATORS: list = _CacheImpl._locator_classes
+_LOCATORS[:] = [PackageCacheLocator, *(c for c in _LOCATORS if c.__qualname__ != "PackageCacheLocator")]
 
 
 def rebind(fn: Callable[..., object], name: str, *, namespace: dict | None = None,
@@ -86,16 +174,15 @@ def rebind(fn: Callable[..., object], name: str, *, namespace: dict | None = Non
     """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
 
     One source, several compiled specialisations: numba cannot cache a kernel that takes a
-    function argument. The distinct name, suffixed with :data:`SOURCE_DIGEST`, keeps their
-    on-disk caches apart and fresh.
+    function argument. The distinct name keeps their on-disk caches apart; the package's
+    stamp (:class:`PackageCacheLocator`) keeps them fresh.
 
     Parameters
     ----------
     fn : callable
         A plain Python function (for a numba dispatcher, its ``py_func``).
     name : str
-        Distinct per specialisation; the copy's ``__name__`` and ``__qualname__`` are
-        ``name`` followed by :data:`SOURCE_DIGEST`.
+        Distinct per specialisation: the copy's ``__name__`` and ``__qualname__``.
     namespace : dict, optional
         The copy's globals (shared with other copies that should call each other); by
         default a copy of ``fn``'s module globals.
@@ -109,7 +196,6 @@ def rebind(fn: Callable[..., object], name: str, *, namespace: dict | None = Non
     """
     glb = dict(fn.__globals__) if namespace is None else namespace
     glb.update(names)
-    qualname = f"{name}_{SOURCE_DIGEST}"
-    out = types.FunctionType(fn.__code__, glb, qualname, fn.__defaults__)
-    out.__qualname__ = qualname
+    out = types.FunctionType(fn.__code__, glb, name, fn.__defaults__)
+    out.__qualname__ = name
     return out

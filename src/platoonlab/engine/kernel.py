@@ -24,7 +24,6 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
-from numba import njit
 
 from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
@@ -37,7 +36,7 @@ from platoonlab.engine.features import (
     Payload,
     Sensing,
 )
-from platoonlab.engine.jit import entry, inner, rebind
+from platoonlab.engine.jit import entry, inner, njit, rebind
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.plant_variant import variant as plant_variant
 from platoonlab.engine.recording import record

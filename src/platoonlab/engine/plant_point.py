@@ -17,10 +17,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from platoonlab.engine import features as xt
-from platoonlab.engine.jit import rebind
+from platoonlab.engine.jit import njit, rebind
 from platoonlab.model.friction import (
     body_friction,
     lugre_advance,

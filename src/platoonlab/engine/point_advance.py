@@ -16,9 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from platoonlab.engine.jit import rebind
+from platoonlab.engine.jit import njit, rebind
 from platoonlab.engine.plant_point import deriv, deriv_extended, lugre_step
 from platoonlab.scenario.compile import (
     DIST_FORCE,

@@ -25,7 +25,6 @@ import functools
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from numba import njit
 
 from platoonlab.control.base import DynamicController
 from platoonlab.control.baselines import constant_law
@@ -34,7 +33,7 @@ from platoonlab.engine.batch import RK4, Batch
 from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
-from platoonlab.engine.jit import entry, rebind
+from platoonlab.engine.jit import entry, njit, rebind
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
 from platoonlab.engine.recording import record
 from platoonlab.engine.result import RunResult

@@ -8,7 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+
+from platoonlab.engine.jit import njit
 
 # Column layout of the packed (worlds, robots, ROBOT_NP) parameter array.
 MASS, INERTIA, WHEEL_RADIUS, HALF_TRACK, TORQUE_LIMIT = range(5)

@@ -17,7 +17,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from platoonlab.engine.jit import njit
 
 ZONE_FIELDS = ("x0", "x1", "y0", "y1", "mu", "c")
 ZONE_X0, ZONE_X1, ZONE_Y0, ZONE_Y1, ZONE_MU, ZONE_C = range(6)

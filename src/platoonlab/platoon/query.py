@@ -6,7 +6,8 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
+
+from platoonlab.engine.jit import njit
 
 if TYPE_CHECKING:
     from platoonlab.engine.batch import PathTable
