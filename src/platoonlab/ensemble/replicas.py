@@ -108,11 +108,14 @@ def replicas(world: CompiledScenario, cfg: EnsembleConfig) -> list[CompiledScena
 
 
 def twins(world: CompiledScenario, delta: float, count: int) -> list[CompiledScenario]:
-    """The sensitivity probe's twins: every robot's start shifted by ``delta`` (m).
+    """The sensitivity probe's twins: every robot's start moved sideways by ``delta`` (m).
 
-    Twin j moves every robot by ``delta`` in the direction 2πj/count + π/4 (the same
-    direction for every robot), so the twins differ from the nominal run and from each
-    other only in the start, by exactly δ.
+    Twin j moves every robot by ``delta`` along the normal of its initial heading, to
+    the left for even j and to the right for odd j, by j // 2 + 1 times ``delta``.
+    Sideways keeps a robot that starts on a zone's edge along the path (the paper's
+    leader starts on the edge of Q1 and Q4) on the same side of it, so a twin differs
+    from the nominal run only by the closed loop's response to the shift, not by a
+    surface that the shift itself changed.
 
     Parameters
     ----------
@@ -123,9 +126,6 @@ def twins(world: CompiledScenario, delta: float, count: int) -> list[CompiledSce
     count : int
         Number of twins.
     """
-    out = []
-    for j in range(count):
-        phi = 2.0 * np.pi * j / max(count, 1) + np.pi / 4
-        off = np.tile([delta * np.cos(phi), delta * np.sin(phi)], (world.n_robots, 1))
-        out.append(shifted(world, off))
-    return out
+    th = world.state0[:, _TH]
+    normal = np.column_stack([-np.sin(th), np.cos(th)])
+    return [shifted(world, (1 if j % 2 == 0 else -1) * (j // 2 + 1) * delta * normal) for j in range(count)]

@@ -1,6 +1,6 @@
 """How much a run's answer depends on its start: the sensitivity probe (docs/model.md §12.1).
 
-Twin runs start every robot δ away from the nominal start (:func:`replicas.twins`). The
+Twin runs start every robot δ to the side of its nominal start (:func:`replicas.twins`). The
 probe measures the separation of each twin from the nominal run,
 d(t) = max over robots of ‖p_twin(t) − p(t)‖, its finite-time growth rate
 λ_T = ln(d(T)/δ) / T (a finite-time Lyapunov exponent of the closed loop), and the largest
@@ -44,7 +44,8 @@ class Sensitivity:
     t : ndarray, shape (K,)
         Sample times of the separation curves (s).
     separation : list of ndarray, shape (K_j,)
-        d(t) of each twin (m), as long as both runs lasted.
+        d(t) of each twin (–), as long as both runs lasted, over its own shift (twin j is
+        shifted by (j // 2 + 1)·δ), so every curve starts at 1.
     max_relative_change : float
         Largest relative change of a table value over the twins.
     worst : str
@@ -68,7 +69,7 @@ class Sensitivity:
         return self.status_changed or self.max_relative_change > self.threshold
 
     def exponent(self) -> float:
-        """λ_T = ln(d(T)/δ)/T of the twin that separated most (1/s); NaN without twins."""
+        """λ_T = ln(d(T)/shift)/T of the twin that separated most (1/s); NaN without twins."""
         rates = [
             math.log(max(d[-1], 1e-300) / self.delta) / self.t[d.size - 1]
             for d in self.separation
@@ -87,7 +88,7 @@ class Sensitivity:
 
     def as_dict(self) -> dict[str, Any]:
         """What metrics.json keeps: the scalars and the verdict, not the curves."""
-        amp = max((float(d.max()) for d in self.separation if d.size), default=math.nan) / self.delta
+        amp = max((float(d.max()) for d in self.separation if d.size), default=math.nan)
         return {
             "delta_m": self.delta,
             "twins": len(self.separation),
@@ -167,7 +168,8 @@ def probe(
     base = summarize(nominal)
     for twin in twins(world, cfg.sensitivity_offset, cfg.sensitivity_twins):
         res, err = run_keeping_divergence(twin, controller, engine)
-        out.separation.append(separation(nominal, res))
+        shift = (len(out.separation) // 2 + 1) * cfg.sensitivity_offset
+        out.separation.append(separation(nominal, res) / shift)
         twin_time = None if err is None else err.time
         if (twin_time is None) != (nominal_time is None) or (
             twin_time is not None and nominal_time is not None and abs(twin_time - nominal_time) > 1e-9

@@ -29,7 +29,7 @@ def sensitivity_figure(probes: dict[str, Sensitivity]) -> Figure:
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     for ax, (name, p) in zip(axes, probes.items(), strict=False):
         for j, d in enumerate(p.separation):
-            ratio = np.maximum(d / p.delta, 1e-3)
+            ratio = np.maximum(d, 1e-3)
             ax.plot(p.t[: d.size], ratio, lw=1.0, label=f"twin {j + 1}")
         ax.set_yscale("log")
         ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
