@@ -1,9 +1,11 @@
 """``timeseries.parquet``: every logged channel with its unit and description.
 
-The Parquet schema carries, per column, ``unit`` and ``description`` field metadata,
-and the file carries ``platoonlab.columns`` (the same as JSON) so a reader without
-platoonlab can tell what each number is. Besides the engine's channels the file holds
-the zone name of each sample and the pair's gap errors (docs/model.md §9.4).
+The Parquet schema carries, per column, ``unit`` and ``description`` field metadata
+(and ``formula`` for a column computed from others), and the file carries
+``platoonlab.columns`` (the same as JSON) so a reader without platoonlab can tell what
+each number is; all of it comes from :mod:`platoonlab.columns`. Besides the engine's
+channels the file holds the zone name of each sample and the pair's gap errors
+(docs/model.md §9.4).
 """
 
 from __future__ import annotations
@@ -17,46 +19,10 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from platoonlab import __version__
+from platoonlab.columns import metadata
 from platoonlab.engine.result import RunResult
 from platoonlab.report.series import gap_error_series, straight_gap_error_series
 from platoonlab.scenario.compile import CompiledScenario
-
-#: Column -> (unit, description); "–" marks a dimensionless or categorical column.
-COLUMNS: dict[str, tuple[str, str]] = {
-    "controller": ("–", "controller label of the run"),
-    "robot": ("–", "robot name, leader first"),
-    "t": ("s", "control instant"),
-    "x": ("m", "position x (world frame)"), "y": ("m", "position y (world frame)"),
-    "theta": ("rad", "heading"),
-    "v": ("m/s", "forward speed"), "omega": ("rad/s", "yaw rate"),
-    "x_ref": ("m", "reference position x"), "y_ref": ("m", "reference position y"),
-    "theta_ref": ("rad", "reference heading"),
-    "v_c": ("m/s", "commanded forward speed (kinematic controller)"),
-    "omega_c": ("rad/s", "commanded yaw rate (kinematic controller)"),
-    "e_v": ("m/s", "speed error v_c − v"), "e_omega": ("rad/s", "yaw-rate error ω_c − ω"),
-    "F": ("N", "commanded force of the dynamic controller"),
-    "tau": ("N·m", "commanded yaw torque of the dynamic controller"),
-    "tau_r": ("N·m", "right wheel torque"), "tau_l": ("N·m", "left wheel torque"),
-    "s_path": ("m", "arc length of the robot's projection on the path"),
-    "s_ref": ("m", "arc length of the robot's reference point"),
-    "zone": ("–", "friction zone index (zone_names order; the number of zones = default surface)"),
-    "zone_name": ("–", "friction zone name ('default' outside every zone)"),
-    "s_v": ("m/s", "sliding variable of the force law"),
-    "s_w": ("rad/s", "sliding variable of the torque law"),
-    "rho_v": ("N", "switching gain of the force law"),
-    "rho_w": ("N·m", "switching gain of the torque law"),
-    "int_ev": ("m", "integral of e_v"), "int_ew": ("rad", "integral of e_ω"),
-    "K_v": ("N", "adaptive gain"), "K_w": ("N·m", "adaptive gain"),
-    "K_v0": ("N", "adaptive gain"), "K_v1": ("N per unit ξ_v", "adaptive gain"),
-    "K_w2": ("N per unit ξ_ω", "adaptive gain"), "K_w0": ("N·m", "adaptive gain"),
-    "K_w1": ("N·m per unit ξ_ω", "adaptive gain"), "K_v2": ("N·m per unit ξ_v", "adaptive gain"),
-    "gap_error": ("m", "desired − actual gap to the predecessor along the path (NaN for the leader)"),
-    "gap_error_line": ("m", "desired − straight-line distance to the predecessor (NaN for the leader)"),
-    "lateral_slip": ("m/s", "sideways speed of the chassis (MuJoCo)"),
-    "wheel_slip_r": ("m/s", "right rim speed − ground speed (MuJoCo)"),
-    "wheel_slip_l": ("m/s", "left rim speed − ground speed (MuJoCo)"),
-    "pitch": ("deg", "chassis pitch (MuJoCo)"), "z": ("m", "chassis height (MuJoCo)"),
-}  # fmt: skip
 
 
 def gap_error_columns(result: RunResult, world: CompiledScenario) -> tuple[np.ndarray, np.ndarray]:
@@ -92,7 +58,7 @@ def run_frame(result: RunResult, world: CompiledScenario) -> pd.DataFrame:
     :meth:`RunResult.to_frame <platoonlab.engine.result.RunResult.to_frame>` (one row
     per robot and control sample), with ``zone_name`` after ``zone`` and the
     ``gap_error`` and ``gap_error_line`` columns of :func:`gap_error_columns`; units and
-    meanings in :data:`COLUMNS`.
+    meanings in :data:`platoonlab.columns.COLUMNS`.
 
     Parameters
     ----------
@@ -113,16 +79,15 @@ def run_frame(result: RunResult, world: CompiledScenario) -> pd.DataFrame:
 
 
 def schema_metadata(df: pd.DataFrame) -> dict[str, dict[str, str]]:
-    """Column -> ``{"unit", "description"}`` for the columns of ``df``.
+    """Column -> ``{"unit", "description"[, "formula"]}`` for the columns of ``df``.
 
     Parameters
     ----------
     df : pandas.DataFrame
-        A table of :func:`run_frame`; a column missing from :data:`COLUMNS` gets unit
-        and description ``"?"``.
+        A table of :func:`run_frame`; the entries are :mod:`platoonlab.columns`'s, and a
+        column the registry lacks gets unit and description ``"?"``.
     """
-    return {c: {"unit": COLUMNS.get(c, ("?", ""))[0], "description": COLUMNS.get(c, ("?", "?"))[1]}
-            for c in df.columns}  # fmt: skip
+    return metadata([str(c) for c in df.columns])
 
 
 def write_timeseries(results: dict[str, RunResult], world: CompiledScenario, path: Path) -> Path:
@@ -145,8 +110,7 @@ def write_timeseries(results: dict[str, RunResult], world: CompiledScenario, pat
     df = pd.concat([run_frame(r, world) for r in results.values()], ignore_index=True)
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = schema_metadata(df)
-    fields = [f.with_metadata({"unit": meta[f.name]["unit"], "description": meta[f.name]["description"]})
-              for f in table.schema]  # fmt: skip
+    fields = [f.with_metadata(meta[f.name]) for f in table.schema]
     file_meta = dict(table.schema.metadata or {})
     file_meta[b"platoonlab.columns"] = json.dumps(meta, ensure_ascii=False).encode()
     file_meta[b"platoonlab.version"] = __version__.encode()
