@@ -17,13 +17,21 @@ from __future__ import annotations
 
 import io
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from platoonlab.export.run import RunData, bump_boxes, stamp_ns, topic_name, yaw_quaternion, zone_boxes
+from platoonlab.columns import column
+from platoonlab.export.run import (
+    RunData,
+    bump_boxes,
+    derived_fields,
+    stamp_ns,
+    topic_name,
+    yaw_quaternion,
+    zone_boxes,
+)
 from platoonlab.io import atomic_write_bytes
 from platoonlab.model.terrain import SURF_MU, ZONE_MU
 
@@ -125,28 +133,26 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     ),
 }
 
-#: Fields of the two platoonlab channels: (name, parquet column or derived, unit, description).
-TRACKING = (
-    ("e_x", "position error x_ref − x", "m"),
-    ("e_y", "position error y_ref − y", "m"),
-    ("e_pos", "distance to the reference point", "m"),
-    ("e_theta", "heading error θ_ref − θ, wrapped", "rad"),
-    ("e_v", "speed error v_c − v", "m/s"),
-    ("e_omega", "yaw-rate error ω_c − ω", "rad/s"),
-    ("v", "speed", "m/s"),
-    ("omega", "yaw rate", "rad/s"),
-    ("v_c", "commanded speed (kinematic controller)", "m/s"),
-    ("omega_c", "commanded yaw rate (kinematic controller)", "rad/s"),
-)
-WHEELS = (
-    ("tau_r", "right wheel torque", "N·m"),
-    ("tau_l", "left wheel torque", "N·m"),
-    ("F", "body force (tau_r + tau_l) / R", "N"),
-    ("tau", "body torque L (tau_r − tau_l) / R", "N·m"),
-)
+#: Fields of the two platoonlab channels; their units and meanings are :mod:`platoonlab.columns`'s.
+TRACKING = ("e_x", "e_y", "e_pos", "e_theta", "e_v", "e_omega", "v", "omega", "v_c", "omega_c")
+WHEELS = ("tau_r", "tau_l", "F", "tau")
+
+
+def field_schema(name: str) -> dict[str, str]:
+    """JSON schema of one number field: its registry description and unit.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`platoonlab.columns.COLUMNS`.
+    """
+    c = column(name)
+    return {"type": "number", "description": f"{c.text} ({c.unit})"}
+
+
 for _name, _fields in (("platoonlab.Tracking", TRACKING), ("platoonlab.Wheels", WHEELS)):
     SCHEMAS[_name] = _obj(
-        {"timestamp": _TIME, **{f: {"type": "number", "description": f"{d} ({u})"} for f, d, u in _fields}},
+        {"timestamp": _TIME, **{f: field_schema(f) for f in _fields}},
         _name,
         "platoonlab run series (SI units)",
     )
@@ -220,10 +226,6 @@ def _arena(run: RunData, ns: int) -> dict[str, Any]:
     return {"deletions": [], "entities": [entity]}
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
 def write_mcap(run: RunData, out: Path) -> dict[str, int]:
     """Write ``run`` to the MCAP file ``out``; return the message count per topic.
 
@@ -270,10 +272,7 @@ def write_mcap(run: RunData, out: Path) -> dict[str, int]:
                 strict=True,
             )
         }
-        col = {k: df[k].to_numpy(dtype=float) for k in df.columns if k not in ("controller", "robot")}
-        col["e_x"], col["e_y"] = col["x_ref"] - col["x"], col["y_ref"] - col["y"]
-        col["e_pos"] = np.hypot(col["e_x"], col["e_y"])
-        col["e_theta"] = _wrap(col["theta_ref"] - col["theta"])
+        col = derived_fields(df, run.world.robots[run.world.names.index(r)])
         child = f"{c}/{r}"
         for k in range(len(df)):
             ns = stamp_ns(col["t"][k])
@@ -312,13 +311,13 @@ def write_mcap(run: RunData, out: Path) -> dict[str, int]:
                 chans["tracking"],
                 topics["tracking"],
                 ns,
-                {"timestamp": ts, **{f: float(col[f][k]) for f, _, _ in TRACKING}},
+                {"timestamp": ts, **{f: float(col[f][k]) for f in TRACKING}},
             )
             put(
                 chans["wheels"],
                 topics["wheels"],
                 ns,
-                {"timestamp": ts, **{f: float(col[f][k]) for f, _, _ in WHEELS}},
+                {"timestamp": ts, **{f: float(col[f][k]) for f in WHEELS}},
             )
     w.add_metadata(
         "platoonlab",

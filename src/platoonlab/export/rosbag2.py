@@ -13,22 +13,29 @@ Per robot and controller, one message per logged sample on each topic:
   e_x, e_y (m), e_theta (rad), e_v (m/s), e_omega (rad/s).
 
 The bag is rosbag2 format version 8 with sqlite3 storage (``ros2 bag play DIR``),
-stamped with the simulation time.
+stamped with the simulation time. Its ``metadata.yaml`` custom data holds, under
+``platoonlab.columns``, the unit, description and formula of every number the messages
+carry beyond the standard fields' own meaning (:data:`BAG_FIELDS`, from
+:mod:`platoonlab.columns`).
 """
 
 from __future__ import annotations
 
-import math
+import json
 import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from platoonlab.export.run import RunData, stamp_ns, topic_name, yaw_quaternion
+from platoonlab.columns import metadata
+from platoonlab.export.run import RunData, derived_fields, stamp_ns, topic_name, yaw_quaternion
 
 #: Labels of the tracking-error array, in order.
 ERROR_LABELS = ("e_x", "e_y", "e_theta", "e_v", "e_omega")
+#: The numbers the bag carries, in :mod:`platoonlab.columns`'s names: the error array,
+#: the commands (``cmd_vel``) and the wheels' speeds and torques (``joint_states``).
+BAG_FIELDS = (*ERROR_LABELS, "v_c", "omega_c", "wheel_speed_r", "wheel_speed_l", "tau_r", "tau_l")
 #: TurtleBot3's wheel joint names.
 WHEEL_JOINTS = ["wheel_right_joint", "wheel_left_joint"]
 TOPICS = {
@@ -89,24 +96,15 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
     counts: dict[str, int] = {}
     try:
         with Writer(work / out.name, version=8) as writer:
+            writer.set_custom_data("platoonlab.columns", json.dumps(metadata(BAG_FIELDS), ensure_ascii=False))
             for (c, r), df in run.series.items():
                 conns = {}
                 for leaf, msgtype in TOPICS.items():
                     topic = topic_name(c, r, leaf)
                     conns[leaf] = (topic, writer.add_connection(topic, msgtype, typestore=store))
                     counts[topic] = 0
-                robot = run.world.robots[run.world.names.index(r)]
-                R, L = robot.wheel_radius, robot.half_track
-                col = {k: df[k].to_numpy(dtype=float) for k in df.columns if k not in ("controller", "robot")}
-                err = np.column_stack(
-                    [
-                        col["x_ref"] - col["x"],
-                        col["y_ref"] - col["y"],
-                        (col["theta_ref"] - col["theta"] + math.pi) % (2 * math.pi) - math.pi,
-                        col["e_v"],
-                        col["e_omega"],
-                    ]
-                )
+                col = derived_fields(df, run.world.robots[run.world.names.index(r)])
+                err = np.column_stack([col[f] for f in ERROR_LABELS])
                 base = f"{c}/{r}/base_link"
                 for k in range(len(df)):
                     ns = stamp_ns(col["t"][k])
@@ -136,7 +134,7 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
                             header=Header(stamp=stamp, frame_id=base),
                             name=WHEEL_JOINTS,
                             position=np.zeros(0),
-                            velocity=np.array([(v + w * L) / R, (v - w * L) / R]),
+                            velocity=np.array([col["wheel_speed_r"][k], col["wheel_speed_l"][k]]),
                             effort=np.array([col["tau_r"][k], col["tau_l"][k]]),
                         ),
                         "tracking_error": F64Array(layout=layout, data=err[k].copy()),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -12,6 +13,9 @@ import pandas as pd
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.load import load_scenario
+
+if TYPE_CHECKING:
+    from platoonlab.model.robot import RobotParams
 
 #: Columns every exporter needs from ``timeseries.parquet``.
 NEEDED = (
@@ -98,6 +102,36 @@ def load_run(run_dir: Path, controllers: list[str] | None = None) -> RunData:
     if [r for c, r in series if c == keep[0]] != list(world.names):
         raise ScenarioError("RUN_DIR: the robots of timeseries.parquet do not match scenario.toml")
     return RunData(world=world, series=series)
+
+
+def derived_fields(df: pd.DataFrame, robot: RobotParams) -> dict[str, np.ndarray]:
+    """One robot's series as arrays, with the fields the exporters derive from them.
+
+    Adds ``e_x``, ``e_y``, ``e_pos``, ``e_theta`` (docs/model.md §9.3, §6.1) and the
+    no-slip wheel speeds ``wheel_speed_r``, ``wheel_speed_l`` (§2.2), each by the
+    formula :mod:`platoonlab.columns` gives for it.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The robot's samples, the columns of :data:`NEEDED` (one of :attr:`RunData.series`).
+    robot : RobotParams
+        The robot's parameters (wheel radius R and half track L, m).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Every numeric column of ``df`` and the derived fields, by name, shape (K,).
+    """
+    col = {k: df[k].to_numpy(dtype=float) for k in df.columns if k not in ("controller", "robot")}
+    R, L = robot.wheel_radius, robot.half_track
+    col["e_x"] = col["x_ref"] - col["x"]
+    col["e_y"] = col["y_ref"] - col["y"]
+    col["e_pos"] = np.hypot(col["e_x"], col["e_y"])
+    col["e_theta"] = (col["theta_ref"] - col["theta"] + math.pi) % (2 * math.pi) - math.pi
+    col["wheel_speed_r"] = (col["v"] + L * col["omega"]) / R
+    col["wheel_speed_l"] = (col["v"] - L * col["omega"]) / R
+    return col
 
 
 def topic_name(controller: str, robot: str, leaf: str) -> str:
