@@ -37,6 +37,7 @@ from platoonlab.engine.stepping import StepBatch
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.io import MARKER
 from platoonlab.pipeline import Experiment, experiment, run_experiment, run_keeping_divergence, write_outputs
+from platoonlab.report.timeseries import run_frame
 from platoonlab.scenario import load as _load
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.schema import Scenario
@@ -159,8 +160,13 @@ class Result:
 
     @property
     def frame(self) -> pd.DataFrame:
-        """Tidy time series: one row per controller, robot and control sample."""
-        return pd.concat([r.to_frame() for r in self.runs.values()], ignore_index=True)
+        """Tidy time series: one row per controller, robot and control sample.
+
+        The columns of the run folder's ``timeseries.parquet`` (the same table, before it
+        is written): the logged channels, ``zone_name`` and the gap errors
+        (docs/model.md §9.4); what each holds is in :mod:`platoonlab.columns`.
+        """
+        return pd.concat([run_frame(r, self.world) for r in self.runs.values()], ignore_index=True)
 
     def write(self, out: str | Path, *, figures: bool = True) -> Path:
         """Write the run folder ``platoonlab run`` writes (metrics, tables, report).
