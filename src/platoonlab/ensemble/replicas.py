@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from platoonlab.model.terrain import SURF_C, SURF_MU, ZONE_C, ZONE_MU
+from platoonlab.model.terrain import SURF_C, SURF_MU, ZONE_C, ZONE_MU, zone_index
 from platoonlab.scenario.compile import CompiledScenario
 from platoonlab.scenario.ensemble import EnsembleConfig
 
@@ -107,15 +107,21 @@ def replicas(world: CompiledScenario, cfg: EnsembleConfig) -> list[CompiledScena
     return [replica(world, cfg, i) for i in range(cfg.size)]
 
 
+def _surface(world: CompiledScenario, x: float, y: float) -> int:
+    """The zone index under (x, y), −1 for the default surface (docs/model.md §3.3)."""
+    return int(zone_index(float(x), float(y), world.zones)) if world.zones.shape[0] else -1
+
+
 def twins(world: CompiledScenario, delta: float, count: int) -> list[CompiledScenario]:
     """The sensitivity probe's twins: every robot's start moved sideways by ``delta`` (m).
 
-    Twin j moves every robot by ``delta`` along the normal of its initial heading, to
-    the left for even j and to the right for odd j, by j // 2 + 1 times ``delta``.
-    Sideways keeps a robot that starts on a zone's edge along the path (the paper's
-    leader starts on the edge of Q1 and Q4) on the same side of it, so a twin differs
-    from the nominal run only by the closed loop's response to the shift, not by a
-    surface that the shift itself changed.
+    Twin j moves every robot by (j // 2 + 1)·``delta`` along the normal of its initial
+    heading, to the left for even j and to the right for odd j, or, where that would put
+    the robot on another surface, along the first of the other side, backwards and
+    forwards that keeps it on its own. A robot that starts on a zone's edge (the paper's
+    leader starts on the corner of Q1, Q4 and the arena's outer edge) thus stays on its
+    surface, and a twin differs from the nominal run only by the closed loop's response to
+    the shift, not by a surface the shift itself changed.
 
     Parameters
     ----------
@@ -126,6 +132,19 @@ def twins(world: CompiledScenario, delta: float, count: int) -> list[CompiledSce
     count : int
         Number of twins.
     """
-    th = world.state0[:, _TH]
-    normal = np.column_stack([-np.sin(th), np.cos(th)])
-    return [shifted(world, (1 if j % 2 == 0 else -1) * (j // 2 + 1) * delta * normal) for j in range(count)]
+    out = []
+    for j in range(count):
+        size = (j // 2 + 1) * delta
+        offsets = np.zeros((world.n_robots, 2))
+        for r, (x, y, th) in enumerate(world.state0[:, [_X, _Y, _TH]]):
+            left, ahead = np.array([-np.sin(th), np.cos(th)]), np.array([np.cos(th), np.sin(th)])
+            sides = [left, -left] if j % 2 == 0 else [-left, left]
+            here = _surface(world, x, y)
+            for d in [*sides, -ahead, ahead]:
+                if _surface(world, x + size * d[0], y + size * d[1]) == here:
+                    offsets[r] = size * d
+                    break
+            else:
+                offsets[r] = size * sides[0]
+        out.append(shifted(world, offsets))
+    return out
