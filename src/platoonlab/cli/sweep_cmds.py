@@ -95,16 +95,18 @@ def register(app: typer.Typer) -> None:
         figure_format: FigureFormatOpt = FigureFormat.png,
         dpi: DpiOpt = None,
     ) -> None:
-        """Summary statistics per controller, robustness maps and distributions of a sweep."""
+        """Runs completed and diverged per controller, statistics, robustness maps and distributions."""
         from platoonlab.report.figstyle import DPI
         from platoonlab.sweep.report import write_report
 
         with output_folder(out or results, force=force, kind="sweep-report"):
             rep = write_report(results, out or results, x=x, y=y, figure_format=figure_format,
                                dpi=DPI if dpi is None else dpi)  # fmt: skip
-        console.print(rep.status.to_string(), markup=False, soft_wrap=True)
+        for line in rep.lines:  # first: how many runs completed and diverged out of n, and where
+            console.print(line, markup=False, soft_wrap=True)
+        console.print(rep.status.drop(columns="diverged_where").to_string(), markup=False, soft_wrap=True)
         for ctrl, sub in rep.summary.groupby("controller", sort=False):
-            ok, failed = int(sub["runs_ok"].iloc[0]), int(sub["runs_failed"].iloc[0])
-            cols = sub[["label", "mean", "std", "min", "max", "worst_case"]]
-            print_frame(cols.rename(columns={"label": "metric"}), f"{ctrl}: {ok} finished, {failed} failed")
+            cols = sub[["label", "n", "mean", "std", "min", "max", "worst_case"]]
+            print_frame(cols.rename(columns={"label": "metric"}),
+                        f"{ctrl}: statistics over {sub['covers'].iloc[0]}")  # fmt: skip
         console.print(f"wrote {rep.html} (and sweep_summary.csv, {figure_format.upper()} figures)")

@@ -1,7 +1,10 @@
-"""``platoonlab sweep-report``: statistics per controller, robustness maps, distributions.
+"""``platoonlab sweep-report``: survival, statistics per controller, robustness maps, distributions.
 
-Figures use matplotlib's object API (:class:`matplotlib.figure.Figure`), never pyplot's
-global state; the HTML report embeds them as base64 PNGs.
+The report opens with how many runs of each controller completed and diverged out of n,
+and where (:mod:`platoonlab.sweep.survival`); a diverged run stops at its divergence
+(docs/model.md §9.10), so every statistic and figure says how many runs it covers. The
+figures (:mod:`platoonlab.sweep.figures`) use matplotlib's object API; the HTML report
+embeds them as base64 PNGs.
 """
 
 from __future__ import annotations
@@ -10,26 +13,21 @@ import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
-from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
 
 from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_write_bytes
-from platoonlab.report.figstyle import DPI, check_format, styled
+from platoonlab.report.figstyle import DPI, check_format
 from platoonlab.report.page import Section, figure_block, table_block, write_page
+from platoonlab.sweep.figures import METRICS, distributions, robustness_map
+from platoonlab.sweep.labels import factor_label
 from platoonlab.sweep.store import load_results, read_spec
+from platoonlab.sweep.survival import coverage, survival_lines, survival_table
 
-#: Metrics summarised per controller: column -> label.
-METRICS = {
-    "mean_rms_pos": "mean RMS tracking error (m)",
-    "mean_rms_x": "mean RMS x error (m)",
-    "mean_rms_y": "mean RMS y error (m)",
-    "mean_rms_gap": "mean RMS gap error (m)",
-    "max_max_gap": "max gap error (m)",
-}
+__all__ = ["METRICS", "SweepReport", "distributions", "factor_columns", "map_axes", "robustness_map",
+           "status_table", "summary_table", "write_report"]  # fmt: skip
+
 MAP_METRICS = ("mean_rms_gap", "mean_rms_pos")
 
 
@@ -49,6 +47,10 @@ class SweepReport:
         The HTML report (``sweep_report.html``).
     axes : (str, str) or None
         The factors (x, y) of the robustness maps; ``None`` when there are none.
+    lines : list of str
+        Per controller, how many runs completed and diverged out of n, and where
+        (:func:`platoonlab.sweep.survival.survival_lines`): the page's and the CLI's first
+        lines.
     """
 
     summary: pd.DataFrame
@@ -56,6 +58,7 @@ class SweepReport:
     figures: dict[str, Path] = field(default_factory=dict)
     html: Path | None = None
     axes: tuple[str, str] | None = None
+    lines: list[str] = field(default_factory=list)
 
 
 def factor_columns(results: Path, df: pd.DataFrame) -> list[str]:
@@ -85,10 +88,12 @@ def _describe(row: pd.Series, factors: list[str]) -> str:
 
 
 def summary_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
-    """Per controller and metric: runs, mean, std, min, max and the worst case's factors.
+    """Per controller and metric: n, what it covers, mean, std, min, max and the worst case.
 
-    Statistics are over the runs with status ``ok``; std is the sample standard
-    deviation (ddof = 1); the worst case is the run with the largest value. Metrics are
+    Statistics are over the runs with status ``ok`` that have a value; std is the
+    sample standard deviation (ddof = 1); the worst case is the run with the largest
+    value. A controller that lost runs (diverged or failed) has statistics of its
+    survivors only, and ``covers`` says so (``"survivors only: 4 of 35"``). Metrics are
     those of :data:`METRICS` (m) that the results hold.
 
     Parameters
@@ -101,40 +106,47 @@ def summary_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        One row per (controller, metric): ``controller``, ``metric``, ``label``,
-        ``runs_ok``, ``runs_failed``, ``mean``, ``std``, ``min``, ``max``, ``worst_case``.
+        One row per (controller, metric): ``controller``, ``metric``, ``label``, ``n``
+        (runs the statistics cover), ``runs`` (the controller's runs), ``runs_ok``,
+        ``runs_diverged``, ``runs_error``, ``runs_failed`` (diverged or error),
+        ``covers``, ``mean``, ``std``, ``min``, ``max``, ``worst_case``.
     """
+    counts = survival_table(df, [])
     rows = []
     for ctrl, sub in df.groupby("controller", sort=False):
         ok = sub[sub["status"] == "ok"]
+        c = counts.loc[ctrl]
         for col, label in METRICS.items():
             if col not in ok.columns or ok[col].isna().all():
                 continue
-            vals = ok[col]
+            vals = ok[col].dropna()
             worst = ok.loc[vals.idxmax()]
-            rows.append({"controller": ctrl, "metric": col, "label": label, "runs_ok": len(ok),
-                         "runs_failed": len(sub) - len(ok), "mean": vals.mean(), "std": vals.std(ddof=1),
+            rows.append({"controller": ctrl, "metric": col, "label": label, "n": len(vals),
+                         "runs": int(c["runs"]), "runs_ok": int(c["ok"]), "runs_diverged": int(c["diverged"]),
+                         "runs_error": int(c["error"]), "runs_failed": int(c["runs"] - c["ok"]),
+                         "covers": coverage(len(vals), c), "mean": vals.mean(), "std": vals.std(ddof=1),
                          "min": vals.min(), "max": vals.max(),
                          "worst_case": _describe(worst, factors)})  # fmt: skip
     return pd.DataFrame(rows)
 
 
-def status_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Run counts per controller and status.
+def status_table(df: pd.DataFrame, factors: list[str] | None = None) -> pd.DataFrame:
+    """Run counts per controller: n, completed, diverged, failed, and where they diverged.
 
     Parameters
     ----------
     df : pandas.DataFrame
         The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
+    factors : list of str, optional
+        The factor columns the ``diverged_where`` description uses; ``None``: none.
 
     Returns
     -------
     pandas.DataFrame
-        Index ``controller``, one column per status (``ok``, ``diverged``, ``error``)
-        that occurs, 0 where none.
+        :func:`platoonlab.sweep.survival.survival_table`: index ``controller``, columns
+        ``runs``, ``ok``, ``diverged``, ``error`` (0 where none) and ``diverged_where``.
     """
-    return df.pivot_table(index="controller", columns="status", values="run_hash", aggfunc="count",
-                          fill_value=0, sort=False)  # fmt: skip
+    return survival_table(df, factors or [])
 
 
 def map_axes(df: pd.DataFrame, factors: list[str], x: str | None, y: str | None) -> tuple[str, str] | None:
@@ -173,113 +185,42 @@ def map_axes(df: pd.DataFrame, factors: list[str], x: str | None, y: str | None)
     return (chosen[0], chosen[1]) if len(chosen) == 2 else None
 
 
-@styled
-def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
-    """Heatmaps of ``metric`` over ``x`` × ``y`` (mean over the other factors), one panel per
-    controller and one per ratio to the first controller; blank cells have no finished run.
-
-    Only runs with status ``ok`` enter the means; a ratio panel is coloured on a
-    diverging scale centred on 1 (below 1: better than the first controller).
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
-    x, y : str
-        Factor columns of the horizontal and vertical axis (see :func:`map_axes`).
-    metric : str
-        The metric column shown (e.g. ``mean_rms_gap``, in m).
-    """
-    ctrls = list(dict.fromkeys(df["controller"]))
-    ok = df[df["status"] == "ok"]
-    xs, ys = sorted(df[x].unique()), sorted(df[y].unique())
-    grids = {
-        c: ok[ok["controller"] == c].pivot_table(index=y, columns=x, values=metric, aggfunc="mean")
-        .reindex(index=ys, columns=xs).to_numpy(float)
-        for c in ctrls
-    }  # fmt: skip
-    panels = [(c, grids[c], "viridis", None) for c in ctrls]
-    for c in ctrls[1:]:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = grids[c] / grids[ctrls[0]]
-        fin = ratio[np.isfinite(ratio)]
-        lo, hi = (min(fin.min(), 0.99), max(fin.max(), 1.01)) if fin.size else (0.5, 2.0)
-        panels.append((f"{c} / {ctrls[0]}", ratio, "RdBu_r", TwoSlopeNorm(1.0, lo, hi)))
-    fig = Figure(figsize=(4.2 * len(panels), 3.6), layout="constrained")
-    axs = fig.subplots(1, len(panels), squeeze=False)[0]
-    for ax, (title, grid, cmap, norm) in zip(axs, panels, strict=True):
-        im = ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cmap, norm=norm)
-        ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs])
-        ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys])
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
-        ax.set_title(title)
-        if len(xs) * len(ys) <= 100:
-            for (i, j), v in np.ndenumerate(grid):
-                if np.isfinite(v):
-                    ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=7, color="k",
-                            bbox={"boxstyle": "round,pad=0.1", "fc": "w", "alpha": 0.5, "lw": 0})  # fmt: skip
-        fig.colorbar(im, ax=ax, shrink=0.85)
-    fig.suptitle(f"{METRICS.get(metric, metric)} over {x} × {y}"
-                 " (mean over the other factors; blank: no finished run)")  # fmt: skip
-    return fig
-
-
-@styled
-def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", "mean_rms_gap")) -> Figure:
-    """Histogram and box plot of RMS errors per controller (finished runs only).
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        The sweep's results, one row per run (:func:`platoonlab.sweep.store.load_results`).
-    metrics : tuple of str
-        Metric columns, one row of panels each (default: the mean RMS tracking and gap
-        errors, m).
-    """
-    ok = df[df["status"] == "ok"]
-    ctrls = list(dict.fromkeys(df["controller"]))
-    fig = Figure(figsize=(10, 3.4 * len(metrics)), layout="constrained")
-    axs = fig.subplots(len(metrics), 2, squeeze=False)
-    for row, m in zip(axs, metrics, strict=True):
-        data = [ok.loc[ok["controller"] == c, m].dropna().to_numpy() for c in ctrls]
-        for c, d in zip(ctrls, data, strict=True):
-            if d.size:
-                row[0].hist(d, bins=min(30, max(5, d.size // 3)), alpha=0.55, label=c)
-        row[0].set_xlabel(METRICS.get(m, m))
-        row[0].set_ylabel("runs")
-        row[0].yaxis.set_major_locator(MaxNLocator(integer=True))
-        row[0].legend()
-        row[1].boxplot([d if d.size else [np.nan] for d in data], tick_labels=ctrls)
-        row[1].set_ylabel(METRICS.get(m, m))
-    return fig
-
-
 def _png(fig: Figure, dpi: float, fmt: str = "png") -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi)
     return buf.getvalue()
 
 
-def _page(target: Path, title: str, summary: pd.DataFrame, status: pd.DataFrame,
+def _page(target: Path, title: str, lines: list[str], summary: pd.DataFrame, status: pd.DataFrame,
           images: dict[str, tuple[bytes, str]], notes: list[str], meta: dict[str, str]) -> None:  # fmt: skip
-    """The sweep page on the shared report look."""
-    summary = summary.drop(columns="metric")
+    """The sweep page on the shared report look; ``lines`` (the survival) open it."""
+    summary = summary[["controller", "label", "covers", "mean", "std", "min", "max", "worst_case"]]
+    lost = (status["runs"] > status["ok"]).any()
     tsec = Section("Tables", tables=[
+        table_block(status, "Runs by status", labels={
+            "runs": "runs (n)", "ok": "completed (runs)", "diverged": "diverged (runs)",
+            "error": "failed to run (runs)", "diverged_where": "where they diverged"}),
         table_block(summary, "Summary per controller and metric", fmt=lambda v: f"{v:.4g}",
-                    labels={"mean": "mean (m)", "std": "std (m)", "min": "min (m)", "max": "max (m)"},
-                    note="Statistics over the finished runs; worst case: the factors of the largest value."),
-        table_block(status, "Runs by status", labels={c: f"{c} (runs)" for c in status.columns[1:]}),
+                    labels={"covers": "runs covered", "mean": "mean (m)", "std": "std (m)",
+                            "min": "min (m)", "max": "max (m)"},
+                    note="Statistics over the finished runs" + (
+                        "; a controller that lost runs is described by its survivors only, which"
+                        " are not comparable with another controller's full set" if lost else "")
+                    + "; worst case: the factors of the largest value."),
     ])  # fmt: skip
     fsec = Section("Figures", figures=[figure_block(name[:1].upper() + name[1:], cap, data, ".png")
                                        for name, (data, cap) in images.items()])  # fmt: skip
-    write_page(target, title, [tsec, fsec, Section("Notes", items=notes)], meta=meta)
+    write_page(target, title, [tsec, fsec, Section("Notes", items=notes)], meta=meta, intro=lines)
 
 
 def write_report(results: str | Path, out: str | Path | None = None, *, x: str | None = None,
                  y: str | None = None, figure_format: str = "png",
                  dpi: float = DPI) -> SweepReport:  # fmt: skip
     """Write ``sweep_summary.csv``, ``sweep_status.csv``, figures and ``sweep_report.html``.
+
+    Both CSV files carry the run counts per controller (n, completed, diverged, failed;
+    ``sweep_status.csv`` also where they diverged); the page opens with
+    :attr:`SweepReport.lines`.
 
     ``figure_format`` (png, svg or pdf) and ``dpi`` apply to the figure files; the page
     embeds PNG.
@@ -309,24 +250,28 @@ def write_report(results: str | Path, out: str | Path | None = None, *, x: str |
     out = Path(out) if out is not None else results
     df = load_results(results)
     factors = factor_columns(results, df)
-    rep = SweepReport(summary_table(df, factors), status_table(df))
+    rep = SweepReport(summary_table(df, factors), status_table(df, factors))
+    rep.lines = survival_lines(rep.status)
     atomic_write_bytes(out / "sweep_summary.csv", rep.summary.to_csv(index=False).encode())
     atomic_write_bytes(out / "sweep_status.csv", rep.status.to_csv().encode())
     images: dict[str, tuple[bytes, str]] = {}
-    notes = [f"{len(df)} runs; factors: {', '.join(factors) or 'none'}."]
+    notes = [f"{len(df)} runs; factors: {', '.join(f'{f} ({factor_label(f)})' for f in factors) or 'none'}."]
     rep.axes = map_axes(df, factors, x, y)
     figs: dict[str, Figure] = {}
     if rep.axes is not None:
+        ax_x, ax_y = (factor_label(a) for a in rep.axes)
         for m in MAP_METRICS:
             figs[f"map_{m}"] = robustness_map(df, *rep.axes, m)
             images[f"robustness map: {METRICS[m]}"] = (b"", (
-                f"{METRICS[m]} over {rep.axes[0]} × {rep.axes[1]}, mean over the other factors, one panel per"
-                " controller and one per ratio to the first; blank cells: no finished run."))  # fmt: skip
+                f"{METRICS[m]} over {ax_x} × {ax_y}, mean over the other factors of the finished runs,"
+                " one panel per controller (one shared colour scale) and one per ratio to the first;"
+                " cross-hatched: every run of the cell diverged; blank: no run that ran."))  # fmt: skip
     else:
         notes.append("No robustness maps: they need two numeric factors with at least two values each.")
     figs["distributions"] = distributions(df)
     images["distributions of RMS errors"] = (b"", "Histogram (left) and box plot (right) of the RMS errors"
-                                             " per controller, finished runs only.")  # fmt: skip
+                                             " per controller, finished runs only; each group's n is in"
+                                             " its label.")  # fmt: skip
     for (name, (_, cap)), (key, fig) in zip(list(images.items()), figs.items(), strict=True):
         path = out / f"{key}.{figure_format}"
         atomic_write_bytes(path, _png(fig, dpi, figure_format))
@@ -336,6 +281,8 @@ def write_report(results: str | Path, out: str | Path | None = None, *, x: str |
     rep.html = out / "sweep_report.html"
     status = rep.status.reset_index()
     status.columns.name = None
-    _page(rep.html, f"Sweep report: {spec_name}", rep.summary, status, images, notes,
+    diverged = int(rep.status["diverged"].sum())
+    title = f"Sweep report: {spec_name}" + (f" — {diverged} of {len(df)} runs diverged" if diverged else "")
+    _page(rep.html, title, rep.lines, rep.summary, status, images, notes,
           {"sweep": spec_name, "runs": str(len(df)), "factors": ", ".join(factors) or "none"})  # fmt: skip
     return rep
