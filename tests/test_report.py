@@ -6,6 +6,7 @@ import base64
 import html
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -333,3 +334,79 @@ def test_moving_mean_keeps_the_length_and_averages():
     np.testing.assert_allclose(plots.moving_mean(v, 3)[[0, -1]], [1.5, 1.5])  # shorter windows at the ends
     assert plots.moving_mean(v, 25).shape == v.shape  # window longer than the run
     np.testing.assert_allclose(plots.moving_mean(v, 25)[3], 1.5)  # the whole run's mean mid-run
+
+
+# ----------------------------------------------------------------------------- compare-engines flags
+
+
+def _stopped_mujoco_stand_in() -> tuple[Any, dict, dict]:
+    """A 3 s embedded run and a copy cut at 2 s posing as a MuJoCo run that diverged there,
+    with robot2 slipping at 100 m/s from 1.2 s and pitched 60° from 1.5 s, and robot1 just
+    under both limits (15 m/s against 10 × 2 m/s, 40° against 45°)."""
+    from platoonlab.scenario.load import validate
+
+    data = builtin("paper-short").model_dump(mode="json")
+    data["timing"]["duration"], data["timing"]["steady_after"] = 3.0, 1.0
+    w = compile_scenario(validate(data))
+    emb = embedded.run(w, "proposed")
+    muj = emb.head(200)
+    t = muj.t
+    zero = np.zeros((3, t.size))
+    slip, pitch = zero.copy(), zero.copy()
+    slip[1, t >= 1.2], pitch[1, t >= 1.5] = 100.0, -60.0
+    slip[0, :], pitch[0, :] = 15.0, 40.0
+    muj.extra = {"lateral_slip": zero, "wheel_slip_r": slip, "wheel_slip_l": -slip, "pitch": pitch,
+                 "z": zero}  # fmt: skip
+    end = float(emb.t[-1])
+    info = {("embedded", "proposed"): {"wall_s": 1.0, "simulated_s": end, "real_time_factor": 3.0,
+                                       "diverged": None, "diverged_at_s": None,
+                                       "status": "completed (3.00 s)"},
+            ("mujoco", "proposed"): {"wall_s": 1.0, "simulated_s": float(t[-1]), "real_time_factor": 2.0,
+                                     "diverged": "simulation diverged: robot2 at t = 2.000 s: speed",
+                                     "diverged_at_s": 2.0,
+                                     "status": "diverged at 2.00 s"}}  # fmt: skip
+    return w, {("embedded", "proposed"): emb, ("mujoco", "proposed"): muj}, info
+
+
+def test_compare_flags_the_run_that_stopped_early_and_the_flipped_robot():
+    from platoonlab.metrics.engines import CONTACT_LIMITS, build_comparison
+
+    w, results, info = _stopped_mujoco_stand_in()
+    assert CONTACT_LIMITS.slip_speed_factor * w.scenario.platoon.speed == 20.0
+    cmp = build_comparison(w, ["proposed"], results, info)
+    assert cmp["flags"] == {"proposed mujoco": "diverged at 2.00 s"}
+    assert list(cmp["runs"]["status"]) == ["completed (3.00 s)", "diverged at 2.00 s"]
+    contact = cmp["contact"].set_index("robot")
+    assert (contact["status"] == "diverged at 2.00 s").all()
+    assert contact.loc["robot1", "contact"] == "ok" and np.isnan(contact.loc["robot1", "flipped_at_s"])
+    assert contact.loc["robot2", "contact"] == ("lost at 1.20 s (wheel slip 100 m/s > 20 m/s);"
+                                                " flipped at 1.50 s (pitch 60° > 45°)")  # fmt: skip
+    assert contact.loc["robot2", ["lost_at_s", "flipped_at_s"]].tolist() == pytest.approx([1.2, 1.5])
+    assert contact.loc["robot3", "contact"] == "ok"
+    warned = " | ".join(cmp["warnings"])
+    assert "proposed on mujoco diverged at 2.00 s" in warned and "0–1.99 s" in warned
+    assert "robot2 lost at 1.20 s" in warned and "robot1" not in warned
+
+
+def test_compare_engines_page_and_printout_carry_the_flags(tmp_path, monkeypatch, capsys):
+    from platoonlab.cli import mujoco_cmds
+
+    w, results, info = _stopped_mujoco_stand_in()
+    spec = tmp_path / "short3.toml"
+    spec.write_text(to_toml(w.scenario))
+    monkeypatch.setattr(mujoco_cmds, "run_both", lambda world, names, update=None: (results, info))
+    report = mujoco_cmds.compare_engines(str(spec), ["proposed"], tmp_path / "cmp")
+    printed = capsys.readouterr().out
+    assert printed.index("proposed on mujoco diverged at 2.00 s") < printed.index("Table I")
+    assert "proposed mujoco [diverged at 2.00 s]" in printed and "flipped at 1.50 s" in printed
+    page = html.unescape((tmp_path / "cmp" / "report.html").read_text())
+    head = page[: page.index("<main>")]
+    assert "proposed on mujoco diverged at 2.00 s" in head and "robot2 lost at 1.20 s" in head
+    assert page.count("proposed mujoco (m) — diverged at 2.00 s") == 2  # Tables I and II
+    notes = page[page.index('id="notes"'):]
+    assert "flipped at 1.50 s" in notes
+    runs = pd.read_csv(tmp_path / "cmp" / "runs.csv")
+    assert list(runs["status"]) == ["completed (3.00 s)", "diverged at 2.00 s"]
+    contact = pd.read_csv(tmp_path / "cmp" / "contact.csv").set_index("robot")
+    assert contact.loc["robot2", "flipped_at_s"] == pytest.approx(1.5)
+    assert [r["contact"] for r in report["contact"]] == ["ok", contact.loc["robot2", "contact"], "ok"]

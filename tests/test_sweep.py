@@ -289,3 +289,104 @@ def test_timeseries_are_kept_when_asked_for(tmp_path: Path) -> None:
         direct = embedded.run(compile_scenario(validate(run.scenario)), run.controller)
         assert len(ts) == 3 * direct.t.size
         assert np.array_equal(ts["x"].to_numpy(), direct.to_frame()["x"].to_numpy())
+
+
+# ---------------------------------------------------------------- survivorship in the report
+
+MU, PAYLOAD = "arena.zones.Q3.mu", "platoon.robot.payload"
+
+
+def survivorship_results(out: Path) -> pd.DataFrame:
+    """A synthetic results folder: 3 μ × 3 payloads × 2 controllers; proposed diverges in 7
+    of its 9 runs (every payload ≥ 0.1 kg, and μ = 0.3 at payload 0) and is better where
+    it survives. Diverged rows keep large metrics of their samples before the divergence."""
+    from platoonlab.sweep.store import write_part
+
+    rows = []
+    for c, scale in (("standard", 1.0), ("proposed", 0.5)):
+        for mu in (0.1, 0.2, 0.3):
+            for pl in (0.0, 0.1, 0.2):
+                div = c == "proposed" and (pl >= 0.1 or mu == 0.3)
+                err = (5.0 if div else scale * (0.1 + mu + pl))
+                rows.append({"run_hash": f"{c}-{mu}-{pl}", "variant": len(rows) % 9, MU: mu, PAYLOAD: pl,
+                             "controller": c, "engine": "embedded", "status": "diverged" if div else "ok",
+                             "message": "simulation diverged: robot2" if div else "", "mean_rms_pos": err,
+                             "mean_rms_gap": 2 * err, "max_max_gap": 3 * err})  # fmt: skip
+    write_part(out, "b0", rows)
+    return load_results(out)
+
+
+def test_report_first_lines_and_csvs_count_the_diverged_runs(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from platoonlab.cli import app
+    from platoonlab.sweep.report import write_report
+
+    survivorship_results(tmp_path)
+    rep = write_report(tmp_path)
+    expected = ["standard: all 9 runs completed",
+                "proposed: 7 of 9 runs diverged, 2 completed — every run with payload ≥ 0.1 kg;"
+                " every run with Q3 Coulomb μ = 0.3 at payload = 0 kg"]  # fmt: skip
+    assert rep.lines == expected
+    status = pd.read_csv(tmp_path / "sweep_status.csv", index_col="controller")
+    assert status.loc["proposed", ["runs", "ok", "diverged", "error"]].tolist() == [9, 2, 7, 0]
+    assert status.loc["standard", ["runs", "ok", "diverged"]].tolist() == [9, 9, 0]
+    summary = pd.read_csv(tmp_path / "sweep_summary.csv").set_index(["controller", "metric"])
+    gap = summary.loc[("proposed", "mean_rms_gap")]
+    assert (gap["n"], gap["runs"], gap["runs_diverged"]) == (2, 9, 7)
+    assert gap["covers"] == "survivors only: 2 of 9" and gap["max"] == pytest.approx(2 * 0.5 * 0.3)
+    assert summary.loc[("standard", "mean_rms_gap"), "covers"] == "all 9 runs"
+    page = (tmp_path / "sweep_report.html").read_text()
+    header = page[: page.index("<main>")]
+    assert all(line in header for line in expected)
+    res = CliRunner().invoke(app, ["sweep-report", str(tmp_path), "--force"])
+    assert res.exit_code == 0, res.output
+    assert res.output.splitlines()[:2] == expected
+    assert "proposed: statistics over survivors only: 2 of 9" in res.output
+
+
+def test_histogram_legend_and_box_labels_state_n(tmp_path: Path) -> None:
+    from platoonlab.sweep.report import distributions
+
+    fig = distributions(survivorship_results(tmp_path))
+    hist, box = fig.axes[0], fig.axes[1]
+    assert [t.get_text() for t in hist.get_legend().get_texts()] == ["standard (n=9)",
+                                                                   "proposed (n=2 of 9; 7 diverged)"]
+    assert [t.get_text() for t in box.get_xticklabels()] == ["standard\n(n=9)",
+                                                             "proposed\n(n=2 of 9; 7 diverged)"]
+    assert "proposed: 2 survivors of 9" in hist.get_title()
+
+
+def test_map_marks_diverged_cells_and_shares_one_colour_scale(tmp_path: Path) -> None:
+    from platoonlab.sweep.report import robustness_map
+
+    df = survivorship_results(tmp_path)
+    fig = robustness_map(df, MU, PAYLOAD, "mean_rms_gap")
+    std, prop, ratio = fig.axes[:3]
+    cells = {tuple(p.get_xy()) for p in prop.patches if p.get_gid() == "diverged"}
+    # (μ index, payload index) - 0.5: every payload ≥ 0.1 kg, and μ = 0.3 at payload 0
+    assert cells == {(j - 0.5, i - 0.5) for j in range(3) for i in (1, 2)} | {(1.5, -0.5)}
+    assert not [p for p in std.patches if p.get_gid() == "diverged"]
+    assert {tuple(p.get_xy()) for p in ratio.patches if p.get_gid() == "diverged"} == cells
+    assert "diverged (every run of the cell)" in [t.get_text() for t in fig.legends[0].get_texts()]
+    n_std, n_prop = std.images[0].norm, prop.images[0].norm
+    assert (n_std.vmin, n_std.vmax) == (n_prop.vmin, n_prop.vmax)
+    # the shared scale spans both controllers: proposed's best cell to standard's worst
+    assert (n_std.vmin, n_std.vmax) == pytest.approx((2 * 0.5 * 0.2, 2 * (0.1 + 0.3 + 0.2)))
+    assert len(fig.axes) == 3 + 2  # one colorbar for the controllers' panels, one for the ratio
+    assert (std.get_xlabel(), std.get_ylabel()) == ("Q3 Coulomb μ (–)", "payload (kg)")
+    assert std.get_title() == "standard (n=9)" and prop.get_title() == "proposed (n=2 of 9; 7 diverged)"
+
+
+def test_factor_labels_and_where_few_runs_diverged() -> None:
+    from platoonlab.sweep.labels import factor_label
+    from platoonlab.sweep.survival import diverged_where
+
+    assert factor_label(MU) == "Q3 Coulomb μ (–)" and factor_label(PAYLOAD) == "payload (kg)"
+    assert factor_label("platoon.speed") == "reference speed v_d (m/s)"
+    assert factor_label("sensing.speed") == "speed noise (m/s)"
+    assert factor_label("controllers.proposed.eps_v") == "proposed boundary layer ε_v (m/s)"
+    assert factor_label("arena.friction_smoothing") == "arena.friction_smoothing"
+    runs = pd.DataFrame({MU: [0.1, 0.2, 0.1, 0.2], PAYLOAD: [0.0, 0.0, 0.5, 0.5],
+                         "status": ["ok", "diverged", "ok", "ok"]})  # fmt: skip
+    assert diverged_where(runs, [MU, PAYLOAD]) == "Q3 Coulomb μ = 0.2, payload = 0 kg"

@@ -31,8 +31,7 @@ from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_dir
-from platoonlab.metrics import summarize
-from platoonlab.metrics.engines import ENGINES, comparison_tables, contact_summary
+from platoonlab.metrics.engines import ENGINES, build_comparison, run_status
 from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.report.compare import write_comparison_figures, write_comparison_page
 from platoonlab.report.figstyle import DPI, check_format
@@ -70,8 +69,10 @@ def run_both(
         ``(engine, controller)`` -> the run; a diverged run is cut at its divergence.
     info : dict of (str, str) to dict
         ``(engine, controller)`` -> ``wall_s`` (s), ``simulated_s`` (s),
-        ``real_time_factor`` (simulated over wall time, None for a zero wall time) and
-        ``diverged`` (the divergence message, or None).
+        ``real_time_factor`` (simulated over wall time, None for a zero wall time),
+        ``diverged`` (the divergence message, or None), ``diverged_at_s`` (the time of the
+        divergence, s, or None) and ``status``
+        (:func:`platoonlab.metrics.engines.run_status`).
 
     Raises
     ------
@@ -92,9 +93,11 @@ def run_both(
                 raise err
             wall = time.perf_counter() - t0
             results[(eng, c)] = res
+            at = None if err is None else float(err.time)
             info[(eng, c)] = {"wall_s": wall, "simulated_s": float(res.t[-1]),
                               "real_time_factor": float(res.t[-1]) / wall if wall > 0 else None,
-                              "diverged": diverged}  # fmt: skip
+                              "diverged": diverged, "diverged_at_s": at,
+                              "status": run_status(at, float(res.t[-1]))}  # fmt: skip
     return results, info
 
 
@@ -137,23 +140,21 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         world.controller(n)  # validates the names before running anything
     with status(f"running {world.scenario.name} on both engines…") as update:
         results, info = run_both(world, names, update)
-        metrics = {k: summarize(r) for k, r in results.items()}
-        tables = comparison_tables(metrics, names)
-        contact_rows = [dict(controller=c, **row) for c in names
-                        for row in contact_summary(results[("mujoco", c)], world)]  # fmt: skip
-        contact = pd.DataFrame(contact_rows)
-    print_frame(tables["table1_tracking"], "Table I — RMS tracking error (m), embedded vs MuJoCo")
-    print_frame(tables["table2_gap"], "Table II — RMS gap error along the path (m), embedded vs MuJoCo")
+        cmp = build_comparison(world, names, results, info)
+    metrics, tables, contact, flags = cmp["metrics"], cmp["tables"], cmp["contact"], cmp["flags"]
+    for line in cmp["warnings"]:
+        console.print(line, style="yellow", markup=False, soft_wrap=True, highlight=False)
+    marked = {col: f"{col} [{flag}]" for col, flag in flags.items()}
+    print_frame(tables["table1_tracking"].rename(columns=marked),
+                "Table I — RMS tracking error (m), embedded vs MuJoCo")
+    print_frame(tables["table2_gap"].rename(columns=marked),
+                "Table II — RMS gap error along the path (m), embedded vs MuJoCo")
     short = {"controller": "ctrl", "lateral_slip_rms": "lat rms", "lateral_slip_max": "lat max",
              "wheel_slip_rms": "wheel rms", "wheel_slip_max": "wheel max", "pitch_max_deg": "pitch max",
-             "bump_speed_transient": "bump |v-v_c|"}  # fmt: skip
+             "bump_speed_transient": "bump |v-v_c|", "lost_at_s": "lost at", "flipped_at_s": "flipped at"}
     print_frame(contact.rename(columns=short),
-                "MuJoCo contact physics: slip (m/s), pitch (deg), bump transient |v − v_c| (m/s)")
+                "MuJoCo contact physics: slip (m/s), pitch (deg), bump transient |v − v_c| (m/s), times (s)")
     info_rows = [dict(engine=e, controller=c, **v) for (e, c), v in info.items()]
-    for row in info_rows:
-        if row["diverged"]:
-            msg = f"{row['engine']}/{row['controller']}: {row['diverged']}"
-            console.print(f"[yellow]{msg}[/]", soft_wrap=True)
     mism = lateral_mu_mismatch(world)
     notes = [
         f"Scenario {world.scenario.name}; the embedded engine is the paper's model (docs/model.md),"
@@ -162,6 +163,7 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         + (f"; it differs from arena.lateral_mu = {world.scenario.arena.lateral_mu:g} on: {', '.join(mism)}."
            if mism else "."),  # fmt: skip
         "A diverged run is reported over the samples before its divergence.",
+        *cmp["warnings"],
         f"Near a bump: within arena.bump_window = {world.scenario.arena.bump_window:g} m of a bump's axis,"
         " as in every other report.",
     ]
@@ -171,10 +173,10 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         "controllers": names,
         "runs": info_rows,
         "metrics": {f"{e}/{c}": m for (e, c), m in metrics.items()},
-        "contact": contact_rows,
+        "contact": contact.to_dict("records"),
         "notes": notes,
     }
-    runs = pd.DataFrame(info_rows)
+    runs = cmp["runs"].drop(columns=["diverged_at_s"])
     runs["diverged"] = runs["diverged"].map(lambda d: d or "no")
     with status("writing the report…"), atomic_dir(out) as tmp:
         (tmp / "compare.json").write_text(json.dumps(_json_safe(report), indent=2, allow_nan=False))
@@ -192,7 +194,8 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         write_comparison_page(tmp / "report.html", title, tables,
                               contact, runs, figs, notes,
                               {"scenario": world.scenario.name, "engines": " and ".join(ENGINES),
-                               "controllers": ", ".join(names)})  # fmt: skip
+                               "controllers": ", ".join(names)},
+                              flags=flags, warnings=cmp["warnings"])  # fmt: skip
     console.print(f"wrote {out}/ (compare.json, tables CSV, figures, report.html)")
     return report
 

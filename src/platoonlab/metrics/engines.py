@@ -1,22 +1,112 @@
 """Sim-to-sim metrics: the paper's tables per engine and what only contact physics shows.
 
 The bump region is the one of every other metric: within ``arena.bump_window`` of a
-bump's axis segment (docs/model.md §9.5).
+bump's axis segment (docs/model.md §9.5). A run that diverged stops there (docs/model.md
+§9.10), so its metrics cover fewer seconds than the others' (:func:`run_status`); a MuJoCo
+robot whose contact values pass :data:`CONTACT_LIMITS` has left the road
+(docs/model.md §10.5, :func:`robot_flags`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from platoonlab.engine.result import RunResult
+from platoonlab.metrics.tracking import summarize
 from platoonlab.platoon.geometry import near_any_bump
 from platoonlab.scenario.compile import CompiledScenario
 
 #: The engines compared, in column order.
 ENGINES = ("embedded", "mujoco")
+
+
+@dataclass(frozen=True)
+class ContactLimits:
+    """Contact values no robot on the road can show: past them it flipped or was lost.
+
+    On MuJoCo a wheel torque beyond the grip spins the wheel up and, at slip speeds of
+    tens of m/s, the soft contacts throw the robot off the road (docs/model.md §10.5);
+    its metrics after that describe the contact model's artefact, not a platoon.
+
+    Attributes
+    ----------
+    slip_speed_factor : float
+        A robot is *lost* once a wheel's slip (rim speed − ground speed, m/s) exceeds
+        this many times the reference speed v_d (``platoon.speed``, docs/model.md §8.2).
+    max_pitch_deg : float
+        A robot has *flipped* once its chassis pitch exceeds this, in absolute value
+        (deg).
+    """
+
+    slip_speed_factor: float = 10.0
+    max_pitch_deg: float = 45.0
+
+
+#: The limits every compare-engines table and page flags robots by.
+CONTACT_LIMITS = ContactLimits()
+
+
+def run_status(diverged_at: float | None, simulated_s: float) -> str:
+    """A run's status cell: ``"diverged at 7.90 s"`` or ``"completed (75.00 s)"``.
+
+    Parameters
+    ----------
+    diverged_at : float or None
+        Time (s) of the control sample where the run diverged (docs/model.md §9.10);
+        None: it completed.
+    simulated_s : float
+        The last sample's time (s).
+    """
+    if diverged_at is None:
+        return f"completed ({simulated_s:.2f} s)"
+    return f"diverged at {diverged_at:.2f} s"
+
+
+def _first_time(t: np.ndarray, hit: np.ndarray) -> float:
+    return float(t[int(np.argmax(hit))]) if hit.any() else float("nan")
+
+
+def robot_flags(res: RunResult, world: CompiledScenario,
+                limits: ContactLimits = CONTACT_LIMITS) -> list[dict[str, Any]]:  # fmt: skip
+    """Per robot of a MuJoCo run: when it was first lost (slip) and first flipped (pitch).
+
+    Parameters
+    ----------
+    res : RunResult
+        A MuJoCo run (its ``extra`` holds ``wheel_slip_r/l`` in m/s and ``pitch`` in deg).
+    world : CompiledScenario
+        The compiled scenario of the run (its ``platoon.speed`` scales the slip limit).
+    limits : ContactLimits
+        The thresholds (default :data:`CONTACT_LIMITS`).
+
+    Returns
+    -------
+    list of dict
+        Per robot: ``lost_at_s`` and ``flipped_at_s`` (s, NaN when never) and ``contact``,
+        ``"ok"`` or e.g. ``"flipped at 3.40 s (pitch 88°)"``, ``"lost at 2.10 s (wheel slip
+        796 m/s > 20 m/s)"``, earliest first.
+    """
+    slip_limit = limits.slip_speed_factor * world.scenario.platoon.speed
+    out = []
+    for i in range(len(res.robots)):
+        ws = np.maximum(np.abs(res.extra["wheel_slip_r"][i]), np.abs(res.extra["wheel_slip_l"][i]))
+        pitch = np.abs(res.extra["pitch"][i])
+        lost, flipped = ws > slip_limit, pitch > limits.max_pitch_deg
+        t_lost, t_flip = _first_time(res.t, lost), _first_time(res.t, flipped)
+        events = []
+        if lost.any():
+            events.append((t_lost, f"lost at {t_lost:.2f} s (wheel slip {ws.max():.3g} m/s >"
+                                   f" {slip_limit:.3g} m/s)"))  # fmt: skip
+        if flipped.any():
+            events.append((t_flip, f"flipped at {t_flip:.2f} s (pitch {pitch.max():.0f}° >"
+                                   f" {limits.max_pitch_deg:.0f}°)"))  # fmt: skip
+        out.append({"lost_at_s": t_lost, "flipped_at_s": t_flip,
+                    "contact": "; ".join(text for _, text in sorted(events)) or "ok"})  # fmt: skip
+    return out
 
 
 def bump_region(x: np.ndarray, y: np.ndarray, world: CompiledScenario) -> np.ndarray:
@@ -85,10 +175,12 @@ def contact_summary(res: RunResult, world: CompiledScenario) -> list[dict[str, A
     Returns
     -------
     list of dict
-        Per robot: RMS and max lateral and wheel slip (m/s), max pitch (deg) and the
-        largest |v − v_c| (m/s) in the bump region (NaN when the robot never got there).
+        Per robot: RMS and max lateral and wheel slip (m/s), max pitch (deg), the
+        largest |v − v_c| (m/s) in the bump region (NaN when the robot never got there),
+        and the :func:`robot_flags` (``contact``, ``lost_at_s``, ``flipped_at_s``).
     """
     out = []
+    flags = robot_flags(res, world)
     v = res.channel("v")
     near = bump_region(res.channel("x"), res.channel("y"), world)
     for i, name in enumerate(res.robots):
@@ -101,5 +193,59 @@ def contact_summary(res: RunResult, world: CompiledScenario) -> list[dict[str, A
                "pitch_max_deg": float(np.abs(res.extra["pitch"][i]).max())}  # fmt: skip
         rec["bump_speed_transient"] = (float(np.abs(v[i] - vc)[near[i]].max()) if near[i].any()
                                        else float("nan"))  # fmt: skip
-        out.append(rec)
+        out.append(rec | flags[i])
     return out
+
+
+def build_comparison(world: CompiledScenario, names: list[str], results: dict[tuple[str, str], RunResult],
+                     info: dict[tuple[str, str], dict[str, Any]]) -> dict[str, Any]:  # fmt: skip
+    """The tables, flags and warnings of the sim-to-sim report, from runs already made.
+
+    A run that diverged stopped early (docs/model.md §9.10): its columns of Tables I and
+    II are flagged with the time it stopped and a warning says its values cover fewer
+    seconds; a MuJoCo robot past :data:`CONTACT_LIMITS` is
+    flagged as lost or flipped in the contact table and the warnings.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario of the runs.
+    names : list of str
+        Controller labels, in column order.
+    results, info
+        As returned by :func:`platoonlab.cli.mujoco_cmds.run_both`: ``(engine, controller)``
+        -> the run, and -> its ``simulated_s``, ``diverged``, ``diverged_at_s`` and ``status``.
+
+    Returns
+    -------
+    dict
+        ``metrics`` (``(engine, controller)`` -> :func:`platoonlab.metrics.summarize`),
+        ``tables`` (Tables I and II, :func:`comparison_tables`),
+        ``contact`` (DataFrame, one row per controller and robot of the MuJoCo runs, with
+        the run's ``status`` and the robot's ``contact`` flag), ``runs`` (DataFrame, one
+        row per engine and controller with its ``status``), ``flags`` (column of Tables I
+        and II -> status of a run that stopped early) and ``warnings`` (list of str).
+    """
+    metrics = {k: summarize(r) for k, r in results.items()}
+    tables = comparison_tables(metrics, names)
+    contact = pd.DataFrame([{"controller": c, "status": info[("mujoco", c)]["status"], **row} for c in names
+                            for row in contact_summary(results[("mujoco", c)], world)])  # fmt: skip
+    front = ["controller", "status", "robot", "contact"]
+    contact = contact[front + [k for k in contact.columns if k not in front]]
+    longest = max(v["simulated_s"] for v in info.values())
+    flags, warnings = {}, []
+    for (e, c), v in info.items():
+        if v["diverged_at_s"] is not None:
+            flags[f"{c} {e}"] = v["status"]
+            warnings.append(f"{c} on {e} diverged at {v['diverged_at_s']:.2f} s ({v['diverged']}): its"
+                            f" values cover 0–{v['simulated_s']:.2f} s, the longest run's 0–{longest:.2f} s;"
+                            " its columns are not comparable with the others.")  # fmt: skip
+    for row in contact.itertuples(index=False):
+        if row.contact != "ok":
+            warnings.append(f"{row.controller} on mujoco: {row.robot} {row.contact}; its slip and pitch"
+                            " from then on are the contact model's artefact, not a robot on the road.")
+    runs = pd.DataFrame([dict(engine=e, controller=c, **v) for (e, c), v in info.items()])
+    runs = runs[["engine", "controller", "status"] + [k for k in runs.columns
+                                                     if k not in ("engine", "controller", "status")]]
+    return {"metrics": metrics, "tables": tables, "contact": contact, "runs": runs, "flags": flags,
+            "warnings": warnings}  # fmt: skip

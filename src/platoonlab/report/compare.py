@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from platoonlab.engine.result import RunResult
-from platoonlab.metrics.engines import ENGINES
+from platoonlab.metrics.engines import CONTACT_LIMITS, ENGINES
 from platoonlab.report.figstyle import (
     DPI,
     draw_arena,
@@ -26,12 +26,15 @@ from platoonlab.report.figstyle import (
     shade_regions,
     styled,
 )  # fmt: skip
-from platoonlab.report.labels import TABLES
+from platoonlab.report.labels import TABLES, column_label
 from platoonlab.report.page import Section, figure_block, table_block, write_page
 from platoonlab.report.series import gap_error_series
 from platoonlab.scenario.compile import CompiledScenario
 
 _STYLE = {"embedded": "-", "mujoco": "--"}
+#: Headings of the contact table's status columns.
+_CONTACT_LABELS = {"status": "run status", "contact": "robot (flipped or lost)",
+                   "lost_at_s": "lost at (s)", "flipped_at_s": "flipped at (s)"}  # fmt: skip
 #: Smallest half-width (m) of the zoom on where the engines' trajectories differ most.
 ZOOM_MIN_HALF = 0.3
 
@@ -224,8 +227,14 @@ def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, s
 
 def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFrame],
                           contact: pd.DataFrame, runs: pd.DataFrame, figures: dict[str, Path],
-                          notes: list[str], meta: dict[str, Any]) -> Path:  # fmt: skip
+                          notes: list[str], meta: dict[str, Any], *, flags: dict[str, str] | None = None,
+                          warnings: list[str] | None = None) -> Path:  # fmt: skip
     """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures).
+
+    Runs that stopped early and robots flagged as lost or flipped
+    (:func:`platoonlab.metrics.engines.robot_flags`) are named in ``warnings``, shown at
+    the top of the page and above the tables; the columns of Tables I and II of a run
+    that stopped early carry its status in their heading.
 
     Parameters
     ----------
@@ -240,8 +249,9 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
         MuJoCo contact metrics per controller and robot
         (:func:`platoonlab.metrics.engines.contact_summary`).
     runs : pandas.DataFrame
-        One row per engine and controller: wall and simulated time (s), real-time
-        factor, and ``diverged`` (the divergence, or ``"no"``).
+        One row per engine and controller: ``status`` (``"diverged at 7.90 s"`` or
+        ``"completed (75.00 s)"``), wall and simulated time (s), real-time factor, and
+        ``diverged`` (the divergence, or ``"no"``).
     figures : dict of str to Path
         Figure key (``trajectories``, ``errors``, ``contact``) -> file, from
         :func:`write_comparison_figures`.
@@ -249,19 +259,35 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
         Remarks listed at the end.
     meta : dict
         Key facts under the title (scenario, engines, controllers).
+    flags : dict of str to str, optional
+        Column of Tables I and II (``"<controller> <engine>"``) -> the status of its run,
+        for the runs that stopped early.
+    warnings : list of str, optional
+        Runs that stopped early and robots that were lost or flipped, one line each.
 
     Returns
     -------
     Path
         ``target``.
     """
-    runs_sec = Section("Runs", tables=[table_block(runs, "Runs on each engine", fmt=lambda v: f"{v:.3f}",
-                                                   note="A diverged run is reported up to its divergence.")])
-    tsec = Section("Tables", paragraphs=["Columns: controller and engine; values in metres."])
+    flags, warnings = flags or {}, warnings or []
+    runs_sec = Section("Runs", paragraphs=list(warnings), tables=[
+        table_block(runs, "Runs on each engine", fmt=lambda v: f"{v:.3f}",
+                    note="A diverged run is reported up to its divergence.")])  # fmt: skip
+    tsec = Section("Tables", paragraphs=["Columns: controller and engine; values in metres.", *warnings])
     for key, df in tables.items():
         title_, unit, note = TABLES[key]
-        tsec.tables.append(table_block(df, f"{title_}, embedded vs MuJoCo", unit=unit, note=note))
-    tsec.tables.append(table_block(contact, "Contact physics (MuJoCo only)",
-                                   note="Bump transient: within the arena's bump window of a bump."))
+        heads = {col: f"{column_label(col, unit)} — {flag}" for col, flag in flags.items()
+                 if col in df.columns}  # fmt: skip
+        if heads:
+            note += " Columns marked “diverged at …” cover only the seconds before the divergence."
+        tsec.tables.append(table_block(df, f"{title_}, embedded vs MuJoCo", unit=unit, note=note,
+                                       labels=heads))  # fmt: skip
+    tsec.tables.append(table_block(contact, "Contact physics (MuJoCo only)", labels=_CONTACT_LABELS,
+                                   note="Bump transient: within the arena's bump window of a bump. Contact:"
+                                   f" a robot is lost once a wheel slips faster than"
+                                   f" {CONTACT_LIMITS.slip_speed_factor:g}× the reference speed, flipped once"
+                                   f" its pitch exceeds {CONTACT_LIMITS.max_pitch_deg:g}°."))  # fmt: skip
     fsec = Section("Figures", figures=[figure_block(*CAPTIONS[k], embeddable(p)) for k, p in figures.items()])
-    return write_page(target, title, [runs_sec, tsec, fsec, Section("Notes", items=notes)], meta=meta)
+    return write_page(target, title, [runs_sec, tsec, fsec, Section("Notes", items=notes)], meta=meta,
+                      intro=warnings)
