@@ -379,13 +379,14 @@ def test_compare_flags_the_run_that_stopped_early_and_the_flipped_robot():
     contact = cmp["contact"].set_index("robot")
     assert (contact["status"] == "diverged at 2.00 s").all()
     assert contact.loc["robot1", "contact"] == "ok" and np.isnan(contact.loc["robot1", "flipped_at_s"])
-    assert contact.loc["robot2", "contact"] == ("lost at 1.20 s (wheel slip 100 m/s > 20 m/s);"
+    assert contact.loc["robot2", "contact"] == ("lost at 1.20 s (wheel slip 100 m/s > 20 m/s),"
                                                 " flipped at 1.50 s (pitch 60° > 45°)")  # fmt: skip
     assert contact.loc["robot2", ["lost_at_s", "flipped_at_s"]].tolist() == pytest.approx([1.2, 1.5])
     assert contact.loc["robot3", "contact"] == "ok"
     warned = " | ".join(cmp["warnings"])
     assert "proposed on mujoco diverged at 2.00 s" in warned and "0–1.99 s" in warned
     assert "robot2 lost at 1.20 s" in warned and "robot1" not in warned
+    assert cmp["headline"].startswith("1 of 2 runs stopped early (diverged); 1 of 3 MuJoCo robots flipped")
 
 
 def test_compare_engines_page_and_printout_carry_the_flags(tmp_path, monkeypatch, capsys):
@@ -401,7 +402,9 @@ def test_compare_engines_page_and_printout_carry_the_flags(tmp_path, monkeypatch
     assert "proposed mujoco [diverged at 2.00 s]" in printed and "flipped at 1.50 s" in printed
     page = html.unescape((tmp_path / "cmp" / "report.html").read_text())
     head = page[: page.index("<main>")]
-    assert "proposed on mujoco diverged at 2.00 s" in head and "robot2 lost at 1.20 s" in head
+    assert "1 of 2 runs stopped early" in head and "1 of 3 MuJoCo robots flipped or were lost" in head
+    tables = page[page.index('id="tables"'):page.index('id="table-i')]
+    assert "proposed on mujoco diverged at 2.00 s" in tables  # above Table I
     assert page.count("proposed mujoco (m) — diverged at 2.00 s") == 2  # Tables I and II
     notes = page[page.index('id="notes"'):]
     assert "flipped at 1.50 s" in notes

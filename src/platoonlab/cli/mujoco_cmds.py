@@ -195,7 +195,7 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
                               contact, runs, figs, notes,
                               {"scenario": world.scenario.name, "engines": " and ".join(ENGINES),
                                "controllers": ", ".join(names)},
-                              flags=flags, warnings=cmp["warnings"])  # fmt: skip
+                              flags=flags, stopped=cmp["stopped"], headline=cmp["headline"])  # fmt: skip
     console.print(f"wrote {out}/ (compare.json, tables CSV, figures, report.html)")
     return report
 

@@ -105,7 +105,7 @@ def robot_flags(res: RunResult, world: CompiledScenario,
             events.append((t_flip, f"flipped at {t_flip:.2f} s (pitch {pitch.max():.0f}° >"
                                    f" {limits.max_pitch_deg:.0f}°)"))  # fmt: skip
         out.append({"lost_at_s": t_lost, "flipped_at_s": t_flip,
-                    "contact": "; ".join(text for _, text in sorted(events)) or "ok"})  # fmt: skip
+                    "contact": ", ".join(text for _, text in sorted(events)) or "ok"})  # fmt: skip
     return out
 
 
@@ -224,7 +224,10 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
         ``contact`` (DataFrame, one row per controller and robot of the MuJoCo runs, with
         the run's ``status`` and the robot's ``contact`` flag), ``runs`` (DataFrame, one
         row per engine and controller with its ``status``), ``flags`` (column of Tables I
-        and II -> status of a run that stopped early) and ``warnings`` (list of str).
+        and II -> status of a run that stopped early), ``stopped`` (one line per run that
+        stopped early), ``robots`` (one line per MuJoCo run with robots lost or flipped),
+        ``warnings`` (``stopped`` then ``robots``) and ``headline`` (one line counting both,
+        empty when there is nothing to flag).
     """
     metrics = {k: summarize(r) for k, r in results.items()}
     tables = comparison_tables(metrics, names)
@@ -233,19 +236,26 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     front = ["controller", "status", "robot", "contact"]
     contact = contact[front + [k for k in contact.columns if k not in front]]
     longest = max(v["simulated_s"] for v in info.values())
-    flags, warnings = {}, []
+    flags: dict[str, str] = {}
+    stopped, robots = [], []
     for (e, c), v in info.items():
         if v["diverged_at_s"] is not None:
             flags[f"{c} {e}"] = v["status"]
-            warnings.append(f"{c} on {e} diverged at {v['diverged_at_s']:.2f} s ({v['diverged']}): its"
-                            f" values cover 0–{v['simulated_s']:.2f} s, the longest run's 0–{longest:.2f} s;"
-                            " its columns are not comparable with the others.")  # fmt: skip
-    for row in contact.itertuples(index=False):
-        if row.contact != "ok":
-            warnings.append(f"{row.controller} on mujoco: {row.robot} {row.contact}; its slip and pitch"
-                            " from then on are the contact model's artefact, not a robot on the road.")
+            stopped.append(f"{c} on {e} diverged at {v['diverged_at_s']:.2f} s ({v['diverged']}): its"
+                           f" values cover 0–{v['simulated_s']:.2f} s, the longest run's 0–{longest:.2f} s;"
+                           " its columns are not comparable with the others.")  # fmt: skip
+    bad = contact[contact["contact"] != "ok"]
+    for c, sub in bad.groupby("controller", sort=False):
+        robots.append(f"{c} on mujoco: " + "; ".join(f"{r.robot} {r.contact}" for r in sub.itertuples())
+                      + ". Past these limits slip and pitch are the contact model's artefact"
+                      " (docs/model.md §10.5), not a robot on the road.")  # fmt: skip
+    parts = [f"{len(stopped)} of {len(info)} runs stopped early (diverged)"] if stopped else []
+    if len(bad):
+        parts.append(f"{len(bad)} of {len(contact)} MuJoCo robots flipped or were lost")
+    headline = "; ".join(parts) + (": see the flags in the tables and the notes." if parts else "")
     runs = pd.DataFrame([dict(engine=e, controller=c, **v) for (e, c), v in info.items()])
     runs = runs[["engine", "controller", "status"] + [k for k in runs.columns
                                                      if k not in ("engine", "controller", "status")]]
     return {"metrics": metrics, "tables": tables, "contact": contact, "runs": runs, "flags": flags,
-            "warnings": warnings}  # fmt: skip
+            "stopped": stopped, "robots": robots, "warnings": stopped + robots,
+            "headline": headline}  # fmt: skip

@@ -228,13 +228,14 @@ def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, s
 def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFrame],
                           contact: pd.DataFrame, runs: pd.DataFrame, figures: dict[str, Path],
                           notes: list[str], meta: dict[str, Any], *, flags: dict[str, str] | None = None,
-                          warnings: list[str] | None = None) -> Path:  # fmt: skip
+                          stopped: list[str] | None = None, headline: str = "") -> Path:  # fmt: skip
     """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures).
 
-    Runs that stopped early and robots flagged as lost or flipped
-    (:func:`platoonlab.metrics.engines.robot_flags`) are named in ``warnings``, shown at
-    the top of the page and above the tables; the columns of Tables I and II of a run
-    that stopped early carry its status in their heading.
+    ``headline`` (runs that stopped early, robots lost or flipped) opens the page; the
+    runs that stopped early (``stopped``) are named above the tables, and the columns of
+    Tables I and II of such a run carry its status in their heading; robots lost or
+    flipped (:func:`platoonlab.metrics.engines.robot_flags`) are flagged in the contact
+    table, and ``notes`` should name them.
 
     Parameters
     ----------
@@ -262,19 +263,21 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
     flags : dict of str to str, optional
         Column of Tables I and II (``"<controller> <engine>"``) -> the status of its run,
         for the runs that stopped early.
-    warnings : list of str, optional
-        Runs that stopped early and robots that were lost or flipped, one line each.
+    stopped : list of str, optional
+        The runs that stopped early, one line each (shown above the tables).
+    headline : str
+        One line under the title counting what is flagged; empty for none.
 
     Returns
     -------
     Path
         ``target``.
     """
-    flags, warnings = flags or {}, warnings or []
-    runs_sec = Section("Runs", paragraphs=list(warnings), tables=[
+    flags, stopped = flags or {}, stopped or []
+    runs_sec = Section("Runs", tables=[
         table_block(runs, "Runs on each engine", fmt=lambda v: f"{v:.3f}",
                     note="A diverged run is reported up to its divergence.")])  # fmt: skip
-    tsec = Section("Tables", paragraphs=["Columns: controller and engine; values in metres.", *warnings])
+    tsec = Section("Tables", paragraphs=["Columns: controller and engine; values in metres.", *stopped])
     for key, df in tables.items():
         title_, unit, note = TABLES[key]
         heads = {col: f"{column_label(col, unit)} — {flag}" for col, flag in flags.items()
@@ -290,4 +293,4 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
                                    f" its pitch exceeds {CONTACT_LIMITS.max_pitch_deg:g}°."))  # fmt: skip
     fsec = Section("Figures", figures=[figure_block(*CAPTIONS[k], embeddable(p)) for k, p in figures.items()])
     return write_page(target, title, [runs_sec, tsec, fsec, Section("Notes", items=notes)], meta=meta,
-                      intro=warnings)
+                      intro=[headline] if headline else [])
