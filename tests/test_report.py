@@ -359,12 +359,10 @@ def _stopped_mujoco_stand_in() -> tuple[Any, dict, dict]:
                  "z": zero}  # fmt: skip
     end = float(emb.t[-1])
     info = {("embedded", "proposed"): {"wall_s": 1.0, "simulated_s": end, "real_time_factor": 3.0,
-                                       "diverged": None, "diverged_at_s": None,
-                                       "status": "completed (3.00 s)"},
+                                       "diverged": None, "diverged_at_s": None},
             ("mujoco", "proposed"): {"wall_s": 1.0, "simulated_s": float(t[-1]), "real_time_factor": 2.0,
                                      "diverged": "simulation diverged: robot2 at t = 2.000 s: speed",
-                                     "diverged_at_s": 2.0,
-                                     "status": "diverged at 2.00 s"}}  # fmt: skip
+                                     "diverged_at_s": 2.0}}  # fmt: skip
     return w, {("embedded", "proposed"): emb, ("mujoco", "proposed"): muj}, info
 
 

@@ -323,7 +323,7 @@ def test_report_first_lines_and_csvs_count_the_diverged_runs(tmp_path: Path) -> 
     from platoonlab.sweep.report import write_report
 
     survivorship_results(tmp_path)
-    rep = write_report(tmp_path)
+    rep = write_report(tmp_path, dpi=40)
     expected = ["standard: all 9 runs completed",
                 "proposed: 7 of 9 runs diverged, 2 completed — every run with payload ≥ 0.1 kg;"
                 " every run with Q3 Coulomb μ = 0.3 at payload = 0 kg"]  # fmt: skip
@@ -339,7 +339,7 @@ def test_report_first_lines_and_csvs_count_the_diverged_runs(tmp_path: Path) -> 
     page = (tmp_path / "sweep_report.html").read_text()
     header = page[: page.index("<main>")]
     assert all(line in header for line in expected)
-    res = CliRunner().invoke(app, ["sweep-report", str(tmp_path), "--force"])
+    res = CliRunner().invoke(app, ["sweep-report", str(tmp_path), "--force", "--dpi", "40"])
     assert res.exit_code == 0, res.output
     assert res.output.splitlines()[:2] == expected
     assert "proposed: statistics over survivors only: 2 of 9" in res.output

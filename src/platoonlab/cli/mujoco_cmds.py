@@ -31,7 +31,7 @@ from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_dir
-from platoonlab.metrics.engines import ENGINES, build_comparison, run_status
+from platoonlab.metrics.engines import ENGINES, build_comparison
 from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.report.compare import write_comparison_figures, write_comparison_page
 from platoonlab.report.figstyle import DPI, check_format
@@ -70,9 +70,8 @@ def run_both(
     info : dict of (str, str) to dict
         ``(engine, controller)`` -> ``wall_s`` (s), ``simulated_s`` (s),
         ``real_time_factor`` (simulated over wall time, None for a zero wall time),
-        ``diverged`` (the divergence message, or None), ``diverged_at_s`` (the time of the
-        divergence, s, or None) and ``status``
-        (:func:`platoonlab.metrics.engines.run_status`).
+        ``diverged`` (the divergence message, or None) and ``diverged_at_s`` (the time of
+        the divergence, s, or None).
 
     Raises
     ------
@@ -93,11 +92,10 @@ def run_both(
                 raise err
             wall = time.perf_counter() - t0
             results[(eng, c)] = res
-            at = None if err is None else float(err.time)
             info[(eng, c)] = {"wall_s": wall, "simulated_s": float(res.t[-1]),
                               "real_time_factor": float(res.t[-1]) / wall if wall > 0 else None,
-                              "diverged": diverged, "diverged_at_s": at,
-                              "status": run_status(at, float(res.t[-1]))}  # fmt: skip
+                              "diverged": diverged,
+                              "diverged_at_s": None if err is None else float(err.time)}  # fmt: skip
     return results, info
 
 
@@ -154,7 +152,8 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
              "bump_speed_transient": "bump |v-v_c|", "lost_at_s": "lost at", "flipped_at_s": "flipped at"}
     print_frame(contact.rename(columns=short),
                 "MuJoCo contact physics: slip (m/s), pitch (deg), bump transient |v − v_c| (m/s), times (s)")
-    info_rows = [dict(engine=e, controller=c, **v) for (e, c), v in info.items()]
+    info_rows = [dict(engine=e, controller=c, **v, status=cmp["status"][(e, c)])
+                 for (e, c), v in info.items()]  # fmt: skip
     mism = lateral_mu_mismatch(world)
     notes = [
         f"Scenario {world.scenario.name}; the embedded engine is the paper's model (docs/model.md),"

@@ -197,6 +197,14 @@ def contact_summary(res: RunResult, world: CompiledScenario) -> list[dict[str, A
     return out
 
 
+def _stop_time(info: dict[str, Any]) -> float | None:
+    """When a run of :func:`build_comparison`'s ``info`` diverged (s); None if it completed."""
+    if not info.get("diverged"):
+        return None
+    at = info.get("diverged_at_s")
+    return float(info["simulated_s"] if at is None else at)
+
+
 def build_comparison(world: CompiledScenario, names: list[str], results: dict[tuple[str, str], RunResult],
                      info: dict[tuple[str, str], dict[str, Any]]) -> dict[str, Any]:  # fmt: skip
     """The tables, flags and warnings of the sim-to-sim report, from runs already made.
@@ -214,7 +222,8 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
         Controller labels, in column order.
     results, info
         As returned by :func:`platoonlab.cli.mujoco_cmds.run_both`: ``(engine, controller)``
-        -> the run, and -> its ``simulated_s``, ``diverged``, ``diverged_at_s`` and ``status``.
+        -> the run, and -> its ``simulated_s`` and ``diverged`` (message or None), with
+        ``diverged_at_s`` (s) where known (else the run's last sample's time is used).
 
     Returns
     -------
@@ -223,7 +232,8 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
         ``tables`` (Tables I and II, :func:`comparison_tables`),
         ``contact`` (DataFrame, one row per controller and robot of the MuJoCo runs, with
         the run's ``status`` and the robot's ``contact`` flag), ``runs`` (DataFrame, one
-        row per engine and controller with its ``status``), ``flags`` (column of Tables I
+        row per engine and controller with its ``status``), ``status`` (``(engine,
+        controller)`` -> :func:`run_status`), ``flags`` (column of Tables I
         and II -> status of a run that stopped early), ``stopped`` (one line per run that
         stopped early), ``robots`` (one line per MuJoCo run with robots lost or flipped),
         ``warnings`` (``stopped`` then ``robots``) and ``headline`` (one line counting both,
@@ -231,7 +241,8 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     """
     metrics = {k: summarize(r) for k, r in results.items()}
     tables = comparison_tables(metrics, names)
-    contact = pd.DataFrame([{"controller": c, "status": info[("mujoco", c)]["status"], **row} for c in names
+    status = {k: run_status(_stop_time(v), v["simulated_s"]) for k, v in info.items()}
+    contact = pd.DataFrame([{"controller": c, "status": status[("mujoco", c)], **row} for c in names
                             for row in contact_summary(results[("mujoco", c)], world)])  # fmt: skip
     front = ["controller", "status", "robot", "contact"]
     contact = contact[front + [k for k in contact.columns if k not in front]]
@@ -239,9 +250,9 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     flags: dict[str, str] = {}
     stopped, robots = [], []
     for (e, c), v in info.items():
-        if v["diverged_at_s"] is not None:
-            flags[f"{c} {e}"] = v["status"]
-            stopped.append(f"{c} on {e} diverged at {v['diverged_at_s']:.2f} s ({v['diverged']}): its"
+        if v.get("diverged"):
+            flags[f"{c} {e}"] = status[(e, c)]
+            stopped.append(f"{c} on {e} diverged at {_stop_time(v):.2f} s ({v['diverged']}): its"
                            f" values cover 0–{v['simulated_s']:.2f} s, the longest run's 0–{longest:.2f} s;"
                            " its columns are not comparable with the others.")  # fmt: skip
     bad = contact[contact["contact"] != "ok"]
@@ -253,9 +264,10 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     if len(bad):
         parts.append(f"{len(bad)} of {len(contact)} MuJoCo robots flipped or were lost")
     headline = "; ".join(parts) + (": see the flags in the tables and the notes." if parts else "")
-    runs = pd.DataFrame([dict(engine=e, controller=c, **v) for (e, c), v in info.items()])
+    runs = pd.DataFrame([dict(engine=e, controller=c, **v, status=status[(e, c)])
+                         for (e, c), v in info.items()])  # fmt: skip
     runs = runs[["engine", "controller", "status"] + [k for k in runs.columns
                                                      if k not in ("engine", "controller", "status")]]
-    return {"metrics": metrics, "tables": tables, "contact": contact, "runs": runs, "flags": flags,
-            "stopped": stopped, "robots": robots, "warnings": stopped + robots,
+    return {"metrics": metrics, "tables": tables, "contact": contact, "runs": runs, "status": status,
+            "flags": flags, "stopped": stopped, "robots": robots, "warnings": stopped + robots,
             "headline": headline}  # fmt: skip
