@@ -181,10 +181,24 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
         "sliding": tables.sliding_table(metrics),
     }
     metrics.update(answer.as_dict())
+    _flag_diverged(tbl, diverged)
     tbl = {"claims": claims_frame(answer.claims), **tbl}
     if answer.config.size > 1:
         tbl["ensemble_values"] = answer.values_table()
     return Experiment(world, engine, results, metrics, tbl, diverged, answer)
+
+
+def _flag_diverged(tbl: dict[str, pd.DataFrame], diverged: dict[str, SimulationDiverged]) -> None:
+    """A ``stopped <controller>`` column in every table of a run that diverged.
+
+    Its values cover only the samples before the divergence (docs/model.md §9.10); the
+    column says so on every row, with the time and the robot, in the CSVs and on the page.
+    """
+    for name, err in diverged.items():
+        text = f"diverged at {err.time:.2f} s ({err.robot}): values cover t < {err.time:.2f} s"
+        for df in tbl.values():
+            if len(df.columns) and any(str(c).endswith(name) for c in df.columns):
+                df[f"stopped {name}"] = text
 
 
 def _with_controller(world: CompiledScenario, name: str) -> CompiledScenario:

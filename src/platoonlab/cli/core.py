@@ -26,6 +26,7 @@ from platoonlab.cli.common import (
     out_dir,
     status,
 )  # fmt: skip
+from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output
 from platoonlab.pipeline import Experiment, run_experiment, write_outputs
@@ -36,6 +37,8 @@ from platoonlab.validation import NAME_RE, shorten
 
 def _views(df: pd.DataFrame, steady_after: float) -> list[tuple[str, pd.DataFrame]]:
     """The whole-run and the steady columns of a paper table, each beside the paper's."""
+    # "stopped <controller>" columns (a diverged run) are said once below the tables instead
+    df = df[[c for c in df.columns if not str(c).startswith("stopped ")]]
     keys = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
     paper = [c for c in df.columns if c.startswith("paper")]
     ours = [c for c in df.columns if c not in keys + paper and "(line)" not in c]
@@ -90,30 +93,6 @@ def _print_tables(exp: Experiment) -> None:
                       "table2_gap.csv.[/]")  # fmt: skip
 
 
-def _print_verdict(exp: Experiment) -> None:
-    """The answer first: the claims' verdicts and what they rest on (docs/model.md §12)."""
-    from platoonlab.report.verdict import answer_lines
-
-    claims = exp.tables["claims"]
-    if len(claims):
-        t = Table(title="The paper's claims, proposed vs standard ASMC (prop − std < 0: proposed better; "
-                  "claims.csv has their words and units)", title_justify="left", box=box.SIMPLE_HEAD,
-                  padding=(0, 1))  # fmt: skip
-        for col in ("claim", "window", "verdict", "n", "std", "prop", "prop − std"):
-            left = col in ("claim", "window", "verdict")
-            t.add_column(col, justify="left" if left else "right", no_wrap=True)
-        for _, r in claims.iterrows():
-            hw = (r["difference high"] - r["difference low"]) / 2
-            diff = f"{r['difference mean']:.3g}" + (f" ±{hw:.2g}" if hw == hw else "")
-            t.add_row(r["key"], r["window"], r["verdict"].replace(" (single run, no CI)", "*"), str(r["n"]),
-                      f"{r['standard mean']:.3g}", f"{r['proposed mean']:.3g}", diff)  # fmt: skip
-        console.print(t)
-        if r["n"] == 1:
-            console.print("[dim]* a single run: no confidence interval (--ensemble N gives one)[/]")
-    for line in answer_lines(exp.metrics):
-        console.print(f"[dim]{line}[/]" if "SENSITIVE" not in line else f"[yellow]{line}[/]", soft_wrap=True)
-
-
 def _short(name: str) -> str:
     """Column headers that fit 80 columns: standard → std, proposed → prop."""
     short = name.replace("standard", "std").replace("proposed", "prop").replace("position", "axis")
@@ -139,7 +118,7 @@ def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path
             ensemble=ensemble, detail=update,
         )  # fmt: skip
         update("writing outputs…")
-        _print_verdict(exp)
+        print_verdict(exp.tables["claims"], exp.metrics)
         _print_tables(exp)
         write_outputs(exp, out, figures=figures, figure_format=figure_format, dpi=dpi)
     wrote = "metrics.json, tables CSV, timeseries.parquet, scenario.toml"

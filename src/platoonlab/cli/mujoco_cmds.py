@@ -16,6 +16,7 @@ import typer
 from platoonlab.cli.common import (
     ControllersOpt,
     DpiOpt,
+    EnsembleOpt,
     FigureFormat,
     FigureFormatOpt,
     ForceOpt,
@@ -27,6 +28,7 @@ from platoonlab.cli.common import (
     print_frame,
     status,
 )  # fmt: skip
+from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.engine import get_engine
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError
@@ -35,6 +37,7 @@ from platoonlab.metrics.engines import ENGINES, build_comparison
 from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.report.compare import write_comparison_figures, write_comparison_page
 from platoonlab.report.figstyle import DPI, check_format
+from platoonlab.report.verdict import claims_frame, verdict_section
 from platoonlab.scenario.compile import CompiledScenario
 
 
@@ -99,8 +102,41 @@ def run_both(
     return results, info
 
 
+def engine_answers(world: CompiledScenario, names: list[str], results: dict[tuple[str, str], RunResult],
+                   info: dict[tuple[str, str], dict[str, Any]], ensemble: int | None,
+                   update: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
+    """The sensitivity probe, replicas and claims of each engine's runs (docs/model.md §12).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    names : list of str
+        The controllers compared.
+    results, info : dict
+        As returned by :func:`run_both`.
+    ensemble : int or None
+        Replicas per engine and controller (``--ensemble N``); None: the scenario's.
+    update : callable, optional
+        Called with a status line.
+
+    Returns
+    -------
+    dict of str to Study
+        Engine → :class:`platoonlab.ensemble.study.Study`.
+    """
+    from platoonlab.ensemble.study import study
+
+    out = {}
+    for eng in ENGINES:
+        records = {c: {"status": "diverged" if info[(eng, c)]["diverged"] else "completed",
+                       "time_s": info[(eng, c)]["diverged_at_s"]} for c in names}  # fmt: skip
+        out[eng] = study(world, {c: results[(eng, c)] for c in names}, records, eng, ensemble, update)
+    return out
+
+
 def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figure_format: str = "png",
-                    dpi: float | None = None) -> dict[str, Any]:  # fmt: skip
+                    dpi: float | None = None, ensemble: int | None = None) -> dict[str, Any]:  # fmt: skip
     """Run a scenario on both engines and write the sim-to-sim report to ``out``.
 
     Prints Tables I and II and the contact table, then writes, replacing ``out``
@@ -119,6 +155,9 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         File format of the figures.
     dpi : float, optional
         Raster resolution (dots per inch); None: :data:`platoonlab.report.figstyle.DPI`.
+    ensemble : int, optional
+        Replicas per engine and controller (docs/model.md §12.2); None: the scenario's
+        ``[ensemble]`` size, 1 without one.
 
     Returns
     -------
@@ -126,7 +165,8 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         The content of ``compare.json``: ``scenario``, ``status`` (``"completed"`` or
         ``"diverged"``), ``controllers``, ``runs`` (one row per engine and controller,
         as ``info`` of :func:`run_both`), ``metrics`` (``"<engine>/<controller>"`` ->
-        :func:`platoonlab.metrics.summarize`), ``contact`` and ``notes``.
+        :func:`platoonlab.metrics.summarize`), ``answers`` (engine -> its ``ensemble``,
+        ``claims`` and ``sensitivity``), ``contact`` and ``notes``.
     """
     from platoonlab.engine.mjcf import lateral_mu_mismatch
 
@@ -139,7 +179,11 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
     with status(f"running {world.scenario.name} on both engines…") as update:
         results, info = run_both(world, names, update)
         cmp = build_comparison(world, names, results, info)
+        answers = engine_answers(world, names, results, info, ensemble, update)
     metrics, tables, contact, flags = cmp["metrics"], cmp["tables"], cmp["contact"], cmp["flags"]
+    claims = {eng: claims_frame(st.claims) for eng, st in answers.items()}
+    for eng, st in answers.items():
+        print_verdict(claims[eng], st.as_dict(), f" on {eng}")
     for line in cmp["warnings"]:
         console.print(line, style="yellow", markup=False, soft_wrap=True, highlight=False)
     marked = {col: f"{col} [{flag}]" for col, flag in flags.items()}
@@ -172,6 +216,7 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         "controllers": names,
         "runs": info_rows,
         "metrics": {f"{e}/{c}": m for (e, c), m in metrics.items()},
+        "answers": {eng: st.as_dict() for eng, st in answers.items()},
         "contact": contact.to_dict("records"),
         "notes": notes,
     }
@@ -182,6 +227,10 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
         for name, df in tables.items():
             df.to_csv(tmp / f"{name}.csv", index=False)
         contact.to_csv(tmp / "contact.csv", index=False)
+        for eng, st in answers.items():
+            claims[eng].to_csv(tmp / f"claims_{eng}.csv", index=False)
+            if st.config.size > 1:
+                st.values_table().to_csv(tmp / f"ensemble_values_{eng}.csv", index=False)
         # The series of every run, a diverged one up to its divergence.
         pd.concat([r.to_frame().assign(engine=e) for (e, _), r in results.items()],
                   ignore_index=True).to_parquet(tmp / "timeseries.parquet", index=False)  # fmt: skip
@@ -194,7 +243,9 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
                               contact, runs, figs, notes,
                               {"scenario": world.scenario.name, "engines": " and ".join(ENGINES),
                                "controllers": ", ".join(names)},
-                              flags=flags, stopped=cmp["stopped"], headline=cmp["headline"])  # fmt: skip
+                              flags=flags, stopped=cmp["stopped"], headline=cmp["headline"],
+                              lead=[verdict_section(st.as_dict(), claims[eng], f"Verdict on {eng}")
+                                    for eng, st in answers.items()])  # fmt: skip
     console.print(f"wrote {out}/ (compare.json, tables CSV, figures, report.html)")
     return report
 
@@ -308,6 +359,7 @@ def register(app: typer.Typer) -> None:
         force: ForceOpt = False,
         figure_format: FigureFormatOpt = FigureFormat.png,
         dpi: DpiOpt = None,
+        ensemble: EnsembleOpt = None,
     ) -> None:
         """Run a scenario on the embedded and MuJoCo engines and write a sim-to-sim report.
 
@@ -318,7 +370,8 @@ def register(app: typer.Typer) -> None:
         name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
         target = out_dir(out, f"{name}-compare")
         with claim_output(target, force=force):
-            report = compare_engines(scenario, controller, target, figure_format=figure_format, dpi=dpi)
+            report = compare_engines(scenario, controller, target, figure_format=figure_format, dpi=dpi,
+                                     ensemble=ensemble)  # fmt: skip
         runs = report["runs"]
         exit_if_diverged(sum(1 for r in runs if r["diverged"]), len(runs))
 

@@ -228,7 +228,8 @@ def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, s
 def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFrame],
                           contact: pd.DataFrame, runs: pd.DataFrame, figures: dict[str, Path],
                           notes: list[str], meta: dict[str, Any], *, flags: dict[str, str] | None = None,
-                          stopped: list[str] | None = None, headline: str = "") -> Path:  # fmt: skip
+                          stopped: list[str] | None = None, headline: str = "",
+                          lead: list[Section] | None = None) -> Path:  # fmt: skip
     """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures).
 
     ``headline`` (runs that stopped early, robots lost or flipped) opens the page; the
@@ -267,6 +268,8 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
         The runs that stopped early, one line each (shown above the tables).
     headline : str
         One line under the title counting what is flagged; empty for none.
+    lead : list of Section, optional
+        Sections before the runs (the verdict on each engine, :mod:`platoonlab.report.verdict`).
 
     Returns
     -------
@@ -292,5 +295,5 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
                                    f" {CONTACT_LIMITS.slip_speed_factor:g}× the reference speed, flipped once"
                                    f" its pitch exceeds {CONTACT_LIMITS.max_pitch_deg:g}°."))  # fmt: skip
     fsec = Section("Figures", figures=[figure_block(*CAPTIONS[k], embeddable(p)) for k, p in figures.items()])
-    return write_page(target, title, [runs_sec, tsec, fsec, Section("Notes", items=notes)], meta=meta,
-                      intro=[headline] if headline else [])
+    sections = [*(lead or []), runs_sec, tsec, fsec, Section("Notes", items=notes)]
+    return write_page(target, title, sections, meta=meta, intro=[headline] if headline else [])

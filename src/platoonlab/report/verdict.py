@@ -138,7 +138,7 @@ def ensemble_display(values: pd.DataFrame, table: str, digits: int = 4, hw_digit
     return pd.DataFrame(list(rows.values()))
 
 
-def verdict_section(metrics: dict[str, Any], claims: pd.DataFrame) -> Section:
+def verdict_section(metrics: dict[str, Any], claims: pd.DataFrame, title: str = "Verdict") -> Section:
     """The report's first section: the claims' verdicts and what they rest on.
 
     Parameters
@@ -147,8 +147,10 @@ def verdict_section(metrics: dict[str, Any], claims: pd.DataFrame) -> Section:
         The experiment's metrics (``ensemble``, ``sensitivity``, ``runs``).
     claims : pandas.DataFrame
         :func:`claims_frame`.
+    title : str
+        The section's title.
     """
-    sec = Section("Verdict")
+    sec = Section(title)
     sec.paragraphs.extend(answer_lines(metrics))
     if len(claims):
         note = (
