@@ -224,3 +224,17 @@ def test_replica_runs_are_the_worlds_own_runs() -> None:
     assert got[1].summary["robots"][2]["rms_y"] == pytest.approx(
         summarize(alone)["robots"][2]["rms_y"], rel=1e-9
     )
+
+
+def test_verdict_summary_groups_the_claims_by_verdict() -> None:
+    from platoonlab.report.verdict import claims_frame, verdict_summary
+
+    prop, std = _outcomes(0.01)
+    claims = [cl.evaluate(c, prop, std) for c in cl.paper_claims(std[0].summary, "Q3")]
+    text = verdict_summary(claims)
+    assert text.startswith("Verdict over 12 replicas: holds — tracking (whole run), gap (whole run)")
+    # both laws' pairs grow 2× by construction, and they chatter alike: nothing to tell apart
+    assert text.endswith("inconclusive — growth (whole run), growth (steady state), chattering (whole run).")
+    frame = claims_frame(claims)
+    assert list(frame["verdict"]) == [c["verdict"] for c in claims]
+    assert frame.loc[0, "difference mean"] == pytest.approx(claims[0]["difference"]["mean"])

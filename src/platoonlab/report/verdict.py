@@ -167,6 +167,25 @@ def verdict_section(metrics: dict[str, Any], claims: pd.DataFrame, title: str = 
     return sec
 
 
+def verdict_summary(claims: list[dict[str, Any]]) -> str:
+    """One sentence: which claims hold, which do not, which are inconclusive.
+
+    Parameters
+    ----------
+    claims : list of dict
+        :func:`platoonlab.ensemble.claims.evaluate` of each claim.
+    """
+    groups: dict[str, list[str]] = {}
+    for c in claims:
+        word = c["verdict"].replace(" (single run, no CI)", "")
+        groups.setdefault(word, []).append(f"{c['claim']} ({WINDOW_WORDS[c['window']]})")
+    if not groups:
+        return ""
+    n = max((c["n"] for c in claims), default=0)
+    head = "Verdict on a single run (no CI)" if n <= 1 else f"Verdict over {n} replicas"
+    return f"{head}: " + "; ".join(f"{word} — {', '.join(items)}" for word, items in groups.items()) + "."
+
+
 def answer_lines(metrics: dict[str, Any]) -> list[str]:
     """Plain sentences: the ensemble, the divergences and the sensitivity of each controller.
 
@@ -175,7 +194,7 @@ def answer_lines(metrics: dict[str, Any]) -> list[str]:
     metrics : dict
         The experiment's metrics.
     """
-    out = []
+    out = [summary] if (summary := verdict_summary(metrics.get("claims") or [])) else []
     ens = metrics.get("ensemble") or {}
     size = ens.get("size", 1)
     if size > 1:
