@@ -26,3 +26,19 @@ def test_mujoco_paper_start_flags_the_proposed_law_sensitive_and_not_the_standar
     m = json.loads((out / "metrics.json").read_text())
     assert m["ensemble"]["runs"]["proposed"]["replicas"] == 3 and m["engine"] == "mujoco"
     assert "SENSITIVE" in (out / "report.html").read_text()
+
+
+def test_mujoco_run_flags_lost_robots_and_stopped_tables(tmp_path) -> None:  # noqa: ANN001
+    import pandas as pd
+
+    data = builtin("paper-short").model_dump(mode="json")
+    data["ensemble"] = {"sensitivity_twins": 0}
+    exp = run_experiment(compile_scenario(validate(data)), ["proposed"], engine="mujoco")
+    # measured: the step start loses the leader to wheel slip within 0.3 s; the run stops at 6.1 s
+    flags = {f["robot"]: f for f in exp.metrics["contact_flags"]["proposed"]}
+    assert flags["robot1"]["contact"].startswith("lost at") and flags["robot1"]["lost_at_s"] < 1.0
+    out = write_outputs(exp, tmp_path / "mj", figures=False)
+    summary = pd.read_csv(out / "summary.csv")
+    assert summary["contact"].str.startswith("lost at").all()
+    assert summary["stopped"].str.startswith("diverged at").all()
+    assert pd.read_csv(out / "table1_tracking.csv")["stopped proposed"].str.contains("values cover t <").all()

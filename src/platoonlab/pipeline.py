@@ -182,6 +182,13 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
     }
     metrics.update(answer.as_dict())
     _flag_diverged(tbl, diverged)
+    contact = _contact_flags(world, results)
+    if contact:
+        metrics["contact_flags"] = contact
+        flags = {(c, f["robot"]): f["contact"] for c, rows in contact.items() for f in rows}
+        summary = tbl["summary"]
+        summary["contact"] = [flags.get((c, r), "") for c, r in zip(summary["controller"], summary["name"],
+                                                                      strict=True)]  # fmt: skip
     tbl = {"claims": claims_frame(answer.claims), **tbl}
     if answer.config.size > 1:
         tbl["ensemble_values"] = answer.values_table()
@@ -189,16 +196,35 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
 
 
 def _flag_diverged(tbl: dict[str, pd.DataFrame], diverged: dict[str, SimulationDiverged]) -> None:
-    """A ``stopped <controller>`` column in every table of a run that diverged.
+    """Say in every table of a run that diverged that its values stop early.
 
-    Its values cover only the samples before the divergence (docs/model.md §9.10); the
-    column says so on every row, with the time and the robot, in the CSVs and on the page.
+    Its values cover only the samples before the divergence (docs/model.md §9.10): a
+    ``stopped`` column (tables with a ``controller`` column) or a ``stopped <controller>``
+    column (tables with a column per controller) says so, with the time and the robot.
     """
-    for name, err in diverged.items():
-        text = f"diverged at {err.time:.2f} s ({err.robot}): values cover t < {err.time:.2f} s"
-        for df in tbl.values():
-            if len(df.columns) and any(str(c).endswith(name) for c in df.columns):
+    texts = {name: f"diverged at {err.time:.2f} s ({err.robot}): values cover t < {err.time:.2f} s"
+             for name, err in diverged.items()}  # fmt: skip
+    for df in tbl.values():
+        if not texts or not len(df.columns):
+            continue
+        if "controller" in df.columns:
+            df["stopped"] = df["controller"].map(lambda c: texts.get(c, ""))
+            continue
+        for name, text in texts.items():
+            if any(str(c).endswith(name) for c in df.columns):
                 df[f"stopped {name}"] = text
+
+
+def _contact_flags(world: CompiledScenario, results: dict[str, RunResult]) -> dict[str, list[dict[str, Any]]]:
+    """Robots of a contact-physics run that were lost (wheel slip) or flipped (pitch), per controller.
+
+    Past :data:`platoonlab.metrics.engines.CONTACT_LIMITS` the slip and pitch are the
+    contact model's artefact, not a robot on the road (docs/model.md §10.5).
+    """
+    from platoonlab.metrics.engines import robot_flags
+
+    return {n: [{"robot": name, **f} for name, f in zip(r.robots, robot_flags(r, world), strict=True)]
+            for n, r in results.items() if "pitch" in r.extra}  # fmt: skip
 
 
 def _with_controller(world: CompiledScenario, name: str) -> CompiledScenario:
@@ -313,8 +339,13 @@ def _page_tables(exp: Experiment) -> tuple[list, dict[str, pd.DataFrame]]:
 
 
 def _divergence_notes(exp: Experiment) -> list[str]:
-    return [f"DIVERGED: {name}: {err} (its series, tables and metrics cover t < {err.time:.2f} s;"
-            " metrics.json status = diverged)" for name, err in exp.diverged.items()]  # fmt: skip
+    out = [f"DIVERGED: {name}: {err} (its series, tables and metrics cover t < {err.time:.2f} s;"
+           " metrics.json status = diverged)" for name, err in exp.diverged.items()]  # fmt: skip
+    for name, rows in exp.metrics.get("contact_flags", {}).items():
+        artefact = "past this, slip and pitch are the contact model's artefact, not a robot on the road"
+        out += [f"{name}: {f['robot']} {f['contact']}: {artefact} (docs/model.md §10.5)"
+                for f in rows if f["contact"] != "ok"]  # fmt: skip
+    return out
 
 
 def _scheme_notes(exp: Experiment) -> list[str]:
