@@ -11,7 +11,8 @@ Same closed loop everywhere: the paper scenario with the proposed ASMC. Measured
    labelled as such; it stands in for the engine when that module is absent);
 
 plus compile time (cold and cached, from process start to the first step), the peak
-memory of a 10,000-world batch and the wall time of ``platoonlab paper``.
+memory of a 10,000-world batch, the wall time of ``platoonlab paper`` and what
+``--ensemble 32`` adds to it (:mod:`bench.ensemble_cost`).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from bench import startup, workloads
+from bench import ensemble_cost, startup, workloads
 from bench import stepping as step_bench
 
 
@@ -121,6 +122,8 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     log("platoonlab paper …")
     figures = importlib.util.find_spec("platoonlab.report.plots") is not None
     res["cli_paper"] = startup.cli_paper(figures)
+    log("platoonlab paper --ensemble 32 against platoonlab paper …")
+    res["ensemble_cost"] = _guard(ensemble_cost.measure, 1 if quick else 3, 32)
     res.update(measure_step(quick, log))
     _ratios(res)
     res["targets"] = targets(res)
@@ -171,6 +174,9 @@ def targets(res: dict[str, Any]) -> dict[str, dict[str, Any]]:
     out["cold_start_engine_s"] = {"value": cold, "target": "<= 5", "met": cold <= 5.0}
     wall = res["cli_paper"].get("wall_s")
     out["cli_paper_s"] = {"value": wall, "target": "< 5", "met": wall is not None and wall < 5.0}
+    if res.get("ensemble_cost"):
+        ratio = res["ensemble_cost"]["ratio"]
+        out["paper_ensemble32_over_single"] = {"value": ratio, "target": "<= 3", "met": ratio <= 3.0}
     out.update(step_targets(res))
     return out
 
