@@ -238,3 +238,16 @@ def test_verdict_summary_groups_the_claims_by_verdict() -> None:
     frame = claims_frame(claims)
     assert list(frame["verdict"]) == [c["verdict"] for c in claims]
     assert frame.loc[0, "difference mean"] == pytest.approx(claims[0]["difference"]["mean"])
+
+
+def test_a_nominal_run_that_completes_where_replicas_diverge_is_called_fragile() -> None:
+    from platoonlab.report.verdict import answer_lines
+
+    ens = {"size": 16, "seed": 0, "start_offset": 0.005, "confidence": 0.95, "method": "t",
+           "runs": {"proposed": {"replicas": 16, "diverged": 13, "nominal_diverged": False},
+                    "standard": {"replicas": 16, "diverged": 2, "nominal_diverged": True}}}  # fmt: skip
+    lines = answer_lines({"ensemble": ens})
+    fragile = [ln for ln in lines if ln.startswith("FRAGILE")]
+    assert fragile == ["FRAGILE: proposed's nominal run completed, but 13 of 16 replicas diverged: "
+                       "the single "
+                       "run's completion is not what the scenario does."]  # fmt: skip

@@ -53,16 +53,18 @@ def _print_ensemble_tables(exp: Experiment) -> None:
     from platoonlab.report.verdict import ensemble_display
 
     n = exp.metrics["ensemble"]["size"]
+    steady_after = exp.world.scenario.timing.steady_after
     for key, title in (("table1_tracking", "Table I — RMS tracking error (m)"),
                        ("table2_gap", "Table II — RMS gap error (m)")):  # fmt: skip
-        df = ensemble_display(exp.tables["ensemble_values"], key, digits=3, hw_digits=1)
-        t = Table(title=f"{title}, mean ± CI half-width over {n} replicas", title_justify="left",
-                  box=box.SIMPLE_HEAD, padding=(0, 1))  # fmt: skip
-        for col in df.columns:
-            t.add_column(_short(col), justify="left" if col in ("row", "quantity") else "right", no_wrap=True)
-        for _, row in df.iterrows():
-            t.add_row(*[_cell(v) for v in row])
-        console.print(t)
+        for window, words in (("whole", "whole run"), ("steady", f"steady, t ≥ {steady_after:g} s")):
+            df = ensemble_display(exp.tables["ensemble_values"], key, digits=3, hw_digits=1, window=window)
+            t = Table(title=f"{title}, {words}, mean ± CI half-width over {n} replicas", title_justify="left",
+                      box=box.SIMPLE_HEAD, padding=(0, 1))  # fmt: skip
+            for col in df.columns:
+                t.add_column(_short(col), justify="left" if col in ("row", "quantity") else "right")
+            for _, row in df.iterrows():
+                t.add_row(*[_cell(v) for v in row])
+            console.print(t)
     console.print("[dim]The nominal run's tables (replica 0): table1_tracking.csv, table2_gap.csv; every "
                   "value with its interval: ensemble_values.csv.[/]")  # fmt: skip
 

@@ -41,4 +41,5 @@ def print_verdict(claims: pd.DataFrame, metrics: dict[str, Any], heading: str = 
         if (claims["n"] == 1).any():
             console.print("[dim]* a single run: no confidence interval (--ensemble N gives one)[/]")
     for line in answer_lines(metrics):
-        console.print(f"[dim]{line}[/]" if "SENSITIVE" not in line else f"[yellow]{line}[/]", soft_wrap=True)
+        loud = "SENSITIVE" in line or line.startswith("FRAGILE")
+        console.print(f"[yellow]{line}[/]" if loud else f"[dim]{line}[/]", soft_wrap=True)

@@ -84,6 +84,7 @@ class Study:
                 "replicas": len(o),
                 "diverged": sum(x.diverged for x in o),
                 "diverged_replicas": [i for i, x in enumerate(o) if x.diverged],
+                "nominal_diverged": o[0].diverged,
             }
             for c, o in self.outcomes.items()
         }

@@ -114,7 +114,8 @@ def claims_display(claims: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def ensemble_display(values: pd.DataFrame, table: str, digits: int = 4, hw_digits: int = 2) -> pd.DataFrame:
+def ensemble_display(values: pd.DataFrame, table: str, digits: int = 4, hw_digits: int = 2,
+                     window: str | None = None) -> pd.DataFrame:  # fmt: skip
     """One of Tables I and II over the ensemble: mean ± half-width per controller and window.
 
     Parameters
@@ -125,12 +126,16 @@ def ensemble_display(values: pd.DataFrame, table: str, digits: int = 4, hw_digit
         ``table1_tracking`` or ``table2_gap``.
     digits, hw_digits : int
         Significant digits of the mean and of the half-width.
+    window : {"whole", "steady"} or None
+        Only that window's columns (without the ``steady`` suffix); None: both.
     """
     v = values[values["table"] == table]
+    if window is not None:
+        v = v[v["window"] == window]
     rows: dict[tuple[str, str], dict[str, Any]] = {}
     for _, r in v.iterrows():
         row = rows.setdefault((r["row"], r["quantity"]), {"row": r["row"], "quantity": r["quantity"]})
-        suffix = "" if r["window"] == "whole" else " steady"
+        suffix = "" if r["window"] == "whole" or window else " steady"
         cell = _pm(r["mean"], r["low"], r["high"], digits, hw_digits)
         if r["diverged"]:
             cell += f" (n={r['n']}, {r['diverged']} diverged)"
@@ -210,6 +215,9 @@ def answer_lines(metrics: dict[str, Any]) -> list[str]:
             f"{100 * ens['confidence']:g} % intervals: {ens['method']}."
         )
         for c, r in ens.get("runs", {}).items():
+            if r["diverged"] and not r.get("nominal_diverged", True):
+                out.append(f"FRAGILE: {c}'s nominal run completed, but {r['diverged']} of {r['replicas']} "
+                           "replicas diverged: the single run's completion is not what the scenario does.")
             if r["diverged"]:
                 out.append(
                     f"{c}: {r['diverged']} of {r['replicas']} replicas diverged (left out of its means)."
