@@ -192,6 +192,12 @@ def test_experiment_with_an_ensemble_writes_intervals_and_opens_with_the_verdict
     assert html.index("<h2>Verdict</h2>") < html.index("<h2>Tables</h2>")
     assert (out / "claims.csv").exists() and (out / "ensemble_values.csv").exists()
     assert (out / "figures" / "sensitivity.png").exists()
+    import pandas as pd
+
+    spread = pd.read_csv(out / "sensitivity.csv")
+    worst = spread.loc[spread["controller"] == "proposed", "relative_change"].max()
+    assert worst == pytest.approx(m["sensitivity"]["proposed"]["max_relative_change"], rel=1e-12)
+    assert len(spread) == 2 * 2 * (6 + 2 * 2)  # 2 laws × 2 windows × (3 robots × x, y + 2 pairs × 2 gaps)
 
 
 def test_bad_ensemble_fields_name_the_field() -> None:

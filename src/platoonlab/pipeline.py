@@ -287,6 +287,10 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
         for name, df in exp.tables.items():
             df.to_csv(tmp / f"{name}.csv", index=False)
         write_timeseries(exp.results, exp.world, tmp / "timeseries.parquet")
+        if exp.answer is not None and exp.answer.sensitivity:
+            rows = [{"controller": c, "value": k, "relative_change": v, "delta_m": p.delta}
+                    for c, p in exp.answer.sensitivity.items() for k, v in p.changes.items()]  # fmt: skip
+            pd.DataFrame(rows).to_csv(tmp / "sensitivity.csv", index=False)
         scenario_toml = to_toml(exp.world.scenario)
         (tmp / "scenario.toml").write_text(scenario_toml)
         if figures:

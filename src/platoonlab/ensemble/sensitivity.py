@@ -53,6 +53,8 @@ class Sensitivity:
     status_changed : bool
         Whether a twin diverged where the nominal run did not, or the other way round,
         or at another time.
+    changes : dict of str to float
+        Every table value's largest relative change over the twins, by label.
     """
 
     delta: float
@@ -62,6 +64,7 @@ class Sensitivity:
     max_relative_change: float = 0.0
     worst: str = ""
     status_changed: bool = False
+    changes: dict[str, float] = field(default_factory=dict)
 
     @property
     def sensitive(self) -> bool:
@@ -176,6 +179,7 @@ def probe(
         ):
             out.status_changed = True
         for label, change in relative_changes(base, summarize(res)).items():
+            out.changes[label] = max(out.changes.get(label, 0.0), change)
             if change > out.max_relative_change:
                 out.max_relative_change, out.worst = change, label
     return out
