@@ -362,8 +362,9 @@ def _scheme_notes(exp: Experiment) -> list[str]:
     for name, ss in exp.metrics.get("string_stability", {}).items():
         if ss["worst_l2_gain"] is None:
             continue
+        growth = "—" if ss["growth"] is None else f"{ss['growth']:.2f}"
         out.append(f"{name}: {ss['verdict']} (worst l2 gain {ss['worst_l2_gain']:.3f} at"
-                   f" {ss['worst_follower']}, last/first pair RMS gap {ss['growth']:.2f},"
+                   f" {ss['worst_follower']}, last/first pair RMS gap {growth},"
                    f" {exp.metrics['runs'][name]['status']})")  # fmt: skip
     return out
 

@@ -40,7 +40,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Check the paper's theorem on a run with K* and β fixed a priori.
 
-        K* and β come from the scenario's [uncertainty] set (default: the paper's) and
+        K* and β come from the scenario's \\[uncertainty] set (default: the paper's) and
         its path, never from the run (docs/bounds.md). Per robot and channel: did the
         run stay in the set, worst |ε|/bound and where, V(t) against β. Writes
         RUN_DIR/bounds/ (bounds.json, plots of ε vs bound, K̂ vs K*, V(t)). Exit 0 when
@@ -129,7 +129,8 @@ def register(app: typer.Typer) -> None:
         ] = None,
         seed: Annotated[int, typer.Option("--seed", help="TPE seed.")] = 0,
         batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
-        force: ForceOpt = False,
+        force: Annotated[bool, typer.Option(
+            "--force", help="Replace an existing --study folder that platoonlab did not write.")] = False,
     ) -> None:
         r"""Tune a controller's gains with Optuna (TPE); resumable SQLite study.
 

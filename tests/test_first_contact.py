@@ -1,0 +1,45 @@
+"""What a new user meets first: help texts that say what they mean, notes that never crash."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+from typer.testing import CliRunner
+
+from platoonlab.cli import app
+from platoonlab.pipeline import _scheme_notes
+from platoonlab.scenario import builtin
+from platoonlab.scenario.compile import compile_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _help(*cmd: str) -> str:
+    res = CliRunner().invoke(app, [*cmd, "--help"], terminal_width=200)
+    assert res.exit_code == 0
+    return " ".join(res.output.split())
+
+
+def test_check_bounds_help_names_the_uncertainty_table() -> None:
+    assert "the scenario's [uncertainty] set" in _help("check-bounds")
+
+
+def test_tune_force_names_the_option_tune_has() -> None:
+    text = _help("tune")
+    assert "existing --study folder" in text and "--out folder" not in text
+
+
+def test_scheme_notes_survive_a_string_stability_without_growth() -> None:
+    world = compile_scenario(builtin("paper-short"))
+    ss = {"worst_l2_gain": 1.2, "worst_follower": "robot3", "growth": None, "verdict": "string unstable"}
+    exp = SimpleNamespace(world=world, metrics={"string_stability": {"standard": ss},
+                                                "runs": {"standard": {"status": "diverged"}}})  # fmt: skip
+    notes = _scheme_notes(exp)  # type: ignore[arg-type]
+    assert notes[-1] == ("standard: string unstable (worst l2 gain 1.200 at robot3, last/first pair RMS"
+                         " gap —, diverged)")  # fmt: skip
+
+
+def test_examples_cite_only_what_users_have() -> None:
+    for f in (ROOT / "examples").iterdir():
+        assert "DESIGN.md" not in f.read_text(errors="ignore"), f.name
