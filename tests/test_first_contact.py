@@ -43,3 +43,13 @@ def test_scheme_notes_survive_a_string_stability_without_growth() -> None:
 def test_examples_cite_only_what_users_have() -> None:
     for f in (ROOT / "examples").iterdir():
         assert "DESIGN.md" not in f.read_text(errors="ignore"), f.name
+
+
+def test_out_under_a_file_or_where_no_folder_can_be_made_is_one_line(tmp_path: Path) -> None:
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    for out, words in ((afile / "sub", "is a file, not a folder"), (Path("/proc/none/sub"), "cannot create")):
+        res = CliRunner().invoke(app, ["run", "paper-short", "--no-figures", "--out", str(out)])
+        assert res.exit_code == 2, res.output
+        assert words in res.output and "Traceback" not in res.output
+    assert afile.read_text() == "mine"

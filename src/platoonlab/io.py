@@ -250,7 +250,7 @@ def claim_output(target: Path, *, force: bool = False) -> Iterator[Path]:
             _HELD[key][1] -= 1
         return
     _check_target(target, force)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(target.parent, "--out")
     lock = _lock_path(target)
     fd = _try_lock(lock)
     if fd is None:
@@ -352,10 +352,36 @@ def output_folder(target: Path, *, force: bool = False, kind: str) -> Iterator[P
         ``target`` as an absolute path.
     """
     with claim_output(target, force=force) as target:
-        target.mkdir(parents=True, exist_ok=True)
+        make_folder(target, "--out")
         if not is_platoonlab_output(target):
             write_marker(target, kind)
         yield target
+
+
+def make_folder(folder: Path, option: str) -> None:
+    """Create ``folder`` and its parents, or say in one line why it cannot be.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        The folder.
+    option : str
+        The option that named it, for the message (``--out``).
+
+    Raises
+    ------
+    ScenarioError
+        When a part of the path is a file, or the folder cannot be created (permissions,
+        a read-only or missing file system).
+    """
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        part = next((p for p in [folder, *folder.parents] if p.exists() and not p.is_dir()), folder)
+        raise ScenarioError(f"{option}: {str(part)!r} is a file, not a folder; choose another path") from None
+    except OSError as exc:
+        why = exc.strerror or exc
+        raise ScenarioError(f"{option}: cannot create the folder {str(folder)!r}: {why}") from None
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
