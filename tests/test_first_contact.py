@@ -45,11 +45,13 @@ def test_examples_cite_only_what_users_have() -> None:
         assert "DESIGN.md" not in f.read_text(errors="ignore"), f.name
 
 
-def test_out_under_a_file_or_where_no_folder_can_be_made_is_one_line(tmp_path: Path) -> None:
+def test_out_under_a_file_or_where_no_folder_can_be_made_is_one_line(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    from conftest import cli_exit
+
     afile = tmp_path / "afile"
     afile.write_text("mine")
     for out, words in ((afile / "sub", "is a file, not a folder"), (Path("/proc/none/sub"), "cannot create")):
-        res = CliRunner().invoke(app, ["run", "paper-short", "--no-figures", "--out", str(out)])
-        assert res.exit_code == 2, res.output
-        assert words in res.output and "Traceback" not in res.output
+        assert cli_exit("run", "paper-short", "--no-figures", "--out", str(out)) == 2
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert afile.read_text() == "mine"
