@@ -19,6 +19,7 @@ speed; metrics, tables, figures and reports are the same as for a compiled law.
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,7 +35,7 @@ from platoonlab.engine.embedded import diverged_error
 from platoonlab.engine.layout import STATUS_SAMPLE
 from platoonlab.engine.result import RunResult
 from platoonlab.engine.stepping import StepBatch
-from platoonlab.errors import ScenarioError, SimulationDiverged
+from platoonlab.errors import DivergedWarning, ScenarioError, SimulationDiverged
 from platoonlab.io import MARKER
 from platoonlab.pipeline import Experiment, experiment, run_experiment, run_keeping_divergence, write_outputs
 from platoonlab.report.timeseries import run_frame
@@ -207,6 +208,7 @@ def run(scenario: Any, controllers: Any = None, *, engine: str = "embedded") -> 
         items = [(None, c) for c in controllers]
     if all(isinstance(c, str) and label is None for label, c in items):
         exp = run_experiment(world, [c for _, c in items], engine=engine)
+        _warn_diverged(exp.diverged)
         return Result(world, engine, exp.results, exp.metrics, exp.tables, exp.diverged)
     get_engine(engine)  # a clear error for an engine that is not installed, before any run
     runs: dict[str, RunResult] = {}
@@ -232,7 +234,15 @@ def run(scenario: Any, controllers: Any = None, *, engine: str = "embedded") -> 
         if err is not None:
             diverged[res.controller] = err
     exp = experiment(world, engine, runs, diverged)
+    _warn_diverged(diverged)
     return Result(world, engine, runs, exp.metrics, exp.tables, diverged)
+
+
+def _warn_diverged(diverged: dict[str, SimulationDiverged]) -> None:
+    """A result that holds a diverged run says so (its metrics stop at the divergence)."""
+    for name, err in diverged.items():
+        warnings.warn(f"{name}: {err} (its series and metrics cover t < {err.time:.2f} s; "
+                      "Result.diverged holds it)", DivergedWarning, stacklevel=3)  # fmt: skip
 
 
 @dataclass

@@ -41,6 +41,10 @@ class PlatoonlabNote(UserWarning):
     """Something the user should know that is not an error (the CLI prints ``note: …``)."""
 
 
+class DivergedWarning(RuntimeWarning):
+    """A result of :func:`platoonlab.run` holds a run that diverged (cut at its divergence)."""
+
+
 #: Optional packages and the extra of ``pyproject.toml`` that installs each.
 EXTRAS = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco", "dask": "sweep",
           "distributed": "sweep", "optuna": "tune", "control": "bench", "mcap": "export",
