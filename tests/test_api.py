@@ -62,7 +62,8 @@ def test_a_diverging_policy_is_reported_not_raised(short) -> None:  # noqa: ANN0
     from platoonlab.errors import DivergedWarning
 
     R = short.n_robots
+    full = {"full": lambda x: {"tau_r": np.full(R, 1e3), "tau_l": np.full(R, 1e3)}}
     with pytest.warns(DivergedWarning, match="full: .*cover t <"):
-        res = pl.run(short, controllers={"full": lambda x: {"tau_r": np.full(R, 1e3), "tau_l": np.full(R, 1e3)}})
+        res = pl.run(short, controllers=full)
     assert res.metrics["status"] == "diverged" and res.metrics["runs"]["full"]["status"] == "diverged"
     assert "full" in res.diverged and len(res.runs["full"].t) < 101
