@@ -55,3 +55,13 @@ def test_out_under_a_file_or_where_no_folder_can_be_made_is_one_line(tmp_path: P
         err = capsys.readouterr().err
         assert words in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
     assert afile.read_text() == "mine"
+
+
+def test_readme_names_every_built_in() -> None:
+    from platoonlab.scenario.builtins import BUILTINS
+
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("### Built-in scenarios"):]
+    section = section[: section.index("\n### ", 5)]
+    missing = [name for name in BUILTINS if f"`{name}`" not in section]
+    assert not missing, f"README's built-in list lacks {missing}"
