@@ -65,3 +65,14 @@ def test_readme_names_every_built_in() -> None:
     section = section[: section.index("\n### ", 5)]
     missing = [name for name in BUILTINS if f"`{name}`" not in section]
     assert not missing, f"README's built-in list lacks {missing}"
+
+
+def test_scenario_show_prints_the_effective_uncertainty_and_ensemble_tables() -> None:
+    import tomllib
+
+    from platoonlab.scenario import validate
+
+    res = CliRunner().invoke(app, ["scenario", "show", "paper"])
+    data = tomllib.loads(res.output)
+    assert data["uncertainty"]["mu"] == [0.1, 0.13] and data["ensemble"]["size"] == 1
+    assert validate(data).name == "paper"  # what it prints runs as it is

@@ -185,5 +185,16 @@ def register(app: typer.Typer) -> None:
 
     @scen.command("show")
     def scenario_show(name: Annotated[str, typer.Argument(help="Built-in scenario name.")]) -> None:
-        """Print a built-in scenario as TOML you can copy and edit."""
-        console.print(to_toml(builtin(name)), markup=False, soft_wrap=True)
+        """Print a built-in scenario as TOML you can copy and edit, its effective tables included.
+
+        The [uncertainty] set (what check-bounds assumes) and the [ensemble] table (what
+        --ensemble perturbs) are printed with the values a run uses, also where the
+        built-in leaves them to their defaults.
+        """
+        from platoonlab.scenario.ensemble import EnsembleConfig
+        from platoonlab.scenario.uncertainty import UncertaintySet
+
+        sc = builtin(name)
+        sc = sc.model_copy(update={"uncertainty": sc.uncertainty or UncertaintySet(),
+                                   "ensemble": sc.ensemble or EnsembleConfig()})  # fmt: skip
+        console.print(to_toml(sc), markup=False, soft_wrap=True)
