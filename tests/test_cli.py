@@ -106,7 +106,12 @@ def test_scenario_list_and_show() -> None:
     assert lines[0].startswith("paper ") and len(lines) >= 4
     p = cli("scenario", "show", "paper")
     assert p.returncode == 0
-    assert validate(tomllib.loads(p.stdout)) == builtin("paper")
+    from platoonlab.scenario.ensemble import EnsembleConfig
+    from platoonlab.scenario.uncertainty import UncertaintySet
+
+    # the built-in with its effective [uncertainty] and [ensemble] tables written out
+    effective = builtin("paper").model_copy(update={"uncertainty": UncertaintySet(), "ensemble": EnsembleConfig()})
+    assert validate(tomllib.loads(p.stdout)) == effective
     p = cli("scenario", "show", "nothing")
     assert p.returncode == 2 and "unknown built-in scenario" in p.stderr
 
