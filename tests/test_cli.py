@@ -110,7 +110,8 @@ def test_scenario_list_and_show() -> None:
     from platoonlab.scenario.uncertainty import UncertaintySet
 
     # the built-in with its effective [uncertainty] and [ensemble] tables written out
-    effective = builtin("paper").model_copy(update={"uncertainty": UncertaintySet(), "ensemble": EnsembleConfig()})
+    tables = {"uncertainty": UncertaintySet(), "ensemble": EnsembleConfig()}
+    effective = builtin("paper").model_copy(update=tables)
     assert validate(tomllib.loads(p.stdout)) == effective
     p = cli("scenario", "show", "nothing")
     assert p.returncode == 2 and "unknown built-in scenario" in p.stderr
