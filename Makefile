@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 
-.PHONY: run test lint bench clean
+.PHONY: run test lint bench findings clean
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,11 @@ lint: $(VENV)/.test-installed
 
 bench: $(VENV)/.test-installed
 	$(PY) -m bench
+
+# Reruns every experiment the README quotes (a few minutes): docs/findings.json,
+# docs/findings.md and the README's generated blocks.
+findings: $(VENV)/.test-installed
+	$(VENV)/bin/platoonlab findings --out docs --readme README.md
 
 clean:
 	rm -rf $(VENV) results .pytest_cache
