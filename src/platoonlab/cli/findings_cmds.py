@@ -88,6 +88,6 @@ def register(app: typer.Typer) -> None:
         """Rerun every experiment the README quotes; write OUT/findings.json and findings.md.
 
         Each number keeps the command it came from; --readme rewrites the README's
-        generated blocks from the same file. About 5-10 minutes on two cores.
+        generated blocks from the same file. About 2-3 minutes on two cores.
         """  # fmt: skip
         findings(out, quick, readme, render_only)
