@@ -151,7 +151,15 @@ class PackageCacheLocator(_CacheLocator):
 
     @classmethod
     def from_function(cls, py_func: Callable[..., Any], py_file: str) -> PackageCacheLocator | None:
-        """The locator for ``py_func`` if it is defined in the package, else ``None`` (numba's turn)."""
+        """The locator for ``py_func`` if it is defined in the package, else ``None`` (numba's turn).
+
+        Parameters
+        ----------
+        py_func : callable
+            The Python function numba compiles.
+        py_file : str
+            The file that defines it.
+        """
         if not _in_package(py_file):
             return None
         for other in _LOCATORS:

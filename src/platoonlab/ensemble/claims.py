@@ -33,35 +33,71 @@ def _pooled(items: list[dict[str, Any]]) -> float:
 
 
 def tracking(window: str) -> Metric:
-    """RMS position error over the platoon, √(mean over robots of rms_x² + rms_y²) (m)."""
+    """RMS position error over the platoon, √(mean over robots of rms_x² + rms_y²) (m).
+
+    Parameters
+    ----------
+    window : {"whole", "steady"}
+        The whole run or from timing.steady_after on.
+    """
     sfx = "" if window == "whole" else "_steady"
     return lambda s: math.sqrt(np.mean([r[f"rms_x{sfx}"] ** 2 + r[f"rms_y{sfx}"] ** 2 for r in s["robots"]]))
 
 
 def gap(window: str) -> Metric:
-    """RMS gap error along the path over the pairs, √(mean over pairs of rms_gap²) (m)."""
+    """RMS gap error along the path over the pairs, √(mean over pairs of rms_gap²) (m).
+
+    Parameters
+    ----------
+    window : {"whole", "steady"}
+        The whole run or from timing.steady_after on.
+    """
     sfx = "" if window == "whole" else "_steady"
     return lambda s: math.sqrt(np.mean([p[f"rms_gap{sfx}"] ** 2 for p in s["pairs"]]))
 
 
 def growth(window: str) -> Metric:
-    """RMS gap error of the last pair over the first pair (–)."""
+    """RMS gap error of the last pair over the first pair (–).
+
+    Parameters
+    ----------
+    window : {"whole", "steady"}
+        The whole run or from timing.steady_after on.
+    """
     sfx = "" if window == "whole" else "_steady"
     return lambda s: s["pairs"][-1][f"rms_gap{sfx}"] / s["pairs"][0][f"rms_gap{sfx}"]
 
 
 def zone(name: str) -> Metric:
-    """RMS position error over the robots' samples inside zone ``name`` (m)."""
+    """RMS position error over the robots' samples inside zone ``name`` (m).
+
+    Parameters
+    ----------
+    name : str
+        The zone (``arena.zones`` name).
+    """
     return lambda s: _pooled(s["zones"][name]["robots"])
 
 
 def bumps(s: dict[str, Any]) -> float:
-    """RMS position error over the robots' samples near any bump (m)."""
+    """RMS position error over the robots' samples near any bump (m).
+
+    Parameters
+    ----------
+    s : dict
+        A run's summary (:func:`platoonlab.metrics.summarize`).
+    """
     return _pooled([r for b in s["bumps"].values() for r in b["robots"]])
 
 
 def chattering(s: dict[str, Any]) -> float:
-    """Mean over robots of the wheel torques' total variation per second (N·m/s)."""
+    """Mean over robots of the wheel torques' total variation per second (N·m/s).
+
+    Parameters
+    ----------
+    s : dict
+        A run's summary (:func:`platoonlab.metrics.summarize`).
+    """
     return float(np.mean([r["chattering"] for r in s["robots"]]))
 
 
