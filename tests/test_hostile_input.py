@@ -11,7 +11,7 @@ from hostile import invoke, tiny_scenario, tree, write_toml
 
 from platoonlab.budget import LEMNISCATE_LENGTH, check_scenario
 from platoonlab.errors import ScenarioError
-from platoonlab.io import MAX_DEPTH, read_toml
+from platoonlab.input_files import MAX_DEPTH, read_toml
 from platoonlab.platoon import path as paths
 from platoonlab.scenario import builtin, validate
 from platoonlab.validation import MAX_ERRORS, NAME_MAX

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from platoonlab.errors import ScenarioError
-from platoonlab.io import read_toml
+from platoonlab.input_files import read_toml
 
 #: Objective penalty of a diverged run (m-scale errors are ~0.01–1).
 DIVERGED_PENALTY = 1e3

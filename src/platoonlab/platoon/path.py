@@ -288,7 +288,7 @@ def from_csv(file: str | FilePath, *, closed: bool, spacing: float = 0.05) -> Pa
         Largest point spacing (m).
     """
     from platoonlab.budget import check_path_points
-    from platoonlab.io import read_input_text
+    from platoonlab.input_files import read_input_text
 
     file = FilePath(file)
     text = read_input_text(file, "path.file:").strip().splitlines()

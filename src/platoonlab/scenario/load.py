@@ -12,7 +12,7 @@ from pydantic import ValidationError
 
 from platoonlab import budget
 from platoonlab.errors import PlatoonlabNote, ScenarioError
-from platoonlab.io import check_depth, read_toml
+from platoonlab.input_files import check_depth, read_toml
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.schema import Scenario
 from platoonlab.validation import format_validation_error, shorten

@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import Field, ValidationError, model_validator
 
 from platoonlab.errors import ScenarioError
-from platoonlab.io import read_toml
+from platoonlab.input_files import read_toml
 from platoonlab.validation import FiniteFloat, Name, StrictModel, format_validation_error
 
 
