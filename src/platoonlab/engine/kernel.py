@@ -57,11 +57,17 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
     for w in range(lo, hi):
         if rec.status[w, STATUS_CAUSE] != OK:
             continue
+        # Every robot is observed before any is recorded (the law of instant k changes no
+        # observation of instant k): a world that diverges at t_k records no robot at t_k,
+        # so its metric sums cover the samples before the divergence (docs/model.md §9.10).
         for r in range(ctrl.state.shape[1]):
             cause = observe(w, r, k, st, path, plat, mem, rec, tm, sensing, channel)
             if cause != OK:
                 fail(rec, w, r, k, cause)
                 break
+        if rec.status[w, STATUS_CAUSE] != OK:
+            continue
+        for r in range(ctrl.state.shape[1]):
             z = ctrl.state[w, r]
             if logged:
                 # The controller state the law uses at t_k, before it updates it.

@@ -35,7 +35,7 @@ from platoonlab.engine.control_step import actuate, fail, observe
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
 from platoonlab.engine.jit import entry, rebind
-from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
+from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.recording import record
 from platoonlab.engine.result import RunResult
 from platoonlab.engine.vecmath import LANES
@@ -51,10 +51,11 @@ FORCE_TORQUE, WHEELS = 0, 1
 def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | None) -> None:
     """Observe instant k for every world that has not diverged, robots leader first.
 
-    A robot whose state diverges marks its world failed (cause, robot, sample k); the
-    robots before it were observed and are actuated and recorded by the act phase
-    (:func:`act_phase_for`). This is the first half of the control step of docs/model.md §10.1 (measure,
-    project, receive, reference, kinematic law).
+    A robot whose state diverges marks its world failed (cause, robot, sample k); the act
+    phase (:func:`act_phase_for`) then records no robot of that world at t_k, so that its
+    metrics cover the samples before the divergence (docs/model.md §9.10). This is the
+    first half of the control step of docs/model.md §10.1 (measure, project, receive,
+    reference, kinematic law).
 
     Parameters
     ----------
@@ -99,12 +100,11 @@ def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, d
     nd = min(diag.shape[2], 4)
     nz = min(z.shape[2], NZ)
     for w in range(b.n_worlds):
-        n_ok = n_r
         if rec.status[w, STATUS_CAUSE] != OK:
-            if rec.status[w, STATUS_SAMPLE] != k:
-                continue
-            n_ok = rec.status[w, STATUS_ROBOT]
-        for r in range(n_ok):
+            # Diverged at t_k or before: nothing of t_k is recorded, so the metric sums
+            # cover the samples before the divergence (docs/model.md §9.10).
+            continue
+        for r in range(n_r):
             if logged:
                 for q in range(nz):
                     rec.log[w, r, k, Z0 + q] = z[w, r, q]
