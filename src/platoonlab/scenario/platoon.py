@@ -7,9 +7,9 @@ walk, information, spacing policy and feed-forward (docs/model.md §8.2–§8.6)
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, SerializerFunctionWrapHandler, field_validator, model_serializer, model_validator
 
 from platoonlab.model.robot import PRESETS
 from platoonlab.scenario.arena import Region
@@ -84,6 +84,15 @@ class RobotOverride(RobotConfig):
 
     index: int = Field(ge=0)
     preset: Literal["burger", "waffle", "paper"] | None = None  # type: ignore[assignment]
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """Leave out a payload that was left out: dumped and validated again (scenario.toml,
+        sweeps), the override must keep the platoon robot's payload, not set 0."""
+        data = handler(self)
+        if "payload" not in self.model_fields_set:
+            data.pop("payload", None)
+        return data
 
 
 class PayloadEvent(StrictModel):
