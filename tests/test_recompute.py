@@ -14,7 +14,10 @@ Every pair of parameters that could be confused is distinct: ε_v ≠ ε_ω, φ_
 of the standard law. The run starts at s = 50 m so that every robot crosses both bumps
 (§11) and the leader passes the path's closing point (the arc-length wrap of §9.4); it
 has a constant and a sinusoidal disturbance (§5.1) so that ε_true holds every term of
-§7.8.
+§7.8; the last robot carries a payload and has weak motors (a per-robot override), so
+its wheel torques saturate (§2.4) and a robot's own mass enters its ε_true. With these
+gains the printed law (``proposed``) loses that robot: its run diverges and is cut
+(§9.10), which the recomputation covers as well.
 
 Tolerances: the parquet holds the very samples the engine summed, so sums agree to
 rounding (rtol 1e-9: the kernel adds sequentially, numpy pairwise). The law's outputs are
@@ -49,7 +52,10 @@ from platoonlab.scenario import validate
 
 RTOL = 1e-9
 #: The ``paper`` robot preset (docs/model.md §2.5) and the wheel torque limit (§2.4).
-MASS, INERTIA, WHEEL_RADIUS, HALF_TRACK, TORQUE_LIMIT = 1.64, 0.024, 0.033, 0.1435, 10.5
+PAPER_ROBOT = {"mass": 1.64, "inertia": 0.024, "wheel_radius": 0.033, "half_track": 0.1435,
+               "torque_limit": 10.5}  # fmt: skip
+#: The last robot: +0.3 kg, wheel torques clipped at 0.12 N·m.
+OVERRIDE = {"index": 2, "payload": 0.3, "torque_limit": 0.12}
 #: Just above sample 400: the steady window starts at ⌈t_s/T_c⌉ = 401 (docs/model.md §9.2)
 #: only if the ceiling is taken as written (a floor, a round or a rounding tolerance
 #: wider than 10⁻⁹ samples all give 400).
@@ -63,7 +69,7 @@ PROPOSED = {"type": "proposed_asmc", "phi_v": 0.45, "phi_w": 0.13, "lambda_v": 3
             "alpha_w0": 4.9, "alpha_w1": 5.2, "alpha_v2": 1.4,
             "initial_gains": {"K_v0": 0.011, "K_v1": 0.013, "K_w2": 0.017, "K_w0": 0.019,
                               "K_w1": 0.023, "K_v2": 0.029}}  # fmt: skip
-#: Gains of each law's state, in the order of its log columns, and what drives them.
+#: The adaptive gains of each law, as the time series names them.
 STANDARD_GAINS = ("K_v", "K_w")
 PROPOSED_GAINS = ("K_v0", "K_v1", "K_w2", "K_w0", "K_w1", "K_v2")
 
@@ -85,6 +91,7 @@ def out(tmp_path_factory: pytest.TempPathFactory) -> Output:
                          platoon__start_s=50.0)  # fmt: skip
     data["disturbance"] = {"force": 0.05, "torque": -0.004, "force_amplitude": 0.1,
                            "torque_amplitude": 0.01, "frequency": 0.7}  # fmt: skip
+    data["platoon"]["overrides"] = [OVERRIDE]
     data["controllers"] = {"standard": STANDARD, "proposed": PROPOSED,
                            "lyapunov": PROPOSED | {"cross_adaptation": "lyapunov"}}  # fmt: skip
     world = world_from(data)
@@ -97,6 +104,18 @@ def out(tmp_path_factory: pytest.TempPathFactory) -> Output:
 
 
 # ------------------------------------------------------------------ recomputation
+
+
+def _robot(cfg: dict[str, Any], r: int) -> dict[str, float]:
+    """Robot r's parameters: the preset, the platoon robot's values, then r's overrides in
+    order, the payload added to the mass (docs/model.md §2.5)."""
+    pl = cfg["platoon"]
+    assert pl["robot"]["preset"] == "paper"
+    vals, payload = dict(PAPER_ROBOT), pl["robot"].get("payload", 0.0)
+    for o in [pl["robot"], *(o for o in pl["overrides"] if o["index"] == r)]:
+        vals |= {k: o[k] for k in PAPER_ROBOT if o.get(k) is not None}
+        payload = o.get("payload", payload)
+    return vals | {"mass": vals["mass"] + payload}
 
 
 def _series(out: Output, controller: str) -> tuple[list[str], dict[str, np.ndarray]]:
@@ -164,9 +183,10 @@ def _lumped_uncertainty(ch: dict[str, np.ndarray], r: int, cfg: dict[str, Any],
     gravity along the heading (§4.1, §4.2), the disturbance at t_k (§5.1); v̇_c, ω̇_c as
     central differences of the logged commands (one-sided at the ends).
     """
-    arena, L = cfg["arena"], HALF_TRACK
+    arena, rob = cfg["arena"], _robot(cfg, r)
+    L, m, J = rob["half_track"], rob["mass"], rob["inertia"]
     x, y, th, v, w = (ch[k][r] for k in ("x", "y", "theta", "v", "omega"))
-    half_mg = MASS * arena["gravity"] / 2
+    half_mg = m * arena["gravity"] / 2
     f, g = [], []
     for xw, yw, vw in ((x + L * np.sin(th), y - L * np.cos(th), v + w * L),
                        (x - L * np.sin(th), y + L * np.cos(th), v - w * L)):  # fmt: skip
@@ -192,8 +212,8 @@ def _lumped_uncertainty(ch: dict[str, np.ndarray], r: int, cfg: dict[str, Any],
         du[0], du[-1] = (u[1] - u[0]) / T, (u[-1] - u[-2]) / T
         return du
 
-    eps_v = -(d_v + g_v + MASS * rate(ch["v_c"][r]) + f_v - MASS * ctrl["phi_v"] * ch["e_v"][r])
-    eps_w = -(d_w + g_w + INERTIA * rate(ch["omega_c"][r]) + f_w - INERTIA * ctrl["phi_w"] * ch["e_omega"][r])
+    eps_v = -(d_v + g_v + m * rate(ch["v_c"][r]) + f_v - m * ctrl["phi_v"] * ch["e_v"][r])
+    eps_w = -(d_w + g_w + J * rate(ch["omega_c"][r]) + f_w - J * ctrl["phi_w"] * ch["e_omega"][r])
     return eps_v, eps_w
 
 
@@ -215,9 +235,16 @@ def expected_controller(out: Output, controller: str) -> tuple[dict[str, Any], d
     R, K = ch["x"].shape
     T_c, gap = cfg["timing"]["control_period"], cfg["platoon"]["gap"]
     k = np.rint(ch["t"][0] / T_c).astype(int)
-    assert (k == np.arange(K)).all() and K == round(cfg["timing"]["duration"] / T_c) + 1  # §9.1
+    # §9.1: k = 0 … K; a diverged run holds the samples before its divergence (§9.10)
+    assert (k == np.arange(K)).all()
+    status = out.metrics["runs"][controller]
+    if K == round(cfg["timing"]["duration"] / T_c) + 1:
+        assert status == {"status": "completed"}
+    else:
+        assert status["status"] == "diverged" and status["robot"] in robots
+        assert math.isclose(status["time_s"], K * T_c, rel_tol=1e-12)
     steady = k >= math.ceil(cfg["timing"]["steady_after"] / T_c)  # §9.2
-    T = cfg["timing"]["duration"]  # §9.7: T, the run's duration
+    T = (K - 1) * T_c  # §9.7: T, the run's duration (the span of its samples)
     ex, ey = ch["x_ref"] - ch["x"], ch["y_ref"] - ch["y"]
     tv = {key: np.abs(np.diff(ch[name], axis=1)).sum(1) / T
           for key, name in (("tv_F", "F"), ("tv_tau", "tau"), ("tv_tau_r", "tau_r"), ("tv_tau_l", "tau_l"))}
@@ -318,22 +345,30 @@ def expected(out: Output) -> dict[str, tuple[dict[str, Any], dict[str, Any]]]:
 # ------------------------------------------------------------------ metrics.json
 
 
-def test_the_run_covers_bumps_zones_and_the_paths_closing_point(out: Output, expected) -> None:
-    """The regions the recomputation checks are not empty (so a wrong split shows)."""
+def test_the_run_covers_bumps_zones_saturation_and_the_paths_closing_point(out: Output, expected) -> None:
+    """What the recomputation checks is not empty (so a wrong split or a wrong limit shows)."""
+    assert out.metrics["runs"]["standard"] == out.metrics["runs"]["lyapunov"] == {"status": "completed"}
+    limit = _robot(out.config, 2)["torque_limit"]
     for c, (m, _) in expected.items():
-        assert out.metrics["runs"][c] == {"status": "completed"}
-        for b in ("bump1", "bump2"):
-            assert all(r["n"] > 50 for r in m["bumps"][b]["robots"]), (c, b)
-        assert all(m["zones"][q]["robots"][r]["n"] > 0 for q, r in (("Q1", 0), ("Q2", 2), ("Q4", 1)))
         _, ch = _series(out, c)
-        assert ch["s_path"][0, 0] == 50.0 and ch["s_path"][0, -1] < 5.0  # the leader wrapped
+        # a diverged run (the printed law loses robot3 after the steady window starts) is
+        # required to show its leader crossing the bumps only
+        assert ch["t"][0, -1] > STEADY_AFTER
+        crossed = m["bumps"]["bump1"]["robots"] + m["bumps"]["bump2"]["robots"]
+        done = out.metrics["runs"][c]["status"] == "completed"
+        assert all(r["n"] > 50 for r in (crossed if done else crossed[::3])), c
+        assert all(sum(r["n"] for r in m["zones"][z]["robots"]) > 0 for z in ("Q1", "Q2", "Q4")[1 - done:]), c
+        assert (np.abs(ch["tau_r"][2]) == limit).sum() > 50, c
         assert 0.0 < m["sliding"]["robots"][0]["in_layer_v"] < 1.0
+    _, ch = _series(out, "standard")
+    assert ch["s_path"][0, 0] == 50.0 and ch["s_path"][0, -1] < 5.0  # the leader wrapped
 
 
 def test_metrics_json_is_the_recomputation(out: Output, expected) -> None:
     m = out.metrics
+    completed = all(r == {"status": "completed"} for r in m["runs"].values())
     assert (m["scenario"], m["engine"], m["platoonlab"], m["status"]) == (
-        "paper-short", "embedded", __version__, "completed")  # fmt: skip
+        "paper-short", "embedded", __version__, "completed" if completed else "diverged")  # fmt: skip
     assert m["duration_s"] == out.config["timing"]["duration"]
     assert set(m) == {"scenario", "engine", "platoonlab", "status", "duration_s", "runs", "controllers",
                       "string_stability"}  # fmt: skip
@@ -496,14 +531,16 @@ def test_the_logged_laws_follow_docs_model_7(out: Output, controller: str) -> No
     np.testing.assert_allclose(ch["rho_w"], rho_w, rtol=RTOL, atol=1e-15)
     F = -ctrl["lambda_v"] * sv - rho_v * np.clip(sv / ctrl["eps_v"], -1, 1)
     tau = -ctrl["lambda_w"] * sw - rho_w * np.clip(sw / ctrl["eps_w"], -1, 1)
-    tq_r = np.clip(WHEEL_RADIUS / 2 * (F + tau / HALF_TRACK), -TORQUE_LIMIT, TORQUE_LIMIT)
-    tq_l = np.clip(WHEEL_RADIUS / 2 * (F - tau / HALF_TRACK), -TORQUE_LIMIT, TORQUE_LIMIT)
-    np.testing.assert_allclose(ch["tau_r"], tq_r, rtol=RTOL, atol=1e-12)
-    np.testing.assert_allclose(ch["tau_l"], tq_l, rtol=RTOL, atol=1e-12)
-    # the logged F and τ are what the clipped wheels applied (§2.4)
-    np.testing.assert_allclose(ch["F"], (ch["tau_r"] + ch["tau_l"]) / WHEEL_RADIUS, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(ch["tau"], (ch["tau_r"] - ch["tau_l"]) * HALF_TRACK / WHEEL_RADIUS,
-                               rtol=1e-12, atol=1e-12)  # fmt: skip
+    for r in range(F.shape[0]):
+        rob = _robot(out.config, r)
+        R, L, lim = rob["wheel_radius"], rob["half_track"], rob["torque_limit"]
+        tq_r = np.clip(R / 2 * (F[r] + tau[r] / L), -lim, lim)
+        tq_l = np.clip(R / 2 * (F[r] - tau[r] / L), -lim, lim)
+        np.testing.assert_allclose(ch["tau_r"][r], tq_r, rtol=RTOL, atol=1e-12)
+        np.testing.assert_allclose(ch["tau_l"][r], tq_l, rtol=RTOL, atol=1e-12)
+        # the logged F and τ are what the clipped wheels applied, not what the law asked (§2.4)
+        np.testing.assert_allclose(ch["F"][r], (tq_r + tq_l) / R, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ch["tau"][r], (tq_r - tq_l) * L / R, rtol=1e-12, atol=1e-12)
 
 
 def test_the_references_and_the_kinematic_law(out: Output) -> None:
@@ -579,6 +616,26 @@ def test_proposed_law_uses_each_channels_own_parameters_and_initial_gains(cross:
     assert list(z) == pytest.approx([0.01 + ev * T, -0.1 + ew * T, *want], rel=1e-13)
 
 
+# ------------------------------------------------------------------ the scenario written
+
+
+def test_scenario_toml_reproduces_every_robot(out: Output) -> None:
+    """scenario.toml validates to the robots of the run: an override that leaves out the
+    payload keeps the platoon robot's (docs/model.md §2.5), also after a dump and reload."""
+    from platoonlab.scenario.compile import compile_scenario
+    from platoonlab.scenario.load import to_toml
+
+    data = scenario_dict("paper-short")
+    data["platoon"]["robot"]["payload"] = 0.4
+    data["platoon"]["overrides"] = [{"index": 1, "torque_limit": 0.2}, {"index": 2, "payload": 0.0}]
+    sc = validate(data)
+    for again in (validate(tomllib.loads(to_toml(sc))), validate(sc.model_dump(mode="json")), sc):
+        robots = compile_scenario(again).robots
+        assert [r.mass for r in robots] == pytest.approx([2.04, 2.04, 1.64], rel=1e-12)  # payload added
+        assert [r.torque_limit for r in robots] == [10.5, 0.2, 10.5]
+    assert [_robot(out.config, r)["mass"] for r in range(3)] == pytest.approx([1.64, 1.64, 1.94])
+
+
 # ------------------------------------------------------------------ the scenario's tolerances
 
 
@@ -596,6 +653,8 @@ def test_timing_multiples_are_checked_to_a_part_in_a_million() -> None:
             return False
         return True
 
+    period = 0.01 * (1 + 1e-5)  # 10.0001 physics steps, with a duration of 1000 such periods
     assert valid(control_period=0.01 * (1 + 1e-12), duration=10.0 * (1 + 1e-12))
-    assert not valid(control_period=0.01 * (1 + 1e-5))
+    assert valid(dt=period / 10, control_period=period, duration=1000 * period)
+    assert not valid(control_period=period, duration=1000 * period)
     assert not valid(duration=10.0 * (1 + 1e-5))
