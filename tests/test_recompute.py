@@ -616,6 +616,28 @@ def test_proposed_law_uses_each_channels_own_parameters_and_initial_gains(cross:
     assert list(z) == pytest.approx([0.01 + ev * T, -0.1 + ew * T, *want], rel=1e-13)
 
 
+# ------------------------------------------------------------------ the verdict on known gains
+
+
+@pytest.mark.parametrize(("gain", "pairs", "verdict"), [
+    (1.0, 3, "string stable"), (1.049, 15, "holds together"),  # growth 1.049^14 = 1.96
+    (1.049, 16, "string unstable"),  # every gain ≤ 1.05 but growth 1.049^15 = 2.05 > 2
+    (1.06, 2, "string unstable"), (1.2, 2, "string unstable"),
+])  # fmt: skip
+def test_string_stability_verdict_follows_docs_model_9_9(gain: float, pairs: int, verdict: str) -> None:
+    """Every ℓ2 gain ≤ 1: string stable; ≤ 1.05 with the last pair's RMS gap error at most
+    twice the first's: holds together (the arena criterion); otherwise string unstable."""
+    from platoonlab.metrics.string_stability import string_stability
+
+    rms = [0.01 * gain**i for i in range(pairs)]
+    summary = {"pairs": [{"name": f"robot{i + 1}-robot{i + 2}", "rms_gap": v, "rms_gap_steady": v / 2,
+                          "max_gap": 3 * v} for i, v in enumerate(rms)]}  # fmt: skip
+    ss = string_stability(summary)
+    assert ss["verdict"] == verdict
+    assert ss["worst_l2_gain"] == pytest.approx(gain, rel=1e-12)
+    assert ss["growth"] == pytest.approx(gain ** (pairs - 1), rel=1e-12)
+
+
 # ------------------------------------------------------------------ the scenario written
 
 
