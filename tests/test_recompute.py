@@ -223,10 +223,6 @@ def _pool(block: list[dict[str, Any]], key: str) -> float:
     return math.sqrt(sum(b["n"] * b[key] ** 2 for b in block if b["n"]) / n) if n else math.nan
 
 
-def _ratio(a: float | None, b: float | None) -> float:
-    return math.nan if a is None or b is None or not b or math.isnan(a) or math.isnan(b) else a / b
-
-
 def expected_controller(out: Output, controller: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """The ``controllers[c]`` and ``string_stability[c]`` blocks of metrics.json, recomputed."""
     cfg = out.config
@@ -318,7 +314,7 @@ def expected_controller(out: Output, controller: str) -> tuple[dict[str, Any], d
 
 
 def assert_same(actual: Any, expected: Any, where: str = "") -> None:
-    """Same structure and keys; numbers within RTOL; None for NaN on either side."""
+    """Same structure and keys; numbers within RTOL; None (JSON null: no sample) where expected."""
     if isinstance(expected, dict):
         assert isinstance(actual, dict) and set(actual) == set(expected), (where, set(actual) ^ set(expected))
         for key in expected:
