@@ -25,6 +25,8 @@ from platoonlab.scenario.load import builtin, validate
 QUICK_DURATION = 6.0
 #: Replicas of the paper's ensemble, full and quick (docs/model.md §12.2).
 ENSEMBLE, QUICK_ENSEMBLE = 32, 4
+#: Replicas of the soft start's engine comparison (MuJoCo runs them one after another).
+COMPARE_ENSEMBLE = 8
 
 
 def _silent(_msg: str) -> None:

@@ -18,7 +18,7 @@ import numpy as np
 
 from platoonlab.engine.outcome import run_keeping_divergence
 from platoonlab.engine.result import RunResult
-from platoonlab.findings.context import Context, clean, divergence, source
+from platoonlab.findings.context import COMPARE_ENSEMBLE, QUICK_ENSEMBLE, Context, clean, divergence, source
 from platoonlab.scenario.compile import CompiledScenario
 from platoonlab.scenario.load import to_toml, validate
 
@@ -129,11 +129,16 @@ def soft_start(ctx: Context) -> dict[str, Any]:
         path = ctx.work / "soft-start.toml"
         path.write_text(to_toml(validate(ctx.scenario_data("soft-start"))))
         spec = str(path)
-    ctx.say("compare-engines soft-start: both controllers on both engines (MuJoCo takes a while)")
+    n = QUICK_ENSEMBLE if ctx.quick else COMPARE_ENSEMBLE
+    ctx.say(f"compare-engines soft-start --ensemble {n}: both controllers on both engines (MuJoCo is slow)")
     with _quiet():
-        report = compare_engines(spec, None, ctx.work / "soft-start-compare")
-    sec = source("platoonlab compare-engines soft-start", "soft-start",
+        report = compare_engines(spec, None, ctx.work / "soft-start-compare", ensemble=n)
+    sec = source(f"platoonlab compare-engines soft-start --ensemble {n}", "soft-start",
                  duration_s=validate(ctx.scenario_data("soft-start")).timing.duration)  # fmt: skip
+    sec["ensemble"] = {eng: {"size": a["ensemble"]["size"], "start_offset_m": a["ensemble"]["start_offset"],
+                             "runs": a["ensemble"]["runs"],
+                             "sensitive": {c: v["sensitive"] for c, v in a["sensitivity"].items()}}
+                       for eng, a in report["answers"].items()}  # fmt: skip
     sec["runs"] = [{k: r[k] for k in ("engine", "controller", "diverged", "simulated_s")}
                    for r in report["runs"]]  # fmt: skip
     sec["metrics"] = {}
