@@ -367,7 +367,7 @@ def test_metrics_json_is_the_recomputation(out: Output, expected) -> None:
         "paper-short", "embedded", __version__, "completed" if completed else "diverged")  # fmt: skip
     assert m["duration_s"] == out.config["timing"]["duration"]
     assert set(m) == {"scenario", "engine", "platoonlab", "status", "duration_s", "runs", "controllers",
-                      "string_stability"}  # fmt: skip
+                      "string_stability", "claims", "ensemble", "sensitivity"}  # fmt: skip
     assert list(m["controllers"]) == list(out.config["controllers"])
     for c, (summary, ss) in expected.items():
         got = dict(m["controllers"][c])
@@ -377,6 +377,23 @@ def test_metrics_json_is_the_recomputation(out: Output, expected) -> None:
             "tv_F", "tv_tau", "tv_tau_r", "tv_tau_l"}  # fmt: skip
         assert_same(got, summary, c)
         assert_same(m["string_stability"][c], ss, f"string_stability.{c}")
+
+
+def test_claims_are_the_recomputation(out: Output) -> None:
+    """One replica per law: each claim is the sign of proposed − standard (docs/model.md §12.4),
+    or does not hold where only the proposed law diverged."""
+    m = out.metrics
+    assert m["ensemble"]["size"] == 1 and m["ensemble"]["compared"] == ["proposed", "standard"]
+    prop_lost = m["runs"]["proposed"]["status"] != "completed"
+    assert prop_lost and m["runs"]["standard"]["status"] == "completed"  # the case this scenario sets up
+    keys = {(c["claim"], c["window"]) for c in m["claims"]}
+    assert {("tracking", "whole"), ("gap", "steady"), ("growth", "whole"), ("chattering", "whole")} <= keys
+    for c in m["claims"]:
+        assert c["verdict"] == "does not hold" and c["n"] == 0 and c["proposed_diverged"] == 1, c
+        assert "the proposed law diverged in 1 of 1" in c["note"]
+    assert set(m["sensitivity"]) == set(out.config["controllers"])
+    for c, sens in m["sensitivity"].items():
+        assert sens["delta_m"] == 1e-9 and sens["twins"] == 2 and isinstance(sens["sensitive"], bool), c
 
 
 # ------------------------------------------------------------------ tables
@@ -391,9 +408,29 @@ def _keyed(df: pd.DataFrame, keys: list[str]) -> dict[tuple[Any, ...], dict[str,
     return rows
 
 
+def _stopped(run: dict[str, Any]) -> str:
+    """What a table says of a diverged run's rows (docs/model.md §9.10)."""
+    return f"diverged at {run['time_s']:.2f} s ({run['robot']}): values cover t < {run['time_s']:.2f} s"
+
+
+def _check_stopped(out: Output, stem: str, got: pd.DataFrame) -> pd.DataFrame:
+    """The ``stopped`` columns say which run diverged, when and where; ``got`` without them."""
+    diverged = {c: r for c, r in out.metrics["runs"].items() if r["status"] != "completed"}
+    cols = [c for c in got.columns if c.startswith("stopped")]
+    for col in cols:
+        if col == "stopped":
+            want = [_stopped(diverged[c]) if c in diverged else "" for c in got["controller"]]
+            assert list(got[col].fillna("")) == want, (stem, col)
+        else:
+            assert (got[col] == _stopped(diverged[col[len("stopped "):]])).all(), (stem, col)
+    named = {c[len("stopped "):] for c in cols if c != "stopped"}
+    assert named <= set(diverged) and (bool(cols) == bool(diverged)), (stem, cols)
+    return got.drop(columns=cols)
+
+
 def assert_table(out: Output, stem: str, rows: list[dict[str, Any]], keys: list[str]) -> None:
     """The CSV holds exactly ``rows`` (any row and column order), numbers within RTOL."""
-    got = pd.read_csv(out.folder / f"{stem}.csv")
+    got = _check_stopped(out, stem, pd.read_csv(out.folder / f"{stem}.csv"))
     want = pd.DataFrame(rows)
     assert set(got.columns) == set(want.columns), (stem, set(got.columns) ^ set(want.columns))
     g, w = _keyed(got, keys), _keyed(want[list(got.columns)], keys)
