@@ -22,8 +22,10 @@ $(VENV)/.test-installed: pyproject.toml | $(VENV)/bin/python
 run: $(VENV)/.run-installed
 	$(VENV)/bin/platoonlab paper --out results/paper
 
+# Tests run on up to 4 processes (2 on a 2-core machine): the suite is mostly compiling and
+# waiting on subprocesses, so two workers about halve it.
 test: $(VENV)/.test-installed
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --maxprocesses=4
 
 lint: $(VENV)/.test-installed
 	$(VENV)/bin/ruff check src tests bench
