@@ -253,6 +253,8 @@ def test_a_nominal_run_that_completes_where_replicas_diverge_is_called_fragile()
            "runs": {"proposed": {"replicas": 16, "diverged": 13, "nominal_diverged": False},
                     "standard": {"replicas": 16, "diverged": 2, "nominal_diverged": True}}}  # fmt: skip
     lines = answer_lines({"ensemble": ens})
+    # a single run of laws that are not the paper's pair has no claims, so no word on their CI
+    assert answer_lines({"ensemble": {"size": 1}, "claims": []}) == []
     fragile = [ln for ln in lines if ln.startswith("FRAGILE")]
     assert fragile == ["FRAGILE: proposed's nominal run completed, but 13 of 16 replicas diverged: "
                        "the single "

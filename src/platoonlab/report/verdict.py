@@ -222,7 +222,7 @@ def answer_lines(metrics: dict[str, Any]) -> list[str]:
                 out.append(
                     f"{c}: {r['diverged']} of {r['replicas']} replicas diverged (left out of its means)."
                 )
-    else:
+    elif metrics.get("claims"):
         out.append("A single run: the verdicts have no confidence interval (run with --ensemble N for one).")
     for c, s in (metrics.get("sensitivity") or {}).items():
         flag = "SENSITIVE" if s["sensitive"] else "well conditioned"
