@@ -32,6 +32,11 @@ def _pooled(items: list[dict[str, Any]]) -> float:
     return math.sqrt(sum(i["n"] * (i["rms_x"] ** 2 + i["rms_y"] ** 2) for i in items if i["n"]) / n)
 
 
+def _suffix(window: str) -> str:
+    """The summary key suffix of a window: ``""`` (whole run) or ``"_steady"``."""
+    return "" if window == "whole" else "_steady"
+
+
 def tracking(window: str) -> Metric:
     """RMS position error over the platoon, √(mean over robots of rms_x² + rms_y²) (m).
 
@@ -40,7 +45,7 @@ def tracking(window: str) -> Metric:
     window : {"whole", "steady"}
         The whole run or from timing.steady_after on.
     """
-    sfx = "" if window == "whole" else "_steady"
+    sfx = _suffix(window)
     return lambda s: math.sqrt(np.mean([r[f"rms_x{sfx}"] ** 2 + r[f"rms_y{sfx}"] ** 2 for r in s["robots"]]))
 
 
@@ -52,7 +57,7 @@ def gap(window: str) -> Metric:
     window : {"whole", "steady"}
         The whole run or from timing.steady_after on.
     """
-    sfx = "" if window == "whole" else "_steady"
+    sfx = _suffix(window)
     return lambda s: math.sqrt(np.mean([p[f"rms_gap{sfx}"] ** 2 for p in s["pairs"]]))
 
 
@@ -64,7 +69,7 @@ def growth(window: str) -> Metric:
     window : {"whole", "steady"}
         The whole run or from timing.steady_after on.
     """
-    sfx = "" if window == "whole" else "_steady"
+    sfx = _suffix(window)
     return lambda s: s["pairs"][-1][f"rms_gap{sfx}"] / s["pairs"][0][f"rms_gap{sfx}"]
 
 
