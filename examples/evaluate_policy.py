@@ -6,7 +6,10 @@ The agent drives the last follower (robot 2) of ``paper-short`` with zone fricti
 ±20 % at each reset; the leader and the first follower run the standard ASMC. Three
 policies are compared over the same seeded episodes: uniform random wheel torques, a
 hand-written proportional policy on the observation (a stand-in for a trained network:
-any callable obs -> action works) and the built-in proposed ASMC as the baseline.
+any callable obs -> action works) and the built-in standard ASMC as the baseline.
+Actions are wheel torques in units of the env's ``torque_scale`` (8 traction-limited
+torques by default, which the standard ASMC's torques fit in; the proposed ASMC's
+peaks need ``action_scale=40``). ``examples/train_residual_policy.py`` trains a policy.
 """
 
 from __future__ import annotations
@@ -15,9 +18,8 @@ import gymnasium as gym
 import numpy as np
 
 import platoonlab.gym as pg
-from platoonlab.engine.batch import LAW_INPUTS
 
-EV, EW = LAW_INPUTS.index("e_v"), LAW_INPUTS.index("e_omega")
+EV, EW = pg.OBSERVATION_NAMES.index("e_v"), pg.OBSERVATION_NAMES.index("e_omega")
 
 
 def evaluate(env: gym.Env, policy, episodes: int = 3) -> tuple[float, int]:  # noqa: ANN001
@@ -36,9 +38,9 @@ def evaluate(env: gym.Env, policy, episodes: int = 3) -> tuple[float, int]:  # n
 
 
 def proportional(obs: np.ndarray) -> np.ndarray:
-    """Wheel torques from the velocity errors: a P law on (e_v, e_ω), mixed to the wheels."""
-    f = -8.0 * obs[EV]
-    tau = -1.5 * obs[EW]
+    """Wheel torques from the velocity errors: a P law on (e_v, e_ω) (normalised), mixed to the wheels."""
+    f = -16.0 * obs[EV]
+    tau = -2.0 * obs[EW]
     return np.clip(np.array([f + tau, f - tau], dtype=np.float32), -1.0, 1.0)
 
 
@@ -48,7 +50,7 @@ def main() -> None:
     policies = {
         "random": lambda o: rng.uniform(-1.0, 1.0, 2).astype(np.float32),
         "proportional": proportional,
-        "proposed ASMC": pg.BaselinePolicy(env, "proposed"),
+        "standard ASMC": pg.BaselinePolicy(env, "standard"),
     }
     for name, pol in policies.items():
         mean, steps = evaluate(env, pol)

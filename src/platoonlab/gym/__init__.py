@@ -6,10 +6,13 @@
     import platoonlab.gym  # noqa: F401
 
     env = gym.make("platoonlab/Platoon-v0", robot=2)          # one follower
+    res = gym.make("platoonlab/Platoon-v0", robot=2, residual="standard",
+                   render_mode="rgb_array")                     # on top of the ASMC
     vec = gym.make_vec("platoonlab/Platoon-v0", num_envs=1024,
                        vectorization_mode="vector_entry_point")  # one batch
 
-Spaces, reward and episodes: :mod:`platoonlab.gym.env`.
+Spaces, reward, episodes and info: :mod:`platoonlab.gym.env`; the observation's
+names, units and normalisation and the actions' torque unit: :mod:`platoonlab.gym.spaces`.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from __future__ import annotations
 import gymnasium
 
 from platoonlab.gym.env import BaselinePolicy, PlatoonEnv, PlatoonVecEnv
+from platoonlab.gym.spaces import N_FEATURES, OBSERVATION_NAMES, OBSERVATION_UNITS
 
 ENV_ID = "platoonlab/Platoon-v0"
 
@@ -27,4 +31,5 @@ if ENV_ID not in gymnasium.registry:
         vector_entry_point="platoonlab.gym.env:PlatoonVecEnv",
     )
 
-__all__ = ["ENV_ID", "BaselinePolicy", "PlatoonEnv", "PlatoonVecEnv"]
+__all__ = ["ENV_ID", "N_FEATURES", "OBSERVATION_NAMES", "OBSERVATION_UNITS", "BaselinePolicy", "PlatoonEnv",
+           "PlatoonVecEnv"]  # fmt: skip
