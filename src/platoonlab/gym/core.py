@@ -198,7 +198,8 @@ class Worlds:
     def raw(self) -> np.ndarray:
         """The agent's robots' features in physical units, (W, n, N_FEATURES) float64."""
         sb = self.sb
-        return np.concatenate([sb.inp[:, self.robots], sb.obs[:, self.robots]], axis=-1)
+        idx = slice(None) if len(self.robots) == self.base.n_robots else self.robots
+        return np.concatenate([sb.inp[:, idx], sb.obs[:, idx]], axis=-1)
 
     def observe(self) -> np.ndarray:
         """The normalised observation (W, n, N_FEATURES) float32 in [−1, 1]."""

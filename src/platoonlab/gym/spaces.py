@@ -52,7 +52,7 @@ OBSERVATION_UNITS: tuple[str, ...] = (
 )  # fmt: skip
 N_FEATURES = len(OBSERVATION_NAMES)
 #: Features that are angles, wrapped to (−π, π] before scaling (e3 already is).
-_WRAPPED = ("theta_meas", "theta_ref")
+_WRAPPED_AT = tuple(OBSERVATION_NAMES.index(n) for n in ("theta_meas", "theta_ref"))
 #: Default ``action_scale`` (multiples of τ_μ) of direct and of residual actions.
 DIRECT_SCALE, RESIDUAL_SCALE = 8.0, 1.0
 
@@ -101,12 +101,13 @@ def normalise(raw: np.ndarray, offset: np.ndarray, scale: np.ndarray) -> np.ndar
     offset, scale : ndarray, shape (N_FEATURES,)
         From :func:`observation_normalisation`.
     """
-    x = raw.astype(np.float64, copy=True)
-    for n in _WRAPPED:
-        i = OBSERVATION_NAMES.index(n)
+    x = raw - offset  # a new array (every wrapped angle has offset 0)
+    for i in _WRAPPED_AT:
         x[..., i] = np.pi - np.mod(np.pi - x[..., i], 2.0 * np.pi)  # to (−π, π]
-    x = np.nan_to_num((x - offset) / scale, nan=0.0, posinf=1.0, neginf=-1.0)
-    return np.clip(x, -1.0, 1.0).astype(np.float32)
+    x /= scale
+    np.clip(x, -1.0, 1.0, out=x)  # ±inf to ±1
+    x[np.isnan(x)] = 0.0
+    return x.astype(np.float32)
 
 
 def traction_torque(w: CompiledScenario) -> np.ndarray:
