@@ -42,7 +42,7 @@ def test_adaptive_gain_update_matches_closed_form_for_constant_s() -> None:
     S, alpha, K0, dt = 0.8, 2.5, 0.01, 0.01
     k = K0
     for n in range(1, 501):
-        k = adapt(k, S, alpha, dt, 1e-9)
+        k = adapt(k, S, alpha, dt, 1e-9, math.inf)
         t = n * dt
         assert k == pytest.approx(S / alpha + (K0 - S / alpha) * math.exp(-alpha * t), rel=1e-12)
 
@@ -100,8 +100,8 @@ def test_cross_adaptation_drives(cross: str) -> None:
     # first step: xi = |e| (integral 0), s = e
     drive_w2 = (abs(ew) if cross == "paper" else abs(ev)) * abs(ew)
     drive_v2 = (abs(ev) if cross == "paper" else abs(ew)) * abs(ev)
-    assert z[4] == pytest.approx(adapt(0.01, drive_w2, cfg.alpha_w2, dt, 1e-6), rel=1e-14)
-    assert z[7] == pytest.approx(adapt(0.01, drive_v2, cfg.alpha_v2, dt, 1e-6), rel=1e-14)
+    assert z[4] == pytest.approx(adapt(0.01, drive_w2, cfg.alpha_w2, dt, 1e-6, math.inf), rel=1e-14)
+    assert z[7] == pytest.approx(adapt(0.01, drive_v2, cfg.alpha_v2, dt, 1e-6, math.inf), rel=1e-14)
 
 
 def test_sign_switching_is_the_pure_law() -> None:
@@ -121,7 +121,7 @@ def test_standard_law_single_gain_per_channel() -> None:
     standard_asmc_law(c.params, z, np.array([0.02, -0.01, 0, 0, 0, 0, 0, 0.0]), 0.01, out)
     assert out[0] == pytest.approx(-3.0 * 0.02 - 0.01 * (0.02 / 0.05), rel=1e-14)
     assert out[1] == pytest.approx(-2.0 * -0.01 - 0.01 * (-0.01 / 0.05), rel=1e-14)
-    assert z[2] == pytest.approx(adapt(0.01, 0.02, 2.5, 0.01, 1e-6), rel=1e-14)
+    assert z[2] == pytest.approx(adapt(0.01, 0.02, 2.5, 0.01, 1e-6, math.inf), rel=1e-14)
 
 
 @pytest.mark.parametrize("cross", ["paper", "lyapunov"])

@@ -13,7 +13,15 @@ from typing import Annotated
 import typer
 
 from platoonlab import __version__
-from platoonlab.cli import analysis_cmds, core, export_cmds, findings_cmds, mujoco_cmds, sweep_cmds
+from platoonlab.cli import (
+    analysis_cmds,
+    core,
+    export_cmds,
+    findings_cmds,
+    margins_cmds,
+    mujoco_cmds,
+    sweep_cmds,
+)
 from platoonlab.cli.common import set_verbosity
 
 app = typer.Typer(
@@ -68,6 +76,7 @@ analysis_cmds.register(app)
 sweep_cmds.register(app)
 export_cmds.register(app)
 findings_cmds.register(app)
+margins_cmds.register(app)
 
 
 def main() -> None:

@@ -23,13 +23,13 @@ from platoonlab.engine.jit import njit
 PROPOSED_PARAMS = (
     "phi_v", "phi_w", "lambda_v", "lambda_w", "eps_v", "eps_w",
     "alpha_v0", "alpha_v1", "alpha_w2", "alpha_w0", "alpha_w1", "alpha_v2",
-    "switching", "cross_adaptation", "gain_floor",
+    "switching", "cross_adaptation", "gain_floor", "gain_ceiling",
 )  # fmt: skip
 PROPOSED_STATE = ("int_ev", "int_ew", "K_v0", "K_v1", "K_w2", "K_w0", "K_w1", "K_v2")
 
 STANDARD_PARAMS = (
     "phi_v", "phi_w", "lambda_v", "lambda_w", "eps_v", "eps_w",
-    "alpha_v", "alpha_w", "switching", "gain_floor",
+    "alpha_v", "alpha_w", "switching", "gain_floor", "gain_ceiling",
 )  # fmt: skip
 STANDARD_STATE = ("int_ev", "int_ew", "K_v", "K_w")
 
@@ -63,11 +63,12 @@ def switch(s: float, eps: float, mode: float) -> float:
 
 
 @njit(cache=True)
-def adapt(k: float, drive: float, alpha: float, dt: float, floor: float) -> float:
+def adapt(k: float, drive: float, alpha: float, dt: float, floor: float, ceiling: float) -> float:
     """Exact ZOH step of ``K̇ = drive − α K`` (paper eqs. adaptivelaw_force/torque).
 
     Solution over one period with ``drive`` held: ``K e^{−αT} + (drive/α)(1 − e^{−αT})``;
-    clamped at ``floor`` to keep the gain positive (docs/model.md §7.5).
+    clamped at ``floor`` to keep the gain positive and projected onto ``ceiling``
+    (docs/model.md §7.5; an infinite ceiling leaves the paper's law unchanged).
 
     Parameters
     ----------
@@ -81,9 +82,14 @@ def adapt(k: float, drive: float, alpha: float, dt: float, floor: float) -> floa
         Control period T_c (s).
     floor : float
         Smallest value the gain may take.
+    ceiling : float
+        Largest value the gain may take (``inf``: no projection).
     """
     decay = math.exp(-alpha * dt)
-    return max(floor, k * decay + drive / alpha * (1.0 - decay))
+    k = max(floor, k * decay + drive / alpha * (1.0 - decay))
+    if k > ceiling:
+        return ceiling
+    return k
 
 
 @njit(cache=True)
@@ -138,12 +144,13 @@ def proposed_asmc_law(
         drive_w2 = asw * xi_w
         drive_v2 = asv * xi_v
     floor = p[14]
-    z[2] = adapt(z[2], asv, p[6], dt, floor)
-    z[3] = adapt(z[3], asv * xi_v, p[7], dt, floor)
-    z[4] = adapt(z[4], drive_w2, p[8], dt, floor)
-    z[5] = adapt(z[5], asw, p[9], dt, floor)
-    z[6] = adapt(z[6], asw * xi_w, p[10], dt, floor)
-    z[7] = adapt(z[7], drive_v2, p[11], dt, floor)
+    top = p[15]
+    z[2] = adapt(z[2], asv, p[6], dt, floor, top)
+    z[3] = adapt(z[3], asv * xi_v, p[7], dt, floor, top)
+    z[4] = adapt(z[4], drive_w2, p[8], dt, floor, top)
+    z[5] = adapt(z[5], asw, p[9], dt, floor, top)
+    z[6] = adapt(z[6], asw * xi_w, p[10], dt, floor, top)
+    z[7] = adapt(z[7], drive_v2, p[11], dt, floor, top)
     # Left Riemann sum: s at t_k uses ∫ over [0, t_k).
     z[0] = iv + ev * dt
     z[1] = iw + ew * dt
@@ -183,7 +190,7 @@ def standard_asmc_law(
     out[3] = sw
     out[4] = z[2]
     out[5] = z[3]
-    z[2] = adapt(z[2], abs(sv), p[6], dt, p[9])
-    z[3] = adapt(z[3], abs(sw), p[7], dt, p[9])
+    z[2] = adapt(z[2], abs(sv), p[6], dt, p[9], p[10])
+    z[3] = adapt(z[3], abs(sw), p[7], dt, p[9], p[10])
     z[0] += ev * dt
     z[1] += ew * dt

@@ -14,6 +14,7 @@ by ``type = "package.module:Name"`` (or an entry point of the group
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -95,6 +96,12 @@ class _SlidingCommon(StrictModel):
     eps_w: PosFloat = 0.05
     switching: Literal["sat", "sign"] = "sat"
     gain_floor: PosFloat = 1e-6
+    gain_ceiling: PosFloat | None = None
+
+    @property
+    def ceiling(self) -> float:
+        """``gain_ceiling`` as the law reads it: ``inf`` when there is none."""
+        return math.inf if self.gain_ceiling is None else float(self.gain_ceiling)
 
 
 class ProposedASMCConfig(_SlidingCommon):
@@ -116,6 +123,9 @@ class ProposedASMCConfig(_SlidingCommon):
         Switching function (docs/model.md §7.4).
     gain_floor : float
         Smallest value an adaptive gain may take after an update (10⁻⁶).
+    gain_ceiling : float or None
+        Largest value an adaptive gain may take after an update, a projection of the
+        adaptive laws (docs/model.md §7.5); None (the paper's law): no ceiling.
     alpha_v0, alpha_v1, alpha_w2 : float
         Leakage rates of the force-channel gains (1/s; paper 2.5, 2.5, 3).
     alpha_w0, alpha_w1, alpha_v2 : float
@@ -167,6 +177,9 @@ class StandardASMCConfig(_SlidingCommon):
         Switching function (docs/model.md §7.4).
     gain_floor : float
         Smallest value an adaptive gain may take after an update (10⁻⁶).
+    gain_ceiling : float or None
+        Largest value an adaptive gain may take after an update, a projection of the
+        adaptive laws (docs/model.md §7.5); None (the paper's law): no ceiling.
     alpha_v, alpha_w : float
         Leakage rates of the two switching gains (1/s; paper 2.5, 5).
     initial_gains : StandardGains
@@ -223,7 +236,7 @@ def _build_proposed(name: str, c: ProposedASMCConfig) -> DynamicController:
     sw = asmc.SWITCH_SIGN if c.switching == "sign" else asmc.SWITCH_SAT
     cross = asmc.CROSS_LYAPUNOV if c.cross_adaptation == "lyapunov" else asmc.CROSS_PAPER
     p = [c.phi_v, c.phi_w, c.lambda_v, c.lambda_w, c.eps_v, c.eps_w, c.alpha_v0, c.alpha_v1,
-         c.alpha_w2, c.alpha_w0, c.alpha_w1, c.alpha_v2, sw, cross, c.gain_floor]  # fmt: skip
+         c.alpha_w2, c.alpha_w0, c.alpha_w1, c.alpha_v2, sw, cross, c.gain_floor, c.ceiling]  # fmt: skip
     g = c.initial_gains
     z = [0.0, 0.0, g.K_v0, g.K_v1, g.K_w2, g.K_w0, g.K_w1, g.K_v2]
     return DynamicController(
@@ -235,7 +248,7 @@ def _build_proposed(name: str, c: ProposedASMCConfig) -> DynamicController:
 def _build_standard(name: str, c: StandardASMCConfig) -> DynamicController:
     sw = asmc.SWITCH_SIGN if c.switching == "sign" else asmc.SWITCH_SAT
     p = [c.phi_v, c.phi_w, c.lambda_v, c.lambda_w, c.eps_v, c.eps_w, c.alpha_v, c.alpha_w,
-         sw, c.gain_floor]  # fmt: skip
+         sw, c.gain_floor, c.ceiling]  # fmt: skip
     z = [0.0, 0.0, c.initial_gains.K_v, c.initial_gains.K_w]
     return DynamicController(
         name, c.type, asmc.standard_asmc_law, np.array(p, float), np.array(z, float),

@@ -50,6 +50,7 @@ BLOCKS: dict[str, Block] = {
     "contact-physics": Block("The paper's step start on contact physics", ("mujoco",)),
     "soft-start": Block("After a soft start, on both engines", ("soft_start", "mujoco")),
     "beyond": Block("Findings beyond the paper", ("sweep_q3_payload", "ablation", "bounds", "platoons")),
+    "margins": Block("Robustness margins", ("margins",)),
     "magnitude": Block("The magnitude gap", ("sweep_magnitude", "paper", "soft_start")),
     "q3-map": Block("Where the Q3 × payload sweep diverges", ("sweep_q3_payload",), readme=False),
     "ablation-table": Block("The ablation of the proposed ASMC", ("ablation",), readme=False),
