@@ -14,6 +14,7 @@ from hostile import invoke
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import platoonlab as pl
 from platoonlab.control.asmc import adapt
 from platoonlab.margins.axes import parse_axis
 from platoonlab.margins.judge import Judge, LawVariant
@@ -155,6 +156,9 @@ def test_margins_of_the_paper_scenario(paper_margins: tuple[object, object]) -> 
     assert "limit cycle at the control rate" in mech[0]["mechanism"]
     assert (out / mech[0]["figure"]).is_file() and (out / "figures" / "margins.png").is_file()
     assert "Margins of paper" in (out / "report.html").read_text()
+    loaded = pl.load_run(out)
+    assert loaded.kind == "margins" and loaded.metrics["answer"] == doc["answer"]
+    pd.testing.assert_frame_equal(loaded.tables["margins"], table)
 
 
 def test_bad_margins_input_is_one_line_and_writes_nothing(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
@@ -168,3 +172,16 @@ def test_bad_margins_input_is_one_line_and_writes_nothing(tmp_path, capsys) -> N
         rc, _, err = invoke(["margins", "paper-short", *args, "--out", str(out)], capsys)
         assert rc == 2 and words in err and len(err.strip().splitlines()) == 1, err
         assert not out.exists()
+
+
+def test_margins_page_opens_cleanly_in_chromium(paper_margins: tuple[object, object]) -> None:
+    from browser import find_chromium, probe_page
+
+    if find_chromium() is None:
+        pytest.skip("no chromium installed (apt-get install chromium)")
+    _, out = paper_margins
+    found = probe_page(out / "report.html")
+    assert found["errors"] == [] and found["bad_images"] == [] and found["images"] >= 3
+    assert not found["overflow"], "the page is wider than a 1280 px window"
+    assert "None" not in found["td"] and "nan" not in found["td"]
+    assert "nominal worst RMS (m)" in found["th"]

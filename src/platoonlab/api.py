@@ -255,7 +255,8 @@ class LoadedRun:
     kind : str
         What wrote it: ``run``, ``sweep``, ``compare-engines``, … (the folder's marker).
     metrics : dict
-        ``metrics.json`` (run, paper) or ``compare.json`` (compare-engines); {} if absent.
+        ``metrics.json`` (run, paper), ``compare.json`` (compare-engines) or
+        ``margins.json`` (margins); {} if absent.
     tables : dict of str to DataFrame
         Every CSV of the folder by file stem.
     frame : DataFrame or None
@@ -281,7 +282,7 @@ def _read_csv(path: Path) -> pd.DataFrame:
 
 
 def load_run(folder: str | Path) -> LoadedRun:
-    """Read any platoonlab output folder back: run, paper, sweep or compare-engines.
+    """Read any platoonlab output folder back: run, paper, sweep, compare-engines or margins.
 
     Parameters
     ----------
@@ -305,7 +306,7 @@ def load_run(folder: str | Path) -> LoadedRun:
         except (ValueError, OSError):
             kind = ""
     metrics: dict[str, Any] = {}
-    for name in ("metrics.json", "compare.json"):
+    for name in ("metrics.json", "compare.json", "margins.json"):
         if (d / name).is_file():
             metrics = json.loads((d / name).read_text())
             kind = kind or ("compare-engines" if name == "compare.json" else "run")
