@@ -143,7 +143,9 @@ def test_margins_of_the_paper_scenario(paper_margins: tuple[object, object]) -> 
     assert prop["status"] == MARGIN and 0.0 < prop["margin"] < prop["first_failure"] < 0.1
     assert prop["first_failure"] - prop["margin"] <= prop["resolution"] == pytest.approx(0.01)
     std = given.loc[("standard", "platoon.robot.payload", "up")]
-    assert std["status"] == NO_FAILURE and std["margin"] == 1.0 and np.isnan(std["first_failure"])
+    # Never bracketed: the status says so, and no number stands in the margin's column.
+    assert std["status"] == NO_FAILURE and std["bound"] == 1.0
+    assert np.isnan(std["margin"]) and np.isnan(std["first_failure"])
     assert "standard: no failure up to the bound 1" in r.stdout
     # Every axis has at least one fix candidate measured, with its nominal accuracy.
     fixes = table[table["variant"] != "as given"]
@@ -185,3 +187,28 @@ def test_margins_page_opens_cleanly_in_chromium(paper_margins: tuple[object, obj
     assert not found["overflow"], "the page is wider than a 1280 px window"
     assert "None" not in found["td"] and "nan" not in found["td"]
     assert "nominal worst RMS (m)" in found["th"]
+
+
+def test_every_kind_of_axis_runs_a_search() -> None:
+    """Payload, a zone's μ and viscous c, the control period, sensing noise, a disturbance,
+    the start offset and a controller gain by its dotted path: each searched on
+    paper-short, with a verdict for each direction and values the scenario can hold."""
+    from platoonlab.margins.run import margins_study, prepare
+
+    sc, base = load_scenario("paper-short")
+    specs = ["payload:0:0.3", "arena.zones.Q3.c:0.1:2", "timing.control_period:0.005:0.03",
+             "sensing.position:0:0.05", "disturbance.force:0:3", "start_offset:0:1",
+             "controllers.proposed.lambda_v:1:12"]  # fmt: skip
+    setup = prepare(sc, base, specs, ["proposed"], fixes=False, resolution=0.05, points=4)
+    plan = margins_study(setup)
+    table = plan.study.table()
+    assert set(table["axis"]) == {a.path for a in setup.axes} and len(table) == 10
+    assert set(table["status"]) <= {MARGIN, NO_FAILURE, FAILS_AT_NOMINAL}
+    assert FAILS_AT_NOMINAL not in set(table["status"])
+    period = table[table["axis"] == "timing.control_period"]
+    for v in period[["margin", "first_failure"]].to_numpy().ravel():
+        assert np.isnan(v) or abs(v * 1000 - round(v * 1000)) < 1e-9
+    got = table.set_index(["axis", "direction"])
+    assert got.loc[("timing.control_period", "up"), "status"] == MARGIN  # 15-20 ms diverges
+    for _, r in table[table["status"] == MARGIN].iterrows():
+        assert abs(r["first_failure"] - r["margin"]) <= r["resolution"] + 1e-12 and r["failed_first"]

@@ -43,9 +43,11 @@ def margins_figure(table: pd.DataFrame) -> Figure:
             if r["status"] == FAILS_AT_NOMINAL:
                 ax.plot([nominal], [y], marker="x", color=c, ms=8, ls="none")
                 continue
-            end = float(r["margin"])
+            end = float(r["bound"] if r["status"] == NO_FAILURE else r["margin"])
             hatch = "//" if r["status"] == NO_FAILURE else None
             ax.barh(y, end - nominal, left=nominal, color=c, alpha=0.75, hatch=hatch, edgecolor="white")
+            if r["status"] != NO_FAILURE and nominal:
+                ax.annotate(f" {end / nominal:.3g}× nominal", (end, y), va="center", fontsize=6)
         ax.axvline(nominal, color="0.3", ls="--", lw=0.9)
         ax.axvline(bound, color="0.3", ls=":", lw=0.9)
         ax.set_yticks(range(len(laws)), laws, fontsize=7)

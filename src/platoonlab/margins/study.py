@@ -120,7 +120,8 @@ def row(law: LawVariant, axis: Axis, direction: str, m: Margin, nominal: Verdict
     nominal : Verdict
         The nominal run's verdict (its worst RMS position error is the variant's price).
     """
-    ratio = m.margin / axis.nominal if m.margin is not None and axis.nominal else float("nan")
+    bracketed = m.status == MARGIN and m.margin is not None
+    ratio = m.margin / axis.nominal if bracketed and axis.nominal else float("nan")
     return {
         "controller": law.controller,
         "variant": law.name,
@@ -129,7 +130,7 @@ def row(law: LawVariant, axis: Axis, direction: str, m: Margin, nominal: Verdict
         "nominal": axis.nominal,
         "bound": m.bound,
         "status": m.status,
-        "margin": np.nan if m.margin is None else m.margin,
+        "margin": np.nan if m.margin is None or m.status != MARGIN else m.margin,
         "first_failure": np.nan if m.first_failure is None else m.first_failure,
         "resolution": m.resolution,
         "margin_over_nominal": ratio,

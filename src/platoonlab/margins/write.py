@@ -100,7 +100,7 @@ def best_fixes(table: pd.DataFrame) -> list[str]:
         better = sub[
             (sub["variant"] != "as given")
             & (sub["status"] != FAILS_AT_NOMINAL)
-            & (sign * (sub["margin"] - reach) > 0)
+            & (sign * (sub["margin"].fillna(sub["bound"]) - reach) > 0)
         ]
         if better.empty:
             lines.append(f"{ctrl}, {axis} {direction}: no candidate widens the margin.")
