@@ -128,7 +128,7 @@ def test_gain_ceiling_projects_every_gain() -> None:
 def paper_margins(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, object]:
     out = tmp_path_factory.mktemp("m") / "paper"
     args = ["margins", "paper", "--axis", "platoon.robot.payload:0:1", "--axis", "arena.zones.Q3.mu:0.05:0.6",
-            "--out", str(out)]  # fmt: skip
+            "--map", "payload,arena.zones.Q3.mu", "--map-points", "4", "--out", str(out)]  # fmt: skip
     return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=900), out
 
 
@@ -158,6 +158,16 @@ def test_margins_of_the_paper_scenario(paper_margins: tuple[object, object]) -> 
     assert "limit cycle at the control rate" in mech[0]["mechanism"]
     assert (out / mech[0]["figure"]).is_file() and (out / "figures" / "margins.png").is_file()
     assert "Margins of paper" in (out / "report.html").read_text()
+    grid = pd.read_csv(out / "margins_map.csv")
+    assert len(grid) == 2 * 4 * 4 and set(grid["variant"]) == {"as given"}
+    assert (out / "figures" / "map.png").is_file()
+    assert ((grid["failed_first"].fillna("") == "") == grid["passed"]).all()
+    # The map's column at payload 0 agrees with the Q3 margin: μ 0.05 passes, μ ≥ 0.35 fails.
+    col = grid[(grid["controller"] == "proposed") & (grid["platoon.robot.payload"] == 0.0)]
+    q3 = given.loc[("proposed", "arena.zones.Q3.mu", "up")]
+    for _, r in col.iterrows():
+        if r["arena.zones.Q3.mu"] <= 0.13 or r["arena.zones.Q3.mu"] > q3["first_failure"]:
+            assert r["passed"] == (r["arena.zones.Q3.mu"] <= 0.13), r.to_dict()
     loaded = pl.load_run(out)
     assert loaded.kind == "margins" and loaded.metrics["answer"] == doc["answer"]
     pd.testing.assert_frame_equal(loaded.tables["margins"], table)
@@ -187,6 +197,17 @@ def test_margins_page_opens_cleanly_in_chromium(paper_margins: tuple[object, obj
     assert not found["overflow"], "the page is wider than a 1280 px window"
     assert "None" not in found["td"] and "nan" not in found["td"]
     assert "nominal worst RMS (m)" in found["th"]
+
+
+def test_replicas_must_all_pass() -> None:
+    """With replicas, a point fails when any replica does, and the reason counts them."""
+    sc, base = load_scenario("paper-short")
+    axis = parse_axis("payload:0:0.3", sc.model_dump(mode="json"))
+    one = Judge(sc, base, accuracy=0.5).along(LawVariant("proposed"), axis, [0.0, 0.065, 0.3])
+    four = Judge(sc, base, accuracy=0.5, replicas=4)
+    many = four.along(LawVariant("proposed"), axis, [0.0, 0.065, 0.3])
+    assert four.runs == 12 and [v.passed for v in one][::2] == [v.passed for v in many][::2] == [True, False]
+    assert "of 4 replicas fail" in many[2].reason and many[2].detail["failed_replicas"] >= 1
 
 
 def test_every_kind_of_axis_runs_a_search() -> None:
