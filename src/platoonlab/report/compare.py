@@ -25,30 +25,37 @@ from platoonlab.report.figstyle import (
     save_figure,
     shade_regions,
     styled,
+    view_box,
 )  # fmt: skip
 from platoonlab.report.labels import TABLES, column_label
 from platoonlab.report.page import Section, figure_block, table_block, write_page
+from platoonlab.report.palette import controller_colour, engine_colour, robot_style
 from platoonlab.report.series import gap_error_series
 from platoonlab.scenario.compile import CompiledScenario
 
-_STYLE = {"embedded": "-", "mujoco": "--"}
+#: Line widths of the engines (MuJoCo's lines are also lighter, :func:`engine_colour`).
+_WIDTH = {"embedded": 1.1, "mujoco": 0.9}
 #: Headings of the contact table's status columns.
 _CONTACT_LABELS = {"status": "run status", "contact": "robot (flipped or lost)",
                    "lost_at_s": "lost at (s)", "flipped_at_s": "flipped at (s)"}  # fmt: skip
 #: Smallest half-width (m) of the zoom on where the engines' trajectories differ most.
 ZOOM_MIN_HALF = 0.3
+#: Side of the square zoom panel, as a fraction of the arena panel's smaller side.
+ZOOM_SHARE = 0.6
 
 CAPTIONS = {
     "trajectories": ("Trajectories on both engines",
-                     "Every robot's path on the embedded (solid) and MuJoCo (dashed) engine over the arena;"
-                     " the right panel zooms on the sample where the leader's two paths differ most."),
+                     "Every robot's path on the embedded (full colour) and MuJoCo (light) engine over the"
+                     " arena, in the controller's colour, one line style per robot; the right panel zooms on"
+                     " the sample where the leader's two paths differ most."),
     "errors": ("Tracking and gap errors on both engines",
                "Position error ‖(x_ref − x, y_ref − y)‖ per robot (top) and gap error along the path per"
-               " pair (bottom); shaded: the leader's time in distinct-μ zones and near bumps"
-               " (embedded log)."),
+               " pair (bottom), embedded (full colour) and MuJoCo (light), one line style per robot or pair;"
+               " shaded: the leader's time in distinct-μ zones and near bumps (embedded log)."),
     "contact": ("MuJoCo contact physics",
-                "Lateral slip, wheel slip (rim speed − ground speed) and forward speed on MuJoCo;"
-                " shaded as above, from the MuJoCo log."),
+                "Lateral slip, wheel slip (rim speed − ground speed; right wheel full colour, left light)"
+                " and forward speed on MuJoCo, one line style per robot; shaded as above, from the MuJoCo"
+                " log."),
 }  # fmt: skip
 
 
@@ -64,13 +71,31 @@ def _shade_leader(ax: Axes, r: RunResult, world: CompiledScenario, legend: bool)
     shade_regions(ax, r.t, r.channel("x")[0], r.channel("y")[0], r.channel("zone")[0], world, legend)
 
 
+def zoom_ratios(world: CompiledScenario) -> tuple[float, float]:
+    """Width ratios (arena, zoom) that keep the square zoom panel narrower than the arena.
+
+    Both panels have equal aspect and share the row's height, so the arena panel's
+    width is its view's aspect (width / height) times that height; the zoom gets
+    :data:`ZOOM_SHARE` of the smaller of the arena's width and height.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The compiled scenario (its :func:`~platoonlab.report.figstyle.view_box`).
+    """
+    x0, x1, y0, y1 = view_box(world)
+    aspect = (x1 - x0) / max(y1 - y0, 1e-9)
+    return aspect, ZOOM_SHARE * min(aspect, 1.0)
+
+
 @styled
 def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                         controllers: list[str]) -> Figure:  # fmt: skip
     """Per controller: the arena with both engines' trajectories and a zoom where they part.
 
     The zoom is centred on the sample where the leader's two paths are farthest apart,
-    at least :data:`ZOOM_MIN_HALF` wide on each side.
+    at least :data:`ZOOM_MIN_HALF` wide on each side; its panel is narrower than the
+    arena's (:func:`zoom_ratios`).
 
     Parameters
     ----------
@@ -83,8 +108,12 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
     controllers : list of str
         Controller labels, one row (or column) of panels each, in this order.
     """
-    fig = new_figure(11.0, 4.6 * len(controllers) + 0.6)
-    axes = fig.subplots(len(controllers), 2, squeeze=False, width_ratios=[2.2, 1])
+    aspect, zoom = zoom_ratios(world)
+    # At most 10 in of panels across and 6 in high; the figure is as wide as its panels need
+    # (a tall arena gives a narrow figure), plus the axis labels.
+    row_h = min(10.0 / (aspect + zoom), 6.0)
+    fig = new_figure(max(row_h * (aspect + zoom) + 1.2, 4.5), (row_h + 0.7) * len(controllers) + 0.6)
+    axes = fig.subplots(len(controllers), 2, squeeze=False, width_ratios=[aspect, zoom])
     for row, c in zip(axes, controllers, strict=True):
         for ax in row:
             draw_arena(ax, world, alpha=0.2, labels=False, path=False)
@@ -92,13 +121,13 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
             for e in ENGINES:
                 r = results[(e, c)]
                 for i, n in enumerate(r.robots):
-                    ax.plot(r.channel("x")[i], r.channel("y")[i], _STYLE[e], color=f"C{i}", lw=1.0,
-                            label=f"{n}, {e}")  # fmt: skip
+                    ax.plot(r.channel("x")[i], r.channel("y")[i], ls=robot_style(i),
+                            color=engine_colour(c, e), lw=_WIDTH[e], label=f"{n}, {e}")  # fmt: skip
         cx, cy, half = _divergence_zoom(results[(ENGINES[0], c)], results[(ENGINES[1], c)])
         row[1].set_xlim(cx - half, cx + half)
         row[1].set_ylim(cy - half, cy + half)
         row[0].add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k", lw=0.8))
-        row[0].set_title(f"Trajectories, {c}: solid embedded, dashed MuJoCo")
+        row[0].set_title(f"Trajectories, {c}:\nfull colour embedded, light MuJoCo")
         row[1].set_title(f"zoom: largest engine difference\n({2 * half:.2g} m wide)")
     h, lab = axes[0, 0].get_legend_handles_labels()
     fig.legend(h, lab, loc="outside lower center", ncols=min(6, len(h)))
@@ -111,8 +140,8 @@ def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRes
     """Position error per robot and gap error along the path per pair, both engines.
 
     Top row ‖(x_ref − x, y_ref − y)‖ (m, docs/model.md §9.3); bottom row the gap error
-    along the path (m, docs/model.md §9.4); one column per controller, solid embedded,
-    dashed MuJoCo.
+    along the path (m, docs/model.md §9.4); one column per controller, in its colour: full on the
+    embedded engine, light on MuJoCo, one line style per robot or pair.
 
     Parameters
     ----------
@@ -134,10 +163,11 @@ def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRes
             r = results[(e, c)]
             err = np.hypot(r.channel("x_ref") - r.channel("x"), r.channel("y_ref") - r.channel("y"))
             for i, n in enumerate(r.robots):
-                axes[0, j].plot(r.t, err[i], _STYLE[e], color=f"C{i}", lw=0.9, label=f"{n}, {e}")
+                axes[0, j].plot(r.t, err[i], ls=robot_style(i), color=engine_colour(c, e), lw=_WIDTH[e],
+                                label=f"{n}, {e}")  # fmt: skip
             gaps = gap_error_series(r, world)
             for k in range(gaps.shape[0]):
-                axes[1, j].plot(r.t, gaps[k], _STYLE[e], color=f"C{k + 1}", lw=0.9,
+                axes[1, j].plot(r.t, gaps[k], ls=robot_style(k + 1), color=engine_colour(c, e), lw=_WIDTH[e],
                                 label=f"{r.robots[k]}–{r.robots[k + 1]}, {e}")  # fmt: skip
         axes[0, j].set_title(f"Position tracking error, {c}")
         axes[1, j].set_title(f"Gap error along the path, {c}")
@@ -175,10 +205,11 @@ def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRe
         for ax in axes[:, j]:
             _shade_leader(ax, r, world, legend=ax is axes[0, 0])
         for i, n in enumerate(r.robots):
-            axes[0, j].plot(r.t, r.extra["lateral_slip"][i], color=f"C{i}", lw=0.8, label=n)
-            axes[1, j].plot(r.t, r.extra["wheel_slip_r"][i], color=f"C{i}", lw=0.8, label=f"{n} right")
-            axes[1, j].plot(r.t, r.extra["wheel_slip_l"][i], ":", color=f"C{i}", lw=0.8, label=f"{n} left")
-            axes[2, j].plot(r.t, r.channel("v")[i], color=f"C{i}", lw=0.8, label=n)
+            ls, full, light = robot_style(i), controller_colour(c), engine_colour(c, "mujoco")
+            axes[0, j].plot(r.t, r.extra["lateral_slip"][i], ls=ls, color=full, lw=0.8, label=n)
+            axes[1, j].plot(r.t, r.extra["wheel_slip_r"][i], ls=ls, color=full, lw=0.8, label=f"{n} right")
+            axes[1, j].plot(r.t, r.extra["wheel_slip_l"][i], ls=ls, color=light, lw=0.8, label=f"{n} left")
+            axes[2, j].plot(r.t, r.channel("v")[i], ls=ls, color=full, lw=0.8, label=n)
         axes[0, j].set_title(f"MuJoCo lateral slip, {c}")
         axes[1, j].set_title(f"MuJoCo wheel slip, {c}")
         axes[2, j].set_title(f"MuJoCo forward speed, {c}")

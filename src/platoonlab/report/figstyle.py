@@ -169,18 +169,6 @@ def styled(build):  # type: ignore[no-untyped-def]
     return wrapper
 
 
-def colours(names) -> dict[str, tuple]:  # type: ignore[no-untyped-def]
-    """One tab10 colour per name, in order: name -> RGB tuple.
-
-    Parameters
-    ----------
-    names : iterable of str
-        Controller labels (a dict gives its keys); colours repeat after ten.
-    """
-    cycle = colormaps["tab10"].colors
-    return {c: cycle[i % len(cycle)] for i, c in enumerate(names)}
-
-
 def legend_below(fig: Figure, ax: Axes, ncols: int = 4) -> None:
     """One legend for the figure, below the panels (never over a trace).
 

@@ -29,7 +29,6 @@ from platoonlab.report.figstyle import (
     DPI,
     FIGURE_FORMATS,
     bump_footprint,
-    colours,
     distinct_zones,
     draw_arena,
     legend_below,
@@ -39,6 +38,7 @@ from platoonlab.report.figstyle import (
     styled,
     zone_intervals,
 )  # fmt: skip
+from platoonlab.report.palette import colours
 from platoonlab.report.series import (
     gap_error_series,
     moving_mean,

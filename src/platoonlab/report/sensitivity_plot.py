@@ -9,6 +9,7 @@ from matplotlib.figure import Figure
 
 from platoonlab.ensemble.sensitivity import Sensitivity
 from platoonlab.report.figstyle import DPI, new_figure, save_figure, styled
+from platoonlab.report.palette import controller_colour, robot_style
 
 
 @styled
@@ -17,7 +18,8 @@ def sensitivity_figure(probes: dict[str, Sensitivity]) -> Figure:
 
     A well-conditioned closed loop keeps the ratio near 1 (the twins stay δ apart); a
     hypersensitive one grows it by orders of magnitude until the separation saturates
-    at the size of the motion.
+    at the size of the motion. Lines take the controller's colour
+    (:func:`~platoonlab.report.palette.controller_colour`), twins a line style each.
 
     Parameters
     ----------
@@ -30,7 +32,8 @@ def sensitivity_figure(probes: dict[str, Sensitivity]) -> Figure:
     for ax, (name, p) in zip(axes, probes.items(), strict=False):
         for j, d in enumerate(p.separation):
             ratio = np.maximum(d, 1e-3)
-            ax.plot(p.t[: d.size], ratio, lw=1.0, label=f"twin {j + 1}")
+            ax.plot(p.t[: d.size], ratio, lw=1.0, color=controller_colour(name), ls=robot_style(j),
+                    label=f"twin {j + 1}")  # fmt: skip
         ax.set_yscale("log")
         ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
         ax.set_ylabel("separation d(t)/δ (–)")

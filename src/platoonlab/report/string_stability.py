@@ -10,13 +10,15 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from platoonlab.report.figstyle import DPI, new_figure, save_figure, styled
+from platoonlab.report.palette import controller_colour
 
 
 @styled
 def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool = False) -> Figure:
     """RMS gap error of pair (k−1, k) against follower position k, one line per controller.
 
-    Log y-axis; each controller's label carries its worst ℓ2 gain (docs/model.md §9.9).
+    Each controller in its own colour (:func:`~platoonlab.report.palette.controller_colour`);
+    log y-axis; each controller's label carries its worst ℓ2 gain (docs/model.md §9.9).
 
     Parameters
     ----------
@@ -33,7 +35,7 @@ def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool =
         k = np.arange(1, rms.size + 1)
         worst = ss["worst_ratio_steady" if steady else "worst_ratio"]
         label = name if worst is None else f"{name} (worst ratio {worst:.3g})"
-        ax.plot(k, rms, marker="o", ms=3, label=label)
+        ax.plot(k, rms, marker="o", ms=3, label=label, color=controller_colour(name))
     ax.set_xlabel("follower position k in the platoon (pair k−1, k)")
     ax.set_ylabel("RMS gap error (m)" + (" from steady_after" if steady else ""))
     ax.set_yscale("log")

@@ -1,6 +1,7 @@
 """Result figures against time: tracking error, gap error, adaptive gains, wheel torques.
 
 One figure per robot (or for the platoon's pairs), one line or panel per controller,
+each controller in its own colour (:func:`platoonlab.report.palette.controller_colour`),
 in the shared style of :mod:`platoonlab.report.figstyle`. The error figures show the
 whole run beside a zoom from ``timing.steady_after`` on (the start-up transient is
 decimetres, the steady error millimetres) and shade the time in distinct-μ zones and
@@ -15,7 +16,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from platoonlab.engine.result import RunResult
-from platoonlab.report.figstyle import colours, legend_below, new_figure, shade_regions, steady_limits, styled
+from platoonlab.report.figstyle import legend_below, new_figure, shade_regions, steady_limits, styled
+from platoonlab.report.palette import colours, controller_colour
 from platoonlab.report.series import gap_error_series, moving_mean, straight_gap_error_series
 from platoonlab.scenario.compile import CompiledScenario
 
@@ -192,7 +194,7 @@ def adaptive_gains_figure(results: dict[str, RunResult], i: int = 0) -> Figure:
                 if g is None:
                     ax.set_visible(False)
                     continue
-                ax.plot(r.t, r.channel(g)[i], lw=0.9, color="C0")
+                ax.plot(r.t, r.channel(g)[i], lw=0.9, color=controller_colour(name), label=name)
                 ax.set_ylabel(f"{g} ({GAIN_UNITS.get(g, '?')})")
         if not any(g for row in grid for g in row):
             axes[0, 0].set_visible(True)
@@ -224,8 +226,8 @@ def wheel_torques_figure(results: dict[str, RunResult], i: int = 0) -> Figure:
     for j, (row, (name, r)) in enumerate(zip(axes, results.items(), strict=True)):
         dt = float(np.median(np.diff(r.t))) if r.t.size > 1 else 1.0
         n = max(int(round(TORQUE_MEAN_WINDOW / dt)), 1)
-        for ax, ch, side, c in zip(row, ("tau_r", "tau_l"), ("right", "left"), ("C0", "C3"),
-                                   strict=True):  # fmt: skip
+        c = controller_colour(name)
+        for ax, ch, side in zip(row, ("tau_r", "tau_l"), ("right", "left"), strict=True):
             tau = r.channel(ch)[i]
             first_row = j == 0
             ax.plot(r.t, tau, color=c, lw=0.5, alpha=0.35, label="raw" if first_row else None)

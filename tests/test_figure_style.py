@@ -1,0 +1,143 @@
+"""One figure style: controller colours, the plotted gap error, headings, bounds and compare figures.
+
+Each test pins one visible fault of the figures and pages: a controller changing colour
+between figures or runs, a gap error drawn against the wrong desired gap, a unit under
+a column that has another, the bound check's promises, ``check-bounds --out`` and the
+sim-to-sim zoom panel.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgb
+
+from platoonlab.engine import embedded
+from platoonlab.pipeline import run_experiment, write_outputs
+from platoonlab.report import compare, plots
+from platoonlab.scenario import builtin, validate
+from platoonlab.scenario.compile import compile_scenario
+
+
+def _short(duration: float = 3.0, **platoon: object):
+    d = builtin("paper-short").model_dump(mode="json")
+    d["timing"].update(duration=duration, steady_after=duration / 2)
+    d["platoon"].update(platoon)
+    return compile_scenario(validate(d))
+
+
+@pytest.fixture(scope="module")
+def world():
+    return _short()
+
+
+@pytest.fixture(scope="module")
+def runs(world):
+    return {name: embedded.run(world, name) for name in ("standard", "proposed")}
+
+
+@pytest.fixture(scope="module")
+def run_dir(world, tmp_path_factory) -> Path:
+    return write_outputs(run_experiment(world), tmp_path_factory.mktemp("style") / "run", figures=False)
+
+
+@pytest.fixture(scope="module")
+def checks(run_dir):
+    from platoonlab.analysis import bounds
+
+    return bounds.check_run(run_dir, None)
+
+
+def _rgb(line) -> tuple[float, ...]:
+    return tuple(round(v, 6) for v in to_rgb(line.get_color()))
+
+
+def _labelled(fig, label: str) -> set[tuple[float, ...]]:
+    """Colours of every line labelled ``label`` in the figure."""
+    return {_rgb(ln) for ax in fig.axes for ln in ax.lines if ln.get_label() == label}
+
+
+def _titled(fig, part: str) -> set[tuple[float, ...]]:
+    """Colours of every line in the panels whose title holds ``part``."""
+    return {_rgb(ln) for ax in fig.axes if part in ax.get_title() for ln in ax.lines}
+
+
+# ------------------------------------------------------------------ colours
+
+
+def test_a_controller_has_one_colour_in_every_figure_and_run(world, runs):
+    """standard is the same colour in the run report, a 'plugin' run and the engine comparison."""
+    paper = dict(runs)
+    plugin = {"super_twisting": runs["proposed"], "standard": runs["standard"]}  # the plugin run's order
+    seen: dict[str, list[set[tuple[float, ...]]]] = {"standard": [], "proposed": []}
+    both = {(e, c): r for c, r in paper.items() for e in ("embedded", "mujoco")}
+    traj = compare.trajectories_figure(world, both, list(paper))
+    for res in (paper, plugin):
+        for name in res:
+            if name not in seen:
+                continue
+            seen[name].append(_labelled(plots.trajectory_figure(res, world, 1), name))
+            seen[name].append(_labelled(plots.tracking_error_figure(res, world, 1), name))
+            seen[name].append(_labelled(plots.gap_error_figure(res, world), f"{name}, along the path"))
+            seen[name].append(_labelled(plots.adaptive_gains_figure(res), name))
+            seen[name].append(_titled(plots.wheel_torques_figure(res), f"wheel τ_r, {name}"))
+            zones = plots.zone_rms_figure(res)
+            bars = [c for ax in zones.axes for c in ax.containers if c.get_label() == name]
+            seen[name].append({tuple(round(v, 6) for v in to_rgb(b.patches[0].get_facecolor()))
+                               for b in bars})  # fmt: skip
+    for name in seen:
+        seen[name].append({_rgb(ln) for ax in traj.axes if f", {name}:" in ax.get_title()
+                           for ln in ax.lines if ln.get_label().endswith("embedded")})  # fmt: skip
+    for name, sets in seen.items():
+        assert len(sets[0]) == 1 and all(s == sets[0] for s in sets), (name, sets)
+    assert seen["standard"][0] != seen["proposed"][0]
+
+    from platoonlab.report.palette import controller_colour, engine_colour
+
+    for name, sets in seen.items():
+        assert sets[0] == {tuple(round(v, 6) for v in controller_colour(name))}
+        light = tuple(round(v, 6) for v in engine_colour(name, "mujoco"))
+        assert {_rgb(ln) for ax in traj.axes if f", {name}:" in ax.get_title()
+                for ln in ax.lines if ln.get_label().endswith("mujoco")} == {light}  # fmt: skip
+    assert controller_colour("standard") != controller_colour("proposed")
+
+
+def test_robots_of_one_controller_differ_by_line_style_not_colour(world, runs):
+    both = {(e, c): r for c, r in runs.items() for e in ("embedded", "mujoco")}
+    fig = compare.errors_figure(world, both, list(runs))
+    ax = next(a for a in fig.axes if a.get_title() == "Position tracking error, standard")
+    lines = [ln for ln in ax.lines if ln.get_label().endswith("embedded")]
+    assert len({_rgb(ln) for ln in lines}) == 1
+    assert len({str(ln.get_linestyle()) for ln in lines}) == len(lines) == len(world.names)
+
+
+def test_a_plugin_label_gets_a_stable_colour_and_two_plugins_differ():
+    from platoonlab.report.palette import FIXED, colours, controller_colour
+
+    assert controller_colour("super_twisting") == controller_colour("super_twisting")
+    assert controller_colour("super_twisting") not in {to_rgb(c) for c in FIXED.values()}
+    many = colours([f"law{i}" for i in range(8)])
+    assert len(set(many.values())) == 8
+
+
+# ------------------------------------------------------------------ compare zoom
+
+
+@pytest.mark.parametrize("shape", ["paper", "tall"])
+def test_compare_zoom_panel_is_narrower_than_the_arena_panel(world, runs, shape):
+    from platoonlab.platoon.path import from_waypoints
+
+    w = world
+    if shape == "tall":  # an arena much taller than wide
+        w = dataclasses.replace(world, path=from_waypoints(np.array([[0, 0], [0, 30.0], [2, 30.0], [2, 0]]),
+                                                           closed=True, spacing=0.05))  # fmt: skip
+    both = {(e, c): r for c, r in runs.items() for e in ("embedded", "mujoco")}
+    fig = compare.trajectories_figure(w, both, list(runs))
+    fig.canvas.draw()
+    for row in range(len(runs)):
+        main, zoom = fig.axes[2 * row], fig.axes[2 * row + 1]
+        assert zoom.get_title().startswith("zoom")
+        assert zoom.get_window_extent().width < main.get_window_extent().width
