@@ -16,6 +16,7 @@ import pytest
 from matplotlib.colors import to_rgb
 
 from platoonlab.engine import embedded
+from platoonlab.metrics import summarize
 from platoonlab.pipeline import run_experiment, write_outputs
 from platoonlab.report import compare, plots
 from platoonlab.scenario import builtin, validate
@@ -121,6 +122,34 @@ def test_a_plugin_label_gets_a_stable_colour_and_two_plugins_differ():
     assert controller_colour("super_twisting") not in {to_rgb(c) for c in FIXED.values()}
     many = colours([f"law{i}" for i in range(8)])
     assert len(set(many.values())) == 8
+
+
+# ------------------------------------------------------------------ gap error
+
+
+def test_time_headway_gap_error_figure_and_parquet_match_table_ii(tmp_path):
+    """The plotted and recorded gap error use the spacing policy's gap: their RMS is Table II's."""
+    import pandas as pd
+
+    from platoonlab.report.timeseries import write_timeseries
+
+    world = _short(4.0, spacing="time_headway", gap=0.5, headway=0.25)
+    res = {"proposed": embedded.run(world, "proposed")}
+    pairs = summarize(res["proposed"])["pairs"]
+    fig = plots.gap_error_figure(res, world)
+    whole = [ax for ax in fig.axes if ax.get_title().endswith("whole run")]
+    for k, ax in enumerate(whole):
+        line = next(ln for ln in ax.lines if ln.get_label() == "proposed, along the path")
+        rms = float(np.sqrt(np.mean(np.asarray(line.get_ydata()) ** 2)))
+        assert rms == pytest.approx(pairs[k]["rms_gap"], rel=1e-9, abs=1e-12)
+        straight = next(ln for ln in ax.lines if ln.get_label() == "proposed, straight line")
+        assert float(np.sqrt(np.mean(np.asarray(straight.get_ydata()) ** 2))) == pytest.approx(
+            pairs[k]["rms_gap_euclid"], rel=1e-9, abs=1e-12)
+    df = pd.read_parquet(write_timeseries(res, world, tmp_path / "ts.parquet"))
+    for k, pair in enumerate(pairs):
+        col = df.loc[df["robot"] == world.names[k + 1], "gap_error"].to_numpy()
+        assert float(np.sqrt(np.mean(col**2))) == pytest.approx(pair["rms_gap"], rel=1e-9, abs=1e-12)
+    assert max(p["rms_gap"] for p in pairs) < 0.3  # not the 0.5 m offset of the constant gap
 
 
 # ------------------------------------------------------------------ compare zoom

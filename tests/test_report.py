@@ -83,6 +83,7 @@ def test_gap_error_series_matches_a_hand_made_two_robot_log():
 
     class _World:
         path = _Path()
+        plat_p = np.zeros(6)  # constant spacing: no headway
 
     got = plots.gap_error_series(res, _World())
     assert got.shape == (1, K)
@@ -272,7 +273,7 @@ def test_timeseries_parquet_has_units_zone_names_and_gap_errors(results, world, 
     along = sub["gap_error"].to_numpy()[K:].reshape(-1, K)
     np.testing.assert_allclose(along, plots.gap_error_series(r, world))
     np.testing.assert_allclose(sub["gap_error_line"].to_numpy()[K:].reshape(-1, K),
-                               plots.straight_gap_error_series(r))  # fmt: skip
+                               plots.straight_gap_error_series(r, world))  # fmt: skip
 
 
 def test_figures_in_svg_and_pdf_with_a_png_for_the_page(results, world, tmp_path):

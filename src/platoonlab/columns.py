@@ -70,7 +70,8 @@ SYMBOLS: tuple[tuple[str, str], ...] = (
     ("R", "the robot's wheel radius (docs/model.md §2.2)"),
     ("L", "the robot's half track (§2.2)"),
     ("T_c", "the control period (§1)"),
-    ("d", "the desired gap `platoon.gap` (a time-headway policy's h·v is not added)"),
+    ("d", "the spacing policy's desired gap: `platoon.gap`, plus h·v[i] with time headway h "
+          "and the follower's speed v[i] (§8.6)"),
     ("φ_v, φ_ω", "the sliding-variable gains of the controller (§7.1)"),
     ("[i−1]", "the robot ahead of robot i at the same instant"),
     ("wrap", "an angle wrapped to [−π, π), an arc-length difference to (−ℓ/2, ℓ/2] on a "
@@ -138,8 +139,8 @@ TIMESERIES: tuple[Column, ...] = (
     _c("K_w1", "N·m per unit ξ_ω", f"proposed ASMC's {_GAIN}", section="§7.3"),
     _c("K_v2", "N·m per unit ξ_v", f"proposed ASMC's {_GAIN}", section="§7.3"),
     _c("gap_error", "m", "gap error to the predecessor along the path, positive when closer "
-       "than d; d is the constant platoon.gap (a time-headway policy's h·v is not added); "
-       "NaN for the leader", "d − wrap(s_path[i−1] − s_path[i])", "§9.4"),
+       "than d, the spacing policy's desired gap (Table II's); NaN for the leader",
+       "d − wrap(s_path[i−1] − s_path[i])", "§9.4"),
     _c("gap_error_line", "m", "straight-line gap error to the predecessor, same d and sign; "
        "NaN for the leader", "d − hypot(x[i−1] − x[i], y[i−1] − y[i])", "§9.4"),
     _c("lateral_slip", "m/s", f"sideways speed of the chassis, body frame{_MJ}", section="§10.5"),

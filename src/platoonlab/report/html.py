@@ -39,7 +39,8 @@ _FIGURES = {
         " default surface, hatched: within the arena's bump window of a speed bump."),
     "gap_error": (
         "Gap error",
-        "Desired − actual gap per pair, along the path (solid) and in a straight line (dotted);"
+        "Desired − actual gap per pair (the spacing policy's desired gap, as in Table II), along the"
+        " path (solid) and in a straight line (dotted);"
         " right: from timing.steady_after on, zoomed; shading as in the tracking-error figure."),
     "adaptive_gains": ("Adaptive gains of the leader",
                        "The adaptive switching gains per controller, each on its own axis with its unit."),

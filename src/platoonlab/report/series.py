@@ -16,7 +16,31 @@ import numpy as np
 
 from platoonlab.engine.result import RunResult
 from platoonlab.platoon.geometry import wrap_arc
-from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.compile import PLAT, CompiledScenario
+
+
+def desired_gap_series(result: RunResult, world: CompiledScenario) -> np.ndarray:
+    """The spacing policy's desired gap of every pair, shape (R − 1, K).
+
+    Row k − 1 is pair (k − 1, k): ``d + h·v[k]``, with d ``platoon.gap``, h the time
+    headway (0 for constant spacing) and v[k] the follower's logged speed: the gap the
+    engine's metrics and Table II use (docs/model.md §8.6, §9.4).
+
+    Parameters
+    ----------
+    result : RunResult
+        A run with its time series (``v`` channel, desired gap ``gap``).
+    world : CompiledScenario
+        The compiled scenario of the run (its platoon's headway).
+
+    Returns
+    -------
+    numpy.ndarray, shape (R − 1, K)
+        Desired gaps (m) per pair and sample.
+    """
+    headway = float(world.plat_p[PLAT["headway"]])
+    v = result.channel("v")[1:]
+    return result.gap + headway * v
 
 
 def gap_error_series(result: RunResult, world: CompiledScenario) -> np.ndarray:
@@ -24,18 +48,20 @@ def gap_error_series(result: RunResult, world: CompiledScenario) -> np.ndarray:
 
     Row k − 1 is pair (k − 1, k) (docs/model.md §9.4)::
 
-        e_gap = d − wrap(s_path[k−1] − s_path[k])
+        e_gap = d_k − wrap(s_path[k−1] − s_path[k])
 
-    with d the desired gap and wrap the arc-length difference wrapped to (−ℓ/2, ℓ/2] on
-    a closed path of length ℓ (unchanged on an open path). Positive: the pair is closer
-    than d.
+    with d_k the spacing policy's desired gap (:func:`desired_gap_series`: d, plus h·v[k]
+    with time headway) and wrap the arc-length difference wrapped to (−ℓ/2, ℓ/2] on a
+    closed path of length ℓ (unchanged on an open path). Positive: the pair is closer
+    than d_k. Its RMS over the run is Table II's.
 
     Parameters
     ----------
     result : RunResult
-        A run with its time series (``s_path`` channel, desired gap ``gap``).
+        A run with its time series (``s_path`` and ``v`` channels, desired gap ``gap``).
     world : CompiledScenario
-        The compiled scenario of the run (its path's length and whether it is closed).
+        The compiled scenario of the run (its path's length and whether it is closed,
+        its platoon's headway).
 
     Returns
     -------
@@ -44,19 +70,21 @@ def gap_error_series(result: RunResult, world: CompiledScenario) -> np.ndarray:
     """
     s = result.channel("s_path")
     length = world.path.length if world.path.closed else None
-    return result.gap - wrap_arc(s[:-1] - s[1:], length)
+    return desired_gap_series(result, world) - wrap_arc(s[:-1] - s[1:], length)
 
 
-def straight_gap_error_series(result: RunResult) -> np.ndarray:
+def straight_gap_error_series(result: RunResult, world: CompiledScenario) -> np.ndarray:
     """Straight-line gap error of every pair, shape (R − 1, K).
 
-    Row k − 1 is pair (k − 1, k): ``d − |p[k−1] − p[k]|``, with d the desired gap and p
-    the robots' positions (docs/model.md §9.4).
+    Row k − 1 is pair (k − 1, k): ``d_k − |p[k−1] − p[k]|``, with d_k the desired gap
+    of :func:`desired_gap_series` and p the robots' positions (docs/model.md §9.4).
 
     Parameters
     ----------
     result : RunResult
-        A run with its time series (``x`` and ``y`` channels, desired gap ``gap``).
+        A run with its time series (``x``, ``y`` and ``v`` channels, desired gap ``gap``).
+    world : CompiledScenario
+        The compiled scenario of the run (its platoon's headway).
 
     Returns
     -------
@@ -64,7 +92,7 @@ def straight_gap_error_series(result: RunResult) -> np.ndarray:
         Gap errors (m) per pair and sample.
     """
     x, y = result.channel("x"), result.channel("y")
-    return result.gap - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
+    return desired_gap_series(result, world) - np.hypot(x[:-1] - x[1:], y[:-1] - y[1:])
 
 
 def moving_mean(v: np.ndarray, n: int) -> np.ndarray:

@@ -126,7 +126,7 @@ def gap_error_figure(results: dict[str, RunResult], world: CompiledScenario,
     shown = list(range(len(first.robots) - 1)) if pairs is None else list(pairs)
     fig = new_figure(11.0, 2.4 * len(shown) + 1.0)
     axes = fig.subplots(len(shown), 2, sharex="col", squeeze=False, width_ratios=[1.4, 1])
-    series = {n: (gap_error_series(r, world), straight_gap_error_series(r))
+    series = {n: (gap_error_series(r, world), straight_gap_error_series(r, world))
               for n, r in results.items()}  # fmt: skip
     t0 = _steady_after(world)
     for k, row in zip(shown, axes, strict=True):

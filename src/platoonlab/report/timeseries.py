@@ -48,7 +48,7 @@ def gap_error_columns(result: RunResult, world: CompiledScenario) -> tuple[np.nd
     line = np.full(s.shape, np.nan)
     if s.shape[0] > 1:
         along[1:] = gap_error_series(result, world)
-        line[1:] = straight_gap_error_series(result)
+        line[1:] = straight_gap_error_series(result, world)
     return along, line
 
 
