@@ -9,6 +9,7 @@ sim-to-sim zoom panel.
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -150,6 +151,36 @@ def test_time_headway_gap_error_figure_and_parquet_match_table_ii(tmp_path):
         col = df.loc[df["robot"] == world.names[k + 1], "gap_error"].to_numpy()
         assert float(np.sqrt(np.mean(col**2))) == pytest.approx(pair["rms_gap"], rel=1e-9, abs=1e-12)
     assert max(p["rms_gap"] for p in pairs) < 0.3  # not the 0.5 m offset of the constant gap
+
+
+# ------------------------------------------------------------------ headings
+
+
+def test_ratio_fraction_and_chattering_headings_carry_their_own_units(run_dir):
+    from platoonlab.report import tables
+    from platoonlab.report.html import report_sections
+
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    tbl = {"table1_tracking": tables.table1(metrics, with_paper=True),
+           "table2_gap": tables.table2(metrics, with_paper=True),
+           "sliding": tables.sliding_table(metrics)}  # fmt: skip
+    tsec = report_sections(metrics, tbl, {}, "")[0]
+    blocks = {t.title: t for t in tsec.tables}
+    for (key, df), t in zip(tbl.items(), tsec.tables, strict=True):
+        for c, name in zip(t.columns, df.columns, strict=True):
+            if "/" in str(name):
+                assert c.label.endswith("(–)"), (key, c.label)
+    sliding = next(t for title, t in blocks.items() if "Sliding" in title)
+    labels = [c.label for c in sliding.columns]
+    raw = [k for k in tbl["sliding"].columns if "_" in k]
+    assert raw and not [h for h in labels if any(h.startswith(k) for k in raw)], labels
+    assert not [h for h in labels if h.endswith("(m)")], labels
+    by_key = dict(zip(tbl["sliding"].columns, labels, strict=True))
+    assert by_key["in_layer_v"].endswith("(–)") and by_key["reaching_w_steady"].endswith("(–)")
+    assert by_key["tv_F"].endswith("(N/s)") and by_key["tv_tau"].endswith("(N·m/s)")
+    assert sliding.note and "boundary layer" in sliding.note
+    table2 = next(t for title, t in blocks.items() if title.startswith("Table II"))
+    assert "ratio" in table2.note
 
 
 # ------------------------------------------------------------------ compare zoom

@@ -123,10 +123,12 @@ def report_sections(metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
         tsec.paragraphs.append(f"Columns marked “{PAPER_MARK}” (grey, italic) are the paper's"
                                " published numbers, for comparison; all other numbers come from this run.")
     for key, df in tables.items():
-        _, unit, note = TABLES.get(key, ("", "m", ""))
+        _, unit, note = TABLES.get(key, ("", "", ""))
         labels = ENSEMBLE_LABELS if key.startswith("ensemble_") else None
         tsec.tables.append(table_block(df, table_title(key), unit=unit, note=note, labels=labels))
-    fsec = Section("Figures")
+    fsec = Section("Figures", paragraphs=["Each controller keeps one colour in every figure (and in"
+                                          " every run and page); robots are told apart by panel or"
+                                          " line style."] if figures else [])  # fmt: skip
     for key, path in figures.items():
         fsec.figures.append(figure_block(figure_title(key), caption_for(key), embeddable(path)))
     scen = Section("Scenario and metrics", details=[

@@ -195,7 +195,7 @@ def table_block(df: pd.DataFrame, title: str, *, unit: str | None = None, note: 
     title : str
         Human title of the table.
     unit : str, optional
-        Unit of its bare controller columns.
+        Unit of its bare numeric controller columns (a text column gets none).
     note : str
         A line under the table.
     fmt : callable
@@ -213,7 +213,7 @@ def table_block(df: pd.DataFrame, title: str, *, unit: str | None = None, note: 
         numeric = pd.api.types.is_numeric_dtype(df[c]) or all(
             isinstance(v, float | int | np.number) or v is None for v in df[c])  # fmt: skip
         text = not numeric
-        label = labels.get(str(c), column_label(str(c), unit))
+        label = labels.get(str(c), column_label(str(c), None if text else unit))
         long = text and max((len(str(v)) for v in df[c]), default=0) > 24
         css = ("text long" if long else "text") if text else ("ref" if PAPER_MARK in label else "")
         cols.append(Column(label, css))
