@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import cli_exit
 from matplotlib.colors import to_rgb
 
 from platoonlab.engine import embedded
@@ -181,6 +182,84 @@ def test_ratio_fraction_and_chattering_headings_carry_their_own_units(run_dir):
     assert sliding.note and "boundary layer" in sliding.note
     table2 = next(t for title, t in blocks.items() if title.startswith("Table II"))
     assert "ratio" in table2.note
+
+
+# ------------------------------------------------------------------ bounds page
+
+
+def _gains(cc):
+    from platoonlab.analysis.bounds_plots import gains_figure
+
+    return gains_figure(cc)
+
+
+def test_bounds_figures_draw_what_they_promise_in_the_controller_colour(checks):
+    from platoonlab.analysis.bounds_plots import lyapunov_figure
+    from platoonlab.report.palette import controller_colour
+
+    for cc in checks[1]:
+        fig = _gains(cc)
+        want = {tuple(round(v, 6) for v in controller_colour(cc.controller))}
+        assert {_rgb(ln) for ax in fig.axes for ln in ax.lines if ln.get_label().startswith("K̂")} == want
+        for ax in fig.axes:
+            if not ax.get_visible():
+                continue
+            stars = [ln for ln in ax.lines if ln.get_label() == "a-priori K*" or
+                     (ln.get_linestyle() == "--" and not ln.get_label().startswith("K̂"))]  # fmt: skip
+            promised = "K*" in ax.get_title() and "no a-priori K*" not in ax.get_title()
+            assert promised == bool(stars), (cc.controller, ax.get_title())
+            lo, hi = ax.get_ylim()
+            assert lo >= 0.0, "an empty negative half of the symlog axis"
+            for ln in stars:
+                assert lo <= ln.get_ydata()[0] <= hi
+        if cc.robots[0].V is not None:
+            ax = lyapunov_figure(cc).axes[0]
+            assert ax.get_ylabel().strip()
+
+
+def test_bounds_page_states_the_verdict_with_its_limits_before_the_table(run_dir, checks, tmp_path):
+    from platoonlab.analysis import bounds_report
+
+    world, results = checks
+    out = bounds_report.write_bounds(run_dir, world, results, plots=False, out=tmp_path / "b")
+    page = (out / "report.html").read_text()
+    verdict = page.index("the bounds hold")
+    caveat = page.index(results[0].notes[0][:40].replace("'", "&#39;"))
+    table = page.index("<table")
+    assert verdict < caveat < table
+
+
+# ------------------------------------------------------------------ check-bounds --out
+
+
+def test_check_bounds_out_writes_there_and_leaves_the_run_folder_alone(run_dir, tmp_path, capsys):
+    before = sorted(p.name for p in run_dir.iterdir())
+    out = tmp_path / "elsewhere" / "bounds"
+    assert cli_exit("check-bounds", str(run_dir), "-c", "proposed", "--no-plots", "--out", str(out)) == 0
+    assert (out / "bounds.json").is_file() and (out / "report.html").is_file()
+    assert sorted(p.name for p in run_dir.iterdir()) == before
+
+
+@pytest.mark.parametrize("case", ["file", "under-file", "foreign", "run"])
+def test_check_bounds_bad_out_is_one_line_exit_2_and_deletes_nothing(case, run_dir, tmp_path, capsys):
+    target = {"file": tmp_path / "a-file", "under-file": tmp_path / "a-file" / "sub",
+              "foreign": tmp_path / "mine", "run": run_dir}[case]  # fmt: skip
+    if case in ("file", "under-file"):
+        (tmp_path / "a-file").write_text("keep")
+    if case == "foreign":
+        target.mkdir()
+        (target / "notes.txt").write_text("keep")
+    before = sorted(p.name for p in run_dir.iterdir())
+    capsys.readouterr()
+    assert cli_exit("check-bounds", str(run_dir), "-c", "proposed", "--no-plots", "--out", str(target)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    errors = [ln for ln in err if ln.startswith("error")]
+    assert len(errors) == 1 and err[-1] == errors[0] and "--out" in errors[0], err
+    assert sorted(p.name for p in run_dir.iterdir()) == before
+    if case in ("file", "under-file"):
+        assert (tmp_path / "a-file").read_text() == "keep"
+    if case == "foreign":
+        assert (target / "notes.txt").read_text() == "keep" and len(list(target.iterdir())) == 1
 
 
 # ------------------------------------------------------------------ compare zoom

@@ -15,7 +15,9 @@ import pandas as pd
 from platoonlab.analysis.apriori import CHANNEL_K
 from platoonlab.analysis.bounds import ControllerCheck, RobotCheck
 from platoonlab.analysis.bounds_hypotheses import Finding, declared_set
-from platoonlab.io import atomic_dir
+from platoonlab.analysis.bounds_plots import write_bounds_figures
+from platoonlab.errors import ScenarioError
+from platoonlab.io import atomic_dir, is_platoonlab_output
 from platoonlab.scenario.compile import CompiledScenario
 
 
@@ -123,66 +125,45 @@ def bounds_frame(results: list[ControllerCheck]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _plots(cc: ControllerCheck, folder: Path) -> list[str]:
-    from matplotlib.figure import Figure
+def bounds_target(run_dir: Path, out: Path | None = None) -> Path:
+    """The folder ``check-bounds`` writes: ``out``, or RUN_DIR/bounds when None.
 
-    files = []
-    R = len(cc.robots)
-    fig = Figure(figsize=(4.2 * R, 5.5), layout="constrained")
-    axes = fig.subplots(2, R, squeeze=False)
-    for j, rc in enumerate(cc.robots):
-        for i, (ch, lab) in enumerate((("force", "ε_v (N)"), ("torque", "ε_ω (N·m)"))):
-            c = rc.channels[ch]
-            ax = axes[i, j]
-            ax.plot(cc.t, np.abs(c.eps), lw=0.7, label="|ε| (true plant)")
-            ax.plot(cc.t, c.bound, lw=0.9, color="C3", label="a-priori bound")
-            ax.set_yscale("log")
-            ax.set_title(f"{rc.name}: {lab}, worst ratio {c.ratio:.3g}", fontsize=9)
-            ax.set_xlabel("t (s)")
-            ax.legend(fontsize=7)
-    fig.suptitle(f"{cc.controller}: uncertainty vs its a-priori bound", fontsize=10)
-    files.append(f"{cc.controller}_uncertainty.png")
-    fig.savefig(folder / files[-1], dpi=110)
+    Parameters
+    ----------
+    run_dir : Path
+        The run folder checked.
+    out : Path, optional
+        The ``--out`` folder. ScenarioError (one line) when it is the run folder or
+        holds it (replacing it would delete the run), when it or a parent is a file, or
+        when it is a non-empty folder platoonlab did not write (never replaced).
 
-    names = list(cc.robots[0].gains)
-    if names:
-        cols = min(3, len(names))
-        rows = int(np.ceil(len(names) / cols))
-        fig = Figure(figsize=(4.2 * cols, 3.0 * rows), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-        for a, nm in zip(axes, names, strict=False):
-            for j, rc in enumerate(cc.robots):
-                a.plot(cc.t, rc.gains[nm], lw=0.8, color=f"C{j}", label=f"K̂ {rc.name}")
-                if nm in rc.apriori.K:
-                    a.axhline(rc.apriori.K[nm], color=f"C{j}", ls="--", lw=0.8)
-            a.set_title(f"{nm} (dashed: a-priori K*)" if nm in cc.robots[0].apriori.K else nm, fontsize=9)
-            a.set_xlabel("t (s)")
-            a.set_yscale("symlog", linthresh=1e-3)
-        axes[0].legend(fontsize=7)
-        fig.suptitle(f"{cc.controller}: adaptive gains K̂(t) vs the a-priori K*", fontsize=10)
-        files.append(f"{cc.controller}_gains.png")
-        fig.savefig(folder / files[-1], dpi=110)
-
-    if cc.robots[0].V is not None:
-        fig = Figure(figsize=(7, 4), layout="constrained")
-        ax = fig.subplots()
-        for j, rc in enumerate(cc.robots):
-            ax.plot(cc.t, rc.V, lw=0.8, color=f"C{j}", label=f"V {rc.name}")
-            ax.axhline(rc.beta or 0.0, color=f"C{j}", ls="--", lw=0.8)
-        ax.set_yscale("log")
-        ax.set_xlabel("t (s)")
-        ax.set_title(f"{cc.controller}: Lyapunov function V(t) (dashed: a-priori β, κ = ϱ/2)", fontsize=9)
-        ax.legend(fontsize=7)
-        files.append(f"{cc.controller}_lyapunov.png")
-        fig.savefig(folder / files[-1], dpi=110)
-    return files
+    Returns
+    -------
+    Path
+        The absolute target folder.
+    """
+    run = Path(run_dir).resolve()
+    if out is None:
+        return run / "bounds"
+    target = Path(out).resolve()
+    if target == run or target in run.parents:
+        raise ScenarioError(f"--out: {str(out)!r} is or holds the run folder being checked; "
+                            "choose another folder")  # fmt: skip
+    found = next(p for p in [target, *target.parents] if p.exists())
+    if Path(out).is_symlink() or not found.is_dir():
+        raise ScenarioError(f"--out: {str(found)!r} exists and is not a folder; choose another path")
+    if target.is_dir() and not is_platoonlab_output(target) and any(target.iterdir()):
+        raise ScenarioError(f"--out: {str(out)!r} exists and was not written by platoonlab; "
+                            "choose another folder")  # fmt: skip
+    return target
 
 
-def write_bounds(
-    run_dir: Path, world: CompiledScenario, results: list[ControllerCheck], *, plots: bool = True
-) -> Path:
-    """Write RUN_DIR/bounds/ (bounds.json, PNG figures and report.html) atomically.
+def write_bounds(run_dir: Path, world: CompiledScenario, results: list[ControllerCheck], *,
+                 plots: bool = True, out: Path | None = None) -> Path:  # fmt: skip
+    """Write bounds.json, the PNG figures and report.html into one folder, atomically.
 
+    The folder (:func:`bounds_target`) is RUN_DIR/bounds/ or ``out``; it is complete or
+    absent, replaced only when platoonlab wrote it (:func:`platoonlab.io.atomic_dir`).
     The figures, per controller: ``*_uncertainty.png`` (|ε| and its a-priori bound),
     ``*_gains.png`` (K̂(t) against K*, for a law with adaptive gains) and
     ``*_lyapunov.png`` (V(t) against β, proposed ASMC only).
@@ -190,7 +171,7 @@ def write_bounds(
     Parameters
     ----------
     run_dir : Path
-        The run folder; ``bounds/`` in it is replaced as a whole once all is written.
+        The run folder checked.
     world : CompiledScenario
         The run's scenario (its declared uncertainty set goes into ``bounds.json``).
     results : list of ControllerCheck
@@ -198,18 +179,20 @@ def write_bounds(
     plots : bool, optional
         Draw the PNG figures (default True); False writes only ``bounds.json`` and
         the page.
+    out : Path, optional
+        Write there instead of RUN_DIR/bounds/ (``check-bounds --out``).
 
     Returns
     -------
     Path
-        ``run_dir / "bounds"``.
+        The folder written.
     """
-    target = Path(run_dir) / "bounds"
-    with atomic_dir(target) as tmp:
+    target = bounds_target(run_dir, out)
+    with atomic_dir(target, kind="bounds") as tmp:
         figures: list[str] = []
         if plots:
             for cc in results:
-                figures += _plots(cc, tmp)
+                figures += write_bounds_figures(cc, tmp)
         u = declared_set(world)
         doc = {
             "run_dir": str(run_dir),
@@ -227,4 +210,4 @@ def write_bounds(
     return target
 
 
-__all__ = ["bounds_frame", "controller_summary", "robot_summary", "write_bounds"]
+__all__ = ["bounds_frame", "bounds_target", "controller_summary", "robot_summary", "write_bounds"]

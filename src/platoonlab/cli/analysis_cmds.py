@@ -37,21 +37,25 @@ def register(app: typer.Typer) -> None:
             list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to check.")
         ] = None,
         plots: Annotated[bool, typer.Option(help="Write PNG plots.")] = True,
+        out: Annotated[
+            Path | None, typer.Option("--out", help="Output folder (default: RUN_DIR/bounds/).")
+        ] = None,
     ) -> None:
         """Check the paper's theorem on a run with K* and β fixed a priori.
 
         K* and β come from the scenario's \\[uncertainty] set (default: the paper's) and
         its path, never from the run (docs/bounds.md). Per robot and channel: did the
         run stay in the set, worst |ε|/bound and where, V(t) against β. Writes
-        RUN_DIR/bounds/ (bounds.json, plots of ε vs bound, K̂ vs K*, V(t)). Exit 0 when
-        hypotheses and conclusion hold, 4 (with one line naming robot, channel, time
-        and hypothesis) when they do not, 2 on bad input.
+        RUN_DIR/bounds/, or the --out folder (bounds.json, plots of ε vs bound, K̂ vs
+        K*, V(t), report.html). Exit 0 when hypotheses and conclusion hold, 4 (with one
+        line naming robot, channel, time and hypothesis) when they do not, 2 on bad input.
         """
         from platoonlab.analysis import bounds, bounds_report
 
+        bounds_report.bounds_target(run_dir, out)  # a bad --out fails before the check runs
         with status(f"checking the bounds of {run_dir}…"):
             world, results = bounds.check_run(run_dir, controller)
-            out = bounds_report.write_bounds(run_dir, world, results, plots=plots)
+            out = bounds_report.write_bounds(run_dir, world, results, plots=plots, out=out)
         src = "the scenario's [uncertainty]" if world.scenario.uncertainty else "the paper's default set"
         print_frame(bounds_report.bounds_frame(results), f"Bound check, a-priori K* from {src}",
                     styles={"hold": "green", "violated": "bold red", "NO": "bold red"})  # fmt: skip

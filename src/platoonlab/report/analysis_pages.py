@@ -18,11 +18,13 @@ _BOUNDS_LABELS = {
 }  # fmt: skip
 _BOUNDS_CAPTIONS = {
     "uncertainty": ("Uncertainty against its bound, {c}",
-                    "|ε_v| (N) and |ε_ω| (N·m) per robot against the bound structure with the true"
-                    " constants K*."),
-    "gains": ("Adaptive estimates against the true constants, {c}",
-              "K̂ per robot (solid) and K* (dashed), symmetric-log axis."),
-    "lyapunov": ("Lyapunov function, {c}", "V(t) per robot (log axis); dashed: max(V(0), β)."),
+                    "|ε_v| (N) and |ε_ω| (N·m) per robot (the controller's colour) against the bound"
+                    " structure with the a-priori constants K* (black, dashed)."),
+    "gains": ("Adaptive estimates against the a-priori constants, {c}",
+              "K̂ per robot (the controller's colour, one line style per robot) and, for the gains"
+              " that have one, the a-priori K* (black, dashed); symmetric-log axis limited to the data."),
+    "lyapunov": ("Lyapunov function, {c}", "V(t) per robot (log axis, one line style per robot; V adds"
+                 " ½ m s² and squared gain errors, docs/bounds.md §5); dashed: max(V(0), β)."),
 }  # fmt: skip
 
 
@@ -34,7 +36,10 @@ def _bounds_figure(name: str) -> tuple[str, str]:
 
 def write_bounds_page(folder: Path, frame: pd.DataFrame, doc: dict[str, Any],
                       figures: list[str]) -> Path:  # fmt: skip
-    """Write ``folder/report.html``: the verdict table, the figures and the notes.
+    """Write ``folder/report.html``: the verdict with its limits, the table, figures and notes.
+
+    The verdict (the bounds hold or not) is followed at once by the controllers' notes
+    that limit it (what the check assumes), then the table per robot and channel.
 
     Parameters
     ----------
@@ -58,16 +63,18 @@ def write_bounds_page(folder: Path, frame: pd.DataFrame, doc: dict[str, Any],
             f" (derivation: {doc.get('derivation', 'docs/bounds.md')}).")
     table = table_block(frame, "Bound check per controller and robot", labels=_BOUNDS_LABELS,
                         fmt=lambda v: f"{v:.4g}", note=note)  # fmt: skip
-    head = f"With the a-priori constants K* of the uncertainty set, the bounds {verdict}."
-    tsec = Section("Verdict", paragraphs=[head], tables=[table])
+    caveats = [f"{ctrl}: {n}" for ctrl, summary in doc.get("controllers", {}).items()
+               for n in summary.get("notes", [])]  # fmt: skip
+    head = f"With the a-priori constants K* of the uncertainty set, the bounds {verdict}"
+    head += ", within these limits:" if caveats else "."
+    vsec = Section("Verdict", paragraphs=[head], items=caveats)
+    tsec = Section("Per robot and channel", tables=[table])
     fsec = Section("Figures", figures=[figure_block(*_bounds_figure(f), embeddable(Path(folder) / f))
                                        for f in figures])  # fmt: skip
     notes = [f"Coefficient vs paper: {n}" for n in doc.get("coefficients_vs_paper", [])]
-    for ctrl, summary in doc.get("controllers", {}).items():
-        notes += [f"{ctrl}: {n}" for n in summary.get("notes", [])]
     details = [("bounds.json", json.dumps(doc, indent=1, default=str))]
     return write_page(Path(folder) / "report.html", "Lyapunov bound check",
-                      [tsec, fsec, Section("Notes", items=notes, details=details)],
+                      [vsec, tsec, fsec, Section("Notes", items=notes, details=details)],
                       meta={"run": doc.get("run_dir"), "uncertainty set": "declared in the scenario"
                             if doc.get("uncertainty_declared") else "the default"})  # fmt: skip
 
