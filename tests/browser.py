@@ -24,6 +24,20 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
          "--disable-dev-shm-usage"]  # fmt: skip
 
 PROBE = "<script>\n" + (Path(__file__).parent / "probe.js").read_text() + "</script>\n"
+#: Headless Chromium's narrowest window (px); a narrower viewport is a frame of that width.
+MIN_WINDOW = 500
+
+
+def _framed(page: str, width: int, height: int) -> str:
+    """``page`` inside an ``<iframe srcdoc>`` of ``width`` px: a phone-width viewport.
+
+    The frame shares the outer page's origin, so the probe can write its findings into
+    the outer page's title.
+    """
+    return ('<!DOCTYPE html><html><head><meta charset="utf-8"><title>frame</title></head>'
+            '<body style="margin:0">'
+            f'<iframe style="border:0;width:{width}px;height:{height}px" srcdoc="{html.escape(page)}">'
+            "</iframe></body></html>")  # fmt: skip
 
 
 def find_chromium() -> str | None:
@@ -46,19 +60,26 @@ def probe_page(page: Path, screenshot: Path | None = None, *, width: int = 1280,
     """Load ``page`` in headless Chromium and return what the probe found.
 
     Keys: ``images``, ``bad_images``, ``errors``, ``headings``, ``th``, ``td``,
-    ``viewport``, ``toc``, ``scripts`` (scripts of the page itself, the probe excluded)
-    and ``overflow`` (the page is wider than the window).
+    ``viewport``, ``toc``, ``scripts`` (scripts of the page itself, the probe excluded),
+    ``overflow`` (the page is wider than the window), ``inner_width`` and
+    ``scroll_width`` (px), ``header_width`` (right edge of the header's widest part) and
+    ``ref_cells`` (the paper's cells: their left and right edges and those of their
+    scrolling table box, and the box's ``overflow-x``). A ``width`` under
+    :data:`MIN_WINDOW` (a phone) loads the page in a frame that wide.
     """
     binary = find_chromium()
     if binary is None:
         raise RuntimeError("no chromium installed")
     text = Path(page).read_text(encoding="utf-8")
     probed = re.sub(r"<head>", "<head>\n" + PROBE, text, count=1)
+    window = max(width, MIN_WINDOW)
+    if width < MIN_WINDOW:
+        probed = _framed(probed, width, height)
     with tempfile.TemporaryDirectory(prefix="probe-") as tmp:
         copy = Path(tmp) / "page.html"
         copy.write_text(probed, encoding="utf-8")
         profile = str(Path(tmp) / "profile")
-        res = _run(binary, ["--virtual-time-budget=10000", f"--window-size={width},{height}", "--dump-dom",
+        res = _run(binary, ["--virtual-time-budget=10000", f"--window-size={window},{height}", "--dump-dom",
                             copy.as_uri()], profile)  # fmt: skip
         m = re.search(r"<title>PROBE:(.*?)</title>", res.stdout, re.S)
         if m is None:
@@ -67,8 +88,12 @@ def probe_page(page: Path, screenshot: Path | None = None, *, width: int = 1280,
         found["scripts"] -= 1
         if screenshot is not None:
             screenshot.parent.mkdir(parents=True, exist_ok=True)
-            args = [f"--screenshot={screenshot}", f"--window-size={width},{height}",
-                    "--virtual-time-budget=10000", Path(page).resolve().as_uri()]
+            shown = Path(page).resolve().as_uri()
+            if width < MIN_WINDOW:
+                (Path(tmp) / "framed.html").write_text(_framed(text, width, height), encoding="utf-8")
+                shown = (Path(tmp) / "framed.html").as_uri()
+            args = [f"--screenshot={screenshot}", f"--window-size={window},{height}",
+                    "--virtual-time-budget=10000", shown]
             shot = _run(binary, args, profile)
             if not screenshot.is_file():
                 raise AssertionError(f"no screenshot (rc {shot.returncode}): {shot.stderr[-2000:]}")

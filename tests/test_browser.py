@@ -120,3 +120,36 @@ def test_probe_catches_a_broken_image_and_a_script_error(tmp_path):
     assert any("boom" in e for e in found["errors"])
     assert any("undefinedFunction" in e for e in found["errors"])
     assert found["scripts"] == 1 and not found["viewport"]
+
+
+@pytest.fixture(scope="module")
+def paper_page(pages, tmp_path_factory) -> Path:
+    """The run page with the paper's columns beside ours, as on the paper's own run."""
+    import json
+
+    from platoonlab.report.html import write_report
+    from platoonlab.report.tables import table1, table2
+
+    metrics = json.loads((pages["run"].parent / "metrics.json").read_text())
+    tbl = {"table1_tracking": table1(metrics, with_paper=True),
+           "table2_gap": table2(metrics, with_paper=True)}  # fmt: skip
+    return write_report(tmp_path_factory.mktemp("paper"), "paper — embedded engine, with the paper's columns",
+                        metrics, tbl, {}, "")  # fmt: skip
+
+
+@pytest.mark.parametrize("width", [390, 1280])
+def test_pages_fit_phone_and_desktop_windows_with_the_paper_columns_in_view(pages, paper_page, width):
+    """No page is wider than the window; the paper's cells are in view (desktop) or in their box."""
+    for page in (paper_page, pages["run"], pages["bounds"]):
+        found = probe_page(page, width=width, height=1600)
+        assert found["inner_width"] == width
+        assert found["scroll_width"] <= found["inner_width"], (page.name, width, found["scroll_width"])
+        assert found["header_width"] <= width + 0.5, (page.name, width)
+    refs = probe_page(paper_page, width=width, height=1600)["ref_cells"]
+    assert len(refs) >= 3 * (1 + 6) + 3 * (1 + 2)  # Tables I and II: three paper columns, head and rows
+    for r in refs:
+        assert -0.5 <= r["box_left"] and r["box_right"] <= width + 0.5, r
+        if width >= 1280:  # desktop: the paper's columns are on screen, inside their table's box
+            assert r["right"] <= min(width, r["box_right"]) + 0.5, r
+        else:  # phone: the table scrolls inside its own box, not the page
+            assert r["box_scrolls"] in ("auto", "scroll"), r
