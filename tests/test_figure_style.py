@@ -117,6 +117,19 @@ def test_robots_of_one_controller_differ_by_line_style_not_colour(world, runs):
     assert len({str(ln.get_linestyle()) for ln in lines}) == len(lines) == len(world.names)
 
 
+def test_sweep_distributions_colour_each_controller_as_the_run_figures_do():
+    import pandas as pd
+
+    from platoonlab.report.palette import controller_colour
+    from platoonlab.sweep.figures import distributions
+
+    df = pd.DataFrame({"controller": ["super_twisting"] * 4 + ["standard"] * 4, "status": ["ok"] * 8,
+                       "mean_rms_pos": np.linspace(0.1, 0.2, 8), "mean_rms_gap": np.linspace(0.05, 0.1, 8)})
+    hist = distributions(df).axes[0].containers
+    got = [tuple(round(v, 6) for v in to_rgb(c.patches[0].get_facecolor())) for c in hist]
+    assert got == [tuple(round(v, 6) for v in controller_colour(c)) for c in ("super_twisting", "standard")]
+
+
 def test_a_plugin_label_gets_a_stable_colour_and_two_plugins_differ():
     from platoonlab.report.palette import FIXED, colours, controller_colour
 

@@ -18,6 +18,7 @@ from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import MaxNLocator
 
 from platoonlab.report.figstyle import styled
+from platoonlab.report.palette import controller_colour
 from platoonlab.sweep.labels import factor_label
 from platoonlab.sweep.survival import group_label, survival_table
 
@@ -127,6 +128,8 @@ def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
 def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", "mean_rms_gap")) -> Figure:
     """Histogram and box plot of RMS errors per controller, each group labelled with its n.
 
+    Each controller in its own colour (:func:`platoonlab.report.palette.controller_colour`).
+
     Only finished runs have a value; a controller that lost runs is labelled
     ``"proposed (n=4 of 35; 31 diverged)"`` (:func:`platoonlab.sweep.survival.group_label`)
     and the panel says it shows survivors only.
@@ -147,8 +150,9 @@ def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", 
     for row, m in zip(axs, metrics, strict=True):
         data = [ok.loc[ok["controller"] == c, m].dropna().to_numpy() for c in ctrls]
         labels = [group_label(c, d.size, counts.loc[c]) for c, d in zip(ctrls, data, strict=True)]
-        for d, lab in zip(data, labels, strict=True):
-            row[0].hist(d, bins=min(30, max(5, d.size // 3)), alpha=0.55, label=lab)
+        for c, d, lab in zip(ctrls, data, labels, strict=True):
+            row[0].hist(d, bins=min(30, max(5, d.size // 3)), alpha=0.55, label=lab,
+                        color=controller_colour(c))
         row[0].set_xlabel(METRICS.get(m, m))
         row[0].set_ylabel("runs")
         row[0].yaxis.set_major_locator(MaxNLocator(integer=True))
@@ -156,7 +160,9 @@ def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", 
         lost = [f"{c}: {d.size} survivors of {counts.loc[c, 'runs']}"
                 for c, d in zip(ctrls, data, strict=True) if d.size < counts.loc[c, "runs"]]  # fmt: skip
         row[0].set_title(f"finished runs only ({'; '.join(lost)})" if lost else "every run")
-        row[1].boxplot([d if d.size else [np.nan] for d in data],
-                       tick_labels=[lab.replace(" (", "\n(") for lab in labels])  # fmt: skip
+        boxes = row[1].boxplot([d if d.size else [np.nan] for d in data], patch_artist=True,
+                               tick_labels=[lab.replace(" (", "\n(") for lab in labels])  # fmt: skip
+        for box, c in zip(boxes["boxes"], ctrls, strict=True):
+            box.set(facecolor=(*controller_colour(c), 0.35), edgecolor=controller_colour(c))
         row[1].set_ylabel(METRICS.get(m, m))
     return fig
