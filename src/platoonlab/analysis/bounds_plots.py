@@ -72,8 +72,9 @@ def gains_figure(cc: ControllerCheck) -> Figure:
     """K̂(t) of every robot, one panel per gain; K* drawn (black, dashed) where it exists.
 
     The law's gains that have an a-priori K* (the proposed ASMC's six) get one black
-    dashed line per distinct K* value; a law whose gains have none (the standard ASMC's
-    K_v, K_w) says so in the panel's title. Symmetric-log axis limited to the data.
+    dashed line per distinct K* value, named by its robots when they differ; a law
+    whose gains have none (the standard ASMC's K_v, K_w) says so in the panel's title.
+    Symmetric-log axis limited to the data.
 
     Parameters
     ----------
@@ -92,9 +93,16 @@ def gains_figure(cc: ControllerCheck) -> Figure:
         shown = [rc.gains[nm] for rc in cc.robots]
         for j, rc in enumerate(cc.robots):
             a.plot(cc.t, rc.gains[nm], lw=0.8, color=colour, ls=robot_style(j), label=f"K̂ {rc.name}")
-        stars = sorted({rc.apriori.K[nm] for rc in cc.robots if nm in rc.apriori.K})
+        owners: dict[float, list[str]] = {}
+        for rc in cc.robots:
+            if nm in rc.apriori.K:
+                owners.setdefault(rc.apriori.K[nm], []).append(rc.name)
+        stars = sorted(owners)
         for s, k in enumerate(stars):
             a.axhline(k, color="k", ls="--", lw=0.9, label="a-priori K*" if s == 0 else None)
+            if len(stars) > 1:  # say whose K* each line is
+                a.text(0.99, k, f"K* {', '.join(owners[k])}", transform=a.get_yaxis_transform(),
+                       ha="right", va="bottom", fontsize=6)  # fmt: skip
         shown += [np.array(stars)]
         a.set_title(f"{nm}: K̂ and K* (dashed)" if stars else f"{nm}: K̂ (this law has no a-priori K*)")
         a.set_xlabel("t (s)")
