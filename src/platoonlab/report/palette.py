@@ -21,10 +21,10 @@ FIXED: dict[str, str] = {
     "pid": "#2ca02c",  # green
     "constant": "#7f7f7f",  # grey
 }  # fmt: skip
-#: Colours a controller not in :data:`FIXED` (a plugin, a renamed law) is hashed onto.
+#: Colours a controller not in :data:`FIXED` (a plugin, a renamed law) is hashed onto:
+#: hues far from the fixed blue, red, green and grey.
 FALLBACK: tuple[str, ...] = (
-    "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22",
-    "#393b79", "#637939", "#8c6d31", "#843c39",
+    "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#e6ab02", "#000000",
 )  # fmt: skip
 #: Line styles of the robots of one controller, leader first (they repeat after four).
 ROBOT_STYLES: tuple[str | tuple[int, tuple[int, ...]], ...] = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))
