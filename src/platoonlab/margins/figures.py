@@ -8,7 +8,8 @@ from matplotlib.figure import Figure
 
 from platoonlab.margins.mechanism import Diagnosis
 from platoonlab.margins.search import FAILS_AT_NOMINAL, NO_FAILURE
-from platoonlab.report.figstyle import colours, new_figure
+from platoonlab.report.figstyle import new_figure
+from platoonlab.report.palette import colours
 
 
 def _law_labels(table: pd.DataFrame) -> list[str]:
