@@ -28,7 +28,8 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
-from platoonlab.engine.features import apply_payload, hash_uniform
+from platoonlab.engine.contact import EXTRA, disturbance_at, unsupported_features
+from platoonlab.engine.features import apply_payload
 from platoonlab.engine.kernel import control_for
 from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
 from platoonlab.engine.mjcf import build_mjcf
@@ -38,7 +39,6 @@ from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.metrics.tracking import acc_from_log
 from platoonlab.scenario.compile import PLAT, CompiledScenario
 
-EXTRA = ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z")
 _SETTLE_STEPS = 600
 
 
@@ -159,32 +159,6 @@ class MujocoWorld:
         wz = (2.0 * (qx * qz - qw * qy) * u[b + 3] + 2.0 * (qy * qz + qw * qx) * u[b + 4]
               + (1.0 - 2.0 * (qx * qx + qy * qy)) * u[b + 5])  # fmt: skip
         return q[a], q[a + 1], yaw, c * vx + s * vy, wz, -s * vx + c * vy, pitch, q[a + 2]
-
-
-def unsupported_features(world: CompiledScenario) -> list[str]:
-    """Scenario fields set to something the MuJoCo engine does not model (yet).
-
-    Parameters
-    ----------
-    world : CompiledScenario
-        The scenario.
-
-    Returns
-    -------
-    list of str
-        Dotted field names among ``arena.slopes``, ``arena.ramps``, ``arena.rough``,
-        ``arena.wear``, ``arena.wet_patches`` and ``arena.friction_model`` (anything
-        but ``coulomb_viscous``); empty when the MuJoCo engine can run the scenario.
-    """
-    sc = world.scenario
-    ar = sc.arena
-    found = {
-        "arena.slopes": bool(ar.slopes), "arena.ramps": bool(ar.ramps),
-        "arena.rough": ar.rough is not None, "arena.wear": ar.wear is not None,
-        "arena.wet_patches": bool(ar.wet_patches),
-        "arena.friction_model": ar.friction_model != "coulomb_viscous",
-    }  # fmt: skip
-    return [k for k, v in found.items() if v]
 
 
 def run(
@@ -311,42 +285,4 @@ def run(
     return res
 
 
-def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) -> tuple[float, float]:
-    """(d_v, d_ω) of robot r at time t in control period k, held over the period.
-
-    Constant + sinusoid + the embedded engine's counter-based noise of the period
-    (docs/model.md §5.1):
-
-        d_v = d_v0 + a_v sin(2π f t) + n_v · u(seed, 2r + 1, k)
-        d_ω = d_ω0 + a_ω sin(2π f t) + n_ω · u(seed, 2r + 2, k)
-
-    with u the counter-based uniform in [−1, 1)
-    (:func:`platoonlab.engine.features.hash_uniform`). Unlike the embedded engine, which
-    evaluates the sinusoid at each RK4 stage, the MuJoCo engine holds it over the period.
-
-    Parameters
-    ----------
-    dp : ndarray, shape (7,)
-        The robot's row of ``CompiledScenario.dist_p``: (d_v0 (N), d_ω0 (N·m),
-        a_v (N), a_ω (N·m), f (Hz), n_v (N), n_ω (N·m)).
-    seed : numpy.uint64
-        The scenario's ``seed``.
-    r : int
-        Robot index (0: the leader).
-    k : int
-        Control period index (the noise is drawn once per period).
-    t : float
-        Time at which the sinusoid is evaluated (s); the engine passes t_k = k·T_c.
-
-    Returns
-    -------
-    (float, float)
-        d_v (N) and d_ω (N·m).
-    """
-    f, tq, fa, ta, freq, fn, tn = (float(v) for v in dp)
-    sa = math.sin(2.0 * math.pi * freq * t)
-    nv = nw = 0.0
-    if fn > 0.0 or tn > 0.0:
-        nv = fn * hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
-        nw = tn * hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
-    return f + fa * sa + nv, tq + ta * sa + nw
+__all__ = ["EXTRA", "MujocoWorld", "disturbance_at", "run", "unsupported_features"]

@@ -1,0 +1,135 @@
+"""What the contact-physics engines (MuJoCo, DART) share around the control step.
+
+Both run the embedded engine's compiled control step on a one-world batch and supply
+only the plant (docs/model.md §10.5, §10.6): this module holds the scenario features they
+refuse, the disturbance they apply held over a control period, and the
+:class:`~platoonlab.engine.result.RunResult` they build from the recorded time series,
+with the contact diagnostics of :data:`EXTRA`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from platoonlab.engine.features import hash_uniform
+from platoonlab.engine.result import RunResult
+from platoonlab.metrics.tracking import acc_from_log
+from platoonlab.scenario.compile import PLAT, CompiledScenario
+
+#: Contact diagnostics kept in ``RunResult.extra``, each (R, K): body-frame lateral
+#: velocity (m/s), rim speed minus the wheel centre's ground speed along the heading for
+#: the right and left wheel (m/s), pitch (deg) and axle height above the road (m).
+EXTRA = ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z")
+
+
+def unsupported_features(world: CompiledScenario) -> list[str]:
+    """Scenario fields set to something the contact engines do not model (yet).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+
+    Returns
+    -------
+    list of str
+        Dotted field names among ``arena.slopes``, ``arena.ramps``, ``arena.rough``,
+        ``arena.wear``, ``arena.wet_patches`` and ``arena.friction_model`` (anything
+        but ``coulomb_viscous``); empty when MuJoCo and DART can run the scenario.
+    """
+    sc = world.scenario
+    ar = sc.arena
+    found = {
+        "arena.slopes": bool(ar.slopes), "arena.ramps": bool(ar.ramps),
+        "arena.rough": ar.rough is not None, "arena.wear": ar.wear is not None,
+        "arena.wet_patches": bool(ar.wet_patches),
+        "arena.friction_model": ar.friction_model != "coulomb_viscous",
+    }  # fmt: skip
+    return [k for k, v in found.items() if v]
+
+
+def contact_result(world: CompiledScenario, controller_name: str, state_names: list[str], engine: str,
+                   log: np.ndarray, extra: dict[str, np.ndarray], n: int, k_steady: int,
+                   bump_window: float) -> RunResult:
+    """The run's first ``n`` samples as a RunResult, metrics computed from the time series.
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    controller_name : str
+        The controller's name.
+    state_names : list of str
+        Names of the controller's internal states.
+    engine : str
+        The engine's name (``"mujoco"``, ``"dart"``).
+    log : ndarray, shape (R, K, channels)
+        The one world's recorded time series.
+    extra : dict of str to ndarray
+        The contact diagnostics, each (R, K).
+    n : int
+        Samples to keep (all of them, or those before a divergence).
+    k_steady : int
+        First sample of the steady-state window.
+    bump_window : float
+        Half-width of the bump windows (m).
+    """
+    Tc = world.scenario.timing.control_period
+    gap = float(world.plat_p[PLAT["gap"]])
+    path = world.path
+    lg = log[:, :n]
+    acc = acc_from_log(
+        lg, gap=gap, steady_from=k_steady, zones=world.zones, bumps=world.bumps,
+        bump_window=bump_window, path_length=path.length if path.closed else None,
+        headway=float(world.plat_p[PLAT["headway"]]),
+    )  # fmt: skip
+    return RunResult(
+        scenario=world.scenario.name, controller=controller_name, engine=engine,
+        robots=list(world.names), t=np.arange(n) * Tc, log=lg, acc=acc,
+        zone_names=list(world.zone_names), n_bumps=world.bumps.shape[0],
+        state_names=state_names, gap=gap, duration=(n - 1) * Tc,
+        extra={key: a[:, :n] for key, a in extra.items()},
+    )  # fmt: skip
+
+
+def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) -> tuple[float, float]:
+    """(d_v, d_ω) of robot r at time t in control period k, held over the period.
+
+    Constant + sinusoid + the embedded engine's counter-based noise of the period
+    (docs/model.md §5.1):
+
+        d_v = d_v0 + a_v sin(2π f t) + n_v · u(seed, 2r + 1, k)
+        d_ω = d_ω0 + a_ω sin(2π f t) + n_ω · u(seed, 2r + 2, k)
+
+    with u the counter-based uniform in [−1, 1)
+    (:func:`platoonlab.engine.features.hash_uniform`). Unlike the embedded engine, which
+    evaluates the sinusoid at each RK4 stage, the contact engines hold it over the period.
+
+    Parameters
+    ----------
+    dp : ndarray, shape (7,)
+        The robot's row of ``CompiledScenario.dist_p``: (d_v0 (N), d_ω0 (N·m),
+        a_v (N), a_ω (N·m), f (Hz), n_v (N), n_ω (N·m)).
+    seed : numpy.uint64
+        The scenario's ``seed``.
+    r : int
+        Robot index (0: the leader).
+    k : int
+        Control period index (the noise is drawn once per period).
+    t : float
+        Time at which the sinusoid is evaluated (s); the engine passes t_k = k·T_c.
+
+    Returns
+    -------
+    (float, float)
+        d_v (N) and d_ω (N·m).
+    """
+    f, tq, fa, ta, freq, fn, tn = (float(v) for v in dp)
+    sa = math.sin(2.0 * math.pi * freq * t)
+    nv = nw = 0.0
+    if fn > 0.0 or tn > 0.0:
+        nv = fn * hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
+        nw = tn * hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
+    return f + fa * sa + nv, tq + ta * sa + nw
