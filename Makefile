@@ -16,7 +16,7 @@ $(VENV)/.run-installed: pyproject.toml | $(VENV)/bin/python
 	touch $@
 
 $(VENV)/.test-installed: pyproject.toml | $(VENV)/bin/python
-	$(PIP) install --quiet -e '.[test,mujoco,sweep,tune,bench,export,gym]'
+	$(PIP) install --quiet -e '.[test,mujoco,dart,sweep,tune,bench,export,gym]'
 	touch $@ $(VENV)/.run-installed
 
 run: $(VENV)/.run-installed

@@ -108,6 +108,7 @@ def test_terminal_table_wraps_instead_of_cutting(monkeypatch) -> None:
     ("block", "extra", "args"),
     [("mujoco", "mujoco", ["compare-engines", "paper-short"]),
      ("mujoco", "mujoco", ["run", "paper-short", "--engine", "mujoco"]),
+     ("dartpy", "dart", ["run", "paper-short", "--engine", "dart"]),
      ("optuna", "tune", ["tune", "paper-short", "-n", "1"]),
      ("mcap", "export", ["export", "RUN", "--mcap", "OUT/x.mcap"]),
      ("rosbags", "export", ["export", "RUN", "--rosbag2", "OUT/bag"])],

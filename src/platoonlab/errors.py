@@ -46,8 +46,8 @@ class DivergedWarning(RuntimeWarning):
 
 
 #: Optional packages and the extra of ``pyproject.toml`` that installs each.
-EXTRAS = {"mujoco": "mujoco", "imageio": "mujoco", "imageio_ffmpeg": "mujoco", "dask": "sweep",
-          "distributed": "sweep", "optuna": "tune", "control": "bench", "mcap": "export",
+EXTRAS = {"mujoco": "mujoco", "dartpy": "dart", "imageio": "mujoco", "imageio_ffmpeg": "mujoco",
+          "dask": "sweep", "distributed": "sweep", "optuna": "tune", "control": "bench", "mcap": "export",
           "rosbags": "export", "zstandard": "export", "lz4": "export"}  # fmt: skip
 
 

@@ -78,7 +78,7 @@ DpiOpt = Annotated[
 
 
 class Engine(enum.StrEnum):
-    """Physics engines (``--engine``): ``embedded`` (the model of docs/model.md) or ``mujoco``.
+    """Physics engines (``--engine``): ``embedded`` (the model of docs/model.md), ``mujoco``, ``dart``.
 
     Each member equals its name as a string, the name :func:`platoonlab.engine.get_engine`
     takes.
@@ -95,6 +95,7 @@ class Engine(enum.StrEnum):
 
     embedded = "embedded"
     mujoco = "mujoco"
+    dart = "dart"
 
 
 EngineOpt = Annotated[Engine, typer.Option("--engine", help="Physics engine.")]

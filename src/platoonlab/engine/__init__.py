@@ -1,4 +1,4 @@
-"""Engines: the embedded compiled engine (default) and MuJoCo contact physics.
+"""Engines: the embedded compiled engine (default), MuJoCo and DART contact physics.
 
 Every engine exposes ``run(world, controller, *, log=True) -> RunResult``; the CLI
 and the pipeline pick one by name through :func:`get_engine`.
@@ -16,6 +16,7 @@ from platoonlab.errors import MissingExtra, ScenarioError
 ENGINES: dict[str, tuple[str, str]] = {
     "embedded": ("platoonlab.engine.embedded", ""),
     "mujoco": ("platoonlab.engine.mujoco_engine", "pip install 'platoonlab[mujoco]'"),
+    "dart": ("platoonlab.engine.dart_engine", "pip install 'platoonlab[dart]'"),
 }
 
 
@@ -25,7 +26,7 @@ def get_engine(name: str) -> Callable[..., RunResult]:
     Parameters
     ----------
     name : str
-        An engine of :data:`ENGINES`: ``"embedded"`` or ``"mujoco"``.
+        An engine of :data:`ENGINES`: ``"embedded"``, ``"mujoco"`` or ``"dart"``.
 
     Returns
     -------
@@ -37,7 +38,7 @@ def get_engine(name: str) -> Callable[..., RunResult]:
     ScenarioError
         For an unknown engine name.
     MissingExtra
-        When the engine's optional dependency (e.g. ``mujoco``) is not installed.
+        When the engine's optional dependency (``mujoco``, ``dartpy``) is not installed.
     """
     if name not in ENGINES:
         raise ScenarioError(f"engine: unknown {name!r}, accepted: {', '.join(ENGINES)}")
