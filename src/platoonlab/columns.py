@@ -83,7 +83,7 @@ def _c(name: str, unit: str, description: str, formula: str = "", section: str =
 
 
 _GAIN = "adaptive gain at t_k, before the law updates it"
-_MJ = " (MuJoCo runs only)"
+_MJ = " (MuJoCo and DART runs only)"
 
 #: The columns of ``timeseries.parquet``, in the order the file has them.
 TIMESERIES: tuple[Column, ...] = (
@@ -185,7 +185,7 @@ README_ROWS: tuple[tuple[tuple[str, ...], str], ...] = (
     (("K_w0", "K_w1", "K_v2"), "proposed ASMC's torque-channel gains"),
     (("gap_error", "gap_error_line"), "gap error to the predecessor along the path and "
                                       "straight-line (NaN for the leader)"),
-    (("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z"), "MuJoCo runs only"),
+    (("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z"), "MuJoCo and DART runs only"),
 )  # fmt: skip
 
 _UNKNOWN = {"unit": "?", "description": "?"}
