@@ -222,6 +222,25 @@ def test_constant_disturbance_force_lowers_the_open_loop_speed_by_d_over_2c():
     assert free - pushed == pytest.approx(0.3 / (2 * 0.3), rel=0.02)
 
 
+def test_payload_event_changes_the_chassis_mass_on_dart():
+    # +1 kg at t = 1 s: the steady speed F/(2c) stays (no Coulomb drag), the rise (time
+    # constant m_eff/(2c)) slows down.
+    def speeds(events: list) -> np.ndarray:
+        w = _world(
+            path={"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False, "spacing": 0.05},
+            platoon={"n_robots": 1, "start_s": 2.0, "payload_events": events},
+            arena={"zones": [], "bumps": []}, timing={"duration": 20.0},
+            limits={"max_tracking_error": 1e6}, controllers={"open": {"type": "constant", "force": 0.6}},
+        )  # fmt: skip
+        return run(w, "open").channel("v")[0]
+
+    light = speeds([])
+    heavy = speeds([{"robot": "all", "at": 1.0, "delta_mass": 1.0, "delta_inertia": 0.01}])
+    assert light[:100] == pytest.approx(heavy[:100], abs=1e-12)  # identical before the event
+    assert heavy[300] < light[300] - 0.02
+    assert heavy[-1] == pytest.approx(light[-1], rel=0.03)
+
+
 @pytest.mark.parametrize(("name", "field"), [
     ("slope", "arena.ramps"), ("wet-patch", "arena.wet_patches"), ("lugre", "arena.friction_model"),
     ("rough-road", "arena.rough")])  # fmt: skip
@@ -244,3 +263,25 @@ def test_pl_run_on_dart():
     res = pl.run(data, ["proposed"], engine="dart")
     assert res.engine == "dart" and not res.diverged
     assert res.runs["proposed"].engine == "dart"
+
+
+def test_cli_run_on_dart_writes_a_run_folder(tmp_path):
+    import json
+
+    from platoonlab.scenario import to_toml
+
+    data = builtin("soft-start").model_dump(mode="json")
+    data["timing"].update(duration=1.0, steady_after=0.5)
+    toml = tmp_path / "short.toml"
+    toml.write_text(to_toml(validate(data)))
+    out = tmp_path / "dart"
+    p = subprocess.run([sys.executable, "-c", "from platoonlab.cli import main; main()", "run", str(toml),
+                        "--engine", "dart", "--no-figures", "--out", str(out)],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    # The files of an embedded run of paper-short with --no-figures, as measured.
+    assert sorted(f.name for f in out.iterdir() if not f.name.startswith(".")) == [
+        "bumps.csv", "bumps_summary.csv", "claims.csv", "metrics.json", "scenario.toml", "sensitivity.csv",
+        "sliding.csv", "summary.csv", "table1_tracking.csv", "table2_gap.csv", "timeseries.parquet",
+        "zones.csv", "zones_summary.csv"]  # fmt: skip
+    assert json.loads((out / "metrics.json").read_text())["engine"] == "dart"
