@@ -43,7 +43,7 @@ class Experiment:
     world : CompiledScenario
         The scenario the runs used.
     engine : str
-        The engine that ran them (``embedded``, ``mujoco``).
+        The engine that ran them (``embedded``, ``mujoco``, ``dart``).
     results : dict of str to RunResult
         Controller name → its run (a diverged run holds the samples before).
     metrics : dict
@@ -100,7 +100,7 @@ def run_experiment(
         Names of the scenario's controllers to run, in order; None or empty: all of
         them.
     engine : str
-        ``embedded`` or ``mujoco`` (needs the ``mujoco`` extra).
+        ``embedded``, ``mujoco`` or ``dart`` (the last two need their extras).
     progress : callable or None
         Called with each controller's name before its run (e.g. to show progress).
     ensemble : int or None

@@ -29,7 +29,7 @@ def run_keeping_divergence(
     controller : DynamicController
         The dynamic controller.
     engine : str
-        ``embedded`` or ``mujoco``.
+        ``embedded``, ``mujoco`` or ``dart``.
 
     Returns
     -------

@@ -25,7 +25,7 @@ class RunResult:
     controller : str
         Controller label.
     engine : str
-        ``"embedded"`` or ``"mujoco"``.
+        ``"embedded"``, ``"mujoco"`` or ``"dart"``.
     robots : list of str
         Robot names, leader first.
     t : ndarray, shape (K,)
