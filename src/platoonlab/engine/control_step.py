@@ -13,7 +13,9 @@ At each control instant t_k = k·T_c and for each robot, leader first
 4. :func:`~platoonlab.engine.recording.record` — the time series row (when kept) and the
    running metric sums (:mod:`platoonlab.engine.recording`).
 
-A robot whose state has diverged (§9.10) stops its world: :func:`fail` marks it.
+A robot whose state has diverged (§9.10), or whose law returned a force, torque or
+diagnostic that is not finite (:func:`output_fault`), stops its world: :func:`fail`
+marks it.
 
 An engine supplies only the plant: it writes the measured-by-physics state into
 ``batch.state`` before the step and advances it with the held torques after it.
@@ -61,6 +63,9 @@ from platoonlab.engine.features import (
 )
 from platoonlab.engine.jit import inner, rebind
 from platoonlab.engine.layout import (
+    CONTROL_DIAG,
+    CONTROL_INF,
+    CONTROL_NAN,
     NONFINITE,
     OK,
     SPEED,
@@ -290,6 +295,35 @@ observe = inner(_observe_py, forceinline=True)
 
 
 @inner
+def output_fault(out: np.ndarray) -> int:
+    """Whether the dynamic law's output at this instant can be used: OK, or why not.
+
+    A NaN or an infinite force or torque would be clipped to ±τ_max and the robot would
+    run away later under a cause that is not the law's (docs/model.md §9.10); non-finite
+    diagnostics would be logged. Either stops the world at this instant.
+
+    Parameters
+    ----------
+    out : ndarray, shape (6,)
+        The law's output ``(F, τ, s_v, s_ω, ρ_v, ρ_ω)``
+        (:data:`~platoonlab.engine.batch.LAW_OUTPUTS`).
+
+    Returns
+    -------
+    int
+        ``OK``, ``CONTROL_NAN`` (F or τ is NaN), ``CONTROL_INF`` (F or τ is infinite) or
+        ``CONTROL_DIAG`` (a diagnostic is not finite), of :mod:`platoonlab.engine.layout`.
+    """
+    f = out[0]
+    tq = out[1]
+    if not (np.isfinite(f) and np.isfinite(tq)):
+        return CONTROL_NAN if f != f or tq != tq else CONTROL_INF
+    if not (np.isfinite(out[2]) and np.isfinite(out[3]) and np.isfinite(out[4]) and np.isfinite(out[5])):
+        return CONTROL_DIAG
+    return OK
+
+
+@inner
 def fail(rec: Records, w: int, r: int, k: int, cause: int) -> None:
     """Mark world w diverged at sample k, robot r (its later samples stay unrecorded).
 
@@ -300,7 +334,8 @@ def fail(rec: Records, w: int, r: int, k: int, cause: int) -> None:
     w, r, k : int
         The world, the robot that diverged and the control sample.
     cause : int
-        The divergence cause :func:`observe` returned (:mod:`platoonlab.engine.layout`).
+        The divergence cause :func:`observe` or :func:`output_fault` returned
+        (:mod:`platoonlab.engine.layout`).
     """
     rec.status[w, STATUS_CAUSE] = cause
     rec.status[w, STATUS_ROBOT] = r

@@ -16,6 +16,9 @@ from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
 from platoonlab.engine import kernel, scratch
 from platoonlab.engine.layout import (
+    CONTROL_DIAG,
+    CONTROL_INF,
+    CONTROL_NAN,
     NONFINITE,
     OK,
     SPEED,
@@ -34,6 +37,9 @@ _CAUSES = {
     SPEED: "speed exceeds the runaway limit limits.max_speed = {maxv:g} m/s",
     YAW_RATE: "yaw rate exceeds the runaway limit limits.max_yaw_rate = {maxw:g} rad/s",
     TRACKING: "distance to its reference exceeds limits.max_tracking_error = {maxe:g} m",
+    CONTROL_NAN: "the controller's torque output is not finite (NaN)",
+    CONTROL_INF: "the controller's torque output is not finite (infinite)",
+    CONTROL_DIAG: "the controller's diagnostics (s_v, s_ω, ρ_v, ρ_ω) are not finite",
 }
 
 

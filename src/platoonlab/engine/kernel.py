@@ -29,7 +29,7 @@ from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.engine import period
 from platoonlab.engine.batch import RK4, Batch
-from platoonlab.engine.control_step import actuate, fail, observe
+from platoonlab.engine.control_step import actuate, fail, observe, output_fault
 from platoonlab.engine.features import (
     Channel,
     ExtendedPlant,
@@ -66,6 +66,8 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
                 break
         if rec.status[w, STATUS_CAUSE] != OK:
             continue
+        # Likewise every law runs before any robot is recorded: a law whose output is not
+        # finite stops the world at t_k with nothing of t_k recorded.
         for r in range(ctrl.state.shape[1]):
             z = ctrl.state[w, r]
             if logged:
@@ -74,6 +76,14 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
                     rec.log[w, r, k, Z0 + q] = z[q]
             out = rec.out[w, r]
             _LAW(ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
+            cause = output_fault(out)
+            if cause != OK:
+                fail(rec, w, r, k, cause)
+                break
+        if rec.status[w, STATUS_CAUSE] != OK:
+            continue
+        for r in range(ctrl.state.shape[1]):
+            out = rec.out[w, r]
             actuate(w, r, out[0], out[1], rob, mem)
             record(w, r, k, st, rob, mem, rec, arena, tm)
 

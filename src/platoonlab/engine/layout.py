@@ -63,8 +63,11 @@ def region_column(region: int) -> int:
     return NACC_BASE + REGION_NP * region
 
 
-#: Divergence causes (``status[w, STATUS_CAUSE]``); OK when the run completed.
+#: Divergence causes (``status[w, STATUS_CAUSE]``); OK when the run completed. The first
+#: four are the robot's state (docs/model.md §9.10); the last three the dynamic law's
+#: output at t_k: a NaN or an infinite force or torque, or non-finite diagnostics.
 OK, NONFINITE, SPEED, YAW_RATE, TRACKING = 0, 1, 2, 3, 4
+CONTROL_NAN, CONTROL_INF, CONTROL_DIAG = 5, 6, 7
 #: Columns of a world's status row: (cause, robot, control sample).
 STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE = 0, 1, 2
 NSTATUS = 3

@@ -30,7 +30,7 @@ from platoonlab.control.base import DynamicController
 from platoonlab.control.baselines import constant_law
 from platoonlab.engine import kernel, scratch
 from platoonlab.engine.batch import RK4, Batch
-from platoonlab.engine.control_step import actuate, fail, observe
+from platoonlab.engine.control_step import actuate, fail, observe, output_fault
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
 from platoonlab.engine.jit import entry, njit, rebind
@@ -103,16 +103,25 @@ def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, d
             # Diverged at t_k or before: nothing of t_k is recorded, so the metric sums
             # cover the samples before the divergence (docs/model.md §9.10).
             continue
+        # An actuation that is not finite stops the world at t_k, as a compiled law's does.
+        for r in range(n_r):
+            out = rec.out[w, r]
+            out[0] = u0[w, r]
+            out[1] = u1[w, r]
+            for q in range(nd):
+                out[2 + q] = diag[w, r, q]
+            cause = output_fault(out)
+            if cause != OK:
+                fail(rec, w, r, k, cause)
+                break
+        if rec.status[w, STATUS_CAUSE] != OK:
+            continue
         for r in range(n_r):
             if logged:
                 for q in range(nz):
                     rec.log[w, r, k, Z0 + q] = z[w, r, q]
             out = rec.out[w, r]
-            for q in range(nd):
-                out[2 + q] = diag[w, r, q]
             if mode == FORCE_TORQUE:
-                out[0] = u0[w, r]
-                out[1] = u1[w, r]
                 actuate(w, r, u0[w, r], u1[w, r], rob, mem)
             else:
                 lim = rob.torque_limit[r, w]
