@@ -208,7 +208,16 @@ def analyse(
         Logged channels as (R, K) arrays (``x``, ``v_c``, ``s_v``, controller states …),
         as :func:`~platoonlab.analysis.runs.series_from_frame` or
         :func:`~platoonlab.analysis.runs.series_from_result` return them.
+
+    Raises
+    ------
+    ScenarioError
+        For a run of fewer than two samples (one that diverged at its second control
+        instant, docs/model.md §9.10): v̇_c, ω̇_c and dV/dt need two.
     """
+    if len(t) < 2:
+        raise ScenarioError(f"controller: the {controller!r} run kept {len(t)} control sample(s) (it "
+                            "diverged at once); the bound check needs 2 or more (pick others with -c)")
     sc = world.scenario
     cfg = sc.controllers[controller]
     ctrl = world.controller(controller)

@@ -50,6 +50,16 @@ def total_variation_rate(series: np.ndarray, duration: float) -> np.ndarray:
     return np.abs(np.diff(np.asarray(series, dtype=float), axis=-1)).sum(-1) / max(duration, 1e-12)
 
 
+def _rate(series: np.ndarray, dt: float) -> np.ndarray:
+    """Central differences of a logged command (1/s); NaN for a run of fewer than 2 samples.
+
+    A run that diverged at its second sample keeps one (docs/model.md §9.10): it has no
+    derivative, so neither ε_true nor the reaching condition is defined on it.
+    """
+    series = np.asarray(series, dtype=float)
+    return np.gradient(series, dt) if series.size >= 2 else np.full_like(series, np.nan)
+
+
 def lumped_uncertainty(
     result: RunResult, world: CompiledScenario, controller: str
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -58,7 +68,8 @@ def lumped_uncertainty(
     ``ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v)`` (and the ω mirror), with
     v̇_c, ω̇_c central differences of the logged commands and f, g the model's friction
     and terrain forces at the logged states (docs/model.md §2.3, §7.8), with the mass
-    and inertia the plant carried at each sample (payload events fired).
+    and inertia the plant carried at each sample (payload events fired). NaN where it is
+    not defined: a run of fewer than two samples has no v̇_c.
 
     Parameters
     ----------
@@ -82,8 +93,8 @@ def lumped_uncertainty(
                                    m, world.robots[r].half_track, world)  # fmt: skip
         d_v, d_w = plant.disturbance(world, r, t)
         e_v, e_w = apriori.uncertainty(
-            mass=m, inertia=J, phi_v=phi_v, phi_w=phi_w, dvc=np.gradient(ch["v_c"], dt),
-            dwc=np.gradient(ch["omega_c"], dt), e_v=ch["e_v"], e_w=ch["e_omega"], f_v=forces.f_v,
+            mass=m, inertia=J, phi_v=phi_v, phi_w=phi_w, dvc=_rate(ch["v_c"], dt),
+            dwc=_rate(ch["omega_c"], dt), e_v=ch["e_v"], e_w=ch["e_omega"], f_v=forces.f_v,
             f_w=forces.f_w, g_v=forces.g_v, g_w=forces.g_w, d_v=d_v, d_w=d_w,
         )  # fmt: skip
         ev.append(e_v)
@@ -110,7 +121,8 @@ def sliding_metrics(result: RunResult, world: CompiledScenario) -> dict[str, Any
     dict
         ``robots``: one dict per robot with ``in_layer_v``, ``in_layer_w`` (fraction of
         samples with |s| ≤ ε), ``reaching_v``, ``reaching_w`` (fraction with
-        ρ ≥ |ε_true|), the same with ``_steady`` (t ≥ steady_after), ``tv_F``,
+        ρ ≥ |ε_true|, over the samples where ε_true is defined; NaN where it is nowhere,
+        as in a run of one sample), the same with ``_steady`` (t ≥ steady_after), ``tv_F``,
         ``tv_tau``, ``tv_tau_r``, ``tv_tau_l`` (total variation per second); the
         fractions are None for a law without a sliding variable (not an ASMC).
         ``labels``: key -> what it measures, with its unit.
@@ -136,7 +148,9 @@ def sliding_metrics(result: RunResult, world: CompiledScenario) -> dict[str, Any
                 s = result.channel(f"s_{chn}")[r][sel]
                 rho = result.channel(f"rho_{chn}")[r][sel]
                 row[f"in_layer_{chn}{suffix}"] = _fraction(np.abs(s) <= layer[chn])
-                row[f"reaching_{chn}{suffix}"] = _fraction(rho >= np.abs(eps_true[chn][r][sel]))
+                eps = np.abs(eps_true[chn][r][sel])
+                known = ~np.isnan(eps)
+                row[f"reaching_{chn}{suffix}"] = _fraction(rho[known] >= eps[known])
         row |= {k: float(v[r]) for k, v in tv.items()}
         robots.append(row)
     labels = {
