@@ -101,7 +101,8 @@ def test_rosbag2_has_one_message_per_sample_on_every_topic(exported) -> None:
              "tracking_error": "std_msgs/msg/Float64MultiArray"}  # fmt: skip
     with Reader(base / "bag") as reader:
         conns = {c.topic: c for c in reader.connections}
-        assert set(conns) == {f"/{c}/{r}/{leaf}" for c, r in samples for leaf in types}
+        assert set(conns) == {"/tf"} | {f"/{c}/{r}/{leaf}" for c, r in samples for leaf in types}
+        assert conns["/tf"].msgtype == "tf2_msgs/msg/TFMessage" and conns["/tf"].msgcount == 1001
         for (c, r), df in samples.items():
             for leaf, msgtype in types.items():
                 conn = conns[f"/{c}/{r}/{leaf}"]

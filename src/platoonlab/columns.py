@@ -159,6 +159,12 @@ DERIVED: tuple[Column, ...] = (
     _c("e_theta", "rad", "heading error, wrapped to [−π, π)", "wrap(theta_ref − theta)", "§6.1"),
     _c("wheel_speed_r", "rad/s", "right wheel speed without slip", "(v + L · omega) / R", "§2.2"),
     _c("wheel_speed_l", "rad/s", "left wheel speed without slip", "(v − L · omega) / R", "§2.2"),
+    _c("wheel_angle_r", "rad", "right wheel angle without slip, 0 at the first sample: the "
+       "trapezoidal integral of wheel_speed_r over the samples",
+       "Σ_{j<k} (wheel_speed_r[j] + wheel_speed_r[j+1]) · T_c / 2", "§2.2"),
+    _c("wheel_angle_l", "rad", "left wheel angle without slip, 0 at the first sample: the "
+       "trapezoidal integral of wheel_speed_l over the samples",
+       "Σ_{j<k} (wheel_speed_l[j] + wheel_speed_l[j+1]) · T_c / 2", "§2.2"),
 )  # fmt: skip
 
 #: Name -> entry, the time-series columns and the derived fields together.

@@ -1,5 +1,11 @@
 """A ROS 2 bag of standard messages, written with ``rosbags`` (no ROS install needed).
 
+One topic for every robot, so that RViz can place them (fixed frame ``odom``):
+
+* ``/tf``: ``tf2_msgs/msg/TFMessage`` — at each logged instant, one
+  ``geometry_msgs/msg/TransformStamped`` per robot and controller, from ``odom`` to
+  ``<ctrl>/<robot>/base_link``: the logged pose (x, y, θ) of the axle's centre.
+
 Per robot and controller, one message per logged sample on each topic:
 
 * ``/<ctrl>/<robot>/odom``: ``nav_msgs/msg/Odometry`` — pose in ``odom``, body twist
@@ -7,7 +13,8 @@ Per robot and controller, one message per logged sample on each topic:
 * ``/<ctrl>/<robot>/cmd_vel``: ``geometry_msgs/msg/Twist`` — the kinematic controller's
   commands (v_c, ω_c);
 * ``/<ctrl>/<robot>/reference``: ``geometry_msgs/msg/PoseStamped`` — the reference pose;
-* ``/<ctrl>/<robot>/joint_states``: ``sensor_msgs/msg/JointState`` — wheel speeds (rad/s)
+* ``/<ctrl>/<robot>/joint_states``: ``sensor_msgs/msg/JointState`` — wheel angles (rad,
+  the no-slip wheel speeds integrated from 0 at the first sample), wheel speeds (rad/s)
   and torques (N·m) of ``wheel_right_joint`` / ``wheel_left_joint``;
 * ``/<ctrl>/<robot>/tracking_error``: ``std_msgs/msg/Float64MultiArray`` labelled
   e_x, e_y (m), e_theta (rad), e_v (m/s), e_omega (rad/s).
@@ -34,8 +41,11 @@ from platoonlab.export.run import RunData, derived_fields, stamp_ns, topic_name,
 #: Labels of the tracking-error array, in order.
 ERROR_LABELS = ("e_x", "e_y", "e_theta", "e_v", "e_omega")
 #: The numbers the bag carries, in :mod:`platoonlab.columns`'s names: the error array,
-#: the commands (``cmd_vel``) and the wheels' speeds and torques (``joint_states``).
-BAG_FIELDS = (*ERROR_LABELS, "v_c", "omega_c", "wheel_speed_r", "wheel_speed_l", "tau_r", "tau_l")
+#: the commands (``cmd_vel``) and the wheels' angles, speeds and torques (``joint_states``).
+BAG_FIELDS = (*ERROR_LABELS, "v_c", "omega_c", "wheel_angle_r", "wheel_angle_l", "wheel_speed_r",
+              "wheel_speed_l", "tau_r", "tau_l")  # fmt: skip
+#: The transforms' topic, its type, and the frame every robot's transform starts from.
+TF_TOPIC, TF_TYPE, TF_PARENT = "/tf", "tf2_msgs/msg/TFMessage", "odom"
 #: TurtleBot3's wheel joint names.
 WHEEL_JOINTS = ["wheel_right_joint", "wheel_left_joint"]
 TOPICS = {
@@ -69,6 +79,11 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
         T["geometry_msgs/msg/Quaternion"],
     )
     Pose, Twist = T["geometry_msgs/msg/Pose"], T["geometry_msgs/msg/Twist"]
+    Transform, TfStamped, TFMessage = (
+        T["geometry_msgs/msg/Transform"],
+        T["geometry_msgs/msg/TransformStamped"],
+        T[TF_TYPE],
+    )
     PoseCov, TwistCov = T["geometry_msgs/msg/PoseWithCovariance"], T["geometry_msgs/msg/TwistWithCovariance"]
     Odom, PoseStamped, Joint = (
         T["nav_msgs/msg/Odometry"],
@@ -90,13 +105,21 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
         qx, qy, qz, qw = yaw_quaternion(th)
         return Pose(position=Point(x=x, y=y, z=0.0), orientation=Quat(x=qx, y=qy, z=qz, w=qw))
 
+    def transform(x: float, y: float, th: float) -> object:
+        qx, qy, qz, qw = yaw_quaternion(th)
+        return Transform(translation=Vec3(x=float(x), y=float(y), z=0.0),
+                         rotation=Quat(x=qx, y=qy, z=qz, w=qw))  # fmt: skip
+
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     counts: dict[str, int] = {}
+    # Stamp -> the transforms of every robot logged at it, written after the robots' topics.
+    tf_at: dict[int, list[object]] = {}
     try:
         with Writer(work / out.name, version=8) as writer:
             writer.set_custom_data("platoonlab.columns", json.dumps(metadata(BAG_FIELDS), ensure_ascii=False))
+            tf_conn = writer.add_connection(TF_TOPIC, TF_TYPE, typestore=store)
             for (c, r), df in run.series.items():
                 conns = {}
                 for leaf, msgtype in TOPICS.items():
@@ -110,9 +133,12 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
                     ns = stamp_ns(col["t"][k])
                     stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
                     v, w = float(col["v"][k]), float(col["omega"][k])
+                    tf_at.setdefault(ns, []).append(TfStamped(
+                        header=Header(stamp=stamp, frame_id=TF_PARENT), child_frame_id=base,
+                        transform=transform(col["x"][k], col["y"][k], col["theta"][k])))  # fmt: skip
                     msgs = {
                         "odom": Odom(
-                            header=Header(stamp=stamp, frame_id="odom"),
+                            header=Header(stamp=stamp, frame_id=TF_PARENT),
                             child_frame_id=base,
                             pose=PoseCov(
                                 pose=pose(col["x"][k], col["y"][k], col["theta"][k]), covariance=zero_cov
@@ -127,13 +153,13 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
                             angular=Vec3(x=0.0, y=0.0, z=float(col["omega_c"][k])),
                         ),
                         "reference": PoseStamped(
-                            header=Header(stamp=stamp, frame_id="odom"),
+                            header=Header(stamp=stamp, frame_id=TF_PARENT),
                             pose=pose(col["x_ref"][k], col["y_ref"][k], col["theta_ref"][k]),
                         ),
                         "joint_states": Joint(
                             header=Header(stamp=stamp, frame_id=base),
                             name=WHEEL_JOINTS,
-                            position=np.zeros(0),
+                            position=np.array([col["wheel_angle_r"][k], col["wheel_angle_l"][k]]),
                             velocity=np.array([col["wheel_speed_r"][k], col["wheel_speed_l"][k]]),
                             effort=np.array([col["tau_r"][k], col["tau_l"][k]]),
                         ),
@@ -143,6 +169,9 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
                         topic, conn = conns[leaf]
                         writer.write(conn, ns, store.serialize_cdr(msg, TOPICS[leaf]))
                         counts[topic] += 1
+            for ns in sorted(tf_at):
+                writer.write(tf_conn, ns, store.serialize_cdr(TFMessage(transforms=tf_at[ns]), TF_TYPE))
+            counts[TF_TOPIC] = len(tf_at)
         if out.exists():
             shutil.rmtree(out)
         (work / out.name).rename(out)

@@ -107,9 +107,10 @@ def load_run(run_dir: Path, controllers: list[str] | None = None) -> RunData:
 def derived_fields(df: pd.DataFrame, robot: RobotParams) -> dict[str, np.ndarray]:
     """One robot's series as arrays, with the fields the exporters derive from them.
 
-    Adds ``e_x``, ``e_y``, ``e_pos``, ``e_theta`` (docs/model.md §9.3, §6.1) and the
-    no-slip wheel speeds ``wheel_speed_r``, ``wheel_speed_l`` (§2.2), each by the
-    formula :mod:`platoonlab.columns` gives for it.
+    Adds ``e_x``, ``e_y``, ``e_pos``, ``e_theta`` (docs/model.md §9.3, §6.1), the
+    no-slip wheel speeds ``wheel_speed_r``, ``wheel_speed_l`` (§2.2) and the wheel angles
+    ``wheel_angle_r``, ``wheel_angle_l`` integrated from them, each by the formula
+    :mod:`platoonlab.columns` gives for it.
 
     Parameters
     ----------
@@ -131,7 +132,30 @@ def derived_fields(df: pd.DataFrame, robot: RobotParams) -> dict[str, np.ndarray
     col["e_theta"] = (col["theta_ref"] - col["theta"] + math.pi) % (2 * math.pi) - math.pi
     col["wheel_speed_r"] = (col["v"] + L * col["omega"]) / R
     col["wheel_speed_l"] = (col["v"] - L * col["omega"]) / R
+    for side in ("r", "l"):
+        col[f"wheel_angle_{side}"] = trapezoid_integral(col[f"wheel_speed_{side}"], col["t"])
     return col
+
+
+def trapezoid_integral(rate: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The running trapezoidal integral of ``rate`` over the sample times ``t``, 0 at ``t[0]``.
+
+    Parameters
+    ----------
+    rate : numpy.ndarray
+        Samples of a rate, shape (K,) (e.g. a wheel speed, rad/s).
+    t : numpy.ndarray
+        Their times (s), increasing, shape (K,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (K,): ``Σ_{j<k} (rate[j] + rate[j+1]) (t[j+1] − t[j]) / 2``.
+    """
+    out = np.zeros(len(rate))
+    if len(rate) > 1:
+        out[1:] = np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))
+    return out
 
 
 def topic_name(controller: str, robot: str, leaf: str) -> str:
