@@ -9,6 +9,12 @@ class ScenarioError(PlatoonlabError, ValueError):
     """A scenario, sweep or path input is invalid; the message names the field."""
 
 
+class LawFailed(ScenarioError):
+    """A user's controller law failed inside a run: it raised, could not be compiled into the
+    engine, or wrote past its state. The message names the controller, its law, what
+    failed and, when known, the robot and the time (docs/architecture.md)."""
+
+
 class SimulationDiverged(PlatoonlabError, RuntimeError):
     """A simulation produced a non-finite or runaway state.
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
-from platoonlab.engine import kernel, scratch
+from platoonlab.engine import kernel, law_guard, scratch
 from platoonlab.engine.layout import (
     CONTROL_DIAG,
     CONTROL_INF,
@@ -133,9 +133,12 @@ class EmbeddedBatch:
         if self.done:
             return
         k1 = last if periods is None else min(last, self.k + max(int(periods), 1) - 1)
-        f = self.features
-        kernel.run_blocks(self._run, self.batch, self.k, k1, (f.sensing, f.channel, f.payload, f.plant),
-                          self.threads, self.lanes)  # fmt: skip
+        f, b, tc = self.features, self.batch, self.worlds[0].scenario.timing.control_period
+        names = [w.names for w in self.worlds]
+        with law_guard.guarded(self.controllers, names, b.rec.status, tc):
+            kernel.run_blocks(self._run, b, self.k, k1, (f.sensing, f.channel, f.payload, f.plant),
+                              self.threads, self.lanes)  # fmt: skip
+        law_guard.check_state_slots(self.controllers, names, b.ctrl.state)
         self.k = k1 + 1
 
     def results(self, *, raise_on_divergence: bool = True) -> list[RunResult]:

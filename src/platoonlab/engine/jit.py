@@ -29,8 +29,12 @@ old helper. Here every cached function of the package is stamped instead with
 (every module of the package that compiles takes ``njit`` from here). Any edit of the
 package makes every entry of the package stale: numba compiles it again and overwrites
 it, in the folder numba picks anyway (``NUMBA_CACHE_DIR`` or ``__pycache__``).
-A plugin's law lives outside the package and keeps numba's stamp of its own file; the
-plugin kernel that calls it is not cached (docs/architecture.md).
+A user law (a plugin's, or one given to ``register_controller``) lives outside the package:
+the kernel that calls it is a copy of the package's loop named after the law
+(:func:`law_key`) and stamped with the package digest *and* :func:`source_digest` of the
+law's file, set as the copy's ``__platoonlab_source__``; an edit of the package or of the
+law's file makes it stale. A law whose source is not a file (typed at a prompt) is compiled
+in each process (docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -110,6 +114,59 @@ def package_digest() -> str:
     return h.hexdigest()
 
 
+def source_digest(fn: Callable[..., Any]) -> str | None:
+    """The SHA-256 of the file that defines ``fn`` (a numba dispatcher or a function).
+
+    The source identity of a user law: the disk cache's stamp of its kernel (see the
+    module) and what a run folder records of its law. Helpers the law calls from *other*
+    files are not covered (keep a law and the functions it calls in one file).
+
+    Parameters
+    ----------
+    fn : callable
+        The law (its ``py_func`` for a dispatcher).
+
+    Returns
+    -------
+    str or None
+        The hex digest, or None when the source is not a readable file.
+    """
+    code = getattr(getattr(fn, "py_func", fn), "__code__", None)
+    path = getattr(code, "co_filename", "")
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    return _file_digest(os.path.realpath(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.cache
+def _file_digest(path: str, mtime_ns: int, size: int) -> str | None:
+    """The digest of ``path`` at that modification time and size (read once per version)."""
+    try:
+        with open(path, "rb") as f:
+            return hashlib.sha256(f.read()).hexdigest()
+    except OSError:
+        return None
+
+
+def law_key(fn: Callable[..., Any]) -> str:
+    """A name for a user law's kernels: a short digest of its module and name.
+
+    Kernels of different laws get different names (their disk-cache entries apart); a
+    new version of a law's file keeps the name and changes the stamp, so its entries are
+    overwritten, not piled up. The same file in another folder has the same kernels.
+
+    Parameters
+    ----------
+    fn : callable
+        The law (its ``py_func`` for a dispatcher).
+    """
+    py = getattr(fn, "py_func", fn)
+    ident = f"{py.__module__}:{py.__qualname__}"
+    return "law_" + hashlib.sha1(ident.encode()).hexdigest()[:12]
+
+
 @functools.cache
 def _in_package(py_file: str) -> bool:
     """Whether ``py_file`` is a source file of this package (not a plugin, not a placeholder)."""
@@ -132,10 +189,13 @@ class PackageCacheLocator(_CacheLocator):
     ----------
     base : numba.core.caching._CacheLocator
         The locator numba picked for the function.
+    source : str
+        The :func:`source_digest` of the user law the function calls ("" for none).
     """
 
-    def __init__(self, base: _CacheLocator) -> None:
+    def __init__(self, base: _CacheLocator, source: str = "") -> None:
         self._base = base
+        self._source = source
 
     def ensure_cache_path(self) -> None:
         self._base.ensure_cache_path()
@@ -144,7 +204,7 @@ class PackageCacheLocator(_CacheLocator):
         return self._base.get_cache_path()
 
     def get_source_stamp(self) -> object:
-        return ("platoonlab", package_digest())
+        return ("platoonlab", package_digest(), self._source)
 
     def get_disambiguator(self) -> str:
         return self._base.get_disambiguator()
@@ -166,7 +226,7 @@ class PackageCacheLocator(_CacheLocator):
             if other is not cls:
                 base = other.from_function(py_func, py_file)
                 if base is not None:
-                    return cls(base)
+                    return cls(base, getattr(py_func, "__platoonlab_source__", ""))
         return None
 
 

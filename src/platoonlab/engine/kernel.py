@@ -36,8 +36,8 @@ from platoonlab.engine.features import (
     Payload,
     Sensing,
 )
-from platoonlab.engine.jit import entry, inner, njit, rebind
-from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
+from platoonlab.engine.jit import entry, inner, law_key, rebind, source_digest
+from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, STATUS_ROBOT, STATUS_SAMPLE, Z0
 from platoonlab.engine.plant_variant import variant as plant_variant
 from platoonlab.engine.recording import record
 from platoonlab.engine.scratch import counts
@@ -75,7 +75,14 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
                 for q in range(NZ):
                     rec.log[w, r, k, Z0 + q] = z[q]
             out = rec.out[w, r]
+            if _TRACK:
+                # A user law: where it runs, so that an exception it raises names the robot
+                # and the instant (platoonlab.engine.law_guard); cleared when it returns.
+                rec.status[w, STATUS_ROBOT] = r
+                rec.status[w, STATUS_SAMPLE] = k + 1
             _LAW(ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
+            if _TRACK:
+                rec.status[w, STATUS_SAMPLE] = 0
             cause = output_fault(out)
             if cause != OK:
                 fail(rec, w, r, k, cause)
@@ -121,6 +128,7 @@ BUILTIN_LAWS: dict[Callable[..., None], str] = {
     constant_law: "constant",
 }  # fmt: skip
 _LAW = proposed_asmc_law
+_TRACK = False  # True in the copies that call a user law (a constant: pruned from the others)
 # Rebound by kernel_for: the law's control step and the plant of a block width and math path.
 _control_block = _plant_block = None
 
@@ -133,8 +141,9 @@ def control_for(law: Callable[..., None], from_python: bool = True) -> Callable[
     Parameters
     ----------
     law : callable
-        The dynamic law ``law(p, z, inp, dt, out)`` (a built-in of :data:`BUILTIN_LAWS`,
-        cached on disk, or a user's numba-compilable function, compiled per process).
+        The dynamic law ``law(p, z, inp, dt, out)``: a built-in of :data:`BUILTIN_LAWS`,
+        or a user's numba-compilable function (bounds-checked; cached on disk, stamped with
+        its file's digest).
     from_python : bool
         Whether Python calls it (the MuJoCo engine; the default) or only compiled code
         (the embedded kernel, which then skips compiling the Python wrapper).
@@ -148,15 +157,29 @@ def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., N
     wrap = entry if from_python else inner
     where = "" if from_python else "_inner"
     if name is None:
-
-        def adapter(p, z, inp, dt, out):  # noqa: ANN001, ANN202
-            law(p, z, inp, dt, out)
-
-        return wrap(cache=False)(rebind(_control_block_py, f"_control_custom{where}", _LAW=njit(adapter)))
+        # A copy of the user's law, bounds-checked (an index past its arrays raises
+        # IndexError instead of writing over another robot's state), inlined into a copy
+        # of the step named after the law and stamped with its source (engine/jit.py).
+        user = inner(boundscheck=True, forceinline=True, cache=False)(law.py_func)
+        source = _user_source(law)
+        step = rebind(_control_block_py, f"_control_{law_key(law)}{where}", _LAW=user, _TRACK=True)
+        step.__platoonlab_source__ = source or ""  # type: ignore[attr-defined]
+        return wrap(cache=source is not None)(step)
     # The built-in law inlined into the step (a call through its array arguments costs more
     # than the law's own arithmetic); its copy is named apart from the one Python calls.
     step_law = inner(rebind(law.py_func, f"{law.py_func.__name__}_in_step"), forceinline=True)
     return wrap(rebind(_control_block_py, f"_control_{name}{where}", _LAW=step_law))
+
+
+def _user_source(law: Callable[..., None]) -> str | None:
+    """The digest that stamps a user law's cached kernels; None: compile it in each process.
+
+    None for a law whose source is not a file, and for a closure (its captured values
+    are compiled in, and the file alone does not say what they were).
+    """
+    if getattr(law.py_func, "__closure__", None):
+        return None
+    return source_digest(law)
 
 
 @inner
@@ -182,9 +205,10 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
                sharp: bool = True) -> Callable[..., None]:  # fmt: skip
     """The compiled run loop for a dynamic law, a block width, an arena shape, a math path and an integrator.
 
-    Built-in laws are cached on disk (compiled once per machine); a user law gets a loop
-    of its own compiled on first use in each process (numba cannot cache a function that
-    closes over another). Blocks narrower than the vector width use scalar math.
+    Every loop is cached on disk (compiled once per machine): a built-in law's under the
+    package's stamp, a user law's under the package's and its file's
+    (:func:`~platoonlab.engine.jit.source_digest`; a law typed at a prompt is compiled in
+    each process). Blocks narrower than the vector width use scalar math.
 
     Parameters
     ----------
@@ -213,11 +237,13 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
         plant)``, compiled (see :func:`_run_py`).
     """
     name = BUILTIN_LAWS.get(law)
-    cache = name is not None
+    source = None if name is not None else _user_source(law)
+    cache = name is not None or source is not None
     v = plant_variant(lanes, scalar, n_zones, n_bumps, integrator)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
     method = "rk4" if integrator == RK4 else "euler"
-    tag = f"{name or 'custom'}_{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}{'' if sharp else '_smooth'}"
+    smooth = "" if sharp else "_smooth"
+    tag = f"{name or law_key(law)}_{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}{smooth}"
     # The plant period and near_bumps have one call site each: inlined in numba's IR they
     # are not compiled (optimised, code-generated) once alone and again inside the loop.
     near = inner(inline="always")(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
@@ -230,9 +256,9 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
         LANES=lanes))  # fmt: skip
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
-    return entry(cache=cache, nogil=True)(
-        rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
-    )
+    run = rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
+    run.__platoonlab_source__ = source or ""  # type: ignore[attr-defined]
+    return entry(cache=cache, nogil=True)(run)
 
 
 def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: tuple,

@@ -28,6 +28,7 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
+from platoonlab.engine import law_guard
 from platoonlab.engine.contact import EXTRA, disturbance_at, unsupported_features
 from platoonlab.engine.features import apply_payload
 from platoonlab.engine.kernel import control_for
@@ -245,7 +246,8 @@ def run(
             extra["wheel_slip_l"][r, k] = qvel[wdof[r, 1]] * rw - (v - om * L)
             extra["pitch"][r, k] = math.degrees(pitch)
             extra["z"][r, k] = zh - rw
-        control(b, 0, 1, k, feats.sensing, feats.channel)
+        with law_guard.guarded([controller], [world.names], rec.status, Tc):
+            control(b, 0, 1, k, feats.sensing, feats.channel)
         if rec.status[0, STATUS_CAUSE] != OK:
             from platoonlab.engine.embedded import diverged_error
 
@@ -280,6 +282,7 @@ def run(
         mujoco.mj_step(m, d, nstep=n_sub)
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             raise diverged(0, k + 1, "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)")
+    law_guard.check_state_slots([controller], [world.names], b.ctrl.state)
     res = result(K)
     res.duration = tm.duration
     return res
