@@ -319,7 +319,8 @@ def load_run(folder: str | Path) -> LoadedRun:
         kind = kind or "sweep"
     if not (kind or tables or frame is not None):
         raise ScenarioError(f"folder: {str(d)!r} holds no platoonlab output")
-    scenario = _load.load_scenario(d / "scenario.toml")[0] if (d / "scenario.toml").is_file() else None
+    scen = d / "scenario.toml"
+    scenario = _load.load_scenario(scen, recorded=True)[0] if scen.is_file() else None
     return LoadedRun(d, kind or "unknown", metrics, tables, frame, scenario)
 
 

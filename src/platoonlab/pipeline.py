@@ -18,6 +18,7 @@ from typing import Any
 import pandas as pd
 
 from platoonlab import __version__
+from platoonlab.control.recorded import write_laws
 from platoonlab.engine import get_engine
 from platoonlab.engine.outcome import divergence_record, run_keeping_divergence
 from platoonlab.engine.result import RunResult
@@ -293,6 +294,7 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
             pd.DataFrame(rows).to_csv(tmp / "sensitivity.csv", index=False)
         scenario_toml = to_toml(exp.world.scenario)
         (tmp / "scenario.toml").write_text(scenario_toml)
+        write_laws(exp.world, tmp)  # laws.json: what the folder's readers know of a user law
         if figures:
             from platoonlab.report.html import write_report
             from platoonlab.report.plots import write_figures

@@ -39,6 +39,7 @@ from platoonlab.analysis.bounds_hypotheses import (
 )
 from platoonlab.analysis.plant import mass_timeline
 from platoonlab.analysis.runs import load_run, series_from_frame, series_from_result
+from platoonlab.control import recorded
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import CompiledScenario
 
@@ -220,7 +221,8 @@ def analyse(
                             "diverged at once); the bound check needs 2 or more (pick others with -c)")
     sc = world.scenario
     cfg = sc.controllers[controller]
-    ctrl = world.controller(controller)
+    # The law's state names and adaptive slots, from its record if it cannot be loaded here.
+    law_states, adaptive = recorded.shape(world, controller)
     kind = cfg.type
     u = declared_set(world)
     phi_v, phi_w = float(getattr(cfg, "phi_v", 0.0)), float(getattr(cfg, "phi_w", 0.0))
@@ -239,7 +241,7 @@ def analyse(
     else:
         notes.append(f"controller type {kind!r}: eps is checked against the proposed bound "
                      "structure; V and beta belong to the proposed law and are not checked.")  # fmt: skip
-    state_names = list(ctrl.state_names)
+    state_names = list(law_states)
     pre = apriori_constants(world, controller)
     robots = []
     for r, name in enumerate(world.names):
@@ -284,7 +286,7 @@ def analyse(
                 findings.append(Finding(name, (ch,), float(t[j]), "bound (paper eq. varphi)",
                                         f"|{sym}| = {abs(eps[j]):.4g} {unit} exceeds its a-priori "
                                         f"bound {bnd[j]:.4g} {unit}"))  # fmt: skip
-        gains = {nm: series[nm][r] for j, nm in enumerate(state_names) if j in ctrl.adaptive}
+        gains = {nm: series[nm][r] for j, nm in enumerate(state_names) if j in adaptive}
         rc = RobotCheck(name, pre[r], hyps, channels, gains, findings=findings)
         if kind == "proposed_asmc":
             rc.V = lyapunov.lyapunov(series["s_v"][r], series["s_w"][r], gains, K, m, J)

@@ -25,7 +25,9 @@ def load_run(run_dir: Path) -> tuple[CompiledScenario, pd.DataFrame]:
     Returns
     -------
     world : CompiledScenario
-        The run's scenario, recompiled (relative paths resolved against ``run_dir``).
+        The run's scenario, recompiled (relative paths resolved against ``run_dir``); a
+        user law that cannot be loaded here is kept as its record
+        (:mod:`platoonlab.control.recorded`).
     frame : pandas.DataFrame
         The long time series: one row per controller, robot and control sample.
 
@@ -40,7 +42,7 @@ def load_run(run_dir: Path) -> tuple[CompiledScenario, pd.DataFrame]:
     for f in ("scenario.toml", "timeseries.parquet"):
         if not (run_dir / f).is_file():
             raise ScenarioError(f"RUN_DIR: {str(run_dir / f)!r} is missing (not a run folder?)")
-    scenario, base = load_scenario(run_dir / "scenario.toml")
+    scenario, base = load_scenario(run_dir / "scenario.toml", recorded=True)
     return compile_scenario(scenario, base), pd.read_parquet(run_dir / "timeseries.parquet")
 
 

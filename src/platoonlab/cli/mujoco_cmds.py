@@ -38,7 +38,8 @@ from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.report.compare import write_comparison_figures, write_comparison_page
 from platoonlab.report.figstyle import DPI, check_format
 from platoonlab.report.verdict import claims_frame, verdict_section
-from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.compile import CompiledScenario, compile_scenario
+from platoonlab.scenario.load import load_scenario
 
 
 def _json_safe(obj: Any) -> Any:
@@ -321,7 +322,7 @@ def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, durat
         why = f"auto: a run of the {engine} engine"
     if backend not in ("mujoco", "matplotlib"):
         raise ScenarioError(f"--backend: unknown {backend!r}, accepted: auto, mujoco, matplotlib")
-    world = load_world(str(scen))
+    world = compile_scenario(*load_scenario(scen, recorded=True))  # the law is not needed
     _, poses = render.load_poses(run_dir, controller)
     if list(poses) != list(world.names):
         raise ScenarioError("RUN_DIR: the robots of timeseries.parquet do not match scenario.toml")

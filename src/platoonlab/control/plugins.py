@@ -27,7 +27,7 @@ import sys
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, ValidationError
 
 from platoonlab.control.base import (
     CONTROLLER_TYPES,
@@ -36,6 +36,7 @@ from platoonlab.control.base import (
     ControllerType,
     DynamicController,
 )
+from platoonlab.validation import format_validation_error
 
 #: The entry-point group that plugin packages register their controllers under.
 ENTRY_POINT_GROUP = "platoonlab.controllers"
@@ -113,17 +114,79 @@ def resolve(kind: str) -> ControllerPlugin:
     return obj
 
 
-def _config_model(kind: str, plugin: ControllerPlugin) -> type[BaseModel]:
-    """The plugin's config with the ``type`` key of the scenario, unknown keys refused."""
-    base = plugin.config
+def typed_config(kind: str, base: type[BaseModel], *, extra: str | None = "forbid") -> type[BaseModel]:
+    """``base`` with the scenario's ``type`` key added (``type: Literal[kind]``, default ``kind``).
+
+    What a scenario's ``[controllers.NAME]`` table is validated by, and what
+    :func:`~platoonlab.control.base.build_controller` reads ``type`` from: a subclass of
+    ``base``, so that a builder receives an instance of its own model.
+
+    Parameters
+    ----------
+    kind : str
+        The registered type.
+    base : type of pydantic.BaseModel
+        The user's config, without a ``type`` field (or with one, which is replaced).
+    extra : str or None
+        pydantic's ``extra`` of the subclass (``"forbid"``: a misspelt key is refused);
+        None keeps ``base``'s own setting, ``"forbid"`` if it has none.
+
+    Returns
+    -------
+    type of pydantic.BaseModel
+        The subclass, named and documented as ``base``.
+    """
+    policy = extra or base.model_config.get("extra") or "forbid"
     ns = {
         "__annotations__": {"type": Literal[kind]},  # type: ignore[valid-type]
         "type": kind,
-        "model_config": ConfigDict(**{**base.model_config, "extra": "forbid"}),
+        "model_config": ConfigDict(**{**base.model_config, "extra": policy}),
         "__module__": base.__module__,
         "__doc__": base.__doc__,
+        "__qualname__": base.__qualname__,
     }
     return type(base.__name__, (base,), ns)
+
+
+#: Filled past a law's state in its first call: a law that writes there writes past its state.
+_CANARY = -7.25e-301
+
+
+def first_call(kind: str, law: Any, params: np.ndarray, state0: np.ndarray) -> None:
+    """Call ``law`` once on zero inputs; refuse it if it fails or writes past its state.
+
+    The state is the head of a longer buffer filled with a canary value, so that a write
+    a few dozen slots past it (``z[40]`` of a law with 4) is seen, not silently accepted
+    (in a run, the kernel's bounds-checked copy of the law catches it too:
+    :mod:`platoonlab.engine.law_guard`).
+
+    Parameters
+    ----------
+    kind : str
+        The controller type, named in the message.
+    law : callable
+        The compiled law ``law(p, z, inp, dt, out)``.
+    params : ndarray
+        Its packed parameters.
+    state0 : ndarray
+        Its initial state.
+
+    Raises
+    ------
+    PluginError
+        The law raises, or writes past its state.
+    """
+    buf = np.full(MAX_STATE + 64, _CANARY)
+    buf[: state0.size] = state0
+    out = np.zeros(6)
+    try:
+        law(params.copy(), buf[: state0.size], np.zeros(8), 0.01, out)
+    except Exception as exc:  # noqa: BLE001 - typing errors, wrong arity, user bugs
+        raise PluginError(f"{kind}: the law fails on a first call ({_first_line(exc)})") from None
+    past = np.flatnonzero(buf[state0.size :] != _CANARY)
+    if past.size:
+        raise PluginError(f"{kind}: the law writes z[{state0.size + int(past[0])}], past its"
+                          f" {state0.size} state slots (make pack() return a longer state)")  # fmt: skip
 
 
 def _builder(kind: str, plugin: ControllerPlugin) -> Any:
@@ -140,11 +203,7 @@ def _builder(kind: str, plugin: ControllerPlugin) -> Any:
         if len(names) != state0.size:
             raise PluginError(f"{kind}: {len(names)} state_names for a state of {state0.size}")
         if id(plugin.law) not in _CHECKED:
-            out = np.zeros(6)
-            try:
-                plugin.law(params.copy(), state0.copy(), np.zeros(8), 0.01, out)
-            except Exception as exc:  # noqa: BLE001 - typing errors, wrong arity, user bugs
-                raise PluginError(f"{kind}: the law fails on a first call ({_first_line(exc)})") from None
+            first_call(kind, plugin.law, params, state0)
             _CHECKED.add(id(plugin.law))
         return DynamicController(name, kind, plugin.law, params, state0, names, tuple(plugin.adaptive))
 
@@ -162,7 +221,42 @@ def load_plugin(kind: str) -> ControllerType:
     if not isinstance(kind, str):
         raise PluginError(f"unknown {kind!r}, {_accepted()}")
     plugin = resolve(kind)
-    ctype = ControllerType(_config_model(kind, plugin), _builder(kind, plugin),
+    ctype = ControllerType(typed_config(kind, plugin.config), _builder(kind, plugin),
                            plugin.description or f"plugin {kind}", plugin=True)  # fmt: skip
     dict.__setitem__(CONTROLLER_TYPES, kind, ctype)
     return ctype
+
+
+def validate_controller(name: str, kind: str, cfg: dict[str, Any]) -> BaseModel:
+    """The validated config of a scenario's ``[controllers.NAME]`` (its type loaded on first use).
+
+    A plugin's law is also checked by building it (:func:`first_call`).
+
+    Parameters
+    ----------
+    name : str
+        The controller's name.
+    kind : str
+        Its ``type``.
+    cfg : dict
+        Its table, ``type`` included.
+
+    Raises
+    ------
+    ValueError
+        One line naming ``controllers.NAME`` (or the key at fault) and what is wrong.
+    """
+    try:
+        ctype = CONTROLLER_TYPES[kind]  # a plugin is loaded on first use
+    except PluginError as exc:
+        raise ValueError(f"controllers.{name}.type: {exc}") from None
+    try:
+        config = ctype.config.model_validate(cfg)
+    except ValidationError as exc:
+        raise ValueError(format_validation_error(exc, prefix=f"controllers.{name}")) from None
+    if ctype.plugin:
+        try:
+            ctype.build(name, config)
+        except PluginError as exc:
+            raise ValueError(f"controllers.{name}: {exc}") from None
+    return config

@@ -84,7 +84,7 @@ def load_run(run_dir: Path, controllers: list[str] | None = None) -> RunData:
     for f in (scen, ts):
         if not f.is_file():
             raise ScenarioError(f"RUN_DIR: {str(run_dir)!r} has no {f.name} (not a run folder)")
-    scenario, base = load_scenario(str(scen))
+    scenario, base = load_scenario(str(scen), recorded=True)  # the law is not needed
     world = compile_scenario(scenario, base)
     df = pd.read_parquet(ts)
     missing = [c for c in NEEDED if c not in df.columns]

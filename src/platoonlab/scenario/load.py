@@ -11,6 +11,7 @@ import tomli_w
 from pydantic import ValidationError
 
 from platoonlab import budget
+from platoonlab.control.recorded import OFFLINE, read_laws
 from platoonlab.errors import PlatoonlabNote, ScenarioError
 from platoonlab.input_files import check_depth, read_toml
 from platoonlab.scenario.builtins import BUILTINS
@@ -18,7 +19,8 @@ from platoonlab.scenario.schema import Scenario
 from platoonlab.validation import format_validation_error, shorten
 
 
-def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True) -> Scenario:
+def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True,
+             recorded: dict[str, dict[str, Any]] | None = None) -> Scenario:  # fmt: skip
     """Validate a scenario mapping; raise :class:`ScenarioError` naming the bad fields.
 
     Also refuses scenarios over the resource budget (:mod:`platoonlab.budget`); ``log``
@@ -34,6 +36,10 @@ def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True
         error message.
     log : bool
         Whether the run keeps its time series: the memory budget counts them.
+    recorded : dict, optional
+        Reading a run folder: the records of its ``laws.json`` by controller ({} for none).
+        A controller whose law cannot be loaded here is then kept as a
+        :class:`~platoonlab.control.recorded.RecordedConfig` instead of refused.
 
     Returns
     -------
@@ -50,7 +56,8 @@ def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True
         raise ScenarioError(f"{source}: a scenario must be a table of sections, got {type(data).__name__}")
     check_depth(data, source)
     try:
-        scenario = Scenario.model_validate(data)
+        ctx = None if recorded is None else {OFFLINE: recorded}
+        scenario = Scenario.model_validate(data, context=ctx)
     except ValidationError as exc:
         raise ScenarioError(f"{source}: {format_validation_error(exc, model=Scenario)}") from None
     except (RecursionError, OverflowError, TypeError) as exc:  # belt and braces: never a traceback
@@ -124,7 +131,8 @@ def resolve_ref(spec: str | Path, what: str = "scenario") -> Path | None:
     )
 
 
-def load_scenario(spec: str | Path, *, log: bool = True) -> tuple[Scenario, Path | None]:
+def load_scenario(spec: str | Path, *, log: bool = True,
+                  recorded: bool = False) -> tuple[Scenario, Path | None]:  # fmt: skip
     """Load a scenario from a TOML file or a built-in name (see :func:`resolve_ref`).
 
     Parameters
@@ -134,6 +142,10 @@ def load_scenario(spec: str | Path, *, log: bool = True) -> tuple[Scenario, Path
     log : bool
         Whether the run keeps its time series (see :func:`validate`); a built-in is
         always checked as a logged run.
+    recorded : bool
+        The scenario of a run folder, read to look at the run, not to run it: its user
+        laws may be missing here (:mod:`platoonlab.control.recorded`; the folder's
+        ``laws.json`` is read beside the file).
 
     Returns
     -------
@@ -144,7 +156,8 @@ def load_scenario(spec: str | Path, *, log: bool = True) -> tuple[Scenario, Path
     p = resolve_ref(spec)
     if p is None:
         return builtin(str(spec)), None
-    return validate(read_toml(p, "scenario file"), source=p.name, log=log), p.resolve().parent
+    laws = read_laws(p.parent) if recorded else None
+    return validate(read_toml(p, "scenario file"), source=p.name, log=log, recorded=laws), p.resolve().parent
 
 
 # tomli_w writes every array one item a line; short arrays of numbers read better inline.

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from platoonlab.control.base import CONTROLLER_TYPES
-from platoonlab.control.plugins import PluginError
+from platoonlab.control.base import BUILTIN_TYPES, CONTROLLER_TYPES
+from platoonlab.control.plugins import validate_controller
+from platoonlab.control.recorded import OFFLINE, offline
 from platoonlab.scenario.arena import ArenaConfig
 from platoonlab.scenario.ensemble import EnsembleConfig
 from platoonlab.scenario.platoon import PlatoonConfig
@@ -32,7 +33,6 @@ from platoonlab.validation import (
     Point,
     PosFloat,
     StrictModel,
-    format_validation_error,
     shorten,
 )
 
@@ -343,9 +343,12 @@ class Scenario(StrictModel):
 
     @field_validator("controllers", mode="before")
     @classmethod
-    def _controllers(cls, value: Any) -> dict[str, Any]:
+    def _controllers(cls, value: Any, info: ValidationInfo) -> dict[str, Any]:
         if not isinstance(value, dict):
             raise ValueError("controllers: must be a table of [controllers.NAME] entries")
+        # Reading a run folder (platoonlab.control.recorded): a law that cannot be loaded here
+        # is kept as its table and record.
+        records = (info.context or {}).get(OFFLINE)
         out: dict[str, Any] = {}
         for name, cfg in value.items():
             if not isinstance(name, str) or not NAME_RE.fullmatch(name):
@@ -362,18 +365,12 @@ class Scenario(StrictModel):
                     f"controllers.{name}.type: unknown {shorten(kind)}, accepted: {sorted(CONTROLLER_TYPES)}"
                 )
             try:
-                ctype = CONTROLLER_TYPES[kind]  # a plugin is loaded on first use
-            except PluginError as exc:
-                raise ValueError(f"controllers.{name}.type: {exc}") from None
-            try:
-                out[name] = ctype.config.model_validate(cfg)
-            except ValidationError as exc:
-                raise ValueError(format_validation_error(exc, prefix=f"controllers.{name}")) from None
-            if ctype.plugin:
-                try:
-                    ctype.build(name, out[name])
-                except PluginError as exc:
-                    raise ValueError(f"controllers.{name}: {exc}") from None
+                out[name] = validate_controller(name, kind, cfg)
+            except ValueError as exc:
+                if records is None or kind in BUILTIN_TYPES:
+                    raise
+                why = str(exc).removeprefix(f"controllers.{name}").lstrip(".:").removeprefix("type:").strip()
+                out[name] = offline(kind, cfg, why, records.get(name))
         return out
 
     @model_validator(mode="after")
