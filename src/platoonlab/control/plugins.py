@@ -185,8 +185,8 @@ def first_call(kind: str, law: Any, params: np.ndarray, state0: np.ndarray) -> N
         raise PluginError(f"{kind}: the law fails on a first call ({_first_line(exc)})") from None
     past = np.flatnonzero(buf[state0.size :] != _CANARY)
     if past.size:
-        raise PluginError(f"{kind}: the law writes z[{state0.size + int(past[0])}], past its"
-                          f" {state0.size} state slots (make pack() return a longer state)")  # fmt: skip
+        raise PluginError(f"{kind}: the law writes z[{state0.size + int(past[0])}], past its state of"
+                          f" length {state0.size} (make pack() return a longer state)")  # fmt: skip
 
 
 def _builder(kind: str, plugin: ControllerPlugin) -> Any:

@@ -158,9 +158,10 @@ def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., N
     where = "" if from_python else "_inner"
     if name is None:
         # A copy of the user's law, bounds-checked (an index past its arrays raises
-        # IndexError instead of writing over another robot's state), inlined into a copy
-        # of the step named after the law and stamped with its source (engine/jit.py).
-        user = inner(boundscheck=True, forceinline=True, cache=False)(law.py_func)
+        # IndexError instead of writing over another robot's state), with numba's runtime
+        # (a law may make arrays, or raise with run-time values), inlined into a copy of
+        # the step named after the law and stamped with its source (engine/jit.py).
+        user = inner(boundscheck=True, forceinline=True, cache=False, _nrt=True)(law.py_func)
         source = _user_source(law)
         step = rebind(_control_block_py, f"_control_{law_key(law)}{where}", _LAW=user, _TRACK=True)
         step.__platoonlab_source__ = source or ""  # type: ignore[attr-defined]

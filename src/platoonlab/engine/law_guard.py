@@ -88,7 +88,7 @@ def failure(exc: BaseException, controllers: Sequence[DynamicController], names:
     what = f"{type(exc).__name__}: {text[0][:200]}" if text else type(exc).__name__
     if isinstance(exc, IndexError):
         c = controllers[0]
-        what += (f" (an index past one of the law's arrays: z has {c.state0.size} slots, p"
+        what += (f" (an index past one of the law's arrays, of lengths z {c.state0.size}, p"
                  f" {c.params.size}, inp 8, out 6)")  # fmt: skip
     n = min(len(controllers), status.shape[0])
     running = [i for i in range(n) if status[i, STATUS_CAUSE] == OK and status[i, STATUS_SAMPLE] > 0]
@@ -156,5 +156,5 @@ def check_state_slots(controllers: Sequence[DynamicController], names: Sequence[
         hit = np.argwhere(extra != 0.0)
         if hit.size:
             r, q = (int(v) for v in hit[0])
-            raise LawFailed(f"{law_name(c)} wrote z[{c.state0.size + q}], past its {c.state0.size} state"
-                            f" slots ({names[i][r]}); its pack() must return a state that long")  # fmt: skip
+            raise LawFailed(f"{law_name(c)} wrote z[{c.state0.size + q}] ({names[i][r]}), past its state"
+                            f" of length {c.state0.size}: its pack() must return a longer state")  # fmt: skip
