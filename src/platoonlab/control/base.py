@@ -343,8 +343,7 @@ CONTROLLER_TYPES: dict[str, ControllerType] = _Registry({
     "pid": ControllerType(PIDConfig, _build_pid, "PI on velocity errors (baseline)"),
     "constant": ControllerType(ConstantConfig, _build_constant, "open-loop constant F and tau"),
 })
-#: The types the package defines (every other is a user's: a plugin or a registered type).
-BUILTIN_TYPES = frozenset(CONTROLLER_TYPES)
+BUILTIN_TYPES = frozenset(CONTROLLER_TYPES)  #: the package's own types (any other is a user's)
 
 
 def register_controller(
@@ -355,20 +354,15 @@ def register_controller(
 ) -> None:
     """Register a user controller type under ``kind`` (the scenario's ``type`` value).
 
-    ``config`` is a plain pydantic model of the parameters; the ``type`` key a scenario
-    table carries is added to it here (a subclass with ``type: Literal[kind]``, see
-    :func:`platoonlab.control.plugins.typed_config`), so ``build`` receives an instance of
-    ``config`` that also has ``.type``. Keys the model does not declare are refused unless
-    ``config`` sets pydantic's ``extra`` itself. The law ``build`` returns runs like a
-    plugin's (bounds-checked, cached on disk by its file: docs/architecture.md).
+    ``config`` may be a plain pydantic model: the scenario's ``type`` key is added to it
+    (:func:`platoonlab.control.plugins.typed_config`; docs/architecture.md).
 
     Parameters
     ----------
     kind : str
         The ``type`` value that selects it in a scenario; must be new.
     config : type of pydantic.BaseModel
-        Its configuration schema (every key of ``[controllers.NAME]`` but ``type``; a
-        ``type`` field of its own must be ``Literal[kind]``).
+        Its configuration schema.
     build : callable
         ``build(name, config) -> DynamicController``.
     description : str
@@ -383,11 +377,7 @@ def register_controller(
 
     if kind in CONTROLLER_TYPES:
         raise ValueError(f"controller type {kind!r} is already registered")
-    if not (isinstance(config, type) and issubclass(config, BaseModel)):
-        raise ValueError(f"controller type {kind!r}: config must be a pydantic model class")
-    if "type" not in config.model_fields:
-        config = typed_config(kind, config, extra=None)
-    CONTROLLER_TYPES[kind] = ControllerType(config, build, description)
+    CONTROLLER_TYPES[kind] = ControllerType(typed_config(kind, config, extra=None), build, description)
 
 
 def build_controller(name: str, config: BaseModel) -> DynamicController:
@@ -400,9 +390,7 @@ def build_controller(name: str, config: BaseModel) -> DynamicController:
     config : pydantic.BaseModel
         A validated configuration of a registered type.
     """
-    from platoonlab.control.recorded import RecordedConfig
-
-    if isinstance(config, RecordedConfig):
+    if callable(getattr(config, "unavailable", None)):  # a RecordedConfig: its law is not here
         raise config.unavailable(name)
     kind = config.type
     return CONTROLLER_TYPES[kind].build(name, config)

@@ -126,7 +126,7 @@ def typed_config(kind: str, base: type[BaseModel], *, extra: str | None = "forbi
     kind : str
         The registered type.
     base : type of pydantic.BaseModel
-        The user's config, without a ``type`` field (or with one, which is replaced).
+        The user's config, without a ``type`` field.
     extra : str or None
         pydantic's ``extra`` of the subclass (``"forbid"``: a misspelt key is refused);
         None keeps ``base``'s own setting, ``"forbid"`` if it has none.
@@ -134,8 +134,18 @@ def typed_config(kind: str, base: type[BaseModel], *, extra: str | None = "forbi
     Returns
     -------
     type of pydantic.BaseModel
-        The subclass, named and documented as ``base``.
+        The subclass, named and documented as ``base``; with ``extra`` None, ``base``
+        itself when it declares a ``type`` field (which must then be ``Literal[kind]``).
+
+    Raises
+    ------
+    ValueError
+        ``base`` is not a pydantic model class.
     """
+    if not (isinstance(base, type) and issubclass(base, BaseModel)):
+        raise ValueError(f"controller type {kind!r}: config must be a pydantic model class")
+    if extra is None and "type" in base.model_fields:
+        return base
     policy = extra or base.model_config.get("extra") or "forbid"
     ns = {
         "__annotations__": {"type": Literal[kind]},  # type: ignore[valid-type]
