@@ -112,6 +112,19 @@ def test_law_failing_in_a_run_is_one_line(plugin_dir: Path, capsys: pytest.Captu
     assert not out.exists()
 
 
+@pytest.mark.parametrize(("engine", "module"), [("mujoco", "mujoco"), ("dart", "dartpy")])
+def test_law_failing_on_the_other_engines_is_one_line(plugin_dir: Path, capsys: pytest.CaptureFixture[str],
+                                                      engine: str, module: str) -> None:  # fmt: skip
+    pytest.importorskip(module)
+    scen = plugin_dir / "faulty.toml"
+    scen.write_text(tomli_w.dumps(_scenario({"type": "faulty_mod:Faulty", "mode": 1})))
+    code = cli_exit("run", str(scen), "-c", "mine", "--engine", engine, "--out", str(plugin_dir / "o"),
+                    "--no-figures")  # fmt: skip
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ln.startswith("error:")]
+    assert code == 2 and len(err) == 1, err
+    assert "raised ValueError: gain schedule out of range at robot1, t = 0.240 s" in err[0], err
+
+
 def test_law_that_makes_arrays_or_raises_with_values_runs(plugin_dir: Path) -> None:
     """The kernel's copy of a user law keeps numba's runtime: a law may make arrays (and
     raise with run-time values), as the plugin's own dispatcher allows on its first call."""

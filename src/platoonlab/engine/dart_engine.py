@@ -23,6 +23,7 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
+from platoonlab.engine import law_guard
 from platoonlab.engine.contact import EXTRA, contact_result, disturbance_at, unsupported_features
 from platoonlab.engine.dart_model import CONES, RobotBody, dart_world
 from platoonlab.engine.features import apply_payload
@@ -212,7 +213,8 @@ def run(
             extra["wheel_slip_l"][r, k] = rb.wheels[1].getVelocity(0) * rw - (v - om * L)
             extra["pitch"][r, k] = math.degrees(pitch)
             extra["z"][r, k] = zh - rw
-        control(b, 0, 1, k, feats.sensing, feats.channel)
+        with law_guard.guarded([controller], [world.names], rec.status, Tc):
+            control(b, 0, 1, k, feats.sensing, feats.channel)
         if rec.status[0, STATUS_CAUSE] != OK:
             from platoonlab.engine.embedded import diverged_error
 
@@ -247,6 +249,7 @@ def run(
                 if rob.mass[r, 0] != m0 or rob.inertia[r, 0] != j0:
                     _set_payload(rb, float(rob.mass[r, 0] - m0), float(rob.inertia[r, 0] - j0))
         dw.step(n_sub)
+    law_guard.check_state_slots([controller], [world.names], b.ctrl.state)
     res = result(K)
     res.duration = tm.duration
     return res
