@@ -192,9 +192,18 @@ def register(app: typer.Typer) -> None:
         built-in leaves them to their defaults.
         """
         from platoonlab.scenario.ensemble import EnsembleConfig
+        from platoonlab.scenario.sensing import Actuation
         from platoonlab.scenario.uncertainty import UncertaintySet
 
         sc = builtin(name)
         sc = sc.model_copy(update={"uncertainty": sc.uncertainty or UncertaintySet(),
-                                   "ensemble": sc.ensemble or EnsembleConfig()})  # fmt: skip
-        console.print(to_toml(sc), markup=False, soft_wrap=True)
+                                   "ensemble": sc.ensemble or EnsembleConfig(),
+                                   "actuation": sc.actuation or Actuation()})  # fmt: skip
+        text = to_toml(sc)
+        if sc.sensing is None or sc.sensing.rate is None or sc.sensing.odometry is None:
+            # Off by default and without a TOML value for "off": shown as comments (docs/model.md §5.5).
+            text += ("\n# [sensing] rate = 30.0            # Hz: refresh the measurement every"
+                     " round(1/(rate·T_c)) periods\n# [sensing.odometry]               # dead reckoning"
+                     " from the wheel encoders\n# right_radius_error = 0.0\n# left_radius_error = 0.0\n"
+                     "# track_error = 0.0\n")  # fmt: skip
+        console.print(text, markup=False, soft_wrap=True)

@@ -25,6 +25,7 @@ import numpy as np
 from platoonlab.control.base import MAX_STATE, DynamicController
 from platoonlab.engine import features as ft
 from platoonlab.engine.layout import NCH, NSTATUS, n_acc
+from platoonlab.engine.loop import Loop, pack_loop
 from platoonlab.engine.vecmath import padded
 from platoonlab.model import robot as rb
 from platoonlab.model import terrain as tr
@@ -208,6 +209,7 @@ class Batch(NamedTuple):
     ctrl: Controllers
     mem: Memory
     rec: Records
+    loop: Loop | None  # the loop's timing (docs/model.md §5.5, §5.6); None when no world uses it
 
 
 def _world_rows(values: list[np.ndarray], wp: int) -> np.ndarray:
@@ -365,5 +367,6 @@ def pack(
     )  # fmt: skip
     arena = pack_arena(worlds, wp)
     batch = Batch(W, path, timing, state, robots, arena, dist, platoon,
-                  Controllers(params, z, max(c.state0.size for c in controllers)), mem, rec)  # fmt: skip
+                  Controllers(params, z, max(c.state0.size for c in controllers)), mem, rec,
+                  pack_loop(worlds, wp, R))  # fmt: skip
     return batch, ft.pack_features(worlds, wp, R)

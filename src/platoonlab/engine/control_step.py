@@ -70,7 +70,8 @@ from platoonlab.engine.layout import (
     TRACKING,
     YAW_RATE,
 )
-from platoonlab.engine.messages import heard, measure, send
+from platoonlab.engine.loop import Loop, dead_reckon, hold, keep
+from platoonlab.engine.messages import heard, noisy, send
 from platoonlab.model import robot as _robot
 from platoonlab.platoon import query, reference
 from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
@@ -122,18 +123,19 @@ def _divergence(st: PlantState, r: int, w: int, pl: Platoon) -> int:
 
 def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Platoon,
                 mem: Memory, rec: Records, tm: Timing, sensing: Sensing | None,
-                channel: Channel | None) -> int:  # fmt: skip
+                channel: Channel | None, loop: Loop | None) -> int:  # fmt: skip
     """Step 1 of the control step for robot r of world w at instant k (see the module).
 
     In order: the divergence check (``docs/model.md`` §9.10); the projection of the true
-    position on the path (§8.1) into ``mem.s_proj``; with sensing on, the measured state
-    (§5.3) and its projection (``mem.s_meas``); the reference, for the leader
-    s_r = s_0 + s_lead(t_k) (§8.2), for a follower Algorithm 1 (§8.3, §8.4) from what it
-    hears of its predecessor (§5.4), with the gap d + h·v of the spacing policy (§8.6) and
-    the leader's broadcast blended in (§8.5), into ``mem.s_ref`` (and ``mem.ref_idx``);
-    the tracking-error check; the robot's own message into the channel; the kinematic
-    law (§6.2) and the dynamic law's inputs (§6.3); the observation row, with the gap
-    errors of §9.4 at the true state.
+    position on the path (§8.1) into ``mem.s_proj``; the measured state and its
+    projection (``mem.s_meas``): the true state, or the odometry's (§5.5), plus the
+    sensing noise (§5.3), refreshed every M-th instant and held in between (§5.5); the
+    reference, for the leader s_r = s_0 + s_lead(t_k) (§8.2), for a follower Algorithm 1
+    (§8.3, §8.4) from what it hears of its predecessor (§5.4), with the gap d + h·v of
+    the spacing policy (§8.6) and the leader's broadcast blended in (§8.5), into
+    ``mem.s_ref`` (and ``mem.ref_idx``); the tracking-error check; the robot's own
+    message into the channel; the kinematic law (§6.2) and the dynamic law's inputs
+    (§6.3); the observation row, with the gap errors of §9.4 at the true state.
 
     Parameters
     ----------
@@ -163,6 +165,9 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
         (its code is then not compiled).
     channel : Channel or None
         The predecessor channel per world (§5.4); ``None`` when no world has one.
+    loop : Loop or None
+        The loop's timing per world, sensing rate and odometry (§5.5); ``None`` when no
+        world of the batch uses it.
 
     Returns
     -------
@@ -184,10 +189,21 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
     mem.s_proj[r, w] = sp
     xm, ym, thm, vm, omm = x, y, th, v, om
     spm = sp
-    if sensing is not None:
-        if sensing.on[w]:
-            xm, ym, thm, vm, omm = measure(st, r, w, k, sensing)
+    moved = False
+    if loop is not None:
+        if loop.odometry[w]:
+            # Integrated every period, whether or not this instant refreshes (§5.5).
+            xm, ym, thm, vm, omm = dead_reckon(loop, w, r, k, v, om, tm.period)
+            moved = True
+    fresh, xm, ym, thm, vm, omm, spm = hold(loop, w, r, k, xm, ym, thm, vm, omm, spm)
+    if fresh:
+        if sensing is not None:
+            if sensing.on[w]:
+                xm, ym, thm, vm, omm = noisy(xm, ym, thm, vm, omm, r, w, k, sensing)
+                moved = True
+        if moved:
             spm, _ = project(xm, ym, mem.hint[r, w], path)
+        keep(loop, w, r, xm, ym, thm, vm, omm, spm)
     mem.s_meas[r, w] = spm
     s_lead, vd_t = leader_progress(k * tm.period, pl.speed[w], pl.ramp_up[w])
     snap = False

@@ -38,6 +38,7 @@ from platoonlab.engine.features import (
 )
 from platoonlab.engine.jit import entry, inner, njit, rebind
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
+from platoonlab.engine.loop import delay_actuation
 from platoonlab.engine.plant_variant import variant as plant_variant
 from platoonlab.engine.recording import record
 from platoonlab.engine.scratch import counts
@@ -51,7 +52,7 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
     rec, ctrl, tm = b.rec, b.ctrl, b.timing
     # Taken out once, not in the loop: each use of the batch loads its whole record, which
     # LLVM must then take apart (about a quarter of the step's optimisation time).
-    st, path, plat, mem, rob, arena = b.state, b.path, b.platoon, b.mem, b.robots, b.arena
+    st, path, plat, mem, rob, arena, loop = b.state, b.path, b.platoon, b.mem, b.robots, b.arena, b.loop
     logged = rec.log.shape[2] > 0
     for w in range(lo, hi):
         if rec.status[w, STATUS_CAUSE] != OK:
@@ -60,7 +61,7 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
         # observation of instant k): a world that diverges at t_k records no robot at t_k,
         # so its metric sums cover the samples before the divergence (docs/model.md §9.10).
         for r in range(ctrl.state.shape[1]):
-            cause = observe(w, r, k, st, path, plat, mem, rec, tm, sensing, channel)
+            cause = observe(w, r, k, st, path, plat, mem, rec, tm, sensing, channel, loop)
             if cause != OK:
                 fail(rec, w, r, k, cause)
                 break
@@ -75,6 +76,7 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
             out = rec.out[w, r]
             _LAW(ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
             actuate(w, r, out[0], out[1], rob, mem)
+            delay_actuation(loop, w, r, k, mem)
             record(w, r, k, st, rob, mem, rec, arena, tm)
 
 

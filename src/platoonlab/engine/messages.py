@@ -13,7 +13,6 @@ from platoonlab.engine.batch import (
     OB_KR,
     OB_VM,
     Memory,
-    PlantState,
     Records,
 )
 from platoonlab.engine.features import (
@@ -32,7 +31,8 @@ from platoonlab.engine.jit import inner
 
 
 @inner
-def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float, float, float, float, float]:
+def noisy(x: float, y: float, th: float, v: float, om: float, r: int, w: int, k: int,
+          sn: Sensing) -> tuple[float, float, float, float, float]:  # fmt: skip
     """What robot r's controller measures at sample k: the state plus seeded noise.
 
     Gaussian noise of the ``[sensing]`` standard deviations on position, heading, speed
@@ -47,8 +47,8 @@ def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float,
 
     Parameters
     ----------
-    st : PlantState
-        The true plant state, each field ``(R, Wp)``; read.
+    x, y, th, v, om : float
+        The state the noise is added to: the true one, or the odometry's (§5.5).
     r, w, k : int
         The robot, the world and the control sample.
     sn : Sensing
@@ -65,12 +65,12 @@ def measure(st: PlantState, r: int, w: int, k: int, sn: Sensing) -> tuple[float,
     a0 = np.uint64(16 * r + 1)
     # The counters exactly as the project has always drawn them (a0 + 2 … promote the
     # same way in every engine), so that seeded runs reproduce.
-    return (  # noqa: E501 (one line per measured quantity)
-        st.x[r, w] + sn.position[w] * gauss(hash_uniform(seed, a0, nz), hash_uniform(seed, a0 + 1, nz)),
-        st.y[r, w] + sn.position[w] * gauss(hash_uniform(seed, a0 + 2, nz), hash_uniform(seed, a0 + 3, nz)),
-        st.theta[r, w] + sn.heading[w] * gauss(hash_uniform(seed, a0 + 4, nz), hash_uniform(seed, a0 + 5, nz)),  # noqa: E501
-        st.v[r, w] + sn.speed[w] * gauss(hash_uniform(seed, a0 + 6, nz), hash_uniform(seed, a0 + 7, nz)),
-        st.omega[r, w] + sn.yaw_rate[w] * gauss(hash_uniform(seed, a0 + 8, nz), hash_uniform(seed, a0 + 9, nz)),  # noqa: E501
+    return (
+        x + sn.position[w] * gauss(hash_uniform(seed, a0, nz), hash_uniform(seed, a0 + 1, nz)),
+        y + sn.position[w] * gauss(hash_uniform(seed, a0 + 2, nz), hash_uniform(seed, a0 + 3, nz)),
+        th + sn.heading[w] * gauss(hash_uniform(seed, a0 + 4, nz), hash_uniform(seed, a0 + 5, nz)),
+        v + sn.speed[w] * gauss(hash_uniform(seed, a0 + 6, nz), hash_uniform(seed, a0 + 7, nz)),
+        om + sn.yaw_rate[w] * gauss(hash_uniform(seed, a0 + 8, nz), hash_uniform(seed, a0 + 9, nz)),
     )  # fmt: skip
 
 

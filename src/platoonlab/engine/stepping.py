@@ -35,6 +35,7 @@ from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
 from platoonlab.engine.jit import entry, njit, rebind
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
+from platoonlab.engine.loop import delay_actuation
 from platoonlab.engine.recording import record
 from platoonlab.engine.result import RunResult
 from platoonlab.engine.vecmath import LANES
@@ -76,7 +77,8 @@ def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | 
         if rec.status[w, STATUS_CAUSE] != OK:
             continue
         for r in range(b.state.x.shape[0]):
-            cause = observe(w, r, k, b.state, b.path, b.platoon, b.mem, rec, b.timing, sensing, channel)
+            cause = observe(w, r, k, b.state, b.path, b.platoon, b.mem, rec, b.timing, sensing, channel,
+                            b.loop)  # fmt: skip
             if cause != OK:
                 fail(rec, w, r, k, cause)
                 break
@@ -121,6 +123,7 @@ def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, d
                 rw = rob.wheel_radius[r, w]
                 out[0] = (mem.tq_r[r, w] + mem.tq_l[r, w]) / rw
                 out[1] = (mem.tq_r[r, w] - mem.tq_l[r, w]) * rob.half_track[r, w] / rw
+            delay_actuation(b.loop, w, r, k, mem)
             record(w, r, k, b.state, rob, mem, rec, b.arena, tm)
     if k >= tm.n_ctrl:
         return

@@ -22,6 +22,7 @@ from platoonlab.control.plugins import PluginError
 from platoonlab.scenario.arena import ArenaConfig
 from platoonlab.scenario.ensemble import EnsembleConfig
 from platoonlab.scenario.platoon import PlatoonConfig
+from platoonlab.scenario.sensing import Actuation, Sensing
 from platoonlab.scenario.uncertainty import UncertaintySet
 from platoonlab.validation import (
     NAME_RE,
@@ -210,34 +211,6 @@ class Disturbance(StrictModel):
     torque_noise: NonNegFloat = 0.0
 
 
-class Sensing(StrictModel):
-    """Seeded Gaussian noise (standard deviations) on what the controllers measure (docs/model.md §5.3).
-
-    Position (m, each of x and y), heading (rad), speed (m/s), yaw rate (rad/s). Drawn
-    per robot and control instant from a counter-based generator, so batching does
-    not change it; metrics use the true pose.
-
-    Attributes
-    ----------
-    position : float
-        Standard deviation of the noise on each of x and y (m), ≥ 0.
-    heading : float
-        Standard deviation of the noise on θ (rad), ≥ 0.
-    speed : float
-        Standard deviation of the noise on v (m/s), ≥ 0.
-    yaw_rate : float
-        Standard deviation of the noise on ω (rad/s), ≥ 0.
-    seed : int
-        Seed of the sensing noise, combined with the scenario's ``seed``; 0 ≤ seed < 2⁶³.
-    """
-
-    position: NonNegFloat = 0.0
-    heading: NonNegFloat = 0.0
-    speed: NonNegFloat = 0.0
-    yaw_rate: NonNegFloat = 0.0
-    seed: int = Field(default=0, ge=0, lt=2**63)
-
-
 class Communication(StrictModel):
     """The predecessor-to-follower channel of Algorithm 1 (docs/model.md §5.4).
 
@@ -309,7 +282,10 @@ class Scenario(StrictModel):
     disturbance : Disturbance
         External force and torque disturbances.
     sensing : Sensing or None
-        Measurement noise; None: the controllers measure the true state.
+        Measurement noise, rate and odometry (:mod:`platoonlab.scenario.sensing`); None:
+        the controllers measure the true state at every control instant.
+    actuation : Actuation or None
+        The actuator delay (docs/model.md §5.6); None: the torques act at once.
     communication : Communication or None
         The predecessor channel; None: the ideal channel.
     limits : Limits
@@ -335,6 +311,7 @@ class Scenario(StrictModel):
     arena: ArenaConfig = ArenaConfig()
     disturbance: Disturbance = Disturbance()
     sensing: Sensing | None = None
+    actuation: Actuation | None = None
     communication: Communication | None = None
     limits: Limits = Limits()
     uncertainty: UncertaintySet | None = None
@@ -380,4 +357,9 @@ class Scenario(StrictModel):
     def _check(self) -> Scenario:
         if not self.controllers:
             raise ValueError("controllers: at least one [controllers.NAME] table is required")
+        top = 1.0 / self.timing.control_period
+        rate = self.sensing.rate if self.sensing is not None else None
+        if rate is not None and rate > top * (1 + 1e-9):
+            raise ValueError(f"sensing.rate: at most the control rate 1/timing.control_period = {top:g} Hz,"
+                             f" got {rate:g} Hz")
         return self
