@@ -162,24 +162,28 @@ def test_scenario_show_prints_the_new_fields(capsys) -> None:
         assert field in out, field
 
 
-def test_mujoco_delay_hold_and_odometry() -> None:
-    """On MuJoCo: the applied torque is the command D periods late; v_m = e_v + v_c is held, scaled."""
-    pytest.importorskip("mujoco")
-    from platoonlab.engine import mujoco_engine
+@pytest.mark.parametrize(("engine", "needs"), [("mujoco_engine", "mujoco"), ("dart_engine", "dartpy")])
+def test_contact_engine_delay_hold_and_odometry(engine: str, needs: str) -> None:
+    """On MuJoCo (and DART where it is installed) the same step: the applied torque is the
+    command D periods late, and v_m = e_v + v_c is the odometry's (1 + ε) v, held M periods."""
+    import importlib
 
+    pytest.importorskip(needs)
+    eng = pytest.importorskip(f"platoonlab.engine.{engine}")
     D = 5
-    plain = mujoco_engine.run(straight_world(duration=0.3), "open")
-    late = mujoco_engine.run(straight_world(duration=0.3, actuation={"delay": D}), "open")
+    plain = eng.run(straight_world(duration=0.3), "open")
+    late = eng.run(straight_world(duration=0.3, actuation={"delay": D}), "open")
     tq = plain.channel("tau_r")[0]
     assert np.all(late.channel("tau_r")[0, :D] == 0.0)
     assert np.array_equal(late.channel("tau_r")[0, D:], tq[:-D])
     # the robot starts D periods later and then moves as the undelayed one did
     np.testing.assert_allclose(late.channel("x")[0, D:], plain.channel("x")[0, :-D], atol=2e-4)
     eps = 0.02
-    held = mujoco_engine.run(straight_world(duration=0.3, sensing={"rate": 25.0,
-                                                                    "odometry": {"right_radius_error": eps,
-                                                                                 "left_radius_error": eps}}),
-                             "open")  # fmt: skip
+    held = eng.run(straight_world(duration=0.3, sensing={"rate": 25.0,
+                                                         "odometry": {"right_radius_error": eps,
+                                                                      "left_radius_error": eps}}),
+                   "open")  # fmt: skip
     vm = held.channel("e_v")[0] + held.channel("v_c")[0]
     k = np.arange(vm.shape[0])
     np.testing.assert_allclose(vm, (1 + eps) * held.channel("v")[0][4 * (k // 4)], rtol=1e-9, atol=1e-12)
+    assert importlib.import_module("platoonlab.engine.loop").uses_loop(straight_world(actuation={"delay": 1}))
