@@ -107,10 +107,11 @@ def test_scenario_list_and_show() -> None:
     p = cli("scenario", "show", "paper")
     assert p.returncode == 0
     from platoonlab.scenario.ensemble import EnsembleConfig
+    from platoonlab.scenario.sensing import Actuation
     from platoonlab.scenario.uncertainty import UncertaintySet
 
-    # the built-in with its effective [uncertainty] and [ensemble] tables written out
-    tables = {"uncertainty": UncertaintySet(), "ensemble": EnsembleConfig()}
+    # the built-in with its effective [uncertainty], [ensemble] and [actuation] tables written out
+    tables = {"uncertainty": UncertaintySet(), "ensemble": EnsembleConfig(), "actuation": Actuation()}
     effective = builtin("paper").model_copy(update=tables)
     assert validate(tomllib.loads(p.stdout)) == effective
     p = cli("scenario", "show", "nothing")
