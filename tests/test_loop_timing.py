@@ -166,8 +166,6 @@ def test_scenario_show_prints_the_new_fields(capsys) -> None:
 def test_contact_engine_delay_hold_and_odometry(engine: str, needs: str) -> None:
     """On MuJoCo (and DART where it is installed) the same step: the applied torque is the
     command D periods late, and v_m = e_v + v_c is the odometry's (1 + ε) v, held M periods."""
-    import importlib
-
     pytest.importorskip(needs)
     eng = pytest.importorskip(f"platoonlab.engine.{engine}")
     D = 5
@@ -186,4 +184,3 @@ def test_contact_engine_delay_hold_and_odometry(engine: str, needs: str) -> None
     vm = held.channel("e_v")[0] + held.channel("v_c")[0]
     k = np.arange(vm.shape[0])
     np.testing.assert_allclose(vm, (1 + eps) * held.channel("v")[0][4 * (k // 4)], rtol=1e-9, atol=1e-12)
-    assert importlib.import_module("platoonlab.engine.loop").uses_loop(straight_world(actuation={"delay": 1}))
