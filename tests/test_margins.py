@@ -219,17 +219,19 @@ def test_every_kind_of_axis_runs_a_search() -> None:
     sc, base = load_scenario("paper-short")
     specs = ["payload:0:0.3", "arena.zones.Q3.c:0.1:2", "timing.control_period:0.005:0.03",
              "sensing.position:0:0.05", "disturbance.force:0:3", "start_offset:0:1",
-             "controllers.proposed.lambda_v:1:12"]  # fmt: skip
+             "controllers.proposed.lambda_v:1:12", "delay", "sensing.rate:10:100"]  # fmt: skip
     setup = prepare(sc, base, specs, ["proposed"], fixes=False, resolution=0.05, points=4)
     plan = margins_study(setup)
     table = plan.study.table()
-    assert set(table["axis"]) == {a.path for a in setup.axes} and len(table) == 10
+    assert set(table["axis"]) == {a.path for a in setup.axes} and len(table) == 12
     assert set(table["status"]) <= {MARGIN, NO_FAILURE, FAILS_AT_NOMINAL}
     assert FAILS_AT_NOMINAL not in set(table["status"])
     period = table[table["axis"] == "timing.control_period"]
     for v in period[["margin", "first_failure"]].to_numpy().ravel():
         assert np.isnan(v) or abs(v * 1000 - round(v * 1000)) < 1e-9
     got = table.set_index(["axis", "direction"])
+    delay = got.loc[("actuation.delay", "up")]
+    assert delay["status"] == MARGIN and delay["margin"] in (0, 1, 2, 3, 4) and delay["first_failure"] == delay["margin"] + 1
     assert got.loc[("timing.control_period", "up"), "status"] == MARGIN  # 15-20 ms diverges
     for _, r in table[table["status"] == MARGIN].iterrows():
         assert abs(r["first_failure"] - r["margin"]) <= r["resolution"] + 1e-12 and r["failed_first"]

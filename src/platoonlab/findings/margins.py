@@ -19,7 +19,12 @@ from platoonlab.margins.search import k_section
 from platoonlab.scenario.load import validate
 
 #: The axes of the experiment (the command's ``--axis`` texts).
-AXES = ("platoon.robot.payload:0:1", "arena.zones.Q3.mu:0.05:0.6")
+AXES = (
+    "platoon.robot.payload:0:1",
+    "arena.zones.Q3.mu:0.05:0.6",
+    "actuation.delay:0:5",
+    "sensing.rate:10:100",
+)
 #: τ_max of the check without a torque limit (N·m): never reached.
 NO_LIMIT = 1000.0
 

@@ -15,8 +15,11 @@ lies beyond it (docs/model.md §13.1). Two axes are not plain paths:
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass
 from typing import Any
+
+from pydantic import BaseModel
 
 from platoonlab.errors import ScenarioError
 from platoonlab.sweep.paths import get_path
@@ -30,6 +33,8 @@ ALIASES: dict[str, str] = {
     "torque_noise": "disturbance.torque_noise",
     "force_amplitude": "disturbance.force_amplitude",
     "position_noise": "sensing.position",
+    "delay": "actuation.delay",
+    "sensing_rate": "sensing.rate",
 }
 
 #: The axis that is not a scenario number: a sideways start offset of every robot (m).
@@ -46,6 +51,7 @@ DEFAULT_RANGES: dict[str, tuple[float, float]] = {
     "disturbance.force": (0.0, 5.0),
     "disturbance.torque": (0.0, 1.0),
     "sensing.position": (0.0, 0.2),
+    "actuation.delay": (0.0, 5.0),
     "sensing.heading": (0.0, 0.2),
     "sensing.speed": (0.0, 0.5),
     "sensing.yaw_rate": (0.0, 0.5),
@@ -136,11 +142,22 @@ def _number(text: str, spec: str, what: str) -> float:
     return value
 
 
-def with_optional_tables(data: dict[str, Any], path: str) -> dict[str, Any]:
-    """``data`` with an absent optional table that ``path`` enters filled with its defaults.
+def _optional_model(annotation: Any) -> type[BaseModel] | None:
+    """The model class of a ``Model | None`` field (None for any other field)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        if isinstance(arg, type) and issubclass(arg, BaseModel):
+            return arg
+    return None
 
-    A scenario without sensing noise has ``sensing = None``; an axis on
-    ``sensing.position`` then starts from the noise-free defaults.
+
+def with_optional_tables(data: dict[str, Any], path: str) -> dict[str, Any]:
+    """``data`` with the absent optional tables that ``path`` enters filled with their defaults.
+
+    A scenario without sensing noise has ``sensing = None`` and one without actuator delay
+    ``actuation = None``; an axis on ``sensing.position``, ``sensing.odometry.track_error``
+    or ``actuation.delay`` then starts from the table's defaults (features off).
 
     Parameters
     ----------
@@ -149,11 +166,20 @@ def with_optional_tables(data: dict[str, Any], path: str) -> dict[str, Any]:
     path : str
         The axis' dotted path.
     """
-    head = path.split(".", 1)[0]
-    if head == "sensing" and data.get("sensing") is None:
-        from platoonlab.scenario.schema import Sensing
+    from platoonlab.scenario.schema import Scenario
 
-        data["sensing"] = Sensing().model_dump(mode="json")
+    node: Any = data
+    model: type[BaseModel] | None = Scenario
+    for part in path.split(".")[:-1]:
+        if not isinstance(node, dict) or model is None or part not in model.model_fields:
+            break
+        sub = _optional_model(model.model_fields[part].annotation)
+        if node.get(part) is None and sub is not None:
+            try:
+                node[part] = sub().model_dump(mode="json")
+            except ValueError:
+                break  # a table without defaults for every field: the path error says so
+        node, model = node.get(part), sub
     return data
 
 
@@ -189,6 +215,8 @@ def parse_axis(spec: str, data: dict[str, Any]) -> Axis:
     else:
         with_optional_tables(data, path)
         value = get_path(data, path, label="--axis")
+        if path == "sensing.rate" and value is None:
+            value = 1.0 / float(data["timing"]["control_period"])  # measured every period
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ScenarioError(f"--axis {spec}: {path} holds {value!r}, not a number")
         nominal, integer = float(value), isinstance(value, int)
