@@ -36,7 +36,11 @@ def test_compare_engines_writes_report(short_toml, tmp_path):
     res = CliRunner().invoke(app, ["compare-engines", str(short_toml), "--out", str(out), "-c", "proposed"])
     assert res.exit_code == 0, res.output
     rep = json.loads((out / "compare.json").read_text())
-    assert {r["engine"] for r in rep["runs"]} == {"embedded", "mujoco"}
+    import importlib.util
+
+    # Without --engines every installed contact engine runs beside the embedded one.
+    dart = {"dart"} if importlib.util.find_spec("dartpy") else set()
+    assert {r["engine"] for r in rep["runs"]} == {"embedded", "mujoco"} | dart == set(rep["engines"])
     assert (out / "table1_tracking.csv").is_file() and (out / "figures" / "contact.png").is_file()
     assert "data:image/png;base64," in (out / "report.html").read_text()
 

@@ -193,18 +193,19 @@ def test_tune_with_diverged_trials_exits_3(tmp_path: Path, capsys: Any) -> None:
 def test_compare_engines_with_diverged_runs_exits_3(tmp_path: Path, capsys: Any,
                                                     monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
     pytest.importorskip("mujoco")
-    from platoonlab.cli import mujoco_cmds
+    from platoonlab.cli import compare_cmds
 
     data = tiny_scenario()
     data["limits"]["max_tracking_error"] = 0.03  # the references start at speed: diverges at ~0.02 s
     f = write_toml(tmp_path / "s.toml", data)
-    rc, _, err = invoke(["compare-engines", f, "-c", "proposed", "--out", tmp_path / "o"], capsys)
+    two = ["--engines", "embedded,mujoco"]  # the two-engine report; DART is compared in test_compare_engines
+    rc, _, err = invoke(["compare-engines", f, "-c", "proposed", "--out", tmp_path / "o", *two], capsys)
     # Both runs diverge; their samples up to the divergence are kept and the folder is
     # written, and the exit code says so.
     assert rc == 3 and "2 of 2 runs diverged" in err, err
     assert (tmp_path / "o" / "compare.json").is_file()
     # A MuJoCo run that diverges keeps its samples and the report is written: still exit 3.
-    real = mujoco_cmds.run_both
+    real = compare_cmds.run_engines
 
     def mujoco_diverges(*a: Any, **k: Any) -> Any:
         results, info = real(*a, **k)
@@ -213,8 +214,8 @@ def test_compare_engines_with_diverged_runs_exits_3(tmp_path: Path, capsys: Any,
                 row["diverged"] = "simulation diverged: robot2 at t = 0.030 s: test"
         return results, info
 
-    monkeypatch.setattr(mujoco_cmds, "run_both", mujoco_diverges)
+    monkeypatch.setattr(compare_cmds, "run_engines", mujoco_diverges)
     f = write_toml(tmp_path / "s.toml", tiny_scenario())
-    rc, _, err = invoke(["compare-engines", f, "-c", "proposed", "--out", tmp_path / "o"], capsys)
+    rc, _, err = invoke(["compare-engines", f, "-c", "proposed", "--out", tmp_path / "o", *two], capsys)
     assert rc == 3 and "1 of 2 runs diverged" in err, err
     assert (tmp_path / "o" / "compare.json").is_file()

@@ -389,13 +389,15 @@ def test_compare_flags_the_run_that_stopped_early_and_the_flipped_robot():
 
 
 def test_compare_engines_page_and_printout_carry_the_flags(tmp_path, monkeypatch, capsys):
-    from platoonlab.cli import mujoco_cmds
+    from platoonlab.cli import compare_cmds
 
     w, results, info = _stopped_mujoco_stand_in()
     spec = tmp_path / "short3.toml"
     spec.write_text(to_toml(w.scenario))
-    monkeypatch.setattr(mujoco_cmds, "run_both", lambda world, names, update=None: (results, info))
-    report = mujoco_cmds.compare_engines(str(spec), ["proposed"], tmp_path / "cmp")
+    # The runner takes the engines since compare-engines compares any two or three of them.
+    monkeypatch.setattr(compare_cmds, "run_engines", lambda *a, **k: (results, info))
+    report = compare_cmds.compare_engines(str(spec), ["proposed"], tmp_path / "cmp",
+                                          engines="embedded,mujoco")  # fmt: skip
     printed = capsys.readouterr().out
     assert printed.index("proposed on mujoco diverged at 2.00 s") < printed.index("Table I")
     assert "proposed mujoco [diverged at 2.00 s]" in printed and "flipped at 1.50 s" in printed

@@ -15,6 +15,7 @@ import typer
 from platoonlab import __version__
 from platoonlab.cli import (
     analysis_cmds,
+    compare_cmds,
     core,
     export_cmds,
     findings_cmds,
@@ -71,6 +72,7 @@ def _root(
 
 
 core.register(app)
+compare_cmds.register(app)
 mujoco_cmds.register(app)
 analysis_cmds.register(app)
 sweep_cmds.register(app)

@@ -2,9 +2,10 @@
 
 The bump region is the one of every other metric: within ``arena.bump_window`` of a
 bump's axis segment (docs/model.md §9.5). A run that diverged stops there (docs/model.md
-§9.10), so its metrics cover fewer seconds than the others' (:func:`run_status`); a MuJoCo
-robot whose contact values pass :data:`CONTACT_LIMITS` has left the road
-(docs/model.md §10.5, :func:`robot_flags`).
+§9.10), so its metrics cover fewer seconds than the others' (:func:`run_status`); a robot
+of a contact engine (MuJoCo, DART: docs/model.md §10.5, §10.6) whose contact values pass
+:data:`CONTACT_LIMITS` has left the road (:func:`robot_flags`). Any two or more engines of
+:data:`ENGINES` are compared; the tables' columns follow the order the runs were made in.
 """
 
 from __future__ import annotations
@@ -20,8 +21,36 @@ from platoonlab.metrics.tracking import summarize
 from platoonlab.platoon.geometry import near_any_bump
 from platoonlab.scenario.compile import CompiledScenario
 
-#: The engines compared, in column order.
-ENGINES = ("embedded", "mujoco")
+#: The engines compare-engines knows, in their default column order.
+ENGINES = ("embedded", "mujoco", "dart")
+#: The engines with contact physics (wheel slip, pitch, lift in the run's ``extra``).
+CONTACT_ENGINES = ("mujoco", "dart")
+#: How tables, titles and captions name each engine.
+ENGINE_LABELS = {"embedded": "embedded", "mujoco": "MuJoCo", "dart": "DART"}
+
+
+def engines_of(results: dict[tuple[str, str], Any]) -> list[str]:
+    """The engines of ``(engine, controller)``-keyed runs or metrics, in the order first seen.
+
+    Parameters
+    ----------
+    results : dict of (str, str) to Any
+        ``(engine, controller)`` -> a run, its metrics or its info.
+    """
+    return list(dict.fromkeys(e for e, _ in results))
+
+
+def engine_words(engines: list[str] | tuple[str, ...], sep: str = " vs ") -> str:
+    """The engines' labels joined: ``"embedded vs MuJoCo vs DART"``.
+
+    Parameters
+    ----------
+    engines : sequence of str
+        Engine names (:data:`ENGINE_LABELS`).
+    sep : str
+        What goes between two labels.
+    """
+    return sep.join(ENGINE_LABELS.get(e, e) for e in engines)
 
 
 @dataclass(frozen=True)
@@ -30,7 +59,8 @@ class ContactLimits:
 
     On MuJoCo a wheel torque beyond the grip spins the wheel up and, at slip speeds of
     tens of m/s, the soft contacts throw the robot off the road (docs/model.md §10.5);
-    its metrics after that describe the contact model's artefact, not a platoon.
+    its metrics after that describe the contact model's artefact, not a platoon. The
+    same limits flag DART's robots (docs/model.md §10.6).
 
     Attributes
     ----------
@@ -72,12 +102,12 @@ def _first_time(t: np.ndarray, hit: np.ndarray) -> float:
 
 def robot_flags(res: RunResult, world: CompiledScenario,
                 limits: ContactLimits = CONTACT_LIMITS) -> list[dict[str, Any]]:  # fmt: skip
-    """Per robot of a MuJoCo run: when it was first lost (slip) and first flipped (pitch).
+    """Per robot of a contact engine's run: when it was first lost (slip) and flipped (pitch).
 
     Parameters
     ----------
     res : RunResult
-        A MuJoCo run (its ``extra`` holds ``wheel_slip_r/l`` in m/s and ``pitch`` in deg).
+        A MuJoCo or DART run (its ``extra`` holds ``wheel_slip_r/l`` in m/s and ``pitch`` in deg).
     world : CompiledScenario
         The compiled scenario of the run (its ``platoon.speed`` scales the slip limit).
     limits : ContactLimits
@@ -131,10 +161,13 @@ def comparison_tables(
 ) -> dict[str, pd.DataFrame]:
     """Table I and II with one column ``"<controller> <engine>"`` per pair.
 
+    Per controller one column per engine, side by side, the engines in the order of
+    ``metrics``' keys.
+
     Parameters
     ----------
     metrics : dict
-        ``(engine, controller) -> summarize(result)``.
+        ``(engine, controller) -> summarize(result)``, for every engine and controller.
     controllers : list of str
         Controller labels, in column order.
 
@@ -144,40 +177,44 @@ def comparison_tables(
         ``table1_tracking`` (RMS x, y error per robot, m) and ``table2_gap`` (RMS gap
         error along the path per pair, m).
     """
-    first = metrics[(ENGINES[0], controllers[0])]
+    engines = engines_of(metrics)
+    first = metrics[(engines[0], controllers[0])]
     t1, t2 = [], []
     for i, rb in enumerate(first["robots"]):
         for axis in ("x", "y"):
             row: dict[str, Any] = {"robot": rb["name"], "position": axis}
             for c in controllers:
-                for e in ENGINES:
+                for e in engines:
                     row[f"{c} {e}"] = metrics[(e, c)]["robots"][i][f"rms_{axis}"]
             t1.append(row)
     for i, pr in enumerate(first["pairs"]):
         row = {"pair": pr["name"]}
         for c in controllers:
-            for e in ENGINES:
+            for e in engines:
                 row[f"{c} {e}"] = metrics[(e, c)]["pairs"][i]["rms_gap"]
         t2.append(row)
     return {"table1_tracking": pd.DataFrame(t1), "table2_gap": pd.DataFrame(t2)}
 
 
 def contact_summary(res: RunResult, world: CompiledScenario) -> list[dict[str, Any]]:
-    """What only contact physics shows, per robot: slip speeds and bump transients.
+    """What only contact physics shows, per robot: slip speeds, pitch and bump transients.
 
     Parameters
     ----------
     res : RunResult
-        A MuJoCo run (its ``extra`` holds ``lateral_slip``, ``wheel_slip_r/l``, ``pitch``).
+        A MuJoCo or DART run (its ``extra`` holds ``lateral_slip``, ``wheel_slip_r/l``,
+        ``pitch`` and ``z``, the axle's height above its rest height; without ``z`` the
+        lift is NaN).
     world : CompiledScenario
         The compiled scenario of the run.
 
     Returns
     -------
     list of dict
-        Per robot: RMS and max lateral and wheel slip (m/s), max pitch (deg), the
-        largest |v − v_c| (m/s) in the bump region (NaN when the robot never got there),
-        and the :func:`robot_flags` (``contact``, ``lost_at_s``, ``flipped_at_s``).
+        Per robot: RMS and max lateral and wheel slip (m/s), max pitch (deg), and in the
+        bump region the largest |v − v_c| (m/s) and the largest lift of the axle
+        (``bump_lift_max``, m), NaN when the robot never got there; then the
+        :func:`robot_flags` (``contact``, ``lost_at_s``, ``flipped_at_s``).
     """
     out = []
     flags = robot_flags(res, world)
@@ -191,8 +228,10 @@ def contact_summary(res: RunResult, world: CompiledScenario) -> list[dict[str, A
                "lateral_slip_max": float(np.abs(lat).max()),
                "wheel_slip_rms": float(np.sqrt(np.mean(ws**2))), "wheel_slip_max": float(ws.max()),
                "pitch_max_deg": float(np.abs(res.extra["pitch"][i]).max())}  # fmt: skip
-        rec["bump_speed_transient"] = (float(np.abs(v[i] - vc)[near[i]].max()) if near[i].any()
-                                       else float("nan"))  # fmt: skip
+        at_bump = near[i].any()
+        rec["bump_speed_transient"] = float(np.abs(v[i] - vc)[near[i]].max()) if at_bump else float("nan")
+        z = res.extra.get("z")
+        rec["bump_lift_max"] = float(z[i][near[i]].max()) if at_bump and z is not None else float("nan")
         out.append(rec | flags[i])
     return out
 
@@ -211,8 +250,9 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
 
     A run that diverged stopped early (docs/model.md §9.10): its columns of Tables I and
     II are flagged with the time it stopped and a warning says its values cover fewer
-    seconds; a MuJoCo robot past :data:`CONTACT_LIMITS` is
-    flagged as lost or flipped in the contact table and the warnings.
+    seconds; a robot of a contact engine (:data:`CONTACT_ENGINES`) past
+    :data:`CONTACT_LIMITS` is flagged as lost or flipped in the contact table and the
+    warnings.
 
     Parameters
     ----------
@@ -221,7 +261,7 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     names : list of str
         Controller labels, in column order.
     results, info
-        As returned by :func:`platoonlab.cli.mujoco_cmds.run_both`: ``(engine, controller)``
+        As returned by :func:`platoonlab.cli.compare_cmds.run_engines`: ``(engine, controller)``
         -> the run, and -> its ``simulated_s`` and ``diverged`` (message or None), with
         ``diverged_at_s`` (s) where known (else the run's last sample's time is used).
 
@@ -230,21 +270,24 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     dict
         ``metrics`` (``(engine, controller)`` -> :func:`platoonlab.metrics.summarize`),
         ``tables`` (Tables I and II, :func:`comparison_tables`),
-        ``contact`` (DataFrame, one row per controller and robot of the MuJoCo runs, with
-        the run's ``status`` and the robot's ``contact`` flag), ``runs`` (DataFrame, one
+        ``contact`` (DataFrame, one row per contact engine, controller and robot, keyed by
+        ``engine``, with the run's ``status`` and the robot's ``contact`` flag), ``runs`` (DataFrame, one
         row per engine and controller with its ``status``), ``status`` (``(engine,
         controller)`` -> :func:`run_status`), ``flags`` (column of Tables I
         and II -> status of a run that stopped early), ``stopped`` (one line per run that
-        stopped early), ``robots`` (one line per MuJoCo run with robots lost or flipped),
+        stopped early), ``robots`` (one line per contact-engine run with robots lost or
+        flipped),
         ``warnings`` (``stopped`` then ``robots``) and ``headline`` (one line counting both,
         empty when there is nothing to flag).
     """
     metrics = {k: summarize(r) for k, r in results.items()}
     tables = comparison_tables(metrics, names)
     status = {k: run_status(_stop_time(v), v["simulated_s"]) for k, v in info.items()}
-    contact = pd.DataFrame([{"controller": c, "status": status[("mujoco", c)], **row} for c in names
-                            for row in contact_summary(results[("mujoco", c)], world)])  # fmt: skip
-    front = ["controller", "status", "robot", "contact"]
+    touching = [e for e in engines_of(results) if e in CONTACT_ENGINES]
+    contact = pd.DataFrame([{"engine": e, "controller": c, "status": status[(e, c)], **row}
+                            for e in touching for c in names
+                            for row in contact_summary(results[(e, c)], world)])  # fmt: skip
+    front = ["engine", "controller", "status", "robot", "contact"]
     contact = contact[front + [k for k in contact.columns if k not in front]]
     longest = max(v["simulated_s"] for v in info.values())
     flags: dict[str, str] = {}
@@ -256,13 +299,14 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
                            f" values cover 0–{v['simulated_s']:.2f} s, the longest run's 0–{longest:.2f} s;"
                            " its columns are not comparable with the others.")  # fmt: skip
     bad = contact[contact["contact"] != "ok"]
-    for c, sub in bad.groupby("controller", sort=False):
-        robots.append(f"{c} on mujoco: " + "; ".join(f"{r.robot} {r.contact}" for r in sub.itertuples())
+    for (e, c), sub in bad.groupby(["engine", "controller"], sort=False):
+        robots.append(f"{c} on {e}: " + "; ".join(f"{r.robot} {r.contact}" for r in sub.itertuples())
                       + ". Past these limits slip and pitch are the contact model's artefact"
-                      " (docs/model.md §10.5), not a robot on the road.")  # fmt: skip
+                      " (docs/model.md §10.5, §10.6), not a robot on the road.")  # fmt: skip
     parts = [f"{len(stopped)} of {len(info)} runs stopped early (diverged)"] if stopped else []
     if len(bad):
-        parts.append(f"{len(bad)} of {len(contact)} MuJoCo robots flipped or were lost")
+        on = engine_words(touching, " and ")
+        parts.append(f"{len(bad)} of {len(contact)} {on} robots flipped or were lost")
     headline = "; ".join(parts) + (": see the flags in the tables and the notes." if parts else "")
     runs = pd.DataFrame([dict(engine=e, controller=c, **v, status=status[(e, c)])
                          for (e, c), v in info.items()])  # fmt: skip

@@ -1,7 +1,10 @@
 """The sim-to-sim report of ``compare-engines``: figures and the HTML page.
 
 Figures use the shared style (:mod:`platoonlab.report.figstyle`) and shade the same
-bump region as the metrics (the arena's bump window, docs/model.md §9.5).
+bump region as the metrics (the arena's bump window, docs/model.md §9.5). Any two or three
+engines are drawn side by side: a controller's colour, full on the embedded engine, light
+on MuJoCo and dark on DART (:func:`platoonlab.report.palette.engine_colour`); the contact
+figure has one band of panels per contact engine (docs/model.md §10.5, §10.6).
 """
 
 from __future__ import annotations
@@ -16,7 +19,13 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from platoonlab.engine.result import RunResult
-from platoonlab.metrics.engines import CONTACT_LIMITS, ENGINES
+from platoonlab.metrics.engines import (
+    CONTACT_ENGINES,
+    CONTACT_LIMITS,
+    ENGINE_LABELS,
+    engine_words,
+    engines_of,
+)  # fmt: skip
 from platoonlab.report.figstyle import (
     DPI,
     draw_arena,
@@ -29,34 +38,50 @@ from platoonlab.report.figstyle import (
 )  # fmt: skip
 from platoonlab.report.labels import TABLES, column_label
 from platoonlab.report.page import Section, figure_block, table_block, write_page
-from platoonlab.report.palette import controller_colour, engine_colour, robot_style
+from platoonlab.report.palette import ENGINE_SHADE, controller_colour, engine_colour, robot_style
 from platoonlab.report.series import gap_error_series
 from platoonlab.scenario.compile import CompiledScenario
 
-#: Line widths of the engines (MuJoCo's lines are also lighter, :func:`engine_colour`).
-_WIDTH = {"embedded": 1.1, "mujoco": 0.9}
+#: Line widths of the engines (their shades differ too, :func:`engine_colour`).
+_WIDTH = {"embedded": 1.1, "mujoco": 0.9, "dart": 1.0}
 #: Headings of the contact table's status columns.
 _CONTACT_LABELS = {"status": "run status", "contact": "robot (flipped or lost)",
-                   "lost_at_s": "lost at (s)", "flipped_at_s": "flipped at (s)"}  # fmt: skip
+                   "lost_at_s": "lost at (s)", "flipped_at_s": "flipped at (s)",
+                   "bump_lift_max": "lift at bumps (m)"}  # fmt: skip
 #: Smallest half-width (m) of the zoom on where the engines' trajectories differ most.
 ZOOM_MIN_HALF = 0.3
 #: Side of the square zoom panel, as a fraction of the arena panel's smaller side.
 ZOOM_SHARE = 0.6
 
-CAPTIONS = {
-    "trajectories": ("Trajectories on both engines",
-                     "Every robot's path on the embedded (full colour) and MuJoCo (light) engine over the"
-                     " arena, in the controller's colour, one line style per robot; the right panel zooms on"
-                     " the sample where the leader's two paths differ most."),
-    "errors": ("Tracking and gap errors on both engines",
-               "Position error ‖(x_ref − x, y_ref − y)‖ per robot (top) and gap error along the path per"
-               " pair (bottom), embedded (full colour) and MuJoCo (light), one line style per robot or pair;"
-               " shaded: the leader's time in distinct-μ zones and near bumps (embedded log)."),
-    "contact": ("MuJoCo contact physics",
-                "Lateral slip, wheel slip (rim speed − ground speed; right wheel full colour, left light)"
-                " and forward speed on MuJoCo, one line style per robot; shaded as above, from the MuJoCo"
-                " log."),
-}  # fmt: skip
+def _shades(engines: list[str]) -> str:
+    """``"embedded (full colour), MuJoCo (light) and DART (dark)"``."""
+    parts = [f"{ENGINE_LABELS.get(e, e)} ({ENGINE_SHADE.get(e, 'full colour')})" for e in engines]
+    return ", ".join(parts[:-1]) + f" and {parts[-1]}" if len(parts) > 1 else "".join(parts)
+
+
+def captions(engines: list[str]) -> dict[str, tuple[str, str]]:
+    """Figure key -> (title, caption) of the comparison figures of these engines.
+
+    Parameters
+    ----------
+    engines : list of str
+        The engines compared, in column order.
+    """
+    touching = engine_words([e for e in engines if e in CONTACT_ENGINES], " and ")
+    return {
+        "trajectories": (f"Trajectories on {engine_words(engines, ', ')}",
+                         f"Every robot's path on {_shades(engines)} over the arena, in the controller's"
+                         " colour, one line style per robot; the right panel zooms on the sample where the"
+                         " leader's paths on two engines differ most."),
+        "errors": (f"Tracking and gap errors on {engine_words(engines, ', ')}",
+                   "Position error ‖(x_ref − x, y_ref − y)‖ per robot (top) and gap error along the path per"
+                   f" pair (bottom), {_shades(engines)}, one line style per robot or pair; shaded: the"
+                   f" leader's time in distinct-μ zones and near bumps ({engines[0]} log)."),
+        "contact": (f"{touching} contact physics",
+                    "Lateral slip, wheel slip (rim speed − ground speed; right wheel full colour, left light)"
+                    f" and forward speed on {touching}, one band of panels per engine, one line style per"
+                    " robot; shaded as above, from each engine's log."),
+    }  # fmt: skip
 
 
 def _divergence_zoom(a: RunResult, b: RunResult) -> tuple[float, float, float]:
@@ -65,6 +90,12 @@ def _divergence_zoom(a: RunResult, b: RunResult) -> tuple[float, float, float]:
     d = np.hypot(a.channel("x")[0, :k] - b.channel("x")[0, :k], a.channel("y")[0, :k] - b.channel("y")[0, :k])
     j = int(np.argmax(d))
     return float(a.channel("x")[0, j]), float(a.channel("y")[0, j]), max(3.0 * float(d[j]), ZOOM_MIN_HALF)
+
+
+def _widest_zoom(runs: list[RunResult]) -> tuple[float, float, float]:
+    """:func:`_divergence_zoom` of the pair of runs whose leaders part the most."""
+    zooms = [_divergence_zoom(a, b) for i, a in enumerate(runs) for b in runs[i + 1:]]
+    return max(zooms, key=lambda z: z[2])
 
 
 def _shade_leader(ax: Axes, r: RunResult, world: CompiledScenario, legend: bool) -> None:
@@ -91,9 +122,10 @@ def zoom_ratios(world: CompiledScenario) -> tuple[float, float]:
 @styled
 def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                         controllers: list[str]) -> Figure:  # fmt: skip
-    """Per controller: the arena with both engines' trajectories and a zoom where they part.
+    """Per controller: the arena with every engine's trajectories and a zoom where they part.
 
-    The zoom is centred on the sample where the leader's two paths are farthest apart,
+    The zoom is centred on the sample where the leader's paths on two engines are
+    farthest apart (the pair of engines that part the most),
     at least :data:`ZOOM_MIN_HALF` wide on each side; its panel is narrower than the
     arena's (:func:`zoom_ratios`).
 
@@ -102,12 +134,13 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
     world : CompiledScenario
         The compiled scenario of the runs (arena, zones, bumps).
     results : dict of (str, str) to RunResult
-        ``(engine, controller)`` -> run with its time series, for both engines
-        (:data:`platoonlab.metrics.engines.ENGINES`) and every controller; a diverged
-        run is drawn up to its divergence.
+        ``(engine, controller)`` -> run with its time series, for two or more engines of
+        :data:`platoonlab.metrics.engines.ENGINES` (in the order of the keys) and every
+        controller; a diverged run is drawn up to its divergence.
     controllers : list of str
         Controller labels, one row (or column) of panels each, in this order.
     """
+    engines = engines_of(results)
     aspect, zoom = zoom_ratios(world)
     # At most 10 in of panels across and 6 in high; the figure is as wide as its panels need
     # (a tall arena gives a narrow figure), plus the axis labels.
@@ -118,16 +151,17 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
         for ax in row:
             draw_arena(ax, world, alpha=0.2, labels=False, path=False)
             ax.grid(False)
-            for e in ENGINES:
+            for e in engines:
                 r = results[(e, c)]
                 for i, n in enumerate(r.robots):
                     ax.plot(r.channel("x")[i], r.channel("y")[i], ls=robot_style(i),
-                            color=engine_colour(c, e), lw=_WIDTH[e], label=f"{n}, {e}")  # fmt: skip
-        cx, cy, half = _divergence_zoom(results[(ENGINES[0], c)], results[(ENGINES[1], c)])
+                            color=engine_colour(c, e), lw=_WIDTH.get(e, 1.0), label=f"{n}, {e}")  # fmt: skip
+        cx, cy, half = _widest_zoom([results[(e, c)] for e in engines])
         row[1].set_xlim(cx - half, cx + half)
         row[1].set_ylim(cy - half, cy + half)
         row[0].add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k", lw=0.8))
-        row[0].set_title(f"Trajectories, {c}:\nfull colour embedded, light MuJoCo")
+        shades = ", ".join(f"{ENGINE_SHADE.get(e, 'full colour')} {ENGINE_LABELS.get(e, e)}" for e in engines)
+        row[0].set_title(f"Trajectories, {c}:\n{shades}")
         row[1].set_title(f"zoom: largest engine difference\n({2 * half:.2g} m wide)")
     h, lab = axes[0, 0].get_legend_handles_labels()
     fig.legend(h, lab, loc="outside lower center", ncols=min(6, len(h)))
@@ -137,37 +171,39 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
 @styled
 def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                   controllers: list[str]) -> Figure:  # fmt: skip
-    """Position error per robot and gap error along the path per pair, both engines.
+    """Position error per robot and gap error along the path per pair, on every engine.
 
     Top row ‖(x_ref − x, y_ref − y)‖ (m, docs/model.md §9.3); bottom row the gap error
     along the path (m, docs/model.md §9.4); one column per controller, in its colour: full on the
-    embedded engine, light on MuJoCo, one line style per robot or pair.
+    embedded engine, light on MuJoCo, dark on DART, one line style per robot or pair.
 
     Parameters
     ----------
     world : CompiledScenario
         The compiled scenario of the runs (arena, zones, bumps).
     results : dict of (str, str) to RunResult
-        ``(engine, controller)`` -> run with its time series, for both engines
-        (:data:`platoonlab.metrics.engines.ENGINES`) and every controller; a diverged
-        run is drawn up to its divergence.
+        ``(engine, controller)`` -> run with its time series, for two or more engines of
+        :data:`platoonlab.metrics.engines.ENGINES` (in the order of the keys) and every
+        controller; a diverged run is drawn up to its divergence.
     controllers : list of str
         Controller labels, one row (or column) of panels each, in this order.
     """
+    engines = engines_of(results)
     fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 6.5)
     axes = fig.subplots(2, len(controllers), squeeze=False, sharex=True)
     for j, c in enumerate(controllers):
         for ax in axes[:, j]:
-            _shade_leader(ax, results[(ENGINES[0], c)], world, legend=j == 0 and ax is axes[0, 0])
-        for e in ENGINES:
+            _shade_leader(ax, results[(engines[0], c)], world, legend=j == 0 and ax is axes[0, 0])
+        for e in engines:
             r = results[(e, c)]
             err = np.hypot(r.channel("x_ref") - r.channel("x"), r.channel("y_ref") - r.channel("y"))
             for i, n in enumerate(r.robots):
-                axes[0, j].plot(r.t, err[i], ls=robot_style(i), color=engine_colour(c, e), lw=_WIDTH[e],
-                                label=f"{n}, {e}")  # fmt: skip
+                axes[0, j].plot(r.t, err[i], ls=robot_style(i), color=engine_colour(c, e),
+                                lw=_WIDTH.get(e, 1.0), label=f"{n}, {e}")  # fmt: skip
             gaps = gap_error_series(r, world)
             for k in range(gaps.shape[0]):
-                axes[1, j].plot(r.t, gaps[k], ls=robot_style(k + 1), color=engine_colour(c, e), lw=_WIDTH[e],
+                axes[1, j].plot(r.t, gaps[k], ls=robot_style(k + 1), color=engine_colour(c, e),
+                                lw=_WIDTH.get(e, 1.0),
                                 label=f"{r.robots[k]}–{r.robots[k + 1]}, {e}")  # fmt: skip
         axes[0, j].set_title(f"Position tracking error, {c}")
         axes[1, j].set_title(f"Gap error along the path, {c}")
@@ -183,41 +219,48 @@ def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRes
 @styled
 def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
                    controllers: list[str]) -> Figure:  # fmt: skip
-    """MuJoCo's lateral slip, wheel slip and speed per robot, with bump-window shading.
+    """Each contact engine's lateral slip, wheel slip and speed per robot, with bump-window shading.
 
-    Reads the MuJoCo runs' ``lateral_slip``, ``wheel_slip_r`` and ``wheel_slip_l``
-    series (m/s) and the forward speed ``v`` (m/s); one column per controller.
+    Reads the MuJoCo and DART runs' ``lateral_slip``, ``wheel_slip_r`` and
+    ``wheel_slip_l`` series (m/s) and the forward speed ``v`` (m/s); one column per
+    controller, one band of three rows per contact engine
+    (:data:`platoonlab.metrics.engines.CONTACT_ENGINES`, docs/model.md §10.5, §10.6).
 
     Parameters
     ----------
     world : CompiledScenario
         The compiled scenario of the runs (arena, zones, bumps).
     results : dict of (str, str) to RunResult
-        ``(engine, controller)`` -> run with its time series; only the
-        ``("mujoco", controller)`` runs are read.
+        ``(engine, controller)`` -> run with its time series; only the runs of contact
+        engines are read.
     controllers : list of str
         Controller labels, one row (or column) of panels each, in this order.
     """
-    fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 8.0)
-    axes = fig.subplots(3, len(controllers), squeeze=False, sharex=True)
-    for j, c in enumerate(controllers):
-        r = results[("mujoco", c)]
-        for ax in axes[:, j]:
-            _shade_leader(ax, r, world, legend=ax is axes[0, 0])
-        for i, n in enumerate(r.robots):
-            ls, full, light = robot_style(i), controller_colour(c), engine_colour(c, "mujoco")
-            axes[0, j].plot(r.t, r.extra["lateral_slip"][i], ls=ls, color=full, lw=0.8, label=n)
-            axes[1, j].plot(r.t, r.extra["wheel_slip_r"][i], ls=ls, color=full, lw=0.8, label=f"{n} right")
-            axes[1, j].plot(r.t, r.extra["wheel_slip_l"][i], ls=ls, color=light, lw=0.8, label=f"{n} left")
-            axes[2, j].plot(r.t, r.channel("v")[i], ls=ls, color=full, lw=0.8, label=n)
-        axes[0, j].set_title(f"MuJoCo lateral slip, {c}")
-        axes[1, j].set_title(f"MuJoCo wheel slip, {c}")
-        axes[2, j].set_title(f"MuJoCo forward speed, {c}")
-        axes[0, j].set_ylabel("lateral slip (m/s)")
-        axes[1, j].set_ylabel("rim − ground speed (m/s)")
-        axes[2, j].set_ylabel("v (m/s)")
-        axes[2, j].set_xlabel("t (s)")
-        axes[1, j].legend(loc="upper right", ncols=3)
+    touching = [e for e in engines_of(results) if e in CONTACT_ENGINES]
+    fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 7.2 * len(touching) + 0.8)
+    axes = fig.subplots(3 * len(touching), len(controllers), squeeze=False, sharex=True)
+    for band, e in enumerate(touching):
+        rows, word = axes[3 * band: 3 * band + 3], ENGINE_LABELS.get(e, e)
+        for j, c in enumerate(controllers):
+            r = results[(e, c)]
+            for ax in rows[:, j]:
+                _shade_leader(ax, r, world, legend=ax is axes[0, 0])
+            for i, n in enumerate(r.robots):
+                ls, full, light = robot_style(i), controller_colour(c), engine_colour(c, "mujoco")
+                rows[0, j].plot(r.t, r.extra["lateral_slip"][i], ls=ls, color=full, lw=0.8, label=n)
+                slip_r, slip_l = r.extra["wheel_slip_r"][i], r.extra["wheel_slip_l"][i]
+                rows[1, j].plot(r.t, slip_r, ls=ls, color=full, lw=0.8, label=f"{n} right")
+                rows[1, j].plot(r.t, slip_l, ls=ls, color=light, lw=0.8, label=f"{n} left")
+                rows[2, j].plot(r.t, r.channel("v")[i], ls=ls, color=full, lw=0.8, label=n)
+            rows[0, j].set_title(f"{word} lateral slip, {c}")
+            rows[1, j].set_title(f"{word} wheel slip, {c}")
+            rows[2, j].set_title(f"{word} forward speed, {c}")
+            rows[0, j].set_ylabel("lateral slip (m/s)")
+            rows[1, j].set_ylabel("rim − ground speed (m/s)")
+            rows[2, j].set_ylabel("v (m/s)")
+            rows[1, j].legend(loc="upper right", ncols=3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
     h, lab = axes[0, 0].get_legend_handles_labels()
     fig.legend(h, lab, loc="outside lower center", ncols=min(6, len(h)))
     return fig
@@ -233,9 +276,9 @@ def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, s
     world : CompiledScenario
         The compiled scenario of the runs (arena, zones, bumps).
     results : dict of (str, str) to RunResult
-        ``(engine, controller)`` -> run with its time series, for both engines
-        (:data:`platoonlab.metrics.engines.ENGINES`) and every controller; a diverged
-        run is drawn up to its divergence.
+        ``(engine, controller)`` -> run with its time series, for two or more engines of
+        :data:`platoonlab.metrics.engines.ENGINES` (in the order of the keys) and every
+        controller; a diverged run is drawn up to its divergence.
     controllers : list of str
         Controller labels, one row (or column) of panels each, in this order.
     folder : Path
@@ -260,7 +303,8 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
                           contact: pd.DataFrame, runs: pd.DataFrame, figures: dict[str, Path],
                           notes: list[str], meta: dict[str, Any], *, flags: dict[str, str] | None = None,
                           stopped: list[str] | None = None, headline: str = "",
-                          lead: list[Section] | None = None) -> Path:  # fmt: skip
+                          lead: list[Section] | None = None,
+                          spread: dict[str, pd.DataFrame] | None = None) -> Path:  # fmt: skip
     """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures).
 
     ``headline`` (runs that stopped early, robots lost or flipped) opens the page; the
@@ -279,10 +323,11 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
         Tables I and II by short name (``table1_tracking``, ``table2_gap``), from
         :func:`platoonlab.metrics.engines.comparison_tables`; values in metres.
     contact : pandas.DataFrame
-        MuJoCo contact metrics per controller and robot
-        (:func:`platoonlab.metrics.engines.contact_summary`).
+        Contact metrics per contact engine, controller and robot
+        (:func:`platoonlab.metrics.engines.build_comparison`'s ``contact``).
     runs : pandas.DataFrame
-        One row per engine and controller: ``status`` (``"diverged at 7.90 s"`` or
+        One row per engine and controller, in column order (its ``engine`` names the
+        engines of the titles and captions): ``status`` (``"diverged at 7.90 s"`` or
         ``"completed (75.00 s)"``), wall and simulated time (s), real-time factor, and
         ``diverged`` (the divergence, or ``"no"``).
     figures : dict of str to Path
@@ -301,6 +346,10 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
         One line under the title counting what is flagged; empty for none.
     lead : list of Section, optional
         Sections before the runs (the verdict on each engine, :mod:`platoonlab.report.verdict`).
+    spread : dict of str to pandas.DataFrame, optional
+        Tables I and II over each engine's ensemble, mean ± half-width per cell
+        (:func:`platoonlab.cli.compare_cmds.ensemble_tables`), shown after the tables;
+        None or empty: no ensemble.
 
     Returns
     -------
@@ -308,6 +357,9 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
         ``target``.
     """
     flags, stopped = flags or {}, stopped or []
+    engines = list(dict.fromkeys(runs["engine"]))
+    touching = [e for e in engines if e in CONTACT_ENGINES]
+    words = engine_words(engines)
     runs_sec = Section("Runs", tables=[
         table_block(runs, "Runs on each engine", fmt=lambda v: f"{v:.3f}",
                     note="A diverged run is reported up to its divergence.")])  # fmt: skip
@@ -318,13 +370,21 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
                  if col in df.columns}  # fmt: skip
         if heads:
             note += " Columns marked “diverged at …” cover only the seconds before the divergence."
-        tsec.tables.append(table_block(df, f"{title_}, embedded vs MuJoCo", unit=unit, note=note,
+        tsec.tables.append(table_block(df, f"{title_}, {words}", unit=unit, note=note,
                                        labels=heads))  # fmt: skip
-    tsec.tables.append(table_block(contact, "Contact physics (MuJoCo only)", labels=_CONTACT_LABELS,
-                                   note="Bump transient: within the arena's bump window of a bump. Contact:"
+    for key, df in (spread or {}).items():
+        title_, unit, note = TABLES["ensemble_table1" if key == "table1_tracking" else "ensemble_table2"]
+        heads = {col: f"{col} ({unit})" for col in df.columns if col not in ("row", "quantity")}
+        tsec.tables.append(table_block(df, f"{title_}, {words}", unit=unit, note=note, labels=heads))
+    only = " only" if len(touching) == 1 else ""
+    tsec.tables.append(table_block(contact, f"Contact physics ({engine_words(touching, ' and ')}{only})",
+                                   labels=_CONTACT_LABELS,
+                                   note="Bump transient and lift: within the arena's bump window of a bump."
+                                   " Contact:"
                                    f" a robot is lost once a wheel slips faster than"
                                    f" {CONTACT_LIMITS.slip_speed_factor:g}× the reference speed, flipped once"
                                    f" its pitch exceeds {CONTACT_LIMITS.max_pitch_deg:g}°."))  # fmt: skip
-    fsec = Section("Figures", figures=[figure_block(*CAPTIONS[k], embeddable(p)) for k, p in figures.items()])
+    caps = captions(engines)
+    fsec = Section("Figures", figures=[figure_block(*caps[k], embeddable(p)) for k, p in figures.items()])
     sections = [*(lead or []), runs_sec, tsec, fsec, Section("Notes", items=notes)]
     return write_page(target, title, sections, meta=meta, intro=[headline] if headline else [])

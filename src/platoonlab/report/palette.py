@@ -28,8 +28,11 @@ FALLBACK: tuple[str, ...] = (
 )  # fmt: skip
 #: Line styles of the robots of one controller, leader first (they repeat after four).
 ROBOT_STYLES: tuple[str | tuple[int, tuple[int, ...]], ...] = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))
-#: How much of white is mixed into a controller's colour on the MuJoCo engine.
-ENGINE_LIGHTEN = {"embedded": 0.0, "mujoco": 0.5}
+#: How much of white is mixed into a controller's colour on each engine; a negative share
+#: mixes in black instead: full on the embedded engine, light on MuJoCo, dark on DART.
+ENGINE_LIGHTEN = {"embedded": 0.0, "mujoco": 0.5, "dart": -0.45}
+#: The shade of each engine in words, for titles and captions.
+ENGINE_SHADE = {"embedded": "full colour", "mujoco": "light", "dart": "dark"}
 
 
 def _slot(name: str) -> int:
@@ -102,14 +105,15 @@ def robot_style(i: int) -> str | tuple[int, tuple[int, ...]]:
 
 
 def engine_colour(name: str, engine: str) -> tuple[float, float, float]:
-    """A controller's colour on an engine: full on the embedded one, lighter on MuJoCo.
+    """A controller's colour on an engine: full on the embedded one, light on MuJoCo, dark on DART.
 
     Parameters
     ----------
     name : str
         Controller label (:func:`controller_colour`).
     engine : str
-        ``"embedded"`` or ``"mujoco"`` (:data:`ENGINE_LIGHTEN`; any other: full colour).
+        ``"embedded"``, ``"mujoco"`` or ``"dart"`` (:data:`ENGINE_LIGHTEN`; any other:
+        full colour).
 
     Returns
     -------
@@ -118,8 +122,10 @@ def engine_colour(name: str, engine: str) -> tuple[float, float, float]:
     """
     w = ENGINE_LIGHTEN.get(engine, 0.0)
     r, g, b = controller_colour(name)
+    if w < 0:
+        return (r * (1 + w), g * (1 + w), b * (1 + w))
     return (r + (1 - r) * w, g + (1 - g) * w, b + (1 - b) * w)
 
 
-__all__ = ["FALLBACK", "FIXED", "ROBOT_STYLES", "colours", "controller_colour", "engine_colour",
-           "robot_style"]  # fmt: skip
+__all__ = ["ENGINE_LIGHTEN", "ENGINE_SHADE", "FALLBACK", "FIXED", "ROBOT_STYLES", "colours",
+           "controller_colour", "engine_colour", "robot_style"]  # fmt: skip
