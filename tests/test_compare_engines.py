@@ -142,3 +142,22 @@ def test_three_engine_page_opens_cleanly(three):
     assert found["images"] == 3 and not found["overflow"]
     assert "None" not in found["td"] and "nan" not in found["td"]
     assert any("dart" in h for h in found["th"]) and any("mujoco" in h for h in found["th"])
+
+
+def test_an_ensemble_puts_each_engines_intervals_side_by_side(bump_toml, tmp_path, capsys):
+    """--ensemble 2: Tables I and II over each engine's replicas, mean ± half-width, one column each."""
+    out = tmp_path / "ens"
+    args = ["compare-engines", str(bump_toml), "--out", out, "-c", "proposed", "--ensemble", "2",
+            "--engines", "embedded,mujoco,dart"]  # fmt: skip
+    rc, printed, err = invoke(args, capsys)
+    assert rc in (0, 3), err
+    assert "Table I over the ensemble" in printed
+    for e in THREE:
+        assert pd.read_csv(out / f"ensemble_values_{e}.csv")["n"].max() >= 1
+    rep = json.loads((out / "compare.json").read_text())
+    assert {e: a["ensemble"]["size"] for e, a in rep["answers"].items()} == dict.fromkeys(THREE, 2)
+    page = (out / "report.html").read_text()
+    assert "Table I over the ensemble — RMS position tracking error, embedded vs MuJoCo vs DART" in page
+    for e in THREE:
+        assert f"proposed {e} (m)" in page
+    assert page.count("±") >= 3 * 6  # Table I: three engines, six rows
