@@ -161,3 +161,27 @@ def test_an_ensemble_puts_each_engines_intervals_side_by_side(bump_toml, tmp_pat
     for e in THREE:
         assert f"proposed {e} (m)" in page
     assert page.count("±") >= 3 * 6  # Table I: three engines, six rows
+
+
+def test_each_engine_has_its_shade_of_the_controller_colour(bump_toml):
+    """Full colour on embedded, light on MuJoCo, dark on DART, in the trajectory and error figures."""
+    from matplotlib.colors import to_rgb
+
+    from platoonlab.cli.common import load_world
+    from platoonlab.engine import embedded
+    from platoonlab.report import compare
+    from platoonlab.report.palette import controller_colour, engine_colour
+
+    world = load_world(str(bump_toml))
+    run = embedded.run(world, world.controller("proposed"))
+    results = {(e, "proposed"): run for e in THREE}  # one run drawn as each engine's
+    shades = {e: tuple(round(v, 6) for v in engine_colour("proposed", e)) for e in THREE}
+    assert shades["embedded"] == tuple(round(v, 6) for v in controller_colour("proposed"))
+    assert len(set(shades.values())) == 3
+    assert sum(shades["dart"]) < sum(shades["embedded"]) < sum(shades["mujoco"])
+    for fig in (compare.trajectories_figure(world, results, ["proposed"]),
+                compare.errors_figure(world, results, ["proposed"])):  # fmt: skip
+        for e in THREE:
+            got = {tuple(round(v, 6) for v in to_rgb(ln.get_color())) for ax in fig.axes for ln in ax.lines
+                   if ln.get_label().endswith(f", {e}")}  # fmt: skip
+            assert got == {shades[e]}, (e, got)
