@@ -106,7 +106,9 @@ def test_terminal_table_wraps_instead_of_cutting(monkeypatch) -> None:
 
 @pytest.mark.parametrize(
     ("block", "extra", "args"),
-    [("mujoco", "mujoco", ["compare-engines", "paper-short"]),
+    # compare-engines asked for MuJoCo: a defaulted engine without its extra is skipped with a
+    # note instead (tests/test_compare_engines.py).
+    [("mujoco", "mujoco", ["compare-engines", "paper-short", "--engines", "embedded,mujoco"]),
      ("mujoco", "mujoco", ["run", "paper-short", "--engine", "mujoco"]),
      ("dartpy", "dart", ["run", "paper-short", "--engine", "dart"]),
      ("optuna", "tune", ["tune", "paper-short", "-n", "1"]),

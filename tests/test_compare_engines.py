@@ -185,3 +185,16 @@ def test_each_engine_has_its_shade_of_the_controller_colour(bump_toml):
             got = {tuple(round(v, 6) for v in to_rgb(ln.get_color())) for ax in fig.axes for ln in ax.lines
                    if ln.get_label().endswith(f", {e}")}  # fmt: skip
             assert got == {shades[e]}, (e, got)
+
+
+def test_no_contact_engine_installed_is_one_line_when_defaulted(bump_toml, tmp_path, monkeypatch, capsys):
+    _without_dart(monkeypatch)
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    monkeypatch.delitem(sys.modules, "platoonlab.engine.mujoco_engine", raising=False)
+    out = tmp_path / "sub" / "cmp"
+    rc, _, err = invoke(["compare-engines", str(bump_toml), "--out", out], capsys)
+    assert rc == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "--engines: no contact engine" in lines[0], err
+    assert "platoonlab[mujoco]" in lines[0] and "platoonlab[dart]" in lines[0]
+    assert not (tmp_path / "sub").exists()
