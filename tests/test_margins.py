@@ -231,7 +231,8 @@ def test_every_kind_of_axis_runs_a_search() -> None:
         assert np.isnan(v) or abs(v * 1000 - round(v * 1000)) < 1e-9
     got = table.set_index(["axis", "direction"])
     delay = got.loc[("actuation.delay", "up")]
-    assert delay["status"] == MARGIN and delay["margin"] in (0, 1, 2, 3, 4) and delay["first_failure"] == delay["margin"] + 1
+    assert delay["status"] == MARGIN and delay["margin"] in (0, 1, 2, 3, 4)
+    assert delay["first_failure"] == delay["margin"] + 1
     assert got.loc[("timing.control_period", "up"), "status"] == MARGIN  # 15-20 ms diverges
     for _, r in table[table["status"] == MARGIN].iterrows():
         assert abs(r["first_failure"] - r["margin"]) <= r["resolution"] + 1e-12 and r["failed_first"]

@@ -132,8 +132,10 @@ def soft_start(ctx: Context) -> dict[str, Any]:
     n = QUICK_ENSEMBLE if ctx.quick else COMPARE_ENSEMBLE
     ctx.say(f"compare-engines soft-start --ensemble {n}: both controllers on both engines (MuJoCo is slow)")
     with _quiet():
-        report = compare_engines(spec, None, ctx.work / "soft-start-compare", ensemble=n)
-    sec = source(f"platoonlab compare-engines soft-start --ensemble {n}", "soft-start",
+        report = compare_engines(spec, None, ctx.work / "soft-start-compare", ensemble=n,
+                                 engines="embedded,mujoco")
+    cmd = f"platoonlab compare-engines soft-start --engines embedded,mujoco --ensemble {n}"
+    sec = source(cmd, "soft-start",
                  duration_s=validate(ctx.scenario_data("soft-start")).timing.duration)  # fmt: skip
     sec["ensemble"] = {eng: {"size": a["ensemble"]["size"], "start_offset_m": a["ensemble"]["start_offset"],
                              "runs": a["ensemble"]["runs"],
