@@ -224,7 +224,7 @@ def tune(
         raise ScenarioError(
             f"--controller: {controller!r} is not in this scenario; controllers: {', '.join(ctrls)}"
         )
-    start_cfg = validate(scenario).controllers[controller].model_dump(mode="json")
+    start_cfg = validate(scenario).controllers[controller].model_dump(mode="json", exclude_none=True)
     kind = start_cfg["type"]
     space = space or build_space(kind, start_cfg, params)
     if not space:

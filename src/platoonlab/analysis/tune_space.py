@@ -204,7 +204,7 @@ def with_params(kind: str, config: dict[str, Any], params: dict[str, float]) -> 
     """
     cfg = apply_overrides(config, params, source="tune")
     try:
-        return CONTROLLER_TYPES[kind].config.model_validate(cfg).model_dump(mode="json")
+        return CONTROLLER_TYPES[kind].config.model_validate(cfg).model_dump(mode="json", exclude_none=True)
     except ValidationError as exc:
         raise ScenarioError(f"tune: {format_validation_error(exc, prefix='controller')}") from None
 
