@@ -79,6 +79,8 @@ def test_axis_parsing_names_the_field_and_checks_the_range() -> None:
     p = parse_axis("timing.control_period:0.005:0.05", data)
     assert p.snap(0.0123) == 0.012 and p.overrides(0.013, data)["timing.duration"] == pytest.approx(74.997)
     assert parse_axis("sensing.position:0:0.1", data).nominal == 0.0
+    rate = parse_axis("sensing.rate:10:100", data)
+    assert rate.nominal == 100.0 and rate.snap(60.0) == 50.0 and rate.snap(30.0) == pytest.approx(100 / 3)
     bad = [
         ("arena.zones.Q9.mu", "no item 'Q9'"),
         ("payload:0:x", "HI is not a number"),

@@ -77,6 +77,9 @@ class Axis:
     step : float
         The grid values snap to (``dt`` for the control period; 1 for an integer
         axis; 0: none).
+    period : float
+        For ``sensing.rate``: the control period T_c; a rate snaps to 1/(M T_c), the
+        rates a hold of M whole periods gives (docs/model.md §5.5); 0 otherwise.
     """
 
     path: str
@@ -85,6 +88,7 @@ class Axis:
     nominal: float
     integer: bool = False
     step: float = 0.0
+    period: float = 0.0
 
     @property
     def label(self) -> str:
@@ -108,6 +112,9 @@ class Axis:
         value : float
             A point of the search.
         """
+        if self.period > 0 and value > 0:
+            hold = max(1, round(1.0 / (value * self.period)))
+            return float(f"{1.0 / (hold * self.period):.12g}")
         if self.step > 0:
             value = max(self.step, round(value / self.step) * self.step)
             value = float(f"{value:.12g}")
@@ -235,4 +242,5 @@ def parse_axis(spec: str, data: dict[str, Any]) -> Axis:
             f"--axis {spec}: the range [{lo:g}, {hi:g}] must hold the scenario's value {nominal:g}"
         )
     step = float(data["timing"]["dt"]) if path == _PERIOD else (1.0 if integer else 0.0)
-    return Axis(path, lo, hi, nominal, integer, step)
+    period = float(data["timing"]["control_period"]) if path == "sensing.rate" else 0.0
+    return Axis(path, lo, hi, nominal, integer, step, period)

@@ -58,7 +58,8 @@ class Margin:
     first_failure : float or None
         The first failing value found (None when nothing failed).
     resolution : float
-        The width the bracket was shrunk to (its final width is at most this).
+        The bracket's width: the one asked for, or wider where the axis' snapping
+        (whole periods, integers) cannot split the bracket further.
     failure : Verdict or None
         The verdict at ``first_failure``.
     evaluations : int
@@ -160,4 +161,5 @@ def k_section(
         step = (hi - lo) / (k + 1)
         points = [p for p in _dedupe([lo + step * j for j in range(1, k + 1)], snap) if p not in (lo, hi)]
         points = [p for p in points if min(lo, hi) < p < max(lo, hi)]
-    return Margin(MARGIN, nominal, bound, lo, hi, resolution, fail, runs, rounds)
+    # A bracket that snapping cannot split (whole periods, integers) is as fine as it gets.
+    return Margin(MARGIN, nominal, bound, lo, hi, max(resolution, abs(hi - lo)), fail, runs, rounds)
