@@ -51,7 +51,8 @@ class Batch:
         Parameters
         ----------
         engine : str
-            Engine name recorded in each row (``"embedded"``).
+            Engine name recorded in each row and run by the worker (``"embedded"``,
+            ``"mujoco"``, ``"dart"``).
         base_dir : str or None
             Folder of the base scenario file, for its relative paths; ``None`` for a
             built-in.

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from platoonlab import budget
+from platoonlab.engine import get_engine
 from platoonlab.errors import PlatoonlabNote, ScenarioError
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.compile import compile_scenario
@@ -206,9 +207,11 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
     ------
     ScenarioError
         For an unknown field path (naming the valid keys at the failing level), an
-        unknown controller, or the first variant whose scenario is invalid (naming its
+        engine whose extra is not installed (:class:`~platoonlab.errors.MissingExtra`,
+        naming it), an unknown controller, or the first variant whose scenario is invalid (naming its
         factor values and the field).
     """
+    get_engine(spec.engine)  # a missing extra is one line before any work
     base, base_dir = _load_base(spec, folder)
     names = list(spec.controllers or base["controllers"])
     unknown = [c for c in names if c not in base["controllers"]]

@@ -171,8 +171,10 @@ class SweepSpec(StrictModel):
     controllers : list of str, optional
         Controllers of the base scenario to run on every variant (at least one);
         ``None``: all of them.
-    engine : {"embedded"}
-        The engine of the runs (sweeps run on the embedded engine only).
+    engine : {"embedded", "mujoco", "dart"}
+        The engine of the runs (default ``"embedded"``, batched; the contact engines of
+        docs/model.md §10.5 and §10.6 run a batch's worlds one at a time). The run hash
+        includes it, so one results folder keeps each engine's runs apart.
     batch_size : int
         Most runs (worlds) per batch, i.e. per compiled kernel call (≥ 1, default 64);
         also what the memory budget is checked against.
@@ -199,7 +201,7 @@ class SweepSpec(StrictModel):
     description: str = ""
     base: str = "paper"
     controllers: list[str] | None = None
-    engine: Literal["embedded"] = "embedded"
+    engine: Literal["embedded", "mujoco", "dart"] = "embedded"
     batch_size: int = Field(default=64, ge=1)
     timeseries: bool = False
     expect_divergence: bool = False

@@ -16,6 +16,8 @@ import numpy as np
 
 from platoonlab.engine import embedded
 from platoonlab.engine.layout import STATUS_SAMPLE
+from platoonlab.engine.outcome import run_keeping_divergence
+from platoonlab.engine.result import RunResult
 from platoonlab.metrics.string_stability import string_stability
 from platoonlab.metrics.tracking import summarize
 from platoonlab.scenario.compile import compile_scenario
@@ -114,11 +116,50 @@ def _set_threads(threads: int | None) -> None:
     numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
 
 
+Outcome = tuple[RunResult | None, str, str]
+
+
+def _run_embedded(worlds: list[Any], ctrls: list[Any], keep: bool) -> list[Outcome]:
+    """All worlds in one kernel call: (result or None, status, message) per world."""
+    if not worlds:
+        return []
+    try:
+        results = embedded.run_batch(worlds, ctrls, log=keep, raise_on_divergence=False)
+    except Exception as exc:  # noqa: BLE001 - recorded as failed runs
+        return [(None, STATUS_ERROR, f"{type(exc).__name__}: {exc}")] * len(worlds)
+    out: list[Outcome] = []
+    for world, res in zip(worlds, results, strict=True):
+        div = res.extra.pop("diverged", None)
+        if div is None:
+            out.append((res, STATUS_OK, ""))
+            continue
+        # The row keeps the metrics and the series the samples before the divergence.
+        period = world.scenario.timing.control_period
+        message = str(embedded.diverged_error(world, np.asarray(div), period))
+        out.append((res.head(int(div[STATUS_SAMPLE])), STATUS_DIVERGED, message))
+    return out
+
+
+def _run_contact(world: Any, ctrl: Any, engine: str) -> Outcome:
+    """One world on a contact engine (docs/model.md §10.5, §10.6), kept up to a divergence."""
+    try:
+        res, err = run_keeping_divergence(world, ctrl, engine)
+    except Exception as exc:  # noqa: BLE001 - recorded as a failed run
+        return None, STATUS_ERROR, f"{type(exc).__name__}: {exc}"
+    if err is None:
+        return res, STATUS_OK, ""
+    return res, STATUS_DIVERGED, str(err)
+
+
 def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
     """Run one batch (see :meth:`platoonlab.sweep.batches.Batch.payload`).
 
-    Runs that fail to compile and worlds that diverge become rows with status
-    ``error`` / ``diverged`` and a message; they never fail the batch.
+    On the embedded engine the batch's worlds run as one kernel call; on a contact
+    engine (``mujoco``, ``dart``: docs/model.md §10.5, §10.6) they run one at a time,
+    giving rows of the same columns. Runs that fail to compile or to run and worlds that
+    diverge become rows with status ``error`` / ``diverged`` and a message (for a
+    divergence: the robot, the time and the cause, docs/model.md §9.10); they never fail
+    the batch.
 
     Parameters
     ----------
@@ -151,31 +192,21 @@ def execute_batch(payload: dict[str, Any]) -> dict[str, Any]:
             slots.append(i)
         except Exception as exc:  # noqa: BLE001 - recorded as a failed run
             rows[i] = _row(run, engine, STATUS_ERROR, f"{type(exc).__name__}: {exc}")
-    if worlds:
-        try:
-            results = embedded.run_batch(worlds, ctrls, log=keep, raise_on_divergence=False)
-        except Exception as exc:  # noqa: BLE001 - recorded as failed runs
-            for i in slots:
-                rows[i] = _row(payload["runs"][i], engine, STATUS_ERROR, f"{type(exc).__name__}: {exc}")
-            results = []
-        for i, world, res in zip(slots, worlds, results, strict=False):
-            div = res.extra.pop("diverged", None)
-            status, message = STATUS_OK, ""
-            if div is not None:
-                # The row keeps the metrics and the series the samples before the divergence.
-                status = STATUS_DIVERGED
-                period = world.scenario.timing.control_period
-                message = str(embedded.diverged_error(world, np.asarray(div), period))
-                res = res.head(int(div[STATUS_SAMPLE]))
-            row = _row(payload["runs"][i], engine, status, message)
+    if engine == "embedded":
+        outcomes = _run_embedded(worlds, ctrls, keep)
+    else:
+        outcomes = [_run_contact(world, ctrl, engine) for world, ctrl in zip(worlds, ctrls, strict=True)]
+    for i, (res, status, message) in zip(slots, outcomes, strict=True):
+        row = _row(payload["runs"][i], engine, status, message)
+        if res is not None:
             summary = summarize(res)
             row.update(flatten_metrics(summary))
             row.update(string_stability_columns(summary))
-            rows[i] = row
             if keep:
                 buf = io.BytesIO()
                 res.to_frame().to_parquet(buf, index=False)
                 series[payload["runs"][i]["run_hash"]] = buf.getvalue()
+        rows[i] = row
     out = {"id": payload["id"], "rows": rows, "elapsed": time.perf_counter() - t0, "pid": os.getpid()}
     if keep:
         out["timeseries"] = series
