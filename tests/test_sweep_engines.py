@@ -70,3 +70,14 @@ def test_a_sweep_on_an_engine_without_its_extra_is_one_line(tmp_path: Path, monk
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'dartpy'" in err[0] and "platoonlab[dart]" in err[0], err
     assert not out.exists()
+
+
+def test_engine_option_overrides_the_file(tmp_path: Path) -> None:
+    pytest.importorskip("mujoco")
+    toml = tmp_path / "s.toml"
+    toml.write_text('base = "paper-short"\ncontrollers = ["standard"]\n[fixed]\n"timing.duration" = 0.5\n'
+                    '"timing.steady_after" = 0.25\n[factors."platoon.gap"]\nvalues = [1.0, 1.2]\n')
+    out = tmp_path / "out"
+    assert cli_exit("sweep", str(toml), "--serial", "--engine", "mujoco", "--out", str(out)) == 0
+    df = load_results(out)
+    assert len(df) == 2 and (df["engine"] == "mujoco").all() and (df["status"] == "ok").all()

@@ -9,6 +9,7 @@ import typer
 
 from platoonlab.cli.common import (
     DpiOpt,
+    Engine,
     FigureFormat,
     FigureFormatOpt,
     ForceOpt,
@@ -46,6 +47,9 @@ def register(app: typer.Typer) -> None:
         timeseries: Annotated[
             bool, typer.Option("--timeseries", help="Also keep each run's full time series (Parquet).")
         ] = False,
+        engine: Annotated[
+            Engine | None, typer.Option("--engine", help="Physics engine (default: the file's engine).")
+        ] = None,
         force: ForceOpt = False,
     ) -> None:
         """Run a sweep of scenario variants in batches; rerunning skips stored runs."""
@@ -55,6 +59,8 @@ def register(app: typer.Typer) -> None:
         spec, folder = read_sweep(sweep_file)
         if timeseries:
             spec = spec.model_copy(update={"timeseries": True})
+        if engine is not None:
+            spec = spec.model_copy(update={"engine": str(engine)})
         with console.status("expanding and validating the sweep…"):
             plan = expand(spec, folder)
         target = out_dir(out, f"sweep-{spec.name}")
