@@ -81,3 +81,63 @@ def test_engine_option_overrides_the_file(tmp_path: Path) -> None:
     assert cli_exit("sweep", str(toml), "--serial", "--engine", "mujoco", "--out", str(out)) == 0
     df = load_results(out)
     assert len(df) == 2 and (df["engine"] == "mujoco").all() and (df["status"] == "ok").all()
+
+
+def _cells(rms_x: dict[tuple[str, int, float], float], status: dict[Any, str] | None = None,
+           y_over_x: float = 2.0) -> pd.DataFrame:  # fmt: skip
+    """Synthetic rows of the magnitude-engines sweep, standard ASMC only."""
+    return pd.DataFrame([{"engine": e, "actuation.delay": d, "sensing.rate": r, "controller": "standard",
+                          "status": (status or {}).get((e, d, r), "ok"), "rms_x": v, "rms_y": y_over_x * v}
+                         for (e, d, r), v in rms_x.items()])  # fmt: skip
+
+
+def test_effect_says_which_factor_moves_the_leader_toward_the_paper() -> None:
+    from platoonlab.findings.sweeps import _effect
+
+    grid = {(e, d, r): 0.01 for e in ("embedded", "mujoco") for d in (0, 1) for r in (100.0, 30.0)}
+    # the delay quadruples the leader's error, toward the paper's 0.081 / 0.063 m in x and y
+    # (0.01 -> 0.04, 0.02 -> 0.08); the engine changes nothing
+    df = _cells({k: v * (4 if k[1] == 1 else 1) for k, v in grid.items()})
+    delay = _effect(df, "actuation.delay", 1)
+    assert (delay["compared"], delay["toward"], delay["away"]) == (8, 8, 0)
+    assert delay["ratio"] == [4.0, 4.0] and delay["median_ratio"] == 4.0 and delay["verdict"] == "toward"
+    engine = _effect(df, "engine", "mujoco")
+    assert engine["verdict"] == "no change" and engine["toward"] == engine["away"] == 0
+    # ×10 with y = 5 x: x comes to 0.1 (closer), y overshoots to 0.5 (farther than 0.05 was)
+    both = _effect(_cells({k: v * (10 if k[1] == 1 else 1) for k, v in grid.items()}, y_over_x=5.0),
+                   "actuation.delay", 1)  # fmt: skip
+    assert (both["toward"], both["away"], both["verdict"]) == (4, 4, "both ways")
+    # a cell that diverges only with the factor is counted, not compared
+    df = _cells(grid, {("mujoco", 0, 30.0): "diverged"})
+    rate = _effect(df, "sensing.rate", 30.0)
+    assert rate["diverged_only_here"] == 1 and rate["compared"] == 6 and rate["verdict"] == "no change"
+    alone = _cells({k: v for k, v in grid.items() if k[0] == "embedded"})
+    assert _effect(alone, "engine", "dart")["verdict"] == "none"
+
+
+def test_the_magnitude_block_adds_the_engines_sentence_only_with_its_section() -> None:
+    import copy
+
+    from platoonlab.findings import read_findings, render_block
+
+    doc = read_findings(Path(__file__).resolve().parents[1] / "docs" / "findings.json")
+    before = render_block("magnitude", doc)
+    assert "sweep_magnitude_engines" not in before
+    eff = {"compared": 4, "toward": 3, "away": 1, "ratio": [0.5, 4.0], "median_ratio": 2.0,
+           "verdict": "toward", "diverged_only_here": 1}  # fmt: skip
+    sec = {"command": "platoonlab sweep examples/sweep_magnitude_engines.toml --engine E", "runs": 24,
+           "duration_s": 30.0, "wall_s": 70.0, "engines": ["embedded", "mujoco", "dart"], "missing": {},
+           "effects": [{"factor": "engine", "level": "dart", **eff},
+                       {"factor": "sensing.rate", "level": 30.0, **eff, "verdict": "no change"}],
+           "paper_leader": [0.056, 0.063, 0.076, 0.081], "completed": 13, "near_paper": 0,
+           "past_paper": 1}  # fmt: skip
+    with_engines = copy.deepcopy(doc)
+    with_engines["sections"]["sweep_magnitude_engines"] = sec
+    text = render_block("magnitude", with_engines)
+    assert text.startswith(before.rstrip("\n"))
+    assert "On the embedded engine, MuJoCo and DART, `platoonlab sweep" in text
+    assert ("DART instead of the embedded engine **moves the leader's RMS toward the paper** (3 of the 4"
+            " RMS x and y values of completed pairs closer to it, 1 farther; ×2.0 in the median, ×0.50–4.0"
+            " in all; 1 run diverges only with it)") in text  # fmt: skip
+    assert "sensing at 30 Hz instead of 100 Hz **does not move it**" in text
+    assert "0 of the 13 completed runs put the leader within 25 %" in text

@@ -35,6 +35,7 @@ EXPERIMENTS: dict[str, Callable[[Context], dict[str, Any]]] = {
     "sweep_q3_payload": sweeps.q3_payload,
     "margins": margins.margins,
     "sweep_magnitude": sweeps.magnitude,
+    "sweep_magnitude_engines": sweeps.magnitude_engines,
     "mujoco": physics.mujoco,
     "soft_start": physics.soft_start,
 }
