@@ -195,7 +195,7 @@ def _effect(df: pd.DataFrame, factor: str, level: Any) -> dict[str, Any]:
     others = [k for k in ("engine", DELAY, RATE, "controller") if k != factor]
     a = df[df[factor] == ref[factor]].set_index(others)
     b = df[df[factor] == level].set_index(others)
-    both = a.join(b, lsuffix="_ref", rsuffix="_new", how="inner")
+    both = a.merge(b, left_index=True, right_index=True, suffixes=("_ref", "_new"))
     ratios, moves = [], []
     for key, r in both.iterrows():
         if r["status_ref"] != "ok" or r["status_new"] != "ok":
