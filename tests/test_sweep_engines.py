@@ -121,6 +121,7 @@ def test_the_magnitude_block_adds_the_engines_sentence_only_with_its_section() -
     from platoonlab.findings import read_findings, render_block
 
     doc = read_findings(Path(__file__).resolve().parents[1] / "docs" / "findings.json")
+    doc["sections"].pop("sweep_magnitude_engines", None)  # the block as a findings run without it
     before = render_block("magnitude", doc)
     assert "sweep_magnitude_engines" not in before
     eff = {"compared": 4, "toward": 3, "away": 1, "ratio": [0.5, 4.0], "median_ratio": 2.0,
