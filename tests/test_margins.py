@@ -181,6 +181,11 @@ def test_bad_margins_input_is_one_line_and_writes_nothing(tmp_path, capsys) -> N
         (["--axis", "payload", "-c", "nope"], "--controller: 'nope'"),
         (["--axis", "payload", "--accuracy", "0"], "--accuracy"),
         (["--axis", "payload", "--map", "payload,speed"], "--map"),
+        (["--axis", "payload", "--resolution", "2"], "--resolution: must lie in (0, 1)"),
+        (["--axis", "payload", "--points", "0"], "--points: must be an integer in [1, 64]"),
+        (["--axis", "payload", "--replicas", "100"], "--replicas: must be an integer in [1, 64]"),
+        (["--axis", "payload", "--map", "payload,payload", "--map-points", "1"], "--map-points"),
+        (["--axis", "payload:0"], "expected PATH or PATH:LO:HI"),
     ]:
         out = tmp_path / "o"
         rc, _, err = invoke(["margins", "paper-short", *args, "--out", str(out)], capsys)
