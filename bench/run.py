@@ -9,6 +9,8 @@ Same closed loop everywhere: the paper scenario with the proposed ASMC. Measured
    on the leader's closed loop (:mod:`bench.closed_loop`), 10 ms output grid;
 4. the MuJoCo engine on the paper scenario, and a minimal MuJoCo loop (:mod:`bench.mujoco_loop`,
    labelled as such; it stands in for the engine when that module is absent);
+5. control periods per second of the embedded, MuJoCo and DART engines on ``paper``,
+   alternated in one window (:mod:`bench.engines`);
 
 plus compile time (cold and cached, from process start to the first step), the peak
 memory of a 10,000-world batch, the wall time of ``platoonlab paper`` and what
@@ -29,7 +31,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from bench import ensemble_cost, startup, workloads
+from bench import engines, ensemble_cost, startup, workloads
 from bench import stepping as step_bench
 
 
@@ -115,6 +117,8 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     mj_s = 10.0 if quick else single_s
     res["mujoco_minimal"] = _guard(workloads.mujoco_minimal_paper, mj_s, max(reps - 2, 1))
     res["mujoco"] = _guard(workloads.mujoco_engine_paper, mj_s, max(reps - 3, 1)) or res["mujoco_minimal"]
+    log("embedded, MuJoCo and DART engines, alternated …")
+    res["engines"] = _guard(engines.measure, "paper", 5.0 if quick else 10.0, 2 if quick else 3)
     log("compile time (cold, cached) …")
     res["compile"] = startup.compile_times()
     log("memory of a 10,000-world batch …")
@@ -291,8 +295,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path, help="write the results as one JSON object to this file")
     ap.add_argument("--quick", action="store_true", help="shorter horizons and fewer repeats (~2 min)")
-    ap.add_argument("--only", choices=("all", "step"), default="all",
-                    help="'step': only the step API and the vectorised env")  # fmt: skip
+    ap.add_argument("--only", choices=("all", "step", "engines"), default="all",
+                    help="'step': only the step API and the vectorised env; 'engines': only the"
+                    " three engines' periods per second")  # fmt: skip
     args = ap.parse_args(argv)
     import warnings
 
@@ -307,9 +312,19 @@ def main(argv: list[str] | None = None) -> int:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(json.dumps(res, indent=2))
         return 0
+    if args.only == "engines":
+        res = engines.measure("paper", 5.0 if args.quick else 10.0, 2 if args.quick else 3,
+                              log=lambda s: console.print(f"[dim]{s}[/]"))  # fmt: skip
+        for line in engines.lines(res):
+            console.print(line, markup=False)
+        if args.json:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(res, indent=2))
+        return 0
     res = measure(args.quick, log=lambda s: console.print(f"[dim]{s}[/]"))
     console.print(table(res))
-    for line in per_core_lines(res) + summary_lines(res) + step_lines(res)[:2]:
+    engine_lines = engines.lines(res["engines"]) if res.get("engines") else []
+    for line in per_core_lines(res) + summary_lines(res) + engine_lines + step_lines(res)[:2]:
         console.print(line, markup=False)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
