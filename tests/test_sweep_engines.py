@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import pytest
 from conftest import cli_exit
@@ -142,3 +143,36 @@ def test_the_magnitude_block_adds_the_engines_sentence_only_with_its_section() -
             " in all; 1 run diverges only with it)") in text  # fmt: skip
     assert "sensing at 30 Hz instead of 100 Hz **does not move it**" in text
     assert "0 of the 13 completed runs put the leader within 25 %" in text
+
+
+def test_an_engine_list_runs_every_variant_on_each_engine_as_one_more_factor(tmp_path: Path) -> None:
+    pytest.importorskip("mujoco")
+    data = {**sweep_data("embedded"), "engine": ["embedded", "mujoco"],
+            "factors": {"platoon.gap": {"values": [1.0, 1.2]}}}  # fmt: skip
+    plan = expand(parse_sweep(data))
+    assert plan.factor_values["engine"] == ["embedded", "mujoco"]
+    assert [r.engine for r in plan.runs] == ["embedded", "mujoco"] * 2
+    run_sweep(plan, tmp_path / "out", serial=True)
+    df = load_results(tmp_path / "out")
+    assert len(df) == 4 and sorted(df["engine"]) == ["embedded", "embedded", "mujoco", "mujoco"]
+    # each row equals the one-engine sweep's row of the same engine and variant
+    for engine in ("embedded", "mujoco"):
+        one = {**sweep_data(engine), "factors": data["factors"]}
+        run_sweep(expand(parse_sweep(one)), tmp_path / engine, serial=True)
+        ref = load_results(tmp_path / engine).set_index("platoon.gap").sort_index()
+        got = df[df["engine"] == engine].set_index("platoon.gap").sort_index()
+        assert list(got["run_hash"]) == list(ref["run_hash"])
+        assert np.array_equal(got["robot1.rms_x"].to_numpy(), ref["robot1.rms_x"].to_numpy())
+
+
+@pytest.mark.parametrize("engine, needle", [
+    ([], "engine: a list of distinct engines"),
+    (["mujoco", "mujoco"], "engine: a list of distinct engines"),
+    (["embedded", "ode"], "engine"),
+])  # fmt: skip
+def test_a_bad_engine_list_is_one_line_naming_engine(engine: list[str], needle: str) -> None:
+    from platoonlab.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=needle) as exc:
+        parse_sweep({**sweep_data("embedded"), "engine": engine})
+    assert "\n" not in str(exc.value)

@@ -75,9 +75,9 @@ def run_rows(path: Path, ctx: Context,
     rows: list[dict[str, Any]] = []
     batches = make_batches(plan.runs, spec.batch_size)
     for i, b in enumerate(batches):
-        ctx.say(f"sweep {spec.name} on {spec.engine}: batch {i + 1} of {len(batches)}"
+        ctx.say(f"sweep {spec.name} on {b.engine}: batch {i + 1} of {len(batches)}"
                 f" ({len(plan.runs)} runs)")
-        rows += execute_batch(b.payload(spec.engine, plan.base_dir, None, False))["rows"]
+        rows += execute_batch(b.payload(b.engine, plan.base_dir, None, False))["rows"]
     rel = f"examples/{path.name}"
     head = source(f"platoonlab sweep {rel}{flag}", rel, runs=len(rows), factors=plan.factor_names,
                   duration_s=float(plan.runs[0].scenario["timing"]["duration"]),

@@ -20,13 +20,15 @@ def compat_key(run: Run) -> str:
     Returns
     -------
     str
-        Canonical JSON of the run's path, ``n_robots``, ``timing``, reference mode,
-        Algorithm 1 variant and the controller's law type: equal keys, one batch.
+        Canonical JSON of the run's engine, path, ``n_robots``, ``timing``, reference
+        mode, Algorithm 1 variant and the controller's law type: equal keys, one batch.
     """
     s = run.scenario
     pl = s["platoon"]
     law = s["controllers"][run.controller]["type"]
-    return canonical_json([s["path"], pl["n_robots"], s["timing"], pl["reference"], pl["algorithm"], law])
+    return canonical_json(
+        [run.engine, s["path"], pl["n_robots"], s["timing"], pl["reference"], pl["algorithm"], law]
+    )
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,11 @@ class Batch:
 
     id: str
     runs: tuple[Run, ...]
+
+    @property
+    def engine(self) -> str:
+        """The engine of the batch's runs (one batch, one engine: :func:`compat_key`)."""
+        return self.runs[0].engine
 
     def payload(self, engine: str, base_dir: str | None, threads: int | None,
                 timeseries: bool = False) -> dict[str, Any]:  # fmt: skip

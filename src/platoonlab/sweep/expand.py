@@ -70,6 +70,8 @@ class Run:
         The full validated scenario (``Scenario.model_dump(mode="json")``).
     run_hash : str
         :func:`run_hash` of the run (its id in the results).
+    engine : str
+        The engine it runs on (``"embedded"``, ``"mujoco"``, ``"dart"``).
     """
 
     variant: int
@@ -77,6 +79,7 @@ class Run:
     factors: dict[str, Any]
     scenario: dict[str, Any] = field(repr=False)
     run_hash: str = ""
+    engine: str = "embedded"
 
 
 @dataclass(frozen=True)
@@ -211,7 +214,9 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
         naming it), an unknown controller, or the first variant whose scenario is invalid (naming its
         factor values and the field).
     """
-    get_engine(spec.engine)  # a missing extra is one line before any work
+    engines = spec.engines
+    for name in engines:
+        get_engine(name)  # a missing extra is one line before any work
     base, base_dir = _load_base(spec, folder)
     names = list(spec.controllers or base["controllers"])
     unknown = [c for c in names if c not in base["controllers"]]
@@ -227,6 +232,8 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
     axis_names, axis_values = _axes(spec, fixed)
     flat_names = [n for group in axis_names for n in group]
     factor_values: dict[str, list[Any]] = {n: [] for n in flat_names}
+    if len(engines) > 1:  # the engine is one more factor of the results
+        factor_values["engine"] = list(engines)
     runs: list[Run] = []
     checked: set[str] = set()
     seen: set[str] = set()
@@ -255,12 +262,13 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
         values = {name: get_path(canon, name) for name in flat_names}
         for name, v in values.items():
             factor_values[name].append(v)
-        for ctrl in names:
-            h = run_hash(canon, ctrl, spec.engine)
+        for engine, ctrl in itertools.product(engines, names):
+            h = run_hash(canon, ctrl, engine)
             if h in seen:  # a repeated grid value: the same run, done once
                 continue
             seen.add(h)
-            runs.append(Run(len(runs), ctrl, values, canon, h))
+            factors = {**values, "engine": engine} if len(engines) > 1 else values
+            runs.append(Run(len(runs), ctrl, factors, canon, h, engine))
     factor_values = {k: _unique(v) for k, v in factor_values.items()}
     return SweepPlan(spec, base, base_dir, factor_values, runs)
 

@@ -90,7 +90,7 @@ class SweepBatchesFailed(PlatoonlabError):
 
 def _serial(batches: list[Batch], plan: SweepPlan) -> Iterator[dict[str, Any]]:
     for b in batches:
-        yield execute_batch(b.payload(plan.spec.engine, plan.base_dir, None, plan.spec.timeseries))
+        yield execute_batch(b.payload(b.engine, plan.base_dir, None, plan.spec.timeseries))
 
 
 def _dask(batches: list[Batch], plan: SweepPlan, client: Any, threads: int | None,
@@ -98,7 +98,7 @@ def _dask(batches: list[Batch], plan: SweepPlan, client: Any, threads: int | Non
     from dask.distributed import as_completed
 
     futures = [
-        client.submit(execute_batch, b.payload(plan.spec.engine, plan.base_dir, threads,
+        client.submit(execute_batch, b.payload(b.engine, plan.base_dir, threads,
                                                plan.spec.timeseries),
                       key=f"platoonlab-batch-{b.id}", retries=2, pure=False)  # fmt: skip
         for b in batches

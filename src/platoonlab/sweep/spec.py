@@ -39,6 +39,9 @@ from platoonlab.errors import ScenarioError
 from platoonlab.input_files import read_toml
 from platoonlab.validation import FiniteFloat, Name, StrictModel, format_validation_error
 
+#: The engines a sweep may run on.
+EngineName = Literal["embedded", "mujoco", "dart"]
+
 
 class Factor(StrictModel):
     """One varied field: a grid (``values`` or ``linspace``) or a seeded distribution.
@@ -171,10 +174,12 @@ class SweepSpec(StrictModel):
     controllers : list of str, optional
         Controllers of the base scenario to run on every variant (at least one);
         ``None``: all of them.
-    engine : {"embedded", "mujoco", "dart"}
+    engine : {"embedded", "mujoco", "dart"} or list of them
         The engine of the runs (default ``"embedded"``, batched; the contact engines of
         docs/model.md §10.5 and §10.6 run a batch's worlds one at a time). The run hash
-        includes it, so one results folder keeps each engine's runs apart.
+        includes it, so one results folder keeps each engine's runs apart. A list (no
+        repeats) runs every variant on each engine: ``engine`` is then one more factor
+        of the results.
     batch_size : int
         Most runs (worlds) per batch, i.e. per compiled kernel call (≥ 1, default 64);
         also what the memory budget is checked against.
@@ -201,7 +206,7 @@ class SweepSpec(StrictModel):
     description: str = ""
     base: str = "paper"
     controllers: list[str] | None = None
-    engine: Literal["embedded", "mujoco", "dart"] = "embedded"
+    engine: EngineName | list[EngineName] = "embedded"
     batch_size: int = Field(default=64, ge=1)
     timeseries: bool = False
     expect_divergence: bool = False
@@ -216,10 +221,20 @@ class SweepSpec(StrictModel):
             raise ValueError("controllers: empty; name at least one of the base scenario's controllers")
         if self.replicates > 1 and "seed" in self.factors:
             raise ValueError("replicates: cannot be combined with a 'seed' factor (both set the seed)")
+        if isinstance(self.engine, list) and (not self.engine or len(set(self.engine)) < len(self.engine)):
+            raise ValueError("engine: a list of distinct engines (embedded, mujoco, dart), at least one")
+        if "engine" in self.factors or "engine" in self.fixed:
+            raise ValueError("factors: 'engine' is not a scenario path; list the engines in engine = [...]")
         both = sorted(set(self.fixed) & set(self.factors))
         if both:
             raise ValueError(f"fixed: {', '.join(both)} is also a factor")
         return self
+
+
+    @property
+    def engines(self) -> list[str]:
+        """The engines the sweep runs on, in file order (one, unless ``engine`` is a list)."""
+        return list(self.engine) if isinstance(self.engine, list) else [self.engine]
 
 
 def parse_sweep(data: dict[str, Any], source: str = "sweep") -> SweepSpec:
