@@ -158,3 +158,17 @@ def test_vector_env_matches_single_envs() -> None:
     np.testing.assert_array_equal(ov[2], os_)
     assert rv[3] == pytest.approx(rs, rel=1e-12)
     np.testing.assert_allclose(iv["tracking_error"][1], is_["tracking_error"], rtol=1e-12)
+
+
+def test_the_baseline_policy_counts_what_it_clips_and_defaults_to_a_law_that_fits() -> None:
+    env = pg.PlatoonEnv(robot=0, duration=0.5)  # the leader's start demands the most torque
+    std = pg.BaselinePolicy(env)  # the standard ASMC: within the default action_scale 8
+    _episode(env, std)
+    assert std.clipped == 0
+    prop = pg.BaselinePolicy(env, "proposed")  # its start peaks near 40 τ_μ
+    _episode(env, prop)
+    assert prop.clipped > 0
+    wide = pg.PlatoonEnv(robot=0, duration=0.5, action_scale=40.0)
+    fits = pg.BaselinePolicy(wide, "proposed")
+    _episode(wide, fits)
+    assert fits.clipped == 0

@@ -328,21 +328,25 @@ class BaselinePolicy:
     saturated wheel torques, less the residual law's with ``residual``, in units of the
     env's ``torque_scale``, clipped to the action space (the env reproduces the law
     exactly while its torques stay within the scale). Its state restarts at each reset.
+    ``clipped`` counts the wheel torques it had to clip so far: nonzero means the policy
+    is not the law (the proposed ASMC's leader start on the paper scenario peaks at 1.37 N·m,
+    about 40 τ_μ, beyond the default ``action_scale`` 8: give it ``action_scale = 40``).
 
     Parameters
     ----------
     env : PlatoonEnv or PlatoonVecEnv
         The environment (or a wrapper of it).
     controller : str
-        The scenario's controller (``"standard"``, ``"proposed"``, …).
+        The scenario's controller (``"standard"``, the default, ``"proposed"``, …).
     """
 
-    def __init__(self, env: Any, controller: str = "proposed") -> None:
+    def __init__(self, env: Any, controller: str = "standard") -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
         core = self.env.core
         self.ctrl = core.base.controller(controller)
         self.same = controller == core.residual
         self._k = -1
+        self.clipped = 0
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         core = self.env.core
@@ -360,7 +364,9 @@ class BaselinePolicy:
             if self.res is not None:
                 res_r, res_l, _ = self.res.wheels(sb)
                 act -= np.stack([res_r[:, idx], res_l[:, idx]], -1)
-        act = np.clip(act / core.torque_scale[:, None], -1.0, 1.0).astype(np.float32)
+        act = act / core.torque_scale[:, None]
+        self.clipped += int(np.count_nonzero(np.abs(act) > 1.0))
+        act = np.clip(act, -1.0, 1.0).astype(np.float32)
         if isinstance(self.env, PlatoonEnv):
             return act[0, 0] if self.env.single else act[0]
         return act[:, 0] if self.env.single else act
