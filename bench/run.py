@@ -11,6 +11,8 @@ Same closed loop everywhere: the paper scenario with the proposed ASMC. Measured
    labelled as such; it stands in for the engine when that module is absent);
 5. control periods per second of the embedded, MuJoCo and DART engines on ``paper``,
    alternated in one window (:mod:`bench.engines`);
+6. one world, a 1,000-world batch and a 50-robot world on one core against the scalar and
+   the vectorised C loops of ``shared/limit``, alternated in one window (:mod:`bench.against_c`);
 
 plus compile time (cold and cached, from process start to the first step), the peak
 memory of a 10,000-world batch, the wall time of ``platoonlab paper`` and what
@@ -31,7 +33,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from bench import engines, ensemble_cost, startup, workloads
+from bench import against_c, engines, ensemble_cost, startup, workloads
 from bench import stepping as step_bench
 
 
@@ -119,6 +121,8 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     res["mujoco"] = _guard(workloads.mujoco_engine_paper, mj_s, max(reps - 3, 1)) or res["mujoco_minimal"]
     log("embedded, MuJoCo and DART engines, alternated …")
     res["engines"] = _guard(engines.measure, "paper", 5.0 if quick else 10.0, 2 if quick else 3)
+    log("one core against the C loops, alternated …")
+    res["against_c"] = _guard(against_c.measure, 2 if quick else 3, quick)
     log("compile time (cold, cached) …")
     res["compile"] = startup.compile_times()
     log("memory of a 10,000-world batch …")
@@ -295,9 +299,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path, help="write the results as one JSON object to this file")
     ap.add_argument("--quick", action="store_true", help="shorter horizons and fewer repeats (~2 min)")
-    ap.add_argument("--only", choices=("all", "step", "engines"), default="all",
+    ap.add_argument("--only", choices=("all", "step", "engines", "against-c"), default="all",
                     help="'step': only the step API and the vectorised env; 'engines': only the"
-                    " three engines' periods per second")  # fmt: skip
+                    " three engines' periods per second; 'against-c': only one core against the"
+                    " C loops")  # fmt: skip
     args = ap.parse_args(argv)
     import warnings
 
@@ -321,9 +326,19 @@ def main(argv: list[str] | None = None) -> int:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(json.dumps(res, indent=2))
         return 0
+    if args.only == "against-c":
+        say = lambda s: console.print(f"[dim]{s}[/]")  # noqa: E731
+        res = against_c.measure(2 if args.quick else 3, args.quick, log=say)
+        for line in against_c.lines(res):
+            console.print(line, markup=False)
+        if args.json:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(res, indent=2))
+        return 0
     res = measure(args.quick, log=lambda s: console.print(f"[dim]{s}[/]"))
     console.print(table(res))
     engine_lines = engines.lines(res["engines"]) if res.get("engines") else []
+    engine_lines += against_c.lines(res["against_c"]) if res.get("against_c") else []
     for line in per_core_lines(res) + summary_lines(res) + engine_lines + step_lines(res)[:2]:
         console.print(line, markup=False)
     if args.json:
