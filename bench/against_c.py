@@ -84,8 +84,9 @@ def run_c(exe: Path, worlds: int, seconds: float, *extra: str) -> float:
         More arguments (``"sweep"`` for the vectorised loop's μ sweep).
     """
     env = {"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"}
-    out = subprocess.run([str(exe), str(worlds), str(seconds), *extra], check=True, capture_output=True,
-                         text=True, env=env).stdout  # fmt: skip
+    out = subprocess.run(
+        [str(exe), str(worlds), str(seconds), *extra], check=True, capture_output=True, text=True, env=env
+    ).stdout
     return float(re.search(r"robot-steps/s=([0-9.e+]+)", out).group(1))
 
 

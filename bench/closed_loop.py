@@ -32,15 +32,30 @@ N_STATES = 13  # x, y, θ, v, ω, ∫e_v, ∫e_ω, K_v0, K_v1, K_ω2, K_ω0, K_�
 
 @njit(cache=True)
 def leader_rhs(
-    t: float, X: np.ndarray, p: np.ndarray, rob: np.ndarray, kin: np.ndarray, env: np.ndarray,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, px: np.ndarray, py: np.ndarray,
-    pth: np.ndarray, pk: np.ndarray, ds: float, length: float, turn: float, start: float,
-) -> np.ndarray:  # fmt: skip
+    t: float,
+    X: np.ndarray,
+    p: np.ndarray,
+    rob: np.ndarray,
+    kin: np.ndarray,
+    env: np.ndarray,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    pth: np.ndarray,
+    pk: np.ndarray,
+    ds: float,
+    length: float,
+    turn: float,
+    start: float,
+) -> np.ndarray:
     """dX/dt of the leader's continuous closed loop (see the module docstring)."""
     x, y, th, v, om, iv, iw = X[0], X[1], X[2], X[3], X[4], X[5], X[6]
     k1, k2, k3, vd = kin[0], kin[1], kin[2], kin[3]
-    xr, yr, thr, kap = path_point(start + vd * t,
-                                   PathTable(px, py, pth, pk, ds, length, True, turn, 0, px[:1]), False)
+    xr, yr, thr, kap = path_point(
+        start + vd * t, PathTable(px, py, pth, pk, ds, length, True, turn, 0, px[:1]), False
+    )
     e1, e2, e3 = posture_error(x, y, th, xr, yr, thr)
     vc, wc = kinematic_control(e1, e2, e3, vd, vd * kap, k1, k2, k3)
     ev = v - vc
@@ -58,8 +73,9 @@ def leader_rhs(
     tq_l = min(tmax, max(-tmax, 0.5 * Rw * (F - T / L)))
     force = (tq_r + tq_l) / Rw
     torque = (tq_r - tq_l) * L / Rw
-    dx, dy, dth, dv, dw = _deriv(th, v, om, x, y, force, torque, m, J, L, 0.5 * m * env[0],
-                                 0.0, 0.0, zones, surf0, bumps, env[1])  # fmt: skip
+    dx, dy, dth, dv, dw = _deriv(
+        th, v, om, x, y, force, torque, m, J, L, 0.5 * m * env[0], 0.0, 0.0, zones, surf0, bumps, env[1]
+    )
     out = np.empty(N_STATES)
     out[0], out[1], out[2], out[3], out[4] = dx, dy, dth, dv, dw
     out[5] = ev
@@ -90,10 +106,22 @@ class LeaderLoop:
         path = w.path
         turn = float(2 * np.pi * np.round((path.heading[-1] - path.heading[0]) / (2 * np.pi)))
         self.args = (
-            c.params, w.robot_p[0], w.kin_p, w.env_p, w.zones, w.surface0, w.bumps,
-            path.x, path.y, path.heading, path.curvature, path.ds, path.length, turn,
+            c.params,
+            w.robot_p[0],
+            w.kin_p,
+            w.env_p,
+            w.zones,
+            w.surface0,
+            w.bumps,
+            path.x,
+            path.y,
+            path.heading,
+            path.curvature,
+            path.ds,
+            path.length,
+            turn,
             float(w.s0[0]),
-        )  # fmt: skip
+        )
         self.x0 = np.zeros(N_STATES)
         self.x0[:5] = w.state0[0]
         self.x0[7:13] = c.state0[2:8]

@@ -39,9 +39,15 @@ def measure(rounds: int = 3, size: int = 32) -> dict[str, Any]:
             a.append(_wall(single))
             b.append(_wall(ensemble))
     ratio = statistics.median(y / x for x, y in zip(a, b, strict=True))
-    return {"size": size, "rounds": rounds, "single_s": statistics.median(a),
-            "ensemble_s": statistics.median(b), "ratio": ratio, "single_all_s": a,
-            "ensemble_all_s": b}  # fmt: skip
+    return {
+        "size": size,
+        "rounds": rounds,
+        "single_s": statistics.median(a),
+        "ensemble_s": statistics.median(b),
+        "ratio": ratio,
+        "single_all_s": a,
+        "ensemble_all_s": b,
+    }
 
 
 def main() -> None:

@@ -99,8 +99,18 @@ class MinimalMujocoPlatoon:
         mj, m, d, w = self.mj, self.model, self.data, self.world
         path = w.path
         # No projection here (window 0): the reach table is not read.
-        table = PathTable(path.x, path.y, path.heading, path.curvature, path.ds, path.length, True,
-                          self.turn, 0, np.zeros(1))
+        table = PathTable(
+            path.x,
+            path.y,
+            path.heading,
+            path.curvature,
+            path.ds,
+            path.length,
+            True,
+            self.turn,
+            0,
+            np.zeros(1),
+        )
         k1, k2, k3, vd = w.kin_p
         gap, start = w.plat_p[0], w.plat_p[1]
         R = w.n_robots

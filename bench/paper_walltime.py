@@ -35,11 +35,15 @@ def main() -> None:
         out = str(Path(tmp) / "out")
         cold = _time([*exe, "paper", "--out", out], env)
         cached = min(_time([*exe, "paper", "--out", out], env) for _ in range(opts.repeat))
-        no_fig = min(_time([*exe, "paper", "--no-figures", "--out", out], env)
-                     for _ in range(opts.repeat))  # fmt: skip
+        no_fig = min(_time([*exe, "paper", "--no-figures", "--out", out], env) for _ in range(opts.repeat))
         startup = min(_time([*exe, "--help"], env) for _ in range(opts.repeat))
-    res = {"cold_s": cold, "cached_s": cached, "cached_no_figures_s": no_fig, "cli_startup_s": startup,
-           "compile_s_estimate": cold - cached}  # fmt: skip
+    res = {
+        "cold_s": cold,
+        "cached_s": cached,
+        "cached_no_figures_s": no_fig,
+        "cli_startup_s": startup,
+        "compile_s_estimate": cold - cached,
+    }
     for k, v in res.items():
         print(f"{k:>22}: {v:6.2f} s")
     if opts.json:

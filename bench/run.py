@@ -49,9 +49,15 @@ def _machine() -> dict[str, Any]:
                 break
     except OSError:
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "numba_threads": numba.config.NUMBA_NUM_THREADS,
-            "python": platform.python_version(), "numpy": np.__version__, "numba": numba.__version__,
-            "platform": platform.platform()}  # fmt: skip
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "numba_threads": numba.config.NUMBA_NUM_THREADS,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "platform": platform.platform(),
+    }
 
 
 def _guard(fn: Any, *args: Any) -> dict[str, Any] | None:
@@ -161,13 +167,22 @@ def targets(res: dict[str, Any]) -> dict[str, dict[str, Any]]:
     out = {
         "single_one_core_msteps": {"value": one / 1e6, "target": ">= 3.5", "met": one >= 3.5e6},
         "batch_one_core_msteps": {"value": batch_one / 1e6, "target": ">= 3.5", "met": batch_one >= 3.5e6},
-        "cached_start_s": {"value": res["compile"]["cached_s"], "target": "< 1",
-                           "met": res["compile"]["cached_s"] < 1.0},
-        "cold_compile_s": {"value": res["compile"]["cold_s"], "target": "< 10",
-                           "met": res["compile"]["cold_s"] < 10.0},
-        "batch_10k_memory_mib": {"value": res["memory_10k"]["peak_rss_mib"], "target": "< 1024",
-                                 "met": res["memory_10k"]["peak_rss_mib"] < 1024},
-    }  # fmt: skip
+        "cached_start_s": {
+            "value": res["compile"]["cached_s"],
+            "target": "< 1",
+            "met": res["compile"]["cached_s"] < 1.0,
+        },
+        "cold_compile_s": {
+            "value": res["compile"]["cold_s"],
+            "target": "< 10",
+            "met": res["compile"]["cold_s"] < 10.0,
+        },
+        "batch_10k_memory_mib": {
+            "value": res["memory_10k"]["peak_rss_mib"],
+            "target": "< 1024",
+            "met": res["memory_10k"]["peak_rss_mib"] < 1024,
+        },
+    }
     for key, goal in (("python_control", 50.0), ("solve_ivp", None), ("mujoco", 20.0)):
         if res.get(key) and goal:
             v = res[key]["embedded_speedup"]
@@ -197,18 +212,34 @@ def table(res: dict[str, Any]) -> Table:
     """The results as a rich table."""
     ref = _reference(res)
     t = Table(title="platoonlab benchmark — paper closed loop, proposed ASMC", title_justify="left")
-    for col in ("workload", "threads", "simulated", "wall (s)", "robot-steps/s", "ns/robot-step",
-                "real-time ×", "vs embedded 1 world 1 thread", "robot-steps/CPU-s"):  # fmt: skip
+    for col in (
+        "workload",
+        "threads",
+        "simulated",
+        "wall (s)",
+        "robot-steps/s",
+        "ns/robot-step",
+        "real-time ×",
+        "vs embedded 1 world 1 thread",
+        "robot-steps/CPU-s",
+    ):
         t.add_column(col, justify="left" if col == "workload" else "right")
 
     def add(row: dict[str, Any], threads: str | None = None) -> None:
         sim = f"{row['worlds']:,} × {row['robots']} robots × {row['sim_s']:g} s"
         rate = row["robot_steps_per_s"]
         per_cpu = row.get("robot_steps_per_cpu_s")
-        t.add_row(row["label"], threads or str(row.get("threads", 1)), sim, f"{row['wall_s']:.3f}",
-                  _fmt_rate(rate), f"{row['ns_per_robot_step']:.0f}", f"{row['real_time_factor']:,.0f}",
-                  f"{rate / ref:.2f}" if rate >= ref else f"1/{ref / rate:,.0f}",
-                  _fmt_rate(per_cpu) if per_cpu else "")  # fmt: skip
+        t.add_row(
+            row["label"],
+            threads or str(row.get("threads", 1)),
+            sim,
+            f"{row['wall_s']:.3f}",
+            _fmt_rate(rate),
+            f"{row['ns_per_robot_step']:.0f}",
+            f"{row['real_time_factor']:,.0f}",
+            f"{rate / ref:.2f}" if rate >= ref else f"1/{ref / rate:,.0f}",
+            _fmt_rate(per_cpu) if per_cpu else "",
+        )
 
     s = res["embedded_single"]
     add(s["one_thread"])
@@ -267,9 +298,12 @@ def summary_lines(res: dict[str, Any]) -> list[str]:
         f"10,000-world batch, no time series: peak RSS {m['peak_rss_mib']:.0f} MiB "
         f"(+{m['delta_mib']:.0f} MiB over the {m['rss_before_mib']:.0f} MiB before the call)",
         "platoonlab paper: "
-        + (f"{cli['wall_s']:.2f} s wall (cached, figures {'on' if cli['figures'] else 'off'})"
-           if cli.get("wall_s") is not None else f"failed: {cli.get('error')}"),
-    ]  # fmt: skip
+        + (
+            f"{cli['wall_s']:.2f} s wall (cached, figures {'on' if cli['figures'] else 'off'})"
+            if cli.get("wall_s") is not None
+            else f"failed: {cli.get('error')}"
+        ),
+    ]
     if res.get("mujoco"):
         lines.append(f"'mujoco' in the JSON and the ≥ 20× target: {res['mujoco']['kind']}")
     lines.append("targets:")
@@ -289,9 +323,11 @@ def step_lines(res: dict[str, Any]) -> list[str]:
         f"vectorised env, {v['worlds']:,} worlds, 1 thread: "
         f"{v['robot_steps_per_s'] / 1e6:,.2f} M robot-steps/s = {v['fraction_of_kernel']:.2f} × "
         f"the batch kernel's {v['kernel']['robot_steps_per_s'] / 1e6:,.2f} M",
-        *(f"  {'met    ' if t['met'] else 'NOT met'}  {k}: {t['value']:,.2f} (target {t['target']})"
-          for k, t in res["targets"].items()),
-    ]  # fmt: skip
+        *(
+            f"  {'met    ' if t['met'] else 'NOT met'}  {k}: {t['value']:,.2f} (target {t['target']})"
+            for k, t in res["targets"].items()
+        ),
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -299,10 +335,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     ap.add_argument("--json", type=Path, help="write the results as one JSON object to this file")
     ap.add_argument("--quick", action="store_true", help="shorter horizons and fewer repeats (~2 min)")
-    ap.add_argument("--only", choices=("all", "step", "engines", "against-c"), default="all",
-                    help="'step': only the step API and the vectorised env; 'engines': only the"
-                    " three engines' periods per second; 'against-c': only one core against the"
-                    " C loops")  # fmt: skip
+    ap.add_argument(
+        "--only",
+        choices=("all", "step", "engines", "against-c"),
+        default="all",
+        help="'step': only the step API and the vectorised env; 'engines': only the"
+        " three engines' periods per second; 'against-c': only one core against the"
+        " C loops",
+    )
     args = ap.parse_args(argv)
     import warnings
 
@@ -318,8 +358,12 @@ def main(argv: list[str] | None = None) -> int:
             args.json.write_text(json.dumps(res, indent=2))
         return 0
     if args.only == "engines":
-        res = engines.measure("paper", 5.0 if args.quick else 10.0, 2 if args.quick else 3,
-                              log=lambda s: console.print(f"[dim]{s}[/]"))  # fmt: skip
+        res = engines.measure(
+            "paper",
+            5.0 if args.quick else 10.0,
+            2 if args.quick else 3,
+            log=lambda s: console.print(f"[dim]{s}[/]"),
+        )
         for line in engines.lines(res):
             console.print(line, markup=False)
         if args.json:

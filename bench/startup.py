@@ -53,8 +53,9 @@ def _last_json(out: str) -> dict[str, Any]:
 
 def _first_step(env: dict[str, str]) -> float:
     t0 = time.time()
-    proc = subprocess.run([sys.executable, "-c", _FIRST_STEP], env=env, capture_output=True, text=True,
-                          check=True)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", _FIRST_STEP], env=env, capture_output=True, text=True, check=True
+    )
     return _last_json(proc.stdout)["done"] - t0
 
 
@@ -83,8 +84,14 @@ def batch_memory(worlds: int, duration: float) -> dict[str, float]:
     """
     root = str(Path(__file__).resolve().parent.parent)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.run([sys.executable, "-c", _MEMORY, str(worlds), str(duration)], env=env,
-                          capture_output=True, text=True, check=True, cwd=root)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", _MEMORY, str(worlds), str(duration)],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=root,
+    )
     out = _last_json(proc.stdout)
     out["worlds"] = worlds
     return out
@@ -103,8 +110,11 @@ def cli_paper(figures: bool) -> dict[str, Any]:
             proc = subprocess.run(cmd, capture_output=True, text=True)
             walls.append(time.perf_counter() - t0)
             if proc.returncode != 0:
-                return {"wall_s": None, "error": (proc.stderr or proc.stdout).strip()[-300:],
-                        "figures": figures}  # fmt: skip
+                return {
+                    "wall_s": None,
+                    "error": (proc.stderr or proc.stdout).strip()[-300:],
+                    "figures": figures,
+                }
         finally:
             shutil.rmtree(out, ignore_errors=True)
     return {"wall_s": min(walls), "first_wall_s": walls[0], "figures": figures}

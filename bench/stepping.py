@@ -57,9 +57,17 @@ def step_api_single(duration: float, repeats: int) -> dict[str, Any]:
     wall, periods = _best(fixed, repeats)
     wall_py, _ = _best(asmc, repeats)
     tm = w.scenario.timing
-    return _row("step API, 1 world (fixed actuation)", wall, w.n_robots, tm.duration, tm.dt,
-                periods=periods, periods_per_s=periods / wall, threads=1,
-                periods_per_s_python_asmc=periods / wall_py)  # fmt: skip
+    return _row(
+        "step API, 1 world (fixed actuation)",
+        wall,
+        w.n_robots,
+        tm.duration,
+        tm.dt,
+        periods=periods,
+        periods_per_s=periods / wall,
+        threads=1,
+        periods_per_s_python_asmc=periods / wall_py,
+    )
 
 
 def vec_env(n: int, duration: float, repeats: int) -> dict[str, Any]:
@@ -82,8 +90,9 @@ def vec_env(n: int, duration: float, repeats: int) -> dict[str, Any]:
 
     wall, steps = _best(episode, repeats)
     tm = w.scenario.timing
-    row = _row(f"vectorised env, {n:,} worlds", wall, w.n_robots, tm.duration, tm.dt, n, threads=1,
-               env_steps=steps)  # fmt: skip
+    row = _row(
+        f"vectorised env, {n:,} worlds", wall, w.n_robots, tm.duration, tm.dt, n, threads=1, env_steps=steps
+    )
     c = w.controller("standard")
     kwall, _ = _best(lambda: embedded.run_batch([w] * n, [c] * n, log=False, threads=1), repeats)
     kernel = _row(f"batch kernel, {n:,} worlds", kwall, w.n_robots, tm.duration, tm.dt, n, threads=1)

@@ -77,14 +77,25 @@ def _best(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
     return best, out
 
 
-def _row(label: str, wall: float, robots: int, sim_s: float, dt: float, worlds: int = 1,
-         **extra: Any) -> dict[str, Any]:  # fmt: skip
+def _row(
+    label: str, wall: float, robots: int, sim_s: float, dt: float, worlds: int = 1, **extra: Any
+) -> dict[str, Any]:
     steps = worlds * robots * sim_s / dt
     cpu = _LAST_CPU[0]
-    return {"label": label, "wall_s": wall, "robot_steps": steps, "robot_steps_per_s": steps / wall,
-            "cpu_s": cpu, "robot_steps_per_cpu_s": steps / cpu if cpu > 0 else None,
-            "ns_per_robot_step": 1e9 * wall / steps, "real_time_factor": worlds * sim_s / wall,
-            "robots": robots, "sim_s": sim_s, "worlds": worlds, **extra}  # fmt: skip
+    return {
+        "label": label,
+        "wall_s": wall,
+        "robot_steps": steps,
+        "robot_steps_per_s": steps / wall,
+        "cpu_s": cpu,
+        "robot_steps_per_cpu_s": steps / cpu if cpu > 0 else None,
+        "ns_per_robot_step": 1e9 * wall / steps,
+        "real_time_factor": worlds * sim_s / wall,
+        "robots": robots,
+        "sim_s": sim_s,
+        "worlds": worlds,
+        **extra,
+    }
 
 
 def _set_threads(n: int | None) -> int:
@@ -105,8 +116,9 @@ def embedded_single(duration: float, repeats: int, threads: int | None) -> dict[
     return _row("embedded, 1 world", wall, w.n_robots, tm.duration, tm.dt, threads=n, wall_s_log=wall_log)
 
 
-def embedded_batch(worlds: int, duration: float, repeats: int, threads: int | None,
-                   scalar_math: bool | None = None) -> dict[str, Any]:  # fmt: skip
+def embedded_batch(
+    worlds: int, duration: float, repeats: int, threads: int | None, scalar_math: bool | None = None
+) -> dict[str, Any]:
     """``worlds`` paper worlds (a μ sweep) in one ``run_batch(..., log=False)`` call.
 
     ``scalar_math`` forces libm (True) or the vector library (False); None: the default.
@@ -116,8 +128,9 @@ def embedded_batch(worlds: int, duration: float, repeats: int, threads: int | No
     tm = ws[0].scenario.timing
     wall, _ = _best(lambda: embedded.run_batch(ws, cs, log=False, scalar_math=scalar_math), repeats)
     math = {None: "", True: ", scalar math", False: ", vector math"}[scalar_math]
-    return _row(f"embedded, {worlds:,} worlds{math}", wall, ws[0].n_robots, tm.duration, tm.dt, worlds,
-                threads=n)  # fmt: skip
+    return _row(
+        f"embedded, {worlds:,} worlds{math}", wall, ws[0].n_robots, tm.duration, tm.dt, worlds, threads=n
+    )
 
 
 def c_limit(worlds: int, duration: float) -> dict[str, Any] | None:
@@ -137,14 +150,24 @@ def c_limit(worlds: int, duration: float) -> dict[str, Any] | None:
         return None
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "kernel"
-        subprocess.run(["gcc", "-O3", "-march=native", "-ffast-math", "-o", str(exe), str(src), "-lm"],
-                       check=True, capture_output=True)  # fmt: skip
-        out = subprocess.run([str(exe), str(worlds), str(duration)], check=True, capture_output=True,
-                             text=True).stdout  # fmt: skip
+        subprocess.run(
+            ["gcc", "-O3", "-march=native", "-ffast-math", "-o", str(exe), str(src), "-lm"],
+            check=True,
+            capture_output=True,
+        )
+        out = subprocess.run(
+            [str(exe), str(worlds), str(duration)], check=True, capture_output=True, text=True
+        ).stdout
     rate = float(re.search(r"robot-steps/s=([0-9.e+]+)", out).group(1))
     wall = float(re.search(r"wall=([0-9.]+)s", out).group(1))
-    return {"label": f"C limit probe, {worlds:,} worlds", "wall_s": wall, "robot_steps_per_s": rate,
-            "ns_per_robot_step": 1e9 / rate, "threads": 1, "worlds": worlds}
+    return {
+        "label": f"C limit probe, {worlds:,} worlds",
+        "wall_s": wall,
+        "robot_steps_per_s": rate,
+        "ns_per_robot_step": 1e9 / rate,
+        "threads": 1,
+        "worlds": worlds,
+    }
 
 
 def _ivp_kwargs() -> dict[str, float]:
@@ -161,10 +184,19 @@ def solve_ivp_leader(duration: float, repeats: int) -> dict[str, Any]:
     w = paper_world()
     loop = LeaderLoop(w)
     grid = np.arange(0.0, duration + 1e-9, w.scenario.timing.control_period)
-    wall, sol = _best(lambda: solve_ivp(loop.rhs, (0.0, duration), loop.x0, t_eval=grid,
-                                        **_ivp_kwargs()), repeats)  # fmt: skip
-    return _row("scipy solve_ivp (RK45), leader", wall, 1, duration, w.scenario.timing.dt,
-                nfev=int(sol.nfev), method="RK45", **_ivp_kwargs())  # fmt: skip
+    wall, sol = _best(
+        lambda: solve_ivp(loop.rhs, (0.0, duration), loop.x0, t_eval=grid, **_ivp_kwargs()), repeats
+    )
+    return _row(
+        "scipy solve_ivp (RK45), leader",
+        wall,
+        1,
+        duration,
+        w.scenario.timing.dt,
+        nfev=int(sol.nfev),
+        method="RK45",
+        **_ivp_kwargs(),
+    )
 
 
 def python_control_leader(duration: float, repeats: int) -> dict[str, Any]:
@@ -189,9 +221,17 @@ def python_control_leader(duration: float, repeats: int) -> dict[str, Any]:
         return ct.input_output_response(sys_, grid, 0.0, loop.x0, solve_ivp_kwargs=_ivp_kwargs())
 
     wall, _ = _best(once, repeats)
-    return _row("python-control input_output_response, leader", wall, 1, duration,
-                w.scenario.timing.dt, nfev=calls[0], method="RK45", version=ct.__version__,
-                **_ivp_kwargs())  # fmt: skip
+    return _row(
+        "python-control input_output_response, leader",
+        wall,
+        1,
+        duration,
+        w.scenario.timing.dt,
+        nfev=calls[0],
+        method="RK45",
+        version=ct.__version__,
+        **_ivp_kwargs(),
+    )
 
 
 def mujoco_engine_paper(duration: float, repeats: int) -> dict[str, Any] | None:
@@ -219,8 +259,16 @@ def mujoco_engine_paper(duration: float, repeats: int) -> dict[str, Any] | None:
     tm = w.scenario.timing
     wall, _ = _best(lambda: eng.run(w, "proposed", log=False), repeats)
     label = "mujoco engine" + (f" ({duration:g} s; diverges at {diverged_at:.2f} s)" if diverged_at else "")
-    return _row(label, wall, w.n_robots, tm.duration, tm.dt, kind="mujoco engine",
-                version=mujoco.__version__, diverged_at_s=diverged_at)  # fmt: skip
+    return _row(
+        label,
+        wall,
+        w.n_robots,
+        tm.duration,
+        tm.dt,
+        kind="mujoco engine",
+        version=mujoco.__version__,
+        diverged_at_s=diverged_at,
+    )
 
 
 def mujoco_minimal_paper(duration: float, repeats: int) -> dict[str, Any] | None:
@@ -238,6 +286,13 @@ def mujoco_minimal_paper(duration: float, repeats: int) -> dict[str, Any] | None
         return MinimalMujocoPlatoon(w).run(tm.duration)
 
     wall, rms = _best(once, repeats)
-    return _row("mujoco (minimal loop)", wall, w.n_robots, tm.duration, tm.dt,
-                kind="mujoco (minimal loop)", version=mujoco.__version__,
-                leader_rms_error_m=rms)  # fmt: skip
+    return _row(
+        "mujoco (minimal loop)",
+        wall,
+        w.n_robots,
+        tm.duration,
+        tm.dt,
+        kind="mujoco (minimal loop)",
+        version=mujoco.__version__,
+        leader_rms_error_m=rms,
+    )

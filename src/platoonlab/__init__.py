@@ -12,8 +12,17 @@ from platoonlab.errors import ScenarioError, SimulationDiverged  # noqa: E402
 
 #: The top-level API (:mod:`platoonlab.api`), imported on first use so that
 #: ``import platoonlab`` stays light.
-_API = ("load_scenario", "run", "load_run", "register_controller", "run_policy", "Result",
-        "LoadedRun", "PolicyInput", "ControllerPlugin")  # fmt: skip
+_API = (
+    "load_scenario",
+    "run",
+    "load_run",
+    "register_controller",
+    "run_policy",
+    "Result",
+    "LoadedRun",
+    "PolicyInput",
+    "ControllerPlugin",
+)
 
 
 def __getattr__(name: str) -> object:

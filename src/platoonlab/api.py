@@ -101,8 +101,9 @@ class PolicyInput:
         raise KeyError(f"{name!r}: accepted: {', '.join(LAW_INPUTS + OBSERVATION)}")
 
 
-def run_policy(world: CompiledScenario, policy: Policy, *, name: str = "python",
-               log: bool = True) -> RunResult:  # fmt: skip
+def run_policy(
+    world: CompiledScenario, policy: Policy, *, name: str = "python", log: bool = True
+) -> RunResult:
     """Run a Python policy (see the module) through the step API on one world.
 
     Parameters
@@ -241,8 +242,11 @@ def run(scenario: Any, controllers: Any = None, *, engine: str = "embedded") -> 
 def _warn_diverged(diverged: dict[str, SimulationDiverged]) -> None:
     """A result that holds a diverged run says so (its metrics stop at the divergence)."""
     for name, err in diverged.items():
-        warnings.warn(f"{name}: {err} (its series and metrics cover t < {err.time:.2f} s; "
-                      "Result.diverged holds it)", DivergedWarning, stacklevel=3)  # fmt: skip
+        warnings.warn(
+            f"{name}: {err} (its series and metrics cover t < {err.time:.2f} s; Result.diverged holds it)",
+            DivergedWarning,
+            stacklevel=3,
+        )
 
 
 @dataclass
@@ -324,5 +328,13 @@ def load_run(folder: str | Path) -> LoadedRun:
     return LoadedRun(d, kind or "unknown", metrics, tables, frame, scenario)
 
 
-__all__ = ["LoadedRun", "PolicyInput", "Result", "load_run", "load_scenario", "register_controller",
-           "run", "run_policy"]  # fmt: skip
+__all__ = [
+    "LoadedRun",
+    "PolicyInput",
+    "Result",
+    "load_run",
+    "load_scenario",
+    "register_controller",
+    "run",
+    "run_policy",
+]

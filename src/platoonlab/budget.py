@@ -41,8 +41,18 @@ WORLD_ROBOT_BYTES = 8 * 256
 LEMNISCATE_LENGTH = 7.4162987
 
 
-_UNITS = {"": 1, "b": 1, "kb": 1e3, "mb": 1e6, "gb": 1e9, "tb": 1e12,
-          "kib": 1024, "mib": 1024**2, "gib": 1024**3, "tib": 1024**4}  # fmt: skip
+_UNITS = {
+    "": 1,
+    "b": 1,
+    "kb": 1e3,
+    "mb": 1e6,
+    "gb": 1e9,
+    "tb": 1e12,
+    "kib": 1024,
+    "mib": 1024**2,
+    "gib": 1024**3,
+    "tib": 1024**4,
+}
 
 
 def parse_bytes(text: str, what: str = "--memory-budget") -> int:
@@ -127,8 +137,11 @@ def check_path_points(length: float, spacing: float, raw: int, field: str = "pat
     points = length / spacing + raw
     need = points * PATH_POINT_BYTES
     if need > memory_budget():
-        _refuse(f"{field}: a path of {length:.4g} m sampled every {spacing:g} m "
-                f"({points:.3g} points)", need, memory_budget())  # fmt: skip
+        _refuse(
+            f"{field}: a path of {length:.4g} m sampled every {spacing:g} m ({points:.3g} points)",
+            need,
+            memory_budget(),
+        )
 
 
 def run_bytes(scenario: Scenario, *, log: bool) -> float:
@@ -162,13 +175,16 @@ def check_scenario(scenario: Scenario, *, log: bool = True, runs: int = 1) -> No
     budget = memory_budget()
     length = path_length(scenario)
     if length is not None:
-        check_path_points(length, scenario.path.spacing,
-                          RAW_POINTS.get(scenario.path.kind, 0))  # fmt: skip
+        check_path_points(length, scenario.path.spacing, RAW_POINTS.get(scenario.path.kind, 0))
     need = runs * run_bytes(scenario, log=log)
     if need > budget:
         t = scenario.timing
-        _refuse(f"timing.duration: {runs} run(s) of {t.duration:g} s logged every {t.control_period:g} s"
-                f" for {scenario.platoon.n_robots} robots", need, budget)  # fmt: skip
+        _refuse(
+            f"timing.duration: {runs} run(s) of {t.duration:g} s logged every {t.control_period:g} s"
+            f" for {scenario.platoon.n_robots} robots",
+            need,
+            budget,
+        )
 
 
 def check_batch(scenario: Scenario, worlds: int, *, log: bool) -> None:
@@ -185,8 +201,12 @@ def check_batch(scenario: Scenario, worlds: int, *, log: bool) -> None:
     """
     need = worlds * run_bytes(scenario, log=log)
     if need > memory_budget():
-        _refuse(f"batch_size: a batch of {worlds} worlds of {scenario.platoon.n_robots} robots"
-                + (" with time series" if log else ""), need, memory_budget())  # fmt: skip
+        _refuse(
+            f"batch_size: a batch of {worlds} worlds of {scenario.platoon.n_robots} robots"
+            + (" with time series" if log else ""),
+            need,
+            memory_budget(),
+        )
 
 
 def check_sweep_size(spec: SweepSpec) -> None:

@@ -70,13 +70,19 @@ SYMBOLS: tuple[tuple[str, str], ...] = (
     ("R", "the robot's wheel radius (docs/model.md §2.2)"),
     ("L", "the robot's half track (§2.2)"),
     ("T_c", "the control period (§1)"),
-    ("d", "the spacing policy's desired gap: `platoon.gap`, plus h·v[i] with time headway h "
-          "and the follower's speed v[i] (§8.6)"),
+    (
+        "d",
+        "the spacing policy's desired gap: `platoon.gap`, plus h·v[i] with time headway h "
+        "and the follower's speed v[i] (§8.6)",
+    ),
     ("φ_v, φ_ω", "the sliding-variable gains of the controller (§7.1)"),
     ("[i−1]", "the robot ahead of robot i at the same instant"),
-    ("wrap", "an angle wrapped to [−π, π), an arc-length difference to (−ℓ/2, ℓ/2] on a "
-             "closed path of length ℓ (§9.4)"),
-)  # fmt: skip
+    (
+        "wrap",
+        "an angle wrapped to [−π, π), an arc-length difference to (−ℓ/2, ℓ/2] on a "
+        "closed path of length ℓ (§9.4)",
+    ),
+)
 
 
 def _c(name: str, unit: str, description: str, formula: str = "", section: str = "") -> Column:
@@ -101,35 +107,96 @@ TIMESERIES: tuple[Column, ...] = (
     _c("theta_ref", "rad", "reference heading", section="§8"),
     _c("v_c", "m/s", "forward speed commanded by the kinematic law", section="§6.2"),
     _c("omega_c", "rad/s", "yaw rate commanded by the kinematic law", section="§6.2"),
-    _c("e_v", "m/s", "speed error, measured minus commanded (v as the law measures it: the "
-       "logged v unless sensing noise is on)", "v − v_c", "§6.3"),
-    _c("e_omega", "rad/s", "yaw-rate error, measured minus commanded (ω as the law measures "
-       "it: the logged omega unless sensing noise is on)", "omega − omega_c", "§6.3"),
-    _c("F", "N", "body force the wheels apply, from the wheel torques after their clipping "
-       "to ±τ_max (the law's request before the clipping is not logged)",
-       "(tau_r + tau_l) / R", "§2.4"),
-    _c("tau", "N·m", "yaw torque the wheels apply, from the clipped wheel torques",
-       "L · (tau_r − tau_l) / R", "§2.4"),
+    _c(
+        "e_v",
+        "m/s",
+        "speed error, measured minus commanded (v as the law measures it: the "
+        "logged v unless sensing noise is on)",
+        "v − v_c",
+        "§6.3",
+    ),
+    _c(
+        "e_omega",
+        "rad/s",
+        "yaw-rate error, measured minus commanded (ω as the law measures "
+        "it: the logged omega unless sensing noise is on)",
+        "omega − omega_c",
+        "§6.3",
+    ),
+    _c(
+        "F",
+        "N",
+        "body force the wheels apply, from the wheel torques after their clipping "
+        "to ±τ_max (the law's request before the clipping is not logged)",
+        "(tau_r + tau_l) / R",
+        "§2.4",
+    ),
+    _c(
+        "tau",
+        "N·m",
+        "yaw torque the wheels apply, from the clipped wheel torques",
+        "L · (tau_r − tau_l) / R",
+        "§2.4",
+    ),
     _c("tau_r", "N·m", "right wheel torque, clipped to ±τ_max, held over the period", section="§2.4"),
     _c("tau_l", "N·m", "left wheel torque, clipped to ±τ_max, held over the period", section="§2.4"),
     _c("s_path", "m", "arc length of the robot's projection on the path", section="§8.1"),
     _c("s_ref", "m", "arc length of the robot's reference point", section="§8"),
-    _c("zone", "–", "friction zone under the robot's centre: its index in zone_names order; "
-       "the number of zones stands for the default surface", section="§3.3"),
-    _c("zone_name", "–", "friction zone under the robot's centre by name ('default' outside "
-       "every zone)", section="§3.3"),
-    _c("s_v", "m/s", "sliding variable of the force law (ASMCs; the PI law writes e_v)",
-       "e_v + φ_v · int_ev", "§7.1"),
-    _c("s_w", "rad/s", "sliding variable of the torque law (ASMCs; the PI law writes e_omega)",
-       "e_omega + φ_ω · int_ew", "§7.1"),
-    _c("rho_v", "N", "switching gain of the force law (standard ASMC: K_v; the PI law writes 0)",
-       "K_v0 + K_v1 · hypot(e_v, int_ev) + K_w2 · hypot(e_omega, int_ew)", "§7.2"),
-    _c("rho_w", "N·m", "switching gain of the torque law (standard ASMC: K_w; the PI law writes 0)",
-       "K_w0 + K_w1 · hypot(e_omega, int_ew) + K_v2 · hypot(e_v, int_ev)", "§7.2"),
-    _c("int_ev", "m", "integral of e_v over [0, t_k), a left Riemann sum (0 at t = 0)",
-       "Σ_{j<k} e_v[j] · T_c", "§7.5"),
-    _c("int_ew", "rad", "integral of e_omega over [0, t_k), a left Riemann sum (0 at t = 0)",
-       "Σ_{j<k} e_omega[j] · T_c", "§7.5"),
+    _c(
+        "zone",
+        "–",
+        "friction zone under the robot's centre: its index in zone_names order; "
+        "the number of zones stands for the default surface",
+        section="§3.3",
+    ),
+    _c(
+        "zone_name",
+        "–",
+        "friction zone under the robot's centre by name ('default' outside every zone)",
+        section="§3.3",
+    ),
+    _c(
+        "s_v",
+        "m/s",
+        "sliding variable of the force law (ASMCs; the PI law writes e_v)",
+        "e_v + φ_v · int_ev",
+        "§7.1",
+    ),
+    _c(
+        "s_w",
+        "rad/s",
+        "sliding variable of the torque law (ASMCs; the PI law writes e_omega)",
+        "e_omega + φ_ω · int_ew",
+        "§7.1",
+    ),
+    _c(
+        "rho_v",
+        "N",
+        "switching gain of the force law (standard ASMC: K_v; the PI law writes 0)",
+        "K_v0 + K_v1 · hypot(e_v, int_ev) + K_w2 · hypot(e_omega, int_ew)",
+        "§7.2",
+    ),
+    _c(
+        "rho_w",
+        "N·m",
+        "switching gain of the torque law (standard ASMC: K_w; the PI law writes 0)",
+        "K_w0 + K_w1 · hypot(e_omega, int_ew) + K_v2 · hypot(e_v, int_ev)",
+        "§7.2",
+    ),
+    _c(
+        "int_ev",
+        "m",
+        "integral of e_v over [0, t_k), a left Riemann sum (0 at t = 0)",
+        "Σ_{j<k} e_v[j] · T_c",
+        "§7.5",
+    ),
+    _c(
+        "int_ew",
+        "rad",
+        "integral of e_omega over [0, t_k), a left Riemann sum (0 at t = 0)",
+        "Σ_{j<k} e_omega[j] · T_c",
+        "§7.5",
+    ),
     _c("K_v", "N", f"standard ASMC's {_GAIN}", section="§7.6"),
     _c("K_w", "N·m", f"standard ASMC's {_GAIN}", section="§7.6"),
     _c("K_v0", "N", f"proposed ASMC's {_GAIN}", section="§7.3"),
@@ -138,19 +205,37 @@ TIMESERIES: tuple[Column, ...] = (
     _c("K_w0", "N·m", f"proposed ASMC's {_GAIN}", section="§7.3"),
     _c("K_w1", "N·m per unit ξ_ω", f"proposed ASMC's {_GAIN}", section="§7.3"),
     _c("K_v2", "N·m per unit ξ_v", f"proposed ASMC's {_GAIN}", section="§7.3"),
-    _c("gap_error", "m", "gap error to the predecessor along the path, positive when closer "
-       "than d, the spacing policy's desired gap (Table II's); NaN for the leader",
-       "d − wrap(s_path[i−1] − s_path[i])", "§9.4"),
-    _c("gap_error_line", "m", "straight-line gap error to the predecessor, same d and sign; "
-       "NaN for the leader", "d − hypot(x[i−1] − x[i], y[i−1] − y[i])", "§9.4"),
+    _c(
+        "gap_error",
+        "m",
+        "gap error to the predecessor along the path, positive when closer "
+        "than d, the spacing policy's desired gap (Table II's); NaN for the leader",
+        "d − wrap(s_path[i−1] − s_path[i])",
+        "§9.4",
+    ),
+    _c(
+        "gap_error_line",
+        "m",
+        "straight-line gap error to the predecessor, same d and sign; NaN for the leader",
+        "d − hypot(x[i−1] − x[i], y[i−1] − y[i])",
+        "§9.4",
+    ),
     _c("lateral_slip", "m/s", f"sideways speed of the chassis, body frame{_MJ}", section="§10.5"),
-    _c("wheel_slip_r", "m/s", "right rim speed R·φ̇_r minus the ground speed v + L·ω of the "
-       f"wheel centre{_MJ}", section="§10.5"),
-    _c("wheel_slip_l", "m/s", "left rim speed R·φ̇_l minus the ground speed v − L·ω of the "
-       f"wheel centre{_MJ}", section="§10.5"),
+    _c(
+        "wheel_slip_r",
+        "m/s",
+        f"right rim speed R·φ̇_r minus the ground speed v + L·ω of the wheel centre{_MJ}",
+        section="§10.5",
+    ),
+    _c(
+        "wheel_slip_l",
+        "m/s",
+        f"left rim speed R·φ̇_l minus the ground speed v − L·ω of the wheel centre{_MJ}",
+        section="§10.5",
+    ),
     _c("pitch", "deg", f"chassis pitch{_MJ}", section="§10.5"),
     _c("z", "m", f"axle height above the road{_MJ}", section="§10.5"),
-)  # fmt: skip
+)
 
 #: Fields the exporters compute from the columns (MCAP ``platoonlab.Tracking``, the bag).
 DERIVED: tuple[Column, ...] = (
@@ -160,13 +245,23 @@ DERIVED: tuple[Column, ...] = (
     _c("e_theta", "rad", "heading error, wrapped to [−π, π)", "wrap(theta_ref − theta)", "§6.1"),
     _c("wheel_speed_r", "rad/s", "right wheel speed without slip", "(v + L · omega) / R", "§2.2"),
     _c("wheel_speed_l", "rad/s", "left wheel speed without slip", "(v − L · omega) / R", "§2.2"),
-    _c("wheel_angle_r", "rad", "right wheel angle without slip, 0 at the first sample: the "
-       "trapezoidal integral of wheel_speed_r over the samples",
-       "Σ_{j<k} (wheel_speed_r[j] + wheel_speed_r[j+1]) · T_c / 2", "§2.2"),
-    _c("wheel_angle_l", "rad", "left wheel angle without slip, 0 at the first sample: the "
-       "trapezoidal integral of wheel_speed_l over the samples",
-       "Σ_{j<k} (wheel_speed_l[j] + wheel_speed_l[j+1]) · T_c / 2", "§2.2"),
-)  # fmt: skip
+    _c(
+        "wheel_angle_r",
+        "rad",
+        "right wheel angle without slip, 0 at the first sample: the "
+        "trapezoidal integral of wheel_speed_r over the samples",
+        "Σ_{j<k} (wheel_speed_r[j] + wheel_speed_r[j+1]) · T_c / 2",
+        "§2.2",
+    ),
+    _c(
+        "wheel_angle_l",
+        "rad",
+        "left wheel angle without slip, 0 at the first sample: the "
+        "trapezoidal integral of wheel_speed_l over the samples",
+        "Σ_{j<k} (wheel_speed_l[j] + wheel_speed_l[j+1]) · T_c / 2",
+        "§2.2",
+    ),
+)
 
 #: Name -> entry, the time-series columns and the derived fields together.
 COLUMNS: dict[str, Column] = {c.name: c for c in (*TIMESERIES, *DERIVED)}
@@ -190,10 +285,12 @@ README_ROWS: tuple[tuple[tuple[str, ...], str], ...] = (
     (("K_v", "K_w"), "standard ASMC's adaptive gains"),
     (("K_v0", "K_v1", "K_w2"), "proposed ASMC's force-channel gains"),
     (("K_w0", "K_w1", "K_v2"), "proposed ASMC's torque-channel gains"),
-    (("gap_error", "gap_error_line"), "gap error to the predecessor along the path and "
-                                      "straight-line (NaN for the leader)"),
+    (
+        ("gap_error", "gap_error_line"),
+        "gap error to the predecessor along the path and straight-line (NaN for the leader)",
+    ),
     (("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z"), "MuJoCo and DART runs only"),
-)  # fmt: skip
+)
 
 _UNKNOWN = {"unit": "?", "description": "?"}
 

@@ -52,9 +52,20 @@ class DivergedWarning(RuntimeWarning):
 
 
 #: Optional packages and the extra of ``pyproject.toml`` that installs each.
-EXTRAS = {"mujoco": "mujoco", "dartpy": "dart", "imageio": "mujoco", "imageio_ffmpeg": "mujoco",
-          "dask": "sweep", "distributed": "sweep", "optuna": "tune", "control": "bench", "mcap": "export",
-          "rosbags": "export", "zstandard": "export", "lz4": "export"}  # fmt: skip
+EXTRAS = {
+    "mujoco": "mujoco",
+    "dartpy": "dart",
+    "imageio": "mujoco",
+    "imageio_ffmpeg": "mujoco",
+    "dask": "sweep",
+    "distributed": "sweep",
+    "optuna": "tune",
+    "control": "bench",
+    "mcap": "export",
+    "rosbags": "export",
+    "zstandard": "export",
+    "lz4": "export",
+}
 
 
 class MissingExtra(ScenarioError):
@@ -69,5 +80,7 @@ class MissingExtra(ScenarioError):
     def __init__(self, package: str) -> None:
         self.package = package
         self.extra = EXTRAS.get(package, package)
-        super().__init__(f"this needs the package {package!r}, which is not installed:"
-                         f" pip install 'platoonlab[{self.extra}]'")  # fmt: skip
+        super().__init__(
+            f"this needs the package {package!r}, which is not installed:"
+            f" pip install 'platoonlab[{self.extra}]'"
+        )

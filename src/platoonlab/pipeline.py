@@ -133,9 +133,13 @@ def run_experiment(
     return experiment(world, engine, results, diverged, st)
 
 
-def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResult],
-               diverged: dict[str, SimulationDiverged] | None = None,
-               answer: Study | None = None) -> Experiment:  # fmt: skip
+def experiment(
+    world: CompiledScenario,
+    engine: str,
+    results: dict[str, RunResult],
+    diverged: dict[str, SimulationDiverged] | None = None,
+    answer: Study | None = None,
+) -> Experiment:
     """The metrics and tables of finished runs (one per controller) of one scenario.
 
     Parameters
@@ -188,8 +192,9 @@ def experiment(world: CompiledScenario, engine: str, results: dict[str, RunResul
         metrics["contact_flags"] = contact
         flags = {(c, f["robot"]): f["contact"] for c, rows in contact.items() for f in rows}
         summary = tbl["summary"]
-        summary["contact"] = [flags.get((c, r), "") for c, r in zip(summary["controller"], summary["name"],
-                                                                      strict=True)]  # fmt: skip
+        summary["contact"] = [
+            flags.get((c, r), "") for c, r in zip(summary["controller"], summary["name"], strict=True)
+        ]
     tbl = {"claims": claims_frame(answer.claims), **tbl}
     if answer.config.size > 1:
         tbl["ensemble_values"] = answer.values_table()
@@ -203,8 +208,10 @@ def _flag_diverged(tbl: dict[str, pd.DataFrame], diverged: dict[str, SimulationD
     ``stopped`` column (tables with a ``controller`` column) or a ``stopped <controller>``
     column (tables with a column per controller) says so, with the time and the robot.
     """
-    texts = {name: f"diverged at {err.time:.2f} s ({err.robot}): values cover t < {err.time:.2f} s"
-             for name, err in diverged.items()}  # fmt: skip
+    texts = {
+        name: f"diverged at {err.time:.2f} s ({err.robot}): values cover t < {err.time:.2f} s"
+        for name, err in diverged.items()
+    }
     for df in tbl.values():
         if not texts or not len(df.columns):
             continue
@@ -224,8 +231,11 @@ def _contact_flags(world: CompiledScenario, results: dict[str, RunResult]) -> di
     """
     from platoonlab.metrics.engines import robot_flags
 
-    return {n: [{"robot": name, **f} for name, f in zip(r.robots, robot_flags(r, world), strict=True)]
-            for n, r in results.items() if "pitch" in r.extra}  # fmt: skip
+    return {
+        n: [{"robot": name, **f} for name, f in zip(r.robots, robot_flags(r, world), strict=True)]
+        for n, r in results.items()
+        if "pitch" in r.extra
+    }
 
 
 def _with_controller(world: CompiledScenario, name: str) -> CompiledScenario:
@@ -251,8 +261,9 @@ def _json_safe(obj: Any) -> Any:
     return obj
 
 
-def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_format: str = "png",
-                  dpi: float | None = None) -> Path:  # fmt: skip
+def write_outputs(
+    exp: Experiment, out: Path, *, figures: bool = True, figure_format: str = "png", dpi: float | None = None
+) -> Path:
     """Write metrics.json, tables (CSV), time series (Parquet), figures and report.html.
 
     The folder is written completely or not at all (see :func:`platoonlab.io.atomic_dir`),
@@ -289,8 +300,11 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
             df.to_csv(tmp / f"{name}.csv", index=False)
         write_timeseries(exp.results, exp.world, tmp / "timeseries.parquet")
         if exp.answer is not None and exp.answer.sensitivity:
-            rows = [{"controller": c, "value": k, "relative_change": v, "delta_m": p.delta}
-                    for c, p in exp.answer.sensitivity.items() for k, v in p.changes.items()]  # fmt: skip
+            rows = [
+                {"controller": c, "value": k, "relative_change": v, "delta_m": p.delta}
+                for c, p in exp.answer.sensitivity.items()
+                for k, v in p.changes.items()
+            ]
             pd.DataFrame(rows).to_csv(tmp / "sensitivity.csv", index=False)
         scenario_toml = to_toml(exp.world.scenario)
         (tmp / "scenario.toml").write_text(scenario_toml)
@@ -299,14 +313,18 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
             from platoonlab.report.html import write_report
             from platoonlab.report.plots import write_figures
 
-            figs = write_figures(_common_length(exp.results), exp.world, tmp / "figures", fmt=figure_format,
-                                 dpi=dpi)  # fmt: skip
+            figs = write_figures(
+                _common_length(exp.results), exp.world, tmp / "figures", fmt=figure_format, dpi=dpi
+            )
             if "string_stability" in exp.metrics:
                 from platoonlab.report.string_stability import write_string_stability_figure
 
                 figs["string_stability"] = write_string_stability_figure(
-                    exp.metrics["string_stability"], tmp / "figures", fmt=figure_format, dpi=dpi)  # fmt: skip
-            notes = [*_divergence_notes(exp), *_scheme_notes(exp),
+                    exp.metrics["string_stability"], tmp / "figures", fmt=figure_format, dpi=dpi
+                )
+            notes = [
+                *_divergence_notes(exp),
+                *_scheme_notes(exp),
                 f"Engine: {exp.engine}. Generated by platoonlab {__version__} on "
                 f"{_dt.datetime.now().isoformat(timespec='seconds')}.",
                 "RMS errors are sampled at the control instants over the whole run; "
@@ -315,16 +333,23 @@ def write_outputs(exp: Experiment, out: Path, *, figures: bool = True, figure_fo
             if exp.answer is not None and exp.answer.sensitivity:
                 from platoonlab.report.sensitivity_plot import write_sensitivity_figure
 
-                figs["sensitivity"] = write_sensitivity_figure(exp.answer.sensitivity, tmp / "figures",
-                                                               fmt=figure_format, dpi=dpi)  # fmt: skip
+                figs["sensitivity"] = write_sensitivity_figure(
+                    exp.answer.sensitivity, tmp / "figures", fmt=figure_format, dpi=dpi
+                )
             lead, shown = _page_tables(exp)
             title = f"{exp.world.scenario.name} — {exp.engine} engine"
             if exp.diverged:
                 title = f"DIVERGED ({', '.join(exp.diverged)}) — {title}"
             write_report(
-                tmp, title, exp.metrics,
-                shown, figs, scenario_toml, notes, lead,
-            )  # fmt: skip
+                tmp,
+                title,
+                exp.metrics,
+                shown,
+                figs,
+                scenario_toml,
+                notes,
+                lead,
+            )
     return Path(out)
 
 
@@ -345,12 +370,18 @@ def _page_tables(exp: Experiment) -> tuple[list, dict[str, pd.DataFrame]]:
 
 
 def _divergence_notes(exp: Experiment) -> list[str]:
-    out = [f"DIVERGED: {name}: {err} (its series, tables and metrics cover t < {err.time:.2f} s;"
-           " metrics.json status = diverged)" for name, err in exp.diverged.items()]  # fmt: skip
+    out = [
+        f"DIVERGED: {name}: {err} (its series, tables and metrics cover t < {err.time:.2f} s;"
+        " metrics.json status = diverged)"
+        for name, err in exp.diverged.items()
+    ]
     for name, rows in exp.metrics.get("contact_flags", {}).items():
         artefact = "past this, slip and pitch are the contact model's artefact, not a robot on the road"
-        out += [f"{name}: {f['robot']} {f['contact']}: {artefact} (docs/model.md §10.5)"
-                for f in rows if f["contact"] != "ok"]  # fmt: skip
+        out += [
+            f"{name}: {f['robot']} {f['contact']}: {artefact} (docs/model.md §10.5)"
+            for f in rows
+            if f["contact"] != "ok"
+        ]
     return out
 
 
@@ -365,9 +396,11 @@ def _scheme_notes(exp: Experiment) -> list[str]:
         if ss["worst_l2_gain"] is None:
             continue
         growth = "—" if ss["growth"] is None else f"{ss['growth']:.2f}"
-        out.append(f"{name}: {ss['verdict']} (worst l2 gain {ss['worst_l2_gain']:.3f} at"
-                   f" {ss['worst_follower']}, last/first pair RMS gap {growth},"
-                   f" {exp.metrics['runs'][name]['status']})")  # fmt: skip
+        out.append(
+            f"{name}: {ss['verdict']} (worst l2 gain {ss['worst_l2_gain']:.3f} at"
+            f" {ss['worst_follower']}, last/first pair RMS gap {growth},"
+            f" {exp.metrics['runs'][name]['status']})"
+        )
     return out
 
 
@@ -383,8 +416,11 @@ def describe_scheme(world: CompiledScenario) -> str:
     info = pl.information
     if pl.information == "predecessor_leader":
         info += f" (weight {pl.leader_weight:g})"
-    spacing = (f"time_headway d0 {pl.gap:g} m + {pl.headway:g} s·v" if pl.spacing == "time_headway"
-               else f"constant_spacing {pl.gap:g} m")  # fmt: skip
+    spacing = (
+        f"time_headway d0 {pl.gap:g} m + {pl.headway:g} s·v"
+        if pl.spacing == "time_headway"
+        else f"constant_spacing {pl.gap:g} m"
+    )
     return f"{pl.reference}, {info}, {spacing}, feed_forward {pl.feed_forward}"
 
 

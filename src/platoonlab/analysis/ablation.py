@@ -108,19 +108,27 @@ def variants(world: CompiledScenario, controller: str) -> list[Variant]:
     pre = f"controllers.{controller}"
     out = [Variant("baseline", "scenario", controller, {})]
     if "cross_adaptation" in fields:
-        out += [Variant("cross_adaptation", v, controller, {f"{pre}.cross_adaptation": v})
-                for v in ("paper", "lyapunov")]  # fmt: skip
+        out += [
+            Variant("cross_adaptation", v, controller, {f"{pre}.cross_adaptation": v})
+            for v in ("paper", "lyapunov")
+        ]
     if "switching" in fields:
         out += [Variant("switching", v, controller, {f"{pre}.switching": v}) for v in ("sat", "sign")]
     if "eps_v" in fields:
-        out += [Variant("boundary_layer", f"{e:g}", controller, {f"{pre}.eps_v": e, f"{pre}.eps_w": e})
-                for e in EPS_VALUES]  # fmt: skip
-    out += [Variant("control_period", f"{p * 1000:g} ms", controller, {"timing.control_period": p})
-            for p in PERIODS]  # fmt: skip
+        out += [
+            Variant("boundary_layer", f"{e:g}", controller, {f"{pre}.eps_v": e, f"{pre}.eps_w": e})
+            for e in EPS_VALUES
+        ]
+    out += [
+        Variant("control_period", f"{p * 1000:g} ms", controller, {"timing.control_period": p})
+        for p in PERIODS
+    ]
     if "initial_gains" in fields:
         names = list(type(cfg.initial_gains).model_fields)
-        out += [Variant("initial_gains", f"{g:g}", controller,
-                        {f"{pre}.initial_gains.{n}": g for n in names}) for g in INITIAL_GAINS]  # fmt: skip
+        out += [
+            Variant("initial_gains", f"{g:g}", controller, {f"{pre}.initial_gains.{n}": g for n in names})
+            for g in INITIAL_GAINS
+        ]
     for other in ctrls:
         if other != controller:
             out.append(Variant("reference", other, other, {}))
@@ -164,12 +172,18 @@ def run_ablation(world: CompiledScenario, controller: str | None = None) -> pd.D
         groups.setdefault((str(id(ctrl.law)), key), []).append((i, w, ctrl))
     rows: list[dict[str, Any] | None] = [None] * len(todo)
     for items in groups.values():
-        results = embedded.run_batch([w for _, w, _ in items], [c for _, _, c in items],
-                                     log=False, raise_on_divergence=False)  # fmt: skip
+        results = embedded.run_batch(
+            [w for _, w, _ in items], [c for _, _, c in items], log=False, raise_on_divergence=False
+        )
         for (i, _, _), res in zip(items, results, strict=True):
             var = todo[i]
-            rows[i] = {"factor": var.factor, "value": var.value, "controller": var.controller,
-                       **headline(summarize(res)), "diverged": "diverged" in res.extra}  # fmt: skip
+            rows[i] = {
+                "factor": var.factor,
+                "value": var.value,
+                "controller": var.controller,
+                **headline(summarize(res)),
+                "diverged": "diverged" in res.extra,
+            }
     return pd.DataFrame(rows)
 
 

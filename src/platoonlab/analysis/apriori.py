@@ -193,8 +193,12 @@ def command_bounds(
     e3dot = dsigma * kap + k2 * vd * u.e2 + k3 * vd * s3
     a_v = ps.accel_max + vd * s3 * e3dot + k1 * (k1 * u.e1 + dsigma + wc * u.e2)
     c_vw = vd * s3 + k1 * u.e2
-    a_w = (vd * ps.dkappa_max * sigma + ps.accel_max * (kap + k2 * u.e2 + k3 * s3)
-           + k2 * vd * (wc * u.e1 + sigma * s3) + k3 * vd * e3dot)  # fmt: skip
+    a_w = (
+        vd * ps.dkappa_max * sigma
+        + ps.accel_max * (kap + k2 * u.e2 + k3 * s3)
+        + k2 * vd * (wc * u.e1 + sigma * s3)
+        + k3 * vd * e3dot
+    )
     b_w = k2 * vd * u.e1 + k3 * vd
     return CommandBounds(vc, wc, sigma, dsigma, e3dot, a_v, k1, c_vw, a_w, b_w)
 
@@ -228,14 +232,26 @@ class APriori:
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready constants, terms and intermediate bounds."""
-        return {"K_star": self.K, "terms": self.terms, "commands": vars(self.commands),
-                "path": vars(self.path)}  # fmt: skip
+        return {
+            "K_star": self.K,
+            "terms": self.terms,
+            "commands": vars(self.commands),
+            "path": vars(self.path),
+        }
 
 
 def constants(
-    u: UncertaintySet, ps: PathStats, *, k1: float, k2: float, k3: float, phi_v: float,
-    phi_w: float, gravity: float, follows_position: bool,
-) -> APriori:  # fmt: skip
+    u: UncertaintySet,
+    ps: PathStats,
+    *,
+    k1: float,
+    k2: float,
+    k3: float,
+    phi_v: float,
+    phi_w: float,
+    gravity: float,
+    follows_position: bool,
+) -> APriori:
     """K*_v0 … K*_v2 of paper eqs. varphiv and varphiw from the declared set (docs/bounds.md §4).
 
     Every factor is the set's worst case: m̄ = mass_max + payload_max, J̄, L̄, μ̄, c̄,
@@ -279,26 +295,36 @@ def constants(
     mu, c_hi, dc = u.mu[1], u.c[1], u.c[1] - u.c[0]
     sin_slope = math.sin(math.radians(u.slope_deg))
     terms = {
-        "K_v0": {"disturbance": u.force_disturbance, "m*|dv_c| (offset)": m * cb.a_v,
-                 "coulomb mu*m*g": mu * m * gravity, "terrain m*g*sin(slope)": m * gravity * sin_slope,
-                 "viscous 2c*|v_c|": 2 * c_hi * cb.vc, "viscous L*dc*|w_c|": L * dc * cb.wc},
+        "K_v0": {
+            "disturbance": u.force_disturbance,
+            "m*|dv_c| (offset)": m * cb.a_v,
+            "coulomb mu*m*g": mu * m * gravity,
+            "terrain m*g*sin(slope)": m * gravity * sin_slope,
+            "viscous 2c*|v_c|": 2 * c_hi * cb.vc,
+            "viscous L*dc*|w_c|": L * dc * cb.wc,
+        },
         "K_v1": {"m*phi_v": m * phi_v, "m*k1 (dv_c)": m * cb.c_vv, "viscous 2c": 2 * c_hi},
         "K_w2": {"m*(v_d sin e3 + k1 e2) (dv_c)": m * cb.c_vw, "viscous L*dc": L * dc},
-        "K_w0": {"disturbance": u.torque_disturbance, "J*|dw_c| (offset)": J * cb.a_w,
-                 "coulomb L*mu*m*g": L * mu * m * gravity,
-                 "terrain L*m*g*sin(slope)": L * m * gravity * sin_slope,
-                 "viscous L*dc*|v_c|": L * dc * cb.vc, "viscous 2L^2*c*|w_c|": 2 * L * L * c_hi * cb.wc},
-        "K_w1": {"J*phi_w": J * phi_w, "J*(k2 v_d e1 + k3 v_d) (dw_c)": J * cb.b_w,
-                 "viscous 2L^2*c": 2 * L * L * c_hi},
+        "K_w0": {
+            "disturbance": u.torque_disturbance,
+            "J*|dw_c| (offset)": J * cb.a_w,
+            "coulomb L*mu*m*g": L * mu * m * gravity,
+            "terrain L*m*g*sin(slope)": L * m * gravity * sin_slope,
+            "viscous L*dc*|v_c|": L * dc * cb.vc,
+            "viscous 2L^2*c*|w_c|": 2 * L * L * c_hi * cb.wc,
+        },
+        "K_w1": {
+            "J*phi_w": J * phi_w,
+            "J*(k2 v_d e1 + k3 v_d) (dw_c)": J * cb.b_w,
+            "viscous 2L^2*c": 2 * L * L * c_hi,
+        },
         "K_v2": {"viscous L*dc": L * dc},
-    }  # fmt: skip
+    }
     K = {name: float(sum(parts.values())) for name, parts in terms.items()}
     return APriori(K, {n: {k: float(v) for k, v in p.items()} for n, p in terms.items()}, cb, ps)
 
 
-def bound_structure(
-    K: dict[str, float], xi_v: np.ndarray, xi_w: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def bound_structure(K: dict[str, float], xi_v: np.ndarray, xi_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Right-hand sides of paper eqs. varphiv and varphiw for given constants.
 
         b_v = K*_v0 + K*_v1 |ξ_v| + K*_ω2 |ξ_ω|,   b_ω = K*_ω0 + K*_ω1 |ξ_ω| + K*_v2 |ξ_v|
@@ -323,10 +349,22 @@ def bound_structure(
 
 
 def uncertainty(
-    *, mass: np.ndarray | float, inertia: np.ndarray | float, phi_v: float, phi_w: float,
-    dvc: np.ndarray, dwc: np.ndarray, e_v: np.ndarray, e_w: np.ndarray, f_v: np.ndarray,
-    f_w: np.ndarray, g_v: np.ndarray, g_w: np.ndarray, d_v: np.ndarray, d_w: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    *,
+    mass: np.ndarray | float,
+    inertia: np.ndarray | float,
+    phi_v: float,
+    phi_w: float,
+    dvc: np.ndarray,
+    dwc: np.ndarray,
+    e_v: np.ndarray,
+    e_w: np.ndarray,
+    f_v: np.ndarray,
+    f_w: np.ndarray,
+    g_v: np.ndarray,
+    g_w: np.ndarray,
+    d_v: np.ndarray,
+    d_w: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Lumped uncertainties of paper eqs. msvdot and mswdot, with the terrain terms.
 
         ε_v = −(d_v + m v̇_c + f_v + g_v − m φ_v e_v),
@@ -366,6 +404,14 @@ def uncertainty(
 
 
 __all__ = [
-    "APriori", "CHANNEL_K", "CommandBounds", "K_NAMES", "PathStats", "bound_structure",
-    "command_bounds", "constants", "path_stats", "uncertainty",
-]  # fmt: skip
+    "APriori",
+    "CHANNEL_K",
+    "CommandBounds",
+    "K_NAMES",
+    "PathStats",
+    "bound_structure",
+    "command_bounds",
+    "constants",
+    "path_stats",
+    "uncertainty",
+]

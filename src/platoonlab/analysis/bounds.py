@@ -180,11 +180,18 @@ def apriori_constants(world: CompiledScenario, controller: str) -> list[apriori.
     sc = world.scenario
     cfg = sc.controllers[controller]
     u = declared_set(world)
-    ps = apriori.path_stats(world.path.curvature, world.path.ds, world.path.closed,
-                            sc.platoon.speed, sc.platoon.ramp_up)  # fmt: skip
+    ps = apriori.path_stats(
+        world.path.curvature, world.path.ds, world.path.closed, sc.platoon.speed, sc.platoon.ramp_up
+    )
     kin = sc.kinematic
-    common = dict(k1=kin.k1, k2=kin.k2, k3=kin.k3, phi_v=float(getattr(cfg, "phi_v", 0.0)),
-                  phi_w=float(getattr(cfg, "phi_w", 0.0)), gravity=sc.arena.gravity)  # fmt: skip
+    common = dict(
+        k1=kin.k1,
+        k2=kin.k2,
+        k3=kin.k3,
+        phi_v=float(getattr(cfg, "phi_v", 0.0)),
+        phi_w=float(getattr(cfg, "phi_w", 0.0)),
+        gravity=sc.arena.gravity,
+    )
     position = sc.platoon.reference == "predecessor_position"
     roles = {False: apriori.constants(u, ps, follows_position=False, **common)}
     if position and world.n_robots > 1:
@@ -217,8 +224,10 @@ def analyse(
         instant, docs/model.md §9.10): v̇_c, ω̇_c and dV/dt need two.
     """
     if len(t) < 2:
-        raise ScenarioError(f"controller: the {controller!r} run kept {len(t)} control sample(s) (it "
-                            "diverged at once); the bound check needs 2 or more (pick others with -c)")
+        raise ScenarioError(
+            f"controller: the {controller!r} run kept {len(t)} control sample(s) (it "
+            "diverged at once); the bound check needs 2 or more (pick others with -c)"
+        )
     sc = world.scenario
     cfg = sc.controllers[controller]
     # The law's state names and adaptive slots, from its record if it cannot be loaded here.
@@ -233,14 +242,20 @@ def analyse(
     ]
     if kind == "proposed_asmc":
         if getattr(cfg, "switching", None) == "sat":
-            notes.append("switching = 'sat': the proof is for the sign law (the paper says the "
-                         "saturation changes it only slightly)")  # fmt: skip
+            notes.append(
+                "switching = 'sat': the proof is for the sign law (the paper says the "
+                "saturation changes it only slightly)"
+            )
         if cfg.cross_adaptation == "paper":
-            notes.append("cross_adaptation = 'paper': K_w2, K_v2 are driven as printed, which the "
-                         "proof's cancellation does not cover (use 'lyapunov').")  # fmt: skip
+            notes.append(
+                "cross_adaptation = 'paper': K_w2, K_v2 are driven as printed, which the "
+                "proof's cancellation does not cover (use 'lyapunov')."
+            )
     else:
-        notes.append(f"controller type {kind!r}: eps is checked against the proposed bound "
-                     "structure; V and beta belong to the proposed law and are not checked.")  # fmt: skip
+        notes.append(
+            f"controller type {kind!r}: eps is checked against the proposed bound "
+            "structure; V and beta belong to the proposed law and are not checked."
+        )
     state_names = list(law_states)
     pre = apriori_constants(world, controller)
     robots = []
@@ -254,38 +269,64 @@ def analyse(
         d_v, d_w = plant.disturbance(world, r, t)
         dvc, dwc = np.gradient(series["v_c"][r], dt), np.gradient(series["omega_c"][r], dt)
         eps_v, eps_w = apriori.uncertainty(
-            mass=m, inertia=J, phi_v=phi_v, phi_w=phi_w, dvc=dvc, dwc=dwc, e_v=e_v, e_w=e_w,
-            f_v=forces.f_v, f_w=forces.f_w, g_v=forces.g_v, g_w=forces.g_w, d_v=d_v, d_w=d_w)  # fmt: skip
+            mass=m,
+            inertia=J,
+            phi_v=phi_v,
+            phi_w=phi_w,
+            dvc=dvc,
+            dwc=dwc,
+            e_v=e_v,
+            e_w=e_w,
+            f_v=forces.f_v,
+            f_w=forces.f_w,
+            g_v=forces.g_v,
+            g_w=forces.g_w,
+            d_v=d_v,
+            d_w=d_w,
+        )
         e1, e2, e3 = posture_errors(series, r)
         mu = np.maximum(forces.mu_r, forces.mu_l), np.minimum(forces.mu_r, forces.mu_l)
         cc = np.maximum(forces.c_r, forces.c_l), np.minimum(forces.c_r, forces.c_l)
         slope = np.degrees(np.arctan(np.maximum(forces.grad_r, forces.grad_l)))
         torque = np.maximum(np.abs(series["tau_r"][r]), np.abs(series["tau_l"][r]))
         checks = [
-            ("mu", BOTH, mu, *u.mu), ("c", BOTH, cc, *u.c), ("slope_deg", BOTH, slope, 0.0, u.slope_deg),
-            ("payload", BOTH, payload, *u.payload), ("inertia", ("torque",), J, *u.inertia),
-            ("e1", BOTH, np.abs(e1), 0.0, u.e1), ("e2", BOTH, np.abs(e2), 0.0, u.e2),
-            ("e3", BOTH, np.abs(e3), 0.0, u.e3), ("e_v", BOTH, np.abs(e_v), 0.0, u.e_v),
+            ("mu", BOTH, mu, *u.mu),
+            ("c", BOTH, cc, *u.c),
+            ("slope_deg", BOTH, slope, 0.0, u.slope_deg),
+            ("payload", BOTH, payload, *u.payload),
+            ("inertia", ("torque",), J, *u.inertia),
+            ("e1", BOTH, np.abs(e1), 0.0, u.e1),
+            ("e2", BOTH, np.abs(e2), 0.0, u.e2),
+            ("e3", BOTH, np.abs(e3), 0.0, u.e3),
+            ("e_v", BOTH, np.abs(e_v), 0.0, u.e_v),
             # Saturated torques: the applied F, τ are not the law's (strictly below the limit).
             ("torque_limit", BOTH, torque, 0.0, rp.torque_limit * (1 - 1e-9)),
-        ]  # fmt: skip
+        ]
         hyps, findings = check_hypotheses(name, t, checks)
         K = pre[r].K
         iv, iw = series[state_names[0]][r], series[state_names[1]][r]
         xi_v, xi_w = np.hypot(e_v, iv), np.hypot(e_w, iw)
         bv, bw = apriori.bound_structure(K, xi_v, xi_w)
         channels = {}
-        for ch, eps, bnd, sym, unit in (("force", eps_v, bv, "ε_v", "N"),
-                                        ("torque", eps_w, bw, "ε_ω", "N·m")):  # fmt: skip
+        for ch, eps, bnd, sym, unit in (
+            ("force", eps_v, bv, "ε_v", "N"),
+            ("torque", eps_w, bw, "ε_ω", "N·m"),
+        ):
             ratio = np.abs(eps) / bnd
             k = int(np.argmax(ratio))
             channels[ch] = ChannelCheck(ch, eps, bnd, float(ratio[k]), float(t[k]))
             over = np.flatnonzero(ratio > 1 + TOL)
             if over.size:
                 j = over[0]
-                findings.append(Finding(name, (ch,), float(t[j]), "bound (paper eq. varphi)",
-                                        f"|{sym}| = {abs(eps[j]):.4g} {unit} exceeds its a-priori "
-                                        f"bound {bnd[j]:.4g} {unit}"))  # fmt: skip
+                findings.append(
+                    Finding(
+                        name,
+                        (ch,),
+                        float(t[j]),
+                        "bound (paper eq. varphi)",
+                        f"|{sym}| = {abs(eps[j]):.4g} {unit} exceeds its a-priori bound {bnd[j]:.4g} {unit}",
+                    )
+                )
         gains = {nm: series[nm][r] for j, nm in enumerate(state_names) if j in adaptive}
         rc = RobotCheck(name, pre[r], hyps, channels, gains, findings=findings)
         if kind == "proposed_asmc":
@@ -295,9 +336,15 @@ def analyse(
             over = np.flatnonzero(rc.V > level * (1 + TOL))
             if over.size:
                 j = over[0]
-                findings.append(Finding(name, ("Lyapunov function",), float(t[j]),
-                                        "conclusion V ≤ max(V(0), β)",
-                                        f"V = {rc.V[j]:.4g} exceeds max(V(0), β) = {level:.4g}"))  # fmt: skip
+                findings.append(
+                    Finding(
+                        name,
+                        ("Lyapunov function",),
+                        float(t[j]),
+                        "conclusion V ≤ max(V(0), β)",
+                        f"V = {rc.V[j]:.4g} exceeds max(V(0), β) = {level:.4g}",
+                    )
+                )
             supply = 0.5 * sum(getattr(cfg, lyapunov.ALPHA_OF[k]) * K[k] ** 2 for k in apriori.K_NAMES)
             v_dot = np.gradient(rc.V, dt)
             slack = supply - rc.rho * rc.V - v_dot
@@ -305,14 +352,23 @@ def analyse(
             bad = np.flatnonzero(slack < -1e-6 * supply)
             if bad.size:
                 j = bad[0]
-                findings.append(Finding(name, ("Lyapunov function",), float(t[j]),
-                                        "dissipation dV/dt ≤ −ϱV + ½ΣαK*²",
-                                        f"dV/dt = {v_dot[j]:.4g} exceeds −ϱV + ½ΣαK*² = "
-                                        f"{supply - rc.rho * rc.V[j]:.4g}"))  # fmt: skip
-            b_p, rho_p, _ = lyapunov.ultimate_bound(K, cfg, u.mass[1] + u.payload[1], u.inertia[1],
-                                                   as_printed=True)  # fmt: skip
-            rc.printed = {"rho": rho_p, "beta": b_p,
-                          "dissipation_fails": float(np.mean(supply - rho_p * rc.V - v_dot < 0))}  # fmt: skip
+                findings.append(
+                    Finding(
+                        name,
+                        ("Lyapunov function",),
+                        float(t[j]),
+                        "dissipation dV/dt ≤ −ϱV + ½ΣαK*²",
+                        f"dV/dt = {v_dot[j]:.4g} exceeds −ϱV + ½ΣαK*² = {supply - rc.rho * rc.V[j]:.4g}",
+                    )
+                )
+            b_p, rho_p, _ = lyapunov.ultimate_bound(
+                K, cfg, u.mass[1] + u.payload[1], u.inertia[1], as_printed=True
+            )
+            rc.printed = {
+                "rho": rho_p,
+                "beta": b_p,
+                "dissipation_fails": float(np.mean(supply - rho_p * rc.V - v_dot < 0)),
+            }
         robots.append(rc)
     return ControllerCheck(controller, kind, np.asarray(t, float), robots, class_findings(world), notes)
 
@@ -348,15 +404,29 @@ def check_run(
     out = []
     for c in names:
         if c not in world.scenario.controllers:
-            raise ScenarioError(f"controller: {c!r} is not in the run's scenario; controllers: "
-                                f"{', '.join(world.scenario.controllers)}")  # fmt: skip
+            raise ScenarioError(
+                f"controller: {c!r} is not in the run's scenario; controllers: "
+                f"{', '.join(world.scenario.controllers)}"
+            )
         t, series = series_from_frame(frame, world, c)
         out.append(analyse(world, c, t, series))
     return world, out
 
 
 __all__ = [
-    "ChannelCheck", "ControllerCheck", "Finding", "Hypothesis", "RobotCheck", "analyse",
-    "apriori_constants", "check_run", "class_findings", "declared_set", "load_run", "mass_timeline",
-    "posture_errors", "series_from_frame", "series_from_result",
-]  # fmt: skip
+    "ChannelCheck",
+    "ControllerCheck",
+    "Finding",
+    "Hypothesis",
+    "RobotCheck",
+    "analyse",
+    "apriori_constants",
+    "check_run",
+    "class_findings",
+    "declared_set",
+    "load_run",
+    "mass_timeline",
+    "posture_errors",
+    "series_from_frame",
+    "series_from_result",
+]

@@ -136,8 +136,10 @@ def class_findings(world: CompiledScenario) -> list[Finding]:
         out.append(Finding(robot, ch, 0.0, field, text))
 
     if ar.friction_model != "coulomb_viscous":
-        bad("arena.friction_model", f"friction model {ar.friction_model!r} is not the declared "
-            "Coulomb + viscous class")  # fmt: skip
+        bad(
+            "arena.friction_model",
+            f"friction model {ar.friction_model!r} is not the declared Coulomb + viscous class",
+        )
     for name in ("slopes", "ramps", "wet_patches"):
         if getattr(ar, name):
             bad(f"arena.{name}", f"{name.replace('_', ' ')}: terrain the bound check does not model")
@@ -151,23 +153,36 @@ def class_findings(world: CompiledScenario) -> list[Finding]:
     if cm is not None and (cm.delay or cm.period > 1 or cm.loss > 0):
         bad("communication", "a delayed / held predecessor channel makes the reference jump")
     if sc.platoon.algorithm == "index" and world.n_robots > 1:
-        bad("platoon.algorithm", "index stepping makes the reference jump (Assumption 1: smooth "
-            "reference)")  # fmt: skip
+        bad("platoon.algorithm", "index stepping makes the reference jump (Assumption 1: smooth reference)")
     for r, name in enumerate(world.names):
         rp = world.robots[r]
         body = rp.mass - plant.static_payload(sc, r)
-        for fld, val, (lo, hi), ch in (("mass", body, u.mass, BOTH),
-                                       ("half_track", rp.half_track, u.half_track, ("torque",))):  # fmt: skip
+        for fld, val, (lo, hi), ch in (
+            ("mass", body, u.mass, BOTH),
+            ("half_track", rp.half_track, u.half_track, ("torque",)),
+        ):
             if not lo - TOL <= val <= hi + TOL:
-                bad(f"uncertainty.{fld}", f"{fld.replace('_', ' ')} {val:.4g} is outside the declared "
-                    f"[{lo:g}, {hi:g}]", name, ch)  # fmt: skip
+                bad(
+                    f"uncertainty.{fld}",
+                    f"{fld.replace('_', ' ')} {val:.4g} is outside the declared [{lo:g}, {hi:g}]",
+                    name,
+                    ch,
+                )
         dbv, dbw = plant.disturbance_bound(world, r)
         if dbv > u.force_disturbance + TOL:
-            bad("uncertainty.force_disturbance", f"force disturbance bound {dbv:.4g} N exceeds the "
-                f"declared {u.force_disturbance:g} N", name, ("force",))  # fmt: skip
+            bad(
+                "uncertainty.force_disturbance",
+                f"force disturbance bound {dbv:.4g} N exceeds the declared {u.force_disturbance:g} N",
+                name,
+                ("force",),
+            )
         if dbw > u.torque_disturbance + TOL:
-            bad("uncertainty.torque_disturbance", f"torque disturbance bound {dbw:.4g} N·m exceeds the "
-                f"declared {u.torque_disturbance:g} N·m", name, ("torque",))  # fmt: skip
+            bad(
+                "uncertainty.torque_disturbance",
+                f"torque disturbance bound {dbw:.4g} N·m exceeds the declared {u.torque_disturbance:g} N·m",
+                name,
+                ("torque",),
+            )
     return out
 
 
@@ -201,10 +216,17 @@ def posture_errors(series: dict[str, np.ndarray], r: int) -> tuple[np.ndarray, .
 
 
 _TEXT = {
-    "mu": "μ under a wheel", "c": "c under a wheel (N·s/m)", "slope_deg": "slope under a wheel (°)",
-    "payload": "payload (kg)", "inertia": "inertia (kg·m²)", "e1": "|e1| (m)", "e2": "|e2| (m)",
-    "e3": "|e3| (rad)", "e_v": "|e_v| (m/s)", "torque_limit": "|wheel torque| (N·m)",
-}  # fmt: skip
+    "mu": "μ under a wheel",
+    "c": "c under a wheel (N·s/m)",
+    "slope_deg": "slope under a wheel (°)",
+    "payload": "payload (kg)",
+    "inertia": "inertia (kg·m²)",
+    "e1": "|e1| (m)",
+    "e2": "|e2| (m)",
+    "e3": "|e3| (rad)",
+    "e_v": "|e_v| (m/s)",
+    "torque_limit": "|wheel torque| (N·m)",
+}
 
 
 _UPPER_ONLY = {"slope_deg", "e1", "e2", "e3", "e_v", "torque_limit"}
@@ -224,8 +246,13 @@ def _finding(robot: str, t: np.ndarray, h: Hypothesis, value_at: np.ndarray) -> 
     lo, hi = h.allowed
     rng = f"≤ {hi:g}" if h.name in _UPPER_ONLY else f"[{lo:g}, {hi:g}]"
     where = "limits: no wheel-torque saturation" if h.name == "torque_limit" else f"uncertainty.{h.name}"
-    return Finding(robot, h.channels, float(t[k]), where,
-                   f"{_TEXT[h.name]} = {float(value_at[k]):.4g} is outside the declared {rng}")  # fmt: skip
+    return Finding(
+        robot,
+        h.channels,
+        float(t[k]),
+        where,
+        f"{_TEXT[h.name]} = {float(value_at[k]):.4g} is outside the declared {rng}",
+    )
 
 
 #: One range check of :func:`check_hypotheses`: (name, channels, values, lo, hi).
@@ -269,6 +296,13 @@ def check_hypotheses(
 
 
 __all__ = [
-    "BOTH", "TOL", "Check", "Finding", "Hypothesis", "check_hypotheses", "class_findings", "declared_set",
+    "BOTH",
+    "TOL",
+    "Check",
+    "Finding",
+    "Hypothesis",
+    "check_hypotheses",
+    "class_findings",
+    "declared_set",
     "posture_errors",
-]  # fmt: skip
+]

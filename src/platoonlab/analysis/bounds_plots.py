@@ -87,7 +87,7 @@ def gains_figure(cc: ControllerCheck) -> Figure:
     fig = new_figure(4.2 * cols, 3.0 * rows)
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     colour = controller_colour(cc.controller)
-    for a in axes[len(names):]:
+    for a in axes[len(names) :]:
         a.set_visible(False)
     for a, nm in zip(axes, names, strict=False):
         shown = [rc.gains[nm] for rc in cc.robots]
@@ -101,8 +101,15 @@ def gains_figure(cc: ControllerCheck) -> Figure:
         for s, k in enumerate(stars):
             a.axhline(k, color="k", ls="--", lw=0.9, label="a-priori K*" if s == 0 else None)
             if len(stars) > 1:  # say whose K* each line is
-                a.text(0.99, k, f"K* {', '.join(owners[k])}", transform=a.get_yaxis_transform(),
-                       ha="right", va="bottom", fontsize=6)  # fmt: skip
+                a.text(
+                    0.99,
+                    k,
+                    f"K* {', '.join(owners[k])}",
+                    transform=a.get_yaxis_transform(),
+                    ha="right",
+                    va="bottom",
+                    fontsize=6,
+                )
         shown += [np.array(stars)]
         a.set_title(f"{nm}: K̂ and K* (dashed)" if stars else f"{nm}: K̂ (this law has no a-priori K*)")
         a.set_xlabel("t (s)")

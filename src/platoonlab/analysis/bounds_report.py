@@ -22,8 +22,14 @@ from platoonlab.scenario.compile import CompiledScenario
 
 
 def _finding(f: Finding) -> dict[str, Any]:
-    return {"robot": f.robot, "channels": list(f.channels), "t": f.t, "hypothesis": f.hypothesis,
-            "text": f.text, "line": f.line()}  # fmt: skip
+    return {
+        "robot": f.robot,
+        "channels": list(f.channels),
+        "t": f.t,
+        "hypothesis": f.hypothesis,
+        "text": f.text,
+        "line": f.line(),
+    }
 
 
 def robot_summary(rc: RobotCheck) -> dict[str, Any]:
@@ -46,25 +52,42 @@ def robot_summary(rc: RobotCheck) -> dict[str, Any]:
         "name": rc.name,
         "holds": not rc.findings,
         "a_priori": rc.apriori.summary(),
-        "hypotheses": {h.name: {"channels": list(h.channels), "observed": list(h.observed),
-                                "allowed": list(h.allowed), "holds": h.holds, "t_first": h.t_first}
-                       for h in rc.hypotheses},
-        "channels": {ch: {"worst_ratio": c.ratio, "t_worst": c.t_worst,
-                          "max_abs_eps": float(np.max(np.abs(c.eps))),
-                          "K_star": {k: rc.apriori.K[k] for k in CHANNEL_K[ch]}}
-                     for ch, c in rc.channels.items()},
+        "hypotheses": {
+            h.name: {
+                "channels": list(h.channels),
+                "observed": list(h.observed),
+                "allowed": list(h.allowed),
+                "holds": h.holds,
+                "t_first": h.t_first,
+            }
+            for h in rc.hypotheses
+        },
+        "channels": {
+            ch: {
+                "worst_ratio": c.ratio,
+                "t_worst": c.t_worst,
+                "max_abs_eps": float(np.max(np.abs(c.eps))),
+                "K_star": {k: rc.apriori.K[k] for k in CHANNEL_K[ch]},
+            }
+            for ch, c in rc.channels.items()
+        },
         "K_hat_final": {k: float(v[-1]) for k, v in rc.gains.items()},
         "K_hat_max": {k: float(np.max(v)) for k, v in rc.gains.items()},
         "findings": [_finding(f) for f in rc.findings],
-    }  # fmt: skip
+    }
     if rc.V is not None:
         level = max(float(rc.V[0]), float(rc.beta or 0.0))
         out["lyapunov"] = {
-            "V0": float(rc.V[0]), "V_max": float(np.max(rc.V)), "V_final": float(rc.V[-1]),
-            "beta": rc.beta, "rho": rc.rho, "kappa": None if rc.rho is None else rc.rho / 2,
+            "V0": float(rc.V[0]),
+            "V_max": float(np.max(rc.V)),
+            "V_final": float(rc.V[-1]),
+            "beta": rc.beta,
+            "rho": rc.rho,
+            "kappa": None if rc.rho is None else rc.rho / 2,
             "worst_ratio_V_over_max_V0_beta": float(np.max(rc.V) / level),
-            "dissipation_slack_min": rc.dissipation_slack, "as_printed_in_paper": rc.printed,
-        }  # fmt: skip
+            "dissipation_slack_min": rc.dissipation_slack,
+            "as_printed_in_paper": rc.printed,
+        }
     return out
 
 
@@ -85,11 +108,14 @@ def controller_summary(cc: ControllerCheck) -> dict[str, Any]:
     """
     first = cc.first_violation()
     return {
-        "controller": cc.controller, "type": cc.kind, "verdict": "hold" if cc.holds else "violated",
+        "controller": cc.controller,
+        "type": cc.kind,
+        "verdict": "hold" if cc.holds else "violated",
         "first_violation": None if first is None else _finding(first),
-        "scenario_findings": [_finding(f) for f in cc.findings], "notes": cc.notes,
+        "scenario_findings": [_finding(f) for f in cc.findings],
+        "notes": cc.notes,
         "robots": [robot_summary(r) for r in cc.robots],
-    }  # fmt: skip
+    }
 
 
 def bounds_frame(results: list[ControllerCheck]) -> pd.DataFrame:
@@ -113,15 +139,24 @@ def bounds_frame(results: list[ControllerCheck]) -> pd.DataFrame:
         for rc in cc.robots:
             for ch, c in rc.channels.items():
                 hyp = [h for h in rc.hypotheses if ch in h.channels]
-                lyap = (float(np.max(rc.V)) / max(float(rc.V[0]), rc.beta or 0.0)
-                        if rc.V is not None else float("nan"))  # fmt: skip
+                lyap = (
+                    float(np.max(rc.V)) / max(float(rc.V[0]), rc.beta or 0.0)
+                    if rc.V is not None
+                    else float("nan")
+                )
                 mine = [f for f in rc.findings if ch in f.channels or "Lyapunov function" in f.channels]
-                rows.append({
-                    "ctrl": cc.controller, "robot": rc.name, "channel": ch,
-                    "in set": "yes" if all(h.holds for h in hyp) else "NO",
-                    "|ε|/bound": c.ratio, "t (s)": c.t_worst, "V/max(V0,β)": lyap,
-                    "verdict": "hold" if not (mine or cc.findings) else "violated",
-                })  # fmt: skip
+                rows.append(
+                    {
+                        "ctrl": cc.controller,
+                        "robot": rc.name,
+                        "channel": ch,
+                        "in set": "yes" if all(h.holds for h in hyp) else "NO",
+                        "|ε|/bound": c.ratio,
+                        "t (s)": c.t_worst,
+                        "V/max(V0,β)": lyap,
+                        "verdict": "hold" if not (mine or cc.findings) else "violated",
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -147,19 +182,27 @@ def bounds_target(run_dir: Path, out: Path | None = None) -> Path:
         return run / "bounds"
     target = Path(out).resolve()
     if target == run or target in run.parents:
-        raise ScenarioError(f"--out: {str(out)!r} is or holds the run folder being checked; "
-                            "choose another folder")  # fmt: skip
+        raise ScenarioError(
+            f"--out: {str(out)!r} is or holds the run folder being checked; choose another folder"
+        )
     found = next(p for p in [target, *target.parents] if p.exists())
     if Path(out).is_symlink() or not found.is_dir():
         raise ScenarioError(f"--out: {str(found)!r} exists and is not a folder; choose another path")
     if target.is_dir() and not is_platoonlab_output(target) and any(target.iterdir()):
-        raise ScenarioError(f"--out: {str(out)!r} exists and was not written by platoonlab; "
-                            "choose another folder")  # fmt: skip
+        raise ScenarioError(
+            f"--out: {str(out)!r} exists and was not written by platoonlab; choose another folder"
+        )
     return target
 
 
-def write_bounds(run_dir: Path, world: CompiledScenario, results: list[ControllerCheck], *,
-                 plots: bool = True, out: Path | None = None) -> Path:  # fmt: skip
+def write_bounds(
+    run_dir: Path,
+    world: CompiledScenario,
+    results: list[ControllerCheck],
+    *,
+    plots: bool = True,
+    out: Path | None = None,
+) -> Path:
     """Write bounds.json, the PNG figures and report.html into one folder, atomically.
 
     The folder (:func:`bounds_target`) is RUN_DIR/bounds/ or ``out``; it is complete or

@@ -15,14 +15,24 @@ import numpy as np
 from platoonlab.analysis.apriori import K_NAMES
 
 #: Constant -> its α in the proposed ASMC config.
-ALPHA_OF = {"K_v0": "alpha_v0", "K_v1": "alpha_v1", "K_w2": "alpha_w2",
-            "K_w0": "alpha_w0", "K_w1": "alpha_w1", "K_v2": "alpha_v2"}  # fmt: skip
+ALPHA_OF = {
+    "K_v0": "alpha_v0",
+    "K_v1": "alpha_v1",
+    "K_w2": "alpha_w2",
+    "K_w0": "alpha_w0",
+    "K_w1": "alpha_w1",
+    "K_v2": "alpha_v2",
+}
 
 
 def lyapunov(
-    s_v: np.ndarray, s_w: np.ndarray, gains: dict[str, np.ndarray], K: dict[str, float],
-    mass: np.ndarray | float, inertia: np.ndarray | float,
-) -> np.ndarray:  # fmt: skip
+    s_v: np.ndarray,
+    s_w: np.ndarray,
+    gains: dict[str, np.ndarray],
+    K: dict[str, float],
+    mass: np.ndarray | float,
+    inertia: np.ndarray | float,
+) -> np.ndarray:
     """Lyapunov function of paper eq. lyp, V = V_v + V_ω.
 
     ``V_v = ½[m s_v² + (K̂_v0 − K*_v0)² + (K̂_v1 − K*_v1)² + (K̂_ω2 − K*_ω2)²]`` and

@@ -84,8 +84,11 @@ def series_from_frame(
     K = len(sub) // R
     t = sub["t"].to_numpy()[:K]
     skip = {"controller", "robot", "t", "_r"}
-    series = {c: sub[c].to_numpy(dtype=float).reshape(R, K) for c in sub.columns
-              if c not in skip and pd.api.types.is_numeric_dtype(sub[c])}  # fmt: skip
+    series = {
+        c: sub[c].to_numpy(dtype=float).reshape(R, K)
+        for c in sub.columns
+        if c not in skip and pd.api.types.is_numeric_dtype(sub[c])
+    }
     return t, series
 
 

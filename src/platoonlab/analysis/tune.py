@@ -79,17 +79,16 @@ def evaluate_task(task: dict[str, Any]) -> list[float]:
     total = np.zeros(len(configs))
     for sdict in task["scenarios"]:
         world = compile_scenario(validate(sdict, source="tune variant"), base)
-        ctrls = [build_controller(task["controller"], CONTROLLER_TYPES[c["type"]].config.model_validate(c))
-                 for c in configs]  # fmt: skip
+        ctrls = [
+            build_controller(task["controller"], CONTROLLER_TYPES[c["type"]].config.model_validate(c))
+            for c in configs
+        ]
         results = embedded.run_batch([world] * len(ctrls), ctrls, log=False, raise_on_divergence=False)
-        total += [objective(headline(summarize(r)), task["weights"], "diverged" in r.extra)
-                  for r in results]  # fmt: skip
+        total += [objective(headline(summarize(r)), task["weights"], "diverged" in r.extra) for r in results]
     return [float(v) for v in total / len(task["scenarios"])]
 
 
-def evaluate(
-    executor: Executor, base_task: dict[str, Any], configs: list[dict[str, Any]]
-) -> list[float]:
+def evaluate(executor: Executor, base_task: dict[str, Any], configs: list[dict[str, Any]]) -> list[float]:
     """Evaluate configs, split in one chunk per worker, through ``executor``.
 
     Config i goes to chunk i mod n (n = min(workers, configs)); the values come back in
@@ -168,8 +167,9 @@ def _study(folder: Path, seed: int) -> Any:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     folder.mkdir(parents=True, exist_ok=True)
     storage = f"sqlite:///{(folder / 'study.db').resolve()}"
-    study = optuna.create_study(study_name=STUDY_NAME, storage=storage, load_if_exists=True,
-                                direction="minimize")  # fmt: skip
+    study = optuna.create_study(
+        study_name=STUDY_NAME, storage=storage, load_if_exists=True, direction="minimize"
+    )
     # Seeded TPE; offset by the trials done so a resumed study does not replay its start-up draws.
     n = len(study.trials)
     study.sampler = optuna.samplers.TPESampler(seed=seed + n, constant_liar=True)
@@ -177,12 +177,21 @@ def _study(folder: Path, seed: int) -> Any:
 
 
 def tune(
-    scenario: dict[str, Any], controller: str, trials: int, *, folder: Path,
-    space: dict[str, Range] | None = None, params: list[str] | None = None,
-    weights: dict[str, float] | None = None, variants: list[dict[str, Any]] | None = None,
-    executor: Executor | None = None, seed: int = 0, batch: int = 4, base_dir: Path | None = None,
+    scenario: dict[str, Any],
+    controller: str,
+    trials: int,
+    *,
+    folder: Path,
+    space: dict[str, Range] | None = None,
+    params: list[str] | None = None,
+    weights: dict[str, float] | None = None,
+    variants: list[dict[str, Any]] | None = None,
+    executor: Executor | None = None,
+    seed: int = 0,
+    batch: int = 4,
+    base_dir: Path | None = None,
     on_batch: Callable[[int, int, float], None] | None = None,
-) -> TuneResult:  # fmt: skip
+) -> TuneResult:
     """Tune ``controller`` of ``scenario`` (a scenario mapping) over ``trials`` new trials.
 
     Parameters
@@ -228,9 +237,7 @@ def tune(
     kind = start_cfg["type"]
     space = space or build_space(kind, start_cfg, params)
     if not space:
-        raise ScenarioError(
-            f"--param: controller type {kind!r} has no default space; give --param ranges"
-        )
+        raise ScenarioError(f"--param: controller type {kind!r} has no default space; give --param ranges")
     weights = weights or {"tracking": 1.0, "gap": 1.0, "effort": 0.01}
     scenarios = [
         apply_overrides(scenario, ov, source=f"variant {i + 1}") for i, ov in enumerate(variants or [{}])
@@ -253,12 +260,18 @@ def tune(
         for n, rng in user.items():
             if n in stored and stored[n][2] != rng[2]:
                 scale = "log" if stored[n][2] else "linear"
-                raise ScenarioError(f"--param {n}: the study {folder} searches it on a {scale} scale;"
-                                    " keep the scale or use another --study")  # fmt: skip
+                raise ScenarioError(
+                    f"--param {n}: the study {folder} searches it on a {scale} scale;"
+                    " keep the scale or use another --study"
+                )
         space = {**stored, **user}
     study.set_user_attr("space", {n: list(r) for n, r in space.items()})
-    base_task = {"scenarios": scenarios, "controller": controller, "weights": weights,
-                 "base_dir": str(base_dir) if base_dir else None}  # fmt: skip
+    base_task = {
+        "scenarios": scenarios,
+        "controller": controller,
+        "weights": weights,
+        "base_dir": str(base_dir) if base_dir else None,
+    }
     dists = {n: optuna.distributions.FloatDistribution(lo, hi, log=lg) for n, (lo, hi, lg) in space.items()}
     extra: list[dict[str, Any]] = []
     if "start_value" not in attrs:
@@ -267,8 +280,12 @@ def tune(
         study.set_user_attr("weights", weights)
         study.set_user_attr("start_config", start_cfg)
         # Trial 0 is the starting point (clipped into the space), an anchor for TPE.
-        study.enqueue_trial({n: float(min(max(float(config_value(start_cfg, n)), lo), hi))
-                             for n, (lo, hi, _) in space.items()})  # fmt: skip
+        study.enqueue_trial(
+            {
+                n: float(min(max(float(config_value(start_cfg, n)), lo), hi))
+                for n, (lo, hi, _) in space.items()
+            }
+        )
         extra = [start_cfg]
     done = 0
     batch = max(batch, executor.n_workers, 1)
@@ -300,8 +317,17 @@ def tune(
     # A trial whose run diverged on one of the variants scores at least the penalty / variants.
     floor = DIVERGED_PENALTY / len(scenarios)
     diverged = sum(1 for t in study.trials if t.value is not None and t.value >= floor)
-    return TuneResult(float(min(best.value, start_value)), dict(best.params), best_cfg, start_value,
-                      len(study.trials), trials, folder, snippet, diverged)  # fmt: skip
+    return TuneResult(
+        float(min(best.value, start_value)),
+        dict(best.params),
+        best_cfg,
+        start_value,
+        len(study.trials),
+        trials,
+        folder,
+        snippet,
+        diverged,
+    )
 
 
 def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
@@ -341,12 +367,21 @@ def write_study_outputs(study: Any, folder: Path, start_value: float) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     atomic_write_bytes(folder / "objective.png", buf.getvalue())
-    summary = {"n_trials": len(study.trials), "best_value": study.best_value,
-               "best_params": study.best_params, "start_value": start_value,
-               "user_attrs": study.user_attrs}  # fmt: skip
+    summary = {
+        "n_trials": len(study.trials),
+        "best_value": study.best_value,
+        "best_params": study.best_params,
+        "start_value": start_value,
+        "user_attrs": study.user_attrs,
+    }
     atomic_write_bytes(folder / "tune.json", json.dumps(summary, indent=2, default=str).encode())
     from platoonlab.report.analysis_pages import write_tune_page
 
     best = folder / "best.toml"
-    write_tune_page(folder, json.loads(json.dumps(summary, default=str)), df, folder / "objective.png",
-                    best.read_text() if best.is_file() else None)  # fmt: skip
+    write_tune_page(
+        folder,
+        json.loads(json.dumps(summary, default=str)),
+        df,
+        folder / "objective.png",
+        best.read_text() if best.is_file() else None,
+    )

@@ -27,19 +27,32 @@ _ALPHA = (0.1, 20.0, True)
 #: Default search space per controller type (user-settable with ``--param``).
 DEFAULT_SPACES: dict[str, dict[str, Range]] = {
     "proposed_asmc": {
-        "phi_v": (0.05, 5.0, True), "phi_w": (0.01, 2.0, True),
-        "lambda_v": (0.3, 30.0, True), "lambda_w": (0.1, 20.0, True),
-        "alpha_v0": _ALPHA, "alpha_v1": _ALPHA, "alpha_w2": _ALPHA,
-        "alpha_w0": _ALPHA, "alpha_w1": _ALPHA, "alpha_v2": _ALPHA,
+        "phi_v": (0.05, 5.0, True),
+        "phi_w": (0.01, 2.0, True),
+        "lambda_v": (0.3, 30.0, True),
+        "lambda_w": (0.1, 20.0, True),
+        "alpha_v0": _ALPHA,
+        "alpha_v1": _ALPHA,
+        "alpha_w2": _ALPHA,
+        "alpha_w0": _ALPHA,
+        "alpha_w1": _ALPHA,
+        "alpha_v2": _ALPHA,
     },
     "standard_asmc": {
-        "phi_v": (0.05, 5.0, True), "phi_w": (0.01, 2.0, True),
-        "lambda_v": (0.3, 30.0, True), "lambda_w": (0.1, 20.0, True),
-        "alpha_v": _ALPHA, "alpha_w": _ALPHA,
+        "phi_v": (0.05, 5.0, True),
+        "phi_w": (0.01, 2.0, True),
+        "lambda_v": (0.3, 30.0, True),
+        "lambda_w": (0.1, 20.0, True),
+        "alpha_v": _ALPHA,
+        "alpha_w": _ALPHA,
     },
-    "pid": {"kp_v": (0.1, 100.0, True), "ki_v": (0.01, 50.0, True),
-            "kp_w": (0.01, 20.0, True), "ki_w": (0.01, 10.0, True)},
-}  # fmt: skip
+    "pid": {
+        "kp_v": (0.1, 100.0, True),
+        "ki_v": (0.01, 50.0, True),
+        "kp_w": (0.01, 20.0, True),
+        "ki_w": (0.01, 10.0, True),
+    },
+}
 _EXCLUDED = {"gain_floor"}
 
 
@@ -210,6 +223,12 @@ def with_params(kind: str, config: dict[str, Any], params: dict[str, float]) -> 
 
 
 __all__ = [
-    "DEFAULT_SPACES", "Range", "build_space", "config_value", "default_space", "parse_param",
-    "tunable_names", "with_params",
-]  # fmt: skip
+    "DEFAULT_SPACES",
+    "Range",
+    "build_space",
+    "config_value",
+    "default_space",
+    "parse_param",
+    "tunable_names",
+    "with_params",
+]

@@ -162,10 +162,12 @@ def headline(metrics: dict[str, Any]) -> dict[str, float]:
         return float(sum(r[key] for r in rows) / len(rows)) if rows else 0.0
 
     return {
-        "rms_x": mean(robots, "rms_x"), "rms_y": mean(robots, "rms_y"),
-        "rms_gap": mean(pairs, "rms_gap"), "chattering": mean(robots, "chattering"),
+        "rms_x": mean(robots, "rms_x"),
+        "rms_y": mean(robots, "rms_y"),
+        "rms_gap": mean(pairs, "rms_gap"),
+        "chattering": mean(robots, "chattering"),
         "effort": mean(robots, "effort"),
-    }  # fmt: skip
+    }
 
 
 def objective(head: dict[str, float], weights: dict[str, float], diverged: bool = False) -> float:
@@ -187,8 +189,9 @@ def objective(head: dict[str, float], weights: dict[str, float], diverged: bool 
     if diverged:
         return DIVERGED_PENALTY
     tracking = 0.5 * (head["rms_x"] + head["rms_y"])
-    return float(weights["tracking"] * tracking + weights["gap"] * head["rms_gap"]
-                 + weights["effort"] * head["effort"])  # fmt: skip
+    return float(
+        weights["tracking"] * tracking + weights["gap"] * head["rms_gap"] + weights["effort"] * head["effort"]
+    )
 
 
 def sweep_variants(path: Path) -> list[tuple[str, dict[str, Any]]]:

@@ -70,7 +70,6 @@ def _root(
         os.environ[budget.RUNS_ENV] = str(max_runs)
 
 
-
 core.register(app)
 compare_cmds.register(app)
 mujoco_cmds.register(app)

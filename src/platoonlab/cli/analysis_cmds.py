@@ -57,8 +57,11 @@ def register(app: typer.Typer) -> None:
             world, results = bounds.check_run(run_dir, controller)
             out = bounds_report.write_bounds(run_dir, world, results, plots=plots, out=out)
         src = "the scenario's [uncertainty]" if world.scenario.uncertainty else "the paper's default set"
-        print_frame(bounds_report.bounds_frame(results), f"Bound check, a-priori K* from {src}",
-                    styles={"hold": "green", "violated": "bold red", "NO": "bold red"})  # fmt: skip
+        print_frame(
+            bounds_report.bounds_frame(results),
+            f"Bound check, a-priori K* from {src}",
+            styles={"hold": "green", "violated": "bold red", "NO": "bold red"},
+        )
         for cc in results:
             for note in cc.notes:
                 console.print(f"[dim]{cc.controller}: {note}[/]", soft_wrap=True)
@@ -94,14 +97,22 @@ def register(app: typer.Typer) -> None:
             with status(f"running the ablation of {name} on {world.scenario.name}…"):
                 table = ablation.run_ablation(world, name)
             folder = ablation.write_ablation(
-                table, target,
-                {"scenario": world.scenario.name, "controller": name,
-                 "duration_s": world.scenario.timing.duration},
-            )  # fmt: skip
-        short = table.rename(columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter",
-                                      "diverged": "div"})  # fmt: skip
-        print_frame(short, f"Ablation of {name} on {world.scenario.name} "
-                     "(means over robots / pairs; RMS in m, chattering N·m/s, effort N·m)")  # fmt: skip
+                table,
+                target,
+                {
+                    "scenario": world.scenario.name,
+                    "controller": name,
+                    "duration_s": world.scenario.timing.duration,
+                },
+            )
+        short = table.rename(
+            columns={"controller": "ctrl", "rms_gap": "gap", "chattering": "chatter", "diverged": "div"}
+        )
+        print_frame(
+            short,
+            f"Ablation of {name} on {world.scenario.name} "
+            "(means over robots / pairs; RMS in m, chattering N·m/s, effort N·m)",
+        )
         console.print(f"wrote {folder}/ (ablation.csv, ablation.json)")
 
     @app.command("tune")
@@ -133,8 +144,10 @@ def register(app: typer.Typer) -> None:
         ] = None,
         seed: Annotated[int, typer.Option("--seed", help="TPE seed.")] = 0,
         batch: Annotated[int, typer.Option("--batch", help="Trials evaluated per round.")] = 4,
-        force: Annotated[bool, typer.Option(
-            "--force", help="Replace an existing --study folder that platoonlab did not write.")] = False,
+        force: Annotated[
+            bool,
+            typer.Option("--force", help="Replace an existing --study folder that platoonlab did not write."),
+        ] = False,
     ) -> None:
         r"""Tune a controller's gains with Optuna (TPE); resumable SQLite study.
 
@@ -166,14 +179,25 @@ def register(app: typer.Typer) -> None:
             try:
                 with TrialProgress(f"tuning {name} on {scen.name}", trials) as bar:
                     res = tuning.tune(
-                        scen.model_dump(mode="json"), name, trials, folder=folder, params=param,
-                        weights=w, variants=var_list, executor=executor, seed=seed, batch=batch,
-                        base_dir=base, on_batch=bar.update,
-                    )  # fmt: skip
+                        scen.model_dump(mode="json"),
+                        name,
+                        trials,
+                        folder=folder,
+                        params=param,
+                        weights=w,
+                        variants=var_list,
+                        executor=executor,
+                        seed=seed,
+                        batch=batch,
+                        base_dir=base,
+                        on_batch=bar.update,
+                    )
             finally:
                 executor.close()
-        console.print(f"objective: best {res.best_value:.6g}, starting gains {res.start_value:.6g} "
-                      f"({res.n_trials} trials in the study, {res.new_trials} new)")  # fmt: skip
+        console.print(
+            f"objective: best {res.best_value:.6g}, starting gains {res.start_value:.6g} "
+            f"({res.n_trials} trials in the study, {res.new_trials} new)"
+        )
         console.print(res.snippet, markup=False, soft_wrap=True)
         console.print(f"wrote {folder}/ (best.toml, study.db, objective.png, trials.csv)")
         exit_if_diverged(res.diverged_trials, res.n_trials, "trials")

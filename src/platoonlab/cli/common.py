@@ -34,16 +34,21 @@ OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder.")]
 ForceOpt = Annotated[
     bool, typer.Option("--force", help="Replace an existing --out folder that platoonlab did not write.")
 ]
-ControllersOpt = Annotated[
-    list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")
-]
+ControllersOpt = Annotated[list[str] | None, typer.Option("--controller", "-c", help="Controller(s) to run.")]
 EnsembleOpt = Annotated[
     int | None,
-    typer.Option("--ensemble", min=1, max=4096, help=(
-        "Replicas N of the scenario (its ensemble table says what differs; default: starts moved "
-        "by 5 mm, own noise seeds); tables as mean with a confidence interval, claims as paired "
-        "comparisons. Default: the scenario's ensemble.size, 1 without one.")),
-]  # fmt: skip
+    typer.Option(
+        "--ensemble",
+        min=1,
+        max=4096,
+        help=(
+            "Replicas N of the scenario (its ensemble table says what differs; default: starts moved "
+            "by 5 mm, own noise seeds); tables as mean with a confidence interval, claims as paired "
+            "comparisons. Default: the scenario's ensemble.size, 1 without one."
+        ),
+    ),
+]
+
 
 #: Options of every command that writes figures (names shared by all of them).
 class FigureFormat(enum.StrEnum):
@@ -68,9 +73,11 @@ class FigureFormat(enum.StrEnum):
 
 
 FigureFormatOpt = Annotated[
-    FigureFormat, typer.Option("--figure-format", help="File format of the figures (a PDF gets a PNG"
-                               " beside it for the HTML report).")
-]  # fmt: skip
+    FigureFormat,
+    typer.Option(
+        "--figure-format", help="File format of the figures (a PDF gets a PNG beside it for the HTML report)."
+    ),
+]
 DpiOpt = Annotated[
     float | None,
     typer.Option("--dpi", min=20, max=1200, help="Raster resolution, dots per inch (default 150)."),
@@ -201,8 +208,9 @@ def status(message: str) -> Iterator[Callable[[str], None]]:
         yield line
 
 
-def print_frame(df: pd.DataFrame, title: str, *, digits: int = 4,
-                styles: dict[str, str] | None = None) -> None:  # fmt: skip
+def print_frame(
+    df: pd.DataFrame, title: str, *, digits: int = 4, styles: dict[str, str] | None = None
+) -> None:
     """Print a table that stays readable at any width.
 
     On a terminal a rich table whose cells wrap (never cut to "…"); otherwise the
@@ -239,14 +247,21 @@ def print_frame(df: pd.DataFrame, title: str, *, digits: int = 4,
         t.add_row(*[f"[{styles[c]}]{c}[/]" if styles and c in styles else c for c in cells])
     console.print(t)
 
+
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 #: check-bounds: a hypothesis or the conclusion of the paper's theorem fails on the run.
 EXIT_BOUNDS_VIOLATED = 4
 
 
-def _show_note(message: Warning | str, category: type[Warning], filename: str, lineno: int,
-               file: object = None, line: str | None = None) -> None:  # fmt: skip
+def _show_note(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: object = None,
+    line: str | None = None,
+) -> None:
     if issubclass(category, PlatoonlabNote):
         err_console.print(f"[yellow]note:[/] {escape(str(message))}", soft_wrap=True)
     else:

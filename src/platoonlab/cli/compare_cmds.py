@@ -32,7 +32,7 @@ from platoonlab.cli.common import (
     out_dir,
     print_frame,
     status,
-)  # fmt: skip
+)
 from platoonlab.cli.engine_choice import EnginesOpt, choose_engines
 from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.engine import get_engine
@@ -59,9 +59,11 @@ def _json_safe(obj: Any) -> Any:
 
 
 def run_engines(
-    world: CompiledScenario, controllers: list[str], engines: Sequence[str],
+    world: CompiledScenario,
+    controllers: list[str],
+    engines: Sequence[str],
     update: Callable[[str], None] | None = None,
-) -> tuple[dict[tuple[str, str], RunResult], dict[tuple[str, str], dict[str, Any]]]:  # fmt: skip
+) -> tuple[dict[tuple[str, str], RunResult], dict[tuple[str, str], dict[str, Any]]]:
     """Run each controller on each engine; a diverged run keeps its samples up to then.
 
     Parameters
@@ -105,16 +107,24 @@ def run_engines(
                 raise err
             wall = time.perf_counter() - t0
             results[(eng, c)] = res
-            info[(eng, c)] = {"wall_s": wall, "simulated_s": float(res.t[-1]),
-                              "real_time_factor": float(res.t[-1]) / wall if wall > 0 else None,
-                              "diverged": diverged,
-                              "diverged_at_s": None if err is None else float(err.time)}  # fmt: skip
+            info[(eng, c)] = {
+                "wall_s": wall,
+                "simulated_s": float(res.t[-1]),
+                "real_time_factor": float(res.t[-1]) / wall if wall > 0 else None,
+                "diverged": diverged,
+                "diverged_at_s": None if err is None else float(err.time),
+            }
     return results, info
 
 
-def engine_answers(world: CompiledScenario, names: list[str], results: dict[tuple[str, str], RunResult],
-                   info: dict[tuple[str, str], dict[str, Any]], ensemble: int | None,
-                   update: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
+def engine_answers(
+    world: CompiledScenario,
+    names: list[str],
+    results: dict[tuple[str, str], RunResult],
+    info: dict[tuple[str, str], dict[str, Any]],
+    ensemble: int | None,
+    update: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
     """The sensitivity probe, replicas and claims of each engine's runs (docs/model.md §12).
 
     Parameters
@@ -139,8 +149,13 @@ def engine_answers(world: CompiledScenario, names: list[str], results: dict[tupl
 
     out = {}
     for eng in dict.fromkeys(e for e, _ in results):
-        records = {c: {"status": "diverged" if info[(eng, c)]["diverged"] else "completed",
-                       "time_s": info[(eng, c)]["diverged_at_s"]} for c in names}  # fmt: skip
+        records = {
+            c: {
+                "status": "diverged" if info[(eng, c)]["diverged"] else "completed",
+                "time_s": info[(eng, c)]["diverged_at_s"],
+            }
+            for c in names
+        }
         out[eng] = study(world, {c: results[(eng, c)] for c in names}, records, eng, ensemble, update)
     return out
 
@@ -185,7 +200,9 @@ def _notes(world: CompiledScenario, engines: list[str], skipped: list[str], warn
     mism = lateral_mu_mismatch(world)
     lateral = "lateral friction equals the tile's μ" + (
         f"; it differs from arena.lateral_mu = {world.scenario.arena.lateral_mu:g} on: {', '.join(mism)}."
-        if mism else ".")  # fmt: skip
+        if mism
+        else "."
+    )
     return [
         f"Scenario {world.scenario.name}; the embedded engine is the paper's model (docs/model.md),"
         f" {engine_words(touching, ' and ')} add contact physics (docs/model.md §10.5, §10.6).",
@@ -198,9 +215,16 @@ def _notes(world: CompiledScenario, engines: list[str], skipped: list[str], warn
     ]
 
 
-def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figure_format: str = "png",
-                    dpi: float | None = None, ensemble: int | None = None,
-                    engines: str | Sequence[str] | None = None) -> dict[str, Any]:  # fmt: skip
+def compare_engines(
+    spec: str,
+    controllers: list[str] | None,
+    out: Path,
+    *,
+    figure_format: str = "png",
+    dpi: float | None = None,
+    ensemble: int | None = None,
+    engines: str | Sequence[str] | None = None,
+) -> dict[str, Any]:
     """Run a scenario on two or three engines and write the sim-to-sim report to ``out``.
 
     Prints each engine's verdict, Tables I and II (and their ensemble means with
@@ -259,23 +283,40 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
     for line in cmp["warnings"]:
         console.print(line, style="yellow", markup=False, soft_wrap=True, highlight=False)
     marked = {col: f"{col} [{flag}]" for col, flag in flags.items()}
-    print_frame(tables["table1_tracking"].rename(columns=marked),
-                f"Table I — RMS tracking error (m), {words}")
-    print_frame(tables["table2_gap"].rename(columns=marked),
-                f"Table II — RMS gap error along the path (m), {words}")
+    print_frame(
+        tables["table1_tracking"].rename(columns=marked), f"Table I — RMS tracking error (m), {words}"
+    )
+    print_frame(
+        tables["table2_gap"].rename(columns=marked), f"Table II — RMS gap error along the path (m), {words}"
+    )
     spread = ensemble_tables(answers, list(tables))
     for key, df in spread.items():
-        print_frame(df, f"{'Table I' if key == 'table1_tracking' else 'Table II'} over the ensemble,"
-                        " mean ± half-width (m)")  # fmt: skip
-    short = {"controller": "ctrl", "lateral_slip_rms": "lat rms", "lateral_slip_max": "lat max",
-             "wheel_slip_rms": "wheel rms", "wheel_slip_max": "wheel max", "pitch_max_deg": "pitch max",
-             "bump_speed_transient": "bump |v-v_c|", "bump_lift_max": "bump lift",
-             "lost_at_s": "lost at", "flipped_at_s": "flipped at"}  # fmt: skip
+        print_frame(
+            df,
+            f"{'Table I' if key == 'table1_tracking' else 'Table II'} over the ensemble,"
+            " mean ± half-width (m)",
+        )
+    short = {
+        "controller": "ctrl",
+        "lateral_slip_rms": "lat rms",
+        "lateral_slip_max": "lat max",
+        "wheel_slip_rms": "wheel rms",
+        "wheel_slip_max": "wheel max",
+        "pitch_max_deg": "pitch max",
+        "bump_speed_transient": "bump |v-v_c|",
+        "bump_lift_max": "bump lift",
+        "lost_at_s": "lost at",
+        "flipped_at_s": "flipped at",
+    }
     touching = engine_words([e for e in engines if e in CONTACT_ENGINES], " and ")
-    print_frame(contact.rename(columns=short), f"{touching} contact physics: slip (m/s), pitch (deg), bump"
-                " transient |v − v_c| (m/s), bump lift (m), times (s)")  # fmt: skip
-    info_rows = [dict(engine=e, controller=c, **v, status=cmp["status"][(e, c)])
-                 for (e, c), v in info.items()]  # fmt: skip
+    print_frame(
+        contact.rename(columns=short),
+        f"{touching} contact physics: slip (m/s), pitch (deg), bump"
+        " transient |v − v_c| (m/s), bump lift (m), times (s)",
+    )
+    info_rows = [
+        dict(engine=e, controller=c, **v, status=cmp["status"][(e, c)]) for (e, c), v in info.items()
+    ]
     notes = _notes(world, engines, skipped, cmp["warnings"])
     report = {
         "scenario": world.scenario.name,
@@ -300,21 +341,34 @@ def compare_engines(spec: str, controllers: list[str] | None, out: Path, *, figu
             if st.config.size > 1:
                 st.values_table().to_csv(tmp / f"ensemble_values_{eng}.csv", index=False)
         # The series of every run, a diverged one up to its divergence.
-        pd.concat([r.to_frame().assign(engine=e) for (e, _), r in results.items()],
-                  ignore_index=True).to_parquet(tmp / "timeseries.parquet", index=False)  # fmt: skip
+        pd.concat(
+            [r.to_frame().assign(engine=e) for (e, _), r in results.items()], ignore_index=True
+        ).to_parquet(tmp / "timeseries.parquet", index=False)
         pd.DataFrame(info_rows).to_csv(tmp / "runs.csv", index=False)
-        figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format,
-                                        dpi=dpi)  # fmt: skip
+        figs = write_comparison_figures(world, results, names, tmp / "figures", fmt=figure_format, dpi=dpi)
         title = ("DIVERGED — " if report["status"] == "diverged" else "") + f"{world.scenario.name}: {words}"
-        write_comparison_page(tmp / "report.html", title, tables,
-                              contact, runs, figs, notes,
-                              {"scenario": world.scenario.name, "engines": engine_words(engines, ", "),
-                               "controllers": ", ".join(names)},
-                              flags=flags, stopped=cmp["stopped"], headline=cmp["headline"],
-                              lead=[verdict_section(st.as_dict(), claims[eng],
-                                                    f"Verdict on {ENGINE_LABELS.get(eng, eng)}")
-                                    for eng, st in answers.items()],
-                              spread=spread)  # fmt: skip
+        write_comparison_page(
+            tmp / "report.html",
+            title,
+            tables,
+            contact,
+            runs,
+            figs,
+            notes,
+            {
+                "scenario": world.scenario.name,
+                "engines": engine_words(engines, ", "),
+                "controllers": ", ".join(names),
+            },
+            flags=flags,
+            stopped=cmp["stopped"],
+            headline=cmp["headline"],
+            lead=[
+                verdict_section(st.as_dict(), claims[eng], f"Verdict on {ENGINE_LABELS.get(eng, eng)}")
+                for eng, st in answers.items()
+            ],
+            spread=spread,
+        )
     console.print(f"wrote {out}/ (compare.json, tables CSV, figures, report.html)")
     return report
 
@@ -349,7 +403,14 @@ def register(app: typer.Typer) -> None:
         name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
         target = out_dir(out, f"{name}-compare")
         with claim_output(target, force=force):
-            report = compare_engines(scenario, controller, target, figure_format=figure_format, dpi=dpi,
-                                     ensemble=ensemble, engines=engines)  # fmt: skip
+            report = compare_engines(
+                scenario,
+                controller,
+                target,
+                figure_format=figure_format,
+                dpi=dpi,
+                ensemble=ensemble,
+                engines=engines,
+            )
         runs = report["runs"]
         exit_if_diverged(sum(1 for r in runs if r["diverged"]), len(runs))

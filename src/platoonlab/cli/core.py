@@ -25,7 +25,7 @@ from platoonlab.cli.common import (
     load_world,
     out_dir,
     status,
-)  # fmt: skip
+)
 from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output
@@ -44,8 +44,10 @@ def _views(df: pd.DataFrame, steady_after: float) -> list[tuple[str, pd.DataFram
     ours = [c for c in df.columns if c not in keys + paper and "(line)" not in c]
     whole = [c for c in ours if not c.endswith(" steady")]
     steady = {c: c[: -len(" steady")] for c in ours if c.endswith(" steady")}
-    return [("whole run", df[keys + whole + paper]),
-            (f"steady, t ≥ {steady_after:g} s", df[keys + list(steady) + paper].rename(columns=steady))]
+    return [
+        ("whole run", df[keys + whole + paper]),
+        (f"steady, t ≥ {steady_after:g} s", df[keys + list(steady) + paper].rename(columns=steady)),
+    ]
 
 
 def _print_ensemble_tables(exp: Experiment) -> None:
@@ -54,19 +56,27 @@ def _print_ensemble_tables(exp: Experiment) -> None:
 
     n = exp.metrics["ensemble"]["size"]
     steady_after = exp.world.scenario.timing.steady_after
-    for key, title in (("table1_tracking", "Table I — RMS tracking error (m)"),
-                       ("table2_gap", "Table II — RMS gap error (m)")):  # fmt: skip
+    for key, title in (
+        ("table1_tracking", "Table I — RMS tracking error (m)"),
+        ("table2_gap", "Table II — RMS gap error (m)"),
+    ):
         for window, words in (("whole", "whole run"), ("steady", f"steady, t ≥ {steady_after:g} s")):
             df = ensemble_display(exp.tables["ensemble_values"], key, digits=3, hw_digits=1, window=window)
-            t = Table(title=f"{title}, {words}, mean ± CI half-width over {n} replicas", title_justify="left",
-                      box=box.SIMPLE_HEAD, padding=(0, 1))  # fmt: skip
+            t = Table(
+                title=f"{title}, {words}, mean ± CI half-width over {n} replicas",
+                title_justify="left",
+                box=box.SIMPLE_HEAD,
+                padding=(0, 1),
+            )
             for col in df.columns:
                 t.add_column(_short(col), justify="left" if col in ("row", "quantity") else "right")
             for _, row in df.iterrows():
                 t.add_row(*[_cell(v) for v in row])
             console.print(t)
-    console.print("[dim]The nominal run's tables (replica 0): table1_tracking.csv, table2_gap.csv; every "
-                  "value with its interval: ensemble_values.csv.[/]")  # fmt: skip
+    console.print(
+        "[dim]The nominal run's tables (replica 0): table1_tracking.csv, table2_gap.csv; every "
+        "value with its interval: ensemble_values.csv.[/]"
+    )
 
 
 def _print_tables(exp: Experiment) -> None:
@@ -74,25 +84,32 @@ def _print_tables(exp: Experiment) -> None:
         _print_ensemble_tables(exp)
         return
     steady_after = exp.world.scenario.timing.steady_after
-    for key, title in (("table1_tracking", "Table I — RMS tracking error (m)"),
-                       ("table2_gap", "Table II — RMS gap error along the path (m)")):  # fmt: skip
+    for key, title in (
+        ("table1_tracking", "Table I — RMS tracking error (m)"),
+        ("table2_gap", "Table II — RMS gap error along the path (m)"),
+    ):
         # The paper's layout; the straight-line gap columns are in table2_gap.csv.
         for view, df in _views(exp.tables[key], steady_after):
-            t = Table(title=f"{title}, {view}", title_justify="left", box=box.SIMPLE_HEAD,
-                      padding=(0, 1))
+            t = Table(title=f"{title}, {view}", title_justify="left", box=box.SIMPLE_HEAD, padding=(0, 1))
             for col in df.columns:
                 text = not pd.api.types.is_numeric_dtype(df[col])
-                t.add_column(_short(col), justify="left" if text else "right", no_wrap=True,
-                             style="dim" if col.startswith("paper") else None)  # fmt: skip
+                t.add_column(
+                    _short(col),
+                    justify="left" if text else "right",
+                    no_wrap=True,
+                    style="dim" if col.startswith("paper") else None,
+                )
             for _, row in df.iterrows():
                 t.add_row(*[_cell(v) for v in row])
             console.print(t)
     if any(col.startswith("paper") for col in exp.tables["table1_tracking"].columns):
-        console.print("[dim]paper columns: the paper's Gazebo results (one number per row, over its "
-                      "whole run), for reference. proposed/standard < 1: the proposed law is "
-                      "better; the last row of Table II (r2-r3 / r1-r2) is the growth from the "
-                      "first pair to the last. All columns: table1_tracking.csv, "
-                      "table2_gap.csv.[/]")  # fmt: skip
+        console.print(
+            "[dim]paper columns: the paper's Gazebo results (one number per row, over its "
+            "whole run), for reference. proposed/standard < 1: the proposed law is "
+            "better; the last row of Table II (r2-r3 / r1-r2) is the growth from the "
+            "first pair to the last. All columns: table1_tracking.csv, "
+            "table2_gap.csv.[/]"
+        )
 
 
 def _short(name: str) -> str:
@@ -108,17 +125,28 @@ def _cell(v: object) -> str:
     return str(v).replace("robot", "r")
 
 
-def _experiment(spec: str, controllers: list[str] | None, engine: str, out: Path, figures: bool,
-                force: bool = False, figure_format: str = "png",
-                dpi: float | None = None, ensemble: int | None = None) -> Experiment:  # fmt: skip
+def _experiment(
+    spec: str,
+    controllers: list[str] | None,
+    engine: str,
+    out: Path,
+    figures: bool,
+    force: bool = False,
+    figure_format: str = "png",
+    dpi: float | None = None,
+    ensemble: int | None = None,
+) -> Experiment:
     world = load_world(spec)
     t0 = time.perf_counter()
     with claim_output(out, force=force), status(f"running {world.scenario.name} ({engine})…") as update:
         exp = run_experiment(
-            world, controllers, engine=engine,
+            world,
+            controllers,
+            engine=engine,
             progress=lambda n: update(f"running {world.scenario.name} with {n} ({engine})"),
-            ensemble=ensemble, detail=update,
-        )  # fmt: skip
+            ensemble=ensemble,
+            detail=update,
+        )
         update("writing outputs…")
         print_verdict(exp.tables["claims"], exp.metrics)
         _print_tables(exp)
@@ -152,8 +180,9 @@ def register(app: typer.Typer) -> None:
         ensemble: EnsembleOpt = None,
     ) -> None:
         """Run the paper's experiment with both controllers: the claims' verdicts, Tables I and II."""
-        _experiment("paper", None, engine, out_dir(out, "paper"), figures, force, figure_format, dpi,
-                    ensemble)  # fmt: skip
+        _experiment(
+            "paper", None, engine, out_dir(out, "paper"), figures, force, figure_format, dpi, ensemble
+        )
 
     @app.command("run")
     def run_cmd(
@@ -171,8 +200,9 @@ def register(app: typer.Typer) -> None:
         name = Path(scenario).stem if scenario.endswith(".toml") else Path(scenario).name
         if out is None and not NAME_RE.fullmatch(name):
             raise ScenarioError(f"--out: needed, {shorten(name)} does not make a folder name")
-        _experiment(scenario, controller, engine, out_dir(out, name), figures, force, figure_format, dpi,
-                    ensemble)  # fmt: skip
+        _experiment(
+            scenario, controller, engine, out_dir(out, name), figures, force, figure_format, dpi, ensemble
+        )
 
     scen = typer.Typer(help="Built-in scenarios.", no_args_is_help=True)
     app.add_typer(scen, name="scenario")
@@ -196,14 +226,20 @@ def register(app: typer.Typer) -> None:
         from platoonlab.scenario.uncertainty import UncertaintySet
 
         sc = builtin(name)
-        sc = sc.model_copy(update={"uncertainty": sc.uncertainty or UncertaintySet(),
-                                   "ensemble": sc.ensemble or EnsembleConfig(),
-                                   "actuation": sc.actuation or Actuation()})  # fmt: skip
+        sc = sc.model_copy(
+            update={
+                "uncertainty": sc.uncertainty or UncertaintySet(),
+                "ensemble": sc.ensemble or EnsembleConfig(),
+                "actuation": sc.actuation or Actuation(),
+            }
+        )
         text = to_toml(sc)
         if sc.sensing is None or sc.sensing.rate is None or sc.sensing.odometry is None:
             # Off by default and without a TOML value for "off": shown as comments (docs/model.md §5.5).
-            text += ("\n# [sensing] rate = 30.0            # Hz: refresh the measurement every"
-                     " round(1/(rate·T_c)) periods\n# [sensing.odometry]               # dead reckoning"
-                     " from the wheel encoders\n# right_radius_error = 0.0\n# left_radius_error = 0.0\n"
-                     "# track_error = 0.0\n")  # fmt: skip
+            text += (
+                "\n# [sensing] rate = 30.0            # Hz: refresh the measurement every"
+                " round(1/(rate·T_c)) periods\n# [sensing.odometry]               # dead reckoning"
+                " from the wheel encoders\n# right_radius_error = 0.0\n# left_radius_error = 0.0\n"
+                "# track_error = 0.0\n"
+            )
         console.print(text, markup=False, soft_wrap=True)

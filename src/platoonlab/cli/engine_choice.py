@@ -11,9 +11,14 @@ from platoonlab.engine import get_engine
 from platoonlab.errors import MissingExtra, ScenarioError
 from platoonlab.metrics.engines import CONTACT_ENGINES, ENGINES
 
-EnginesOpt = Annotated[str | None, typer.Option(
-    "--engines", help="Engines to compare, comma-separated: embedded, mujoco, dart (default: embedded"
-    " and every installed contact engine).")]  # fmt: skip
+EnginesOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--engines",
+        help="Engines to compare, comma-separated: embedded, mujoco, dart (default: embedded"
+        " and every installed contact engine).",
+    ),
+]
 
 
 def choose_engines(requested: str | Sequence[str] | None) -> tuple[list[str], list[str]]:
@@ -46,14 +51,17 @@ def choose_engines(requested: str | Sequence[str] | None) -> tuple[list[str], li
             try:
                 get_engine(eng)
             except MissingExtra as exc:
-                skipped.append(f"{eng}: not installed ({exc.package!r} is missing: pip install"
-                               f" 'platoonlab[{exc.extra}]'), left out of the comparison")  # fmt: skip
+                skipped.append(
+                    f"{eng}: not installed ({exc.package!r} is missing: pip install"
+                    f" 'platoonlab[{exc.extra}]'), left out of the comparison"
+                )
             else:
                 engines.append(eng)
         if len(engines) < 2:
             hints = " or ".join(f"'platoonlab[{e}]'" for e in CONTACT_ENGINES)
-            raise ScenarioError(f"--engines: no contact engine is installed to compare with:"
-                                f" pip install {hints}")
+            raise ScenarioError(
+                f"--engines: no contact engine is installed to compare with: pip install {hints}"
+            )
         return engines, skipped
     names = [n.strip() for n in requested.split(",")] if isinstance(requested, str) else list(requested)
     for n in names:
@@ -69,6 +77,8 @@ def choose_engines(requested: str | Sequence[str] | None) -> tuple[list[str], li
         try:
             get_engine(n)
         except MissingExtra as exc:
-            raise ScenarioError(f"--engines: {n} needs the package {exc.package!r}, which is not installed:"
-                                f" pip install 'platoonlab[{exc.extra}]'") from None  # fmt: skip
+            raise ScenarioError(
+                f"--engines: {n} needs the package {exc.package!r}, which is not installed:"
+                f" pip install 'platoonlab[{exc.extra}]'"
+            ) from None
     return names, []

@@ -43,8 +43,9 @@ def findings(out: Path | None, quick: bool, readme: Path | None, render_only: bo
         doc = read_findings(out / JSON_NAME)
     else:
         if quick and readme is not None:
-            raise ScenarioError("--readme: a --quick run's numbers are not the findings; "
-                                "rerun without --quick")
+            raise ScenarioError(
+                "--readme: a --quick run's numbers are not the findings; rerun without --quick"
+            )
         with status("findings: rerunning every experiment the README quotes…") as update:
             doc = collect(quick=quick, say=update)
     if readme is not None and doc.get("quick"):
@@ -71,8 +72,11 @@ def register(app: typer.Typer) -> None:
     def findings_cmd(
         out: Annotated[
             Path | None,
-            typer.Option("--out", help="Folder of findings.json and findings.md (default: docs; "
-                         "results/findings-quick with --quick)."),
+            typer.Option(
+                "--out",
+                help="Folder of findings.json and findings.md (default: docs; "
+                "results/findings-quick with --quick).",
+            ),
         ] = None,
         quick: Annotated[
             bool, typer.Option("--quick", help="Smoke test: 6 s runs, 4 replicas (not the findings).")
@@ -89,5 +93,5 @@ def register(app: typer.Typer) -> None:
 
         Each number keeps the command it came from; --readme rewrites the README's
         generated blocks from the same file. About 2-3 minutes on two cores.
-        """  # fmt: skip
+        """
         findings(out, quick, readme, render_only)

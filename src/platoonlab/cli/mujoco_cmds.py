@@ -40,8 +40,16 @@ class RenderBackend(enum.StrEnum):
     matplotlib = "matplotlib"
 
 
-def render_run(run_dir: Path, video: Path, follow: str | None, fps: float, duration: float | None,
-               controller: str | None, backend: str, arena: bool = False) -> int:  # fmt: skip
+def render_run(
+    run_dir: Path,
+    video: Path,
+    follow: str | None,
+    fps: float,
+    duration: float | None,
+    controller: str | None,
+    backend: str,
+    arena: bool = False,
+) -> int:
     """Render RUN_DIR's recorded run to ``video``; returns the number of frames.
 
     Parameters

@@ -29,11 +29,16 @@ class TrialProgress:
         self.live = console.is_terminal and not console.quiet and VERBOSITY["level"] == 0
         self.t0 = time.perf_counter()
         self.progress = Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(),
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
             TextColumn("trial {task.completed:.0f} of {task.total:.0f}"),
-            TextColumn("best so far {task.fields[best]}"), TimeElapsedColumn(), TextColumn("ETA"),
-            TimeRemainingColumn(), console=console, disable=not self.live,
-        )  # fmt: skip
+            TextColumn("best so far {task.fields[best]}"),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=console,
+            disable=not self.live,
+        )
         self.task = self.progress.add_task(label, total=total, best="–")
 
     def __enter__(self) -> TrialProgress:

@@ -68,16 +68,29 @@ def register(app: typer.Typer) -> None:
             where = "this process (serial)"
         else:
             where = scheduler or f"a local cluster of {workers or 'one per core'} workers"
-        console.print(f"{spec.name}: {len(plan.runs)} runs ({', '.join(plan.factor_names) or 'no factors'}"
-                      f" × controllers) → {target}/ on {where}")  # fmt: skip
+        console.print(
+            f"{spec.name}: {len(plan.runs)} runs ({', '.join(plan.factor_names) or 'no factors'}"
+            f" × controllers) → {target}/ on {where}"
+        )
         with output_folder(target, force=force, kind="sweep"), SweepProgress(console, spec.name) as bar:
-            res = run_sweep(plan, target, scheduler=scheduler, workers=workers, serial=serial,
-                            batch_size=batch_size, on_start=bar.start, on_batch=bar.batch)  # fmt: skip
-        console.print(f"{res.executed_runs} runs in {res.executed_batches} batches in {res.elapsed:.1f} s"
-                      f" ({res.runs_per_s:.2f} runs/s); {res.skipped} already stored")  # fmt: skip
+            res = run_sweep(
+                plan,
+                target,
+                scheduler=scheduler,
+                workers=workers,
+                serial=serial,
+                batch_size=batch_size,
+                on_start=bar.start,
+                on_batch=bar.batch,
+            )
+        console.print(
+            f"{res.executed_runs} runs in {res.executed_batches} batches in {res.elapsed:.1f} s"
+            f" ({res.runs_per_s:.2f} runs/s); {res.skipped} already stored"
+        )
         for name in res.set_aside:
-            console.print(f"[yellow]set aside the unreadable part {name} (its runs were recomputed)[/]",
-                          soft_wrap=True)  # fmt: skip
+            console.print(
+                f"[yellow]set aside the unreadable part {name} (its runs were recomputed)[/]", soft_wrap=True
+            )
         if res.failed_batches:
             from platoonlab.sweep.runner import SweepBatchesFailed
 
@@ -106,13 +119,20 @@ def register(app: typer.Typer) -> None:
         from platoonlab.sweep.report import write_report
 
         with output_folder(out or results, force=force, kind="sweep-report"):
-            rep = write_report(results, out or results, x=x, y=y, figure_format=figure_format,
-                               dpi=DPI if dpi is None else dpi)  # fmt: skip
+            rep = write_report(
+                results,
+                out or results,
+                x=x,
+                y=y,
+                figure_format=figure_format,
+                dpi=DPI if dpi is None else dpi,
+            )
         for line in rep.lines:  # first: how many runs completed and diverged out of n, and where
             console.print(line, markup=False, soft_wrap=True)
         console.print(rep.status.drop(columns="diverged_where").to_string(), markup=False, soft_wrap=True)
         for ctrl, sub in rep.summary.groupby("controller", sort=False):
             cols = sub[["label", "n", "mean", "std", "min", "max", "worst_case"]]
-            print_frame(cols.rename(columns={"label": "metric"}),
-                        f"{ctrl}: statistics over {sub['covers'].iloc[0]}")  # fmt: skip
+            print_frame(
+                cols.rename(columns={"label": "metric"}), f"{ctrl}: statistics over {sub['covers'].iloc[0]}"
+            )
         console.print(f"wrote {rep.html} (and sweep_summary.csv, {figure_format.upper()} figures)")

@@ -21,16 +21,38 @@ import numpy as np
 from platoonlab.engine.jit import njit
 
 PROPOSED_PARAMS = (
-    "phi_v", "phi_w", "lambda_v", "lambda_w", "eps_v", "eps_w",
-    "alpha_v0", "alpha_v1", "alpha_w2", "alpha_w0", "alpha_w1", "alpha_v2",
-    "switching", "cross_adaptation", "gain_floor", "gain_ceiling",
-)  # fmt: skip
+    "phi_v",
+    "phi_w",
+    "lambda_v",
+    "lambda_w",
+    "eps_v",
+    "eps_w",
+    "alpha_v0",
+    "alpha_v1",
+    "alpha_w2",
+    "alpha_w0",
+    "alpha_w1",
+    "alpha_v2",
+    "switching",
+    "cross_adaptation",
+    "gain_floor",
+    "gain_ceiling",
+)
 PROPOSED_STATE = ("int_ev", "int_ew", "K_v0", "K_v1", "K_w2", "K_w0", "K_w1", "K_v2")
 
 STANDARD_PARAMS = (
-    "phi_v", "phi_w", "lambda_v", "lambda_w", "eps_v", "eps_w",
-    "alpha_v", "alpha_w", "switching", "gain_floor", "gain_ceiling",
-)  # fmt: skip
+    "phi_v",
+    "phi_w",
+    "lambda_v",
+    "lambda_w",
+    "eps_v",
+    "eps_w",
+    "alpha_v",
+    "alpha_w",
+    "switching",
+    "gain_floor",
+    "gain_ceiling",
+)
 STANDARD_STATE = ("int_ev", "int_ew", "K_v", "K_w")
 
 SWITCH_SAT, SWITCH_SIGN = 0, 1
@@ -93,9 +115,7 @@ def adapt(k: float, drive: float, alpha: float, dt: float, floor: float, ceiling
 
 
 @njit(cache=True)
-def proposed_asmc_law(
-    p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray
-) -> None:
+def proposed_asmc_law(p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray) -> None:
     """The proposed ASMC, paper eqs. sliding_funv, sliding_funw, force_law, torque_law,
     adaptivelaw_force and adaptivelaw_torque.
 
@@ -157,9 +177,7 @@ def proposed_asmc_law(
 
 
 @njit(cache=True)
-def standard_asmc_law(
-    p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray
-) -> None:
+def standard_asmc_law(p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray) -> None:
     """The standard ASMC baseline (docs/model.md §7.6, after Asif et al. 2014).
 
     Same sliding variables and Λ as the proposed law, one adaptive switching gain per

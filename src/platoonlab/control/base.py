@@ -235,25 +235,62 @@ class ConstantConfig(StrictModel):
 def _build_proposed(name: str, c: ProposedASMCConfig) -> DynamicController:
     sw = asmc.SWITCH_SIGN if c.switching == "sign" else asmc.SWITCH_SAT
     cross = asmc.CROSS_LYAPUNOV if c.cross_adaptation == "lyapunov" else asmc.CROSS_PAPER
-    p = [c.phi_v, c.phi_w, c.lambda_v, c.lambda_w, c.eps_v, c.eps_w, c.alpha_v0, c.alpha_v1,
-         c.alpha_w2, c.alpha_w0, c.alpha_w1, c.alpha_v2, sw, cross, c.gain_floor, c.ceiling]  # fmt: skip
+    p = [
+        c.phi_v,
+        c.phi_w,
+        c.lambda_v,
+        c.lambda_w,
+        c.eps_v,
+        c.eps_w,
+        c.alpha_v0,
+        c.alpha_v1,
+        c.alpha_w2,
+        c.alpha_w0,
+        c.alpha_w1,
+        c.alpha_v2,
+        sw,
+        cross,
+        c.gain_floor,
+        c.ceiling,
+    ]
     g = c.initial_gains
     z = [0.0, 0.0, g.K_v0, g.K_v1, g.K_w2, g.K_w0, g.K_w1, g.K_v2]
     return DynamicController(
-        name, c.type, asmc.proposed_asmc_law, np.array(p, float), np.array(z, float),
-        asmc.PROPOSED_STATE, adaptive=(2, 3, 4, 5, 6, 7),
-    )  # fmt: skip
+        name,
+        c.type,
+        asmc.proposed_asmc_law,
+        np.array(p, float),
+        np.array(z, float),
+        asmc.PROPOSED_STATE,
+        adaptive=(2, 3, 4, 5, 6, 7),
+    )
 
 
 def _build_standard(name: str, c: StandardASMCConfig) -> DynamicController:
     sw = asmc.SWITCH_SIGN if c.switching == "sign" else asmc.SWITCH_SAT
-    p = [c.phi_v, c.phi_w, c.lambda_v, c.lambda_w, c.eps_v, c.eps_w, c.alpha_v, c.alpha_w,
-         sw, c.gain_floor, c.ceiling]  # fmt: skip
+    p = [
+        c.phi_v,
+        c.phi_w,
+        c.lambda_v,
+        c.lambda_w,
+        c.eps_v,
+        c.eps_w,
+        c.alpha_v,
+        c.alpha_w,
+        sw,
+        c.gain_floor,
+        c.ceiling,
+    ]
     z = [0.0, 0.0, c.initial_gains.K_v, c.initial_gains.K_w]
     return DynamicController(
-        name, c.type, asmc.standard_asmc_law, np.array(p, float), np.array(z, float),
-        asmc.STANDARD_STATE, adaptive=(2, 3),
-    )  # fmt: skip
+        name,
+        c.type,
+        asmc.standard_asmc_law,
+        np.array(p, float),
+        np.array(z, float),
+        asmc.STANDARD_STATE,
+        adaptive=(2, 3),
+    )
 
 
 def _build_pid(name: str, c: PIDConfig) -> DynamicController:
@@ -333,16 +370,18 @@ class _Registry(dict):
         return load_plugin(kind)
 
 
-CONTROLLER_TYPES: dict[str, ControllerType] = _Registry({
-    "proposed_asmc": ControllerType(
-        ProposedASMCConfig, _build_proposed, "the paper's ASMC with six adaptive gains"
-    ),
-    "standard_asmc": ControllerType(
-        StandardASMCConfig, _build_standard, "standard ASMC, one adaptive gain per channel"
-    ),
-    "pid": ControllerType(PIDConfig, _build_pid, "PI on velocity errors (baseline)"),
-    "constant": ControllerType(ConstantConfig, _build_constant, "open-loop constant F and tau"),
-})
+CONTROLLER_TYPES: dict[str, ControllerType] = _Registry(
+    {
+        "proposed_asmc": ControllerType(
+            ProposedASMCConfig, _build_proposed, "the paper's ASMC with six adaptive gains"
+        ),
+        "standard_asmc": ControllerType(
+            StandardASMCConfig, _build_standard, "standard ASMC, one adaptive gain per channel"
+        ),
+        "pid": ControllerType(PIDConfig, _build_pid, "PI on velocity errors (baseline)"),
+        "constant": ControllerType(ConstantConfig, _build_constant, "open-loop constant F and tau"),
+    }
+)
 BUILTIN_TYPES = frozenset(CONTROLLER_TYPES)  #: the package's own types (any other is a user's)
 
 

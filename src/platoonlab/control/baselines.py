@@ -40,6 +40,7 @@ def pid_law(p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.nd
     z[0] += ev * dt
     z[1] += ew * dt
 
+
 CONSTANT_PARAMS = ("force", "torque")
 
 

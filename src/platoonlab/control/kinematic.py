@@ -75,8 +75,15 @@ def kinematic_control(
 
 @njit(cache=True)
 def velocity_inputs(
-    inp: np.ndarray, v: float, w: float, vc: float, wc: float, vc_prev: float, wc_prev: float,
-    dt: float, first: bool,
+    inp: np.ndarray,
+    v: float,
+    w: float,
+    vc: float,
+    wc: float,
+    vc_prev: float,
+    wc_prev: float,
+    dt: float,
+    first: bool,
 ) -> None:
     """The dynamic law's inputs (paper eq. err): ``e_v = v − v_c``, ``e_ω = ω − ω_c``.
 

@@ -62,8 +62,10 @@ def _entry_point(kind: str) -> str | None:
 
 def _accepted() -> str:
     builtin = sorted(k for k, v in CONTROLLER_TYPES.items() if not v.plugin)
-    return (f"accepted: {builtin}, a plugin 'package.module:Name' or an entry point of the group"
-            f" {ENTRY_POINT_GROUP}")  # fmt: skip
+    return (
+        f"accepted: {builtin}, a plugin 'package.module:Name' or an entry point of the group"
+        f" {ENTRY_POINT_GROUP}"
+    )
 
 
 def _import(module: str) -> Any:
@@ -195,8 +197,10 @@ def first_call(kind: str, law: Any, params: np.ndarray, state0: np.ndarray) -> N
         raise PluginError(f"{kind}: the law fails on a first call ({_first_line(exc)})") from None
     past = np.flatnonzero(buf[state0.size :] != _CANARY)
     if past.size:
-        raise PluginError(f"{kind}: the law writes z[{state0.size + int(past[0])}], past its state of"
-                          f" length {state0.size} (make pack() return a longer state)")  # fmt: skip
+        raise PluginError(
+            f"{kind}: the law writes z[{state0.size + int(past[0])}], past its state of"
+            f" length {state0.size} (make pack() return a longer state)"
+        )
 
 
 def _builder(kind: str, plugin: ControllerPlugin) -> Any:
@@ -231,8 +235,12 @@ def load_plugin(kind: str) -> ControllerType:
     if not isinstance(kind, str):
         raise PluginError(f"unknown {kind!r}, {_accepted()}")
     plugin = resolve(kind)
-    ctype = ControllerType(typed_config(kind, plugin.config), _builder(kind, plugin),
-                           plugin.description or f"plugin {kind}", plugin=True)  # fmt: skip
+    ctype = ControllerType(
+        typed_config(kind, plugin.config),
+        _builder(kind, plugin),
+        plugin.description or f"plugin {kind}",
+        plugin=True,
+    )
     dict.__setitem__(CONTROLLER_TYPES, kind, ctype)
     return ctype
 

@@ -74,10 +74,15 @@ class RecordedConfig(BaseModel):
             The controller's name in the scenario.
         """
         digest = self._record.get("source_sha256")
-        where = f"; the run recorded its source {self._record.get('source_file')} sha256 {digest[:12]}…" if (
-            digest) else ""  # fmt: skip
-        return ScenarioError(f"controller {name!r}: this needs its law {self.type!r}, which cannot be loaded"
-                             f" here ({self._reason}){where}")  # fmt: skip
+        where = (
+            f"; the run recorded its source {self._record.get('source_file')} sha256 {digest[:12]}…"
+            if (digest)
+            else ""
+        )
+        return ScenarioError(
+            f"controller {name!r}: this needs its law {self.type!r}, which cannot be loaded"
+            f" here ({self._reason}){where}"
+        )
 
 
 def offline(kind: str, table: dict[str, Any], reason: str, record: dict[str, Any] | None) -> RecordedConfig:
@@ -123,12 +128,16 @@ def law_records(world: Any) -> dict[str, dict[str, Any]]:
         py = getattr(c.law, "py_func", c.law)
         code = getattr(py, "__code__", None)
         out[name] = {
-            "type": c.kind, "law": f"{py.__module__}:{py.__qualname__}",
+            "type": c.kind,
+            "law": f"{py.__module__}:{py.__qualname__}",
             "source_file": Path(code.co_filename).name if code else None,
             "source_sha256": source_digest(c.law),
-            "config": cfg.model_dump(mode="json"), "params": c.params.tolist(),
-            "state0": c.state0.tolist(), "state_names": list(c.state_names), "adaptive": list(c.adaptive),
-        }  # fmt: skip
+            "config": cfg.model_dump(mode="json"),
+            "params": c.params.tolist(),
+            "state0": c.state0.tolist(),
+            "state_names": list(c.state_names),
+            "adaptive": list(c.adaptive),
+        }
     return out
 
 

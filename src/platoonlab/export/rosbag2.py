@@ -42,8 +42,17 @@ from platoonlab.export.run import RunData, derived_fields, stamp_ns, topic_name,
 ERROR_LABELS = ("e_x", "e_y", "e_theta", "e_v", "e_omega")
 #: The numbers the bag carries, in :mod:`platoonlab.columns`'s names: the error array,
 #: the commands (``cmd_vel``) and the wheels' angles, speeds and torques (``joint_states``).
-BAG_FIELDS = (*ERROR_LABELS, "v_c", "omega_c", "wheel_angle_r", "wheel_angle_l", "wheel_speed_r",
-              "wheel_speed_l", "tau_r", "tau_l")  # fmt: skip
+BAG_FIELDS = (
+    *ERROR_LABELS,
+    "v_c",
+    "omega_c",
+    "wheel_angle_r",
+    "wheel_angle_l",
+    "wheel_speed_r",
+    "wheel_speed_l",
+    "tau_r",
+    "tau_l",
+)
 #: The transforms' topic, its type, and the frame every robot's transform starts from.
 TF_TOPIC, TF_TYPE, TF_PARENT = "/tf", "tf2_msgs/msg/TFMessage", "odom"
 #: TurtleBot3's wheel joint names.
@@ -107,8 +116,9 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
 
     def transform(x: float, y: float, th: float) -> object:
         qx, qy, qz, qw = yaw_quaternion(th)
-        return Transform(translation=Vec3(x=float(x), y=float(y), z=0.0),
-                         rotation=Quat(x=qx, y=qy, z=qz, w=qw))  # fmt: skip
+        return Transform(
+            translation=Vec3(x=float(x), y=float(y), z=0.0), rotation=Quat(x=qx, y=qy, z=qz, w=qw)
+        )
 
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -133,9 +143,13 @@ def write_rosbag2(run: RunData, out: Path) -> dict[str, int]:
                     ns = stamp_ns(col["t"][k])
                     stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
                     v, w = float(col["v"][k]), float(col["omega"][k])
-                    tf_at.setdefault(ns, []).append(TfStamped(
-                        header=Header(stamp=stamp, frame_id=TF_PARENT), child_frame_id=base,
-                        transform=transform(col["x"][k], col["y"][k], col["theta"][k])))  # fmt: skip
+                    tf_at.setdefault(ns, []).append(
+                        TfStamped(
+                            header=Header(stamp=stamp, frame_id=TF_PARENT),
+                            child_frame_id=base,
+                            transform=transform(col["x"][k], col["y"][k], col["theta"][k]),
+                        )
+                    )
                     msgs = {
                         "odom": Odom(
                             header=Header(stamp=stamp, frame_id=TF_PARENT),

@@ -11,5 +11,13 @@ stability of long platoons, §9.9) and returns one JSON document;
 from platoonlab.findings.collect import EXPERIMENTS, collect, read_findings, write_findings
 from platoonlab.findings.render import BLOCKS, render_block, render_markdown, update_readme
 
-__all__ = ["BLOCKS", "EXPERIMENTS", "collect", "read_findings", "render_block", "render_markdown",
-           "update_readme", "write_findings"]  # fmt: skip
+__all__ = [
+    "BLOCKS",
+    "EXPERIMENTS",
+    "collect",
+    "read_findings",
+    "render_block",
+    "render_markdown",
+    "update_readme",
+    "write_findings",
+]

@@ -33,8 +33,9 @@ def ablation(ctx: Context) -> dict[str, Any]:
     name = _ablation.default_controller(world)
     ctx.say(f"ablate paper: {len(_ablation.variants(world, name))} variants of {name}")
     table = _ablation.run_ablation(world, name)
-    sec = source("platoonlab ablate paper", "paper", controller=name,
-                 duration_s=world.scenario.timing.duration)  # fmt: skip
+    sec = source(
+        "platoonlab ablate paper", "paper", controller=name, duration_s=world.scenario.timing.duration
+    )
     sec["rows"] = table.to_dict(orient="records")
     return clean(sec)
 
@@ -77,16 +78,25 @@ def platoons(ctx: Context) -> dict[str, Any]:
     sec["platoons"] = {}
     for key, name, ov, scheme in PLATOONS:
         world = ctx.world(name, ov)
-        entry = {**source(f"platoonlab run {name}", name, ov, duration_s=world.scenario.timing.duration),
-                 "n_robots": world.n_robots, "scheme": scheme, "controllers": {}}  # fmt: skip
+        entry = {
+            **source(f"platoonlab run {name}", name, ov, duration_s=world.scenario.timing.duration),
+            "n_robots": world.n_robots,
+            "scheme": scheme,
+            "controllers": {},
+        }
         for c in world.scenario.controllers:
             ctx.say(f"{name} ({world.n_robots} robots): running {c}")
             res, err = run_keeping_divergence(world, world.controller(c))
             ss = string_stability(summarize(res))
             gains = [f["l2_gain"] for f in ss["followers"]]
-            entry["controllers"][c] = {**divergence(err), "l2_gains": gains, "ahead": _ahead(ss, err),
-                                       "median_l2_gain": float(np.median(gains)),
-                                       "worst_l2_gain": ss["worst_l2_gain"], "growth": ss["growth"],
-                                       "verdict": ss["verdict"]}  # fmt: skip
+            entry["controllers"][c] = {
+                **divergence(err),
+                "l2_gains": gains,
+                "ahead": _ahead(ss, err),
+                "median_l2_gain": float(np.median(gains)),
+                "worst_l2_gain": ss["worst_l2_gain"],
+                "growth": ss["growth"],
+                "verdict": ss["verdict"],
+            }
         sec["platoons"][key] = entry
     return clean(sec)

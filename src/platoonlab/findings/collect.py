@@ -64,9 +64,13 @@ def check_names(names: Sequence[str] | None) -> list[str]:
     return [n for n in EXPERIMENTS if n in names]
 
 
-def collect(names: Sequence[str] | None = None, *, quick: bool = False,
-            say: Callable[[str], None] | None = None,
-            work: Path | None = None) -> dict[str, Any]:  # fmt: skip
+def collect(
+    names: Sequence[str] | None = None,
+    *,
+    quick: bool = False,
+    say: Callable[[str], None] | None = None,
+    work: Path | None = None,
+) -> dict[str, Any]:
     """Run the experiments and return the findings document.
 
     Parameters
@@ -99,16 +103,21 @@ def collect(names: Sequence[str] | None = None, *, quick: bool = False,
             sec = EXPERIMENTS[name](ctx)
             sec["wall_s"] = time.perf_counter() - t
             sections[name] = sec
-    return clean({
-        "generated_by": "platoonlab findings" + (" --quick" if quick else ""),
-        "platoonlab": __version__,
-        "date": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
-        "quick": quick,
-        "machine": {"python": platform.python_version(), "system": platform.system(),
-                    "processor": platform.machine()},
-        "runtime_s": time.perf_counter() - t0,
-        "sections": sections,
-    })  # fmt: skip
+    return clean(
+        {
+            "generated_by": "platoonlab findings" + (" --quick" if quick else ""),
+            "platoonlab": __version__,
+            "date": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
+            "quick": quick,
+            "machine": {
+                "python": platform.python_version(),
+                "system": platform.system(),
+                "processor": platform.machine(),
+            },
+            "runtime_s": time.perf_counter() - t0,
+            "sections": sections,
+        }
+    )
 
 
 def write_findings(doc: dict[str, Any], out: Path) -> tuple[Path, Path]:

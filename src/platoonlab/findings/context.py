@@ -91,8 +91,9 @@ class Context:
         return compile_scenario(validate(self.scenario_data(name, overrides), source=f"findings {name}"))
 
 
-def source(command: str, scenario: str, overrides: dict[str, Any] | None = None,
-           **extra: Any) -> dict[str, Any]:  # fmt: skip
+def source(
+    command: str, scenario: str, overrides: dict[str, Any] | None = None, **extra: Any
+) -> dict[str, Any]:
     """The head of a section: the command that reproduces it, its scenario and overrides.
 
     Parameters

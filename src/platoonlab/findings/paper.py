@@ -31,9 +31,17 @@ def _records(df: Any) -> list[dict[str, Any]]:
 
 def _claim(c: dict[str, Any]) -> dict[str, Any]:
     keep = ("mean", "low", "high", "half_width")
-    return {"claim": c["claim"], "text": c["text"], "window": c["window"], "unit": c["unit"], "n": c["n"],
-            "verdict": c["verdict"], "note": c["note"], "ratio": c["ratio"],
-            **{w: {k: c[w][k] for k in keep} for w in ("standard", "proposed", "difference")}}  # fmt: skip
+    return {
+        "claim": c["claim"],
+        "text": c["text"],
+        "window": c["window"],
+        "unit": c["unit"],
+        "n": c["n"],
+        "verdict": c["verdict"],
+        "note": c["note"],
+        "ratio": c["ratio"],
+        **{w: {k: c[w][k] for k in keep} for w in ("standard", "proposed", "difference")},
+    }
 
 
 def _timing(res: RunResult) -> list[dict[str, Any]]:
@@ -50,9 +58,15 @@ def _timing(res: RunResult) -> list[dict[str, Any]]:
     for i, name in enumerate(res.robots):
         k = int(np.argmax(pos[i]))
         total = float(np.sum(ey[i] ** 2))
-        out.append({"name": name, "max_pos": float(pos[i, k]), "t_max_pos": float(t[k]),
-                    "share_ey2_first_1s": float(np.sum(ey[i, t < 1.0] ** 2) / total),
-                    "share_ey2_first_5s": float(np.sum(ey[i, t < 5.0] ** 2) / total)})  # fmt: skip
+        out.append(
+            {
+                "name": name,
+                "max_pos": float(pos[i, k]),
+                "t_max_pos": float(t[k]),
+                "share_ey2_first_1s": float(np.sum(ey[i, t < 1.0] ** 2) / total),
+                "share_ey2_first_5s": float(np.sum(ey[i, t < 5.0] ** 2) / total),
+            }
+        )
     return out
 
 
@@ -70,10 +84,14 @@ def _regions(df: Any) -> dict[str, dict[str, dict[str, float]]]:
 def _facts(world: Any) -> dict[str, Any]:
     """The scenario's inputs the findings' sentences name (docs/model.md §11)."""
     sc = world.scenario
-    return {"speed_mps": sc.platoon.speed, "control_period_s": sc.timing.control_period,
-            "zones_mu": {z.name: z.mu for z in sc.arena.zones}, "default_mu": sc.arena.default.mu,
-            "bump_height_m": max((b.height for b in sc.arena.bumps), default=None),
-            "bump_window_m": sc.arena.bump_window}  # fmt: skip
+    return {
+        "speed_mps": sc.platoon.speed,
+        "control_period_s": sc.timing.control_period,
+        "zones_mu": {z.name: z.mu for z in sc.arena.zones},
+        "default_mu": sc.arena.default.mu,
+        "bump_height_m": max((b.height for b in sc.arena.bumps), default=None),
+        "bump_window_m": sc.arena.bump_window,
+    }
 
 
 def paper(ctx: Context) -> dict[str, Any]:
@@ -94,30 +112,45 @@ def paper(ctx: Context) -> dict[str, Any]:
     ctx.shared["paper"] = exp
     m = exp.metrics
     ens = m["ensemble"]
-    sec = source(f"platoonlab paper --ensemble {n}", "paper", duration_s=world.scenario.timing.duration,
-                 steady_after_s=world.scenario.timing.steady_after)  # fmt: skip
-    sec.update({
-        "runs": m["runs"],
-        "ensemble": {"size": ens["size"], "start_offset_m": ens["start_offset"],
-                     "confidence": ens["confidence"],
-                     "diverged": {c: r["diverged"] for c, r in ens["runs"].items()}},
-        "claims": [_claim(c) for c in m["claims"]],
-        "sensitivity": {c: {"max_relative_change": s["max_relative_change"], "sensitive": s["sensitive"]}
-                        for c, s in m["sensitivity"].items()},
-        "table1": _records(exp.tables["table1_tracking"]),
-        "table2": _records(exp.tables["table2_gap"]),
-        "zones": _regions(exp.tables["zones_summary"]),
-        "bumps": _regions(exp.tables["bumps_summary"]),
-        "robots": {c: s["robots"] for c, s in m["controllers"].items()},
-        "sliding": {c: s["sliding"]["robots"] for c, s in m["controllers"].items()},
-        "timing": {c: _timing(r) for c, r in exp.results.items()},
-        "eps": {c: {"eps_v": getattr(cfg, "eps_v", None), "eps_w": getattr(cfg, "eps_w", None)}
-                for c, cfg in world.scenario.controllers.items()},
-        "facts": _facts(world),
-        # The paper's own numbers (Gazebo), also when the tables leave them out (a cut run).
-        "paper_ref": {"table1": {f"{r}.{a}": list(v) for (r, a), v in PAPER_TABLE1.items()},
-                      "table2": {k: list(v) for k, v in PAPER_TABLE2.items()}},
-    })  # fmt: skip
+    sec = source(
+        f"platoonlab paper --ensemble {n}",
+        "paper",
+        duration_s=world.scenario.timing.duration,
+        steady_after_s=world.scenario.timing.steady_after,
+    )
+    sec.update(
+        {
+            "runs": m["runs"],
+            "ensemble": {
+                "size": ens["size"],
+                "start_offset_m": ens["start_offset"],
+                "confidence": ens["confidence"],
+                "diverged": {c: r["diverged"] for c, r in ens["runs"].items()},
+            },
+            "claims": [_claim(c) for c in m["claims"]],
+            "sensitivity": {
+                c: {"max_relative_change": s["max_relative_change"], "sensitive": s["sensitive"]}
+                for c, s in m["sensitivity"].items()
+            },
+            "table1": _records(exp.tables["table1_tracking"]),
+            "table2": _records(exp.tables["table2_gap"]),
+            "zones": _regions(exp.tables["zones_summary"]),
+            "bumps": _regions(exp.tables["bumps_summary"]),
+            "robots": {c: s["robots"] for c, s in m["controllers"].items()},
+            "sliding": {c: s["sliding"]["robots"] for c, s in m["controllers"].items()},
+            "timing": {c: _timing(r) for c, r in exp.results.items()},
+            "eps": {
+                c: {"eps_v": getattr(cfg, "eps_v", None), "eps_w": getattr(cfg, "eps_w", None)}
+                for c, cfg in world.scenario.controllers.items()
+            },
+            "facts": _facts(world),
+            # The paper's own numbers (Gazebo), also when the tables leave them out (a cut run).
+            "paper_ref": {
+                "table1": {f"{r}.{a}": list(v) for (r, a), v in PAPER_TABLE1.items()},
+                "table2": {k: list(v) for k, v in PAPER_TABLE2.items()},
+            },
+        }
+    )
     return clean(sec)
 
 
@@ -136,8 +169,10 @@ def paper_target(ctx: Context) -> dict[str, Any]:
         ctx.say(f"paper-target: running {c}")
         res, err = run_keeping_divergence(world, world.controller(c))
         s = summarize(res)
-        sec["controllers"][c] = {**divergence(err), "pairs": [{"name": p["name"], "rms_gap": p["rms_gap"]}
-                                                               for p in s["pairs"]]}  # fmt: skip
+        sec["controllers"][c] = {
+            **divergence(err),
+            "pairs": [{"name": p["name"], "rms_gap": p["rms_gap"]} for p in s["pairs"]],
+        }
     return clean(sec)
 
 
@@ -149,30 +184,48 @@ def _check(cc: ControllerCheck) -> dict[str, Any]:
         rc = max(cc.robots, key=lambda r: r.channels[ch].ratio)
         worst[ch] = {"ratio": rc.channels[ch].ratio, "robot": rc.name, "t_s": rc.channels[ch].t_worst}
     out: dict[str, Any] = {
-        "type": cc.kind, "holds": cc.holds, "worst": worst,
-        "first_violation": None if first is None else {"robot": first.robot, "t_s": first.t,
-                                                       "hypothesis": first.hypothesis, "line": first.line()},
-    }  # fmt: skip
+        "type": cc.kind,
+        "holds": cc.holds,
+        "worst": worst,
+        "first_violation": None
+        if first is None
+        else {"robot": first.robot, "t_s": first.t, "hypothesis": first.hypothesis, "line": first.line()},
+    }
     lead = cc.robots[0]
-    out["leader"] = {"K_star": lead.apriori.K, "K_v0_terms": lead.apriori.terms["K_v0"],
-                     "K_hat_max": {k: float(np.max(v)) for k, v in lead.gains.items()}}  # fmt: skip
+    out["leader"] = {
+        "K_star": lead.apriori.K,
+        "K_v0_terms": lead.apriori.terms["K_v0"],
+        "K_hat_max": {k: float(np.max(v)) for k, v in lead.gains.items()},
+    }
     # The largest adaptive gain any robot reached, against its K*.
     out["K_hat_max"] = {k: max(float(np.max(r.gains[k])) for r in cc.robots) for k in lead.gains}
     if lead.V is not None:
-        out["lyapunov"] = [{"robot": r.name, "V0": float(r.V[0]), "V_final": float(r.V[-1]),
-                            "V_max": float(np.max(r.V)), "beta": r.beta, "rho": r.rho,
-                            "rho_printed": r.printed.get("rho"),
-                            "dissipation_fails_printed": r.printed.get("dissipation_fails")}
-                           for r in cc.robots if r.V is not None]  # fmt: skip
+        out["lyapunov"] = [
+            {
+                "robot": r.name,
+                "V0": float(r.V[0]),
+                "V_final": float(r.V[-1]),
+                "V_max": float(np.max(r.V)),
+                "beta": r.beta,
+                "rho": r.rho,
+                "rho_printed": r.printed.get("rho"),
+                "dissipation_fails_printed": r.printed.get("dissipation_fails"),
+            }
+            for r in cc.robots
+            if r.V is not None
+        ]
     return out
 
 
-def _checks(world: Any, results: dict[str, RunResult],
-            errors: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
+def _checks(
+    world: Any, results: dict[str, RunResult], errors: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """The bound check of each controller's run, with how the run ended."""
     errors = errors or {}
-    return {c: {**divergence(errors.get(c)), **_check(analyse(world, c, *series_from_result(r)))}
-            for c, r in results.items()}  # fmt: skip
+    return {
+        c: {**divergence(errors.get(c)), **_check(analyse(world, c, *series_from_result(r)))}
+        for c, r in results.items()
+    }
 
 
 #: Runs outside the paper's declared set: (key, built-in, overrides, what changes).
@@ -195,17 +248,23 @@ def bounds(ctx: Context) -> dict[str, Any]:
     if exp is not None:
         results = exp.results
     else:
-        results = {c: run_keeping_divergence(world, world.controller(c))[0]
-                   for c in world.scenario.controllers}  # fmt: skip
+        results = {
+            c: run_keeping_divergence(world, world.controller(c))[0] for c in world.scenario.controllers
+        }
     ctx.say("check-bounds: paper")
-    sec = source("platoonlab paper --out results/paper && platoonlab check-bounds results/paper", "paper",
-                 duration_s=world.scenario.timing.duration)  # fmt: skip
+    sec = source(
+        "platoonlab paper --out results/paper && platoonlab check-bounds results/paper",
+        "paper",
+        duration_s=world.scenario.timing.duration,
+    )
     sec["paper"] = _checks(world, results)
     for key, name, ov, what in OUTSIDE:
         ctx.say(f"check-bounds: {name} with {what}")
         w = ctx.world(name, ov)
         runs = {c: run_keeping_divergence(w, w.controller(c)) for c in w.scenario.controllers}
-        sec[key] = {**source(f"platoonlab run {name} --out R && platoonlab check-bounds R", name, ov),
-                    "what": what, "checks": _checks(w, {c: r for c, (r, _) in runs.items()},
-                                                    {c: e for c, (_, e) in runs.items()})}  # fmt: skip
+        sec[key] = {
+            **source(f"platoonlab run {name} --out R && platoonlab check-bounds R", name, ov),
+            "what": what,
+            "checks": _checks(w, {c: r for c, (r, _) in runs.items()}, {c: e for c, (_, e) in runs.items()}),
+        }
     return clean(sec)

@@ -101,12 +101,12 @@ def steady_better(table1: Sequence[dict[str, Any]]) -> list[str]:
         Table I's rows.
     """
     names = dict.fromkeys(r["robot"] for r in table1)
-    return [n for n in names
-            if all(r["proposed/standard steady"] < 1 for r in table1 if r["robot"] == n)]  # fmt: skip
+    return [n for n in names if all(r["proposed/standard steady"] < 1 for r in table1 if r["robot"] == n)]
 
 
-def steady_rows(table1: Sequence[dict[str, Any]], pairs: Sequence[dict[str, Any]],
-                skip: Sequence[str]) -> str:  # fmt: skip
+def steady_rows(
+    table1: Sequence[dict[str, Any]], pairs: Sequence[dict[str, Any]], skip: Sequence[str]
+) -> str:
     """The steady proposed/standard ratios in words: ``robot 2 x 1.08×, y 0.96×; gap 1–2 1.02×``.
 
     Parameters
@@ -121,8 +121,9 @@ def steady_rows(table1: Sequence[dict[str, Any]], pairs: Sequence[dict[str, Any]
     out = []
     for n in dict.fromkeys(r["robot"] for r in table1):
         if n not in skip:
-            axes = [f"{r['position']} {num(r['proposed/standard steady'], 2)}×"
-                    for r in table1 if r["robot"] == n]  # fmt: skip
+            axes = [
+                f"{r['position']} {num(r['proposed/standard steady'], 2)}×" for r in table1 if r["robot"] == n
+            ]
             out.append(f"{robot(n)} {', '.join(axes)}")
     gaps = ", ".join(f"gap {pair(r['pair'])} {num(r['proposed/standard steady'], 2)}×" for r in pairs)
     return "; ".join(out + ([gaps] if gaps else []))
@@ -141,8 +142,9 @@ def _runs(values: Sequence[float], grid: Sequence[float]) -> str:
     return ", ".join(f"{v:g}" for v in vals)
 
 
-def where_grid(points: Sequence[Sequence[float]], xs: Sequence[float], ys: Sequence[float],
-               x: str, y: str, y_unit: str) -> str:  # fmt: skip
+def where_grid(
+    points: Sequence[Sequence[float]], xs: Sequence[float], ys: Sequence[float], x: str, y: str, y_unit: str
+) -> str:
     """Where on an (x, y) grid ``points`` lie, in words: ``at every μ with a payload of
     0.1–0.4 kg and at μ ≥ 0.25 without payload``.
 
@@ -173,9 +175,13 @@ def where_grid(points: Sequence[Sequence[float]], xs: Sequence[float], ys: Seque
 
 
 #: How an ablation variant reads in a sentence: factor -> format of its value.
-VARIANT_WORDS = {"control_period": "a {} control period", "initial_gains": "K̂(0) = {}",
-                 "boundary_layer": "ε = {}", "switching": "{} switching",
-                 "cross_adaptation": "the {} cross adaptation"}  # fmt: skip
+VARIANT_WORDS = {
+    "control_period": "a {} control period",
+    "initial_gains": "K̂(0) = {}",
+    "boundary_layer": "ε = {}",
+    "switching": "{} switching",
+    "cross_adaptation": "the {} cross adaptation",
+}
 
 
 def variant_words(rows: Iterable[dict[str, Any]]) -> str:
@@ -221,8 +227,21 @@ def where_periods(rows: Sequence[dict[str, Any]], controller: str) -> str:
 
 #: The functions the templates call (``{{ where_grid(...) }}``), and a few builtins.
 GLOBALS: dict[str, Any] = {
-    "pluck": pluck, "flat": flat, "dig": dig, "cells": cells, "ratio_above_one": ratio_above_one,
-    "split_growth": split_growth, "steady_better": steady_better, "steady_rows": steady_rows,
-    "where_grid": where_grid, "variant_words": variant_words, "where_periods": where_periods,
-    "rng": rng, "min": min, "max": max, "abs": abs, "all": all, "any": any,
-}  # fmt: skip
+    "pluck": pluck,
+    "flat": flat,
+    "dig": dig,
+    "cells": cells,
+    "ratio_above_one": ratio_above_one,
+    "split_growth": split_growth,
+    "steady_better": steady_better,
+    "steady_rows": steady_rows,
+    "where_grid": where_grid,
+    "variant_words": variant_words,
+    "where_periods": where_periods,
+    "rng": rng,
+    "min": min,
+    "max": max,
+    "abs": abs,
+    "all": all,
+    "any": any,
+}

@@ -53,15 +53,17 @@ def _start(mj: RunResult, emb: RunResult, world: CompiledScenario) -> dict[str, 
     v, w = emb.channel("v"), emb.channel("omega")
     need = np.hypot(np.gradient(v, te, axis=1), v * w) / g
     return {
-        "wheel_torque_at_0.2s": float(tau[0, k2]), "wheel_slip_at_0.2s": float(slip[0, k2]),
-        "wheel_slip_max": float(slip.max()), "lag_at_0.5s": float(lag[0, k5]),
+        "wheel_torque_at_0.2s": float(tau[0, k2]),
+        "wheel_slip_at_0.2s": float(slip[0, k2]),
+        "wheel_slip_max": float(slip.max()),
+        "lag_at_0.5s": float(lag[0, k5]),
         "v_c_max": float(mj.channel("v_c")[0].max()),
         "at_torque_limit": float(np.mean(tau[0] >= rp.torque_limit * (1 - 1e-9))),
         "first_tau_r": float(mj.channel("tau_r")[0, 0]),
         "first_accel_mujoco": float((mj.channel("v")[0, 1] - mj.channel("v")[0, 0]) / period),
         "first_accel_embedded": float((v[0, 1] - v[0, 0]) / period),
         "grip_needed_first_1s": [float(need[i, te < 1.0].max()) for i in range(need.shape[0])],
-    }  # fmt: skip
+    }
 
 
 def mujoco(ctx: Context) -> dict[str, Any]:
@@ -79,11 +81,19 @@ def mujoco(ctx: Context) -> dict[str, Any]:
     mu = world.scenario.arena.default.mu
     g = world.scenario.arena.gravity
     sec = source("platoonlab paper --engine mujoco", "paper", duration_s=world.scenario.timing.duration)
-    sec.update({"max_tracking_error_m": world.scenario.limits.max_tracking_error, "mu": mu,
-                "traction_limit_Nm": mu * rp.mass * g / 2 * rp.wheel_radius, "accel_limit": mu * g,
-                "torque_limit_Nm": rp.torque_limit, "speed_mps": world.scenario.platoon.speed,
-                "soft_start_ramp_s": ctx.world("soft-start").scenario.platoon.ramp_up,
-                "controllers": {}, "variants": {}})  # fmt: skip
+    sec.update(
+        {
+            "max_tracking_error_m": world.scenario.limits.max_tracking_error,
+            "mu": mu,
+            "traction_limit_Nm": mu * rp.mass * g / 2 * rp.wheel_radius,
+            "accel_limit": mu * g,
+            "torque_limit_Nm": rp.torque_limit,
+            "speed_mps": world.scenario.platoon.speed,
+            "soft_start_ramp_s": ctx.world("soft-start").scenario.platoon.ramp_up,
+            "controllers": {},
+            "variants": {},
+        }
+    )
     for c in world.scenario.controllers:
         ctx.say(f"paper on MuJoCo: running {c}")
         mj, err = run_keeping_divergence(world, world.controller(c), "mujoco")
@@ -91,9 +101,16 @@ def mujoco(ctx: Context) -> dict[str, Any]:
         sec["controllers"][c] = {**divergence(err), **_start(mj, emb, world)}
     for key, name, ov in VARIANTS:
         w = ctx.world(name, ov)
-        var = {**source(f"platoonlab run {name} --engine mujoco", name, ov,
-                        duration_s=w.scenario.timing.duration, speed_mps=w.scenario.platoon.speed),
-               "controllers": {}}  # fmt: skip
+        var = {
+            **source(
+                f"platoonlab run {name} --engine mujoco",
+                name,
+                ov,
+                duration_s=w.scenario.timing.duration,
+                speed_mps=w.scenario.platoon.speed,
+            ),
+            "controllers": {},
+        }
         for c in w.scenario.controllers:
             ctx.say(f"{name} {ov or ''} on MuJoCo: running {c}")
             var["controllers"][c] = divergence(run_keeping_divergence(w, w.controller(c), "mujoco")[1])
@@ -132,17 +149,23 @@ def soft_start(ctx: Context) -> dict[str, Any]:
     n = QUICK_ENSEMBLE if ctx.quick else COMPARE_ENSEMBLE
     ctx.say(f"compare-engines soft-start --ensemble {n}: both controllers on both engines (MuJoCo is slow)")
     with _quiet():
-        report = compare_engines(spec, None, ctx.work / "soft-start-compare", ensemble=n,
-                                 engines="embedded,mujoco")
+        report = compare_engines(
+            spec, None, ctx.work / "soft-start-compare", ensemble=n, engines="embedded,mujoco"
+        )
     cmd = f"platoonlab compare-engines soft-start --engines embedded,mujoco --ensemble {n}"
-    sec = source(cmd, "soft-start",
-                 duration_s=validate(ctx.scenario_data("soft-start")).timing.duration)  # fmt: skip
-    sec["ensemble"] = {eng: {"size": a["ensemble"]["size"], "start_offset_m": a["ensemble"]["start_offset"],
-                             "runs": a["ensemble"]["runs"],
-                             "sensitive": {c: v["sensitive"] for c, v in a["sensitivity"].items()}}
-                       for eng, a in report["answers"].items()}  # fmt: skip
-    sec["runs"] = [{k: r[k] for k in ("engine", "controller", "diverged", "simulated_s")}
-                   for r in report["runs"]]  # fmt: skip
+    sec = source(cmd, "soft-start", duration_s=validate(ctx.scenario_data("soft-start")).timing.duration)
+    sec["ensemble"] = {
+        eng: {
+            "size": a["ensemble"]["size"],
+            "start_offset_m": a["ensemble"]["start_offset"],
+            "runs": a["ensemble"]["runs"],
+            "sensitive": {c: v["sensitive"] for c, v in a["sensitivity"].items()},
+        }
+        for eng, a in report["answers"].items()
+    }
+    sec["runs"] = [
+        {k: r[k] for k in ("engine", "controller", "diverged", "simulated_s")} for r in report["runs"]
+    ]
     sec["metrics"] = {}
     for key, s in report["metrics"].items():
         pairs = s["pairs"]
@@ -159,7 +182,8 @@ def soft_start(ctx: Context) -> dict[str, Any]:
                 {"name": a["name"], "x": a["rms_x"] / b["rms_x"], "y": a["rms_y"] / b["rms_y"]}
                 for a, b in zip(p["robots"], s["robots"], strict=True)
             ]
-    sec["contact"] = [{k: r[k] for k in ("controller", "robot", "lateral_slip_rms", "lateral_slip_max")}
-                      for r in report["contact"]]  # fmt: skip
+    sec["contact"] = [
+        {k: r[k] for k in ("controller", "robot", "lateral_slip_rms", "lateral_slip_max")}
+        for r in report["contact"]
+    ]
     return clean(sec)
-

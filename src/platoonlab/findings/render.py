@@ -59,15 +59,21 @@ BLOCKS: dict[str, Block] = {
     "mujoco-variants": Block("Variants of the step start on MuJoCo", ("mujoco",), readme=False),
 }
 TEMPLATES = Path(__file__).resolve().parent / "templates"
-MARKER = re.compile(r"<!-- findings:(?P<name>[a-z0-9-]+) -->\n(?P<body>.*?)<!-- /findings:(?P=name) -->",
-                    re.S)  # fmt: skip
+MARKER = re.compile(
+    r"<!-- findings:(?P<name>[a-z0-9-]+) -->\n(?P<body>.*?)<!-- /findings:(?P=name) -->", re.S
+)
 OPEN = re.compile(r"<!-- findings:([a-z0-9-]+) -->")
 
 
 def _env() -> jinja2.Environment:
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES), undefined=jinja2.StrictUndefined,
-                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
-                             autoescape=False)  # fmt: skip  # Markdown, not HTML
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )  # Markdown, not HTML
     env.filters.update(words.FILTERS)
     env.globals.update(phrases.GLOBALS)
     env.globals["md_table"] = words.md_table
@@ -98,8 +104,10 @@ def render_block(name: str, doc: dict[str, Any]) -> str:
         raise ScenarioError(f"findings block {name!r}: unknown; blocks: {', '.join(BLOCKS)}")
     missing = [n for n in BLOCKS[name].needs if n not in doc["sections"]]
     if missing:
-        raise ScenarioError(f"findings block {name!r}: the findings JSON has no section {missing[0]!r} "
-                            "(rerun platoonlab findings)")  # fmt: skip
+        raise ScenarioError(
+            f"findings block {name!r}: the findings JSON has no section {missing[0]!r} "
+            "(rerun platoonlab findings)"
+        )
     text = _env().get_template(f"{name}.md.j2").render(s=doc["sections"], doc=doc)
     return re.sub(r"\n{3,}", "\n\n", text).strip() + "\n"
 
@@ -137,8 +145,9 @@ def readme_blocks(text: str) -> dict[str, str]:
     opened = OPEN.findall(text)
     for name in opened:
         if name not in found:
-            raise ScenarioError(f"--readme: <!-- findings:{name} --> has no "
-                                f"<!-- /findings:{name} --> after it")
+            raise ScenarioError(
+                f"--readme: <!-- findings:{name} --> has no <!-- /findings:{name} --> after it"
+            )
         if opened.count(name) > 1:
             raise ScenarioError(f"--readme: the block findings:{name} appears twice")
     return found
@@ -168,6 +177,10 @@ def update_readme(text: str, doc: dict[str, Any]) -> tuple[str, list[str]]:
     for name in names:
         if name not in BLOCKS:
             raise ScenarioError(f"--readme: unknown block findings:{name}; blocks: {', '.join(BLOCKS)}")
-    out = MARKER.sub(lambda m: f"<!-- findings:{m['name']} -->\n{render_block(m['name'], doc)}"
-                               f"<!-- /findings:{m['name']} -->", text)  # fmt: skip
+    out = MARKER.sub(
+        lambda m: (
+            f"<!-- findings:{m['name']} -->\n{render_block(m['name'], doc)}<!-- /findings:{m['name']} -->"
+        ),
+        text,
+    )
     return out, names

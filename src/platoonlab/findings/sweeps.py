@@ -37,8 +37,9 @@ EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 KEEP = ("mean_rms_pos", "mean_rms_gap", "robot1.rms_x", "robot1.rms_y", "robot3.rms_x")
 
 
-def run_rows(path: Path, ctx: Context,
-             engine: str | None = None) -> tuple[pd.DataFrame, list[str], dict[str, Any]]:  # fmt: skip
+def run_rows(
+    path: Path, ctx: Context, engine: str | None = None
+) -> tuple[pd.DataFrame, list[str], dict[str, Any]]:
     """Every run of a sweep file, one row each, and the factor columns; quick: 6 s runs.
 
     Parameters
@@ -62,8 +63,10 @@ def run_rows(path: Path, ctx: Context,
         the runs on this machine, s).
     """
     if not path.is_file():
-        raise ScenarioError(f"findings: {path} is missing; platoonlab findings runs from a checkout of the "
-                            "repository (its examples/ folder)")  # fmt: skip
+        raise ScenarioError(
+            f"findings: {path} is missing; platoonlab findings runs from a checkout of the "
+            "repository (its examples/ folder)"
+        )
     spec, folder = read_sweep(path)
     if ctx.quick:
         spec = spec.model_copy(update={"fixed": {**spec.fixed, "timing.duration": QUICK_DURATION}})
@@ -75,20 +78,29 @@ def run_rows(path: Path, ctx: Context,
     rows: list[dict[str, Any]] = []
     batches = make_batches(plan.runs, spec.batch_size)
     for i, b in enumerate(batches):
-        ctx.say(f"sweep {spec.name} on {b.engine}: batch {i + 1} of {len(batches)}"
-                f" ({len(plan.runs)} runs)")
+        ctx.say(f"sweep {spec.name} on {b.engine}: batch {i + 1} of {len(batches)} ({len(plan.runs)} runs)")
         rows += execute_batch(b.payload(b.engine, plan.base_dir, None, False))["rows"]
     rel = f"examples/{path.name}"
-    head = source(f"platoonlab sweep {rel}{flag}", rel, runs=len(rows), factors=plan.factor_names,
-                  duration_s=float(plan.runs[0].scenario["timing"]["duration"]),
-                  wall_s=time.perf_counter() - t0)  # fmt: skip
+    head = source(
+        f"platoonlab sweep {rel}{flag}",
+        rel,
+        runs=len(rows),
+        factors=plan.factor_names,
+        duration_s=float(plan.runs[0].scenario["timing"]["duration"]),
+        wall_s=time.perf_counter() - t0,
+    )
     return pd.DataFrame(rows), plan.factor_names, head
 
 
 def _counts(df: pd.DataFrame) -> dict[str, dict[str, int]]:
-    return {c: {"runs": int(len(g)), "diverged": int((g["status"] == "diverged").sum()),
-                "error": int((g["status"] == "error").sum())}
-            for c, g in df.groupby("controller", sort=False)}  # fmt: skip
+    return {
+        c: {
+            "runs": int(len(g)),
+            "diverged": int((g["status"] == "diverged").sum()),
+            "error": int((g["status"] == "error").sum()),
+        }
+        for c, g in df.groupby("controller", sort=False)
+    }
 
 
 def _pairs(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
@@ -112,15 +124,21 @@ def q3_payload(ctx: Context) -> dict[str, Any]:
     sec["mu"] = sorted(df[mu].unique().tolist())
     sec["payload"] = sorted(df[pay].unique().tolist())
     sec["counts"] = _counts(df)
-    sec["diverged"] = {c: g.loc[g["status"] == "diverged", [mu, pay]].values.tolist()
-                       for c, g in df.groupby("controller", sort=False)}  # fmt: skip
+    sec["diverged"] = {
+        c: g.loc[g["status"] == "diverged", [mu, pay]].values.tolist()
+        for c, g in df.groupby("controller", sort=False)
+    }
     both = _pairs(df, factors)
     ok = both[(both["status_p"] == "ok") & (both["status_s"] == "ok")]
     sec["both_complete"] = [
-        {"mu": r[mu], "payload": r[pay], "tracking_ratio": r["mean_rms_pos_p"] / r["mean_rms_pos_s"],
-         "gap_ratio": r["mean_rms_gap_p"] / r["mean_rms_gap_s"]}
+        {
+            "mu": r[mu],
+            "payload": r[pay],
+            "tracking_ratio": r["mean_rms_pos_p"] / r["mean_rms_pos_s"],
+            "gap_ratio": r["mean_rms_gap_p"] / r["mean_rms_gap_s"],
+        }
         for _, r in ok.iterrows()
-    ]  # fmt: skip
+    ]
     return clean(sec)
 
 
@@ -136,22 +154,39 @@ def magnitude(ctx: Context) -> dict[str, Any]:
     df, _, sec = run_rows(path, ctx)
     period, noise, pay = "timing.control_period", "sensing.position", "platoon.robot.payload"
     sec["counts"] = _counts(df)
-    sec["rows"] = [{"control_period": r[period], "noise_position": r[noise], "payload": r[pay],
-                    "controller": r["controller"], "status": r["status"], **{k: r[k] for k in KEEP}}
-                   for _, r in df.iterrows()]  # fmt: skip
+    sec["rows"] = [
+        {
+            "control_period": r[period],
+            "noise_position": r[noise],
+            "payload": r[pay],
+            "controller": r["controller"],
+            "status": r["status"],
+            **{k: r[k] for k in KEEP},
+        }
+        for _, r in df.iterrows()
+    ]
     std = df[df["controller"] == "standard"]
     sec["standard"] = {k: [float(std[k].min()), float(std[k].max())] for k in KEEP}
     sec["standard_completed"] = int((std["status"] == "ok").sum())
     both = _pairs(df, [period, noise, pay])
     base = both[(both[period] == both[period].min()) & (both[pay] == 0.0)]
     sec["ratio_fastest_no_payload"] = [
-        {"noise_position": r[noise], "ratio": r["mean_rms_pos_p"] / r["mean_rms_pos_s"],
-         "completed": bool(r["status_p"] == "ok" and r["status_s"] == "ok")}
+        {
+            "noise_position": r[noise],
+            "ratio": r["mean_rms_pos_p"] / r["mean_rms_pos_s"],
+            "completed": bool(r["status_p"] == "ok" and r["status_s"] == "ok"),
+        }
         for _, r in base.iterrows()
-    ]  # fmt: skip
-    sec["diverged"] = [{"control_period": r[period], "noise_position": r[noise], "payload": r[pay],
-                        "controller": r["controller"]}
-                       for _, r in df[df["status"] == "diverged"].iterrows()]  # fmt: skip
+    ]
+    sec["diverged"] = [
+        {
+            "control_period": r[period],
+            "noise_position": r[noise],
+            "payload": r[pay],
+            "controller": r["controller"],
+        }
+        for _, r in df[df["status"] == "diverged"].iterrows()
+    ]
     sec["paper_leader"] = sorted(v for k, vals in PAPER_TABLE1.items() if k[0] == "robot1" for v in vals)
     return clean(sec)
 
@@ -208,13 +243,29 @@ def _effect(df: pd.DataFrame, factor: str, level: Any) -> dict[str, Any]:
     n = len(moves)
     toward, away = sum(m < -MOVE for m in moves), sum(m > MOVE for m in moves)
     t, w = toward / max(n, 1), away / max(n, 1)
-    verdict = ("none" if not n else "toward" if t >= 0.5 and w < 0.25 else "away" if w >= 0.5 and t < 0.25
-               else "both ways" if t >= 0.25 and w >= 0.25 else "no change")  # fmt: skip
+    verdict = (
+        "none"
+        if not n
+        else "toward"
+        if t >= 0.5 and w < 0.25
+        else "away"
+        if w >= 0.5 and t < 0.25
+        else "both ways"
+        if t >= 0.25 and w >= 0.25
+        else "no change"
+    )
     lost = both[(both["status_ref"] == "ok") & (both["status_new"] != "ok")]
-    return {"factor": factor, "level": level, "compared": n, "toward": toward, "away": away,
-            "ratio": [min(ratios, default=None), max(ratios, default=None)],
-            "median_ratio": float(np.median(ratios)) if ratios else None, "verdict": verdict,
-            "diverged_only_here": len(lost)}  # fmt: skip
+    return {
+        "factor": factor,
+        "level": level,
+        "compared": n,
+        "toward": toward,
+        "away": away,
+        "ratio": [min(ratios, default=None), max(ratios, default=None)],
+        "median_ratio": float(np.median(ratios)) if ratios else None,
+        "verdict": verdict,
+        "diverged_only_here": len(lost),
+    }
 
 
 def magnitude_engines(ctx: Context) -> dict[str, Any]:
@@ -246,9 +297,19 @@ def magnitude_engines(ctx: Context) -> dict[str, Any]:
     df = pd.concat(frames, ignore_index=True)
     df = df.rename(columns={"robot1.rms_x": "rms_x", "robot1.rms_y": "rms_y"})
     sec.update(runs=len(df), engines=[e for e in ENGINES if e in walls], missing=missing, engine_wall_s=walls)
-    sec["rows"] = [{"engine": r["engine"], "controller": r["controller"], "delay": r[DELAY], "rate": r[RATE],
-                    "status": r["status"], "message": r["message"], "rms_x": r["rms_x"], "rms_y": r["rms_y"]}
-                   for _, r in df.iterrows()]  # fmt: skip
+    sec["rows"] = [
+        {
+            "engine": r["engine"],
+            "controller": r["controller"],
+            "delay": r[DELAY],
+            "rate": r[RATE],
+            "status": r["status"],
+            "message": r["message"],
+            "rms_x": r["rms_x"],
+            "rms_y": r["rms_y"],
+        }
+        for _, r in df.iterrows()
+    ]
     sec["effects"] = [_effect(df, f, lv) for f, lv in LEVELS if f != "engine" or lv in walls]
     sec["paper_leader"] = sorted(v for k, vals in PAPER_TABLE1.items() if k[0] == "robot1" for v in vals)
     ok = df[df["status"] == "ok"]

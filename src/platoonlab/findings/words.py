@@ -166,8 +166,11 @@ def and_list(items: Sequence[str]) -> str:
     return ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def md_table(rows: Sequence[dict[str, Any]], cols: Sequence[Sequence[Any]],
-             bold: Callable[[str, Any], bool] | None = None) -> str:  # fmt: skip
+def md_table(
+    rows: Sequence[dict[str, Any]],
+    cols: Sequence[Sequence[Any]],
+    bold: Callable[[str, Any], bool] | None = None,
+) -> str:
     """A Markdown table: one row per dict, columns ``(key, header, fmt, digits)``.
 
     Parameters
@@ -181,11 +184,16 @@ def md_table(rows: Sequence[dict[str, Any]], cols: Sequence[Sequence[Any]],
         ``bold(key, value)``: whether a cell is bold.
     """
     fmts: dict[str, Callable[[Any, int], str]] = {
-        "num": num, "sig": sig, "pct": lambda v, _d: pct(v), "pair": lambda v, _d: pair(str(v)),
+        "num": num,
+        "sig": sig,
+        "pct": lambda v, _d: pct(v),
+        "pair": lambda v, _d: pair(str(v)),
         "text": lambda v, _d: str(v),
-    }  # fmt: skip
-    out = ["| " + " | ".join(c[1] for c in cols) + " |",
-           "|" + "|".join("---" if c[2] in ("text", "pair") else "---:" for c in cols) + "|"]  # fmt: skip
+    }
+    out = [
+        "| " + " | ".join(c[1] for c in cols) + " |",
+        "|" + "|".join("---" if c[2] in ("text", "pair") else "---:" for c in cols) + "|",
+    ]
     for r in rows:
         cells = []
         for key, _, fmt, digits in cols:
@@ -198,7 +206,15 @@ def md_table(rows: Sequence[dict[str, Any]], cols: Sequence[Sequence[Any]],
 
 #: The filters of the templates (``{{ x | sig(2) }}``).
 FILTERS: dict[str, Callable[..., Any]] = {
-    "num": num, "sig": sig, "g": g, "pct": pct, "rng": rng, "mm": mm, "pair": pair, "robot": robot,
-    "and_list": and_list, "capitalize_first": lambda t: t[:1].upper() + t[1:],
+    "num": num,
+    "sig": sig,
+    "g": g,
+    "pct": pct,
+    "rng": rng,
+    "mm": mm,
+    "pair": pair,
+    "robot": robot,
+    "and_list": and_list,
+    "capitalize_first": lambda t: t[:1].upper() + t[1:],
     "multiply_1000": lambda x: g(1000 * float(x)),
-}  # fmt: skip
+}

@@ -31,5 +31,12 @@ if ENV_ID not in gymnasium.registry:
         vector_entry_point="platoonlab.gym.env:PlatoonVecEnv",
     )
 
-__all__ = ["ENV_ID", "N_FEATURES", "OBSERVATION_NAMES", "OBSERVATION_UNITS", "BaselinePolicy", "PlatoonEnv",
-           "PlatoonVecEnv"]  # fmt: skip
+__all__ = [
+    "ENV_ID",
+    "N_FEATURES",
+    "OBSERVATION_NAMES",
+    "OBSERVATION_UNITS",
+    "BaselinePolicy",
+    "PlatoonEnv",
+    "PlatoonVecEnv",
+]

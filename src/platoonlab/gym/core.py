@@ -38,8 +38,7 @@ def wheel_torques(sb: StepBatch, out: np.ndarray, n: int) -> tuple[np.ndarray, n
     rob = sb.batch.robots
     rw, L, lim = (a[:, :n].T for a in (rob.wheel_radius, rob.half_track, rob.torque_limit))
     f, tau = out[..., 0], out[..., 1]
-    return (np.clip(0.5 * rw * (f + tau / L), -lim, lim), np.clip(0.5 * rw * (f - tau / L), -lim, lim),
-            lim)  # fmt: skip
+    return (np.clip(0.5 * rw * (f + tau / L), -lim, lim), np.clip(0.5 * rw * (f - tau / L), -lim, lim), lim)
 
 
 class LawRunner:
@@ -129,9 +128,19 @@ class Worlds:
         Episode length (s) instead of the scenario's.
     """
 
-    def __init__(self, scenario: Any, n_worlds: int, robot: int | None, baseline: str, friction_spread: float,
-                 effort_weight: float, divergence_penalty: float, residual: str | None = None,
-                 action_scale: float | None = None, duration: float | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        scenario: Any,
+        n_worlds: int,
+        robot: int | None,
+        baseline: str,
+        friction_spread: float,
+        effort_weight: float,
+        divergence_penalty: float,
+        residual: str | None = None,
+        action_scale: float | None = None,
+        duration: float | None = None,
+    ) -> None:
         from platoonlab.api import load_scenario
 
         self.base = with_duration(load_scenario(scenario), duration)
@@ -212,8 +221,14 @@ class Worlds:
         W = self.n_worlds
         ex, ey = ob[..., OB_XR] - st.x[idx, :W].T, ob[..., OB_YR] - st.y[idx, :W].T
         gap = np.where(np.array(idx) > 0, ob[..., OB_GAP], 0.0)
-        return {"e_x": ex, "e_y": ey, "tracking_error": np.hypot(ex, ey), "gap_error": gap,
-                "e_v": inp[..., 0].copy(), "e_omega": inp[..., 1].copy()}  # fmt: skip
+        return {
+            "e_x": ex,
+            "e_y": ey,
+            "tracking_error": np.hypot(ex, ey),
+            "gap_error": gap,
+            "e_v": inp[..., 0].copy(),
+            "e_omega": inp[..., 1].copy(),
+        }
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         """One control period of every live world: observation, reward, terminated, truncated, errors.

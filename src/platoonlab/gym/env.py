@@ -146,18 +146,39 @@ class PlatoonEnv(_Described, gym.Env):
 
     metadata: dict[str, Any] = {"render_modes": _MODES, "render_fps": 100}
 
-    def __init__(self, scenario: Any = "paper-short", robot: int | None = None, baseline: str = "standard",
-                 friction_spread: float = 0.0, effort_weight: float = 1e-3, divergence_penalty: float = 1.0,
-                 residual: str | None = None, action_scale: float | None = None,
-                 duration: float | None = None, render_mode: str | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        scenario: Any = "paper-short",
+        robot: int | None = None,
+        baseline: str = "standard",
+        friction_spread: float = 0.0,
+        effort_weight: float = 1e-3,
+        divergence_penalty: float = 1.0,
+        residual: str | None = None,
+        action_scale: float | None = None,
+        duration: float | None = None,
+        render_mode: str | None = None,
+    ) -> None:
         modes = ["rgb_array", "human"] if has_display() else ["rgb_array"]
         if render_mode == "human" and "human" not in modes:
-            raise ValueError("render_mode='human' needs a display (neither DISPLAY nor WAYLAND_DISPLAY"
-                             " is set); use render_mode='rgb_array' and show or save the frames")  # fmt: skip
+            raise ValueError(
+                "render_mode='human' needs a display (neither DISPLAY nor WAYLAND_DISPLAY"
+                " is set); use render_mode='rgb_array' and show or save the frames"
+            )
         if render_mode is not None and render_mode not in modes:
             raise ValueError(f"render_mode: {render_mode!r} is not one of {modes}")
-        self.core = Worlds(scenario, 1, robot, baseline, friction_spread, effort_weight, divergence_penalty,
-                           residual, action_scale, duration)  # fmt: skip
+        self.core = Worlds(
+            scenario,
+            1,
+            robot,
+            baseline,
+            friction_spread,
+            effort_weight,
+            divergence_penalty,
+            residual,
+            action_scale,
+            duration,
+        )
         self.single = robot is not None
         self.observation_space, self.action_space = _spaces(len(self.core.robots), self.single)
         self.render_mode = render_mode
@@ -179,8 +200,9 @@ class PlatoonEnv(_Described, gym.Env):
             info["divergence"] = dict(core.divergence[0])
         return info
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Restart at t = 0; ``seed`` draws the zone friction (with a spread).
 
         Parameters
@@ -262,12 +284,31 @@ class PlatoonVecEnv(_Described, VectorEnv):
 
     metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 16, scenario: Any = "paper-short", robot: int | None = None,
-                 baseline: str = "standard", friction_spread: float = 0.0, effort_weight: float = 1e-3,
-                 divergence_penalty: float = 1.0, residual: str | None = None,
-                 action_scale: float | None = None, duration: float | None = None) -> None:  # fmt: skip
-        self.core = Worlds(scenario, num_envs, robot, baseline, friction_spread, effort_weight,
-                           divergence_penalty, residual, action_scale, duration)  # fmt: skip
+    def __init__(
+        self,
+        num_envs: int = 16,
+        scenario: Any = "paper-short",
+        robot: int | None = None,
+        baseline: str = "standard",
+        friction_spread: float = 0.0,
+        effort_weight: float = 1e-3,
+        divergence_penalty: float = 1.0,
+        residual: str | None = None,
+        action_scale: float | None = None,
+        duration: float | None = None,
+    ) -> None:
+        self.core = Worlds(
+            scenario,
+            num_envs,
+            robot,
+            baseline,
+            friction_spread,
+            effort_weight,
+            divergence_penalty,
+            residual,
+            action_scale,
+            duration,
+        )
         self.num_envs = num_envs
         self.single = robot is not None
         self.single_observation_space, self.single_action_space = _spaces(len(self.core.robots), self.single)
@@ -289,8 +330,9 @@ class PlatoonVecEnv(_Described, VectorEnv):
             infos["divergence"], infos["_divergence"] = div, new.copy()
         return infos
 
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Restart every world at t = 0.
 
         Parameters

@@ -42,8 +42,9 @@ class PlatoonFrames:
         Show the figure in a pyplot window (needs a display) instead of an Agg canvas.
     """
 
-    def __init__(self, world: CompiledScenario, width: int = 640, height: int = 360,
-                 human: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self, world: CompiledScenario, width: int = 640, height: int = 360, human: bool = False
+    ) -> None:
         from matplotlib.patches import Polygon, Rectangle
 
         if human:
@@ -65,19 +66,29 @@ class PlatoonFrames:
         lo = world.surface0[0]
         for z, name in zip(world.zones, world.zone_names, strict=True):
             alpha = min(0.12 + 0.8 * (z[4] - lo), 1.0)
-            ax.add_patch(Rectangle((z[0], z[2]), z[1] - z[0], z[3] - z[2], alpha=alpha, color="tab:brown",
-                                   lw=0))  # fmt: skip
-            ax.text((z[0] + z[1]) / 2, (z[2] + z[3]) / 2, f"{name} μ={z[4]:g}", ha="center", alpha=0.5,
-                    clip_on=True)  # fmt: skip
+            ax.add_patch(
+                Rectangle((z[0], z[2]), z[1] - z[0], z[3] - z[2], alpha=alpha, color="tab:brown", lw=0)
+            )
+            ax.text(
+                (z[0] + z[1]) / 2,
+                (z[2] + z[3]) / 2,
+                f"{name} μ={z[4]:g}",
+                ha="center",
+                alpha=0.5,
+                clip_on=True,
+            )
         for cx, cy, axx, ayy, rad, h, half in world.bumps:
             w2 = math.sqrt(max(rad * rad - (rad - h) ** 2, 0.0))
-            corners = [(cx + s * half * axx - q * w2 * ayy, cy + s * half * ayy + q * w2 * axx)
-                       for s, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))]  # fmt: skip
+            corners = [
+                (cx + s * half * axx - q * w2 * ayy, cy + s * half * ayy + q * w2 * axx)
+                for s, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+            ]
             ax.add_patch(Polygon(corners, color="gold", alpha=0.9))
         ax.plot(world.path.x, world.path.y, "k--", lw=0.7, alpha=0.6)
         colors = [f"C{i % 10}" for i in range(world.n_robots)]
-        self.robots = [ax.add_patch(Polygon(_TRI, color=c, label=n))
-                       for c, n in zip(colors, world.names, strict=True)]  # fmt: skip
+        self.robots = [
+            ax.add_patch(Polygon(_TRI, color=c, label=n)) for c, n in zip(colors, world.names, strict=True)
+        ]
         self.refs = [ax.plot([], [], "x", color=c, ms=6)[0] for c in colors]
         self.trails = [ax.plot([], [], color=c, lw=1)[0] for c in colors]
         self.history: list[np.ndarray] = []

@@ -79,12 +79,22 @@ def observation_normalisation(w: CompiledScenario) -> tuple[np.ndarray, np.ndarr
     cx, cy = 0.5 * (p.x.max() + p.x.min()), 0.5 * (p.y.max() + p.y.min())
     hx, hy = 0.5 * np.ptp(p.x) + 1.0, 0.5 * np.ptp(p.y) + 1.0
     half = 0.5 * p.length
-    by_unit = {"m/s": speed, "rad/s": yaw, "m/s²": speed / 0.4, "rad/s²": yaw / 0.4, "m": 1.0,
-               "rad": math.pi, "1/m": kappa}  # fmt: skip
+    by_unit = {
+        "m/s": speed,
+        "rad/s": yaw,
+        "m/s²": speed / 0.4,
+        "rad/s²": yaw / 0.4,
+        "m": 1.0,
+        "rad": math.pi,
+        "1/m": kappa,
+    }
     scale = np.array([by_unit[u] for u in OBSERVATION_UNITS])
     offset = np.zeros(N_FEATURES)
-    for names, c, h in ((("x_meas", "x_ref"), cx, hx), (("y_meas", "y_ref"), cy, hy),
-                        (("s_path", "s_ref"), half, half)):  # fmt: skip
+    for names, c, h in (
+        (("x_meas", "x_ref"), cx, hx),
+        (("y_meas", "y_ref"), cy, hy),
+        (("s_path", "s_ref"), half, half),
+    ):
         for n in names:
             i = OBSERVATION_NAMES.index(n)
             offset[i], scale[i] = c, h

@@ -100,8 +100,9 @@ def _first_time(t: np.ndarray, hit: np.ndarray) -> float:
     return float(t[int(np.argmax(hit))]) if hit.any() else float("nan")
 
 
-def robot_flags(res: RunResult, world: CompiledScenario,
-                limits: ContactLimits = CONTACT_LIMITS) -> list[dict[str, Any]]:  # fmt: skip
+def robot_flags(
+    res: RunResult, world: CompiledScenario, limits: ContactLimits = CONTACT_LIMITS
+) -> list[dict[str, Any]]:
     """Per robot of a contact engine's run: when it was first lost (slip) and flipped (pitch).
 
     Parameters
@@ -129,13 +130,23 @@ def robot_flags(res: RunResult, world: CompiledScenario,
         t_lost, t_flip = _first_time(res.t, lost), _first_time(res.t, flipped)
         events = []
         if lost.any():
-            events.append((t_lost, f"lost at {t_lost:.2f} s (wheel slip {ws.max():.3g} m/s >"
-                                   f" {slip_limit:.3g} m/s)"))  # fmt: skip
+            events.append(
+                (t_lost, f"lost at {t_lost:.2f} s (wheel slip {ws.max():.3g} m/s > {slip_limit:.3g} m/s)")
+            )
         if flipped.any():
-            events.append((t_flip, f"flipped at {t_flip:.2f} s (pitch {pitch.max():.0f}° >"
-                                   f" {limits.max_pitch_deg:.0f}°)"))  # fmt: skip
-        out.append({"lost_at_s": t_lost, "flipped_at_s": t_flip,
-                    "contact": ", ".join(text for _, text in sorted(events)) or "ok"})  # fmt: skip
+            events.append(
+                (
+                    t_flip,
+                    f"flipped at {t_flip:.2f} s (pitch {pitch.max():.0f}° > {limits.max_pitch_deg:.0f}°)",
+                )
+            )
+        out.append(
+            {
+                "lost_at_s": t_lost,
+                "flipped_at_s": t_flip,
+                "contact": ", ".join(text for _, text in sorted(events)) or "ok",
+            }
+        )
     return out
 
 
@@ -224,10 +235,14 @@ def contact_summary(res: RunResult, world: CompiledScenario) -> list[dict[str, A
         lat = res.extra["lateral_slip"][i]
         ws = np.maximum(np.abs(res.extra["wheel_slip_r"][i]), np.abs(res.extra["wheel_slip_l"][i]))
         vc = res.channel("v_c")[i]
-        rec = {"robot": name, "lateral_slip_rms": float(np.sqrt(np.mean(lat**2))),
-               "lateral_slip_max": float(np.abs(lat).max()),
-               "wheel_slip_rms": float(np.sqrt(np.mean(ws**2))), "wheel_slip_max": float(ws.max()),
-               "pitch_max_deg": float(np.abs(res.extra["pitch"][i]).max())}  # fmt: skip
+        rec = {
+            "robot": name,
+            "lateral_slip_rms": float(np.sqrt(np.mean(lat**2))),
+            "lateral_slip_max": float(np.abs(lat).max()),
+            "wheel_slip_rms": float(np.sqrt(np.mean(ws**2))),
+            "wheel_slip_max": float(ws.max()),
+            "pitch_max_deg": float(np.abs(res.extra["pitch"][i]).max()),
+        }
         at_bump = near[i].any()
         rec["bump_speed_transient"] = float(np.abs(v[i] - vc)[near[i]].max()) if at_bump else float("nan")
         z = res.extra.get("z")
@@ -244,8 +259,12 @@ def _stop_time(info: dict[str, Any]) -> float | None:
     return float(info["simulated_s"] if at is None else at)
 
 
-def build_comparison(world: CompiledScenario, names: list[str], results: dict[tuple[str, str], RunResult],
-                     info: dict[tuple[str, str], dict[str, Any]]) -> dict[str, Any]:  # fmt: skip
+def build_comparison(
+    world: CompiledScenario,
+    names: list[str],
+    results: dict[tuple[str, str], RunResult],
+    info: dict[tuple[str, str], dict[str, Any]],
+) -> dict[str, Any]:
     """The tables, flags and warnings of the sim-to-sim report, from runs already made.
 
     A run that diverged stopped early (docs/model.md §9.10): its columns of Tables I and
@@ -284,9 +303,14 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     tables = comparison_tables(metrics, names)
     status = {k: run_status(_stop_time(v), v["simulated_s"]) for k, v in info.items()}
     touching = [e for e in engines_of(results) if e in CONTACT_ENGINES]
-    contact = pd.DataFrame([{"engine": e, "controller": c, "status": status[(e, c)], **row}
-                            for e in touching for c in names
-                            for row in contact_summary(results[(e, c)], world)])  # fmt: skip
+    contact = pd.DataFrame(
+        [
+            {"engine": e, "controller": c, "status": status[(e, c)], **row}
+            for e in touching
+            for c in names
+            for row in contact_summary(results[(e, c)], world)
+        ]
+    )
     front = ["engine", "controller", "status", "robot", "contact"]
     contact = contact[front + [k for k in contact.columns if k not in front]]
     longest = max(v["simulated_s"] for v in info.values())
@@ -295,23 +319,40 @@ def build_comparison(world: CompiledScenario, names: list[str], results: dict[tu
     for (e, c), v in info.items():
         if v.get("diverged"):
             flags[f"{c} {e}"] = status[(e, c)]
-            stopped.append(f"{c} on {e} diverged at {_stop_time(v):.2f} s ({v['diverged']}): its"
-                           f" values cover 0–{v['simulated_s']:.2f} s, the longest run's 0–{longest:.2f} s;"
-                           " its columns are not comparable with the others.")  # fmt: skip
+            stopped.append(
+                f"{c} on {e} diverged at {_stop_time(v):.2f} s ({v['diverged']}): its"
+                f" values cover 0–{v['simulated_s']:.2f} s, the longest run's 0–{longest:.2f} s;"
+                " its columns are not comparable with the others."
+            )
     bad = contact[contact["contact"] != "ok"]
     for (e, c), sub in bad.groupby(["engine", "controller"], sort=False):
-        robots.append(f"{c} on {e}: " + "; ".join(f"{r.robot} {r.contact}" for r in sub.itertuples())
-                      + ". Past these limits slip and pitch are the contact model's artefact"
-                      " (docs/model.md §10.5, §10.6), not a robot on the road.")  # fmt: skip
+        robots.append(
+            f"{c} on {e}: "
+            + "; ".join(f"{r.robot} {r.contact}" for r in sub.itertuples())
+            + ". Past these limits slip and pitch are the contact model's artefact"
+            " (docs/model.md §10.5, §10.6), not a robot on the road."
+        )
     parts = [f"{len(stopped)} of {len(info)} runs stopped early (diverged)"] if stopped else []
     if len(bad):
         on = engine_words(touching, " and ")
         parts.append(f"{len(bad)} of {len(contact)} {on} robots flipped or were lost")
     headline = "; ".join(parts) + (": see the flags in the tables and the notes." if parts else "")
-    runs = pd.DataFrame([dict(engine=e, controller=c, **v, status=status[(e, c)])
-                         for (e, c), v in info.items()])  # fmt: skip
-    runs = runs[["engine", "controller", "status"] + [k for k in runs.columns
-                                                     if k not in ("engine", "controller", "status")]]
-    return {"metrics": metrics, "tables": tables, "contact": contact, "runs": runs, "status": status,
-            "flags": flags, "stopped": stopped, "robots": robots, "warnings": stopped + robots,
-            "headline": headline}  # fmt: skip
+    runs = pd.DataFrame(
+        [dict(engine=e, controller=c, **v, status=status[(e, c)]) for (e, c), v in info.items()]
+    )
+    runs = runs[
+        ["engine", "controller", "status"]
+        + [k for k in runs.columns if k not in ("engine", "controller", "status")]
+    ]
+    return {
+        "metrics": metrics,
+        "tables": tables,
+        "contact": contact,
+        "runs": runs,
+        "status": status,
+        "flags": flags,
+        "stopped": stopped,
+        "robots": robots,
+        "warnings": stopped + robots,
+        "headline": headline,
+    }

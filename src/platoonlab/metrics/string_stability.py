@@ -83,10 +83,17 @@ def string_stability(summary: dict[str, Any]) -> dict[str, Any]:
     l2, l2_s, linf = _ratios(rms), _ratios(rms_s), _ratios(peak)
     names = [p["name"].split("-")[-1] for p in pairs]
     followers = [
-        {"name": names[k], "position": k + 1, "l2_gain": l2[k - 1], "l2_gain_steady": l2_s[k - 1],
-         "linf_gain": linf[k - 1], "ratio": l2[k - 1], "ratio_steady": l2_s[k - 1]}
+        {
+            "name": names[k],
+            "position": k + 1,
+            "l2_gain": l2[k - 1],
+            "l2_gain_steady": l2_s[k - 1],
+            "linf_gain": linf[k - 1],
+            "ratio": l2[k - 1],
+            "ratio_steady": l2_s[k - 1],
+        }
         for k in range(1, len(pairs))
-    ]  # fmt: skip
+    ]
     w, iw = _worst(l2)
     ws, _ = _worst(l2_s)
     wi, _ = _worst(linf)

@@ -131,28 +131,32 @@ def summarize(result: RunResult) -> dict[str, Any]:
     robots = []
     for i, name in enumerate(result.robots):
         n, ns = a[i, ACC["n"]], a[i, ACC["n_steady"]]
-        robots.append({
-            "name": name,
-            "rms_x": _rms(a[i, ACC["ex2"]], n),
-            "rms_y": _rms(a[i, ACC["ey2"]], n),
-            "rms_x_steady": _rms(a[i, ACC["ex2_steady"]], ns),
-            "rms_y_steady": _rms(a[i, ACC["ey2_steady"]], ns),
-            "max_pos": float(a[i, ACC["max_pos"]]),
-            "effort": _rms(a[i, ACC["effort2"]], n),
-            "chattering": float(a[i, ACC["tv_torque"]] / max(result.duration, 1e-12)),
-        })  # fmt: skip
+        robots.append(
+            {
+                "name": name,
+                "rms_x": _rms(a[i, ACC["ex2"]], n),
+                "rms_y": _rms(a[i, ACC["ey2"]], n),
+                "rms_x_steady": _rms(a[i, ACC["ex2_steady"]], ns),
+                "rms_y_steady": _rms(a[i, ACC["ey2_steady"]], ns),
+                "max_pos": float(a[i, ACC["max_pos"]]),
+                "effort": _rms(a[i, ACC["effort2"]], n),
+                "chattering": float(a[i, ACC["tv_torque"]] / max(result.duration, 1e-12)),
+            }
+        )
     pairs = []
     for i in range(1, R):
         n, ns = a[i, ACC["n"]], a[i, ACC["n_steady"]]
-        pairs.append({
-            "name": f"{result.robots[i - 1]}-{result.robots[i]}",
-            "rms_gap": _rms(a[i, ACC["gap2"]], n),
-            "rms_gap_euclid": _rms(a[i, ACC["gap_euclid2"]], n),
-            "max_gap": float(a[i, ACC["max_gap"]]),
-            "rms_gap_steady": _rms(a[i, ACC["gap2_steady"]], ns),
-            "rms_gap_euclid_steady": _rms(a[i, ACC["gap_euclid2_steady"]], ns),
-            "max_gap_euclid": float(a[i, ACC["max_gap_euclid"]]),
-        })  # fmt: skip
+        pairs.append(
+            {
+                "name": f"{result.robots[i - 1]}-{result.robots[i]}",
+                "rms_gap": _rms(a[i, ACC["gap2"]], n),
+                "rms_gap_euclid": _rms(a[i, ACC["gap_euclid2"]], n),
+                "max_gap": float(a[i, ACC["max_gap"]]),
+                "rms_gap_steady": _rms(a[i, ACC["gap2_steady"]], ns),
+                "rms_gap_euclid_steady": _rms(a[i, ACC["gap_euclid2_steady"]], ns),
+                "max_gap_euclid": float(a[i, ACC["max_gap_euclid"]]),
+            }
+        )
     Z = len(result.zone_names)
     regions = {
         "zones": [(nm, NACC_BASE + 4 * k) for k, nm in enumerate(result.zone_names)]
@@ -165,16 +169,22 @@ def summarize(result: RunResult) -> dict[str, Any]:
         for label, base in items:
             block[label] = {
                 "robots": [
-                    {"name": result.robots[i], "n": int(a[i, base]),
-                     "rms_x": _rms(a[i, base + 1], a[i, base]),
-                     "rms_y": _rms(a[i, base + 2], a[i, base])}
+                    {
+                        "name": result.robots[i],
+                        "n": int(a[i, base]),
+                        "rms_x": _rms(a[i, base + 1], a[i, base]),
+                        "rms_y": _rms(a[i, base + 2], a[i, base]),
+                    }
                     for i in range(R)
                 ],
                 "pairs": [
-                    {"name": f"{result.robots[i - 1]}-{result.robots[i]}", "n": int(a[i, base]),
-                     "rms_gap": _rms(a[i, base + 3], a[i, base])}
+                    {
+                        "name": f"{result.robots[i - 1]}-{result.robots[i]}",
+                        "n": int(a[i, base]),
+                        "rms_gap": _rms(a[i, base + 3], a[i, base]),
+                    }
                     for i in range(1, R)
                 ],
-            }  # fmt: skip
+            }
         out[key] = block
     return out

@@ -73,9 +73,7 @@ class Path:
         i = np.minimum(np.floor(u).astype(int), self.n - 1)
         j = (i + 1) % self.n if self.closed else np.minimum(i + 1, self.n - 1)
         f = u - i
-        heading_j = self.heading[j] + (
-            _closing_turn(self) if self.closed else 0.0
-        ) * (j < i)
+        heading_j = self.heading[j] + (_closing_turn(self) if self.closed else 0.0) * (j < i)
         return (
             self.x[i] + f * (self.x[j] - self.x[i]),
             self.y[i] + f * (self.y[j] - self.y[i]),
@@ -115,9 +113,7 @@ def _checked_points(points: np.ndarray, *, closed: bool, spacing: float, field: 
     return pts
 
 
-def from_points(
-    points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path"
-) -> Path:
+def from_points(points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path") -> Path:
     """Build a :class:`Path` from a dense ``(n, 2)`` polyline (analytic paths sampled finely).
 
     The polyline is resampled linearly to the largest uniform spacing not above
@@ -162,9 +158,7 @@ def from_points(
 _ARC_OVERSAMPLE = 16
 
 
-def from_waypoints(
-    points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path"
-) -> Path:
+def from_waypoints(points: np.ndarray, *, closed: bool, spacing: float = 0.05, field: str = "path") -> Path:
     """Build a :class:`Path` through sparse waypoints with a cubic spline.
 
     A cubic spline (periodic for a closed path, natural for an open one) is fitted
@@ -209,8 +203,9 @@ def from_waypoints(
     (x, y), (dx, dy), (ddx, ddy) = spline(uk).T, d1(uk).T, d2(uk).T
     heading = np.unwrap(np.arctan2(dy, dx))
     curvature = (dx * ddy - dy * ddx) / np.hypot(dx, dy) ** 3
-    return Path(x=x.copy(), y=y.copy(), heading=heading, curvature=curvature, ds=ds, length=length,
-                closed=closed)  # fmt: skip
+    return Path(
+        x=x.copy(), y=y.copy(), heading=heading, curvature=curvature, ds=ds, length=length, closed=closed
+    )
 
 
 def _tangent_and_curvature(

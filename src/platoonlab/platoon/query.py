@@ -49,8 +49,12 @@ def path_point(s: float, path: PathTable, snap: bool) -> tuple[float, float, flo
         else:
             j = n - 1
     thj += pth[j]
-    return (px[i] + f * (px[j] - px[i]), py[i] + f * (py[j] - py[i]),
-            pth[i] + f * (thj - pth[i]), pk[i] + f * (pk[j] - pk[i]))  # fmt: skip
+    return (
+        px[i] + f * (px[j] - px[i]),
+        py[i] + f * (py[j] - py[i]),
+        pth[i] + f * (thj - pth[i]),
+        pk[i] + f * (pk[j] - pk[i]),
+    )
 
 
 @njit(cache=True)
@@ -250,5 +254,3 @@ def wrap_gap(g: float, length: float, closed: bool) -> float:
         if g > 0.5 * length:
             g -= length
     return g
-
-

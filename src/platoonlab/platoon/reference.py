@@ -31,7 +31,13 @@ def leader_progress(t: float, speed: float, ramp: float) -> tuple[float, float]:
 
 @njit(cache=True)
 def follower_reference(
-    base: float, i_pred: int, gap: float, ds: float, n: int, length: float, closed: bool,
+    base: float,
+    i_pred: int,
+    gap: float,
+    ds: float,
+    n: int,
+    length: float,
+    closed: bool,
     index_stepping: bool,
 ) -> tuple[float, int, bool]:
     """A follower's reference arc length, paper Algorithm 1 (docs/model.md §8.3, §8.4).

@@ -25,7 +25,7 @@ from platoonlab.metrics.engines import (
     ENGINE_LABELS,
     engine_words,
     engines_of,
-)  # fmt: skip
+)
 from platoonlab.report.figstyle import (
     DPI,
     draw_arena,
@@ -35,7 +35,7 @@ from platoonlab.report.figstyle import (
     shade_regions,
     styled,
     view_box,
-)  # fmt: skip
+)
 from platoonlab.report.labels import TABLES, column_label
 from platoonlab.report.page import Section, figure_block, table_block, write_page
 from platoonlab.report.palette import ENGINE_SHADE, controller_colour, engine_colour, robot_style
@@ -45,13 +45,18 @@ from platoonlab.scenario.compile import CompiledScenario
 #: Line widths of the engines (their shades differ too, :func:`engine_colour`).
 _WIDTH = {"embedded": 1.1, "mujoco": 0.9, "dart": 1.0}
 #: Headings of the contact table's status columns.
-_CONTACT_LABELS = {"status": "run status", "contact": "robot (flipped or lost)",
-                   "lost_at_s": "lost at (s)", "flipped_at_s": "flipped at (s)",
-                   "bump_lift_max": "lift at bumps (m)"}  # fmt: skip
+_CONTACT_LABELS = {
+    "status": "run status",
+    "contact": "robot (flipped or lost)",
+    "lost_at_s": "lost at (s)",
+    "flipped_at_s": "flipped at (s)",
+    "bump_lift_max": "lift at bumps (m)",
+}
 #: Smallest half-width (m) of the zoom on where the engines' trajectories differ most.
 ZOOM_MIN_HALF = 0.3
 #: Side of the square zoom panel, as a fraction of the arena panel's smaller side.
 ZOOM_SHARE = 0.6
+
 
 def _shades(engines: list[str]) -> str:
     """``"embedded (full colour), MuJoCo (light) and DART (dark)"``."""
@@ -69,19 +74,25 @@ def captions(engines: list[str]) -> dict[str, tuple[str, str]]:
     """
     touching = engine_words([e for e in engines if e in CONTACT_ENGINES], " and ")
     return {
-        "trajectories": (f"Trajectories on {engine_words(engines, ', ')}",
-                         f"Every robot's path on {_shades(engines)} over the arena, in the controller's"
-                         " colour, one line style per robot; the right panel zooms on the sample where the"
-                         " leader's paths on two engines differ most."),
-        "errors": (f"Tracking and gap errors on {engine_words(engines, ', ')}",
-                   "Position error ‖(x_ref − x, y_ref − y)‖ per robot (top) and gap error along the path per"
-                   f" pair (bottom), {_shades(engines)}, one line style per robot or pair; shaded: the"
-                   f" leader's time in distinct-μ zones and near bumps ({engines[0]} log)."),
-        "contact": (f"{touching} contact physics",
-                    "Lateral slip, wheel slip (rim speed − ground speed; right wheel full colour, left light)"
-                    f" and forward speed on {touching}, one band of panels per engine, one line style per"
-                    " robot; shaded as above, from each engine's log."),
-    }  # fmt: skip
+        "trajectories": (
+            f"Trajectories on {engine_words(engines, ', ')}",
+            f"Every robot's path on {_shades(engines)} over the arena, in the controller's"
+            " colour, one line style per robot; the right panel zooms on the sample where the"
+            " leader's paths on two engines differ most.",
+        ),
+        "errors": (
+            f"Tracking and gap errors on {engine_words(engines, ', ')}",
+            "Position error ‖(x_ref − x, y_ref − y)‖ per robot (top) and gap error along the path per"
+            f" pair (bottom), {_shades(engines)}, one line style per robot or pair; shaded: the"
+            f" leader's time in distinct-μ zones and near bumps ({engines[0]} log).",
+        ),
+        "contact": (
+            f"{touching} contact physics",
+            "Lateral slip, wheel slip (rim speed − ground speed; right wheel full colour, left light)"
+            f" and forward speed on {touching}, one band of panels per engine, one line style per"
+            " robot; shaded as above, from each engine's log.",
+        ),
+    }
 
 
 def _divergence_zoom(a: RunResult, b: RunResult) -> tuple[float, float, float]:
@@ -94,7 +105,7 @@ def _divergence_zoom(a: RunResult, b: RunResult) -> tuple[float, float, float]:
 
 def _widest_zoom(runs: list[RunResult]) -> tuple[float, float, float]:
     """:func:`_divergence_zoom` of the pair of runs whose leaders part the most."""
-    zooms = [_divergence_zoom(a, b) for i, a in enumerate(runs) for b in runs[i + 1:]]
+    zooms = [_divergence_zoom(a, b) for i, a in enumerate(runs) for b in runs[i + 1 :]]
     return max(zooms, key=lambda z: z[2])
 
 
@@ -120,8 +131,9 @@ def zoom_ratios(world: CompiledScenario) -> tuple[float, float]:
 
 
 @styled
-def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
-                        controllers: list[str]) -> Figure:  # fmt: skip
+def trajectories_figure(
+    world: CompiledScenario, results: dict[tuple[str, str], RunResult], controllers: list[str]
+) -> Figure:
     """Per controller: the arena with every engine's trajectories and a zoom where they part.
 
     The zoom is centred on the sample where the leader's paths on two engines are
@@ -154,8 +166,14 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
             for e in engines:
                 r = results[(e, c)]
                 for i, n in enumerate(r.robots):
-                    ax.plot(r.channel("x")[i], r.channel("y")[i], ls=robot_style(i),
-                            color=engine_colour(c, e), lw=_WIDTH.get(e, 1.0), label=f"{n}, {e}")  # fmt: skip
+                    ax.plot(
+                        r.channel("x")[i],
+                        r.channel("y")[i],
+                        ls=robot_style(i),
+                        color=engine_colour(c, e),
+                        lw=_WIDTH.get(e, 1.0),
+                        label=f"{n}, {e}",
+                    )
         cx, cy, half = _widest_zoom([results[(e, c)] for e in engines])
         row[1].set_xlim(cx - half, cx + half)
         row[1].set_ylim(cy - half, cy + half)
@@ -169,8 +187,9 @@ def trajectories_figure(world: CompiledScenario, results: dict[tuple[str, str], 
 
 
 @styled
-def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
-                  controllers: list[str]) -> Figure:  # fmt: skip
+def errors_figure(
+    world: CompiledScenario, results: dict[tuple[str, str], RunResult], controllers: list[str]
+) -> Figure:
     """Position error per robot and gap error along the path per pair, on every engine.
 
     Top row ‖(x_ref − x, y_ref − y)‖ (m, docs/model.md §9.3); bottom row the gap error
@@ -198,13 +217,24 @@ def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRes
             r = results[(e, c)]
             err = np.hypot(r.channel("x_ref") - r.channel("x"), r.channel("y_ref") - r.channel("y"))
             for i, n in enumerate(r.robots):
-                axes[0, j].plot(r.t, err[i], ls=robot_style(i), color=engine_colour(c, e),
-                                lw=_WIDTH.get(e, 1.0), label=f"{n}, {e}")  # fmt: skip
+                axes[0, j].plot(
+                    r.t,
+                    err[i],
+                    ls=robot_style(i),
+                    color=engine_colour(c, e),
+                    lw=_WIDTH.get(e, 1.0),
+                    label=f"{n}, {e}",
+                )
             gaps = gap_error_series(r, world)
             for k in range(gaps.shape[0]):
-                axes[1, j].plot(r.t, gaps[k], ls=robot_style(k + 1), color=engine_colour(c, e),
-                                lw=_WIDTH.get(e, 1.0),
-                                label=f"{r.robots[k]}–{r.robots[k + 1]}, {e}")  # fmt: skip
+                axes[1, j].plot(
+                    r.t,
+                    gaps[k],
+                    ls=robot_style(k + 1),
+                    color=engine_colour(c, e),
+                    lw=_WIDTH.get(e, 1.0),
+                    label=f"{r.robots[k]}–{r.robots[k + 1]}, {e}",
+                )
         axes[0, j].set_title(f"Position tracking error, {c}")
         axes[1, j].set_title(f"Gap error along the path, {c}")
         axes[0, j].set_ylabel("position error (m)")
@@ -217,8 +247,9 @@ def errors_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRes
 
 
 @styled
-def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
-                   controllers: list[str]) -> Figure:  # fmt: skip
+def contact_figure(
+    world: CompiledScenario, results: dict[tuple[str, str], RunResult], controllers: list[str]
+) -> Figure:
     """Each contact engine's lateral slip, wheel slip and speed per robot, with bump-window shading.
 
     Reads the MuJoCo and DART runs' ``lateral_slip``, ``wheel_slip_r`` and
@@ -240,7 +271,7 @@ def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRe
     fig = new_figure(max(10.0, 6.0 * len(controllers) + 1.0), 7.2 * len(touching) + 0.8)
     axes = fig.subplots(3 * len(touching), len(controllers), squeeze=False, sharex=True)
     for band, e in enumerate(touching):
-        rows, word = axes[3 * band: 3 * band + 3], ENGINE_LABELS.get(e, e)
+        rows, word = axes[3 * band : 3 * band + 3], ENGINE_LABELS.get(e, e)
         for j, c in enumerate(controllers):
             r = results[(e, c)]
             for ax in rows[:, j]:
@@ -266,9 +297,15 @@ def contact_figure(world: CompiledScenario, results: dict[tuple[str, str], RunRe
     return fig
 
 
-def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, str], RunResult],
-                             controllers: list[str], folder: Path, *, fmt: str = "png",
-                             dpi: float = DPI) -> dict[str, Path]:  # fmt: skip
+def write_comparison_figures(
+    world: CompiledScenario,
+    results: dict[tuple[str, str], RunResult],
+    controllers: list[str],
+    folder: Path,
+    *,
+    fmt: str = "png",
+    dpi: float = DPI,
+) -> dict[str, Path]:
     """Write ``trajectories``, ``errors`` and ``contact`` into ``folder``; key -> file.
 
     Parameters
@@ -299,12 +336,22 @@ def write_comparison_figures(world: CompiledScenario, results: dict[tuple[str, s
     return {k: save_figure(b(world, results, controllers), folder / k, fmt, dpi) for k, b in builders.items()}
 
 
-def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFrame],
-                          contact: pd.DataFrame, runs: pd.DataFrame, figures: dict[str, Path],
-                          notes: list[str], meta: dict[str, Any], *, flags: dict[str, str] | None = None,
-                          stopped: list[str] | None = None, headline: str = "",
-                          lead: list[Section] | None = None,
-                          spread: dict[str, pd.DataFrame] | None = None) -> Path:  # fmt: skip
+def write_comparison_page(
+    target: Path,
+    title: str,
+    tables: dict[str, pd.DataFrame],
+    contact: pd.DataFrame,
+    runs: pd.DataFrame,
+    figures: dict[str, Path],
+    notes: list[str],
+    meta: dict[str, Any],
+    *,
+    flags: dict[str, str] | None = None,
+    stopped: list[str] | None = None,
+    headline: str = "",
+    lead: list[Section] | None = None,
+    spread: dict[str, pd.DataFrame] | None = None,
+) -> Path:
     """Write the self-contained sim-to-sim page (runs, Tables I/II, contact table, figures).
 
     ``headline`` (runs that stopped early, robots lost or flipped) opens the page; the
@@ -360,30 +407,43 @@ def write_comparison_page(target: Path, title: str, tables: dict[str, pd.DataFra
     engines = list(dict.fromkeys(runs["engine"]))
     touching = [e for e in engines if e in CONTACT_ENGINES]
     words = engine_words(engines)
-    runs_sec = Section("Runs", tables=[
-        table_block(runs, "Runs on each engine", fmt=lambda v: f"{v:.3f}",
-                    note="A diverged run is reported up to its divergence.")])  # fmt: skip
+    runs_sec = Section(
+        "Runs",
+        tables=[
+            table_block(
+                runs,
+                "Runs on each engine",
+                fmt=lambda v: f"{v:.3f}",
+                note="A diverged run is reported up to its divergence.",
+            )
+        ],
+    )
     tsec = Section("Tables", paragraphs=["Columns: controller and engine; values in metres.", *stopped])
     for key, df in tables.items():
         title_, unit, note = TABLES[key]
-        heads = {col: f"{column_label(col, unit)} — {flag}" for col, flag in flags.items()
-                 if col in df.columns}  # fmt: skip
+        heads = {
+            col: f"{column_label(col, unit)} — {flag}" for col, flag in flags.items() if col in df.columns
+        }
         if heads:
             note += " Columns marked “diverged at …” cover only the seconds before the divergence."
-        tsec.tables.append(table_block(df, f"{title_}, {words}", unit=unit, note=note,
-                                       labels=heads))  # fmt: skip
+        tsec.tables.append(table_block(df, f"{title_}, {words}", unit=unit, note=note, labels=heads))
     for key, df in (spread or {}).items():
         title_, unit, note = TABLES["ensemble_table1" if key == "table1_tracking" else "ensemble_table2"]
         heads = {col: f"{col} ({unit})" for col in df.columns if col not in ("row", "quantity")}
         tsec.tables.append(table_block(df, f"{title_}, {words}", unit=unit, note=note, labels=heads))
     only = " only" if len(touching) == 1 else ""
-    tsec.tables.append(table_block(contact, f"Contact physics ({engine_words(touching, ' and ')}{only})",
-                                   labels=_CONTACT_LABELS,
-                                   note="Bump transient and lift: within the arena's bump window of a bump."
-                                   " Contact:"
-                                   f" a robot is lost once a wheel slips faster than"
-                                   f" {CONTACT_LIMITS.slip_speed_factor:g}× the reference speed, flipped once"
-                                   f" its pitch exceeds {CONTACT_LIMITS.max_pitch_deg:g}°."))  # fmt: skip
+    tsec.tables.append(
+        table_block(
+            contact,
+            f"Contact physics ({engine_words(touching, ' and ')}{only})",
+            labels=_CONTACT_LABELS,
+            note="Bump transient and lift: within the arena's bump window of a bump."
+            " Contact:"
+            f" a robot is lost once a wheel slips faster than"
+            f" {CONTACT_LIMITS.slip_speed_factor:g}× the reference speed, flipped once"
+            f" its pitch exceeds {CONTACT_LIMITS.max_pitch_deg:g}°.",
+        )
+    )
     caps = captions(engines)
     fsec = Section("Figures", figures=[figure_block(*caps[k], embeddable(p)) for k, p in figures.items()])
     sections = [*(lead or []), runs_sec, tsec, fsec, Section("Notes", items=notes)]

@@ -34,11 +34,21 @@ _ZONE_CMAP = "YlOrBr"
 _BUMP_COLOUR = "0.35"
 #: One style for every figure: font sizes, grid, line widths.
 STYLE = {
-    "font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8,
-    "xtick.labelsize": 8, "ytick.labelsize": 8, "axes.grid": True, "grid.alpha": 0.3,
-    "lines.linewidth": 1.0, "axes.spines.top": False, "axes.spines.right": False,
-    "legend.framealpha": 0.9, "svg.fonttype": "none", "pdf.fonttype": 42,
-}  # fmt: skip
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9,
+    "legend.fontsize": 8,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "lines.linewidth": 1.0,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "legend.framealpha": 0.9,
+    "svg.fonttype": "none",
+    "pdf.fonttype": 42,
+}
 
 
 def mask_intervals(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
@@ -125,8 +135,7 @@ def bump_footprint(bump: np.ndarray) -> np.ndarray:
     w = math.sqrt(max(r * r - (r - h) ** 2, 0.0))
     u, n = np.array([ax, ay]), np.array([-ay, ax])
     c = np.array([cx, cy])
-    return np.array([c + su * half * u + sn * w * n for su, sn in
-                     ((-1, -1), (1, -1), (1, 1), (-1, 1))])  # fmt: skip
+    return np.array([c + su * half * u + sn * w * n for su, sn in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
 
 
 def new_figure(width: float, height: float, layout: str = "constrained") -> Figure:
@@ -239,8 +248,9 @@ def embeddable(path: Path) -> Path:
     return path.with_suffix(".png") if path.suffix.lower() == ".pdf" else path
 
 
-def steady_limits(t: np.ndarray, series: list[np.ndarray], t0: float,
-                  pad: float = 0.15) -> tuple[float, float] | None:  # fmt: skip
+def steady_limits(
+    t: np.ndarray, series: list[np.ndarray], t0: float, pad: float = 0.15
+) -> tuple[float, float] | None:
     """y-limits that show ``series`` from time ``t0`` on (None when no sample is there).
 
     Parameters
@@ -280,8 +290,12 @@ def view_box(world: CompiledScenario) -> tuple[float, float, float, float]:
         The compiled scenario; the margin is :data:`VIEW_MARGIN` on each side.
     """
     p = world.path
-    return (float(p.x.min()) - VIEW_MARGIN, float(p.x.max()) + VIEW_MARGIN,
-            float(p.y.min()) - VIEW_MARGIN, float(p.y.max()) + VIEW_MARGIN)  # fmt: skip
+    return (
+        float(p.x.min()) - VIEW_MARGIN,
+        float(p.x.max()) + VIEW_MARGIN,
+        float(p.y.min()) - VIEW_MARGIN,
+        float(p.y.max()) + VIEW_MARGIN,
+    )
 
 
 def mu_norm(world: CompiledScenario) -> Normalize:
@@ -292,14 +306,15 @@ def mu_norm(world: CompiledScenario) -> Normalize:
     world : CompiledScenario
         The compiled scenario; with one μ everywhere the scale is widened by ±0.05.
     """
-    mus = np.concatenate([world.zones[:, ZONE_MU], world.surface0[SURF_MU:SURF_MU + 1]])
+    mus = np.concatenate([world.zones[:, ZONE_MU], world.surface0[SURF_MU : SURF_MU + 1]])
     lo, hi = float(mus.min()), float(mus.max())
     # Uniform ground: widen so the shading is a light, not saturated, colour.
     return Normalize(lo - 0.05, hi + 0.05) if math.isclose(lo, hi) else Normalize(lo, hi)
 
 
-def draw_arena(ax: Axes, world: CompiledScenario, *, alpha: float = 0.6,
-               labels: bool = True, path: bool = True) -> Normalize:  # fmt: skip
+def draw_arena(
+    ax: Axes, world: CompiledScenario, *, alpha: float = 0.6, labels: bool = True, path: bool = True
+) -> Normalize:
     """Zones shaded by μ, bump footprints and the path on ``ax``; returns the μ scale.
 
     The axes get the :func:`view_box`, equal aspect and x, y labels in metres.
@@ -325,21 +340,50 @@ def draw_arena(ax: Axes, world: CompiledScenario, *, alpha: float = 0.6,
     """
     x0, x1, y0, y1 = view_box(world)
     norm, cmap = mu_norm(world), colormaps[_ZONE_CMAP]
-    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=cmap(norm(world.surface0[0])),
-                           alpha=alpha * 0.6, lw=0, zorder=0))  # fmt: skip
+    ax.add_patch(
+        Rectangle(
+            (x0, y0), x1 - x0, y1 - y0, color=cmap(norm(world.surface0[0])), alpha=alpha * 0.6, lw=0, zorder=0
+        )
+    )
     for name, (zx0, zx1, zy0, zy1, mu, c) in zip(world.zone_names, world.zones, strict=True):
-        ax.add_patch(Rectangle((zx0, zy0), zx1 - zx0, zy1 - zy0, facecolor=cmap(norm(mu)),
-                               edgecolor="0.4", lw=0.6, alpha=alpha, zorder=1))  # fmt: skip
+        ax.add_patch(
+            Rectangle(
+                (zx0, zy0),
+                zx1 - zx0,
+                zy1 - zy0,
+                facecolor=cmap(norm(mu)),
+                edgecolor="0.4",
+                lw=0.6,
+                alpha=alpha,
+                zorder=1,
+            )
+        )
         # Label at the centre of the visible part of the zone.
         vx0, vx1, vy0, vy1 = max(zx0, x0), min(zx1, x1), max(zy0, y0), min(zy1, y1)
         if labels and vx0 < vx1 and vy0 < vy1:
-            ax.text(0.5 * (vx0 + vx1), 0.5 * (vy0 + vy1) + 0.35 * (vy1 - vy0),
-                    f"{name}\nμ={mu:g}, c={c:g} N·s/m", ha="center", va="center", fontsize=8,
-                    color="0.2", zorder=5)  # fmt: skip
+            ax.text(
+                0.5 * (vx0 + vx1),
+                0.5 * (vy0 + vy1) + 0.35 * (vy1 - vy0),
+                f"{name}\nμ={mu:g}, c={c:g} N·s/m",
+                ha="center",
+                va="center",
+                fontsize=8,
+                color="0.2",
+                zorder=5,
+            )
     for b, bump in enumerate(world.bumps):
-        ax.add_patch(Polygon(bump_footprint(bump), closed=True, facecolor=_BUMP_COLOUR,
-                             edgecolor="k", lw=0.6, alpha=min(1.0, alpha + 0.3), zorder=3,
-                             label="bump" if b == 0 else None))  # fmt: skip
+        ax.add_patch(
+            Polygon(
+                bump_footprint(bump),
+                closed=True,
+                facecolor=_BUMP_COLOUR,
+                edgecolor="k",
+                lw=0.6,
+                alpha=min(1.0, alpha + 0.3),
+                zorder=3,
+                label="bump" if b == 0 else None,
+            )
+        )
     if path:
         px, py = world.path.x, world.path.y
         if world.path.closed:
@@ -353,8 +397,15 @@ def draw_arena(ax: Axes, world: CompiledScenario, *, alpha: float = 0.6,
     return norm
 
 
-def shade_regions(ax: Axes, t: np.ndarray, x: np.ndarray, y: np.ndarray, zone: np.ndarray,
-                  world: CompiledScenario, legend: bool) -> None:  # fmt: skip
+def shade_regions(
+    ax: Axes,
+    t: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    zone: np.ndarray,
+    world: CompiledScenario,
+    legend: bool,
+) -> None:
     """Shade one robot's time in distinct-μ zones and near bumps, from its log.
 
     Parameters
@@ -378,7 +429,5 @@ def shade_regions(ax: Axes, t: np.ndarray, x: np.ndarray, y: np.ndarray, zone: n
     label = f"≤ {window:g} m from a bump" if legend else None
     for bump in world.bumps:
         for a, b in mask_intervals(t, near_bump_mask(x, y, bump, window)):
-            ax.axvspan(a, b, facecolor="none", edgecolor=_BUMP_COLOUR, hatch="///", lw=0,
-                       label=label)  # fmt: skip
+            ax.axvspan(a, b, facecolor="none", edgecolor=_BUMP_COLOUR, hatch="///", lw=0, label=label)
             label = None
-

@@ -22,39 +22,53 @@ from platoonlab.report.page import (
     render_page,
     table_block,
     write_page,
-)  # fmt: skip
+)
 from platoonlab.report.verdict import ENSEMBLE_LABELS
 
 __all__ = ["PAPER_MARK", "caption_for", "data_uri", "figure_title", "render_report", "write_report"]
 
 _FIGURES = {
     "arena": ("Arena", "Friction zones shaded by Coulomb μ, speed-bump footprints and the path."),
-    "trajectory": ("Trajectory of {robot}",
-                   "Reference (dashed) and actual path per controller over the arena; the right"
-                   " panel zooms on the sample of the largest error."),
+    "trajectory": (
+        "Trajectory of {robot}",
+        "Reference (dashed) and actual path per controller over the arena; the right"
+        " panel zooms on the sample of the largest error.",
+    ),
     "tracking_error": (
         "Tracking error of {robot}",
         "Position tracking error (x_ref − x, y_ref − y) over the whole run (left) and from"
         " timing.steady_after on (right, zoomed); shaded: time in zones whose μ differs from the"
-        " default surface, hatched: within the arena's bump window of a speed bump."),
+        " default surface, hatched: within the arena's bump window of a speed bump.",
+    ),
     "gap_error": (
         "Gap error",
         "Desired − actual gap per pair (the spacing policy's desired gap, as in Table II), along the"
         " path (solid) and in a straight line (dotted);"
-        " right: from timing.steady_after on, zoomed; shading as in the tracking-error figure."),
-    "adaptive_gains": ("Adaptive gains of the leader",
-                       "The adaptive switching gains per controller, each on its own axis with its unit."),
-    "wheel_torques": ("Wheel torques of the leader",
-                      "Right and left wheel torque per controller, each in its own panel."),
-    "zone_rms": ("Error per zone and bump",
-                 "RMS tracking error per friction zone and near each bump (robots pooled)."),
-    "sensitivity": ("Sensitivity to the start",
-                    "Separation of each twin run (start moved by δ) from the nominal run, over δ; "
-                    "a ratio that grows by orders of magnitude marks a hypersensitive closed loop "
-                    "whose single-run tables are one sample of a distribution."),
-    "string_stability": ("String stability",
-                         "RMS gap error of each pair against the follower's position in the platoon."),
-}  # fmt: skip
+        " right: from timing.steady_after on, zoomed; shading as in the tracking-error figure.",
+    ),
+    "adaptive_gains": (
+        "Adaptive gains of the leader",
+        "The adaptive switching gains per controller, each on its own axis with its unit.",
+    ),
+    "wheel_torques": (
+        "Wheel torques of the leader",
+        "Right and left wheel torque per controller, each in its own panel.",
+    ),
+    "zone_rms": (
+        "Error per zone and bump",
+        "RMS tracking error per friction zone and near each bump (robots pooled).",
+    ),
+    "sensitivity": (
+        "Sensitivity to the start",
+        "Separation of each twin run (start moved by δ) from the nominal run, over δ; "
+        "a ratio that grows by orders of magnitude marks a hypersensitive closed loop "
+        "whose single-run tables are one sample of a distribution.",
+    ),
+    "string_stability": (
+        "String stability",
+        "RMS gap error of each pair against the follower's position in the platoon.",
+    ),
+}
 
 
 def _lookup(key: str) -> tuple[str, str] | None:
@@ -102,10 +116,14 @@ def _json_default(v: Any) -> Any:
     return str(v)
 
 
-def report_sections(metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
-                    figures: dict[str, Path], scenario_toml: str,
-                    notes: list[str] | None = None,
-                    lead: list[Section] | None = None) -> list[Section]:  # fmt: skip
+def report_sections(
+    metrics: dict[str, Any],
+    tables: dict[str, pd.DataFrame],
+    figures: dict[str, Path],
+    scenario_toml: str,
+    notes: list[str] | None = None,
+    lead: list[Section] | None = None,
+) -> list[Section]:
     """The sections of the run report: Tables, Figures, Scenario and metrics, Notes.
 
     Parameters
@@ -120,32 +138,53 @@ def report_sections(metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
     """
     tsec = Section("Tables")
     if any(any(str(c).startswith("paper ") for c in df.columns) for df in tables.values()):
-        tsec.paragraphs.append(f"Columns marked “{PAPER_MARK}” (grey, italic) are the paper's"
-                               " published numbers, for comparison; all other numbers come from this run.")
+        tsec.paragraphs.append(
+            f"Columns marked “{PAPER_MARK}” (grey, italic) are the paper's"
+            " published numbers, for comparison; all other numbers come from this run."
+        )
     for key, df in tables.items():
         _, unit, note = TABLES.get(key, ("", "", ""))
         labels = ENSEMBLE_LABELS if key.startswith("ensemble_") else None
         tsec.tables.append(table_block(df, table_title(key), unit=unit, note=note, labels=labels))
-    fsec = Section("Figures", paragraphs=["Each controller keeps one colour in every figure (and in"
-                                          " every run and page); robots are told apart by panel or"
-                                          " line style."] if figures else [])  # fmt: skip
+    fsec = Section(
+        "Figures",
+        paragraphs=[
+            "Each controller keeps one colour in every figure (and in"
+            " every run and page); robots are told apart by panel or"
+            " line style."
+        ]
+        if figures
+        else [],
+    )
     for key, path in figures.items():
         fsec.figures.append(figure_block(figure_title(key), caption_for(key), embeddable(path)))
-    scen = Section("Scenario and metrics", details=[
-        ("Scenario (TOML)", scenario_toml),
-        ("All metrics (JSON)", json.dumps(metrics, indent=1, default=_json_default)),
-    ])  # fmt: skip
+    scen = Section(
+        "Scenario and metrics",
+        details=[
+            ("Scenario (TOML)", scenario_toml),
+            ("All metrics (JSON)", json.dumps(metrics, indent=1, default=_json_default)),
+        ],
+    )
     return [*(lead or []), tsec, fsec, scen, Section("Notes", items=list(notes or []))]
 
 
 def _meta(metrics: dict[str, Any]) -> dict[str, Any]:
-    return {"scenario": metrics.get("scenario"), "engine": metrics.get("engine"),
-            "controllers": ", ".join(metrics.get("controllers", {})) or None}  # fmt: skip
+    return {
+        "scenario": metrics.get("scenario"),
+        "engine": metrics.get("engine"),
+        "controllers": ", ".join(metrics.get("controllers", {})) or None,
+    }
 
 
-def render_report(title: str, metrics: dict[str, Any], tables: dict[str, pd.DataFrame],
-                  figures: dict[str, Path], scenario_toml: str,
-                  notes: list[str] | None = None, lead: list[Section] | None = None) -> str:  # fmt: skip
+def render_report(
+    title: str,
+    metrics: dict[str, Any],
+    tables: dict[str, pd.DataFrame],
+    figures: dict[str, Path],
+    scenario_toml: str,
+    notes: list[str] | None = None,
+    lead: list[Section] | None = None,
+) -> str:
     """The report page as a string (see :func:`write_report`).
 
     Parameters
@@ -153,13 +192,21 @@ def render_report(title: str, metrics: dict[str, Any], tables: dict[str, pd.Data
     title, metrics, tables, figures, scenario_toml, notes, lead
         As :func:`write_report`.
     """
-    return render_page(title, report_sections(metrics, tables, figures, scenario_toml, notes, lead),
-                       meta=_meta(metrics))  # fmt: skip
+    return render_page(
+        title, report_sections(metrics, tables, figures, scenario_toml, notes, lead), meta=_meta(metrics)
+    )
 
 
-def write_report(out_dir: Path, title: str, metrics: dict[str, Any],
-                 tables: dict[str, pd.DataFrame], figures: dict[str, Path], scenario_toml: str,
-                 notes: list[str] | None = None, lead: list[Section] | None = None) -> Path:  # fmt: skip
+def write_report(
+    out_dir: Path,
+    title: str,
+    metrics: dict[str, Any],
+    tables: dict[str, pd.DataFrame],
+    figures: dict[str, Path],
+    scenario_toml: str,
+    notes: list[str] | None = None,
+    lead: list[Section] | None = None,
+) -> Path:
     """Write a self-contained ``out_dir/report.html``.
 
     Parameters

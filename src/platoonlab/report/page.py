@@ -26,8 +26,7 @@ from platoonlab import __version__
 from platoonlab.io import atomic_write_bytes
 from platoonlab.report.labels import PAPER_MARK, column_label
 
-_MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg",
-         ".svg": "image/svg+xml"}  # fmt: skip
+_MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".svg": "image/svg+xml"}
 MISSING = "—"
 
 
@@ -183,9 +182,15 @@ def four_decimals(v: float) -> str:
     return f"{v:.4f}"
 
 
-def table_block(df: pd.DataFrame, title: str, *, unit: str | None = None, note: str = "",
-                fmt: Callable[[float], str] = four_decimals,
-                labels: dict[str, str] | None = None) -> TableBlock:  # fmt: skip
+def table_block(
+    df: pd.DataFrame,
+    title: str,
+    *,
+    unit: str | None = None,
+    note: str = "",
+    fmt: Callable[[float], str] = four_decimals,
+    labels: dict[str, str] | None = None,
+) -> TableBlock:
     """A DataFrame as a :class:`TableBlock`; its index is dropped (reset it to keep it).
 
     Parameters
@@ -211,7 +216,8 @@ def table_block(df: pd.DataFrame, title: str, *, unit: str | None = None, note: 
     cols = []
     for c in df.columns:
         numeric = pd.api.types.is_numeric_dtype(df[c]) or all(
-            isinstance(v, float | int | np.number) or v is None for v in df[c])  # fmt: skip
+            isinstance(v, float | int | np.number) or v is None for v in df[c]
+        )
         text = not numeric
         label = labels.get(str(c), column_label(str(c), None if text else unit))
         long = text and max((len(str(v)) for v in df[c]), default=0) > 24
@@ -272,8 +278,11 @@ def figure_block(title: str, caption: str, source: Path | bytes, suffix: str | N
 def _environment() -> jinja2.Environment:
     return jinja2.Environment(
         loader=jinja2.PackageLoader("platoonlab.report", "templates"),
-        autoescape=True, undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-    )  # fmt: skip
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
 
 
 def _assign_ids(sections: Iterable[Section]) -> list[Section]:
@@ -294,8 +303,9 @@ def _assign_ids(sections: Iterable[Section]) -> list[Section]:
     return out
 
 
-def render_page(title: str, sections: Iterable[Section], *, meta: dict[str, Any] | None = None,
-                intro: Iterable[str] = ()) -> str:  # fmt: skip
+def render_page(
+    title: str, sections: Iterable[Section], *, meta: dict[str, Any] | None = None, intro: Iterable[str] = ()
+) -> str:
     """The page as a string: header, table of contents, sections, footer.
 
     Parameters
@@ -317,14 +327,29 @@ def render_page(title: str, sections: Iterable[Section], *, meta: dict[str, Any]
     shown = [s for s in sections if s.paragraphs or s.tables or s.figures or s.items or s.details]
     generated = _dt.datetime.now().astimezone().isoformat(timespec="seconds")
     meta_s = {str(k): MISSING if v is None else str(v) for k, v in (meta or {}).items()}
-    return _environment().get_template("base.html.j2").render(
-        title=title, sections=_assign_ids(shown), meta=meta_s, intro=list(intro),
-        version=__version__, generated=generated, zip=zip,
-    )  # fmt: skip
+    return (
+        _environment()
+        .get_template("base.html.j2")
+        .render(
+            title=title,
+            sections=_assign_ids(shown),
+            meta=meta_s,
+            intro=list(intro),
+            version=__version__,
+            generated=generated,
+            zip=zip,
+        )
+    )
 
 
-def write_page(target: Path, title: str, sections: Iterable[Section], *,
-               meta: dict[str, Any] | None = None, intro: Iterable[str] = ()) -> Path:  # fmt: skip
+def write_page(
+    target: Path,
+    title: str,
+    sections: Iterable[Section],
+    *,
+    meta: dict[str, Any] | None = None,
+    intro: Iterable[str] = (),
+) -> Path:
     """Render a page (:func:`render_page`) and write it atomically to ``target``.
 
     Parameters

@@ -20,12 +20,19 @@ FIXED: dict[str, str] = {
     "proposed": "#d62728",  # red
     "pid": "#2ca02c",  # green
     "constant": "#7f7f7f",  # grey
-}  # fmt: skip
+}
 #: Colours a controller not in :data:`FIXED` (a plugin, a renamed law) is hashed onto:
 #: hues far from the fixed blue, red, green and grey.
 FALLBACK: tuple[str, ...] = (
-    "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#e6ab02", "#000000",
-)  # fmt: skip
+    "#ff7f0e",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#17becf",
+    "#bcbd22",
+    "#e6ab02",
+    "#000000",
+)
 #: Line styles of the robots of one controller, leader first (they repeat after four).
 ROBOT_STYLES: tuple[str | tuple[int, tuple[int, ...]], ...] = ("-", "--", ":", "-.", (0, (5, 1, 1, 1, 1, 1)))
 #: How much of white is mixed into a controller's colour on each engine; a negative share
@@ -127,5 +134,14 @@ def engine_colour(name: str, engine: str) -> tuple[float, float, float]:
     return (r + (1 - r) * w, g + (1 - g) * w, b + (1 - b) * w)
 
 
-__all__ = ["ENGINE_LIGHTEN", "ENGINE_SHADE", "FALLBACK", "FIXED", "ROBOT_STYLES", "colours",
-           "controller_colour", "engine_colour", "robot_style"]  # fmt: skip
+__all__ = [
+    "ENGINE_LIGHTEN",
+    "ENGINE_SHADE",
+    "FALLBACK",
+    "FIXED",
+    "ROBOT_STYLES",
+    "colours",
+    "controller_colour",
+    "engine_colour",
+    "robot_style",
+]

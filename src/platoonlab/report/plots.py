@@ -37,14 +37,14 @@ from platoonlab.report.figstyle import (
     save_figure,
     styled,
     zone_intervals,
-)  # fmt: skip
+)
 from platoonlab.report.palette import colours
 from platoonlab.report.series import (
     gap_error_series,
     moving_mean,
     pooled_region_rms,
     straight_gap_error_series,
-)  # fmt: skip
+)
 from platoonlab.report.time_plots import (
     GAIN_UNITS,
     TORQUE_MEAN_WINDOW,
@@ -52,16 +52,33 @@ from platoonlab.report.time_plots import (
     gap_error_figure,
     tracking_error_figure,
     wheel_torques_figure,
-)  # fmt: skip
+)
 from platoonlab.scenario.compile import CompiledScenario
 
 __all__ = [
-    "DPI", "FIGURE_FORMATS", "GAIN_UNITS", "TORQUE_MEAN_WINDOW", "adaptive_gains_figure",
-    "arena_figure", "bump_footprint", "distinct_zones", "gap_error_figure", "gap_error_series",
-    "mask_intervals", "moving_mean", "near_bump_mask", "pooled_region_rms",
-    "straight_gap_error_series", "tracking_error_figure", "trajectory_figure",
-    "wheel_torques_figure", "wrap_arc", "write_figures", "zone_intervals", "zone_rms_figure",
-]  # fmt: skip
+    "DPI",
+    "FIGURE_FORMATS",
+    "GAIN_UNITS",
+    "TORQUE_MEAN_WINDOW",
+    "adaptive_gains_figure",
+    "arena_figure",
+    "bump_footprint",
+    "distinct_zones",
+    "gap_error_figure",
+    "gap_error_series",
+    "mask_intervals",
+    "moving_mean",
+    "near_bump_mask",
+    "pooled_region_rms",
+    "straight_gap_error_series",
+    "tracking_error_figure",
+    "trajectory_figure",
+    "wheel_torques_figure",
+    "wrap_arc",
+    "write_figures",
+    "zone_intervals",
+    "zone_rms_figure",
+]
 
 #: Smallest half-width (m) of the trajectory zoom panel.
 ZOOM_MIN_HALF = 0.25
@@ -84,8 +101,7 @@ def arena_figure(world: CompiledScenario) -> Figure:
     ax = fig.add_subplot()
     norm = draw_arena(ax, world, alpha=0.7)
     ax.grid(False)
-    fig.colorbar(ScalarMappable(norm, colormaps[_ZONE_CMAP]), ax=ax, label="Coulomb μ (–)",
-                 shrink=0.8)  # fmt: skip
+    fig.colorbar(ScalarMappable(norm, colormaps[_ZONE_CMAP]), ax=ax, label="Coulomb μ (–)", shrink=0.8)
     ax.legend(loc="lower right")
     ax.set_title(f"Arena of scenario {world.scenario.name!r}")
     return fig
@@ -94,8 +110,9 @@ def arena_figure(world: CompiledScenario) -> Figure:
 def _zoom_window(results: dict[str, RunResult], i: int) -> tuple[float, float, float]:
     """Centre (x, y) and half-width of a zoom on robot i's worst tracking error."""
     first = _first(results)
-    err = np.hypot(first.channel("x_ref")[i] - first.channel("x")[i],
-                   first.channel("y_ref")[i] - first.channel("y")[i])  # fmt: skip
+    err = np.hypot(
+        first.channel("x_ref")[i] - first.channel("x")[i], first.channel("y_ref")[i] - first.channel("y")[i]
+    )
     k = int(np.argmax(err))
     half = max(2.5 * float(err[k]), ZOOM_MIN_HALF)
     return float(first.channel("x")[i, k]), float(first.channel("y")[i, k]), half
@@ -146,8 +163,7 @@ def trajectory_figure(results: dict[str, RunResult], world: CompiledScenario, i:
     zoom.set_xlim(cx - half, cx + half)
     zoom.set_ylim(cy - half, cy + half)
     zoom.set_title(f"zoom on the largest error ({2 * half:.2g} m wide)")
-    ax.add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k",
-                           lw=0.8, zorder=6))  # fmt: skip
+    ax.add_patch(Rectangle((cx - half, cy - half), 2 * half, 2 * half, fill=False, ec="k", lw=0.8, zorder=6))
     ax.set_title(f"Trajectory tracking, {first.robots[i]}")
     legend_below(fig, ax)
     return fig
@@ -176,8 +192,7 @@ def zone_rms_figure(results: dict[str, RunResult]) -> Figure:
         width = 0.8 / max(len(results), 1)
         for j, (name, d) in enumerate(data.items()):
             vals = [d.get(reg, np.nan) for reg in regions]
-            ax.bar(pos + (j - 0.5 * (len(results) - 1)) * width, vals, width, label=name,
-                   color=cols[name])  # fmt: skip
+            ax.bar(pos + (j - 0.5 * (len(results) - 1)) * width, vals, width, label=name, color=cols[name])
         ax.set_xticks(pos, regions)
         ax.set_ylabel(f"RMS {axis} error (m)")
         ax.grid(axis="x", visible=False)
@@ -193,8 +208,14 @@ def zone_rms_figure(results: dict[str, RunResult]) -> Figure:
 MAX_ROBOT_FIGURES = 6
 
 
-def write_figures(results: dict[str, RunResult], world: CompiledScenario, fig_dir: Path, *,
-                  fmt: str = "png", dpi: float = DPI) -> dict[str, Path]:  # fmt: skip
+def write_figures(
+    results: dict[str, RunResult],
+    world: CompiledScenario,
+    fig_dir: Path,
+    *,
+    fmt: str = "png",
+    dpi: float = DPI,
+) -> dict[str, Path]:
     """Write the paper's result figures into ``fig_dir``.
 
     Parameters

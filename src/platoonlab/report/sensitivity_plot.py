@@ -32,8 +32,14 @@ def sensitivity_figure(probes: dict[str, Sensitivity]) -> Figure:
     for ax, (name, p) in zip(axes, probes.items(), strict=False):
         for j, d in enumerate(p.separation):
             ratio = np.maximum(d, 1e-3)
-            ax.plot(p.t[: d.size], ratio, lw=1.0, color=controller_colour(name), ls=robot_style(j),
-                    label=f"twin {j + 1}")  # fmt: skip
+            ax.plot(
+                p.t[: d.size],
+                ratio,
+                lw=1.0,
+                color=controller_colour(name),
+                ls=robot_style(j),
+                label=f"twin {j + 1}",
+            )
         ax.set_yscale("log")
         ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
         ax.set_ylabel("separation d(t)/δ (–)")

@@ -46,8 +46,9 @@ def string_stability_figure(report: dict[str, dict[str, Any]], *, steady: bool =
     return fig
 
 
-def write_string_stability_figure(report: dict[str, dict[str, Any]], folder: Path, *,
-                                  fmt: str = "png", dpi: float = DPI) -> Path:  # fmt: skip
+def write_string_stability_figure(
+    report: dict[str, dict[str, Any]], folder: Path, *, fmt: str = "png", dpi: float = DPI
+) -> Path:
     """Write ``string_stability.<fmt>`` into ``folder``; returns its path.
 
     The whole-run figure of :func:`string_stability_figure`.

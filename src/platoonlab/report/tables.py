@@ -179,11 +179,26 @@ def region_table(metrics: dict[str, Any], kind: str) -> pd.DataFrame:
     for c, m in metrics["controllers"].items():
         for region, block in m[kind].items():
             for r in block["robots"]:
-                rows.append({"controller": c, "region": region, "robot": r["name"],
-                             "samples": r["n"], "rms_x": r["rms_x"], "rms_y": r["rms_y"]})
+                rows.append(
+                    {
+                        "controller": c,
+                        "region": region,
+                        "robot": r["name"],
+                        "samples": r["n"],
+                        "rms_x": r["rms_x"],
+                        "rms_y": r["rms_y"],
+                    }
+                )
             for p in block["pairs"]:
-                rows.append({"controller": c, "region": region, "pair": p["name"],
-                             "samples": p["n"], "rms_gap": p["rms_gap"]})  # fmt: skip
+                rows.append(
+                    {
+                        "controller": c,
+                        "region": region,
+                        "pair": p["name"],
+                        "samples": p["n"],
+                        "rms_gap": p["rms_gap"],
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -225,8 +240,7 @@ def sliding_table(metrics: dict[str, Any]) -> pd.DataFrame:
     rows = []
     for c, m in metrics["controllers"].items():
         for r in m.get("sliding", {}).get("robots", []):
-            rows.append({"controller": c, "robot": r["name"]}
-                        | {k: v for k, v in r.items() if k != "name"})  # fmt: skip
+            rows.append({"controller": c, "robot": r["name"]} | {k: v for k, v in r.items() if k != "name"})
     return pd.DataFrame(rows)
 
 
@@ -266,8 +280,9 @@ def region_summary(metrics: dict[str, Any], kind: str) -> pd.DataFrame:
                 row[f"rms_{axis} {c}"] = _pooled(block["robots"], f"rms_{axis}")
             row[f"rms_gap {c}"] = _pooled(block["pairs"], "rms_gap")
         if n_total:
-            rows.append({"region": region, "robot-samples": n_total} | {
-                k: v for k, v in row.items() if k != "region"})  # fmt: skip
+            rows.append(
+                {"region": region, "robot-samples": n_total} | {k: v for k, v in row.items() if k != "region"}
+            )
     return pd.DataFrame(rows)
 
 

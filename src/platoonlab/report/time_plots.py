@@ -23,9 +23,15 @@ from platoonlab.scenario.compile import CompiledScenario
 
 #: Units of the adaptive gains (ξ_v = ‖(e_v, ∫e_v)‖, ξ_ω likewise; docs/model.md §7.3).
 GAIN_UNITS = {
-    "K_v": "N", "K_v0": "N", "K_v1": "N per unit ξ_v", "K_w2": "N per unit ξ_ω",
-    "K_w": "N·m", "K_w0": "N·m", "K_w1": "N·m per unit ξ_ω", "K_v2": "N·m per unit ξ_v",
-}  # fmt: skip
+    "K_v": "N",
+    "K_v0": "N",
+    "K_v1": "N per unit ξ_v",
+    "K_w2": "N per unit ξ_ω",
+    "K_w": "N·m",
+    "K_w0": "N·m",
+    "K_w1": "N·m per unit ξ_ω",
+    "K_v2": "N·m per unit ξ_v",
+}
 #: Window (s) of the moving mean drawn over the raw wheel torques.
 TORQUE_MEAN_WINDOW = 0.25
 
@@ -53,8 +59,7 @@ def _zoom_time(ax: Axes, full: Axes, t: np.ndarray, series: list[np.ndarray], t0
 
 
 @styled
-def tracking_error_figure(results: dict[str, RunResult], world: CompiledScenario,
-                          i: int) -> Figure:  # fmt: skip
+def tracking_error_figure(results: dict[str, RunResult], world: CompiledScenario, i: int) -> Figure:
     """x and y tracking errors (x_ref − x, y_ref − y) of robot i against time.
 
     Left: the whole run; right: from ``timing.steady_after`` on, with its own y-range.
@@ -100,8 +105,9 @@ def tracking_error_figure(results: dict[str, RunResult], world: CompiledScenario
 
 
 @styled
-def gap_error_figure(results: dict[str, RunResult], world: CompiledScenario,
-                     pairs: list[int] | None = None) -> Figure:  # fmt: skip
+def gap_error_figure(
+    results: dict[str, RunResult], world: CompiledScenario, pairs: list[int] | None = None
+) -> Figure:
     """Gap error along the path (solid) and in a straight line (dotted) of each pair.
 
     One row per pair (``pairs``: indices k of pair (k, k+1), default all), leader's pair
@@ -126,22 +132,29 @@ def gap_error_figure(results: dict[str, RunResult], world: CompiledScenario,
     shown = list(range(len(first.robots) - 1)) if pairs is None else list(pairs)
     fig = new_figure(11.0, 2.4 * len(shown) + 1.0)
     axes = fig.subplots(len(shown), 2, sharex="col", squeeze=False, width_ratios=[1.4, 1])
-    series = {n: (gap_error_series(r, world), straight_gap_error_series(r, world))
-              for n, r in results.items()}  # fmt: skip
+    series = {
+        n: (gap_error_series(r, world), straight_gap_error_series(r, world)) for n, r in results.items()
+    }
     t0 = _steady_after(world)
     for k, row in zip(shown, axes, strict=True):
         f = k + 1
         for ax in row:
-            shade_regions(ax, first.t, first.channel("x")[f], first.channel("y")[f],
-                          first.channel("zone")[f], world, legend=ax is axes[0, 0])  # fmt: skip
+            shade_regions(
+                ax,
+                first.t,
+                first.channel("x")[f],
+                first.channel("y")[f],
+                first.channel("zone")[f],
+                world,
+                legend=ax is axes[0, 0],
+            )
         lines = []
         for name, c in colours(results).items():
             along, straight = series[name]
             lines += [along[k], straight[k]]
             for ax in row:
                 ax.plot(results[name].t, along[k], color=c, lw=0.9, label=f"{name}, along the path")
-                ax.plot(results[name].t, straight[k], color=c, lw=0.8, ls=":",
-                        label=f"{name}, straight line")  # fmt: skip
+                ax.plot(results[name].t, straight[k], color=c, lw=0.8, ls=":", label=f"{name}, straight line")
         for ax in row:
             ax.axhline(0.0, color="0.5", lw=0.5)
         row[0].set_ylabel("gap error (m)")
@@ -160,8 +173,7 @@ def _gain_grid(r: RunResult) -> list[list[str | None]]:
     force = [g for g in gains if GAIN_UNITS.get(g, "").startswith("N ") or GAIN_UNITS.get(g) == "N"]
     torque = [g for g in gains if g not in force]
     n = max(len(force), len(torque), 1)
-    return [[force[j] if j < len(force) else None, torque[j] if j < len(torque) else None]
-            for j in range(n)]  # fmt: skip
+    return [[force[j] if j < len(force) else None, torque[j] if j < len(torque) else None] for j in range(n)]
 
 
 @styled
@@ -231,8 +243,13 @@ def wheel_torques_figure(results: dict[str, RunResult], i: int = 0) -> Figure:
             tau = r.channel(ch)[i]
             first_row = j == 0
             ax.plot(r.t, tau, color=c, lw=0.5, alpha=0.35, label="raw" if first_row else None)
-            ax.plot(r.t, moving_mean(tau, n), color=c, lw=1.2,
-                    label=f"mean over {TORQUE_MEAN_WINDOW:g} s" if first_row else None)  # fmt: skip
+            ax.plot(
+                r.t,
+                moving_mean(tau, n),
+                color=c,
+                lw=1.2,
+                label=f"mean over {TORQUE_MEAN_WINDOW:g} s" if first_row else None,
+            )
             ax.set_title(f"{side} wheel τ_{side[0]}, {name}")
             if first_row:
                 ax.legend(loc="upper right")

@@ -70,8 +70,7 @@ def run_frame(result: RunResult, world: CompiledScenario) -> pd.DataFrame:
     df = result.to_frame()
     names = [*result.zone_names, "default"]
     zone = np.clip(df["zone"].to_numpy().astype(int), 0, len(names) - 1)
-    df.insert(df.columns.get_loc("zone") + 1, "zone_name",
-              pd.Categorical.from_codes(zone, categories=names))  # fmt: skip
+    df.insert(df.columns.get_loc("zone") + 1, "zone_name", pd.Categorical.from_codes(zone, categories=names))
     along, line = gap_error_columns(result, world)
     df["gap_error"] = along.reshape(-1)
     df["gap_error_line"] = line.reshape(-1)

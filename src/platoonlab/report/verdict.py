@@ -114,8 +114,9 @@ def claims_display(claims: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def ensemble_display(values: pd.DataFrame, table: str, digits: int = 4, hw_digits: int = 2,
-                     window: str | None = None) -> pd.DataFrame:  # fmt: skip
+def ensemble_display(
+    values: pd.DataFrame, table: str, digits: int = 4, hw_digits: int = 2, window: str | None = None
+) -> pd.DataFrame:
     """One of Tables I and II over the ensemble: mean ± half-width per controller and window.
 
     Parameters
@@ -216,8 +217,10 @@ def answer_lines(metrics: dict[str, Any]) -> list[str]:
         )
         for c, r in ens.get("runs", {}).items():
             if r["diverged"] and not r.get("nominal_diverged", True):
-                out.append(f"FRAGILE: {c}'s nominal run completed, but {r['diverged']} of {r['replicas']} "
-                           "replicas diverged: the single run's completion is not what the scenario does.")
+                out.append(
+                    f"FRAGILE: {c}'s nominal run completed, but {r['diverged']} of {r['replicas']} "
+                    "replicas diverged: the single run's completion is not what the scenario does."
+                )
             if r["diverged"]:
                 out.append(
                     f"{c}: {r['diverged']} of {r['replicas']} replicas diverged (left out of its means)."

@@ -15,7 +15,22 @@ from platoonlab.sweep.store import load_results, stored_hashes
 from platoonlab.sweep.worker import execute_batch, flatten_metrics
 
 __all__ = [
-    "Batch", "BatchDone", "Factor", "Run", "SweepOutcome", "SweepPlan", "SweepSpec", "execute_batch",
-    "expand", "expand_variants", "flatten_metrics", "load_results", "make_batches", "parse_sweep",
-    "read_sweep", "run_hash", "run_sweep", "stored_hashes",
-]  # fmt: skip
+    "Batch",
+    "BatchDone",
+    "Factor",
+    "Run",
+    "SweepOutcome",
+    "SweepPlan",
+    "SweepSpec",
+    "execute_batch",
+    "expand",
+    "expand_variants",
+    "flatten_metrics",
+    "load_results",
+    "make_batches",
+    "parse_sweep",
+    "read_sweep",
+    "run_hash",
+    "run_sweep",
+    "stored_hashes",
+]

@@ -51,8 +51,9 @@ class Batch:
         """The engine of the batch's runs (one batch, one engine: :func:`compat_key`)."""
         return self.runs[0].engine
 
-    def payload(self, engine: str, base_dir: str | None, threads: int | None,
-                timeseries: bool = False) -> dict[str, Any]:  # fmt: skip
+    def payload(
+        self, engine: str, base_dir: str | None, threads: int | None, timeseries: bool = False
+    ) -> dict[str, Any]:
         """What a worker needs: plain scenario mappings (workers validate and compile).
 
         Parameters
@@ -82,11 +83,16 @@ class Batch:
             "threads": threads,
             "timeseries": timeseries,
             "runs": [
-                {"run_hash": r.run_hash, "variant": r.variant, "controller": r.controller,
-                 "factors": r.factors, "scenario": r.scenario}
+                {
+                    "run_hash": r.run_hash,
+                    "variant": r.variant,
+                    "controller": r.controller,
+                    "factors": r.factors,
+                    "scenario": r.scenario,
+                }
                 for r in self.runs
             ],
-        }  # fmt: skip
+        }
 
 
 def batch_id(runs: tuple[Run, ...]) -> str:

@@ -122,11 +122,15 @@ class SweepPlan:
             "base_dir": self.base_dir,
             "factors": self.factor_values,
             "runs": [
-                {"variant": r.variant, "controller": r.controller, "run_hash": r.run_hash,
-                 "factors": r.factors}
+                {
+                    "variant": r.variant,
+                    "controller": r.controller,
+                    "run_hash": r.run_hash,
+                    "factors": r.factors,
+                }
                 for r in self.runs
             ],
-        }  # fmt: skip
+        }
 
 
 def _load_base(spec: SweepSpec, folder: Path | None) -> tuple[dict[str, Any], str | None]:
@@ -135,17 +139,21 @@ def _load_base(spec: SweepSpec, folder: Path | None) -> tuple[dict[str, Any], st
     # A folder never shadows a built-in; a file next to the sweep file does (with a note).
     if folder is not None and not p.is_absolute() and (p.suffix.lower() == ".toml" or (folder / p).is_file()):
         if ref in BUILTINS:
-            warnings.warn(PlatoonlabNote(f"base {ref!r}: using the file {folder / p}, not the built-in"
-                                         " of that name"), stacklevel=2)  # fmt: skip
+            warnings.warn(
+                PlatoonlabNote(f"base {ref!r}: using the file {folder / p}, not the built-in of that name"),
+                stacklevel=2,
+            )
         p = folder / p
         ref = str(p)
     elif folder is not None and ref in BUILTINS and (folder / p).exists():
-        warnings.warn(PlatoonlabNote(f"base {ref!r}: using the built-in; {folder / p} is a folder"),
-                      stacklevel=2)  # fmt: skip
+        warnings.warn(
+            PlatoonlabNote(f"base {ref!r}: using the built-in; {folder / p} is a folder"), stacklevel=2
+        )
         ref = spec.base
     try:
-        scenario, base_dir = load_scenario(ref, log=spec.timeseries) if ref not in BUILTINS else (
-            builtin(ref), None)
+        scenario, base_dir = (
+            load_scenario(ref, log=spec.timeseries) if ref not in BUILTINS else (builtin(ref), None)
+        )
     except ScenarioError as exc:
         raise ScenarioError(f"base: {exc}") from None
     return scenario.model_dump(mode="json"), str(base_dir) if base_dir else None
@@ -240,17 +248,21 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
     sizes = [range(len(v[0])) for v in axis_values]
     for combo in itertools.product(*sizes):
         assign = {
-            name: axis_values[a][j][i]
-            for a, i in enumerate(combo)
-            for j, name in enumerate(axis_names[a])
+            name: axis_values[a][j][i] for a, i in enumerate(combo) for j, name in enumerate(axis_names[a])
         }
         data = copy.deepcopy(fixed)
         for path, value in assign.items():
             set_path(data, path, value)
         where = f"variant ({_describe(assign)})"
         scenario = validate(data, source=where, log=spec.timeseries)
-        key = canonical_json([scenario.path.model_dump(mode="json"), scenario.platoon.n_robots,
-                              scenario.platoon.gap, scenario.platoon.start_s])  # fmt: skip
+        key = canonical_json(
+            [
+                scenario.path.model_dump(mode="json"),
+                scenario.platoon.n_robots,
+                scenario.platoon.gap,
+                scenario.platoon.start_s,
+            ]
+        )
         if key not in checked:
             try:
                 budget.check_batch(scenario, spec.batch_size, log=spec.timeseries)

@@ -39,8 +39,11 @@ _PARTIAL_STYLE = {"facecolor": "none", "edgecolor": "0.2", "hatch": "//", "lw": 
 
 
 def _grid(runs: pd.DataFrame, x: str, y: str, values: str, xs: list, ys: list, agg: str) -> np.ndarray:
-    return (runs.pivot_table(index=y, columns=x, values=values, aggfunc=agg)
-            .reindex(index=ys, columns=xs).to_numpy(float))  # fmt: skip
+    return (
+        runs.pivot_table(index=y, columns=x, values=values, aggfunc=agg)
+        .reindex(index=ys, columns=xs)
+        .to_numpy(float)
+    )
 
 
 def _mark(ax: Axes, full: np.ndarray, partial: np.ndarray) -> None:
@@ -85,8 +88,17 @@ def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
         full[c], partial[c] = frac == 1.0, (frac > 0) & (frac < 1)
     vals = np.concatenate([g[np.isfinite(g)] for g in grids.values()])
     norm = Normalize(*(vals.min(), vals.max()) if vals.size else (0.0, 1.0))
-    panels = [(group_label(c, int(np.isfinite(ok.loc[ok["controller"] == c, metric]).sum()), counts.loc[c]),
-               grids[c], "viridis", norm, full[c], partial[c]) for c in ctrls]  # fmt: skip
+    panels = [
+        (
+            group_label(c, int(np.isfinite(ok.loc[ok["controller"] == c, metric]).sum()), counts.loc[c]),
+            grids[c],
+            "viridis",
+            norm,
+            full[c],
+            partial[c],
+        )
+        for c in ctrls
+    ]
     ratios = {}
     with np.errstate(divide="ignore", invalid="ignore"):
         for c in ctrls[1:]:
@@ -94,14 +106,24 @@ def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
     fin = np.concatenate([r[np.isfinite(r)] for r in ratios.values()]) if ratios else np.empty(0)
     lo, hi = (min(fin.min(), 0.99), max(fin.max(), 1.01)) if fin.size else (0.5, 2.0)
     rnorm = TwoSlopeNorm(1.0, lo, hi)
-    panels += [(f"{c} / {ctrls[0]}", ratios[c], "RdBu_r", rnorm, full[c] | full[ctrls[0]],
-                partial[c] | partial[ctrls[0]]) for c in ctrls[1:]]  # fmt: skip
+    panels += [
+        (
+            f"{c} / {ctrls[0]}",
+            ratios[c],
+            "RdBu_r",
+            rnorm,
+            full[c] | full[ctrls[0]],
+            partial[c] | partial[ctrls[0]],
+        )
+        for c in ctrls[1:]
+    ]
     fig = Figure(figsize=(4.2 * len(panels) + 1.0, 4.2), layout="constrained")
     axs = list(fig.subplots(1, len(panels), squeeze=False)[0])
     images = []
     for ax, (title, grid, cmap, nrm, f_mask, p_mask) in zip(axs, panels, strict=True):
-        images.append(ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cmap,
-                                norm=nrm))  # fmt: skip
+        images.append(
+            ax.imshow(np.ma.masked_invalid(grid), origin="lower", aspect="auto", cmap=cmap, norm=nrm)
+        )
         _mark(ax, f_mask, p_mask & np.isfinite(grid))
         ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs])
         ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys])
@@ -111,11 +133,19 @@ def robustness_map(df: pd.DataFrame, x: str, y: str, metric: str) -> Figure:
         if len(xs) * len(ys) <= 100:
             for (i, j), v in np.ndenumerate(grid):
                 if np.isfinite(v):
-                    ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=7, color="k",
-                            bbox={"boxstyle": "round,pad=0.1", "fc": "w", "alpha": 0.5, "lw": 0})  # fmt: skip
+                    ax.text(
+                        j,
+                        i,
+                        f"{v:.2g}",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="k",
+                        bbox={"boxstyle": "round,pad=0.1", "fc": "w", "alpha": 0.5, "lw": 0},
+                    )
     fig.colorbar(images[0], ax=axs[: len(ctrls)], shrink=0.85, label=METRICS.get(metric, metric))
     if len(ctrls) > 1:
-        fig.colorbar(images[len(ctrls)], ax=axs[len(ctrls):], shrink=0.85, label="ratio (–)")
+        fig.colorbar(images[len(ctrls)], ax=axs[len(ctrls) :], shrink=0.85, label="ratio (–)")
     handles = [Patch(label="diverged (every run of the cell)", **_DIVERGED_STYLE)]
     if any(p.any() for p in partial.values()):
         handles.append(Patch(label="some runs diverged (mean of the rest)", **_PARTIAL_STYLE))
@@ -151,17 +181,24 @@ def distributions(df: pd.DataFrame, metrics: tuple[str, ...] = ("mean_rms_pos", 
         data = [ok.loc[ok["controller"] == c, m].dropna().to_numpy() for c in ctrls]
         labels = [group_label(c, d.size, counts.loc[c]) for c, d in zip(ctrls, data, strict=True)]
         for c, d, lab in zip(ctrls, data, labels, strict=True):
-            row[0].hist(d, bins=min(30, max(5, d.size // 3)), alpha=0.55, label=lab,
-                        color=controller_colour(c))
+            row[0].hist(
+                d, bins=min(30, max(5, d.size // 3)), alpha=0.55, label=lab, color=controller_colour(c)
+            )
         row[0].set_xlabel(METRICS.get(m, m))
         row[0].set_ylabel("runs")
         row[0].yaxis.set_major_locator(MaxNLocator(integer=True))
         row[0].legend()
-        lost = [f"{c}: {d.size} survivors of {counts.loc[c, 'runs']}"
-                for c, d in zip(ctrls, data, strict=True) if d.size < counts.loc[c, "runs"]]  # fmt: skip
+        lost = [
+            f"{c}: {d.size} survivors of {counts.loc[c, 'runs']}"
+            for c, d in zip(ctrls, data, strict=True)
+            if d.size < counts.loc[c, "runs"]
+        ]
         row[0].set_title(f"finished runs only ({'; '.join(lost)})" if lost else "every run")
-        boxes = row[1].boxplot([d if d.size else [np.nan] for d in data], patch_artist=True,
-                               tick_labels=[lab.replace(" (", "\n(") for lab in labels])  # fmt: skip
+        boxes = row[1].boxplot(
+            [d if d.size else [np.nan] for d in data],
+            patch_artist=True,
+            tick_labels=[lab.replace(" (", "\n(") for lab in labels],
+        )
         for box, c in zip(boxes["boxes"], ctrls, strict=True):
             box.set(facecolor=(*controller_colour(c), 0.35), edgecolor=controller_colour(c))
         row[1].set_ylabel(METRICS.get(m, m))

@@ -15,35 +15,78 @@ from typing import Any
 #: dimensionless number, ``""`` a field whose unit the scenario does not state. The
 #: longest matching suffix wins (``sensing.speed`` before ``speed``).
 FIELDS: dict[str, tuple[str, str]] = {
-    "mu": ("Coulomb μ", "–"), "c": ("viscous c", "N·s/m"), "lateral_mu": ("lateral μ", "–"),
-    "payload": ("payload", "kg"), "mass": ("mass", "kg"), "inertia": ("yaw inertia J", "kg·m²"),
-    "wheel_radius": ("wheel radius R", "m"), "half_track": ("half track L", "m"),
-    "torque_limit": ("wheel torque limit", "N·m"), "n_robots": ("robots", "–"),
-    "platoon.speed": ("reference speed v_d", "m/s"), "gap": ("desired gap d", "m"),
-    "headway": ("time headway h", "s"), "ramp_up": ("ramp-up time", "s"),
-    "k1": ("kinematic gain k1", "1/s"), "k2": ("kinematic gain k2", "rad/m²"),
+    "mu": ("Coulomb μ", "–"),
+    "c": ("viscous c", "N·s/m"),
+    "lateral_mu": ("lateral μ", "–"),
+    "payload": ("payload", "kg"),
+    "mass": ("mass", "kg"),
+    "inertia": ("yaw inertia J", "kg·m²"),
+    "wheel_radius": ("wheel radius R", "m"),
+    "half_track": ("half track L", "m"),
+    "torque_limit": ("wheel torque limit", "N·m"),
+    "n_robots": ("robots", "–"),
+    "platoon.speed": ("reference speed v_d", "m/s"),
+    "gap": ("desired gap d", "m"),
+    "headway": ("time headway h", "s"),
+    "ramp_up": ("ramp-up time", "s"),
+    "k1": ("kinematic gain k1", "1/s"),
+    "k2": ("kinematic gain k2", "rad/m²"),
     "k3": ("kinematic gain k3", "rad/m"),
-    "phi_v": ("φ_v", "1/s"), "phi_w": ("φ_ω", "1/s"), "lambda_v": ("Λ_v", ""), "lambda_w": ("Λ_ω", ""),
-    "eps_v": ("boundary layer ε_v", "m/s"), "eps_w": ("boundary layer ε_ω", "rad/s"),
-    "alpha_v": ("leakage α_v", "1/s"), "alpha_w": ("leakage α_ω", "1/s"),
-    "alpha_v0": ("leakage α_v0", "1/s"), "alpha_v1": ("leakage α_v1", "1/s"),
-    "alpha_v2": ("leakage α_v2", "1/s"), "alpha_w0": ("leakage α_ω0", "1/s"),
-    "alpha_w1": ("leakage α_ω1", "1/s"), "alpha_w2": ("leakage α_ω2", "1/s"),
-    "disturbance.force": ("constant force d_v", "N"), "disturbance.torque": ("constant torque d_ω", "N·m"),
-    "force_amplitude": ("force amplitude", "N"), "torque_amplitude": ("torque amplitude", "N·m"),
-    "frequency": ("disturbance frequency", "Hz"), "force_noise": ("force noise", "N"),
+    "phi_v": ("φ_v", "1/s"),
+    "phi_w": ("φ_ω", "1/s"),
+    "lambda_v": ("Λ_v", ""),
+    "lambda_w": ("Λ_ω", ""),
+    "eps_v": ("boundary layer ε_v", "m/s"),
+    "eps_w": ("boundary layer ε_ω", "rad/s"),
+    "alpha_v": ("leakage α_v", "1/s"),
+    "alpha_w": ("leakage α_ω", "1/s"),
+    "alpha_v0": ("leakage α_v0", "1/s"),
+    "alpha_v1": ("leakage α_v1", "1/s"),
+    "alpha_v2": ("leakage α_v2", "1/s"),
+    "alpha_w0": ("leakage α_ω0", "1/s"),
+    "alpha_w1": ("leakage α_ω1", "1/s"),
+    "alpha_w2": ("leakage α_ω2", "1/s"),
+    "disturbance.force": ("constant force d_v", "N"),
+    "disturbance.torque": ("constant torque d_ω", "N·m"),
+    "force_amplitude": ("force amplitude", "N"),
+    "torque_amplitude": ("torque amplitude", "N·m"),
+    "frequency": ("disturbance frequency", "Hz"),
+    "force_noise": ("force noise", "N"),
     "torque_noise": ("torque noise", "N·m"),
-    "sensing.position": ("position noise", "m"), "sensing.speed": ("speed noise", "m/s"),
-    "communication.loss": ("message loss", "–"), "communication.delay": ("message delay", "periods"),
-    "duration": ("duration", "s"), "dt": ("time step dt", "s"), "control_period": ("control period T_c", "s"),
+    "sensing.position": ("position noise", "m"),
+    "sensing.speed": ("speed noise", "m/s"),
+    "communication.loss": ("message loss", "–"),
+    "communication.delay": ("message delay", "periods"),
+    "duration": ("duration", "s"),
+    "dt": ("time step dt", "s"),
+    "control_period": ("control period T_c", "s"),
     "max_tracking_error": ("divergence limit on tracking error", "m"),
-    "max_speed": ("divergence limit on speed", "m/s"), "seed": ("seed", "–"),
-}  # fmt: skip
+    "max_speed": ("divergence limit on speed", "m/s"),
+    "seed": ("seed", "–"),
+}
 
 #: Path parts that only say where a field lives, never which one of several it is.
-_SECTIONS = frozenset({"arena", "platoon", "robot", "timing", "limits", "kinematic", "disturbance",
-                       "sensing", "communication", "zones", "controllers", "default", "uncertainty",
-                       "initial_gains", "stribeck", "lugre", "wear"})  # fmt: skip
+_SECTIONS = frozenset(
+    {
+        "arena",
+        "platoon",
+        "robot",
+        "timing",
+        "limits",
+        "kinematic",
+        "disturbance",
+        "sensing",
+        "communication",
+        "zones",
+        "controllers",
+        "default",
+        "uncertainty",
+        "initial_gains",
+        "stribeck",
+        "lugre",
+        "wear",
+    }
+)
 
 
 def factor_name_unit(path: str) -> tuple[str, str]:
@@ -68,7 +111,7 @@ def factor_name_unit(path: str) -> tuple[str, str]:
         key = ".".join(parts[-k:])
         if key in FIELDS:
             name, unit = FIELDS[key]
-            owners = [p for p in parts[: -k] if p not in _SECTIONS]
+            owners = [p for p in parts[:-k] if p not in _SECTIONS]
             return (f"{' '.join(owners)} {name}" if owners else name), unit
     return path, ""
 

@@ -29,9 +29,7 @@ def _step(node: Any, part: str, done: str, full: str, label: str) -> tuple[Any, 
             idx = int(part)
             if 0 <= idx < len(node):
                 return node[idx], idx
-            raise ScenarioError(
-                f"{label}.{full}: index {idx} is out of range at {where} ({len(node)} items)"
-            )
+            raise ScenarioError(f"{label}.{full}: index {idx} is out of range at {where} ({len(node)} items)")
         hint = f"names: {', '.join(map(str, names))}" if names else f"indices 0 … {len(node) - 1}"
         if not node:
             hint = "the list is empty"

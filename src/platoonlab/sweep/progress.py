@@ -57,10 +57,16 @@ class SweepProgress:
 
     def __init__(self, console: Console, label: str = "sweep") -> None:
         self.progress = Progress(
-            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("runs"), RunsPerSecond(), TimeElapsedColumn(), TextColumn("ETA"),
-            TimeRemainingColumn(), console=console,
-        )  # fmt: skip
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("runs"),
+            RunsPerSecond(),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=console,
+        )
         self.label = label
         self.task: int | None = None
 

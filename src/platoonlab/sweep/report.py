@@ -25,8 +25,17 @@ from platoonlab.sweep.labels import factor_label
 from platoonlab.sweep.store import load_results, read_spec
 from platoonlab.sweep.survival import coverage, survival_lines, survival_table
 
-__all__ = ["METRICS", "SweepReport", "distributions", "factor_columns", "map_axes", "robustness_map",
-           "status_table", "summary_table", "write_report"]  # fmt: skip
+__all__ = [
+    "METRICS",
+    "SweepReport",
+    "distributions",
+    "factor_columns",
+    "map_axes",
+    "robustness_map",
+    "status_table",
+    "summary_table",
+    "write_report",
+]
 
 MAP_METRICS = ("mean_rms_gap", "mean_rms_pos")
 
@@ -78,13 +87,20 @@ def factor_columns(results: Path, df: pd.DataFrame) -> list[str]:
     if spec is not None:
         return [f for f in spec["factors"] if f in df.columns]
     fixed = {"run_hash", "variant", "controller", "engine", "status", "message"}
-    return [c for c in df.columns if c not in fixed and "." in c and not c.startswith(("zone.", "bump."))
-            and not c.split(".")[0].startswith("robot")]  # fmt: skip
+    return [
+        c
+        for c in df.columns
+        if c not in fixed
+        and "." in c
+        and not c.startswith(("zone.", "bump."))
+        and not c.split(".")[0].startswith("robot")
+    ]
 
 
 def _describe(row: pd.Series, factors: list[str]) -> str:
-    return ", ".join(f"{f} = {row[f]:.4g}" if isinstance(row[f], float) else f"{f} = {row[f]}"
-                     for f in factors)  # fmt: skip
+    return ", ".join(
+        f"{f} = {row[f]:.4g}" if isinstance(row[f], float) else f"{f} = {row[f]}" for f in factors
+    )
 
 
 def summary_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
@@ -121,12 +137,25 @@ def summary_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
                 continue
             vals = ok[col].dropna()
             worst = ok.loc[vals.idxmax()]
-            rows.append({"controller": ctrl, "metric": col, "label": label, "n": len(vals),
-                         "runs": int(c["runs"]), "runs_ok": int(c["ok"]), "runs_diverged": int(c["diverged"]),
-                         "runs_error": int(c["error"]), "runs_failed": int(c["runs"] - c["ok"]),
-                         "covers": coverage(len(vals), c), "mean": vals.mean(), "std": vals.std(ddof=1),
-                         "min": vals.min(), "max": vals.max(),
-                         "worst_case": _describe(worst, factors)})  # fmt: skip
+            rows.append(
+                {
+                    "controller": ctrl,
+                    "metric": col,
+                    "label": label,
+                    "n": len(vals),
+                    "runs": int(c["runs"]),
+                    "runs_ok": int(c["ok"]),
+                    "runs_diverged": int(c["diverged"]),
+                    "runs_error": int(c["error"]),
+                    "runs_failed": int(c["runs"] - c["ok"]),
+                    "covers": coverage(len(vals), c),
+                    "mean": vals.mean(),
+                    "std": vals.std(ddof=1),
+                    "min": vals.min(),
+                    "max": vals.max(),
+                    "worst_case": _describe(worst, factors),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -191,31 +220,74 @@ def _png(fig: Figure, dpi: float, fmt: str = "png") -> bytes:
     return buf.getvalue()
 
 
-def _page(target: Path, title: str, lines: list[str], summary: pd.DataFrame, status: pd.DataFrame,
-          images: dict[str, tuple[bytes, str]], notes: list[str], meta: dict[str, str]) -> None:  # fmt: skip
+def _page(
+    target: Path,
+    title: str,
+    lines: list[str],
+    summary: pd.DataFrame,
+    status: pd.DataFrame,
+    images: dict[str, tuple[bytes, str]],
+    notes: list[str],
+    meta: dict[str, str],
+) -> None:
     """The sweep page on the shared report look; ``lines`` (the survival) open it."""
     summary = summary[["controller", "label", "covers", "mean", "std", "min", "max", "worst_case"]]
     lost = (status["runs"] > status["ok"]).any()
-    tsec = Section("Tables", tables=[
-        table_block(status, "Runs by status", labels={
-            "runs": "runs (n)", "ok": "completed (runs)", "diverged": "diverged (runs)",
-            "error": "failed to run (runs)", "diverged_where": "where they diverged"}),
-        table_block(summary, "Summary per controller and metric", fmt=lambda v: f"{v:.4g}",
-                    labels={"covers": "runs covered", "mean": "mean (m)", "std": "std (m)",
-                            "min": "min (m)", "max": "max (m)"},
-                    note="Statistics over the finished runs" + (
-                        "; a controller that lost runs is described by its survivors only, which"
-                        " are not comparable with another controller's full set" if lost else "")
-                    + "; worst case: the factors of the largest value."),
-    ])  # fmt: skip
-    fsec = Section("Figures", figures=[figure_block(name[:1].upper() + name[1:], cap, data, ".png")
-                                       for name, (data, cap) in images.items()])  # fmt: skip
+    tsec = Section(
+        "Tables",
+        tables=[
+            table_block(
+                status,
+                "Runs by status",
+                labels={
+                    "runs": "runs (n)",
+                    "ok": "completed (runs)",
+                    "diverged": "diverged (runs)",
+                    "error": "failed to run (runs)",
+                    "diverged_where": "where they diverged",
+                },
+            ),
+            table_block(
+                summary,
+                "Summary per controller and metric",
+                fmt=lambda v: f"{v:.4g}",
+                labels={
+                    "covers": "runs covered",
+                    "mean": "mean (m)",
+                    "std": "std (m)",
+                    "min": "min (m)",
+                    "max": "max (m)",
+                },
+                note="Statistics over the finished runs"
+                + (
+                    "; a controller that lost runs is described by its survivors only, which"
+                    " are not comparable with another controller's full set"
+                    if lost
+                    else ""
+                )
+                + "; worst case: the factors of the largest value.",
+            ),
+        ],
+    )
+    fsec = Section(
+        "Figures",
+        figures=[
+            figure_block(name[:1].upper() + name[1:], cap, data, ".png")
+            for name, (data, cap) in images.items()
+        ],
+    )
     write_page(target, title, [tsec, fsec, Section("Notes", items=notes)], meta=meta, intro=lines)
 
 
-def write_report(results: str | Path, out: str | Path | None = None, *, x: str | None = None,
-                 y: str | None = None, figure_format: str = "png",
-                 dpi: float = DPI) -> SweepReport:  # fmt: skip
+def write_report(
+    results: str | Path,
+    out: str | Path | None = None,
+    *,
+    x: str | None = None,
+    y: str | None = None,
+    figure_format: str = "png",
+    dpi: float = DPI,
+) -> SweepReport:
     """Write ``sweep_summary.csv``, ``sweep_status.csv``, figures and ``sweep_report.html``.
 
     Both CSV files carry the run counts per controller (n, completed, diverged, failed;
@@ -262,16 +334,23 @@ def write_report(results: str | Path, out: str | Path | None = None, *, x: str |
         ax_x, ax_y = (factor_label(a) for a in rep.axes)
         for m in MAP_METRICS:
             figs[f"map_{m}"] = robustness_map(df, *rep.axes, m)
-            images[f"robustness map: {METRICS[m]}"] = (b"", (
-                f"{METRICS[m]} over {ax_x} × {ax_y}, mean over the other factors of the finished runs,"
-                " one panel per controller (one shared colour scale) and one per ratio to the first;"
-                " cross-hatched: every run of the cell diverged; blank: no run that ran."))  # fmt: skip
+            images[f"robustness map: {METRICS[m]}"] = (
+                b"",
+                (
+                    f"{METRICS[m]} over {ax_x} × {ax_y}, mean over the other factors of the finished runs,"
+                    " one panel per controller (one shared colour scale) and one per ratio to the first;"
+                    " cross-hatched: every run of the cell diverged; blank: no run that ran."
+                ),
+            )
     else:
         notes.append("No robustness maps: they need two numeric factors with at least two values each.")
     figs["distributions"] = distributions(df)
-    images["distributions of RMS errors"] = (b"", "Histogram (left) and box plot (right) of the RMS errors"
-                                             " per controller, finished runs only; each group's n is in"
-                                             " its label.")  # fmt: skip
+    images["distributions of RMS errors"] = (
+        b"",
+        "Histogram (left) and box plot (right) of the RMS errors"
+        " per controller, finished runs only; each group's n is in"
+        " its label.",
+    )
     for (name, (_, cap)), (key, fig) in zip(list(images.items()), figs.items(), strict=True):
         path = out / f"{key}.{figure_format}"
         atomic_write_bytes(path, _png(fig, dpi, figure_format))
@@ -283,6 +362,14 @@ def write_report(results: str | Path, out: str | Path | None = None, *, x: str |
     status.columns.name = None
     diverged = int(rep.status["diverged"].sum())
     title = f"Sweep report: {spec_name}" + (f" — {diverged} of {len(df)} runs diverged" if diverged else "")
-    _page(rep.html, title, rep.lines, rep.summary, status, images, notes,
-          {"sweep": spec_name, "runs": str(len(df)), "factors": ", ".join(factors) or "none"})  # fmt: skip
+    _page(
+        rep.html,
+        title,
+        rep.lines,
+        rep.summary,
+        status,
+        images,
+        notes,
+        {"sweep": spec_name, "runs": str(len(df)), "factors": ", ".join(factors) or "none"},
+    )
     return rep

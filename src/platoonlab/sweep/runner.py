@@ -93,14 +93,19 @@ def _serial(batches: list[Batch], plan: SweepPlan) -> Iterator[dict[str, Any]]:
         yield execute_batch(b.payload(b.engine, plan.base_dir, None, plan.spec.timeseries))
 
 
-def _dask(batches: list[Batch], plan: SweepPlan, client: Any, threads: int | None,
-          failed: dict[str, str]) -> Iterator[dict[str, Any]]:  # fmt: skip
+def _dask(
+    batches: list[Batch], plan: SweepPlan, client: Any, threads: int | None, failed: dict[str, str]
+) -> Iterator[dict[str, Any]]:
     from dask.distributed import as_completed
 
     futures = [
-        client.submit(execute_batch, b.payload(b.engine, plan.base_dir, threads,
-                                               plan.spec.timeseries),
-                      key=f"platoonlab-batch-{b.id}", retries=2, pure=False)  # fmt: skip
+        client.submit(
+            execute_batch,
+            b.payload(b.engine, plan.base_dir, threads, plan.spec.timeseries),
+            key=f"platoonlab-batch-{b.id}",
+            retries=2,
+            pure=False,
+        )
         for b in batches
     ]
     ids = {f.key: b.id for f, b in zip(futures, batches, strict=True)}
@@ -154,14 +159,23 @@ def run_sweep(
         raises stops the sweep (batches in flight are cancelled, stored ones stay).
     """
     with output_folder(Path(out), kind="sweep") as folder:
-        return _run_sweep(plan, folder, scheduler, client, workers, serial, batch_size, threads,
-                          on_start, on_batch)  # fmt: skip
+        return _run_sweep(
+            plan, folder, scheduler, client, workers, serial, batch_size, threads, on_start, on_batch
+        )
 
 
-def _run_sweep(plan: SweepPlan, out: Path, scheduler: str | None, client: Any, workers: int | None,
-               serial: bool, batch_size: int | None, threads: int | None,
-               on_start: Callable[[int, int], None] | None,
-               on_batch: Callable[[BatchDone], None] | None) -> SweepOutcome:  # fmt: skip
+def _run_sweep(
+    plan: SweepPlan,
+    out: Path,
+    scheduler: str | None,
+    client: Any,
+    workers: int | None,
+    serial: bool,
+    batch_size: int | None,
+    threads: int | None,
+    on_start: Callable[[int, int], None] | None,
+    on_batch: Callable[[BatchDone], None] | None,
+) -> SweepOutcome:
     t0 = time.perf_counter()
     write_spec(out, plan.to_json())
     done, bad = check_store(out)
@@ -181,8 +195,7 @@ def _run_sweep(plan: SweepPlan, out: Path, scheduler: str | None, client: Any, w
         if cl is None:
             stream = _serial(batches, plan)
         else:
-            stream = _dask(batches, plan, cl, threads if threads is not None else thr,
-                           outcome.failed_batches)  # fmt: skip
+            stream = _dask(batches, plan, cl, threads if threads is not None else thr, outcome.failed_batches)
         try:
             for res in stream:
                 # Time series first: a stored run always has its series when asked for.
@@ -192,8 +205,16 @@ def _run_sweep(plan: SweepPlan, out: Path, scheduler: str | None, client: Any, w
                 outcome.executed_batches += 1
                 outcome.executed_runs += size[res["id"]]
                 if on_batch:
-                    on_batch(BatchDone(res["id"], size[res["id"]], res["elapsed"], res["pid"],
-                                       outcome.executed_runs, len(pending)))  # fmt: skip
+                    on_batch(
+                        BatchDone(
+                            res["id"],
+                            size[res["id"]],
+                            res["elapsed"],
+                            res["pid"],
+                            outcome.executed_runs,
+                            len(pending),
+                        )
+                    )
         finally:
             close = getattr(stream, "close", None)
             if close:

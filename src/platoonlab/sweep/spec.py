@@ -230,7 +230,6 @@ class SweepSpec(StrictModel):
             raise ValueError(f"fixed: {', '.join(both)} is also a factor")
         return self
 
-
     @property
     def engines(self) -> list[str]:
         """The engines the sweep runs on, in file order (one, unless ``engine`` is a list)."""

@@ -142,9 +142,13 @@ def verified_parts(out: Path) -> tuple[list[tuple[Path, pa.Table]], list[str]]:
             corrupt.mkdir(exist_ok=True)
             os.replace(p, corrupt / p.name)
             bad.append(p.name)
-            warnings.warn(PlatoonlabNote(
-                f"{out}: sweep part {p.name} is unreadable ({exc}); moved to"
-                f" {RUNS_DIR}/{CORRUPT_DIR}/, its runs count as not stored"), stacklevel=2)  # fmt: skip
+            warnings.warn(
+                PlatoonlabNote(
+                    f"{out}: sweep part {p.name} is unreadable ({exc}); moved to"
+                    f" {RUNS_DIR}/{CORRUPT_DIR}/, its runs count as not stored"
+                ),
+                stacklevel=2,
+            )
     return good, bad
 
 

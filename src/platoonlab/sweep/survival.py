@@ -105,8 +105,9 @@ def diverged_where(runs: pd.DataFrame, factors: list[str]) -> str:
         inside = runs[f].isin(chosen)
         shared = [g for g in varying if g != f and runs[g].nunique() == 1]
         at = f" at {', '.join(_value_clause(g, [runs[g].iloc[0]], [runs[g].iloc[0]]) for g in shared)}"
-        clauses.append(f"every run with {_value_clause(f, chosen, _sorted_values(runs[f]))}"
-                       + (at if shared else ""))  # fmt: skip
+        clauses.append(
+            f"every run with {_value_clause(f, chosen, _sorted_values(runs[f]))}" + (at if shared else "")
+        )
         runs, div = runs[~inside], div[~inside]
     rest = runs[div]
     if len(rest) and len(rest) <= MAX_LISTED:
@@ -137,8 +138,14 @@ def survival_table(df: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
     rows = []
     for ctrl, sub in df.groupby("controller", sort=False):
         counts = sub["status"].value_counts()
-        rows.append({"controller": ctrl, "runs": len(sub), **{s: int(counts.get(s, 0)) for s in STATUSES},
-                     "diverged_where": diverged_where(sub, factors)})  # fmt: skip
+        rows.append(
+            {
+                "controller": ctrl,
+                "runs": len(sub),
+                **{s: int(counts.get(s, 0)) for s in STATUSES},
+                "diverged_where": diverged_where(sub, factors),
+            }
+        )
     return pd.DataFrame(rows).set_index("controller")
 
 

@@ -88,14 +88,21 @@ def string_stability_columns(summary: dict[str, Any]) -> dict[str, Any]:
     """
     nan = float("nan")
     pairs = summary["pairs"]
-    out: dict[str, Any] = {"worst_l2_gain": nan, "worst_linf_gain": nan, "gap_growth": nan,
-                           "rms_gap_first": float(pairs[0]["rms_gap"]) if pairs else nan,
-                           "rms_gap_last": float(pairs[-1]["rms_gap"]) if pairs else nan,
-                           "string_verdict": ""}  # fmt: skip
+    out: dict[str, Any] = {
+        "worst_l2_gain": nan,
+        "worst_linf_gain": nan,
+        "gap_growth": nan,
+        "rms_gap_first": float(pairs[0]["rms_gap"]) if pairs else nan,
+        "rms_gap_last": float(pairs[-1]["rms_gap"]) if pairs else nan,
+        "string_verdict": "",
+    }
     if len(pairs) >= 2:
         ss = string_stability(summary)
-        for key, src in (("worst_l2_gain", "worst_l2_gain"), ("worst_linf_gain", "worst_linf_gain"),
-                         ("gap_growth", "growth")):  # fmt: skip
+        for key, src in (
+            ("worst_l2_gain", "worst_l2_gain"),
+            ("worst_linf_gain", "worst_linf_gain"),
+            ("gap_growth", "growth"),
+        ):
             out[key] = nan if ss[src] is None else float(ss[src])
         out["string_verdict"] = ss["verdict"] or ""
     return out
