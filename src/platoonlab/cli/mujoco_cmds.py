@@ -1,6 +1,7 @@
 """``render``: a recorded run as a video (MuJoCo offscreen or matplotlib).
 
-``compare-engines`` lives in :mod:`platoonlab.cli.compare_cmds`; its functions are
+``compare-engines`` lives in :mod:`platoonlab.cli.compare_cmds` (its runs in
+:mod:`platoonlab.cli.engine_runs`); its functions are
 re-exported here for the callers that import them from this module.
 """
 
@@ -14,7 +15,8 @@ from typing import Annotated
 import typer
 
 from platoonlab.cli.common import console, status
-from platoonlab.cli.compare_cmds import compare_engines, engine_answers, run_engines
+from platoonlab.cli.compare_cmds import compare_engines
+from platoonlab.cli.engine_runs import engine_answers, run_engines
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import compile_scenario
 from platoonlab.scenario.load import load_scenario

@@ -280,7 +280,7 @@ def build_comparison(
     names : list of str
         Controller labels, in column order.
     results, info
-        As returned by :func:`platoonlab.cli.compare_cmds.run_engines`: ``(engine, controller)``
+        As returned by :func:`platoonlab.cli.engine_runs.run_engines`: ``(engine, controller)``
         -> the run, and -> its ``simulated_s`` and ``diverged`` (message or None), with
         ``diverged_at_s`` (s) where known (else the run's last sample's time is used).
 

@@ -395,7 +395,7 @@ def write_comparison_page(
         Sections before the runs (the verdict on each engine, :mod:`platoonlab.report.verdict`).
     spread : dict of str to pandas.DataFrame, optional
         Tables I and II over each engine's ensemble, mean ± half-width per cell
-        (:func:`platoonlab.cli.compare_cmds.ensemble_tables`), shown after the tables;
+        (:func:`platoonlab.cli.engine_runs.ensemble_tables`), shown after the tables;
         None or empty: no ensemble.
 
     Returns
