@@ -61,8 +61,12 @@ def zone_surface(
     y = np.asarray(y, dtype=float)
     idx = np.full(x.shape, -1, dtype=np.int64)
     for z in range(zones.shape[0] - 1, -1, -1):  # reverse, so the first match wins
-        inside = ((zones[z, ZONE_X0] <= x) & (x < zones[z, ZONE_X1])
-                  & (zones[z, ZONE_Y0] <= y) & (y < zones[z, ZONE_Y1]))
+        inside = (
+            (zones[z, ZONE_X0] <= x)
+            & (x < zones[z, ZONE_X1])
+            & (zones[z, ZONE_Y0] <= y)
+            & (y < zones[z, ZONE_Y1])
+        )
         idx = np.where(inside, z, idx)
     mu = np.where(idx >= 0, zones[np.maximum(idx, 0), ZONE_MU] if len(zones) else 0.0, surface0[SURF_MU])
     c = np.where(idx >= 0, zones[np.maximum(idx, 0), ZONE_C] if len(zones) else 0.0, surface0[SURF_C])
@@ -254,8 +258,7 @@ def disturbance(world: CompiledScenario, robot: int, t: np.ndarray) -> tuple[np.
         a_v, a_w = np.uint64(2 * robot + 1), np.uint64(2 * robot + 2)
         nv = dp[DIST_FORCE_NOISE] * np.array([hash_uniform(seed, a_v, np.uint64(i)) for i in k])
         nw = dp[DIST_TORQUE_NOISE] * np.array([hash_uniform(seed, a_w, np.uint64(i)) for i in k])
-    return (dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
-            dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw)
+    return (dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv, dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw)
 
 
 def disturbance_bound(world: CompiledScenario, robot: int) -> tuple[float, float]:
