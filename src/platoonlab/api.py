@@ -37,7 +37,8 @@ from platoonlab.engine.result import RunResult
 from platoonlab.engine.stepping import StepBatch
 from platoonlab.errors import DivergedWarning, ScenarioError, SimulationDiverged
 from platoonlab.io import MARKER
-from platoonlab.pipeline import Experiment, experiment, run_experiment, run_keeping_divergence, write_outputs
+from platoonlab.outputs import write_outputs
+from platoonlab.pipeline import Experiment, experiment, run_experiment, run_keeping_divergence
 from platoonlab.report.timeseries import run_frame
 from platoonlab.scenario import load as _load
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario

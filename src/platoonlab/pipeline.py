@@ -1,38 +1,36 @@
 """One experiment end to end: run a scenario's controllers, measure, write outputs.
 
 This is what ``platoonlab paper`` and ``platoonlab run`` do; it is importable so a
-user can script the same thing.
+user can script the same thing. The output folder is written by
+:func:`platoonlab.outputs.write_outputs`, re-exported here.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
-import json
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from platoonlab import __version__
-from platoonlab.control.recorded import write_laws
 from platoonlab.engine import get_engine
 from platoonlab.engine.outcome import divergence_record, run_keeping_divergence
 from platoonlab.engine.result import RunResult
 from platoonlab.ensemble.study import Study, study
 from platoonlab.errors import SimulationDiverged
-from platoonlab.io import atomic_dir
 from platoonlab.metrics import summarize
 from platoonlab.metrics.sliding import sliding_metrics
 from platoonlab.metrics.string_stability import string_stability
+
+# The folder's writer lives in platoonlab.outputs; platoonlab.pipeline.write_outputs stays its public path.
+from platoonlab.outputs import _scheme_notes as _scheme_notes
+from platoonlab.outputs import describe_scheme as describe_scheme
+from platoonlab.outputs import write_outputs as write_outputs
 from platoonlab.report import tables
-from platoonlab.report.timeseries import write_timeseries
 from platoonlab.report.verdict import claims_frame
 from platoonlab.scenario.compile import CompiledScenario
-from platoonlab.scenario.load import to_toml
 
 
 @dataclass
@@ -248,183 +246,3 @@ def _with_controller(world: CompiledScenario, name: str) -> CompiledScenario:
     ctrls = {**world.scenario.controllers, name: ConstantConfig()}
     sc = world.scenario.model_copy(update={"controllers": ctrls})
     return dataclasses.replace(world, scenario=sc)
-
-
-def _json_safe(obj: Any) -> Any:
-    """NaN and infinity (e.g. RMS over a region no robot entered) become JSON null."""
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
-def write_outputs(
-    exp: Experiment, out: Path, *, figures: bool = True, figure_format: str = "png", dpi: float | None = None
-) -> Path:
-    """Write metrics.json, tables (CSV), time series (Parquet), figures and report.html.
-
-    The folder is written completely or not at all (see :func:`platoonlab.io.atomic_dir`),
-    and also holds the scenario as scenario.toml.
-
-    Parameters
-    ----------
-    exp : Experiment
-        The finished runs.
-    out : pathlib.Path
-        The output folder; an existing one is replaced only if platoonlab wrote it.
-    figures : bool
-        Write the figures and report.html; False: metrics, tables, time series and
-        the scenario only.
-    figure_format : str
-        File format of the figures: ``png``, ``svg`` or ``pdf`` (a PDF also gets a PNG
-        for the page).
-    dpi : float or None
-        Resolution of the figures (dots per inch), 20 … 1200; None:
-        :data:`platoonlab.report.figstyle.DPI` (150).
-
-    Returns
-    -------
-    pathlib.Path
-        ``out``.
-    """
-    from platoonlab.report.figstyle import DPI, check_format
-
-    dpi = DPI if dpi is None else dpi
-    check_format(figure_format, dpi)
-    with atomic_dir(Path(out)) as tmp:
-        (tmp / "metrics.json").write_text(json.dumps(_json_safe(exp.metrics), indent=2, allow_nan=False))
-        for name, df in exp.tables.items():
-            df.to_csv(tmp / f"{name}.csv", index=False)
-        write_timeseries(exp.results, exp.world, tmp / "timeseries.parquet")
-        if exp.answer is not None and exp.answer.sensitivity:
-            rows = [
-                {"controller": c, "value": k, "relative_change": v, "delta_m": p.delta}
-                for c, p in exp.answer.sensitivity.items()
-                for k, v in p.changes.items()
-            ]
-            pd.DataFrame(rows).to_csv(tmp / "sensitivity.csv", index=False)
-        scenario_toml = to_toml(exp.world.scenario)
-        (tmp / "scenario.toml").write_text(scenario_toml)
-        write_laws(exp.world, tmp)  # laws.json: what the folder's readers know of a user law
-        if figures:
-            from platoonlab.report.html import write_report
-            from platoonlab.report.plots import write_figures
-
-            figs = write_figures(
-                _common_length(exp.results), exp.world, tmp / "figures", fmt=figure_format, dpi=dpi
-            )
-            if "string_stability" in exp.metrics:
-                from platoonlab.report.string_stability import write_string_stability_figure
-
-                figs["string_stability"] = write_string_stability_figure(
-                    exp.metrics["string_stability"], tmp / "figures", fmt=figure_format, dpi=dpi
-                )
-            notes = [
-                *_divergence_notes(exp),
-                *_scheme_notes(exp),
-                f"Engine: {exp.engine}. Generated by platoonlab {__version__} on "
-                f"{_dt.datetime.now().isoformat(timespec='seconds')}.",
-                "RMS errors are sampled at the control instants over the whole run; "
-                "'steady' columns start at timing.steady_after.",
-            ]
-            if exp.answer is not None and exp.answer.sensitivity:
-                from platoonlab.report.sensitivity_plot import write_sensitivity_figure
-
-                figs["sensitivity"] = write_sensitivity_figure(
-                    exp.answer.sensitivity, tmp / "figures", fmt=figure_format, dpi=dpi
-                )
-            lead, shown = _page_tables(exp)
-            title = f"{exp.world.scenario.name} — {exp.engine} engine"
-            if exp.diverged:
-                title = f"DIVERGED ({', '.join(exp.diverged)}) — {title}"
-            write_report(
-                tmp,
-                title,
-                exp.metrics,
-                shown,
-                figs,
-                scenario_toml,
-                notes,
-                lead,
-            )
-    return Path(out)
-
-
-def _page_tables(exp: Experiment) -> tuple[list, dict[str, pd.DataFrame]]:
-    """The verdict section and the tables the page shows (the long region tables and the
-    ensemble's long table stay in the CSVs; the ensemble's Tables I and II are shown)."""
-    from platoonlab.report.verdict import ensemble_display, verdict_section
-
-    lead = [verdict_section(exp.metrics, exp.tables["claims"])]
-    shown: dict[str, pd.DataFrame] = {}
-    if "ensemble_values" in exp.tables:
-        values = exp.tables["ensemble_values"]
-        shown["ensemble_table1"] = ensemble_display(values, "table1_tracking")
-        shown["ensemble_table2"] = ensemble_display(values, "table2_gap")
-    hidden = ("zones", "bumps", "claims", "ensemble_values")
-    shown.update({k: v for k, v in exp.tables.items() if k not in hidden})
-    return lead, shown
-
-
-def _divergence_notes(exp: Experiment) -> list[str]:
-    out = [
-        f"DIVERGED: {name}: {err} (its series, tables and metrics cover t < {err.time:.2f} s;"
-        " metrics.json status = diverged)"
-        for name, err in exp.diverged.items()
-    ]
-    for name, rows in exp.metrics.get("contact_flags", {}).items():
-        artefact = "past this, slip and pitch are the contact model's artefact, not a robot on the road"
-        out += [
-            f"{name}: {f['robot']} {f['contact']}: {artefact} (docs/model.md §10.5)"
-            for f in rows
-            if f["contact"] != "ok"
-        ]
-    return out
-
-
-def _scheme_notes(exp: Experiment) -> list[str]:
-    """The platoon scheme and the string-stability verdict of each controller."""
-    pl = exp.world.scenario.platoon
-    if pl.n_robots < 3:
-        return []
-    scheme = describe_scheme(exp.world)
-    out = [f"Platoon scheme: {scheme}."]
-    for name, ss in exp.metrics.get("string_stability", {}).items():
-        if ss["worst_l2_gain"] is None:
-            continue
-        growth = "—" if ss["growth"] is None else f"{ss['growth']:.2f}"
-        out.append(
-            f"{name}: {ss['verdict']} (worst l2 gain {ss['worst_l2_gain']:.3f} at"
-            f" {ss['worst_follower']}, last/first pair RMS gap {growth},"
-            f" {exp.metrics['runs'][name]['status']})"
-        )
-    return out
-
-
-def describe_scheme(world: CompiledScenario) -> str:
-    """One line naming a scenario's platoon scheme (docs/model.md §8.4–§8.6).
-
-    Parameters
-    ----------
-    world : CompiledScenario
-        The scenario.
-    """
-    pl = world.scenario.platoon
-    info = pl.information
-    if pl.information == "predecessor_leader":
-        info += f" (weight {pl.leader_weight:g})"
-    spacing = (
-        f"time_headway d0 {pl.gap:g} m + {pl.headway:g} s·v"
-        if pl.spacing == "time_headway"
-        else f"constant_spacing {pl.gap:g} m"
-    )
-    return f"{pl.reference}, {info}, {spacing}, feed_forward {pl.feed_forward}"
-
-
-def _common_length(results: dict[str, RunResult]) -> dict[str, RunResult]:
-    """The runs cut to the shortest one (a diverged run), for figures that overlay them."""
-    n = min(r.t.size for r in results.values())
-    return {k: (r if r.t.size == n else r.head(n)) for k, r in results.items()}

@@ -29,7 +29,8 @@ from platoonlab.cli.common import (
 from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output
-from platoonlab.pipeline import Experiment, run_experiment, write_outputs
+from platoonlab.outputs import write_outputs
+from platoonlab.pipeline import Experiment, run_experiment
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.load import builtin, to_toml
 from platoonlab.validation import NAME_RE, shorten
