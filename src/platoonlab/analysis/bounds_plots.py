@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from platoonlab.analysis.bounds import ControllerCheck
+from platoonlab.analysis.bounds_results import ControllerCheck
 from platoonlab.report.figstyle import new_figure, styled
 from platoonlab.report.palette import controller_colour, robot_style
 

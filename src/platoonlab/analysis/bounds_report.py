@@ -13,9 +13,9 @@ import numpy as np
 import pandas as pd
 
 from platoonlab.analysis.apriori import CHANNEL_K
-from platoonlab.analysis.bounds import ControllerCheck, RobotCheck
 from platoonlab.analysis.bounds_hypotheses import Finding, declared_set
 from platoonlab.analysis.bounds_plots import write_bounds_figures
+from platoonlab.analysis.bounds_results import ControllerCheck, RobotCheck
 from platoonlab.errors import ScenarioError
 from platoonlab.io import atomic_dir, is_platoonlab_output
 from platoonlab.scenario.compile import CompiledScenario

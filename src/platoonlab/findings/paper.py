@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from platoonlab.analysis.bounds import ControllerCheck, analyse, series_from_result
+from platoonlab.analysis.bounds import analyse, series_from_result
+from platoonlab.analysis.bounds_results import ControllerCheck
 from platoonlab.engine.outcome import run_keeping_divergence
 from platoonlab.engine.result import RunResult
 from platoonlab.findings.context import Context, clean, divergence, source
