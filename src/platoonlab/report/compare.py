@@ -26,15 +26,14 @@ from platoonlab.metrics.engines import (
     engine_words,
     engines_of,
 )
+from platoonlab.report.arena_drawing import draw_arena, view_box
 from platoonlab.report.figstyle import (
     DPI,
-    draw_arena,
     embeddable,
     new_figure,
     save_figure,
     shade_regions,
     styled,
-    view_box,
 )
 from platoonlab.report.labels import TABLES, column_label
 from platoonlab.report.page import Section, figure_block, table_block, write_page

@@ -24,13 +24,11 @@ from matplotlib.patches import Rectangle
 from platoonlab.engine.result import RunResult
 from platoonlab.metrics import summarize
 from platoonlab.platoon.geometry import near_bump_mask, wrap_arc
+from platoonlab.report.arena_drawing import _ZONE_CMAP, bump_footprint, draw_arena
 from platoonlab.report.figstyle import (
-    _ZONE_CMAP,
     DPI,
     FIGURE_FORMATS,
-    bump_footprint,
     distinct_zones,
-    draw_arena,
     legend_below,
     mask_intervals,
     new_figure,
