@@ -241,7 +241,7 @@ def _with_controller(world: CompiledScenario, name: str) -> CompiledScenario:
     scenario: a Python policy) as a law without sliding variables."""
     if name in world.scenario.controllers:
         return world
-    from platoonlab.control.base import ConstantConfig
+    from platoonlab.control.configs import ConstantConfig
 
     ctrls = {**world.scenario.controllers, name: ConstantConfig()}
     sc = world.scenario.model_copy(update={"controllers": ctrls})
