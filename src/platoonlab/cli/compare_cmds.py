@@ -38,7 +38,8 @@ from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.errors import PlatoonlabNote
 from platoonlab.io import atomic_dir
 from platoonlab.metrics.engines import CONTACT_ENGINES, ENGINE_LABELS, build_comparison, engine_words
-from platoonlab.report.compare import write_comparison_figures, write_comparison_page
+from platoonlab.report.compare import write_comparison_page
+from platoonlab.report.compare_figures import write_comparison_figures
 from platoonlab.report.figstyle import DPI, check_format
 from platoonlab.report.verdict import claims_frame, verdict_section
 from platoonlab.scenario.compile import CompiledScenario
