@@ -12,14 +12,16 @@
                        vectorization_mode="vector_entry_point")  # one batch
 
 Spaces, reward, episodes and info: :mod:`platoonlab.gym.env`; the observation's
-names, units and normalisation and the actions' torque unit: :mod:`platoonlab.gym.spaces`.
+names, units and normalisation and the actions' torque unit: :mod:`platoonlab.gym.spaces`;
+a scenario's built-in law as a policy: :mod:`platoonlab.gym.baseline_policy`.
 """
 
 from __future__ import annotations
 
 import gymnasium
 
-from platoonlab.gym.env import BaselinePolicy, PlatoonEnv, PlatoonVecEnv
+from platoonlab.gym.baseline_policy import BaselinePolicy
+from platoonlab.gym.env import PlatoonEnv, PlatoonVecEnv
 from platoonlab.gym.spaces import N_FEATURES, OBSERVATION_NAMES, OBSERVATION_UNITS
 
 ENV_ID = "platoonlab/Platoon-v0"
