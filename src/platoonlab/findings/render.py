@@ -72,8 +72,8 @@ def _env() -> jinja2.Environment:
         trim_blocks=True,
         lstrip_blocks=True,
         keep_trailing_newline=True,
-        autoescape=False,
-    )  # Markdown, not HTML
+        autoescape=False,  # Markdown, not HTML
+    )
     env.filters.update(words.FILTERS)
     env.globals.update(phrases.GLOBALS)
     env.globals["md_table"] = words.md_table
