@@ -93,7 +93,13 @@ def _cells(rms_x: dict[tuple[str, int, float], float], status: dict[Any, str] | 
 
 
 def test_effect_says_which_factor_moves_the_leader_toward_the_paper() -> None:
-    from platoonlab.findings.sweeps import _effect
+    from platoonlab.findings.magnitude_engines import effect
+
+    factors = ["engine", "actuation.delay", "sensing.rate"]
+    ref = {"engine": "embedded", "actuation.delay": 0, "sensing.rate": 100.0}
+
+    def _effect(df: pd.DataFrame, factor: str, level: Any) -> dict[str, Any]:
+        return effect(df, factor, level, ref[factor], factors)
 
     grid = {(e, d, r): 0.01 for e in ("embedded", "mujoco") for d in (0, 1) for r in (100.0, 30.0)}
     # the delay quadruples the leader's error, toward the paper's 0.081 / 0.063 m in x and y
@@ -125,12 +131,15 @@ def test_the_magnitude_block_adds_the_engines_sentence_only_with_its_section() -
     doc["sections"].pop("sweep_magnitude_engines", None)  # the block as a findings run without it
     before = render_block("magnitude", doc)
     assert "sweep_magnitude_engines" not in before
-    eff = {"compared": 4, "toward": 3, "away": 1, "ratio": [0.5, 4.0], "median_ratio": 2.0,
-           "verdict": "toward", "diverged_only_here": 1}  # fmt: skip
-    sec = {"command": "platoonlab sweep examples/sweep_magnitude_engines.toml --engine E", "runs": 24,
+    eff = {"label": "DART instead of the embedded engine", "compared": 4, "toward": 3, "away": 1,
+           "ratio": [0.5, 4.0], "median_ratio": 2.0, "verdict": "toward",
+           "diverged_only_here": 1}  # fmt: skip
+    sec = {"command": "platoonlab sweep examples/sweep_magnitude_engines.toml", "runs": 24,
+           "crosses": ["an actuator delay of 0 / 1 control period", "a sensing rate of 100 / 30 Hz"],
            "duration_s": 30.0, "wall_s": 70.0, "engines": ["embedded", "mujoco", "dart"], "missing": {},
            "effects": [{"factor": "engine", "level": "dart", **eff},
-                       {"factor": "sensing.rate", "level": 30.0, **eff, "verdict": "no change"}],
+                       {"factor": "sensing.rate", "level": 30.0, **eff, "verdict": "no change",
+                        "label": "sensing at 30 Hz instead of 100 Hz"}],
            "paper_leader": [0.056, 0.063, 0.076, 0.081], "completed": 13, "near_paper": 0,
            "past_paper": 1}  # fmt: skip
     with_engines = copy.deepcopy(doc)
@@ -142,6 +151,8 @@ def test_the_magnitude_block_adds_the_engines_sentence_only_with_its_section() -
             " RMS x and y values of completed pairs closer to it, 1 farther; ×2.0 in the median, ×0.50–4.0"
             " in all; 1 run diverges only with it)") in text  # fmt: skip
     assert "sensing at 30 Hz instead of 100 Hz **does not move it**" in text
+    crosses = "crosses an actuator delay of 0 / 1 control period × a sensing rate of 100 / 30 Hz for both"
+    assert crosses in text
     assert "0 of the 13 completed runs put the leader within 25 %" in text
 
 
@@ -176,3 +187,19 @@ def test_a_bad_engine_list_is_one_line_naming_engine(engine: list[str], needle: 
     with pytest.raises(ScenarioError, match=needle) as exc:
         parse_sweep({**sweep_data("embedded"), "engine": engine})
     assert "\n" not in str(exc.value)
+
+
+def test_a_contact_factor_is_compared_on_the_contact_engines_only() -> None:
+    from platoonlab.findings.magnitude_engines import effect
+
+    rows = []
+    for e in ("embedded", "mujoco", "dart"):
+        for p in ("default", "turtlebot3"):
+            # the embedded engine ignores [contact]: its two profiles are the same run
+            v = 0.01 * (4 if p == "turtlebot3" and e != "embedded" else 1)
+            rows.append({"engine": e, "contact.profile": p, "controller": "standard", "status": "ok",
+                         "rms_x": v, "rms_y": 2 * v})  # fmt: skip
+    factors = ["engine", "contact.profile"]
+    eff = effect(pd.DataFrame(rows), "contact.profile", "turtlebot3", "default", factors)
+    assert (eff["compared"], eff["toward"], eff["verdict"]) == (4, 4, "toward")
+    assert eff["label"] == "the turtlebot3 contact profile instead of the default one (MuJoCo and DART)"

@@ -20,7 +20,7 @@ from typing import Any
 
 from platoonlab import __version__
 from platoonlab.errors import ScenarioError
-from platoonlab.findings import analyses, margins, paper, physics, sweeps
+from platoonlab.findings import analyses, magnitude_engines, margins, paper, physics, sweeps
 from platoonlab.findings.context import Context, clean
 from platoonlab.io import atomic_write_bytes
 
@@ -35,7 +35,7 @@ EXPERIMENTS: dict[str, Callable[[Context], dict[str, Any]]] = {
     "sweep_q3_payload": sweeps.q3_payload,
     "margins": margins.margins,
     "sweep_magnitude": sweeps.magnitude,
-    "sweep_magnitude_engines": sweeps.magnitude_engines,
+    "sweep_magnitude_engines": magnitude_engines.magnitude_engines,
     "mujoco": physics.mujoco,
     "soft_start": physics.soft_start,
 }

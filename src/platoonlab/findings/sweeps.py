@@ -5,9 +5,7 @@
   RMS tracking and gap errors where both laws complete;
 - :func:`magnitude`: ``examples/sweep_magnitude.toml``, control period × odometry noise ×
   payload: does any of them bring the leader near the paper's errors?
-- :func:`magnitude_engines`: ``examples/sweep_magnitude_engines.toml`` on the embedded,
-  MuJoCo and DART engines, actuator delay × sensing rate (docs/model.md §5.5–§5.6,
-  §10.5–§10.6): which of engine, delay and rate move the leader toward those errors?
+- the same question on three engines: :mod:`platoonlab.findings.magnitude_engines`.
 
 The runs go through :func:`platoonlab.sweep.expand` and
 :func:`platoonlab.sweep.execute_batch`, the functions ``platoonlab sweep`` calls, without
@@ -17,18 +15,15 @@ a results folder. Metrics are those of the sweep rows (docs/model.md §9.1):
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
-from platoonlab.engine import get_engine
-from platoonlab.errors import MissingExtra, ScenarioError
+from platoonlab.errors import ScenarioError
 from platoonlab.findings.context import QUICK_DURATION, Context, clean, source
-from platoonlab.report.tables import PAPER_COLUMNS, PAPER_TABLE1
+from platoonlab.report.tables import PAPER_TABLE1
 from platoonlab.sweep import execute_batch, expand, make_batches, read_sweep
 
 #: The example sweeps, relative to the repository root.
@@ -38,7 +33,7 @@ KEEP = ("mean_rms_pos", "mean_rms_gap", "robot1.rms_x", "robot1.rms_y", "robot3.
 
 
 def run_rows(
-    path: Path, ctx: Context, engine: str | None = None
+    path: Path, ctx: Context, engine: str | list[str] | None = None
 ) -> tuple[pd.DataFrame, list[str], dict[str, Any]]:
     """Every run of a sweep file, one row each, and the factor columns; quick: 6 s runs.
 
@@ -48,8 +43,9 @@ def run_rows(
         The sweep TOML.
     ctx : Context
         The findings run.
-    engine : str, optional
-        Run on this engine instead of the file's (``platoonlab sweep FILE --engine E``).
+    engine : str or list of str, optional
+        Run on this engine instead of the file's (``platoonlab sweep FILE --engine E``), or
+        on these of the file's engines (those whose extras are installed).
 
     Returns
     -------
@@ -72,7 +68,8 @@ def run_rows(
         spec = spec.model_copy(update={"fixed": {**spec.fixed, "timing.duration": QUICK_DURATION}})
     flag = ""
     if engine is not None and engine != spec.engine:
-        spec, flag = spec.model_copy(update={"engine": engine}), f" --engine {engine}"
+        spec = spec.model_copy(update={"engine": engine})
+        flag = f" --engine {engine}" if isinstance(engine, str) else ""
     plan = expand(spec, folder)
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
@@ -188,134 +185,4 @@ def magnitude(ctx: Context) -> dict[str, Any]:
         for _, r in df[df["status"] == "diverged"].iterrows()
     ]
     sec["paper_leader"] = sorted(v for k, vals in PAPER_TABLE1.items() if k[0] == "robot1" for v in vals)
-    return clean(sec)
-
-
-#: Engines of :func:`magnitude_engines`, in column order, and the factor levels it
-#: compares with the reference cell (embedded engine, no delay, sensing at 100 Hz).
-ENGINES = ("embedded", "mujoco", "dart")
-DELAY, RATE = "actuation.delay", "sensing.rate"
-LEVELS = (("engine", "mujoco"), ("engine", "dart"), (DELAY, 1), (RATE, 30.0))
-#: A pair's x or y value moves toward (away from) the paper when it closes (opens) the
-#: log-distance to the paper's value by more than ln 1.1; a cell is near the paper within
-#: a factor 1.25 of its x and y values, past it above twice either of them.
-MOVE, NEAR, PAST = math.log(1.1), 1.25, 2.0
-
-
-def _paper(ctrl: str, ax: str) -> float:
-    return PAPER_TABLE1[("robot1", ax)][PAPER_COLUMNS[ctrl]]
-
-
-def _effect(df: pd.DataFrame, factor: str, level: Any) -> dict[str, Any]:
-    """Pairs of cells differing only in ``factor`` (reference vs ``level``), both completed.
-
-    For each pair and axis (the leader's RMS x and y): the ratio new / reference and
-    whether |ln(RMS / paper)| shrinks (``toward``) or grows (``away``) by more than
-    :data:`MOVE`, the paper's value being Table I's for the leader, that axis and that
-    controller. ``verdict``: ``toward`` (half the values or more toward, under a quarter
-    away), ``away`` (the converse), ``both ways`` (a quarter or more each), ``no change``,
-    or ``none`` without a pair of completed runs.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        The sweep's rows on every engine, with ``engine``, ``actuation.delay``,
-        ``sensing.rate``, ``controller``, ``status``, ``rms_x`` and ``rms_y`` (m).
-    factor : str
-        ``"engine"``, ``"actuation.delay"`` or ``"sensing.rate"``.
-    level : object
-        The level compared with the reference (embedded, no delay, 100 Hz).
-    """
-    ref = {"engine": "embedded", DELAY: 0, RATE: 100.0}
-    others = [k for k in ("engine", DELAY, RATE, "controller") if k != factor]
-    a = df[df[factor] == ref[factor]].set_index(others)
-    b = df[df[factor] == level].set_index(others)
-    both = a.merge(b, left_index=True, right_index=True, suffixes=("_ref", "_new"))
-    ratios, moves = [], []
-    for key, r in both.iterrows():
-        if r["status_ref"] != "ok" or r["status_new"] != "ok":
-            continue
-        for ax in ("x", "y"):
-            paper = _paper(key[others.index("controller")], ax)
-            old, new = r[f"rms_{ax}_ref"], r[f"rms_{ax}_new"]
-            ratios.append(new / old)
-            moves.append(abs(math.log(new / paper)) - abs(math.log(old / paper)))
-    n = len(moves)
-    toward, away = sum(m < -MOVE for m in moves), sum(m > MOVE for m in moves)
-    t, w = toward / max(n, 1), away / max(n, 1)
-    verdict = (
-        "none"
-        if not n
-        else "toward"
-        if t >= 0.5 and w < 0.25
-        else "away"
-        if w >= 0.5 and t < 0.25
-        else "both ways"
-        if t >= 0.25 and w >= 0.25
-        else "no change"
-    )
-    lost = both[(both["status_ref"] == "ok") & (both["status_new"] != "ok")]
-    return {
-        "factor": factor,
-        "level": level,
-        "compared": n,
-        "toward": toward,
-        "away": away,
-        "ratio": [min(ratios, default=None), max(ratios, default=None)],
-        "median_ratio": float(np.median(ratios)) if ratios else None,
-        "verdict": verdict,
-        "diverged_only_here": len(lost),
-    }
-
-
-def magnitude_engines(ctx: Context) -> dict[str, Any]:
-    """``examples/sweep_magnitude_engines.toml`` on each engine: the leader's RMS per cell.
-
-    Keeps per engine × controller × actuator delay × sensing rate the leader's RMS x
-    and y errors (docs/model.md §9.1) and the run's status, and for each of a contact
-    engine, a delay of one control period and a 30 Hz sensing rate whether it moves the
-    leader toward the paper's Table I (:func:`_effect`). An engine whose extra is not
-    installed is left out and named in ``missing``.
-
-    Parameters
-    ----------
-    ctx : Context
-        The findings run.
-    """
-    path = EXAMPLES / "sweep_magnitude_engines.toml"
-    frames, sec, walls, missing = [], {}, {}, {}
-    for eng in ENGINES:
-        try:
-            get_engine(eng)
-        except MissingExtra as exc:
-            missing[eng] = str(exc)
-            continue
-        df, _, head = run_rows(path, ctx, eng)
-        walls[eng] = head["wall_s"]
-        sec = {**head, "command": head["command"].split(" --engine")[0] + " --engine E"}
-        frames.append(df)
-    df = pd.concat(frames, ignore_index=True)
-    df = df.rename(columns={"robot1.rms_x": "rms_x", "robot1.rms_y": "rms_y"})
-    sec.update(runs=len(df), engines=[e for e in ENGINES if e in walls], missing=missing, engine_wall_s=walls)
-    sec["rows"] = [
-        {
-            "engine": r["engine"],
-            "controller": r["controller"],
-            "delay": r[DELAY],
-            "rate": r[RATE],
-            "status": r["status"],
-            "message": r["message"],
-            "rms_x": r["rms_x"],
-            "rms_y": r["rms_y"],
-        }
-        for _, r in df.iterrows()
-    ]
-    sec["effects"] = [_effect(df, f, lv) for f, lv in LEVELS if f != "engine" or lv in walls]
-    sec["paper_leader"] = sorted(v for k, vals in PAPER_TABLE1.items() if k[0] == "robot1" for v in vals)
-    ok = df[df["status"] == "ok"]
-    ratio = [ok[f"rms_{ax}"] / ok["controller"].map(lambda c, ax=ax: _paper(c, ax)) for ax in ("x", "y")]
-    sec["completed"] = len(ok)
-    sec["near_paper"] = int(((ratio[0].between(1 / NEAR, NEAR)) & (ratio[1].between(1 / NEAR, NEAR))).sum())
-    sec["past_paper"] = int(((ratio[0] > PAST) | (ratio[1] > PAST)).sum())
-    sec["leader_max"] = {"rms_x": float(ok["rms_x"].max()), "rms_y": float(ok["rms_y"].max())}
     return clean(sec)
