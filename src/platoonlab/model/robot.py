@@ -48,10 +48,43 @@ class RobotParams:
         )
 
 
-# TurtleBot3 descriptions (noetic branch), totals of base, wheels and casters.
+#: Links of ROBOTIS' TurtleBot3 descriptions with an inertial (turtlebot3_description/urdf/
+#: turtlebot3_burger.urdf.xacro and turtlebot3_waffle.urdf.xacro, repository ROBOTIS-GIT/turtlebot3,
+#: noetic branch; docs/model.md §2.5): (link, mass kg, x, y of its origin from the axle centre m,
+#: its own inertia about the body's vertical kg·m²). The Waffle's camera has no inertial (its
+#: block is commented out); the wheel's vertical is its link's y axis (iyy).
+URDF_LINKS: dict[str, tuple[tuple[str, float, float, float, float], ...]] = {
+    "burger": (
+        ("base_link", 8.2573504e-01, 0.0, 0.0, 2.0064271e-03),
+        ("wheel_left_link", 2.8498940e-02, 0.0, 0.080, 1.1192413e-05),
+        ("wheel_right_link", 2.8498940e-02, 0.0, -0.080, 1.1192413e-05),
+        ("caster_back_link", 0.005, -0.081, 0.0, 0.001),
+        ("base_scan", 0.114, -0.032, 0.0, 0.001),
+    ),
+    "waffle": (
+        ("base_link", 1.3729096e00, 0.0, 0.0, 1.4612727e-02),
+        ("wheel_left_link", 2.8498940e-02, 0.0, 0.144, 1.1192413e-05),
+        ("wheel_right_link", 2.8498940e-02, 0.0, -0.144, 1.1192413e-05),
+        ("caster_back_right_link", 0.005, -0.177, -0.064, 0.001),
+        ("caster_back_left_link", 0.005, -0.177, 0.064, 0.001),
+        ("base_scan", 0.114, -0.064, 0.0, 0.001),
+    ),
+}
+
+
+def _from_urdf(name: str) -> RobotParams:
+    """Total mass, yaw inertia about the axle centre (parallel axis) and half track of a URDF."""
+    links = URDF_LINKS[name]
+    mass = sum(m for _, m, _, _, _ in links)
+    inertia = sum(izz + m * (x * x + y * y) for _, m, x, y, izz in links)
+    half_track = max(abs(y) for link, _, _, y, _ in links if link.startswith("wheel"))
+    return RobotParams(mass=mass, inertia=inertia, wheel_radius=0.033, half_track=half_track)
+
+
 PRESETS: dict[str, RobotParams] = {
-    "burger": RobotParams(mass=1.00, inertia=0.0045, wheel_radius=0.033, half_track=0.080),
-    "waffle": RobotParams(mass=1.55, inertia=0.019, wheel_radius=0.033, half_track=0.1435),
+    # burger: m 1.00173 kg, J 0.0045431 kg·m², L 0.080 m; waffle: 1.55391, 0.0196382, 0.144.
+    "burger": _from_urdf("burger"),
+    "waffle": _from_urdf("waffle"),
     # Waffle Pi with its sensors removed and a 0.2 kg payload, as in the paper.
     "paper": RobotParams(mass=1.64, inertia=0.024, wheel_radius=0.033, half_track=0.1435),
 }
