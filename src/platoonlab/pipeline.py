@@ -8,6 +8,7 @@ user can script the same thing. The output folder is written by
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,7 +20,7 @@ from platoonlab.engine import get_engine
 from platoonlab.engine.outcome import divergence_record, run_keeping_divergence
 from platoonlab.engine.result import RunResult
 from platoonlab.ensemble.study import Study, study
-from platoonlab.errors import SimulationDiverged
+from platoonlab.errors import PlatoonlabNote, SimulationDiverged
 from platoonlab.metrics import summarize
 from platoonlab.metrics.sliding import sliding_metrics
 from platoonlab.metrics.string_stability import string_stability
@@ -31,6 +32,7 @@ from platoonlab.outputs import write_outputs as write_outputs
 from platoonlab.report import tables
 from platoonlab.report.verdict import claims_frame
 from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.contact import embedded_note
 
 
 @dataclass
@@ -118,6 +120,9 @@ def run_experiment(
     names = list(controllers) if controllers else list(world.scenario.controllers)
     ctrls = [world.controller(n) for n in names]  # validates the names first
     get_engine(engine)  # a clear error for an engine that is not installed, before any run
+    note = embedded_note(world.scenario.contact) if engine == "embedded" else None
+    if note:
+        warnings.warn(PlatoonlabNote(note), stacklevel=2)
     results: dict[str, RunResult] = {}
     diverged: dict[str, SimulationDiverged] = {}
     for c in ctrls:

@@ -43,6 +43,7 @@ from platoonlab.report.compare_figures import write_comparison_figures
 from platoonlab.report.figstyle import DPI, check_format
 from platoonlab.report.verdict import claims_frame, verdict_section
 from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.contact import embedded_note
 
 
 def _json_safe(obj: Any) -> Any:
@@ -67,9 +68,11 @@ def _notes(world: CompiledScenario, engines: list[str], skipped: list[str], warn
         if mism
         else "."
     )
+    contact = embedded_note(world.scenario.contact) if "embedded" in engines else None
     return [
         f"Scenario {world.scenario.name}; the embedded engine is the paper's model (docs/model.md),"
         f" {engine_words(touching, ' and ')} add contact physics (docs/model.md §10.5, §10.6).",
+        *([contact] if contact else []),
         f"{engine_words(touching, ' and ')} contact friction is isotropic: {lateral}",
         *skipped,
         "A diverged run is reported over the samples before its divergence.",

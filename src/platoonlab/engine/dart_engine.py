@@ -25,7 +25,7 @@ from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
 from platoonlab.engine import law_guard
 from platoonlab.engine.contact import EXTRA, contact_result, disturbance_at, unsupported_features
-from platoonlab.engine.dart_model import CONES, RobotBody, dart_world
+from platoonlab.engine.dart_model import RobotBody, dart_world
 from platoonlab.engine.features import apply_payload
 from platoonlab.engine.kernel import control_for
 from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
@@ -44,8 +44,9 @@ class DartWorld:
     ----------
     world : CompiledScenario
         The scenario.
-    cone : {"pyramid", "round"}
-        The friction cone (:func:`platoonlab.engine.dart_model.dart_world`).
+    cone : {"pyramid", "round"} or None
+        The friction cone (:func:`platoonlab.engine.dart_model.dart_world`); None: the
+        scenario's ``contact.cone``.
     settle : bool
         Let the robots settle on their contacts (wheels and planar motion held) before
         t = 0, so that a run starts at rest on the road.
@@ -60,7 +61,7 @@ class DartWorld:
         The robots' skeletons and handles, in scenario order.
     """
 
-    def __init__(self, world: CompiledScenario, *, cone: str = "pyramid", settle: bool = True) -> None:
+    def __init__(self, world: CompiledScenario, *, cone: str | None = None, settle: bool = True) -> None:
         self.world = world
         self.sim, self.robots = dart_world(world, cone)
         if settle:
@@ -139,9 +140,7 @@ def _set_payload(rb: RobotBody, dm: float, dj: float) -> None:
     rb.chassis.setInertia(inertia)
 
 
-def run(
-    world: CompiledScenario, controller: DynamicController | str, *, log: bool = True, cone: str = "pyramid"
-) -> RunResult:
+def run(world: CompiledScenario, controller: DynamicController | str, *, log: bool = True) -> RunResult:
     """Run one scenario with one controller on DART, with the shared control step.
 
     Parameters
@@ -152,9 +151,8 @@ def run(
         The dynamic controller, or the name of one of the scenario's controllers.
     log : bool
         Kept for the engine interface; the DART engine always records the time series.
-    cone : {"pyramid", "round"}
-        The friction cone (docs/model.md §10.6): DART's default pyramid (fast; its
-        edges along world x and y), or the round Coulomb cone of its FBF solver.
+        The friction cone and the wheels' μ come from the scenario's ``[contact]`` table
+        (docs/model.md §10.6, §10.7).
 
     Raises
     ------
@@ -171,13 +169,11 @@ def run(
             f"engine dart: the scenario sets {', '.join(missing)}, which the DART engine does"
             " not model; run it with --engine embedded"
         )
-    if cone not in CONES:
-        raise ScenarioError(f"engine dart: friction cone {cone!r} unknown, accepted: {', '.join(CONES)}")
     if isinstance(controller, str):
         controller = world.controller(controller)
     if not isinstance(controller, DynamicController):
         raise ScenarioError(f"not a controller: {controller!r}")
-    dw = DartWorld(world, cone=cone)
+    dw = DartWorld(world)
     tm = world.scenario.timing
     n_ctrl, n_sub, Tc = tm.n_control, tm.substeps, tm.control_period
     R, K = world.n_robots, tm.n_control + 1

@@ -19,6 +19,14 @@ Friction (choice)
     cone is a four-sided pyramid with the first edge along world x (``cone = "pyramid"``,
     the default) or the round Coulomb cone of DART's FBF friction solver (``"round"``).
 
+Contact (``[contact]``, docs/model.md §10.7)
+    ``contact.cone`` picks the cone; ``contact.wheel_mu`` is the wheels' friction
+    coefficient instead of :data:`WHEEL_MU`, which DART combines with the ground's by the
+    minimum. dartpy 6.20 does not expose DART's contact constraint (its error reduction,
+    force mixing, error allowance and max error-reduction velocity are static members of
+    the C++ ``ContactConstraint`` only), so ``stiffness``, ``damping``, ``min_depth`` and
+    ``max_velocity`` are refused when set and left out when they come from a profile.
+
 Robots
     Each a skeleton from its preset (total mass m, yaw inertia J about the axle centre,
     wheel radius R, half track L, torque limit): a chassis on a free joint, its frame at
@@ -53,6 +61,7 @@ from platoonlab.engine.mjcf import (
 )
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.contact import engine_contact
 
 #: Friction coefficient of the wheels' surface (the contact takes the smaller of the two).
 WHEEL_MU = 100.0
@@ -131,6 +140,9 @@ class RobotBody:
         The scenario.
     r : int
         Robot index (0: the leader).
+    wheel_mu : float
+        Friction coefficient of the wheels' surface (default :data:`WHEEL_MU`: the ground's
+        μ governs).
 
     Attributes
     ----------
@@ -152,7 +164,7 @@ class RobotBody:
         When the preset's yaw inertia J is too small for the modelled wheels.
     """
 
-    def __init__(self, world: CompiledScenario, r: int) -> None:
+    def __init__(self, world: CompiledScenario, r: int, wheel_mu: float = WHEEL_MU) -> None:
         p = world.robots[r]
         name = world.names[r]
         m, J, R, L = p.mass, p.inertia, p.wheel_radius, p.half_track
@@ -189,7 +201,7 @@ class RobotBody:
             joint, wheel = chassis.createRevoluteJointAndBodyNodePair(props)
             wheel.setName(f"{name}_wheel_{side}")
             wheel.setInertia(dart.dynamics.Inertia(mw, np.zeros(3), np.diag([iw_across, iw_spin, iw_across])))
-            _shape(wheel, dart.dynamics.CylinderShape(R, WHEEL_WIDTH), f"{name}_wheel_{side}", WHEEL_MU,
+            _shape(wheel, dart.dynamics.CylinderShape(R, WHEEL_WIDTH), f"{name}_wheel_{side}", wheel_mu,
                    _iso((0.0, 0.0, 0.0), spin_y))
             joint.setForceLowerLimit(0, -p.torque_limit)
             joint.setForceUpperLimit(0, p.torque_limit)
@@ -224,17 +236,18 @@ class RobotBody:
 
 
 def dart_world(
-    world: CompiledScenario, cone: str = "pyramid"
+    world: CompiledScenario, cone: str | None = None
 ) -> tuple[dart.simulation.World, list[RobotBody]]:
     """The DART world of a scenario and its robots (see the module docstring).
 
     Parameters
     ----------
     world : CompiledScenario
-        The scenario.
-    cone : {"pyramid", "round"}
+        The scenario; its ``[contact]`` table gives the wheels' μ and the cone.
+    cone : {"pyramid", "round"} or None
         Friction cone: DART's boxed LCP (Dantzig) with a four-sided pyramid whose first
-        edge is along world x, or the round Coulomb cone of its FBF friction solver.
+        edge is along world x, or the round Coulomb cone of its FBF friction solver;
+        None: ``contact.cone`` of the scenario (``pyramid`` without one).
 
     Returns
     -------
@@ -245,8 +258,11 @@ def dart_world(
     Raises
     ------
     ScenarioError
-        For an unknown ``cone``, or a robot whose yaw inertia is too small for its wheels.
+        For an unknown ``cone``, a robot whose yaw inertia is too small for its wheels, or
+        a ``[contact]`` field set that DART cannot honour.
     """
+    cp = engine_contact(world.scenario.contact, "dart")
+    cone = cp.cone if cone is None else cone
     if cone not in CONES:
         raise ScenarioError(f"engine dart: friction cone {cone!r} unknown, accepted: {', '.join(CONES)}")
     dw = dart.simulation.World(f"platoonlab-{world.scenario.name}")
@@ -260,7 +276,8 @@ def dart_world(
     if cone == "round":
         solver.setBoxedLcpSolver(dart.constraint.FbfFrictionSolver())
     dw.addSkeleton(ground(world))
-    robots = [RobotBody(world, r) for r in range(world.n_robots)]
+    wheel_mu = WHEEL_MU if cp.wheel_mu is None else cp.wheel_mu
+    robots = [RobotBody(world, r, wheel_mu) for r in range(world.n_robots)]
     for rb in robots:
         dw.addSkeleton(rb.skeleton)
     if len(robots) > 1:

@@ -34,6 +34,14 @@ Robots
     actuators (gear 1, ``ctrlrange`` ± torque limit). Viscous wheel friction is the
     hinge damping ``c·R²`` (the ground force is then ``c·ωR``, docs/model.md §3.1), set per
     control instant by the engine from the zone under each wheel.
+
+Contact (``[contact]``, docs/model.md §10.7)
+    ``wheel_mu`` lowers each tile's and bump's friction to min(μ, wheel_mu) (only wheels
+    touch them with friction: the caster's priority 2 keeps it frictionless); ``stiffness``
+    and ``damping`` become the tiles' ``solref`` in MuJoCo's direct form ``"-kp -kd"``
+    (tiles have the priority, so theirs is the wheel contacts' solref; the other, when one
+    is None, is that of MuJoCo's default solref 0.02 1, :data:`DEFAULT_KP`, :data:`DEFAULT_KD`).
+    ``min_depth`` and ``max_velocity`` have no MuJoCo analog.
 """
 
 from __future__ import annotations
@@ -47,6 +55,7 @@ import numpy as np
 from platoonlab.errors import ScenarioError
 from platoonlab.model.terrain import SURF_MU, ZONE_MU
 from platoonlab.scenario.compile import CompiledScenario
+from platoonlab.scenario.contact import ContactParams, engine_contact
 
 #: Fraction of the robot's weight carried by the rear caster.
 CASTER_LOAD = 0.05
@@ -64,6 +73,9 @@ COM_HEIGHT = 0.005
 #: Tile thickness (m) and margin of default surface around everything (m).
 TILE_THICKNESS = 0.1
 MARGIN = 3.0
+#: MuJoCo's default solref (timeconst 0.02 s, damping ratio 1) in the direct form: the same
+#: reference acceleration (checked on mjData.efc_KBIP).
+DEFAULT_KP, DEFAULT_KD = 2500.0, 100.0
 
 _COLORS = ("0.85 0.25 0.2 1", "0.2 0.45 0.85 1", "0.25 0.7 0.3 1", "0.9 0.65 0.1 1",
            "0.6 0.3 0.75 1", "0.1 0.7 0.7 1")  # fmt: skip
@@ -267,6 +279,15 @@ def _robot(world: CompiledScenario, r: int) -> str:
     </body>"""
 
 
+def _solref(cp: ContactParams) -> str:
+    """The ground class' ``solref`` attribute for ``[contact]`` stiffness and damping, or ""."""
+    if cp.stiffness is None and cp.damping is None:
+        return ""
+    kp = DEFAULT_KP if cp.stiffness is None else cp.stiffness
+    kd = DEFAULT_KD if cp.damping is None else cp.damping
+    return f' solref="{_f(-kp)} {_f(-kd)}"'
+
+
 def build_mjcf(world: CompiledScenario) -> str:
     """The MJCF XML of a scenario (see the module docstring for the modelling choices).
 
@@ -282,9 +303,12 @@ def build_mjcf(world: CompiledScenario) -> str:
     Raises
     ------
     ScenarioError
-        When a robot's yaw inertia J is too small for the modelled wheels.
+        When a robot's yaw inertia J is too small for the modelled wheels, or the
+        ``[contact]`` table sets a field MuJoCo has no analog of.
     """
     tm = world.scenario.timing
+    cp = engine_contact(world.scenario.contact, "mujoco")
+    wm = math.inf if cp.wheel_mu is None else cp.wheel_mu
     tiles = floor_tiles(world)
     x0, x1, y0, y1 = arena_bounds(world)
     lo = min(float(world.surface0[0]), *(t.mu for t in tiles))
@@ -298,11 +322,11 @@ def build_mjcf(world: CompiledScenario) -> str:
             f'    <geom name={quoteattr(t.name)} type="box" class="ground"'
             f' pos="{_f((t.xmin + t.xmax) / 2)} {_f((t.ymin + t.ymax) / 2)} {_f(-half)}"'
             f' size="{_f((t.xmax - t.xmin) / 2)} {_f((t.ymax - t.ymin) / 2)} {_f(half)}"'
-            f' friction="{_f(t.mu)} 0.0001 0.00001" rgba="{rgba}"/>'
+            f' friction="{_f(min(t.mu, wm))} 0.0001 0.00001" rgba="{rgba}"/>'
         )
     for k, b in enumerate(world.bumps):
         cx, cy, ax, ay, rad, h, hl = (float(v) for v in b)
-        mu = _surface_mu(world, cx, cy)
+        mu = min(_surface_mu(world, cx, cy), wm)
         geoms.append(
             f'    <geom name="bump_{k}" type="cylinder" class="ground"'
             f' pos="{_f(cx)} {_f(cy)} {_f(h - rad)}" size="{_f(rad)} {_f(hl)}"'
@@ -333,7 +357,7 @@ def build_mjcf(world: CompiledScenario) -> str:
   </visual>
   <default>
     <default class="ground">
-      <geom contype="1" conaffinity="2" condim="3" priority="1"/>
+      <geom contype="1" conaffinity="2" condim="3" priority="1"{_solref(cp)}/>
     </default>
     <default class="wheel">
       <geom contype="2" conaffinity="1" condim="3" priority="0" friction="1 0.0001 0.00001"

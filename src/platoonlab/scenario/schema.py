@@ -21,6 +21,7 @@ from platoonlab.control.base import BUILTIN_TYPES, CONTROLLER_TYPES
 from platoonlab.control.plugins import validate_controller
 from platoonlab.control.recorded import OFFLINE, offline
 from platoonlab.scenario.arena import ArenaConfig
+from platoonlab.scenario.contact import ContactConfig
 from platoonlab.scenario.ensemble import EnsembleConfig
 from platoonlab.scenario.platoon import PlatoonConfig
 from platoonlab.scenario.sensing import Actuation, Sensing
@@ -288,6 +289,9 @@ class Scenario(StrictModel):
         The actuator delay (docs/model.md §5.6); None: the torques act at once.
     communication : Communication or None
         The predecessor channel; None: the ideal channel.
+    contact : ContactConfig or None
+        Wheel–ground contact of the MuJoCo and DART plants (:mod:`platoonlab.scenario.contact`,
+        docs/model.md §10.7); None: the engines' defaults. The embedded engine ignores it.
     limits : Limits
         Runaway limits of a run.
     uncertainty : UncertaintySet or None
@@ -313,6 +317,7 @@ class Scenario(StrictModel):
     sensing: Sensing | None = None
     actuation: Actuation | None = None
     communication: Communication | None = None
+    contact: ContactConfig | None = None
     limits: Limits = Limits()
     uncertainty: UncertaintySet | None = None
     ensemble: EnsembleConfig | None = None

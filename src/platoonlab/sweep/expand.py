@@ -233,7 +233,11 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
             f"controllers: {', '.join(map(repr, unknown))} not in the base scenario; it has"
             f" {', '.join(base['controllers'])}"
         )
+    from platoonlab.margins.axes import with_optional_tables
+
     fixed = copy.deepcopy(base)
+    for path in [*spec.fixed, *spec.factors]:  # contact.wheel_mu into an absent [contact]: its defaults
+        with_optional_tables(fixed, path)
     for path, value in spec.fixed.items():
         set_path(fixed, path, value, label="fixed")
     budget.check_sweep_size(spec)
