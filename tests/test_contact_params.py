@@ -99,9 +99,13 @@ def test_sweep_dotted_overrides_reach_an_absent_contact_table():
     spec = parse_sweep({"base": "soft-start", "controllers": ["proposed"], "engine": "embedded",
                         "fixed": {"contact.profile": "turtlebot3"},
                         "factors": {"contact.wheel_mu": {"values": [0.1, 0.2]}}})  # fmt: skip
-    runs = expand(spec).runs
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        runs = expand(spec).runs
     assert [r.scenario["contact"]["wheel_mu"] for r in runs] == [0.1, 0.2]
     assert {r.scenario["contact"]["profile"] for r in runs} == {"turtlebot3"}
+    notes = [str(x.message) for x in seen if issubclass(x.category, PlatoonlabNote)]
+    assert len(notes) == 1 and "embedded engine has no contact model" in notes[0]  # once, not per run
 
 
 def test_embedded_engine_ignores_the_table_with_one_note():

@@ -16,6 +16,7 @@ from platoonlab.engine import get_engine
 from platoonlab.errors import PlatoonlabNote, ScenarioError
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.compile import compile_scenario
+from platoonlab.scenario.contact import ContactConfig, embedded_note
 from platoonlab.scenario.load import builtin, load_scenario, validate
 from platoonlab.sweep.paths import get_path, resolve, set_path
 from platoonlab.sweep.spec import SweepSpec
@@ -286,6 +287,9 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
             factors = {**values, "engine": engine} if len(engines) > 1 else values
             runs.append(Run(len(runs), ctrl, factors, canon, h, engine))
     factor_values = {k: _unique(v) for k, v in factor_values.items()}
+    tables = [r.scenario.get("contact") for r in runs if r.engine == "embedded" and r.scenario.get("contact")]
+    if tables:  # the embedded engine ignores [contact]: said once, not per run (docs/model.md §10.7)
+        warnings.warn(PlatoonlabNote(embedded_note(ContactConfig(**tables[0])) or ""), stacklevel=2)
     return SweepPlan(spec, base, base_dir, factor_values, runs)
 
 
