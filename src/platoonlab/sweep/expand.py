@@ -237,10 +237,10 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
     from platoonlab.margins.axes import with_optional_tables
 
     fixed = copy.deepcopy(base)
-    for path in [*spec.fixed, *spec.factors]:  # contact.wheel_mu into an absent [contact]: its defaults
+    for path, value in spec.fixed.items():  # contact.wheel_mu into an absent [contact]: its defaults
+        set_path(with_optional_tables(fixed, path), path, value, label="fixed")
+    for path in spec.factors:
         with_optional_tables(fixed, path)
-    for path, value in spec.fixed.items():
-        set_path(fixed, path, value, label="fixed")
     budget.check_sweep_size(spec)
     axis_names, axis_values = _axes(spec, fixed)
     flat_names = [n for group in axis_names for n in group]
@@ -289,7 +289,8 @@ def expand(spec: SweepSpec, folder: Path | None = None) -> SweepPlan:
     factor_values = {k: _unique(v) for k, v in factor_values.items()}
     tables = [r.scenario.get("contact") for r in runs if r.engine == "embedded" and r.scenario.get("contact")]
     if tables:  # the embedded engine ignores [contact]: said once, not per run (docs/model.md §10.7)
-        warnings.warn(PlatoonlabNote(embedded_note(ContactConfig(**tables[0])) or ""), stacklevel=2)
+        shown = min(tables, key=lambda t: t.get("profile") == "default")  # a profile in use, if any
+        warnings.warn(PlatoonlabNote(embedded_note(ContactConfig(**shown)) or ""), stacklevel=2)
     return SweepPlan(spec, base, base_dir, factor_values, runs)
 
 
