@@ -206,8 +206,13 @@ def test_mujoco_refuses_min_depth_set_explicitly_and_leaves_the_profiles_out():
     with pytest.raises(ScenarioError) as info:
         build_mjcf(_world({"min_depth": 0.001}))
     assert str(info.value).startswith("engine mujoco: contact.min_depth: ") and "\n" not in str(info.value)
+    # the profile's kp/kd bounce in MuJoCo's per-unit-mass solref: left out, the wheel μ kept
     xml = build_mjcf(_world({"profile": "turtlebot3"}, mu=0.13))
-    assert 'solref="-500000 -10"' in xml and 'friction="0.1 0.0001' in xml and 'friction="0.13' not in xml
+    assert "solref" not in xml and 'friction="0.1 0.0001' in xml and 'friction="0.13' not in xml
+    assert xml == build_mjcf(_world({"wheel_mu": 0.1}, mu=0.13))
+    # set in the table itself, kp and kd are mapped
+    xml = build_mjcf(_world({"profile": "turtlebot3", "stiffness": 5e5, "damping": 10.0}, mu=0.13))
+    assert 'solref="-500000 -10"' in xml
 
 
 def test_mujoco_default_contact_is_bit_identical():

@@ -48,6 +48,17 @@ UNSUPPORTED: dict[str, dict[str, str]] = {
     },
 }
 
+#: Profile values an engine leaves out although it could take them explicitly, and why:
+#: Gazebo's kp 5e5, kd 10 are stable under ODE's implicit step (ERP 0.98, CFM 1/510 at
+#: 1 ms), but MuJoCo's direct solref "-kp -kd" is per unit mass, a contact damped at
+#: ζ ≈ 0.007 that keeps bouncing (measured: the soft start diverges, docs/model.md §10.7).
+PROFILE_DROPPED: dict[str, dict[str, str]] = {
+    "mujoco": {
+        field: "the profile's kp/kd, per unit mass in MuJoCo's direct solref, bounce (ζ ≈ 0.007)"
+        for field in ("stiffness", "damping")
+    },
+}
+
 _Mu = Annotated[float, Field(gt=0, le=2, allow_inf_nan=False)]
 _Pos = Annotated[float, Field(gt=0, le=1e12, allow_inf_nan=False)]
 _NonNeg = Annotated[float, Field(ge=0, le=1e12, allow_inf_nan=False)]
@@ -146,7 +157,10 @@ def refused(params: ContactParams, engine: str) -> list[str]:
 
 
 def honoured(params: ContactParams, engine: str) -> ContactParams:
-    """``params`` without the values ``engine`` cannot honour (those from the profile).
+    """``params`` without the values ``engine`` cannot honour or leaves out of a profile.
+
+    Explicit values an engine cannot honour are refused before (:func:`refused`); the
+    profile's values in :data:`PROFILE_DROPPED` are left out, explicit ones kept.
 
     Parameters
     ----------
@@ -156,6 +170,7 @@ def honoured(params: ContactParams, engine: str) -> ContactParams:
         The contact engine.
     """
     drop = {f: None for f in UNSUPPORTED.get(engine, {})}
+    drop.update({f: None for f in PROFILE_DROPPED.get(engine, {}) if f not in params.explicit})
     kept = {f: getattr(params, f) for f in FIELDS if f not in drop}
     return ContactParams(**kept, **drop, explicit=params.explicit)  # type: ignore[arg-type]
 
