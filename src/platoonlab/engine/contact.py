@@ -2,7 +2,8 @@
 
 Both run the embedded engine's compiled control step on a one-world batch and supply
 only the plant (docs/model.md §10.5, §10.6): this module holds the scenario features they
-refuse, the disturbance they apply held over a control period, and the
+refuse, the disturbance they apply held over a control period, the period split at the
+robots' jitter steps (:func:`split_period`), and the
 :class:`~platoonlab.engine.result.RunResult` they build from the recorded time series,
 with the contact diagnostics of :data:`EXTRA`.
 """
@@ -10,13 +11,19 @@ with the contact diagnostics of :data:`EXTRA`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from platoonlab.engine.features import hash_uniform
+from platoonlab.engine.loop import Loop, period_jitter
 from platoonlab.engine.result import RunResult
 from platoonlab.metrics.tracking import acc_from_log
 from platoonlab.scenario.compile import PLAT, CompiledScenario
+
+if TYPE_CHECKING:
+    from platoonlab.engine.batch import Memory
 
 #: Contact diagnostics kept in ``RunResult.extra``, each (R, K): body-frame lateral
 #: velocity (m/s), rim speed minus the wheel centre's ground speed along the heading for
@@ -133,3 +140,49 @@ def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) ->
         nv = fn * hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
         nw = tn * hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
     return f + fa * sa + nv, tq + ta * sa + nw
+
+
+def split_period(lp: Loop | None, k: int, n_sub: int, wheels: Callable[[int, float, float], None],
+                 step: Callable[[int], None], mem: Memory) -> None:  # fmt: skip
+    """Advance control period k of a one-world batch, each robot's torques taking effect at its j (§5.6).
+
+    The engine has set every robot's wheels to the period's torques (``mem``). Without
+    jitter this is ``step(n_sub)``. With it, robot r's wheels get back the torques applied
+    before (``lp.before``) for its first j_r = :func:`~platoonlab.engine.loop.period_jitter`
+    steps, the engine steps to each distinct j in turn, and the robots whose j it reached
+    get the period's torques; the period's torques are then those applied before the next.
+
+    Parameters
+    ----------
+    lp : Loop or None
+        The batch's loop timing (``Batch.loop``); writes ``before`` and ``drawn`` of world 0.
+    k : int
+        The control period.
+    n_sub : int
+        Physics steps per period.
+    wheels : callable
+        ``wheels(r, tau_r, tau_l)`` sets robot r's wheel torques (N·m) on the engine.
+    step : callable
+        ``step(n)`` advances the engine n physics steps (n ≥ 1).
+    mem : Memory
+        The period's applied wheel torques ``tq_r``, ``tq_l``, (R, 1).
+    """
+    if lp is None or lp.jitter[0] == 0:
+        step(n_sub)
+        return
+    n_r = mem.tq_r.shape[0]
+    js = [period_jitter(lp, 0, r, k) for r in range(n_r)]
+    for r, j in enumerate(js):
+        lp.drawn[0, r] = j
+        if j > 0:
+            wheels(r, float(lp.before[0, r, 0]), float(lp.before[0, r, 1]))
+    a = 0
+    for e in sorted({j for j in js if j > 0}):
+        step(e - a)
+        a = e
+        for r, j in enumerate(js):
+            if j == e:
+                wheels(r, float(mem.tq_r[r, 0]), float(mem.tq_l[r, 0]))
+    step(n_sub - a)
+    lp.before[0, :, 0] = mem.tq_r[:, 0]
+    lp.before[0, :, 1] = mem.tq_l[:, 0]

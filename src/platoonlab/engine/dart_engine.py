@@ -24,7 +24,13 @@ import numpy as np
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
 from platoonlab.engine import law_guard
-from platoonlab.engine.contact import EXTRA, contact_result, disturbance_at, unsupported_features
+from platoonlab.engine.contact import (
+    EXTRA,
+    contact_result,
+    disturbance_at,
+    split_period,
+    unsupported_features,
+)
 from platoonlab.engine.dart_model import RobotBody, dart_world
 from platoonlab.engine.features import apply_payload
 from platoonlab.engine.kernel import control_for
@@ -192,6 +198,10 @@ def run(world: CompiledScenario, controller: DynamicController | str, *, log: bo
         return contact_result(world, controller.name, names, "dart", logs, extra, n, b.timing.k_steady,
                               bump_window)  # fmt: skip
 
+    def wheels(r: int, tau_r: float, tau_l: float) -> None:
+        dw.robots[r].wheels[0].setForce(0, tau_r)
+        dw.robots[r].wheels[1].setForce(0, tau_l)
+
     for k in range(K):
         t = k * Tc
         for r in range(R):
@@ -244,7 +254,7 @@ def run(world: CompiledScenario, controller: DynamicController | str, *, log: bo
                 apply_payload(feats.payload, 0, r, t, st, rob)
                 if rob.mass[r, 0] != m0 or rob.inertia[r, 0] != j0:
                     _set_payload(rb, float(rob.mass[r, 0] - m0), float(rob.inertia[r, 0] - j0))
-        dw.step(n_sub)
+        split_period(b.loop, k, n_sub, wheels, dw.step, mem)
     law_guard.check_state_slots([controller], [world.names], b.ctrl.state)
     res = result(K)
     res.duration = tm.duration

@@ -252,11 +252,12 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     near = inner(inline="always")(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
     point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)
+    rows = scratch_layout(lanes, n_zones, n_bumps)
     plant = inner(inline="always")(rebind(
         period.plant_period, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
         _LOAD_WORLD=v.load_world, _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near,
         _POINT=point, _SHARP=v.start_sharp if sharp else _never, _SLOW=v.restore_if_slow,
-        LANES=lanes))  # fmt: skip
+        _FORCE=rows["FORCE"], _TORQUE=rows["TORQUE"], LANES=lanes))  # fmt: skip
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
     run = rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)

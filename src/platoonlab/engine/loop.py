@@ -1,4 +1,4 @@
-"""The control loop's timing: sensing rate, wheel-encoder odometry, actuator delay.
+"""The control loop's timing: sensing rate, wheel-encoder odometry, actuator delay and jitter.
 
 The ROS/Gazebo timing of a control loop as features of the shared control step
 (:mod:`platoonlab.engine.control_step`), so that every engine that calls the step has
@@ -9,7 +9,11 @@ them (``docs/model.md`` §5.5, §5.6):
 - **sensing rate** — the measured state (after odometry and noise) is refreshed every M-th
   control period and held in between (:func:`recall`, :func:`keep`);
 - **actuator delay** — the saturated wheel torques of t_k are applied from t_k + D·T_c
-  (:func:`delay_actuation`, a ring of D + 1 slots in the world's memory).
+  (:func:`delay_actuation`, a ring of D + 1 slots in the world's memory);
+- **jitter** — those torques take effect j_{k,r} physics steps later still, j drawn per
+  robot and period from {0, …, J} (:func:`jitter_steps`); until then the wheels keep the
+  torques of the period before (:func:`jitter_span` splits the embedded plant's period,
+  :func:`platoonlab.engine.contact.split_period` a contact engine's).
 
 The bundle :class:`Loop` is ``Batch.loop``; ``None`` when no world of the batch uses any
 of them, so that their code is not compiled (the helpers are called with ``None`` and
@@ -24,10 +28,11 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from platoonlab.engine.jit import inner
+from platoonlab.engine.features import _stream, hash_uniform
+from platoonlab.engine.jit import inner, njit
 
 if TYPE_CHECKING:
-    from platoonlab.engine.batch import Memory
+    from platoonlab.engine.batch import Memory, Robots
     from platoonlab.scenario.compile import CompiledScenario
 
 #: Slots of the held measurement of a robot: (x, y, θ, v, ω, projection on the path).
@@ -36,6 +41,8 @@ NHELD = len(HELD)
 #: Slots of a robot's odometry: the integrated pose and the wheel-speed estimate of the last instant.
 ODO = ("x", "y", "theta", "v", "omega")
 NODO = len(ODO)
+#: Multiplier that mixes ``[actuation] seed`` into the scenario's seed (the jitter's stream).
+JITTER_STREAM = 0xA0761D6478BD642F
 
 
 class Loop(NamedTuple):
@@ -51,6 +58,10 @@ class Loop(NamedTuple):
     held: np.ndarray  # (Wp, R, NHELD) the held measurement
     odo: np.ndarray  # (Wp, R, NODO) the odometry state
     ring: np.ndarray  # (Wp, R, max D + 1, 2) commanded (τ_r, τ_l) of the last D + 1 instants
+    jitter: np.ndarray  # (Wp,) int64: J, the largest jitter in physics steps (0: off)
+    jitter_seed: np.ndarray  # (Wp,) uint64: the jitter's stream
+    before: np.ndarray  # (Wp, R, 2) the (τ_r, τ_l) applied at the end of the last period
+    drawn: np.ndarray  # (Wp, R) int64: j of the last period integrated
 
 
 def uses_loop(world: CompiledScenario) -> bool:
@@ -59,19 +70,20 @@ def uses_loop(world: CompiledScenario) -> bool:
     Parameters
     ----------
     world : CompiledScenario
-        The world: a sensing rate below the control rate, odometry or an actuator delay
-        each count.
+        The world: a sensing rate below the control rate, odometry, an actuator delay or
+        a jitter of at least half a physics step each count.
     """
     sc = world.scenario
     sn, ac = sc.sensing, sc.actuation
     sensed = sn is not None and (sn.hold_periods(sc.timing.control_period) > 1 or sn.odometry is not None)
-    return bool(sensed or (ac is not None and ac.delay > 0))
+    return bool(sensed or (ac is not None and (ac.delay > 0 or ac.jitter_steps(sc.timing.dt) > 0)))
 
 
 def pack_loop(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) -> Loop | None:
     """The :class:`Loop` bundle of a batch (padded to ``wp`` worlds), or ``None`` if unused.
 
-    Padding worlds copy world 0. The odometry starts at each robot's true initial pose.
+    Padding worlds copy world 0. The odometry starts at each robot's true initial pose;
+    the torques applied before the first period are zero.
 
     Parameters
     ----------
@@ -90,6 +102,8 @@ def pack_loop(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) -> Loo
     odometry = np.zeros(wp, dtype=np.bool_)
     gains = np.ones((3, wp))
     odo = np.zeros((wp, n_robots, NODO))
+    jitter = np.zeros(wp, dtype=np.int64)
+    jseed = np.zeros(wp, dtype=np.uint64)
     for i, w in enumerate(ws):
         sc = w.scenario
         sn, ac = sc.sensing, sc.actuation
@@ -101,13 +115,16 @@ def pack_loop(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) -> Loo
                 gains[:, i] = [1.0 + od.right_radius_error, 1.0 + od.left_radius_error, 1.0 + od.track_error]
         if ac is not None:
             delay[i] = ac.delay
+            jitter[i] = ac.jitter_steps(sc.timing.dt)
+            jseed[i] = _stream(sc.seed, ac.seed, JITTER_STREAM)
         odo[i] = w.state0
     from platoonlab.model import robot as rb
 
     track = np.stack([w.robot_p[:, rb.HALF_TRACK] for w in ws])
     return Loop(every, odometry, gains[0].copy(), gains[1].copy(), gains[2].copy(),
                 np.ascontiguousarray(track), delay, np.zeros((wp, n_robots, NHELD)), odo,
-                np.zeros((wp, n_robots, int(delay.max()) + 1, 2)))  # fmt: skip
+                np.zeros((wp, n_robots, int(delay.max()) + 1, 2)), jitter, jseed,
+                np.zeros((wp, n_robots, 2)), np.zeros((wp, n_robots), dtype=np.int64))  # fmt: skip
 
 
 @inner
@@ -248,3 +265,134 @@ def delay_actuation(lp: Loop | None, w: int, r: int, k: int, mem: Memory) -> Non
             out = ring[(k + 1) % n]
             mem.tq_r[r, w] = out[0]
             mem.tq_l[r, w] = out[1]
+
+
+@njit(cache=True)
+def jitter_steps(seed: np.uint64, steps_max: int, r: int, k: int) -> int:
+    """j_{k,r}: the physics steps by which robot r's torques of instant k take effect late (§5.6).
+
+    Uniform on {0, …, J}: j = ⌊u (J + 1)⌋, u = (h + 1)/2 ∈ [0, 1), h the counter-based uniform of
+    (seed, r, k) that the sensing noise draws too (:func:`~platoonlab.engine.features.hash_uniform`).
+
+    Parameters
+    ----------
+    seed : uint64
+        The world's jitter stream (``Loop.jitter_seed``).
+    steps_max : int
+        J, the largest jitter in physics steps (0 gives 0).
+    r, k : int
+        The robot and the control instant of the command (before the actuator delay).
+    """
+    u = 0.5 * (hash_uniform(seed, np.uint64(r), np.uint64(k)) + 1.0)
+    return min(steps_max, int(u * (steps_max + 1)))
+
+
+@njit(cache=True)
+def period_jitter(lp: Loop, w: int, r: int, p: int) -> int:
+    """j of robot r in period p: that of the command of instant p − D (0 before it, or without jitter).
+
+    Parameters
+    ----------
+    lp : Loop
+        The worlds' loop timing; reads ``jitter``, ``jitter_seed`` and ``delay``.
+    w, r : int
+        The world and the robot.
+    p : int
+        The control period being integrated (from t_p to t_p + T_c).
+    """
+    k = p - lp.delay[w]
+    if lp.jitter[w] == 0 or k < 0:
+        return 0
+    return jitter_steps(lp.jitter_seed[w], lp.jitter[w], r, k)
+
+
+@inner
+def jitter_span(lp: Loop | None, s: np.ndarray, lo: int, lanes: int, r: int, p: int, a: int, n_sub: int,
+                force: int, torque: int, mem: Memory, rob: Robots) -> int:  # fmt: skip
+    """The end of the span of period p, from step a, over which robot r's torques stay the same (§5.6).
+
+    Each world of the block with jitter gets the span's body force and torque in the
+    scratch (as :func:`~platoonlab.engine.scratch.load_robot` writes them): those applied
+    before (``lp.before``) while a < j, the period's (``mem``) from j on. The span ends at
+    the block's next j past a, or ``n_sub``; the whole period when ``lp`` is None (pruned).
+
+    Parameters
+    ----------
+    lp : Loop or None
+        The worlds' loop timing; writes ``lp.drawn`` at a = 0.
+    s : ndarray
+        The block's scratch; rows ``force`` and ``torque`` are written.
+    lo, lanes, r, p : int
+        The block's first world and its width, the robot and the control period.
+    a, n_sub : int
+        The span's first step (0 … n_sub − 1) and the physics steps per period.
+    force, torque : int
+        The scratch offsets of the body force and torque rows.
+    mem : Memory
+        The period's applied wheel torques ``tq_r``, ``tq_l`` (N·m).
+    rob : Robots
+        The wheel radius and half track (m).
+
+    Returns
+    -------
+    int
+        The step after the span's last.
+    """
+    if lp is None:
+        return n_sub
+    end = n_sub
+    for i in range(lanes):
+        w = lo + i
+        if lp.jitter[w] > 0:
+            j = period_jitter(lp, w, r, p)
+            if a == 0:
+                lp.drawn[w, r] = j
+            if a < j < end:
+                end = j
+            tr = lp.before[w, r, 0] if j > a else mem.tq_r[r, w]
+            tl = lp.before[w, r, 1] if j > a else mem.tq_l[r, w]
+            rw = rob.wheel_radius[r, w]
+            s[force + i] = (tr + tl) / rw
+            s[torque + i] = (tr - tl) * rob.half_track[r, w] / rw
+    return end
+
+
+@inner
+def jitter_before(lp: Loop | None, w: int, r: int, p: int, mem: Memory) -> tuple[int, float, float]:
+    """(j, τ_r, τ_l): robot r's jitter in period p and the torques it keeps until then (§5.6).
+
+    Parameters
+    ----------
+    lp : Loop or None
+        The worlds' loop timing (``None``: no jitter, j = 0); writes ``lp.drawn``.
+    w, r, p : int
+        The world, the robot and the control period.
+    mem : Memory
+        The period's applied wheel torques (returned with j = 0).
+    """
+    if lp is not None:
+        if lp.jitter[w] > 0:
+            j = period_jitter(lp, w, r, p)
+            lp.drawn[w, r] = j
+            return j, lp.before[w, r, 0], lp.before[w, r, 1]
+    return 0, mem.tq_r[r, w], mem.tq_l[r, w]
+
+
+@inner
+def keep_applied(lp: Loop | None, lo: int, lanes: int, r: int, mem: Memory) -> None:
+    """After a period: robot r's torques become those applied before the next one (§5.6).
+
+    Parameters
+    ----------
+    lp : Loop or None
+        The worlds' loop timing; writes ``lp.before`` (nothing when ``None``).
+    lo, lanes, r : int
+        The first world, the number of worlds and the robot.
+    mem : Memory
+        The period's applied wheel torques (N·m).
+    """
+    if lp is not None:
+        for i in range(lanes):
+            w = lo + i
+            lp.before[w, r, 0] = mem.tq_r[r, w]
+            lp.before[w, r, 1] = mem.tq_l[r, w]

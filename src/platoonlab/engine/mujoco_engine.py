@@ -29,7 +29,7 @@ import numpy as np
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
 from platoonlab.engine import law_guard
-from platoonlab.engine.contact import EXTRA, disturbance_at, unsupported_features
+from platoonlab.engine.contact import EXTRA, disturbance_at, split_period, unsupported_features
 from platoonlab.engine.features import apply_payload
 from platoonlab.engine.kernel import control_for
 from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
@@ -232,6 +232,9 @@ def run(
         err.result = result(k)  # type: ignore[attr-defined]
         return err
 
+    def wheels(r: int, tau_r: float, tau_l: float) -> None:
+        ctrl[act[r, 0]], ctrl[act[r, 1]] = tau_r, tau_l
+
     for k in range(K):
         t = k * Tc
         for r in range(R):
@@ -279,7 +282,7 @@ def run(
                 if rob.mass[r, 0] != m0 or rob.inertia[r, 0] != j0:
                     m.body_mass[body[r]] += rob.mass[r, 0] - m0
                     m.body_inertia[body[r], 2] += rob.inertia[r, 0] - j0
-        mujoco.mj_step(m, d, nstep=n_sub)
+        split_period(b.loop, k, n_sub, wheels, lambda n: mujoco.mj_step(m, d, nstep=n), mem)
         if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             raise diverged(0, k + 1, "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)")
     law_guard.check_state_slots([controller], [world.names], b.ctrl.state)

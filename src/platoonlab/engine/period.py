@@ -33,6 +33,7 @@ from platoonlab.engine.features import (
     hash_uniform,
     wet_factors,
 )
+from platoonlab.engine.loop import jitter_before, jitter_span, keep_applied
 from platoonlab.engine.vecmath import LANES
 from platoonlab.scenario.compile import (
     DIST_FORCE,
@@ -147,12 +148,22 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         # Away from bumps and with every wheel rolling fast, tanh(v_j/ε) is exactly ±1: try
         # the period without it, and run it again with it if some wheel was not saturated.
         sharp = not near and _SHARP(scr)
-        _ADVANCE(scr, lo, near, sharp, t, tm.dt, tm.n_sub, periodic, r, b.dist)
+        # The period in spans of unchanged torques: one span without jitter (docs/model.md §5.6).
+        a = 0
+        while a < tm.n_sub:
+            e = jitter_span(b.loop, scr, lo, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots)
+            _ADVANCE(scr, lo, near, sharp, t, tm.dt, a, e, periodic, r, b.dist)
+            a = e
         if sharp and _SLOW(scr):
             # ``not sharp`` (False here) is a run-time bool: a literal False would type, and
             # compile, the whole world loop a second time.
-            _ADVANCE(scr, lo, near, not sharp, t, tm.dt, tm.n_sub, periodic, r, b.dist)
+            a = 0
+            while a < tm.n_sub:
+                e = jitter_span(b.loop, scr, lo, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots)
+                _ADVANCE(scr, lo, near, not sharp, t, tm.dt, a, e, periodic, r, b.dist)
+                a = e
         _STORE(scr, r, lo, b.state)
+        keep_applied(b.loop, lo, LANES, r, b.mem)
 
 
 def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant,
@@ -222,10 +233,20 @@ def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: Extend
             force = (b.mem.tq_r[r, w] + b.mem.tq_l[r, w]) / rw
             torque = (b.mem.tq_r[r, w] - b.mem.tq_l[r, w]) * L / rw
             state = (x0, y0, st.theta[r, w], st.v[r, w], st.omega[r, w])
-            body = (force, torque, m, rob.inertia[r, w], L, 0.5 * m * b.arena.gravity[w])
             noise = (dp, nv, nw, periodic)
-            steps = (t, tm.dt, tm.n_sub, tm.integrator)
             surface = (ext.zones[w], ext.surface[w], ext.bumps[w], b.arena.friction_eps[w])
+            j, tr0, tl0 = jitter_before(b.loop, w, r, k, b.mem)
+            if j > 0:
+                # The first j steps with the torques applied before (docs/model.md §5.6).
+                body = ((tr0 + tl0) / rw, (tr0 - tl0) * L / rw, m, rob.inertia[r, w], L,
+                        0.5 * m * b.arena.gravity[w])  # fmt: skip
+                steps = (t, tm.dt, j, tm.integrator)
+                if plain:
+                    state = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
+                else:
+                    state = pa.advance_extended(state, body, noise, steps, surface, features, rx, lugre)
+            body = (force, torque, m, rob.inertia[r, w], L, 0.5 * m * b.arena.gravity[w])
+            steps = (t + j * tm.dt, tm.dt, tm.n_sub - j, tm.integrator)
             if plain:
                 x, y, th, v, om = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
             else:
@@ -238,8 +259,11 @@ def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: Extend
             st.theta[r, w] = th
             st.v[r, w] = v
             st.omega[r, w] = om
+            keep_applied(b.loop, w, 1, r, b.mem)
 
 
 # Bound by the kernel per plant variant: the block plant's functions, near_bumps and the
 # point-wise block.
 _ADVANCE = _LOAD = _LOAD_WORLD = _STORE = _DISTURB = _NEAR = _POINT = _SHARP = _SLOW = None
+# and the scratch offsets of the body force and torque rows (the jitter's spans write them).
+_FORCE = _TORQUE = 0

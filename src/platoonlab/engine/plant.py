@@ -284,9 +284,13 @@ def step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
 
 
 @inner(error_model="numpy")
-def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float, n_sub: int,
+def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float, j0: int, n_sub: int,
             periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
-    """``n_sub`` fixed steps of robot r's state rows in ``s``, by the variant's integrator.
+    """Steps ``j0 … n_sub − 1`` of the period of robot r's state rows in ``s``, by the variant's integrator.
+
+    The whole period is ``j0 = 0``; a later ``j0`` continues a period split where the
+    wheel torques change within it (the jitter, ``docs/model.md`` §5.6), step j at
+    t + j·dt as in one call.
 
     The integrator (RK4 or semi-implicit Euler) is part of the variant
     (:func:`~platoonlab.engine.plant_variant.variant`): only its step is compiled.
@@ -310,8 +314,10 @@ def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float
         Start of the period (s).
     dt : float
         Integration step (s).
+    j0 : int
+        The first step (0: the start of the period).
     n_sub : int
-        Steps per control period.
+        The step after the last (the period has ``timing.n_sub`` steps).
     periodic : bool
         Whether some world's disturbance has a sinusoid (then it is evaluated per step).
     r : int
@@ -320,7 +326,7 @@ def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float
         Disturbance parameters per robot (R, Wp).
     """
     vecmath.wide_vectors()
-    for j in range(n_sub):
+    for j in range(j0, n_sub):
         if periodic:
             periodic_disturbances(s, r, lo, t + j * dt, dt, dist)
         step(s, dt, near, sharp)

@@ -364,4 +364,11 @@ class Scenario(StrictModel):
         if rate is not None and rate > top * (1 + 1e-9):
             raise ValueError(f"sensing.rate: at most the control rate 1/timing.control_period = {top:g} Hz,"
                              f" got {rate:g} Hz")
+        ac, tm = self.actuation, self.timing
+        if ac is not None and ac.jitter_steps(tm.dt) >= tm.substeps:
+            top, tc = (tm.substeps - 1) * tm.dt, tm.control_period
+            raise ValueError(
+                f"actuation.jitter: a latency in [0, timing.control_period = {tc:g} s),"
+                f" at most {top:g} s in whole steps of timing.dt, got {ac.jitter:g} s"
+            )
         return self

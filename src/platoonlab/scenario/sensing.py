@@ -1,7 +1,7 @@
 """The ``[sensing]`` and ``[actuation]`` tables: what the controllers measure and when they act.
 
 Sensing noise (docs/model.md §5.3), a sensing rate below the control rate and wheel-encoder
-odometry with a calibration drift (§5.5), and the actuator delay (§5.6): the timing of a
+odometry with a calibration drift (§5.5), the actuator delay and jitter (§5.6): the timing of a
 ROS/Gazebo control loop, as features of the shared control step, each off by default.
 """
 
@@ -95,15 +95,35 @@ class Sensing(StrictModel):
 
 
 class Actuation(StrictModel):
-    """The actuator delay: the wheel torques of t_k are applied from t_k + D·T_c (§5.6).
+    """The actuator delay and jitter: torques of t_k take effect at t_k + D·T_c + j_{k,r}·dt (§5.6).
 
-    Until the first command arrives (t < D·T_c) the wheels get no torque. D = 0 is the
-    undelayed loop, bit for bit.
+    Until the first command arrives (t < D·T_c) the wheels get no torque, and within a
+    period, until its j_{k,r} physics steps have passed, they keep the torques applied
+    before. j_{k,r} is uniform on {0, …, J}, J = round(jitter/dt), drawn per robot and
+    command from a counter-based generator (the same whatever the batch or the engine).
+    D = 0 and jitter 0 is the undelayed loop, bit for bit.
 
     Attributes
     ----------
     delay : int
         D, the delay (control periods), 0 … 10 000.
+    jitter : float
+        The largest extra latency (s), ≥ 0 and below ``timing.control_period`` in whole
+        physics steps (round(jitter/timing.dt) < control_period/dt); 0: off.
+    seed : int
+        Seed of the jitter's draws, combined with the scenario's ``seed``; 0 ≤ seed < 2⁶³.
     """
 
     delay: int = Field(default=0, ge=0, le=DELAY_MAX)
+    jitter: NonNegFloat = 0.0
+    seed: int = Field(default=0, ge=0, lt=2**63)
+
+    def jitter_steps(self, dt: float) -> int:
+        """J = round(jitter/dt), the largest jitter in physics steps.
+
+        Parameters
+        ----------
+        dt : float
+            The physics step ``timing.dt`` (s).
+        """
+        return int(round(self.jitter / dt))
