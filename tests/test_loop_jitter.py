@@ -154,3 +154,13 @@ def test_bad_jitter_names_the_field_and_exits_2(value, tmp_path, capsys) -> None
     err = capsys.readouterr().err.strip()
     assert "actuation.jitter" in err and len(err.splitlines()) == 1, err
     assert not out.exists()
+
+
+def test_jitter_bound_is_whole_steps_below_the_period() -> None:
+    """9 ms (J = 9 of 10 steps) is accepted, 9.6 ms (rounds to 10 steps, a whole period) is not."""
+    from platoonlab.errors import ScenarioError
+    from platoonlab.scenario import validate
+
+    assert validate(_paper(actuation={"jitter": 0.009})).actuation.jitter_steps(0.001) == 9
+    with pytest.raises(ScenarioError, match=r"actuation\.jitter: .*at most 0\.009 s.*got 0\.0096 s"):
+        validate(_paper(actuation={"jitter": 0.0096}))
