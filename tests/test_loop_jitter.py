@@ -34,9 +34,10 @@ def test_jitter_zero_or_absent_changes_no_bit() -> None:
     # 0.4 ms rounds to J = 0 whole steps: off, no loop bundle at all
     for table in ({"jitter": 0.0}, {"jitter": 0.0004, "seed": 7}):
         world = world_from(_paper(actuation=table))
-        assert pack([world], [world.controller("proposed")], log=False)[0].loop is None
         assert np.array_equal(embedded.run(world, "proposed").log, plain.log)
-    # with the loop bundle built for another feature, jitter 0 still changes nothing
+        assert pack([world], [world.controller("proposed")], log=False)[0].loop is None
+    # with the loop bundle built for another feature, jitter 0 takes the same path as no table
+    # (the delay's own checks are tests/test_loop_timing.py's)
     delayed = embedded.run(world_from(_paper(actuation={"delay": 1})), "proposed")
     assert np.array_equal(embedded.run(world_from(_paper(actuation={"delay": 1, "jitter": 0.0})),
                                        "proposed").log, delayed.log)  # fmt: skip
