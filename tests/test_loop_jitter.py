@@ -43,11 +43,14 @@ def test_jitter_zero_or_absent_changes_no_bit() -> None:
                                        "proposed").log, delayed.log)  # fmt: skip
 
 
-def test_torques_switch_at_t_k_plus_j_dt_exactly() -> None:
-    """Jittered periods of 10 steps are, bit for bit, 1 ms periods fed the hand-switched torques."""
+@pytest.mark.parametrize("plant", [{}, {"arena__friction_model": "stribeck"}], ids=["block", "point"])
+def test_torques_switch_at_t_k_plus_j_dt_exactly(plant: dict) -> None:
+    """Jittered periods of 10 steps are, bit for bit, 1 ms periods fed the hand-switched torques
+    (on the block plant, and on the point-wise plant that a plant extension selects)."""
     n_sub, periods = 10, 30
-    coarse = straight_world(duration=periods * 0.01, actuation={"jitter": JITTER, "seed": 3})
-    fine = straight_world(duration=periods * 0.01, timing__control_period=0.001)
+    coarse = straight_world(duration=periods * 0.01, actuation={"jitter": JITTER, "seed": 3}, **plant)
+    fine = straight_world(duration=periods * 0.01, timing__control_period=0.001, **plant)
+    assert (StepBatch([coarse])._eb.features.plant is not None) == bool(plant)
     rng = np.random.default_rng(1)
     cmd = rng.uniform(-0.5, 0.5, size=(periods, 2))  # (τ_r, τ_l) per period, N·m, below the limit
     lp = pack([coarse], [coarse.controller("open")], log=False)[0].loop
