@@ -135,7 +135,9 @@ def test_contact_engine_start_lags_with_the_same_draws(engine: str, needs: str, 
         contact.split_period(lp, k, n_sub, wheels, step, mem)
         seen.append(lp.drawn[0].copy())
 
-    monkeypatch.setattr(eng, "split_period", spy)
+    from platoonlab.engine import contact_loop
+
+    monkeypatch.setattr(contact_loop, "split_period", spy)
     late = eng.run(world, "open")
     monkeypatch.undo()
     plain = eng.run(straight_world(duration=0.1, platoon__n_robots=2, platoon__start_s=1.0), "open")

@@ -1,11 +1,12 @@
 """What the contact-physics engines (MuJoCo, DART) share around the control step.
 
 Both run the embedded engine's compiled control step on a one-world batch and supply
-only the plant (docs/model.md §10.5, §10.6): this module holds the scenario features they
+only the plant (docs/model.md §10.5, §10.6), through the one period loop of
+:mod:`platoonlab.engine.contact_loop`: this module holds the scenario features they
 refuse, the disturbance they apply held over a control period, the period split at the
 robots' jitter steps (:func:`split_period`), and the
-:class:`~platoonlab.engine.result.RunResult` they build from the recorded time series,
-with the contact diagnostics of :data:`EXTRA`.
+:class:`~platoonlab.engine.result.RunResult` they build from the recorded time series and
+the control step's running metric sums, with the contact diagnostics of :data:`EXTRA`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import numpy as np
 from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.loop import Loop, period_jitter
 from platoonlab.engine.result import RunResult
-from platoonlab.metrics.tracking import acc_from_log
 from platoonlab.scenario.compile import PLAT, CompiledScenario
 
 if TYPE_CHECKING:
@@ -57,10 +57,17 @@ def unsupported_features(world: CompiledScenario) -> list[str]:
     return [k for k, v in found.items() if v]
 
 
-def contact_result(world: CompiledScenario, controller_name: str, state_names: list[str], engine: str,
-                   log: np.ndarray, extra: dict[str, np.ndarray], n: int, k_steady: int,
-                   bump_window: float) -> RunResult:
-    """The run's first ``n`` samples as a RunResult, metrics computed from the time series.
+def contact_result(
+    world: CompiledScenario,
+    controller_name: str,
+    state_names: list[str],
+    engine: str,
+    log: np.ndarray,
+    acc: np.ndarray,
+    extra: dict[str, np.ndarray],
+    n: int,
+) -> RunResult:
+    """The run's first ``n`` samples as a RunResult, with the control step's metric sums.
 
     Parameters
     ----------
@@ -74,29 +81,21 @@ def contact_result(world: CompiledScenario, controller_name: str, state_names: l
         The engine's name (``"mujoco"``, ``"dart"``).
     log : ndarray, shape (R, K, channels)
         The one world's recorded time series.
+    acc : ndarray, shape (R, n_acc)
+        The one world's running metric sums, fed at each control instant by the shared
+        control step (:func:`platoonlab.engine.recording.record`, docs/model.md §9), the
+        accumulator the embedded engine reports; copied.
     extra : dict of str to ndarray
         The contact diagnostics, each (R, K).
     n : int
         Samples to keep (all of them, or those before a divergence).
-    k_steady : int
-        First sample of the steady-state window.
-    bump_window : float
-        Half-width of the bump windows (m).
     """
     Tc = world.scenario.timing.control_period
-    gap = float(world.plat_p[PLAT["gap"]])
-    path = world.path
-    lg = log[:, :n]
-    acc = acc_from_log(
-        lg, gap=gap, steady_from=k_steady, zones=world.zones, bumps=world.bumps,
-        bump_window=bump_window, path_length=path.length if path.closed else None,
-        headway=float(world.plat_p[PLAT["headway"]]),
-    )  # fmt: skip
     return RunResult(
         scenario=world.scenario.name, controller=controller_name, engine=engine,
-        robots=list(world.names), t=np.arange(n) * Tc, log=lg, acc=acc,
+        robots=list(world.names), t=np.arange(n) * Tc, log=log[:, :n], acc=acc.copy(),
         zone_names=list(world.zone_names), n_bumps=world.bumps.shape[0],
-        state_names=state_names, gap=gap, duration=(n - 1) * Tc,
+        state_names=state_names, gap=float(world.plat_p[PLAT["gap"]]), duration=(n - 1) * Tc,
         extra={key: a[:, :n] for key, a in extra.items()},
     )  # fmt: skip
 

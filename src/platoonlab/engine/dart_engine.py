@@ -2,9 +2,11 @@
 
 DART (the Dynamic Animation and Robotics Toolkit, through ``dartpy``) is modern Gazebo's
 default physics engine. The world comes from :func:`platoonlab.engine.dart_model.dart_world`.
-As on MuJoCo, DART supplies only the plant (docs/model.md §10.6): at each control instant
-t_k = k·T_c the pose and velocities of every robot are read from DART into a one-world
-batch, the embedded engine's compiled control step runs on it
+As on MuJoCo, DART supplies only the plant (docs/model.md §10.6): :class:`DartWorld`
+implements the plant protocol of :class:`platoonlab.engine.contact_loop.Physics`, and the
+period loop shared with MuJoCo (:func:`platoonlab.engine.contact_loop.run_periods`) reads
+the pose and velocities of every robot from DART into a one-world batch at each control
+instant t_k = k·T_c, runs the embedded engine's compiled control step on it
 (:mod:`platoonlab.engine.control_step`), and the wheel joints hold the saturated wheel
 torques while DART advances T_c in steps of ``timing.dt``.
 
@@ -17,27 +19,12 @@ diagnostics of :data:`platoonlab.engine.contact.EXTRA`.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from platoonlab.control.base import DynamicController
-from platoonlab.engine import batch as bt
-from platoonlab.engine import law_guard
-from platoonlab.engine.contact import (
-    EXTRA,
-    contact_result,
-    disturbance_at,
-    split_period,
-    unsupported_features,
-)
-from platoonlab.engine.dart_model import RobotBody, dart_world
-from platoonlab.engine.features import apply_payload
-from platoonlab.engine.kernel import control_for
-from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
-from platoonlab.engine.recording import zone_at
+from platoonlab.engine.contact_loop import Reading, refuse_unsupported, run_periods
+from platoonlab.engine.dart_model import dart_world
 from platoonlab.engine.result import RunResult
-from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.scenario.compile import CompiledScenario
 
 _SETTLE_STEPS = 100
@@ -133,21 +120,105 @@ class DartWorld:
         for _ in range(n):
             sim.step(False)
 
+    # The plant protocol of platoonlab.engine.contact_loop.Physics.
 
-def _set_payload(rb: RobotBody, dm: float, dj: float) -> None:
-    """Add dm (kg) and dj (kg·m², yaw) to the chassis body, as a payload event does."""
-    rb.chassis_mass += dm
-    rb.chassis_izz += dj
-    inertia = rb.chassis.getInertia()
-    mom = inertia.getMoment()
-    mom[2, 2] = rb.chassis_izz
-    inertia.setMass(rb.chassis_mass)
-    inertia.setMoment(mom)
-    rb.chassis.setInertia(inertia)
+    def read(self, r: int) -> Reading:
+        """:meth:`pose` of robot r, then its right and left wheel joints' speeds (rad/s).
+
+        Parameters
+        ----------
+        r : int
+            Robot index (0: the leader).
+        """
+        rb = self.robots[r]
+        return (*rb.pose(), rb.wheels[0].getVelocity(0), rb.wheels[1].getVelocity(0))
+
+    def set_wheel_torques(self, r: int, tau_r: float, tau_l: float) -> None:
+        """Hold robot r's right and left wheel joint forces (N·m).
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        tau_r, tau_l : float
+            Right and left wheel torque (N·m).
+        """
+        wheels = self.robots[r].wheels
+        wheels[0].setForce(0, float(tau_r))
+        wheels[1].setForce(0, float(tau_l))
+
+    def set_wheel_damping(self, r: int, side: int, damping: float) -> None:
+        """Hold one wheel joint's damping coefficient (N·m·s/rad).
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        side : int
+            0: the right wheel, 1: the left.
+        damping : float
+            Joint damping (N·m·s/rad).
+        """
+        self.robots[r].wheels[side].setDampingCoefficient(0, float(damping))
+
+    def push(self, r: int, fx: float, fy: float, tz: float) -> None:
+        """Hold an external force (N) at the chassis' centre of mass and a yaw torque (N·m), world frame.
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        fx, fy : float
+            Force along world x and y (N).
+        tz : float
+            Torque about world z (N·m).
+        """
+        chassis = self.robots[r].chassis
+        chassis.setExtForce(np.array([fx, fy, 0.0]), chassis.getLocalCOM(), False, True)
+        chassis.setExtTorque(np.array([0.0, 0.0, tz]), False)
+
+    def add_payload(self, r: int, dm: float, dj: float) -> None:
+        """Add dm (kg) and dj (kg·m², yaw) to robot r's chassis body, as a payload event does.
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        dm : float
+            Mass change (kg).
+        dj : float
+            Yaw-inertia change (kg·m²).
+        """
+        rb = self.robots[r]
+        rb.chassis_mass += float(dm)
+        rb.chassis_izz += float(dj)
+        inertia = rb.chassis.getInertia()
+        mom = inertia.getMoment()
+        mom[2, 2] = rb.chassis_izz
+        inertia.setMass(rb.chassis_mass)
+        inertia.setMoment(mom)
+        rb.chassis.setInertia(inertia)
+
+    def advance(self, n: int) -> None:
+        """:meth:`step` n times: the plant protocol's name for it.
+
+        Parameters
+        ----------
+        n : int
+            Steps of ``timing.dt``.
+        """
+        self.step(n)
+
+    def fault(self) -> str | None:
+        """None: DART reports no fault of its own (a non-finite state diverges in the control step)."""
+        return None
 
 
 def run(world: CompiledScenario, controller: DynamicController | str, *, log: bool = True) -> RunResult:
     """Run one scenario with one controller on DART, with the shared control step.
+
+    The period loop is :func:`platoonlab.engine.contact_loop.run_periods`, on a
+    :class:`DartWorld`.
 
     Parameters
     ----------
@@ -169,93 +240,5 @@ def run(world: CompiledScenario, controller: DynamicController | str, *, log: bo
         ``limits.max_yaw_rate``, or strays more than ``limits.max_tracking_error`` from
         its reference; its ``result`` holds the samples before the divergence.
     """
-    missing = unsupported_features(world)
-    if missing:
-        raise ScenarioError(
-            f"engine dart: the scenario sets {', '.join(missing)}, which the DART engine does"
-            " not model; run it with --engine embedded"
-        )
-    if isinstance(controller, str):
-        controller = world.controller(controller)
-    if not isinstance(controller, DynamicController):
-        raise ScenarioError(f"not a controller: {controller!r}")
-    dw = DartWorld(world)
-    tm = world.scenario.timing
-    n_ctrl, n_sub, Tc = tm.n_control, tm.substeps, tm.control_period
-    R, K = world.n_robots, tm.n_control + 1
-    b, feats = bt.pack([world], [controller], log=True)
-    control = control_for(controller.law)
-    st, rob, mem, arena, rec = b.state, b.robots, b.mem, b.arena, b.rec
-    logs = rec.log[0]
-    extra = {name: np.zeros((R, K)) for name in EXTRA}
-    th_prev = world.state0[:, 2].copy()
-    disturbed = bool(np.any(world.dist_p != 0.0))
-    seed = np.uint64(world.scenario.seed)
-    names = controller.state_names[: controller.state0.size]
-    bump_window = float(arena.bump_window[0])
-
-    def result(n: int) -> RunResult:
-        return contact_result(world, controller.name, names, "dart", logs, extra, n, b.timing.k_steady,
-                              bump_window)  # fmt: skip
-
-    def wheels(r: int, tau_r: float, tau_l: float) -> None:
-        dw.robots[r].wheels[0].setForce(0, tau_r)
-        dw.robots[r].wheels[1].setForce(0, tau_l)
-
-    for k in range(K):
-        t = k * Tc
-        for r in range(R):
-            rb = dw.robots[r]
-            x, y, yaw, v, om, vlat, pitch, zh = rb.pose()
-            # Continuous heading, as the embedded engine integrates it.
-            th = yaw
-            if math.isfinite(yaw):
-                th = yaw + 2.0 * math.pi * round((th_prev[r] - yaw) / (2.0 * math.pi))
-                th_prev[r] = th
-            st.x[r, 0], st.y[r, 0], st.theta[r, 0], st.v[r, 0], st.omega[r, 0] = x, y, th, v, om
-            rw, L = rob.wheel_radius[r, 0], rob.half_track[r, 0]
-            extra["lateral_slip"][r, k] = vlat
-            extra["wheel_slip_r"][r, k] = rb.wheels[0].getVelocity(0) * rw - (v + om * L)
-            extra["wheel_slip_l"][r, k] = rb.wheels[1].getVelocity(0) * rw - (v - om * L)
-            extra["pitch"][r, k] = math.degrees(pitch)
-            extra["z"][r, k] = zh - rw
-        with law_guard.guarded([controller], [world.names], rec.status, Tc):
-            control(b, 0, 1, k, feats.sensing, feats.channel)
-        if rec.status[0, STATUS_CAUSE] != OK:
-            from platoonlab.engine.embedded import diverged_error
-
-            cause = diverged_error(world, rec.status[0], Tc).cause
-            err = SimulationDiverged(world.names[int(rec.status[0, STATUS_ROBOT])], k * Tc, cause)
-            err.result = result(k)  # type: ignore[attr-defined]
-            raise err
-        if k == n_ctrl:
-            break
-        for r in range(R):
-            rb = dw.robots[r]
-            rb.wheels[0].setForce(0, float(mem.tq_r[r, 0]))
-            rb.wheels[1].setForce(0, float(mem.tq_l[r, 0]))
-            th = st.theta[r, 0]
-            if disturbed:
-                # m v' = F - d_v, J w' = tau - d_w: d_v against the heading, d_w about z, held.
-                dv, dw_ = disturbance_at(world.dist_p[r], seed, r, k, t)
-                com = rb.chassis.getLocalCOM()
-                force = np.array([-dv * math.cos(th), -dv * math.sin(th), 0.0])
-                rb.chassis.setExtForce(force, com, False, True)
-                rb.chassis.setExtTorque(np.array([0.0, 0.0, -dw_]), False)
-            # Viscous wheel friction c·R² from the zone under each wheel (docs/model.md §3.1).
-            cth, sth = math.cos(th), math.sin(th)
-            rw, L = rob.wheel_radius[r, 0], rob.half_track[r, 0]
-            for j, sgn in ((0, 1.0), (1, -1.0)):
-                zi = zone_at(st.x[r, 0] + sgn * L * sth, st.y[r, 0] - sgn * L * cth, 0, arena)
-                c = arena.zone_c[zi, 0] if zi >= 0 else arena.default_c[0]
-                rb.wheels[j].setDampingCoefficient(0, float(c * rw * rw))
-            if feats.payload is not None:
-                m0, j0 = rob.mass[r, 0], rob.inertia[r, 0]
-                apply_payload(feats.payload, 0, r, t, st, rob)
-                if rob.mass[r, 0] != m0 or rob.inertia[r, 0] != j0:
-                    _set_payload(rb, float(rob.mass[r, 0] - m0), float(rob.inertia[r, 0] - j0))
-        split_period(b.loop, k, n_sub, wheels, dw.step, mem)
-    law_guard.check_state_slots([controller], [world.names], b.ctrl.state)
-    res = result(K)
-    res.duration = tm.duration
-    return res
+    refuse_unsupported(world, "dart", "DART")
+    return run_periods(world, controller, DartWorld, "dart")

@@ -1,11 +1,14 @@
 """The MuJoCo engine: the scenario on contact physics, the controllers in the loop.
 
 The model comes from :func:`platoonlab.engine.mjcf.build_mjcf`. MuJoCo supplies only the
-plant: at each control instant t_k = k·T_c the pose and body velocities of every robot
-are read from MuJoCo into a one-world batch, the embedded engine's compiled control step
-runs on it (:mod:`platoonlab.engine.control_step`: sensing, Algorithm 1, the kinematic
-and dynamic laws, saturated wheel torques, the time series), and the ``<motor>``
-actuators hold the wheel torques while MuJoCo advances T_c.
+plant: :class:`MujocoWorld` implements the plant protocol of
+:class:`platoonlab.engine.contact_loop.Physics`, and the period loop shared with DART
+(:func:`platoonlab.engine.contact_loop.run_periods`) reads the pose and body velocities of
+every robot from MuJoCo into a one-world batch at each control instant t_k = k·T_c, runs
+the embedded engine's compiled control step on it (:mod:`platoonlab.engine.control_step`:
+sensing, Algorithm 1, the kinematic and dynamic laws, saturated wheel torques, the time
+series and the running metric sums), and the ``<motor>`` actuators hold the wheel torques
+while MuJoCo advances T_c.
 
 Friction: Coulomb friction is the contacts' (a traction limit, not a drag); the
 viscous term of docs/model.md §3.1 is the hinge damping ``c·R²`` of each wheel, with c from the
@@ -27,18 +30,12 @@ import mujoco
 import numpy as np
 
 from platoonlab.control.base import DynamicController
-from platoonlab.engine import batch as bt
-from platoonlab.engine import law_guard
-from platoonlab.engine.contact import EXTRA, disturbance_at, split_period, unsupported_features
-from platoonlab.engine.features import apply_payload
-from platoonlab.engine.kernel import control_for
-from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
+from platoonlab.engine.contact import EXTRA, disturbance_at, unsupported_features
+from platoonlab.engine.contact_loop import Reading, refuse_unsupported, run_periods
 from platoonlab.engine.mjcf import build_mjcf
-from platoonlab.engine.recording import zone_at
 from platoonlab.engine.result import RunResult
-from platoonlab.errors import ScenarioError, SimulationDiverged
-from platoonlab.metrics.tracking import acc_from_log
-from platoonlab.scenario.compile import PLAT, CompiledScenario
+from platoonlab.errors import ScenarioError
+from platoonlab.scenario.compile import CompiledScenario
 
 _SETTLE_STEPS = 600
 
@@ -161,11 +158,100 @@ class MujocoWorld:
               + (1.0 - 2.0 * (qx * qx + qy * qy)) * u[b + 5])  # fmt: skip
         return q[a], q[a + 1], yaw, c * vx + s * vy, wz, -s * vx + c * vy, pitch, q[a + 2]
 
+    # The plant protocol of platoonlab.engine.contact_loop.Physics.
 
-def run(
-    world: CompiledScenario, controller: DynamicController | str, *, log: bool = True
-) -> RunResult:
+    def read(self, r: int) -> Reading:
+        """:meth:`pose` of robot r, then its right and left hinge speeds (rad/s).
+
+        Parameters
+        ----------
+        r : int
+            Robot index (0: the leader).
+        """
+        u = self.data.qvel
+        return (*self.pose(r), u[self.wheel_dof[r, 0]], u[self.wheel_dof[r, 1]])
+
+    def set_wheel_torques(self, r: int, tau_r: float, tau_l: float) -> None:
+        """Hold robot r's right and left motor torques (N·m).
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        tau_r, tau_l : float
+            Right and left wheel torque (N·m).
+        """
+        self.data.ctrl[self.act[r, 0]] = tau_r
+        self.data.ctrl[self.act[r, 1]] = tau_l
+
+    def set_wheel_damping(self, r: int, side: int, damping: float) -> None:
+        """Hold one hinge's damping (N·m·s/rad).
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        side : int
+            0: the right wheel, 1: the left.
+        damping : float
+            Hinge damping (N·m·s/rad).
+        """
+        self.model.dof_damping[self.wheel_dof[r, side]] = damping
+
+    def push(self, r: int, fx: float, fy: float, tz: float) -> None:
+        """Hold a world-frame force (N) and yaw torque (N·m) on robot r's chassis (``xfrc_applied``).
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        fx, fy : float
+            Force along world x and y (N).
+        tz : float
+            Torque about world z (N·m).
+        """
+        xfrc = self.data.xfrc_applied
+        xfrc[self.body[r], 0] = fx
+        xfrc[self.body[r], 1] = fy
+        xfrc[self.body[r], 5] = tz
+
+    def add_payload(self, r: int, dm: float, dj: float) -> None:
+        """Add dm (kg) and dj (kg·m², yaw) to robot r's chassis body.
+
+        Parameters
+        ----------
+        r : int
+            Robot index.
+        dm : float
+            Mass change (kg).
+        dj : float
+            Yaw-inertia change (kg·m²).
+        """
+        self.model.body_mass[self.body[r]] += dm
+        self.model.body_inertia[self.body[r], 2] += dj
+
+    def advance(self, n: int) -> None:
+        """Take n MuJoCo steps with the controls and applied forces held.
+
+        Parameters
+        ----------
+        n : int
+            Steps of ``timing.dt``.
+        """
+        mujoco.mj_step(self.model, self.data, nstep=n)
+
+    def fault(self) -> str | None:
+        """MuJoCo's non-finite acceleration warning (``mjWARN_BADQACC``) as a cause, or None."""
+        if self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+            return "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)"
+        return None
+
+
+def run(world: CompiledScenario, controller: DynamicController | str, *, log: bool = True) -> RunResult:
     """Run one scenario with one controller on MuJoCo, with the shared control step.
+
+    The period loop is :func:`platoonlab.engine.contact_loop.run_periods`, on a
+    :class:`MujocoWorld`.
 
     Parameters
     ----------
@@ -175,120 +261,20 @@ def run(
         The dynamic controller, or the name of one of the scenario's controllers.
     log : bool
         Kept for the engine interface; the MuJoCo engine always records the time series
-        (its metrics are computed from it by :func:`platoonlab.metrics.tracking.acc_from_log`).
+        (its metrics are the control step's running sums, as the embedded engine's).
 
     Raises
     ------
+    ScenarioError
+        For a scenario feature the MuJoCo engine does not model, naming the field.
     SimulationDiverged
         When a robot's state becomes non-finite, exceeds ``limits.max_speed`` or
         ``limits.max_yaw_rate``, or strays more than ``limits.max_tracking_error`` from
-        its reference; its ``result`` holds the samples before the divergence.
+        its reference, or MuJoCo reports a non-finite acceleration; its ``result`` holds
+        the samples before the divergence.
     """
-    missing = unsupported_features(world)
-    if missing:
-        raise ScenarioError(
-            f"engine mujoco: the scenario sets {', '.join(missing)}, which the MuJoCo engine does"
-            " not model; run it with --engine embedded"
-        )
-    if isinstance(controller, str):
-        controller = world.controller(controller)
-    if not isinstance(controller, DynamicController):
-        raise ScenarioError(f"not a controller: {controller!r}")
-    mw = MujocoWorld(world)
-    m, d = mw.model, mw.data
-    tm = world.scenario.timing
-    n_ctrl, n_sub, Tc = tm.n_control, tm.substeps, tm.control_period
-    R, K = world.n_robots, tm.n_control + 1
-    b, feats = bt.pack([world], [controller], log=True)
-    control = control_for(controller.law)
-    st, rob, mem, arena, rec = b.state, b.robots, b.mem, b.arena, b.rec
-    logs = rec.log[0]
-    extra = {name: np.zeros((R, K)) for name in EXTRA}
-    th_prev = world.state0[:, 2].copy()
-    wdof, act, body = mw.wheel_dof, mw.act, mw.body
-    dof_damping, ctrl, qvel, xfrc = m.dof_damping, d.ctrl, d.qvel, d.xfrc_applied
-    disturbed = bool(np.any(world.dist_p != 0.0))
-    seed = np.uint64(world.scenario.seed)
-    gap = float(world.plat_p[PLAT["gap"]])
-    path = world.path
-
-    def result(n: int) -> RunResult:
-        lg = logs[:, :n]
-        acc = acc_from_log(
-            lg, gap=gap, steady_from=b.timing.k_steady, zones=world.zones, bumps=world.bumps,
-            bump_window=float(arena.bump_window[0]), path_length=path.length if path.closed else None,
-            headway=float(world.plat_p[PLAT["headway"]]),
-        )  # fmt: skip
-        return RunResult(
-            scenario=world.scenario.name, controller=controller.name, engine="mujoco",
-            robots=list(world.names), t=np.arange(n) * Tc, log=lg, acc=acc,
-            zone_names=list(world.zone_names), n_bumps=world.bumps.shape[0],
-            state_names=controller.state_names[: controller.state0.size], gap=gap,
-            duration=(n - 1) * Tc, extra={key: a[:, :n] for key, a in extra.items()},
-        )  # fmt: skip
-
-    def diverged(r: int, k: int, cause: str) -> SimulationDiverged:
-        err = SimulationDiverged(world.names[r], k * Tc, cause)
-        err.result = result(k)  # type: ignore[attr-defined]
-        return err
-
-    def wheels(r: int, tau_r: float, tau_l: float) -> None:
-        ctrl[act[r, 0]], ctrl[act[r, 1]] = tau_r, tau_l
-
-    for k in range(K):
-        t = k * Tc
-        for r in range(R):
-            x, y, yaw, v, om, vlat, pitch, zh = mw.pose(r)
-            # Continuous heading, as the embedded engine integrates it.
-            th = yaw + 2.0 * math.pi * round((th_prev[r] - yaw) / (2.0 * math.pi))
-            th_prev[r] = th
-            st.x[r, 0], st.y[r, 0], st.theta[r, 0], st.v[r, 0], st.omega[r, 0] = x, y, th, v, om
-            rw, L = rob.wheel_radius[r, 0], rob.half_track[r, 0]
-            extra["lateral_slip"][r, k] = vlat
-            extra["wheel_slip_r"][r, k] = qvel[wdof[r, 0]] * rw - (v + om * L)
-            extra["wheel_slip_l"][r, k] = qvel[wdof[r, 1]] * rw - (v - om * L)
-            extra["pitch"][r, k] = math.degrees(pitch)
-            extra["z"][r, k] = zh - rw
-        with law_guard.guarded([controller], [world.names], rec.status, Tc):
-            control(b, 0, 1, k, feats.sensing, feats.channel)
-        if rec.status[0, STATUS_CAUSE] != OK:
-            from platoonlab.engine.embedded import diverged_error
-
-            err = diverged_error(world, rec.status[0], Tc)
-            raise diverged(int(rec.status[0, STATUS_ROBOT]), k, err.cause)
-        if k == n_ctrl:
-            break
-        for r in range(R):
-            ctrl[act[r, 0]] = mem.tq_r[r, 0]
-            ctrl[act[r, 1]] = mem.tq_l[r, 0]
-            th = st.theta[r, 0]
-            if disturbed:
-                # m v' = F - d_v, J w' = tau - d_w: d_v against the heading, d_w about z,
-                # held over the period (the embedded engine evaluates the sine per stage).
-                dv, dw = disturbance_at(world.dist_p[r], seed, r, k, t)
-                xfrc[body[r], 0] = -dv * math.cos(th)
-                xfrc[body[r], 1] = -dv * math.sin(th)
-                xfrc[body[r], 5] = -dw
-            # Viscous wheel friction c·R² from the zone under each wheel (docs/model.md §3).
-            cth, sth = math.cos(th), math.sin(th)
-            rw, L = rob.wheel_radius[r, 0], rob.half_track[r, 0]
-            for j, sgn in ((0, 1.0), (1, -1.0)):
-                zi = zone_at(st.x[r, 0] + sgn * L * sth, st.y[r, 0] - sgn * L * cth, 0, arena)
-                c = arena.zone_c[zi, 0] if zi >= 0 else arena.default_c[0]
-                dof_damping[wdof[r, j]] = c * rw * rw
-            if feats.payload is not None:
-                m0, j0 = rob.mass[r, 0], rob.inertia[r, 0]
-                apply_payload(feats.payload, 0, r, t, st, rob)
-                if rob.mass[r, 0] != m0 or rob.inertia[r, 0] != j0:
-                    m.body_mass[body[r]] += rob.mass[r, 0] - m0
-                    m.body_inertia[body[r], 2] += rob.inertia[r, 0] - j0
-        split_period(b.loop, k, n_sub, wheels, lambda n: mujoco.mj_step(m, d, nstep=n), mem)
-        if d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
-            raise diverged(0, k + 1, "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)")
-    law_guard.check_state_slots([controller], [world.names], b.ctrl.state)
-    res = result(K)
-    res.duration = tm.duration
-    return res
+    refuse_unsupported(world, "mujoco", "MuJoCo")
+    return run_periods(world, controller, MujocoWorld, "mujoco")
 
 
 __all__ = ["EXTRA", "MujocoWorld", "disturbance_at", "run", "unsupported_features"]
