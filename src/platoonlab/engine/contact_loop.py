@@ -19,8 +19,8 @@ and :func:`run_periods`; nothing else of the loop is engine specific.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Callable
-from typing import Protocol
 
 import numpy as np
 
@@ -48,13 +48,16 @@ from platoonlab.scenario.compile import CompiledScenario
 Reading = tuple[float, float, float, float, float, float, float, float, float, float]
 
 
-class Physics(Protocol):
-    """The plant a contact engine supplies to :func:`run_periods`, robot by robot.
+class Physics(ABC):
+    """The plant protocol: what a contact engine's world supplies to :func:`run_periods`.
 
-    Every setter holds its value until it is set again: the loop sets them between
-    :meth:`advance` calls, which may split a control period into several segments.
+    Robot by robot; every setter holds its value until it is set again, so the loop may
+    set them between :meth:`advance` calls that split a control period into segments.
+    :func:`run_periods` needs only these methods (any object that has them will do); the
+    engines' worlds derive from this class, which checks that they define every one.
     """
 
+    @abstractmethod
     def read(self, r: int) -> Reading:
         """Robot r's pose, velocities and wheel spins (:data:`Reading`).
 
@@ -63,8 +66,9 @@ class Physics(Protocol):
         r : int
             Robot index (0: the leader).
         """
-        ...
+        raise NotImplementedError
 
+    @abstractmethod
     def set_wheel_torques(self, r: int, tau_r: float, tau_l: float) -> None:
         """Hold robot r's right and left wheel torques (N·m).
 
@@ -75,8 +79,9 @@ class Physics(Protocol):
         tau_r, tau_l : float
             Right and left wheel torque (N·m).
         """
-        ...
+        raise NotImplementedError
 
+    @abstractmethod
     def set_wheel_damping(self, r: int, side: int, damping: float) -> None:
         """Hold the viscous damping of one wheel joint (N·m·s/rad, c·R² of docs/model.md §3.1).
 
@@ -89,8 +94,9 @@ class Physics(Protocol):
         damping : float
             Joint damping (N·m·s/rad).
         """
-        ...
+        raise NotImplementedError
 
+    @abstractmethod
     def push(self, r: int, fx: float, fy: float, tz: float) -> None:
         """Hold an external world-frame force (fx, fy) (N) and yaw torque tz (N·m) on the chassis.
 
@@ -103,8 +109,9 @@ class Physics(Protocol):
         tz : float
             Torque about world z (N·m).
         """
-        ...
+        raise NotImplementedError
 
+    @abstractmethod
     def add_payload(self, r: int, dm: float, dj: float) -> None:
         """Add dm (kg) to the chassis' mass and dj (kg·m²) to its yaw inertia.
 
@@ -117,8 +124,9 @@ class Physics(Protocol):
         dj : float
             Yaw-inertia change (kg·m²).
         """
-        ...
+        raise NotImplementedError
 
+    @abstractmethod
     def advance(self, n: int) -> None:
         """Advance n physics steps of ``timing.dt`` with everything held.
 
@@ -127,11 +135,12 @@ class Physics(Protocol):
         n : int
             Steps.
         """
-        ...
+        raise NotImplementedError
 
+    @abstractmethod
     def fault(self) -> str | None:
         """Why the physics can no longer be trusted (a non-finite acceleration), or None."""
-        ...
+        raise NotImplementedError
 
 
 def refuse_unsupported(world: CompiledScenario, engine: str, label: str) -> None:

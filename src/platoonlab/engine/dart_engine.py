@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from platoonlab.control.base import DynamicController
-from platoonlab.engine.contact_loop import Reading, refuse_unsupported, run_periods
+from platoonlab.engine.contact_loop import Physics, Reading, refuse_unsupported, run_periods
 from platoonlab.engine.dart_model import dart_world
 from platoonlab.engine.result import RunResult
 from platoonlab.scenario.compile import CompiledScenario
@@ -30,7 +30,7 @@ from platoonlab.scenario.compile import CompiledScenario
 _SETTLE_STEPS = 100
 
 
-class DartWorld:
+class DartWorld(Physics):
     """A scenario's DART world and its robots.
 
     Parameters
@@ -120,75 +120,29 @@ class DartWorld:
         for _ in range(n):
             sim.step(False)
 
-    # The plant protocol of platoonlab.engine.contact_loop.Physics.
+    # The plant protocol (platoonlab.engine.contact_loop.Physics, whose docstrings these
+    # inherit) on DART: the wheel joints' forces and damping coefficients, an external
+    # force at the chassis' centre of mass and a torque (world frame), the chassis'
+    # inertia, World.step; no fault of its own (a non-finite state diverges in the step).
 
     def read(self, r: int) -> Reading:
-        """:meth:`pose` of robot r, then its right and left wheel joints' speeds (rad/s).
-
-        Parameters
-        ----------
-        r : int
-            Robot index (0: the leader).
-        """
         rb = self.robots[r]
         return (*rb.pose(), rb.wheels[0].getVelocity(0), rb.wheels[1].getVelocity(0))
 
     def set_wheel_torques(self, r: int, tau_r: float, tau_l: float) -> None:
-        """Hold robot r's right and left wheel joint forces (N·m).
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        tau_r, tau_l : float
-            Right and left wheel torque (N·m).
-        """
         wheels = self.robots[r].wheels
         wheels[0].setForce(0, float(tau_r))
         wheels[1].setForce(0, float(tau_l))
 
     def set_wheel_damping(self, r: int, side: int, damping: float) -> None:
-        """Hold one wheel joint's damping coefficient (N·m·s/rad).
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        side : int
-            0: the right wheel, 1: the left.
-        damping : float
-            Joint damping (N·m·s/rad).
-        """
         self.robots[r].wheels[side].setDampingCoefficient(0, float(damping))
 
     def push(self, r: int, fx: float, fy: float, tz: float) -> None:
-        """Hold an external force (N) at the chassis' centre of mass and a yaw torque (N·m), world frame.
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        fx, fy : float
-            Force along world x and y (N).
-        tz : float
-            Torque about world z (N·m).
-        """
         chassis = self.robots[r].chassis
         chassis.setExtForce(np.array([fx, fy, 0.0]), chassis.getLocalCOM(), False, True)
         chassis.setExtTorque(np.array([0.0, 0.0, tz]), False)
 
     def add_payload(self, r: int, dm: float, dj: float) -> None:
-        """Add dm (kg) and dj (kg·m², yaw) to robot r's chassis body, as a payload event does.
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        dm : float
-            Mass change (kg).
-        dj : float
-            Yaw-inertia change (kg·m²).
-        """
         rb = self.robots[r]
         rb.chassis_mass += float(dm)
         rb.chassis_izz += float(dj)
@@ -200,17 +154,9 @@ class DartWorld:
         rb.chassis.setInertia(inertia)
 
     def advance(self, n: int) -> None:
-        """:meth:`step` n times: the plant protocol's name for it.
-
-        Parameters
-        ----------
-        n : int
-            Steps of ``timing.dt``.
-        """
         self.step(n)
 
     def fault(self) -> str | None:
-        """None: DART reports no fault of its own (a non-finite state diverges in the control step)."""
         return None
 
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine.contact import EXTRA, disturbance_at, unsupported_features
-from platoonlab.engine.contact_loop import Reading, refuse_unsupported, run_periods
+from platoonlab.engine.contact_loop import Physics, Reading, refuse_unsupported, run_periods
 from platoonlab.engine.mjcf import build_mjcf
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError
@@ -40,7 +40,7 @@ from platoonlab.scenario.compile import CompiledScenario
 _SETTLE_STEPS = 600
 
 
-class MujocoWorld:
+class MujocoWorld(Physics):
     """A scenario's MuJoCo model and data with the addresses the engine reads.
 
     Parameters
@@ -158,90 +158,35 @@ class MujocoWorld:
               + (1.0 - 2.0 * (qx * qx + qy * qy)) * u[b + 5])  # fmt: skip
         return q[a], q[a + 1], yaw, c * vx + s * vy, wz, -s * vx + c * vy, pitch, q[a + 2]
 
-    # The plant protocol of platoonlab.engine.contact_loop.Physics.
+    # The plant protocol (platoonlab.engine.contact_loop.Physics, whose docstrings these
+    # inherit) on MuJoCo: the motors' ctrl, the hinges' dof_damping, xfrc_applied on the
+    # chassis body, its body_mass and yaw body_inertia, mj_step, mjWARN_BADQACC as the fault.
 
     def read(self, r: int) -> Reading:
-        """:meth:`pose` of robot r, then its right and left hinge speeds (rad/s).
-
-        Parameters
-        ----------
-        r : int
-            Robot index (0: the leader).
-        """
         u = self.data.qvel
         return (*self.pose(r), u[self.wheel_dof[r, 0]], u[self.wheel_dof[r, 1]])
 
     def set_wheel_torques(self, r: int, tau_r: float, tau_l: float) -> None:
-        """Hold robot r's right and left motor torques (N·m).
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        tau_r, tau_l : float
-            Right and left wheel torque (N·m).
-        """
         self.data.ctrl[self.act[r, 0]] = tau_r
         self.data.ctrl[self.act[r, 1]] = tau_l
 
     def set_wheel_damping(self, r: int, side: int, damping: float) -> None:
-        """Hold one hinge's damping (N·m·s/rad).
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        side : int
-            0: the right wheel, 1: the left.
-        damping : float
-            Hinge damping (N·m·s/rad).
-        """
         self.model.dof_damping[self.wheel_dof[r, side]] = damping
 
     def push(self, r: int, fx: float, fy: float, tz: float) -> None:
-        """Hold a world-frame force (N) and yaw torque (N·m) on robot r's chassis (``xfrc_applied``).
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        fx, fy : float
-            Force along world x and y (N).
-        tz : float
-            Torque about world z (N·m).
-        """
         xfrc = self.data.xfrc_applied
         xfrc[self.body[r], 0] = fx
         xfrc[self.body[r], 1] = fy
         xfrc[self.body[r], 5] = tz
 
     def add_payload(self, r: int, dm: float, dj: float) -> None:
-        """Add dm (kg) and dj (kg·m², yaw) to robot r's chassis body.
-
-        Parameters
-        ----------
-        r : int
-            Robot index.
-        dm : float
-            Mass change (kg).
-        dj : float
-            Yaw-inertia change (kg·m²).
-        """
         self.model.body_mass[self.body[r]] += dm
         self.model.body_inertia[self.body[r], 2] += dj
 
     def advance(self, n: int) -> None:
-        """Take n MuJoCo steps with the controls and applied forces held.
-
-        Parameters
-        ----------
-        n : int
-            Steps of ``timing.dt``.
-        """
         mujoco.mj_step(self.model, self.data, nstep=n)
 
     def fault(self) -> str | None:
-        """MuJoCo's non-finite acceleration warning (``mjWARN_BADQACC``) as a cause, or None."""
         if self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
             return "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)"
         return None
