@@ -1,12 +1,13 @@
 """A scenario built as a DART world: box-tile floor, cylinder bumps, differential-drive robots.
 
 The world is always built from a :class:`~platoonlab.scenario.compile.CompiledScenario`, with
-the floor tiles and the robots' mass layout of the MuJoCo model (:mod:`platoonlab.engine.mjcf`),
-so the DART engine sees the same arena and robots as the other two (docs/model.md §10.6).
+the floor tiles and the robots' mass layout the MuJoCo model uses too
+(:mod:`platoonlab.engine.contact_model`), so the DART engine sees the same arena and robots
+as the other two (docs/model.md §10.6).
 
 Floor
     One static skeleton ``ground`` whose body carries a box per tile of
-    :func:`platoonlab.engine.mjcf.floor_tiles` (top face at z = 0) and a solid cylinder per
+    :func:`platoonlab.engine.contact_model.floor_tiles` (top face at z = 0) and a solid cylinder per
     speed bump (its top ``height`` above the road), each shape with the friction coefficient
     of its surface.
 
@@ -31,7 +32,7 @@ Robots
     Each a skeleton from its preset (total mass m, yaw inertia J about the axle centre,
     wheel radius R, half track L, torque limit): a chassis on a free joint, its frame at
     the axle centre, whose centre of mass sits behind the axle so that the frictionless
-    rear caster carries :data:`platoonlab.engine.mjcf.CASTER_LOAD` of the weight; a
+    rear caster carries :data:`platoonlab.engine.contact_model.CASTER_LOAD` of the weight; a
     frictionless front stop sphere a few millimetres above the road; two cylinder wheels
     (width :data:`WHEEL_WIDTH`) on revolute joints about the body y axis, torque driven.
     The gear motor's reflected inertia (the MJCF hinge ``armature``) is added to each
@@ -47,17 +48,17 @@ import math
 import dartpy as dart
 import numpy as np
 
-from platoonlab.engine.mjcf import (
+from platoonlab.engine.contact_model import (
     CASTER_ARM,
-    CASTER_LOAD,
     CASTER_RADIUS,
     COM_HEIGHT,
     STOP_CLEARANCE,
     TILE_THICKNESS,
     WHEEL_ARMATURE,
-    WHEEL_MASS,
-    _surface_mu,
+    chassis_layout,
     floor_tiles,
+    surface_mu,
+    wheel_mass,
 )
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import CompiledScenario
@@ -91,8 +92,9 @@ def _rot_z_to(ax: float, ay: float, az: float) -> np.ndarray:
     return np.column_stack([x, y, z])
 
 
-def _shape(body: dart.dynamics.BodyNode, shape: dart.dynamics.Shape, name: str, mu: float,
-           tf: dart.math.Isometry3) -> dart.dynamics.ShapeNode:
+def _shape(
+    body: dart.dynamics.BodyNode, shape: dart.dynamics.Shape, name: str, mu: float, tf: dart.math.Isometry3
+) -> dart.dynamics.ShapeNode:
     sn = body.createShapeNode(shape, name)
     sn.createCollisionAspect()
     sn.createDynamicsAspect()
@@ -126,7 +128,7 @@ def ground(world: CompiledScenario) -> dart.dynamics.Skeleton:
         cx, cy, ax, ay, rad, h, hl = (float(v) for v in b)
         cyl = dart.dynamics.CylinderShape(rad, 2.0 * hl)
         tf = _iso((cx, cy, h - rad), _rot_z_to(ax, ay, 0.0))
-        _shape(body, cyl, f"bump_{k}", _surface_mu(world, cx, cy), tf)
+        _shape(body, cyl, f"bump_{k}", surface_mu(world, cx, cy), tf)
     sk.setMobile(False)
     return sk
 
@@ -167,30 +169,31 @@ class RobotBody:
     def __init__(self, world: CompiledScenario, r: int, wheel_mu: float = WHEEL_MU) -> None:
         p = world.robots[r]
         name = world.names[r]
-        m, J, R, L = p.mass, p.inertia, p.wheel_radius, p.half_track
-        mw = min(WHEEL_MASS, 0.05 * m)
-        mc = m - 2 * mw
-        # Whole-robot centre of mass CASTER_LOAD·arm behind the axle: the caster carries that share.
-        xc = -CASTER_LOAD * CASTER_ARM * m / mc
+        R, L = p.wheel_radius, p.half_track
+        mw = wheel_mass(p.mass)
         iw_spin = 0.5 * mw * R * R + WHEEL_ARMATURE
         iw_across = mw * (3 * R * R + WHEEL_WIDTH**2) / 12
-        izz = J - 2 * (mw * L * L + iw_across) - mc * xc * xc
-        if izz <= 0:
-            raise ScenarioError(
-                f"platoon.robot.inertia: J = {J:g} kg·m² of {name} is too small for wheels of"
-                f" {mw:g} kg at half track {L:g} m (needs J > {J - izz:.4g})"
-            )
-        ixy = 0.6 * izz
+        mc, xc, izz, ixy = chassis_layout(world, r, mw, iw_across)
         sk = dart.dynamics.Skeleton(name)
         root, chassis = sk.createFreeJointAndBodyNodePair()
         chassis.setName(f"{name}_chassis")
         com = np.array([xc, 0.0, COM_HEIGHT])
         chassis.setInertia(dart.dynamics.Inertia(mc, com, np.diag([ixy, ixy, izz])))
         zc = -R + CASTER_RADIUS
-        _shape(chassis, dart.dynamics.SphereShape(CASTER_RADIUS), f"{name}_caster", 0.0,
-               _iso((-CASTER_ARM, 0.0, zc)))
-        _shape(chassis, dart.dynamics.SphereShape(CASTER_RADIUS), f"{name}_stop", 0.0,
-               _iso((CASTER_ARM, 0.0, zc + STOP_CLEARANCE)))
+        _shape(
+            chassis,
+            dart.dynamics.SphereShape(CASTER_RADIUS),
+            f"{name}_caster",
+            0.0,
+            _iso((-CASTER_ARM, 0.0, zc)),
+        )
+        _shape(
+            chassis,
+            dart.dynamics.SphereShape(CASTER_RADIUS),
+            f"{name}_stop",
+            0.0,
+            _iso((CASTER_ARM, 0.0, zc + STOP_CLEARANCE)),
+        )
         spin_y = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # local z -> body y
         wheels = []
         for side, sgn in (("r", -1.0), ("l", 1.0)):
@@ -201,8 +204,13 @@ class RobotBody:
             joint, wheel = chassis.createRevoluteJointAndBodyNodePair(props)
             wheel.setName(f"{name}_wheel_{side}")
             wheel.setInertia(dart.dynamics.Inertia(mw, np.zeros(3), np.diag([iw_across, iw_spin, iw_across])))
-            _shape(wheel, dart.dynamics.CylinderShape(R, WHEEL_WIDTH), f"{name}_wheel_{side}", wheel_mu,
-                   _iso((0.0, 0.0, 0.0), spin_y))
+            _shape(
+                wheel,
+                dart.dynamics.CylinderShape(R, WHEEL_WIDTH),
+                f"{name}_wheel_{side}",
+                wheel_mu,
+                _iso((0.0, 0.0, 0.0), spin_y),
+            )
             joint.setForceLowerLimit(0, -p.torque_limit)
             joint.setForceUpperLimit(0, p.torque_limit)
             wheels.append(joint)

@@ -28,7 +28,8 @@ Robots
     Each from its preset (total mass m, yaw inertia J about the axle centre, wheel
     radius R, half track L, torque limit): a chassis body with a free joint, its frame
     at the axle centre, whose centre of mass sits slightly behind the axle so that a
-    frictionless rear caster carries :data:`CASTER_LOAD` of the weight and keeps the
+    frictionless rear caster carries
+    :data:`~platoonlab.engine.contact_model.CASTER_LOAD` of the weight and keeps the
     chassis level; a frictionless front stop sphere a few millimetres above the road
     limits forward pitch; two wheel bodies on hinges driven by torque ``<motor>``
     actuators (gear 1, ``ctrlrange`` ± torque limit). Viscous wheel friction is the
@@ -47,156 +48,43 @@ Contact (``[contact]``, docs/model.md §10.7)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
-import numpy as np
-
-from platoonlab.errors import ScenarioError
-from platoonlab.model.terrain import SURF_MU, ZONE_MU
+from platoonlab.engine.contact_model import (
+    CASTER_ARM,
+    CASTER_LOAD,
+    CASTER_RADIUS,
+    COM_HEIGHT,
+    MARGIN,
+    STOP_CLEARANCE,
+    TILE_THICKNESS,
+    WHEEL_ARMATURE,
+    WHEEL_MASS,
+    Tile,
+    arena_bounds,
+    chassis_layout,
+    floor_tiles,
+    surface_mu,
+    wheel_mass,
+)
 from platoonlab.scenario.compile import CompiledScenario
 from platoonlab.scenario.contact import ContactParams, engine_contact
 
-#: Fraction of the robot's weight carried by the rear caster.
-CASTER_LOAD = 0.05
-#: Distance of the rear caster and the front stop from the axle (m).
-CASTER_ARM = 0.12
-#: Caster and stop sphere radius (m), front stop clearance above the road (m).
-CASTER_RADIUS = 0.012
-STOP_CLEARANCE = 0.003
-#: Mass of each wheel (kg), included in the preset's total mass.
-WHEEL_MASS = 0.05
-#: Reflected rotor inertia of each wheel's gear motor (kg·m²), hinge ``armature``.
-WHEEL_ARMATURE = 1e-4
-#: Height of the chassis centre of mass above the axle (m).
-COM_HEIGHT = 0.005
-#: Tile thickness (m) and margin of default surface around everything (m).
-TILE_THICKNESS = 0.1
-MARGIN = 3.0
 #: MuJoCo's default solref (timeconst 0.02 s, damping ratio 1) in the direct form: the same
 #: reference acceleration (checked on mjData.efc_KBIP).
 DEFAULT_KP, DEFAULT_KD = 2500.0, 100.0
+
+#: With the model geometry of engine/contact_model.py, re-exported for the code that imports it here.
+__all__ = ["CASTER_ARM", "CASTER_LOAD", "CASTER_RADIUS", "COM_HEIGHT", "MARGIN", "STOP_CLEARANCE",
+           "TILE_THICKNESS", "WHEEL_ARMATURE", "WHEEL_MASS", "Tile", "arena_bounds", "build_mjcf",
+           "floor_tiles", "lateral_mu_mismatch"]  # fmt: skip
 
 _COLORS = ("0.85 0.25 0.2 1", "0.2 0.45 0.85 1", "0.25 0.7 0.3 1", "0.9 0.65 0.1 1",
            "0.6 0.3 0.75 1", "0.1 0.7 0.7 1")  # fmt: skip
 
 
-@dataclass(frozen=True)
-class Tile:
-    """A floor tile: rectangle, friction and the zone it belongs to (-1: default).
-
-    Attributes
-    ----------
-    name : str
-        MJCF geom name: ``tile_<zone>`` for a whole zone, ``tile_<zone or default>_<n>``
-        for the n-th strip of one.
-    xmin, xmax, ymin, ymax : float
-        The tile's rectangle in the world frame (m).
-    mu : float
-        Coulomb friction coefficient of the tile's surface (sliding friction of its
-        contacts, docs/model.md §3.3).
-    zone : int
-        Index of the zone in ``world.zones``; -1 for the default surface.
-    """
-
-    name: str
-    xmin: float
-    xmax: float
-    ymin: float
-    ymax: float
-    mu: float
-    zone: int
-
-
 def _f(v: float) -> str:
     return f"{v:.9g}"
-
-
-def arena_bounds(world: CompiledScenario, margin: float = MARGIN) -> tuple[float, float, float, float]:
-    """Bounding box (xmin, xmax, ymin, ymax) of zones, path and bumps, plus ``margin``.
-
-    A bump counts as the square of half-side (half length + radius) about its centre.
-
-    Parameters
-    ----------
-    world : CompiledScenario
-        The scenario (zones, bumps, path and robots in the engines' layout).
-    margin : float
-        Added on every side (m); default :data:`MARGIN`.
-
-    Returns
-    -------
-    (float, float, float, float)
-        ``(xmin, xmax, ymin, ymax)`` in m.
-    """
-    xs = [world.path.x.min(), world.path.x.max()]
-    ys = [world.path.y.min(), world.path.y.max()]
-    for z in world.zones:
-        xs += [z[0], z[1]]
-        ys += [z[2], z[3]]
-    for b in world.bumps:
-        reach = b[6] + b[4]
-        xs += [b[0] - reach, b[0] + reach]
-        ys += [b[1] - reach, b[1] + reach]
-    return min(xs) - margin, max(xs) + margin, min(ys) - margin, max(ys) + margin
-
-
-def floor_tiles(world: CompiledScenario, margin: float = MARGIN) -> list[Tile]:
-    """Non-overlapping tiles covering the arena: one per zone, default strips around them.
-
-    The arena is cut on the zones' edges into a grid; each cell belongs to the first
-    zone containing it (or the default surface). A zone that owns all cells of its
-    rectangle becomes one tile; default cells (and cells of overlapped zones) are merged
-    into horizontal strips.
-
-    Parameters
-    ----------
-    world : CompiledScenario
-        The scenario (zones, bumps, path and robots in the engines' layout).
-    margin : float
-        Margin of default surface around :func:`arena_bounds` (m).
-    """
-    x0, x1, y0, y1 = arena_bounds(world, margin)
-    zones = world.zones
-    xb = sorted({x0, x1, *[float(v) for z in zones for v in z[:2]]})
-    yb = sorted({y0, y1, *[float(v) for z in zones for v in z[2:4]]})
-    xb = [v for v in xb if x0 <= v <= x1]
-    yb = [v for v in yb if y0 <= v <= y1]
-    owner = np.full((len(yb) - 1, len(xb) - 1), -1, dtype=int)
-    for j in range(len(yb) - 1):
-        for i in range(len(xb) - 1):
-            cx, cy = 0.5 * (xb[i] + xb[i + 1]), 0.5 * (yb[j] + yb[j + 1])
-            for k, z in enumerate(zones):
-                if z[0] <= cx < z[1] and z[2] <= cy < z[3]:
-                    owner[j, i] = k
-                    break
-    tiles: list[Tile] = []
-    whole = set()
-    for k, z in enumerate(zones):
-        ii = [i for i in range(len(xb) - 1) if z[0] <= 0.5 * (xb[i] + xb[i + 1]) < z[1]]
-        jj = [j for j in range(len(yb) - 1) if z[2] <= 0.5 * (yb[j] + yb[j + 1]) < z[3]]
-        if ii and jj and (owner[np.ix_(jj, ii)] == k).all():
-            whole.add(k)
-            tiles.append(Tile(f"tile_{world.zone_names[k]}", max(z[0], x0), min(z[1], x1),
-                              max(z[2], y0), min(z[3], y1), float(z[4]), k))  # fmt: skip
-    n_strip: dict[int, int] = {}
-    for j in range(len(yb) - 1):
-        i = 0
-        while i < len(xb) - 1:
-            k = owner[j, i]
-            if k in whole:
-                i += 1
-                continue
-            i2 = i
-            while i2 + 1 < len(xb) - 1 and owner[j, i2 + 1] == k:
-                i2 += 1
-            n = n_strip.get(k, 0)
-            n_strip[k] = n + 1
-            label = "default" if k < 0 else world.zone_names[k]
-            mu = float(world.surface0[SURF_MU]) if k < 0 else float(zones[k, ZONE_MU])
-            tiles.append(Tile(f"tile_{label}_{n}", xb[i], xb[i2 + 1], yb[j], yb[j + 1], mu, k))
-            i = i2 + 1
-    return tiles
 
 
 def lateral_mu_mismatch(world: CompiledScenario) -> list[str]:
@@ -220,13 +108,6 @@ def lateral_mu_mismatch(world: CompiledScenario) -> list[str]:
     return out
 
 
-def _surface_mu(world: CompiledScenario, x: float, y: float) -> float:
-    for z in world.zones:
-        if z[0] <= x < z[1] and z[2] <= y < z[3]:
-            return float(z[4])
-    return float(world.surface0[0])
-
-
 def _yaw_quat(th: float) -> str:
     return f"{_f(math.cos(th / 2))} 0 0 {_f(math.sin(th / 2))}"
 
@@ -234,19 +115,10 @@ def _yaw_quat(th: float) -> str:
 def _robot(world: CompiledScenario, r: int) -> str:
     p = world.robots[r]
     name = world.names[r]
-    m, J, R, L = p.mass, p.inertia, p.wheel_radius, p.half_track
-    mw = min(WHEEL_MASS, 0.05 * m)
-    mc = m - 2 * mw
-    # Whole-robot COM at -CASTER_LOAD·arm (moments about the axle: caster carries the rest).
-    xc = -CASTER_LOAD * CASTER_ARM * m / mc
+    R, L = p.wheel_radius, p.half_track
+    mw = wheel_mass(p.mass)
     iw_spin = 0.4 * mw * R * R
-    izz = J - 2 * (mw * L * L + iw_spin) - mc * xc * xc
-    if izz <= 0:
-        raise ScenarioError(
-            f"platoon.robot.inertia: J = {J:g} kg·m² of {name} is too small for wheels of"
-            f" {mw:g} kg at half track {L:g} m (needs J > {J - izz:.4g})"
-        )
-    ixy = 0.6 * izz
+    mc, xc, izz, ixy = chassis_layout(world, r, mw, iw_spin)
     x, y, th = world.state0[r, :3]
     col = _COLORS[r % len(_COLORS)]
     zc = -R + CASTER_RADIUS
@@ -326,7 +198,7 @@ def build_mjcf(world: CompiledScenario) -> str:
         )
     for k, b in enumerate(world.bumps):
         cx, cy, ax, ay, rad, h, hl = (float(v) for v in b)
-        mu = min(_surface_mu(world, cx, cy), wm)
+        mu = min(surface_mu(world, cx, cy), wm)
         geoms.append(
             f'    <geom name="bump_{k}" type="cylinder" class="ground"'
             f' pos="{_f(cx)} {_f(cy)} {_f(h - rad)}" size="{_f(rad)} {_f(hl)}"'
