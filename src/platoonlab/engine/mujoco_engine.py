@@ -95,6 +95,14 @@ class MujocoWorld(Physics):
                 self.wheel_qadr[r, j] = m.jnt_qposadr[h]
                 self.wheel_dof[r, j] = m.jnt_dofadr[h]
                 self.act[r, j] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{n}_motor_{side}")
+        # Bound once for pose() and the plant protocol: MuJoCo makes a new array view at each
+        # attribute access, a cost the loop would pay several times per robot and period.
+        self._wheel_dof, self._act = self.wheel_dof.tolist(), self.act.tolist()
+        self._body, self._qadr, self._vadr = self.body.tolist(), self.qadr.tolist(), self.vadr.tolist()
+        d = self.data
+        self._qpos, self._qvel, self._ctrl, self._xfrc = d.qpos, d.qvel, d.ctrl, d.xfrc_applied
+        self._dof_damping = m.dof_damping
+        self._badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         if settle:
             self.settle()
 
@@ -144,10 +152,9 @@ class MujocoWorld(Physics):
             heading; yaw rate ω about world z (rad/s); pitch (rad, positive nose
             down); z, the height of the axle centre above z = 0 (m).
         """
-        q = self.data.qpos
-        u = self.data.qvel
-        a = self.qadr[r]
-        b = self.vadr[r]
+        q, u = self._qpos, self._qvel
+        a = self._qadr[r]
+        b = self._vadr[r]
         qw, qx, qy, qz = q[a + 3], q[a + 4], q[a + 5], q[a + 6]
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         pitch = math.asin(max(-1.0, min(1.0, 2.0 * (qw * qy - qz * qx))))
@@ -163,21 +170,22 @@ class MujocoWorld(Physics):
     # chassis body, its body_mass and yaw body_inertia, mj_step, mjWARN_BADQACC as the fault.
 
     def read(self, r: int) -> Reading:
-        u = self.data.qvel
-        return (*self.pose(r), u[self.wheel_dof[r, 0]], u[self.wheel_dof[r, 1]])
+        u, (dr, dl) = self._qvel, self._wheel_dof[r]
+        return (*self.pose(r), u[dr], u[dl])
 
     def set_wheel_torques(self, r: int, tau_r: float, tau_l: float) -> None:
-        self.data.ctrl[self.act[r, 0]] = tau_r
-        self.data.ctrl[self.act[r, 1]] = tau_l
+        ctrl, (ar, al) = self._ctrl, self._act[r]
+        ctrl[ar] = tau_r
+        ctrl[al] = tau_l
 
     def set_wheel_damping(self, r: int, side: int, damping: float) -> None:
-        self.model.dof_damping[self.wheel_dof[r, side]] = damping
+        self._dof_damping[self._wheel_dof[r][side]] = damping
 
     def push(self, r: int, fx: float, fy: float, tz: float) -> None:
-        xfrc = self.data.xfrc_applied
-        xfrc[self.body[r], 0] = fx
-        xfrc[self.body[r], 1] = fy
-        xfrc[self.body[r], 5] = tz
+        xfrc, b = self._xfrc, self._body[r]
+        xfrc[b, 0] = fx
+        xfrc[b, 1] = fy
+        xfrc[b, 5] = tz
 
     def add_payload(self, r: int, dm: float, dj: float) -> None:
         self.model.body_mass[self.body[r]] += dm
@@ -187,7 +195,7 @@ class MujocoWorld(Physics):
         mujoco.mj_step(self.model, self.data, nstep=n)
 
     def fault(self) -> str | None:
-        if self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        if self._badqacc.number > 0:
             return "MuJoCo reported a non-finite acceleration (mjWARN_BADQACC)"
         return None
 
