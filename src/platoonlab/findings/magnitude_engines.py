@@ -82,7 +82,10 @@ def crossing(factor: str, values: list[Any]) -> str:
         ms = " / ".join(f"{1000 * v:g}" for v in values)
         return f"a control-loop jitter of up to {ms} ms"
     if factor == "contact.profile":
-        return f"the {levels} contact profile (TurtleBot3: Gazebo's wheel μ 0.1, kp 5e5, kd 10)"
+        return (
+            f"the {levels} contact profile (TurtleBot3: Gazebo's wheel μ 0.1; its kp, kd not honoured,"
+            " docs/model.md §10.7)"
+        )
     return f"{factor} = {levels}"
 
 
