@@ -6,7 +6,8 @@ receives (:class:`Sensing`, :class:`Channel`, :class:`Payload`, :class:`Extended
 compiled) and the small compiled helpers the engines call once per control period:
 
 - ``xp`` (W, NXP) floats and ``xi`` (W, NXI) ints: friction model, tyre wear, sensing
-  noise and communication parameters (``XP_*`` and ``XI_*`` below);
+  noise and communication parameters (``XP_*`` and ``XI_*``, whose layouts the scenario
+  compiler fills and :mod:`platoonlab.scenario.layout` defines; re-exported here);
 - ``slopes`` (W, S, SLOPE_NP) and ``rough`` (W, M, ROUGH_NP): terrain
   (:mod:`platoonlab.model.terrain`);
 - ``wet`` (W, P, WET_NP): wet patches ``(xmin, xmax, ymin, ymax, mu_scale, c_scale,
@@ -25,38 +26,59 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from platoonlab.engine.jit import njit
+from platoonlab.scenario.layout import (  # noqa: F401  (the layouts the engine reads, re-exported)
+    COULOMB_VISCOUS,
+    FRICTION_MODELS,
+    LUGRE,
+    NXI,
+    NXP,
+    PAY_DJ,
+    PAY_DM,
+    PAY_MODE,
+    PAY_ROBOT,
+    PAY_T,
+    PAY_X0,
+    PAY_X1,
+    PAY_Y0,
+    PAY_Y1,
+    PAYLOAD_FIELDS,
+    PAYLOAD_NP,
+    PAYLOAD_PAD,
+    STRIBECK,
+    WET_NP,
+    WET_PAD,
+    XI_COMM,
+    XI_COMM_SEED,
+    XI_DEFAULT,
+    XI_DELAY,
+    XI_FMODEL,
+    XI_PERIOD,
+    XI_SENSE,
+    XI_SENSE_SEED,
+    XI_WEAR,
+    XP_DEFAULT,
+    XP_LOSS,
+    XP_SIGMA0,
+    XP_SIGMA1,
+    XP_SN_POS,
+    XP_SN_TH,
+    XP_SN_V,
+    XP_SN_W,
+    XP_SRATIO,
+    XP_VS,
+    XP_WEAR_C,
+    XP_WEAR_FLOOR,
+    XP_WEAR_MU,
+)
 
 if TYPE_CHECKING:
     from platoonlab.engine.batch import PlantState, Robots
     from platoonlab.scenario.compile import CompiledScenario
 
-# Friction models (xi[XI_FMODEL]).
-COULOMB_VISCOUS, STRIBECK, LUGRE = 0, 1, 2
-FRICTION_MODELS = {"coulomb_viscous": COULOMB_VISCOUS, "stribeck": STRIBECK, "lugre": LUGRE}
-
-# Float parameters per world.
-XP_SRATIO, XP_VS, XP_SIGMA0, XP_SIGMA1 = 0, 1, 2, 3
-XP_WEAR_MU, XP_WEAR_C, XP_WEAR_FLOOR = 4, 5, 6
-XP_SN_POS, XP_SN_TH, XP_SN_V, XP_SN_W = 7, 8, 9, 10
-XP_LOSS = 11
-NXP = 12
-XP_DEFAULT = np.array([1.0, 0.1, 1e4, 100.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-
-# Integer parameters per world.
-XI_FMODEL, XI_WEAR, XI_SENSE, XI_SENSE_SEED, XI_COMM, XI_DELAY, XI_PERIOD, XI_COMM_SEED = range(8)
-NXI = 8
-XI_DEFAULT = np.array([COULOMB_VISCOUS, 0, 0, 0, 0, 0, 1, 0], dtype=np.int64)
-
-WET_NP = 8
-WET_PAD = np.array([1.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0])  # empty rectangle
-PAYLOAD_FIELDS = ("robot", "mode", "t", "x0", "x1", "y0", "y1", "delta_mass", "delta_inertia")
-PAY_ROBOT, PAY_MODE, PAY_T, PAY_X0, PAY_X1, PAY_Y0, PAY_Y1, PAY_DM, PAY_DJ = range(9)
-PAYLOAD_NP = len(PAYLOAD_FIELDS)
 #: A message of the predecessor channel: (reference arc length, measured projection,
 #: reference index, measured speed, curvature at the reference) (``docs/model.md`` §5.4).
 MSG_SREF, MSG_SMEAS, MSG_INDEX, MSG_SPEED, MSG_CURV = 0, 1, 2, 3, 4
 NMSG = 5
-PAYLOAD_PAD = np.array([-2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # robot −2: nobody
 
 # Per-robot friction state handed to the plant (rx[r]): (mu scale, c scale, z_right, z_left).
 RX_MU, RX_C, RX_ZR, RX_ZL = 0, 1, 2, 3

@@ -10,11 +10,11 @@ from pathlib import Path as FilePath
 import numpy as np
 
 from platoonlab.control.base import DynamicController, build_controller
-from platoonlab.engine import features as xt
 from platoonlab.errors import ScenarioError
 from platoonlab.model.robot import RobotParams
 from platoonlab.model.terrain import BUMP_NP, ROUGH_NP, SLOPE_NP, ZONE_NP, rough_components
 from platoonlab.platoon import path as paths
+from platoonlab.scenario import layout as xt
 from platoonlab.scenario.platoon import PlatoonConfig
 from platoonlab.scenario.schema import PathConfig, Scenario
 
@@ -89,7 +89,7 @@ class CompiledScenario:
     slopes, rough, wet, payload : ndarray
         Terrain slopes (S, SLOPE_NP), rough-road components (M, ROUGH_NP), wet patches
         (P, WET_NP) and payload events (E, PAYLOAD_NP) (docs/model.md §4.3, §4.4, §3.6,
-        §5.2); see :mod:`platoonlab.engine.features`.
+        §5.2); see :mod:`platoonlab.scenario.layout`.
     xp, xi : ndarray, shapes (NXP,), (NXI,)
         Friction model, wear, sensing and communication parameters.
     """
