@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from conftest import scenario_dict, straight_world, world_from
 
+from platoonlab.analysis.sliding import lumped_uncertainty, sliding_metrics, total_variation_rate
 from platoonlab.engine import embedded
 from platoonlab.engine.layout import CH
-from platoonlab.metrics.sliding import lumped_uncertainty, sliding_metrics, total_variation_rate
 
 
 def test_constant_law_has_no_variation_and_no_sliding_variable() -> None:

@@ -16,13 +16,13 @@ from typing import Any
 import pandas as pd
 
 from platoonlab import __version__
+from platoonlab.analysis.sliding import sliding_metrics
 from platoonlab.engine import get_engine
 from platoonlab.engine.outcome import divergence_record, run_keeping_divergence
 from platoonlab.engine.result import RunResult
 from platoonlab.ensemble.study import Study, study
 from platoonlab.errors import PlatoonlabNote, SimulationDiverged
 from platoonlab.metrics import summarize
-from platoonlab.metrics.sliding import sliding_metrics
 from platoonlab.metrics.string_stability import string_stability
 
 # The folder's writer lives in platoonlab.outputs; platoonlab.pipeline.write_outputs stays its public path.

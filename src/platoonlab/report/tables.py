@@ -226,7 +226,7 @@ def sliding_table(metrics: dict[str, Any]) -> pd.DataFrame:
 
     Fractions of control samples (whole run and steady) with ``|s| ≤ ε`` and with
     ``ρ ≥ |ε_true|`` per channel (v, ω), and total variation per second of F, τ and each
-    wheel torque (docs/model.md §9.7, §9.8; :mod:`platoonlab.metrics.sliding`).
+    wheel torque (docs/model.md §9.7, §9.8; :mod:`platoonlab.analysis.sliding`).
 
     Parameters
     ----------
@@ -234,7 +234,7 @@ def sliding_table(metrics: dict[str, Any]) -> pd.DataFrame:
         A run's metrics, ``{"controllers": {label: summarize(result)}}`` as in
         ``metrics.json`` (:func:`platoonlab.metrics.summarize`); every controller ran the
         same robots. Reads each controller's ``sliding`` block
-        (:func:`platoonlab.metrics.sliding.sliding_metrics`, added by the pipeline); a
+        (:func:`platoonlab.analysis.sliding.sliding_metrics`, added by the pipeline); a
         controller without one adds no rows.
     """
     rows = []

@@ -15,6 +15,10 @@ Computed from a run's time series (control instants), never from the engine's su
   (docs/model.md §9.7).
 
 Both fractions are given over the whole run and from ``timing.steady_after`` on.
+
+It sits in ``analysis/``, not ``metrics/``, because ε_true needs the model plant evaluated
+along the run (:mod:`platoonlab.analysis.plant`) and the lumped uncertainty of
+:mod:`platoonlab.analysis.apriori`: metrics stay below the analyses that read them.
 """
 
 from __future__ import annotations
