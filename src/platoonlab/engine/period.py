@@ -35,6 +35,7 @@ from platoonlab.engine.features import (
 )
 from platoonlab.engine.loop import jitter_before, jitter_span, keep_applied
 from platoonlab.engine.vecmath import LANES
+from platoonlab.model.robot import body_wrench
 from platoonlab.scenario.compile import (
     DIST_FORCE,
     DIST_FORCE_AMP,
@@ -230,8 +231,7 @@ def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: Extend
             m = rob.mass[r, w]
             L = rob.half_track[r, w]
             rw = rob.wheel_radius[r, w]
-            force = (b.mem.tq_r[r, w] + b.mem.tq_l[r, w]) / rw
-            torque = (b.mem.tq_r[r, w] - b.mem.tq_l[r, w]) * L / rw
+            force, torque = body_wrench(b.mem.tq_r[r, w], b.mem.tq_l[r, w], rw, L)
             state = (x0, y0, st.theta[r, w], st.v[r, w], st.omega[r, w])
             noise = (dp, nv, nw, periodic)
             surface = (ext.zones[w], ext.surface[w], ext.bumps[w], b.arena.friction_eps[w])

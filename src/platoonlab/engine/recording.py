@@ -43,6 +43,7 @@ from platoonlab.engine.layout import (
     REGION_N,
     REGION_NP,
 )
+from platoonlab.model.robot import body_wrench
 
 # Columns of the accumulator row (A_*) and of the log row (C_*) that record() writes.
 A_N, A_EX2, A_EY2 = _ACC["n"], _ACC["ex2"], _ACC["ey2"]
@@ -165,8 +166,7 @@ def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory,
         row[C_WC] = inp[IN_WC]
         row[C_EV] = inp[IN_EV]
         row[C_EW] = inp[IN_EW]
-        row[C_F] = (tq_r + tq_l) / rw
-        row[C_TAU] = (tq_r - tq_l) * L / rw
+        row[C_F], row[C_TAU] = body_wrench(tq_r, tq_l, rw, L)
         row[C_TQR] = tq_r
         row[C_TQL] = tq_l
         row[C_SP] = ob[OB_SP]

@@ -17,6 +17,7 @@ from platoonlab.engine.batch import Arena, Disturbance, PlantState, Robots
 from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.jit import inner
 from platoonlab.engine.vecmath import LANES
+from platoonlab.model.robot import body_wrench
 
 #: Scratch rows of one robot: its state, then its constants over the period.
 ROBOT_ROWS = ("x", "y", "theta", "v", "omega", "force", "torque", "mass", "inertia", "half_track",
@@ -166,8 +167,7 @@ def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r
         s[OMEGA + i] = st.omega[r, w]
         rw = rob.wheel_radius[r, w]
         L = rob.half_track[r, w]
-        s[FORCE + i] = (tq_r[r, w] + tq_l[r, w]) / rw
-        s[TORQUE + i] = (tq_r[r, w] - tq_l[r, w]) * L / rw
+        s[FORCE + i], s[TORQUE + i] = body_wrench(tq_r[r, w], tq_l[r, w], rw, L)
         s[MASS + i] = rob.mass[r, w]
         s[INERTIA + i] = rob.inertia[r, w]
         s[HALF_TRACK + i] = L

@@ -39,6 +39,7 @@ from platoonlab.engine.loop import delay_actuation
 from platoonlab.engine.recording import record
 from platoonlab.engine.result import RunResult
 from platoonlab.engine.vecmath import LANES
+from platoonlab.model.robot import body_wrench
 from platoonlab.scenario.compile import CompiledScenario
 
 #: Actuation modes: body force and torque (F, τ), or right and left wheel torques.
@@ -130,8 +131,7 @@ def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, d
                 mem.tq_r[r, w] = min(lim, max(-lim, u0[w, r]))
                 mem.tq_l[r, w] = min(lim, max(-lim, u1[w, r]))
                 rw = rob.wheel_radius[r, w]
-                out[0] = (mem.tq_r[r, w] + mem.tq_l[r, w]) / rw
-                out[1] = (mem.tq_r[r, w] - mem.tq_l[r, w]) * rob.half_track[r, w] / rw
+                out[0], out[1] = body_wrench(mem.tq_r[r, w], mem.tq_l[r, w], rw, rob.half_track[r, w])
             delay_actuation(b.loop, w, r, k, mem)
             record(w, r, k, b.state, rob, mem, rec, b.arena, tm)
     if k >= tm.n_ctrl:

@@ -1,4 +1,4 @@
-"""Robot presets, the packed parameter layout used by the engines, wheel torques.
+"""Robot presets, the packed parameter layout used by the engines, the wheel-torque maps.
 
 See docs/model.md §2.
 """
@@ -120,3 +120,28 @@ def wheel_torques(
     tq_r = 0.5 * wheel_radius * (force + torque / half_track)
     tq_l = 0.5 * wheel_radius * (force - torque / half_track)
     return min(limit, max(-limit, tq_r)), min(limit, max(-limit, tq_l))
+
+
+@njit(cache=True, forceinline=True, error_model="numpy")
+def body_wrench(tau_r: float, tau_l: float, wheel_radius: float, half_track: float) -> tuple[float, float]:
+    """Body force and yaw torque that two wheel torques apply (paper eq. wheeltorque).
+
+    ``F = (τ_r + τ_l)/R``, ``τ = (τ_r − τ_l)·L/R`` (docs/model.md §2.4), in this order of
+    operations: every engine, the step API and the log compute it here (numba inlines it,
+    so compiled callers keep their bits).
+
+    Parameters
+    ----------
+    tau_r, tau_l : float
+        Right and left wheel torque (N·m), as applied (clipped).
+    wheel_radius : float
+        Wheel radius R (m).
+    half_track : float
+        Half the track width, L (m).
+
+    Returns
+    -------
+    force, torque : float
+        Body force F (N) and yaw torque τ (N·m).
+    """
+    return (tau_r + tau_l) / wheel_radius, (tau_r - tau_l) * half_track / wheel_radius
