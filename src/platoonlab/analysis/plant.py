@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from platoonlab.engine.features import hash_uniform
+from platoonlab.model.friction import coulomb_viscous
 from platoonlab.model.terrain import SURF_C, SURF_MU, ZONE_C, ZONE_MU, ZONE_X0, ZONE_X1, ZONE_Y0, ZONE_Y1
 from platoonlab.scenario.compile import (
     DIST_FORCE,
@@ -149,7 +150,7 @@ def wheel_force(
     mu, c, _ = zone_surface(xw, yw, zones, surface0)
     gx, gy = bump_gradient(xw, yw, bumps)
     inv = 1.0 / np.sqrt(1.0 + gx * gx + gy * gy)
-    f = mu * (half_mg * inv) * np.tanh(vw / eps) + c * vw
+    f = coulomb_viscous.py_func(mu, half_mg * inv, np.tanh(vw / eps), c, vw)
     g = half_mg * (gx * cth + gy * sth) * inv
     return f, g, mu, c
 

@@ -93,6 +93,7 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     start_sharp,
     store_robot,
 )  # fmt: skip
+from platoonlab.model.friction import coulomb_viscous
 
 #: The math functions of the world loops; plant_variant.variant() binds libm or libmvec.
 SIN, COS, TANH = vecmath.vsin, vecmath.vcos, vecmath.vtanh
@@ -169,7 +170,7 @@ def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: floa
         saturated = abs(u) >= SATURATED
     else:
         th = TANH(u)
-    f = mu * (hmg * inv) * th + cc * vq
+    f = coulomb_viscous(mu, hmg * inv, th, cc, vq)
     g = hmg * (gx * c + gy * sn) * inv
     return f, g, saturated
 

@@ -12,6 +12,32 @@ import math
 from platoonlab.engine.jit import njit
 
 
+@njit(cache=True, forceinline=True)
+def coulomb_viscous(mu: float, normal: float, sign: float, c: float, v_wheel: float) -> float:
+    """The Coulomb + viscous law of one wheel with its sign given, paper eq. friction_eq.
+
+    ``f = μ N sgn + c v`` (docs/model.md §3.1), in this order of operations, with ``sign``
+    the smooth sign tanh(v/ε) (or ±1 where the block plant knows tanh is saturated, §10.4).
+    Every plant computes the law here: :func:`wheel_friction`, :func:`stribeck_friction`
+    (μ its Stribeck level), the block plant's ``wheel_forces`` (numba inlines it) and the
+    analyses' numpy plant, which call ``coulomb_viscous.py_func`` on arrays.
+
+    Parameters
+    ----------
+    mu : float
+        Coulomb coefficient μ (–) of the surface under the wheel.
+    normal : float
+        Normal force N on the wheel (N).
+    sign : float
+        The (smooth) sign of the rim speed, in [−1, 1].
+    c : float
+        Viscous coefficient (N·s/m).
+    v_wheel : float
+        Rim speed of the wheel, v ± ωL (m/s).
+    """
+    return mu * normal * sign + c * v_wheel
+
+
 @njit(cache=True)
 def wheel_friction(v_wheel: float, mu: float, c: float, normal: float, eps: float) -> float:
     """Friction force of one wheel, paper eq. friction_eq (docs/model.md §3.1).
@@ -30,7 +56,7 @@ def wheel_friction(v_wheel: float, mu: float, c: float, normal: float, eps: floa
     eps : float
         Smoothing speed of the sign function (m/s).
     """
-    return mu * normal * math.tanh(v_wheel / eps) + c * v_wheel
+    return coulomb_viscous(mu, normal, math.tanh(v_wheel / eps), c, v_wheel)
 
 
 @njit(cache=True)
@@ -80,7 +106,7 @@ def stribeck_friction(
         Smoothing speed of the sign function (m/s).
     """
     e = math.exp(-((v_wheel / v_s) ** 2))
-    return (mu_c + (mu_s - mu_c) * e) * normal * math.tanh(v_wheel / eps) + c * v_wheel
+    return coulomb_viscous(mu_c + (mu_s - mu_c) * e, normal, math.tanh(v_wheel / eps), c, v_wheel)
 
 
 @njit(cache=True)
