@@ -1,0 +1,147 @@
+"""Each equation of the plant is written once, in the module docs/model.md names for it.
+
+Every engine and analysis calls the one function instead of repeating its arithmetic, so
+a change of the model is one edit and the engines cannot drift apart:
+
+- the body wrench of the wheel torques, ``F = (τ_r + τ_l)/R``, ``τ = (τ_r − τ_l)·L/R``
+  (docs/model.md §2.4): :func:`platoonlab.model.robot.body_wrench`;
+- the Coulomb + viscous wheel friction, ``f = μ N sgn_ε(v) + c v`` (docs/model.md §3.1):
+  :func:`platoonlab.model.friction.coulomb_viscous`.
+
+The scan reads the package's syntax trees: a *wheel map* is a division whose numerator
+holds a sum or difference of a right and a left quantity (``tq_r + tq_l``,
+``tau_r[r, w] - tau_l[r, w]``); a *friction law* is a sum of a product of at least three
+factors, one of them a sign (a call of ``tanh`` or ``sign``, a name bound to one or to
+``±1`` in the same function, or a name ``sign``), and a product of two (``c · v``).
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "src" / "platoonlab"
+#: Where each equation lives: (file under src/platoonlab, function).
+HOMES = {"wheel map": {("model/robot.py", "body_wrench")},
+         "friction law": {("model/friction.py", "coulomb_viscous")}}  # fmt: skip
+SIDE = re.compile(r"_(r|l|right|left)\b|\bt(r|l)\b")
+SIGN_CALLS = ("tanh", "sign", "TANH")
+
+
+def _side_pair(node: ast.AST) -> bool:
+    """Whether ``node`` is ``a ± b`` with a and b the right and left of one quantity."""
+    if not (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub)):
+        return False
+    a, b = ast.unparse(node.left), ast.unparse(node.right)
+    return a != b and SIDE.search(a) is not None and SIDE.sub("_X", a) == SIDE.sub("_X", b)
+
+
+def _arith(node: ast.AST) -> list[ast.AST]:
+    """``node`` and the arithmetic below it (not inside calls or subscripts)."""
+    out = [node]
+    if isinstance(node, ast.BinOp):
+        out += _arith(node.left) + _arith(node.right)
+    elif isinstance(node, ast.UnaryOp):
+        out += _arith(node.operand)
+    return out
+
+
+def _factors(node: ast.AST) -> list[ast.AST]:
+    """The factors of a product chain (``a * b * c`` -> [a, b, c]); [node] if not a product."""
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult):
+        return _factors(node.left) + _factors(node.right)
+    return [node]
+
+
+def _is_sign_call(node: ast.AST) -> bool:
+    if not isinstance(node, ast.Call):
+        return False
+    name = node.func.attr if isinstance(node.func, ast.Attribute) else getattr(node.func, "id", "")
+    return name in SIGN_CALLS
+
+
+def _is_unit_choice(node: ast.AST) -> bool:
+    """``1.0 if … else -1.0``: a sharp sign."""
+    arms = {ast.unparse(node.body), ast.unparse(node.orelse)} if isinstance(node, ast.IfExp) else set()
+    return arms == {"1.0", "-1.0"}
+
+
+def _sign_names(fn: ast.AST) -> set[str]:
+    """Names bound in ``fn`` to a sign: a tanh or sign call, or ±1."""
+    names = {"sign", "sgn"}
+    for node in ast.walk(fn):
+        if isinstance(node, ast.Assign) and (_is_sign_call(node.value) or _is_unit_choice(node.value)):
+            names |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+    return names
+
+
+def _friction_form(node: ast.AST, signs: set[str]) -> bool:
+    """Whether ``node`` is ``μ·N·sgn + c·v`` (either order of the two terms)."""
+    if not (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add)):
+        return False
+    for coulomb, viscous in ((node.left, node.right), (node.right, node.left)):
+        f, g = _factors(coulomb), _factors(viscous)
+        sign = any(_is_sign_call(x) or (isinstance(x, ast.Name) and x.id in signs) for x in f)
+        if len(f) >= 3 and sign and len(g) == 2:
+            return True
+    return False
+
+
+def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
+    """Where the package writes each equation: name -> {(file, function)}."""
+    found: dict[str, set[tuple[str, str]]] = {"wheel map": set(), "friction law": set()}
+    for f in sorted(package.rglob("*.py")):
+        rel = f.relative_to(package).as_posix()
+        tree = ast.parse(f.read_text(encoding="utf-8"))
+        scopes = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)]
+        for fn in scopes:
+            signs = _sign_names(fn)
+            for node in ast.walk(fn):
+                if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
+                    if any(_side_pair(x) for x in _arith(node.left)):
+                        found["wheel map"].add((rel, fn.name))
+                if _friction_form(node, signs):
+                    found["friction law"].add((rel, fn.name))
+    return found
+
+
+def test_each_equation_is_written_once() -> None:
+    found = copies(PACKAGE)
+    wrong = [f"the {eq} written in {sorted(found[eq] - home)}: call {sorted(home)} instead"
+             for eq, home in HOMES.items() if found[eq] - home]  # fmt: skip
+    wrong += [f"the {eq} is no longer in {sorted(h)}" for eq, h in HOMES.items() if not h <= found[eq]]
+    assert not wrong, "\n".join(wrong)
+
+
+def test_the_homes_are_the_documented_functions() -> None:
+    from platoonlab.model.friction import coulomb_viscous
+    from platoonlab.model.robot import body_wrench
+
+    assert body_wrench(0.3, 0.1, 0.033, 0.1435) == ((0.3 + 0.1) / 0.033, (0.3 - 0.1) * 0.1435 / 0.033)
+    assert body_wrench(0.2, 0.2, 0.033, 0.1435)[1] == 0.0
+    assert coulomb_viscous(0.13, 8.0, -1.0, 0.5, -0.2) == 0.13 * 8.0 * -1.0 + 0.5 * -0.2
+    assert "§2.4" in body_wrench.__doc__ and "§3.1" in coulomb_viscous.__doc__
+
+
+def test_the_scan_finds_what_it_looks_for(tmp_path: Path) -> None:
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "copies.py").write_text(
+        "import math\nimport numpy as np\n"
+        "def a(tq_r, tq_l, rw, L):\n    return (tq_r[0] + tq_l[0]) / rw\n"
+        "def b(tau_r, tau_l, R, L):\n    return (tau_r - tau_l) * L / R\n"
+        "def c(mu, n, v, e, c):\n    return mu * n * np.tanh(v / e) + c * v\n"
+        "def d(mu, n, u, c, v):\n    th = 1.0 if u > 0.0 else -1.0\n    return mu * (n * 1.0) * th + c * v\n"
+        "def e(mu, n, v, e, c):\n    return c * v + mu * n * math.tanh(v / e)\n"
+    )
+    (pkg / "clean.py").write_text(
+        "def speeds(v, w, L, R):\n    return (v + w * L) / R, (v - w * L) / R\n"
+        "def effort(tq_r, tq_l):\n    return 0.5 * (tq_r * tq_r + tq_l * tq_l)\n"
+        "def body(fr, fl, L):\n    return fr + fl, (fr - fl) * L\n"
+        "def law(k, s, rho, sw):\n    return k * s + rho * sw\n"
+    )
+    found = copies(pkg)
+    assert found["wheel map"] == {("copies.py", "a"), ("copies.py", "b")}
+    assert found["friction law"] == {("copies.py", "c"), ("copies.py", "d"), ("copies.py", "e")}
