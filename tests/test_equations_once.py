@@ -6,13 +6,18 @@ a change of the model is one edit and the engines cannot drift apart:
 - the body wrench of the wheel torques, ``F = (τ_r + τ_l)/R``, ``τ = (τ_r − τ_l)·L/R``
   (docs/model.md §2.4): :func:`platoonlab.model.robot.body_wrench`;
 - the Coulomb + viscous wheel friction, ``f = μ N sgn_ε(v) + c v`` (docs/model.md §3.1):
-  :func:`platoonlab.model.friction.coulomb_viscous`.
+  :func:`platoonlab.model.friction.coulomb_viscous`;
+- the disturbance, ``d = d_0 + a sin(2π f t) + n_k`` (docs/model.md §5.1):
+  :func:`platoonlab.model.disturbance.disturbance_law`.
 
 The scan reads the package's syntax trees: a *wheel map* is a division whose numerator
 holds a sum or difference of a right and a left quantity (``tq_r + tq_l``,
 ``tau_r[r, w] - tau_l[r, w]``); a *friction law* is a sum of a product of at least three
 factors, one of them a sign (a call of ``tanh`` or ``sign``, a name bound to one or to
-``±1`` in the same function, or a name ``sign``), and a product of two (``c · v``).
+``±1`` in the same function, or a name ``sign``), and a product of two (``c · v``); a
+*disturbance* is a sum of three terms whose middle one is a product with a sine (a call of
+``sin``, a name bound to one in the same function, a name ``sine``, or the literal 0.0 of a
+zero-amplitude sinusoid).
 """
 
 from __future__ import annotations
@@ -25,7 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "platoonlab"
 #: Where each equation lives: (file under src/platoonlab, function).
 HOMES = {"wheel map": {("model/robot.py", "body_wrench")},
-         "friction law": {("model/friction.py", "coulomb_viscous")}}  # fmt: skip
+         "friction law": {("model/friction.py", "coulomb_viscous")},
+         "disturbance": {("model/disturbance.py", "disturbance_law")}}  # fmt: skip
 SIDE = re.compile(r"_(r|l|right|left)\b|\bt(r|l)\b")
 SIGN_CALLS = ("tanh", "sign", "TANH")
 
@@ -89,21 +95,50 @@ def _friction_form(node: ast.AST, signs: set[str]) -> bool:
     return False
 
 
+def _calls(node: ast.AST, name: str) -> bool:
+    """Whether ``node`` holds a call of a function named ``name`` (``math.sin``, ``np.sin``)."""
+    return any(isinstance(n, ast.Call) and ast.unparse(n.func).split(".")[-1] == name for n in ast.walk(node))
+
+
+def _sine_names(fn: ast.AST) -> set[str]:
+    """Names bound in ``fn`` to an expression with a ``sin`` call."""
+    names = {"sine"}
+    for node in ast.walk(fn):
+        if isinstance(node, ast.Assign) and _calls(node.value, "sin"):
+            names |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+    return names
+
+
+def _disturbance_form(node: ast.AST, sines: set[str]) -> bool:
+    """Whether ``node`` is ``d_0 + a · sin + n``."""
+    if not (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add)):
+        return False
+    inner = node.left
+    if not (isinstance(inner, ast.BinOp) and isinstance(inner.op, ast.Add)):
+        return False
+    f = _factors(inner.right)
+    return len(f) == 2 and any(
+        (isinstance(x, ast.Name) and x.id in sines) or (isinstance(x, ast.Constant) and x.value == 0.0)
+        or _calls(x, "sin") for x in f)  # fmt: skip
+
+
 def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
     """Where the package writes each equation: name -> {(file, function)}."""
-    found: dict[str, set[tuple[str, str]]] = {"wheel map": set(), "friction law": set()}
+    found: dict[str, set[tuple[str, str]]] = {eq: set() for eq in HOMES}
     for f in sorted(package.rglob("*.py")):
         rel = f.relative_to(package).as_posix()
         tree = ast.parse(f.read_text(encoding="utf-8"))
         scopes = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)]
         for fn in scopes:
-            signs = _sign_names(fn)
+            signs, sines = _sign_names(fn), _sine_names(fn)
             for node in ast.walk(fn):
                 if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
                     if any(_side_pair(x) for x in _arith(node.left)):
                         found["wheel map"].add((rel, fn.name))
                 if _friction_form(node, signs):
                     found["friction law"].add((rel, fn.name))
+                if _disturbance_form(node, sines):
+                    found["disturbance"].add((rel, fn.name))
     return found
 
 
@@ -116,13 +151,16 @@ def test_each_equation_is_written_once() -> None:
 
 
 def test_the_homes_are_the_documented_functions() -> None:
+    from platoonlab.model.disturbance import disturbance_law
     from platoonlab.model.friction import coulomb_viscous
     from platoonlab.model.robot import body_wrench
 
     assert body_wrench(0.3, 0.1, 0.033, 0.1435) == ((0.3 + 0.1) / 0.033, (0.3 - 0.1) * 0.1435 / 0.033)
     assert body_wrench(0.2, 0.2, 0.033, 0.1435)[1] == 0.0
     assert coulomb_viscous(0.13, 8.0, -1.0, 0.5, -0.2) == 0.13 * 8.0 * -1.0 + 0.5 * -0.2
+    assert disturbance_law(0.1, 0.2, -0.5, 0.05) == 0.1 + 0.2 * -0.5 + 0.05
     assert "§2.4" in body_wrench.__doc__ and "§3.1" in coulomb_viscous.__doc__
+    assert "§5.1" in disturbance_law.__doc__
 
 
 def test_the_scan_finds_what_it_looks_for(tmp_path: Path) -> None:
@@ -135,13 +173,18 @@ def test_the_scan_finds_what_it_looks_for(tmp_path: Path) -> None:
         "def c(mu, n, v, e, c):\n    return mu * n * np.tanh(v / e) + c * v\n"
         "def d(mu, n, u, c, v):\n    th = 1.0 if u > 0.0 else -1.0\n    return mu * (n * 1.0) * th + c * v\n"
         "def e(mu, n, v, e, c):\n    return c * v + mu * n * math.tanh(v / e)\n"
+        "def f(dp, t, nv):\n    sa = math.sin(6.28 * dp[4] * t)\n    return dp[0] + dp[2] * sa + nv\n"
+        "def g(d, a, n):\n    return d + a * 0.0 + n\n"
+        "def h(d0, a, f, t, n):\n    return d0 + a * np.sin(2.0 * np.pi * f * t) + n\n"
     )
     (pkg / "clean.py").write_text(
         "def speeds(v, w, L, R):\n    return (v + w * L) / R, (v - w * L) / R\n"
         "def effort(tq_r, tq_l):\n    return 0.5 * (tq_r * tq_r + tq_l * tq_l)\n"
         "def body(fr, fl, L):\n    return fr + fl, (fr - fl) * L\n"
         "def law(k, s, rho, sw):\n    return k * s + rho * sw\n"
+        "def pose(x, L, th, h, a):\n    return x + L * math.sin(th), x + h * a + L\n"
     )
     found = copies(pkg)
     assert found["wheel map"] == {("copies.py", "a"), ("copies.py", "b")}
     assert found["friction law"] == {("copies.py", "c"), ("copies.py", "d"), ("copies.py", "e")}
+    assert found["disturbance"] == {("copies.py", "f"), ("copies.py", "g"), ("copies.py", "h")}

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from platoonlab.engine.features import hash_uniform
+from platoonlab.model.disturbance import disturbance_law
 from platoonlab.model.friction import coulomb_viscous
 from platoonlab.model.terrain import SURF_C, SURF_MU, ZONE_C, ZONE_MU, ZONE_X0, ZONE_X1, ZONE_Y0, ZONE_Y1
 from platoonlab.scenario.compile import (
@@ -259,7 +260,10 @@ def disturbance(world: CompiledScenario, robot: int, t: np.ndarray) -> tuple[np.
         a_v, a_w = np.uint64(2 * robot + 1), np.uint64(2 * robot + 2)
         nv = dp[DIST_FORCE_NOISE] * np.array([hash_uniform(seed, a_v, np.uint64(i)) for i in k])
         nw = dp[DIST_TORQUE_NOISE] * np.array([hash_uniform(seed, a_w, np.uint64(i)) for i in k])
-    return (dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv, dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw)
+    return (
+        disturbance_law.py_func(dp[DIST_FORCE], dp[DIST_FORCE_AMP], sa, nv),
+        disturbance_law.py_func(dp[DIST_TORQUE], dp[DIST_TORQUE_AMP], sa, nw),
+    )
 
 
 def disturbance_bound(world: CompiledScenario, robot: int) -> tuple[float, float]:

@@ -20,6 +20,7 @@ import numpy as np
 from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.loop import Loop, period_jitter
 from platoonlab.engine.result import RunResult
+from platoonlab.model.disturbance import disturbance_law
 from platoonlab.scenario.compile import PLAT, CompiledScenario
 
 if TYPE_CHECKING:
@@ -138,7 +139,7 @@ def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) ->
     if fn > 0.0 or tn > 0.0:
         nv = fn * hash_uniform(seed, np.uint64(2 * r + 1), np.uint64(k))
         nw = tn * hash_uniform(seed, np.uint64(2 * r + 2), np.uint64(k))
-    return f + fa * sa + nv, tq + ta * sa + nw
+    return disturbance_law.py_func(f, fa, sa, nv), disturbance_law.py_func(tq, ta, sa, nw)
 
 
 def split_period(lp: Loop | None, k: int, n_sub: int, wheels: Callable[[int, float, float], None],

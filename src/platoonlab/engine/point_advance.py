@@ -19,6 +19,7 @@ import numpy as np
 
 from platoonlab.engine.jit import njit, rebind
 from platoonlab.engine.plant_point import deriv, deriv_extended, lugre_step
+from platoonlab.model.disturbance import disturbance_law
 from platoonlab.scenario.compile import (
     DIST_FORCE,
     DIST_FORCE_AMP,
@@ -84,30 +85,29 @@ def _advance_py(
     dp, nv, nw, periodic = noise
     t, dt, n_sub, integrator = steps
     zw, sw, bw, eps = surface
+    d0v, av, d0w, aw = dp[DIST_FORCE], dp[DIST_FORCE_AMP], dp[DIST_TORQUE], dp[DIST_TORQUE_AMP]
     for j in range(n_sub):
         tj = t + j * dt
         if integrator == 0:
             sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
             sm = math.sin(2.0 * math.pi * dp[DIST_FREQ] * (tj + 0.5 * dt)) if periodic else 0.0
             se = math.sin(2.0 * math.pi * dp[DIST_FREQ] * (tj + dt)) if periodic else 0.0
+            dv1, dw1 = disturbance_law(d0v, av, sa, nv), disturbance_law(d0w, aw, sa, nw)
+            dvm, dwm = disturbance_law(d0v, av, sm, nv), disturbance_law(d0w, aw, sm, nw)
+            dv4, dw4 = disturbance_law(d0v, av, se, nv), disturbance_law(d0w, aw, se, nw)
             a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg,
-                dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw, zw, sw, bw, eps, ext,
+                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext,
                 rxr)  # fmt: skip
             h = 0.5 * dt
             a2, b2, c2, d2, e2_ = _RHS(
                 th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
-                torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sm + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                torque, m, J, L, half_mg, dvm, dwm, zw, sw, bw, eps, ext, rxr)  # fmt: skip
             a3, b3, c3, d3, e3_ = _RHS(
                 th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
-                torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sm + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sm + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                torque, m, J, L, half_mg, dvm, dwm, zw, sw, bw, eps, ext, rxr)  # fmt: skip
             a4, b4, c4, d4, e4_ = _RHS(
                 th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
-                force, torque, m, J, L, half_mg, dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * se + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * se + nw, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                force, torque, m, J, L, half_mg, dv4, dw4, zw, sw, bw, eps, ext, rxr)  # fmt: skip
             if lugre:
                 _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
             s6 = dt / 6.0
@@ -118,10 +118,9 @@ def _advance_py(
             om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
         else:
             sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
+            dv1, dw1 = disturbance_law(d0v, av, sa, nv), disturbance_law(d0w, aw, sa, nw)
             a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg,
-                dp[DIST_FORCE] + dp[DIST_FORCE_AMP] * sa + nv,
-                dp[DIST_TORQUE] + dp[DIST_TORQUE_AMP] * sa + nw, zw, sw, bw, eps, ext,
+                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext,
                 rxr)  # fmt: skip
             if lugre:
                 _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)

@@ -17,6 +17,7 @@ from platoonlab.engine.batch import Arena, Disturbance, PlantState, Robots
 from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.jit import inner
 from platoonlab.engine.vecmath import LANES
+from platoonlab.model.disturbance import disturbance_law
 from platoonlab.model.robot import body_wrench
 
 #: Scratch rows of one robot: its state, then its constants over the period.
@@ -231,8 +232,8 @@ def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed
             nv = dist.force_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 1), np.uint64(k))
             nw = dist.torque_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 2), np.uint64(k))
         # The same expression as a zero-amplitude sinusoid: d + A·0 + n.
-        s[DV1 + i] = dist.force[r, w] + dist.force_amplitude[r, w] * 0.0 + nv
-        s[DW1 + i] = dist.torque[r, w] + dist.torque_amplitude[r, w] * 0.0 + nw
+        s[DV1 + i] = disturbance_law(dist.force[r, w], dist.force_amplitude[r, w], 0.0, nv)
+        s[DW1 + i] = disturbance_law(dist.torque[r, w], dist.torque_amplitude[r, w], 0.0, nw)
         s[NOISE_V + i] = nv
         s[NOISE_W + i] = nw
         if dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0:
@@ -274,12 +275,12 @@ def periodic_disturbances(s: np.ndarray, r: int, lo: int, tj: float, h: float, d
         se = math.sin(2.0 * math.pi * f * (tj + h)) if periodic else 0.0
         fa = dist.force_amplitude[r, w]
         ta = dist.torque_amplitude[r, w]
-        s[DV1 + i] = dist.force[r, w] + fa * sa + s[NOISE_V + i]
-        s[DW1 + i] = dist.torque[r, w] + ta * sa + s[NOISE_W + i]
-        s[DVM + i] = dist.force[r, w] + fa * sm + s[NOISE_V + i]
-        s[DWM + i] = dist.torque[r, w] + ta * sm + s[NOISE_W + i]
-        s[DV4 + i] = dist.force[r, w] + fa * se + s[NOISE_V + i]
-        s[DW4 + i] = dist.torque[r, w] + ta * se + s[NOISE_W + i]
+        s[DV1 + i] = disturbance_law(dist.force[r, w], fa, sa, s[NOISE_V + i])
+        s[DW1 + i] = disturbance_law(dist.torque[r, w], ta, sa, s[NOISE_W + i])
+        s[DVM + i] = disturbance_law(dist.force[r, w], fa, sm, s[NOISE_V + i])
+        s[DWM + i] = disturbance_law(dist.torque[r, w], ta, sm, s[NOISE_W + i])
+        s[DV4 + i] = disturbance_law(dist.force[r, w], fa, se, s[NOISE_V + i])
+        s[DW4 + i] = disturbance_law(dist.torque[r, w], ta, se, s[NOISE_W + i])
 
 
 @inner(error_model="numpy")
