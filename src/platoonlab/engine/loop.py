@@ -30,6 +30,7 @@ import numpy as np
 
 from platoonlab.engine.features import _stream, hash_uniform
 from platoonlab.engine.jit import inner, njit
+from platoonlab.model.robot import body_wrench
 
 if TYPE_CHECKING:
     from platoonlab.engine.batch import Memory, Robots
@@ -351,9 +352,7 @@ def jitter_span(lp: Loop | None, s: np.ndarray, lo: int, lanes: int, r: int, p: 
                 end = j
             tr = lp.before[w, r, 0] if j > a else mem.tq_r[r, w]
             tl = lp.before[w, r, 1] if j > a else mem.tq_l[r, w]
-            rw = rob.wheel_radius[r, w]
-            s[force + i] = (tr + tl) / rw
-            s[torque + i] = (tr - tl) * rob.half_track[r, w] / rw
+            s[force + i], s[torque + i] = body_wrench(tr, tl, rob.wheel_radius[r, w], rob.half_track[r, w])
     return end
 
 
