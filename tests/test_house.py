@@ -55,8 +55,6 @@ UPWARD: dict[tuple[str, str], str] = {
     ("platoonlab.platoon.path", "platoonlab.budget"): "a path file's point count is checked by the budget",
     ("platoonlab.platoon.query", "platoonlab.engine.batch"): "annotation only (TYPE_CHECKING) of PathTable",
     ("platoonlab.control.recorded", "platoonlab.engine.law_guard"): "the law guard says what a user law is",
-    ("platoonlab.engine.contact", "platoonlab.metrics.tracking"): "contact runs' metric sums from the log",
-    ("platoonlab.engine.mujoco_engine", "platoonlab.metrics.tracking"): "the same, acc_from_log",
     ("platoonlab.sweep.expand", "platoonlab.margins.axes"): "[fixed] tables filled as a margin axis's",
     ("platoonlab.findings.physics", "platoonlab.cli.common"): "silences the CLI console while a finding runs",
     ("platoonlab.findings.physics", "platoonlab.cli.mujoco_cmds"): "a finding that is a CLI command's run",
