@@ -150,7 +150,8 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         # the period without it, and run it again with it if some wheel was not saturated.
         sharp = not near and _SHARP(scr)
         # The period in spans of unchanged torques: one span without jitter (docs/model.md §5.6).
-        a = 0
+        # ``a`` starts as a run-time 0: a literal 0 would type, and compile, jitter_span twice.
+        a = k - k
         while a < tm.n_sub:
             e = jitter_span(b.loop, scr, lo, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots)
             _ADVANCE(scr, lo, near, sharp, t, tm.dt, a, e, periodic, r, b.dist)
@@ -158,7 +159,7 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         if sharp and _SLOW(scr):
             # ``not sharp`` (False here) is a run-time bool: a literal False would type, and
             # compile, the whole world loop a second time.
-            a = 0
+            a = k - k
             while a < tm.n_sub:
                 e = jitter_span(b.loop, scr, lo, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots)
                 _ADVANCE(scr, lo, near, not sharp, t, tm.dt, a, e, periodic, r, b.dist)
