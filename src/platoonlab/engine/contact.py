@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from platoonlab.engine.contact_model import slope_covers_arena
 from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.loop import Loop, period_jitter
 from platoonlab.engine.result import RunResult
@@ -35,6 +36,10 @@ EXTRA = ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch", "z")
 def unsupported_features(world: CompiledScenario) -> list[str]:
     """Scenario fields set to something the contact engines do not model (yet).
 
+    One slope covering the whole floor runs, as tilted gravity (docs/model.md §10.5); more
+    slopes, a slope with edges on the floor, ramps and rough road would need tilted geometry
+    with edges, which the contact models do not build.
+
     Parameters
     ----------
     world : CompiledScenario
@@ -43,15 +48,17 @@ def unsupported_features(world: CompiledScenario) -> list[str]:
     Returns
     -------
     list of str
-        Dotted field names among ``arena.slopes``, ``arena.ramps``, ``arena.rough``,
-        ``arena.wear``, ``arena.wet_patches`` and ``arena.friction_model`` (anything
-        but ``coulomb_viscous``); empty when MuJoCo and DART can run the scenario.
+        Dotted field names among ``arena.slopes`` (with why), ``arena.ramps``,
+        ``arena.rough``, ``arena.wear``, ``arena.wet_patches`` and ``arena.friction_model``
+        (anything but ``coulomb_viscous``); empty when MuJoCo and DART can run the scenario.
     """
     sc = world.scenario
     ar = sc.arena
+    slopes = "arena.slopes (only one slope covering the whole arena: others need tilted geometry with edges)"
     found = {
-        "arena.slopes": bool(ar.slopes), "arena.ramps": bool(ar.ramps),
-        "arena.rough": ar.rough is not None, "arena.wear": ar.wear is not None,
+        slopes: bool(ar.slopes) and not slope_covers_arena(world),
+        "arena.ramps (tilted geometry with edges)": bool(ar.ramps),
+        "arena.rough (tilted geometry with edges)": ar.rough is not None, "arena.wear": ar.wear is not None,
         "arena.wet_patches": bool(ar.wet_patches),
         "arena.friction_model": ar.friction_model != "coulomb_viscous",
     }  # fmt: skip

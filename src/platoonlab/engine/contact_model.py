@@ -4,14 +4,16 @@ The MuJoCo model (:mod:`platoonlab.engine.mjcf`) and the DART world
 (:mod:`platoonlab.engine.dart_model`) are built from the same geometry and data, kept here
 once (docs/model.md §10.5, §10.6): the caster, stop, wheel and tile dimensions; the floor
 cut into non-overlapping box tiles, one per friction zone and strips of the default
-surface (:func:`floor_tiles`); the μ of the surface under a bump (:func:`surface_mu`); and
-the chassis mass layout that puts :data:`CASTER_LOAD` of the weight on the rear caster
+surface (:func:`floor_tiles`); the μ of the surface under a bump (:func:`surface_mu`); the
+gravity vector, tilted by an arena-wide slope (:func:`arena_gravity`); and the chassis mass
+layout that puts :data:`CASTER_LOAD` of the weight on the rear caster
 (:func:`chassis_layout`). Only the engine calls that turn them into a model stay in those
 modules.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,6 +153,55 @@ def floor_tiles(world: CompiledScenario, margin: float = MARGIN) -> list[Tile]:
             tiles.append(Tile(f"tile_{label}_{n}", xb[i], xb[i2 + 1], yb[j], yb[j + 1], mu, k))
             i = i2 + 1
     return tiles
+
+
+def slope_covers_arena(world: CompiledScenario) -> bool:
+    """Whether the scenario has exactly one slope and its rectangle covers the whole floor.
+
+    The floor is :func:`arena_bounds` (zones, path and bumps plus :data:`MARGIN`); each of
+    its four corners must lie in the slope's oriented rectangle (docs/model.md §4.3).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario.
+    """
+    slopes = world.scenario.arena.slopes
+    if len(slopes) != 1:
+        return False
+    sl = slopes[0]
+    n = math.hypot(*sl.direction)
+    ux, uy = sl.direction[0] / n, sl.direction[1] / n
+    x0, x1, y0, y1 = arena_bounds(world)
+    for x, y in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)):
+        dx, dy = x - sl.center[0], y - sl.center[1]
+        if abs(dx * ux + dy * uy) > sl.length / 2 or abs(-dx * uy + dy * ux) > sl.width / 2:
+            return False
+    return True
+
+
+def arena_gravity(world: CompiledScenario) -> tuple[float, float, float]:
+    """The contact engines' gravity vector (m/s²), tilted by an arena-wide slope.
+
+    Flat ground: (0, 0, −g). One slope of angle β rising along the unit u over the whole
+    floor (:func:`slope_covers_arena`; the engines refuse any other slope): the floor
+    stays the plane z = 0 and gravity tilts instead (docs/model.md §10.5),
+
+        g = g (−sin β u_x, −sin β u_y, −cos β).
+
+    Parameters
+    ----------
+    world : CompiledScenario
+        The scenario (``arena.gravity``, ``arena.slopes``).
+    """
+    g = world.scenario.arena.gravity
+    if not world.scenario.arena.slopes:
+        return 0.0, 0.0, -g
+    sl = world.scenario.arena.slopes[0]
+    n = math.hypot(*sl.direction)
+    b = math.radians(sl.angle_deg)
+    sb = g * math.sin(b)
+    return -sb * sl.direction[0] / n, -sb * sl.direction[1] / n, -g * math.cos(b)
 
 
 def surface_mu(world: CompiledScenario, x: float, y: float) -> float:

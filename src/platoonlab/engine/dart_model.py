@@ -55,6 +55,7 @@ from platoonlab.engine.contact_model import (
     STOP_CLEARANCE,
     TILE_THICKNESS,
     WHEEL_ARMATURE,
+    arena_gravity,
     chassis_layout,
     floor_tiles,
     surface_mu,
@@ -260,7 +261,8 @@ def dart_world(
     Returns
     -------
     (dartpy.simulation.World, list of RobotBody)
-        The world (time step ``timing.dt``, gravity ``arena.gravity``, ODE collision
+        The world (time step ``timing.dt``, gravity ``arena.gravity`` tilted by an
+        arena-wide slope (:func:`~platoonlab.engine.contact_model.arena_gravity`), ODE collision
         detection, sleeping off) and the robots in scenario order.
 
     Raises
@@ -275,7 +277,7 @@ def dart_world(
         raise ScenarioError(f"engine dart: friction cone {cone!r} unknown, accepted: {', '.join(CONES)}")
     dw = dart.simulation.World(f"platoonlab-{world.scenario.name}")
     dw.setTimeStep(world.scenario.timing.dt)
-    dw.setGravity(np.array([0.0, 0.0, -world.scenario.arena.gravity]))
+    dw.setGravity(np.array(arena_gravity(world)))
     dw.setCollisionDetector(dart.simulation.CollisionDetectorType.ODE)
     opts = dw.getDeactivationOptions()
     opts.mEnabled = False

@@ -11,6 +11,8 @@ Floor
     the default surface covering the rest of the arena's bounding box plus a margin.
     Tiles have ``priority = 1`` (robots 0), so the tile's friction is the one MuJoCo uses
     for a wheel–tile contact (without priority it takes the larger of the two).
+    An arena-wide slope leaves the floor flat and tilts ``<option gravity>`` instead
+    (:func:`~platoonlab.engine.contact_model.arena_gravity`, docs/model.md §10.5).
 
 Friction (choice)
     Wheels are spheres of the wheel radius with ``condim = 3`` on an elliptic cone: the
@@ -62,6 +64,7 @@ from platoonlab.engine.contact_model import (
     WHEEL_MASS,
     Tile,
     arena_bounds,
+    arena_gravity,
     chassis_layout,
     floor_tiles,
     surface_mu,
@@ -215,10 +218,10 @@ def build_mjcf(world: CompiledScenario) -> str:
                 f' ctrllimited="true" ctrlrange="{_f(-tmax)} {_f(tmax)}"/>'
             )
     extent = max(x1 - x0, y1 - y0)
-    grav = world.scenario.arena.gravity
+    grav = " ".join(_f(v) for v in arena_gravity(world))
     return f"""<mujoco model={quoteattr("platoonlab-" + world.scenario.name)}>
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="{_f(tm.dt)}" gravity="0 0 {_f(-grav)}" integrator="implicitfast"
+  <option timestep="{_f(tm.dt)}" gravity="{grav}" integrator="implicitfast"
           cone="elliptic" impratio="10"/>
   <size memory="32M"/>
   <statistic extent="{_f(extent)}" center="{_f((x0 + x1) / 2)} {_f((y0 + y1) / 2)} 0"/>
