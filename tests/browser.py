@@ -19,9 +19,17 @@ from pathlib import Path
 from typing import Any
 
 CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "chrome")
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars",
-         "--disable-dev-shm-usage"]  # fmt: skip
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--hide-scrollbars",
+    "--disable-dev-shm-usage",
+]
 
 PROBE = "<script>\n" + (Path(__file__).parent / "probe.js").read_text() + "</script>\n"
 #: Headless Chromium's narrowest window (px); a narrower viewport is a frame of that width.
@@ -34,10 +42,12 @@ def _framed(page: str, width: int, height: int) -> str:
     The frame shares the outer page's origin, so the probe can write its findings into
     the outer page's title.
     """
-    return ('<!DOCTYPE html><html><head><meta charset="utf-8"><title>frame</title></head>'
-            '<body style="margin:0">'
-            f'<iframe style="border:0;width:{width}px;height:{height}px" srcdoc="{html.escape(page)}">'
-            "</iframe></body></html>")  # fmt: skip
+    return (
+        '<!DOCTYPE html><html><head><meta charset="utf-8"><title>frame</title></head>'
+        '<body style="margin:0">'
+        f'<iframe style="border:0;width:{width}px;height:{height}px" srcdoc="{html.escape(page)}">'
+        "</iframe></body></html>"
+    )
 
 
 def find_chromium() -> str | None:
@@ -51,12 +61,19 @@ def find_chromium() -> str | None:
 
 def _run(binary: str, args: list[str], profile: str) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, HOME=profile)
-    return subprocess.run([binary, *FLAGS, f"--user-data-dir={profile}", *args], capture_output=True,
-                          text=True, timeout=120, env=env, check=False)  # fmt: skip
+    return subprocess.run(
+        [binary, *FLAGS, f"--user-data-dir={profile}", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+        check=False,
+    )
 
 
-def probe_page(page: Path, screenshot: Path | None = None, *, width: int = 1280,
-               height: int = 2600) -> dict[str, Any]:  # fmt: skip
+def probe_page(
+    page: Path, screenshot: Path | None = None, *, width: int = 1280, height: int = 2600
+) -> dict[str, Any]:
     """Load ``page`` in headless Chromium and return what the probe found.
 
     Keys: ``images``, ``bad_images``, ``errors``, ``headings``, ``th``, ``td``,
@@ -79,8 +96,11 @@ def probe_page(page: Path, screenshot: Path | None = None, *, width: int = 1280,
         copy = Path(tmp) / "page.html"
         copy.write_text(probed, encoding="utf-8")
         profile = str(Path(tmp) / "profile")
-        res = _run(binary, ["--virtual-time-budget=10000", f"--window-size={window},{height}", "--dump-dom",
-                            copy.as_uri()], profile)  # fmt: skip
+        res = _run(
+            binary,
+            ["--virtual-time-budget=10000", f"--window-size={window},{height}", "--dump-dom", copy.as_uri()],
+            profile,
+        )
         m = re.search(r"<title>PROBE:(.*?)</title>", res.stdout, re.S)
         if m is None:
             raise AssertionError(f"the probe did not run (rc {res.returncode}): {res.stderr[-2000:]}")
@@ -92,8 +112,12 @@ def probe_page(page: Path, screenshot: Path | None = None, *, width: int = 1280,
             if width < MIN_WINDOW:
                 (Path(tmp) / "framed.html").write_text(_framed(text, width, height), encoding="utf-8")
                 shown = (Path(tmp) / "framed.html").as_uri()
-            args = [f"--screenshot={screenshot}", f"--window-size={window},{height}",
-                    "--virtual-time-budget=10000", shown]
+            args = [
+                f"--screenshot={screenshot}",
+                f"--window-size={window},{height}",
+                "--virtual-time-budget=10000",
+                shown,
+            ]
             shot = _run(binary, args, profile)
             if not screenshot.is_file():
                 raise AssertionError(f"no screenshot (rc {shot.returncode}): {shot.stderr[-2000:]}")

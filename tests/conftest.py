@@ -31,21 +31,27 @@ def world_from(data: dict[str, Any]) -> CompiledScenario:
     return compile_scenario(validate(data))
 
 
-def straight_world(*, duration: float = 20.0, force: float = 3.0, torque: float = 0.0,
-                   zones: list[dict] | None = None, mu: float = 0.1, c: float = 0.3,
-                   **changes: Any) -> CompiledScenario:  # fmt: skip
+def straight_world(
+    *,
+    duration: float = 20.0,
+    force: float = 3.0,
+    torque: float = 0.0,
+    zones: list[dict] | None = None,
+    mu: float = 0.1,
+    c: float = 0.3,
+    **changes: Any,
+) -> CompiledScenario:
     """One robot on a 200 m straight line, open-loop constant force/torque."""
     data = scenario_dict(
         "paper",
         timing__duration=duration,
         timing__steady_after=0.0,
-        path={"kind": "points", "points": [[0.0, 0.0], [200.0, 0.0]], "closed": False,
-              "spacing": 0.05},
+        path={"kind": "points", "points": [[0.0, 0.0], [200.0, 0.0]], "closed": False, "spacing": 0.05},
         platoon__n_robots=1,
         arena={"default": {"mu": mu, "c": c}, "zones": zones or [], "bumps": []},
         limits={"max_speed": 50.0, "max_yaw_rate": 100.0, "max_tracking_error": 1e6},
         controllers={"open": {"type": "constant", "force": force, "torque": torque}},
-    )  # fmt: skip
+    )
     for dotted, value in changes.items():
         node = data
         *parents, leaf = dotted.split("__")

@@ -146,8 +146,10 @@ def ensemble_values(world: CompiledScenario, ctrl: str, engine: str) -> dict:
     return {
         "replicas": REPLICAS,
         "diverged": diverged,
-        "values": {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
-                   for k, v in vals.items()},
+        "values": {
+            k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
+            for k, v in vals.items()
+        },
     }
 
 
@@ -165,8 +167,12 @@ def pin(world: CompiledScenario, ctrl: str, engine: str) -> dict:
     if sensitivity > CHAOTIC:
         sensitivity = min(sensitivity, 1e300)  # inf (twins diverged differently) is not JSON
         return {"mode": "ensemble", "sensitivity": sensitivity, **ensemble_values(world, ctrl, engine)}
-    return {"mode": "exact", "sensitivity": sensitivity, "rtol": {f: max(1e-9, r) for f, r in worst.items()},
-            **fp}  # fmt: skip
+    return {
+        "mode": "exact",
+        "sensitivity": sensitivity,
+        "rtol": {f: max(1e-9, r) for f, r in worst.items()},
+        **fp,
+    }
 
 
 def main() -> None:

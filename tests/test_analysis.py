@@ -36,13 +36,26 @@ def test_vectorised_friction_matches_kernel() -> None:
     th = rng.uniform(-np.pi, np.pi, x.size)
     half_mg = 0.5 * 1.64 * 9.81
     eps = float(world.env_p[ENV["friction_eps"]])
-    f, g, _, _ = plant.wheel_force(x, y, vw, np.cos(th), np.sin(th), half_mg, world.zones,
-                                   world.surface0, world.bumps, eps)  # fmt: skip
-    ref = np.array([
-        wheel_force(x[i], y[i], vw[i], np.cos(th[i]), np.sin(th[i]), half_mg, world.zones,
-                            world.surface0, world.bumps, eps)
-        for i in range(x.size)
-    ])  # fmt: skip
+    f, g, _, _ = plant.wheel_force(
+        x, y, vw, np.cos(th), np.sin(th), half_mg, world.zones, world.surface0, world.bumps, eps
+    )
+    ref = np.array(
+        [
+            wheel_force(
+                x[i],
+                y[i],
+                vw[i],
+                np.cos(th[i]),
+                np.sin(th[i]),
+                half_mg,
+                world.zones,
+                world.surface0,
+                world.bumps,
+                eps,
+            )
+            for i in range(x.size)
+        ]
+    )
     assert np.abs(g).max() > 0.1  # the bumps are sampled
     np.testing.assert_allclose(f, ref[:, 0], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(g, ref[:, 1], rtol=1e-12, atol=1e-12)
@@ -56,12 +69,27 @@ def test_body_forces_match_kernel_deriv() -> None:
     th, v, w = rng.uniform(-3, 3, 50), rng.normal(1, 1, 50), rng.normal(0, 2, 50)
     bf = plant.body_forces(x, y, th, v, w, rp.mass, rp.half_track, world)
     for i in range(50):
-        out = deriv(th[i], v[i], w[i], x[i], y[i], 0.0, 0.0, rp.mass, rp.inertia,
-                            rp.half_track, 0.5 * rp.mass * 9.81, 0.0, 0.0, world.zones,
-                            world.surface0, world.bumps, float(world.env_p[ENV["friction_eps"]]))  # fmt: skip
+        out = deriv(
+            th[i],
+            v[i],
+            w[i],
+            x[i],
+            y[i],
+            0.0,
+            0.0,
+            rp.mass,
+            rp.inertia,
+            rp.half_track,
+            0.5 * rp.mass * 9.81,
+            0.0,
+            0.0,
+            world.zones,
+            world.surface0,
+            world.bumps,
+            float(world.env_p[ENV["friction_eps"]]),
+        )
         assert out[3] == pytest.approx(-(bf.f_v[i] + bf.g_v[i]) / rp.mass, rel=1e-10, abs=1e-12)
         assert out[4] == pytest.approx(-(bf.f_w[i] + bf.g_w[i]) / rp.inertia, rel=1e-10, abs=1e-12)
-
 
 
 def test_ablation_runs_every_variant(tmp_path: Path) -> None:
@@ -70,9 +98,14 @@ def test_ablation_runs_every_variant(tmp_path: Path) -> None:
     world = _short(2.0)
     table = ablation.run_ablation(world)
     assert list(table["factor"].unique()) == [
-        "baseline", "cross_adaptation", "switching", "boundary_layer", "control_period",
-        "initial_gains", "reference",
-    ]  # fmt: skip
+        "baseline",
+        "cross_adaptation",
+        "switching",
+        "boundary_layer",
+        "control_period",
+        "initial_gains",
+        "reference",
+    ]
     assert len(table) == 15 and table["rms_x"].notna().all()
     base = table.iloc[0]
     same = table[(table["factor"] == "cross_adaptation") & (table["value"] == "paper")].iloc[0]
@@ -87,8 +120,15 @@ def test_ablation_runs_every_variant(tmp_path: Path) -> None:
 def _poor_scenario() -> dict:
     d = builtin("paper").model_dump(mode="json")
     d["timing"].update(duration=3.0, steady_after=1.0)
-    d["controllers"] = {"proposed": {"type": "proposed_asmc", "lambda_v": 0.05, "lambda_w": 0.02,
-                                     "phi_v": 0.01, "phi_w": 0.005}}  # fmt: skip
+    d["controllers"] = {
+        "proposed": {
+            "type": "proposed_asmc",
+            "lambda_v": 0.05,
+            "lambda_w": 0.02,
+            "phi_v": 0.01,
+            "phi_w": 0.005,
+        }
+    }
     return d
 
 
@@ -115,8 +155,7 @@ def test_tuning_beats_poor_start_and_resumes(tmp_path: Path) -> None:
     task = {"scenarios": [scen], "controller": "proposed", "weights": weights, "base_dir": None}
     start_value = tuning.evaluate_task({**task, "configs": [start]})[0]
     study = tmp_path / "study"
-    res = tuning.tune(scen, "proposed", 6, folder=study, weights=weights, seed=3,
-                      executor=_TwoWorkerSerial())  # fmt: skip
+    res = tuning.tune(scen, "proposed", 6, folder=study, weights=weights, seed=3, executor=_TwoWorkerSerial())
     assert res.start_value == pytest.approx(start_value)
     assert res.best_value < start_value
     # The written snippet is a valid [controllers.proposed] table that scores the best value.
@@ -139,8 +178,7 @@ def test_evaluate_reassembles_chunks_in_order() -> None:
     scen["timing"].update(duration=1.0, steady_after=0.5)
     base = validate(scen).controllers["proposed"].model_dump(mode="json")
     configs = [tune_space.with_params("proposed_asmc", base, {"lambda_v": lv}) for lv in (0.5, 1, 2, 4, 8)]
-    task = {"scenarios": [scen], "controller": "proposed", "weights": {"tracking": 1, "gap": 1,
-                                                                         "effort": 0}}  # fmt: skip
+    task = {"scenarios": [scen], "controller": "proposed", "weights": {"tracking": 1, "gap": 1, "effort": 0}}
     serial = tuning.evaluate_task({**task, "configs": configs})
     assert tuning.evaluate(_TwoWorkerSerial(), task, configs) == pytest.approx(serial)
     assert len(set(serial)) == 5
@@ -177,8 +215,9 @@ def test_variants_file_and_overrides(tmp_path: Path) -> None:
     from platoonlab.analysis.variants import apply_overrides, load_variants
 
     f = tmp_path / "v.toml"
-    f.write_text('[[variant]]\nname = "heavy"\n"platoon.robot.payload" = 0.5\n'
-                 '[[variant]]\narena.zones.2.mu = 0.2\n')  # fmt: skip
+    f.write_text(
+        '[[variant]]\nname = "heavy"\n"platoon.robot.payload" = 0.5\n[[variant]]\narena.zones.2.mu = 0.2\n'
+    )
     vs = load_variants(f)
     assert vs == [("heavy", {"platoon.robot.payload": 0.5}), ("variant2", {"arena.zones.2.mu": 0.2})]
     d = builtin("paper").model_dump(mode="json")
@@ -201,6 +240,13 @@ def test_tune_over_a_sweep_files_variants(tmp_path: Path) -> None:
     assert [ov["arena.zones.Q1.mu"] for _, ov in var] == [0.1, 0.2]
     assert all(ov["timing.duration"] == 2.0 for _, ov in var)
     data = builtin("paper-short").model_dump(mode="json")
-    res = tuning.tune(data, "proposed", 2, folder=tmp_path / "study", variants=[ov for _, ov in var],
-                      params=["lambda_v=1:10"], batch=2)  # fmt: skip
+    res = tuning.tune(
+        data,
+        "proposed",
+        2,
+        folder=tmp_path / "study",
+        variants=[ov for _, ov in var],
+        params=["lambda_v=1:10"],
+        batch=2,
+    )
     assert res.n_trials >= 2 and res.best_value <= res.start_value

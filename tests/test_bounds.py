@@ -36,7 +36,6 @@ def _world(duration: float | None = None, **changes: object):
     return compile_scenario(validate(d))
 
 
-
 @pytest.fixture(scope="module")
 def paper_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("run") / "paper"
@@ -55,8 +54,9 @@ def mu_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 # ---------------------------------------------------------------- the derivation
 
 
-def _random_states(n: int, u: UncertaintySet, ps: apriori.PathStats, sigma: tuple[float, float],
-                   rng: np.random.Generator) -> dict[str, np.ndarray]:  # fmt: skip
+def _random_states(
+    n: int, u: UncertaintySet, ps: apriori.PathStats, sigma: tuple[float, float], rng: np.random.Generator
+) -> dict[str, np.ndarray]:
     """States that satisfy every hypothesis of the declared set, drawn uniformly (and at corners)."""
 
     def draw(lo: float, hi: float) -> np.ndarray:
@@ -65,16 +65,28 @@ def _random_states(n: int, u: UncertaintySet, ps: apriori.PathStats, sigma: tupl
         return np.where(corner, rng.choice([lo, hi], n), x)
 
     return {
-        "e1": draw(-u.e1, u.e1), "e2": draw(-u.e2, u.e2), "e3": draw(-u.e3, u.e3),
-        "e_v": draw(-5.0, 5.0), "e_w": draw(-5.0, 5.0), "kap": draw(-ps.kappa_max, ps.kappa_max),
-        "dkap": draw(-ps.dkappa_max, ps.dkappa_max), "sigma": draw(*sigma),
-        "mu_r": draw(*u.mu), "mu_l": draw(*u.mu), "c_r": draw(*u.c), "c_l": draw(*u.c),
-        "m": draw(u.mass[0] + u.payload[0], u.mass[1] + u.payload[1]), "J": draw(*u.inertia),
-        "L": draw(*u.half_track), "grad_r": draw(0, math.tan(math.radians(u.slope_deg))),
-        "grad_l": draw(0, math.tan(math.radians(u.slope_deg))), "sgn_r": draw(-1, 1),
-        "sgn_l": draw(-1, 1), "d_v": draw(-u.force_disturbance, u.force_disturbance),
+        "e1": draw(-u.e1, u.e1),
+        "e2": draw(-u.e2, u.e2),
+        "e3": draw(-u.e3, u.e3),
+        "e_v": draw(-5.0, 5.0),
+        "e_w": draw(-5.0, 5.0),
+        "kap": draw(-ps.kappa_max, ps.kappa_max),
+        "dkap": draw(-ps.dkappa_max, ps.dkappa_max),
+        "sigma": draw(*sigma),
+        "mu_r": draw(*u.mu),
+        "mu_l": draw(*u.mu),
+        "c_r": draw(*u.c),
+        "c_l": draw(*u.c),
+        "m": draw(u.mass[0] + u.payload[0], u.mass[1] + u.payload[1]),
+        "J": draw(*u.inertia),
+        "L": draw(*u.half_track),
+        "grad_r": draw(0, math.tan(math.radians(u.slope_deg))),
+        "grad_l": draw(0, math.tan(math.radians(u.slope_deg))),
+        "sgn_r": draw(-1, 1),
+        "sgn_l": draw(-1, 1),
+        "d_v": draw(-u.force_disturbance, u.force_disturbance),
         "d_w": draw(-u.torque_disturbance, u.torque_disturbance),
-    }  # fmt: skip
+    }
 
 
 @pytest.mark.parametrize("position", [False, True])
@@ -87,8 +99,9 @@ def test_a_priori_bound_dominates_every_state_of_the_set(position: bool) -> None
     u = UncertaintySet(force_disturbance=0.2, torque_disturbance=0.05, c=(0.2, 0.45))
     ps = apriori.PathStats(speed=2.0, kappa_max=0.2121, dkappa_max=0.015, accel_max=0.0)
     k1, k2, k3, g, pv, pw = 5.0, 3.0, 2.0, 9.81, 0.5, 0.1
-    pre = apriori.constants(u, ps, k1=k1, k2=k2, k3=k3, phi_v=pv, phi_w=pw, gravity=g,
-                            follows_position=position)  # fmt: skip
+    pre = apriori.constants(
+        u, ps, k1=k1, k2=k2, k3=k3, phi_v=pv, phi_w=pw, gravity=g, follows_position=position
+    )
     sig = pre.commands.sigma
     s = _random_states(200_000, u, ps, (-sig, sig) if position else (2.0, 2.0), np.random.default_rng(3))
     vd = ps.speed
@@ -108,10 +121,22 @@ def test_a_priori_bound_dominates_every_state_of_the_set(position: bool) -> None
     fl = s["mu_l"] * 0.5 * m * g * inv_l * s["sgn_l"] + s["c_l"] * vl
     gr = 0.5 * m * g * s["grad_r"] * inv_r * np.sign(s["sgn_r"])
     gl = -0.5 * m * g * s["grad_l"] * inv_l
-    eps_v, eps_w = apriori.uncertainty(mass=m, inertia=J, phi_v=pv, phi_w=pw, dvc=dvc, dwc=dwc,
-                                       e_v=s["e_v"], e_w=s["e_w"], f_v=fr + fl, f_w=(fr - fl) * L,
-                                       g_v=gr + gl, g_w=(gr - gl) * L, d_v=s["d_v"],
-                                       d_w=s["d_w"])  # fmt: skip
+    eps_v, eps_w = apriori.uncertainty(
+        mass=m,
+        inertia=J,
+        phi_v=pv,
+        phi_w=pw,
+        dvc=dvc,
+        dwc=dwc,
+        e_v=s["e_v"],
+        e_w=s["e_w"],
+        f_v=fr + fl,
+        f_w=(fr - fl) * L,
+        g_v=gr + gl,
+        g_w=(gr - gl) * L,
+        d_v=s["d_v"],
+        d_w=s["d_w"],
+    )
     bv, bw = apriori.bound_structure(pre.K, np.abs(s["e_v"]), np.abs(s["e_w"]))
     rv, rw = np.abs(eps_v) / bv, np.abs(eps_w) / bw
     assert rv.max() <= 1.0 and rw.max() <= 1.0
@@ -121,13 +146,25 @@ def test_a_priori_bound_dominates_every_state_of_the_set(position: bool) -> None
 
 def test_constants_by_hand_on_a_straight_path() -> None:
     """κ = 0, dκ/ds = 0, leader: each K* from docs/bounds.md §4 written out by hand."""
-    u = UncertaintySet(mu=(0.1, 0.2), c=(0.3, 0.5), mass=(1.0, 2.0), payload=(0.0, 0.5),
-                       inertia=(0.01, 0.03), half_track=(0.1, 0.15), slope_deg=5.0, e1=0.4,
-                       e2=0.2, e3=0.3, force_disturbance=0.7, torque_disturbance=0.1)  # fmt: skip
+    u = UncertaintySet(
+        mu=(0.1, 0.2),
+        c=(0.3, 0.5),
+        mass=(1.0, 2.0),
+        payload=(0.0, 0.5),
+        inertia=(0.01, 0.03),
+        half_track=(0.1, 0.15),
+        slope_deg=5.0,
+        e1=0.4,
+        e2=0.2,
+        e3=0.3,
+        force_disturbance=0.7,
+        torque_disturbance=0.1,
+    )
     ps = apriori.PathStats(speed=1.5, kappa_max=0.0, dkappa_max=0.0, accel_max=0.0)
     k1, k2, k3, g = 4.0, 3.0, 2.0, 9.81
-    pre = apriori.constants(u, ps, k1=k1, k2=k2, k3=k3, phi_v=0.5, phi_w=0.1, gravity=g,
-                            follows_position=False)  # fmt: skip
+    pre = apriori.constants(
+        u, ps, k1=k1, k2=k2, k3=k3, phi_v=0.5, phi_w=0.1, gravity=g, follows_position=False
+    )
     m, J, L, vd, s3 = 2.5, 0.03, 0.15, 1.5, math.sin(0.3)
     vc, wc = vd + k1 * 0.4, k2 * vd * 0.2 + k3 * vd * s3
     e3dot = k2 * vd * 0.2 + k3 * vd * s3
@@ -138,8 +175,9 @@ def test_constants_by_hand_on_a_straight_path() -> None:
     assert K["K_v0"] == pytest.approx(0.7 + m * a_v + 0.2 * m * g + m * g * sl + 2 * 0.5 * vc + L * 0.2 * wc)
     assert K["K_v1"] == pytest.approx(m * (0.5 + k1) + 2 * 0.5)
     assert K["K_w2"] == pytest.approx(m * (vd * s3 + k1 * 0.2) + L * 0.2)
-    assert K["K_w0"] == pytest.approx(0.1 + J * a_w + L * m * g * (0.2 + sl) + L * 0.2 * vc
-                                      + 2 * L * L * 0.5 * wc)  # fmt: skip
+    assert K["K_w0"] == pytest.approx(
+        0.1 + J * a_w + L * m * g * (0.2 + sl) + L * 0.2 * vc + 2 * L * L * 0.5 * wc
+    )
     assert K["K_w1"] == pytest.approx(J * (0.1 + k2 * vd * 0.4 + k3 * vd) + 2 * L * L * 0.5)
     assert K["K_v2"] == pytest.approx(L * 0.2)
     for name, parts in pre.terms.items():
@@ -246,8 +284,12 @@ def test_bounds_fail_with_an_undeclared_payload(tmp_path: Path) -> None:
     # Declaring the payload makes the same run pass. (In predecessor_position mode the loaded
     # robot 3 also leaves the assumed posture-error set, |e_v| 4.02 m/s at 2.37 s and |e2|
     # 0.30 m at 2.76 s, so this run is predecessor_target: one hypothesis at a time.)
-    ok = _world(3.0, platoon__robot__payload=0.5, uncertainty={"payload": [0.0, 0.5]},
-                platoon__reference="predecessor_target")
+    ok = _world(
+        3.0,
+        platoon__robot__payload=0.5,
+        uncertainty={"payload": [0.0, 0.5]},
+        platoon__reference="predecessor_target",
+    )
     assert bounds.analyse(ok, "standard", t, series).holds
 
 
@@ -286,8 +328,12 @@ def test_bad_inputs_name_the_field(tmp_path: Path, paper_dir: Path) -> None:
     assert "--" not in str(exc.value)  # library errors name no CLI flag
     assert cli_exit("check-bounds", str(paper_dir), "-c", "nope") == 2
     d = builtin("paper").model_dump(mode="json")
-    for bad, field in (({"mu": [0.2, 0.1]}, "uncertainty.mu"), ({"e1": -1}, "uncertainty.e1"),
-                       ({"mass": 1.6}, "uncertainty.mass"), ({"nope": 1}, "uncertainty.nope")):  # fmt: skip
+    for bad, field in (
+        ({"mu": [0.2, 0.1]}, "uncertainty.mu"),
+        ({"e1": -1}, "uncertainty.e1"),
+        ({"mass": 1.6}, "uncertainty.mass"),
+        ({"nope": 1}, "uncertainty.nope"),
+    ):
         d["uncertainty"] = bad
         with pytest.raises(ScenarioError, match=field.replace(".", r"\.")) as exc:
             validate(d)

@@ -17,8 +17,9 @@ from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.compile import compile_scenario
 from platoonlab.scenario.load import to_toml, validate
 
-pytestmark = pytest.mark.skipif(find_chromium() is None,
-                                reason="no chromium installed (apt-get install chromium)")
+pytestmark = pytest.mark.skipif(
+    find_chromium() is None, reason="no chromium installed (apt-get install chromium)"
+)
 
 SHOTS = Path(__file__).resolve().parents[1] / "results" / "ci-screenshots"
 #: Headings that are file or column names, not titles.
@@ -61,10 +62,17 @@ def pages(tmp_path_factory) -> dict[str, Path]:
         from platoonlab.sweep import expand, parse_sweep, run_sweep
         from platoonlab.sweep.report import write_report
 
-        spec = parse_sweep({"name": "browser", "base": "paper-short",
-                            "fixed": {"timing.duration": 1.0, "timing.steady_after": 0.5},
-                            "factors": {"arena.zones.Q3.mu": {"values": [0.1, 0.2]},
-                                        "platoon.robot.payload": {"values": [0.0, 0.3]}}})  # fmt: skip
+        spec = parse_sweep(
+            {
+                "name": "browser",
+                "base": "paper-short",
+                "fixed": {"timing.duration": 1.0, "timing.steady_after": 0.5},
+                "factors": {
+                    "arena.zones.Q3.mu": {"values": [0.1, 0.2]},
+                    "platoon.robot.payload": {"values": [0.0, 0.3]},
+                },
+            }
+        )
         run_sweep(expand(spec), root / "sweep", serial=True)
         out["sweep"] = write_report(root / "sweep").html
     except ModuleNotFoundError:
@@ -112,9 +120,11 @@ def test_run_page_has_titles_units_and_contents(pages):
 
 def test_probe_catches_a_broken_image_and_a_script_error(tmp_path):
     page = tmp_path / "bad.html"
-    page.write_text('<!DOCTYPE html><html><head><title>t</title></head><body>'
-                    '<img alt="broken" src="data:image/png;base64,iVBORw0KGgoAAAAA">'
-                    '<script>console.error("boom"); undefinedFunction();</script></body></html>')  # fmt: skip
+    page.write_text(
+        "<!DOCTYPE html><html><head><title>t</title></head><body>"
+        '<img alt="broken" src="data:image/png;base64,iVBORw0KGgoAAAAA">'
+        '<script>console.error("boom"); undefinedFunction();</script></body></html>'
+    )
     found = probe_page(page)
     assert found["bad_images"] == ["broken"]
     assert any("boom" in e for e in found["errors"])
@@ -131,10 +141,18 @@ def paper_page(pages, tmp_path_factory) -> Path:
     from platoonlab.report.tables import table1, table2
 
     metrics = json.loads((pages["run"].parent / "metrics.json").read_text())
-    tbl = {"table1_tracking": table1(metrics, with_paper=True),
-           "table2_gap": table2(metrics, with_paper=True)}  # fmt: skip
-    return write_report(tmp_path_factory.mktemp("paper"), "paper — embedded engine, with the paper's columns",
-                        metrics, tbl, {}, "")  # fmt: skip
+    tbl = {
+        "table1_tracking": table1(metrics, with_paper=True),
+        "table2_gap": table2(metrics, with_paper=True),
+    }
+    return write_report(
+        tmp_path_factory.mktemp("paper"),
+        "paper — embedded engine, with the paper's columns",
+        metrics,
+        tbl,
+        {},
+        "",
+    )
 
 
 @pytest.mark.parametrize("width", [390, 1280])

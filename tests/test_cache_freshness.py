@@ -48,16 +48,20 @@ def _run(pkg_root: Path, cache: Path) -> dict:
     """Run the scenario with ``pkg_root`` as the only platoonlab on the path."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
     env.update(PYTHONPATH=str(pkg_root), NUMBA_CACHE_DIR=str(cache))
-    proc = subprocess.run([sys.executable, "-c", _RUN], env=env, capture_output=True, text=True,
-                          cwd=pkg_root, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", _RUN], env=env, capture_output=True, text=True, cwd=pkg_root, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def test_an_edited_inlined_helper_is_recompiled_into_its_cached_callers(tmp_path: Path) -> None:
     pkg_root, cache = tmp_path / "src", tmp_path / "numba"
-    shutil.copytree(Path(platoonlab.__file__).parent, pkg_root / "platoonlab",
-                    ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+    shutil.copytree(
+        Path(platoonlab.__file__).parent,
+        pkg_root / "platoonlab",
+        ignore=shutil.ignore_patterns("__pycache__"),
+    )
     cold = _run(pkg_root, cache)
     assert cold["misses"] > 20, "the kernel was loaded, not compiled"
     warm = _run(pkg_root, cache)

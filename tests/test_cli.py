@@ -26,11 +26,22 @@ def test_paper_writes_every_output(tmp_path) -> None:
     p = cli("paper", "--out", str(out))
     assert p.returncode == 0, p.stderr
     assert "Table I" in p.stdout and "Table II" in p.stdout
-    for f in ("metrics.json", "table1_tracking.csv", "table2_gap.csv", "zones.csv", "bumps.csv",
-              "timeseries.parquet", "scenario.toml", "report.html", "figures/arena.png",
-              "figures/gap_error.png", "figures/trajectory_robot3.png",
-              "figures/tracking_error_robot2.png", "figures/adaptive_gains.png",
-              "figures/wheel_torques.png"):  # fmt: skip
+    for f in (
+        "metrics.json",
+        "table1_tracking.csv",
+        "table2_gap.csv",
+        "zones.csv",
+        "bumps.csv",
+        "timeseries.parquet",
+        "scenario.toml",
+        "report.html",
+        "figures/arena.png",
+        "figures/gap_error.png",
+        "figures/trajectory_robot3.png",
+        "figures/tracking_error_robot2.png",
+        "figures/adaptive_gains.png",
+        "figures/wheel_torques.png",
+    ):
         assert (out / f).is_file(), f
     m = json.loads((out / "metrics.json").read_text())
     assert m["scenario"] == "paper" and m["engine"] == "embedded"
@@ -60,8 +71,11 @@ def test_bad_input_exit_2_one_line_no_output(tmp_path) -> None:
     f = tmp_path / "bad.toml"
     data = scenario_dict("paper-short")
     data["platoon"]["robot"]["mass"] = -1.0
-    f.write_text(to_toml(validate(scenario_dict("paper-short"))).replace(
-        'preset = "paper"', 'preset = "paper"\nmass = -1.0'))  # fmt: skip
+    f.write_text(
+        to_toml(validate(scenario_dict("paper-short"))).replace(
+            'preset = "paper"', 'preset = "paper"\nmass = -1.0'
+        )
+    )
     out = tmp_path / "never"
     p = cli("run", str(f), "--out", str(out))
     assert p.returncode == 2

@@ -23,8 +23,13 @@ def cli(*args: str, env: dict[str, str] | None = None, block: str = "") -> subpr
     """Run the CLI piped (stdout is not a terminal); ``block`` hides a package as if not installed."""
     code = f"import sys; sys.modules[{block!r}] = None; " if block else ""
     cmd = [sys.executable, "-c", code + "from platoonlab.cli import main; main()"] if block else CLI
-    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=600,
-                          env={**os.environ, "COLUMNS": "200", **(env or {})})  # fmt: skip
+    return subprocess.run(
+        [*cmd, *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={**os.environ, "COLUMNS": "200", **(env or {})},
+    )
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +94,14 @@ def test_terminal_table_wraps_instead_of_cutting(monkeypatch) -> None:
 
     narrow = Console(width=40, force_terminal=True, highlight=False, record=True)
     monkeypatch.setattr(common, "console", narrow)
-    df = pd.DataFrame({"controller": ["proposed_with_a_long_name"], "rms_tracking_error": [0.0241234],
-                       "rms_gap_error": [0.0123456], "chattering": [123.456]})  # fmt: skip
+    df = pd.DataFrame(
+        {
+            "controller": ["proposed_with_a_long_name"],
+            "rms_tracking_error": [0.0241234],
+            "rms_gap_error": [0.0123456],
+            "chattering": [123.456],
+        }
+    )
     common.print_frame(df, "narrow")
     text = narrow.export_text()
     assert "…" not in text
@@ -100,21 +111,27 @@ def test_terminal_table_wraps_instead_of_cutting(monkeypatch) -> None:
         sep = "┃" if "┃" in line else "│"
         for j, part in enumerate(line.split(sep)[1:-1]):
             cols[j] = cols.get(j, "") + part.strip()
-    assert cols == {0: "controllerproposed_with_a_long_name", 1: "rms_tracking_error0.02412",
-                    2: "rms_gap_error0.01235", 3: "chattering123.5"}  # fmt: skip
+    assert cols == {
+        0: "controllerproposed_with_a_long_name",
+        1: "rms_tracking_error0.02412",
+        2: "rms_gap_error0.01235",
+        3: "chattering123.5",
+    }
 
 
 @pytest.mark.parametrize(
     ("block", "extra", "args"),
     # compare-engines asked for MuJoCo: a defaulted engine without its extra is skipped with a
     # note instead (tests/test_compare_engines.py).
-    [("mujoco", "mujoco", ["compare-engines", "paper-short", "--engines", "embedded,mujoco"]),
-     ("mujoco", "mujoco", ["run", "paper-short", "--engine", "mujoco"]),
-     ("dartpy", "dart", ["run", "paper-short", "--engine", "dart"]),
-     ("optuna", "tune", ["tune", "paper-short", "-n", "1"]),
-     ("mcap", "export", ["export", "RUN", "--mcap", "OUT/x.mcap"]),
-     ("rosbags", "export", ["export", "RUN", "--rosbag2", "OUT/bag"])],
-)  # fmt: skip
+    [
+        ("mujoco", "mujoco", ["compare-engines", "paper-short", "--engines", "embedded,mujoco"]),
+        ("mujoco", "mujoco", ["run", "paper-short", "--engine", "mujoco"]),
+        ("dartpy", "dart", ["run", "paper-short", "--engine", "dart"]),
+        ("optuna", "tune", ["tune", "paper-short", "-n", "1"]),
+        ("mcap", "export", ["export", "RUN", "--mcap", "OUT/x.mcap"]),
+        ("rosbags", "export", ["export", "RUN", "--rosbag2", "OUT/bag"]),
+    ],
+)
 def test_missing_extra_exit_2_one_line(block, extra, args, short_toml, tmp_path) -> None:
     run = tmp_path / "run"
     if "RUN" in args:

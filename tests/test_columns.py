@@ -41,8 +41,11 @@ def _series(ts: pd.DataFrame, controller: str) -> dict[str, np.ndarray]:
     """Column -> (R, K) array of one controller's samples, robots leader first."""
     g = ts[ts["controller"] == controller]
     robots = list(dict.fromkeys(g["robot"]))
-    return {c: np.stack([g[g["robot"] == r].sort_values("t")[c].to_numpy() for r in robots])
-            for c in g.columns if c not in ("controller", "robot", "zone_name")}  # fmt: skip
+    return {
+        c: np.stack([g[g["robot"] == r].sort_values("t")[c].to_numpy() for r in robots])
+        for c in g.columns
+        if c not in ("controller", "robot", "zone_name")
+    }
 
 
 def test_readme_table_is_the_generated_one() -> None:
@@ -135,8 +138,11 @@ def test_formula_columns_recompute_from_the_others(written) -> None:
 def test_logged_force_is_the_clipped_one(written) -> None:
     """With a low torque limit, F and τ are what the clipped wheel torques apply, not the law's."""
     limit = 0.3
-    world = world_from(scenario_dict("paper-short", timing__duration=1.0, timing__steady_after=0.5,
-                                     platoon__robot__torque_limit=limit))  # fmt: skip
+    world = world_from(
+        scenario_dict(
+            "paper-short", timing__duration=1.0, timing__steady_after=0.5, platoon__robot__torque_limit=limit
+        )
+    )
     res = run_experiment(world, ["proposed"]).results["proposed"]
     R, L = world.robots[0].wheel_radius, world.robots[0].half_track
     p = dict(zip(PROPOSED_PARAMS, world.controller("proposed").params, strict=True))
@@ -163,8 +169,9 @@ def test_mcap_schema_and_derived_fields(written, tmp_path) -> None:
     msgs: dict[str, list[dict]] = {}
     schemas: dict[str, dict] = {}
     with open(tmp_path / "run.mcap", "rb") as fh:
-        for schema, channel, message in make_reader(fh).iter_messages(topics=[
-                "/proposed/robot3/tracking", "/proposed/robot3/wheels"]):  # fmt: skip
+        for schema, channel, message in make_reader(fh).iter_messages(
+            topics=["/proposed/robot3/tracking", "/proposed/robot3/wheels"]
+        ):
             schemas[schema.name] = json.loads(schema.data)
             msgs.setdefault(channel.topic.rsplit("/", 1)[1], []).append(json.loads(message.data))
     props = schemas["platoonlab.Tracking"]["properties"]
@@ -210,12 +217,17 @@ def test_rosbag_metadata_and_wheel_speeds(written, tmp_path) -> None:
     rb = world.robots[1]
     speeds, errs = [], []
     with Reader(tmp_path / "bag") as reader:
-        conns = [c for c in reader.connections if c.topic.startswith("/standard/robot2/")
-                 and c.topic.rsplit("/", 1)[1] in ("joint_states", "tracking_error")]  # fmt: skip
+        conns = [
+            c
+            for c in reader.connections
+            if c.topic.startswith("/standard/robot2/")
+            and c.topic.rsplit("/", 1)[1] in ("joint_states", "tracking_error")
+        ]
         for conn, _, raw in reader.messages(connections=conns):
             msg = store.deserialize_cdr(raw, conn.msgtype)
             (speeds if conn.topic.endswith("joint_states") else errs).append(
-                msg.velocity if conn.topic.endswith("joint_states") else msg.data)
+                msg.velocity if conn.topic.endswith("joint_states") else msg.data
+            )
     speeds, errs = np.array(speeds), np.array(errs)
     v, w = g["v"].to_numpy(), g["omega"].to_numpy()
     np.testing.assert_allclose(speeds[:, 0], (v + rb.half_track * w) / rb.wheel_radius, rtol=1e-12)

@@ -32,8 +32,9 @@ def bump_toml(tmp_path_factory):
     data["arena"]["zones"], data["arena"]["default"]["mu"] = [], 0.5
     data["timing"]["duration"] = 1.5
     data["timing"]["steady_after"] = 0.5
-    data["arena"]["bumps"] = [{"center": [14.14, 0.35], "axis": [1.0, 0.0], "radius": 1.0, "height": 0.015,
-                               "length": 1.0}]  # fmt: skip
+    data["arena"]["bumps"] = [
+        {"center": [14.14, 0.35], "axis": [1.0, 0.0], "radius": 1.0, "height": 0.015, "length": 1.0}
+    ]
     path = tmp_path_factory.mktemp("scen") / "bump.toml"
     path.write_text(to_toml(validate(data)))
     return path
@@ -43,8 +44,19 @@ def bump_toml(tmp_path_factory):
 def three(bump_toml, tmp_path_factory):
     """One three-engine comparison, shared by the checks below."""
     out = tmp_path_factory.mktemp("cmp") / "three"
-    res = CliRunner().invoke(app, ["compare-engines", str(bump_toml), "--out", str(out), "-c", "proposed",
-                                   "--engines", "embedded,mujoco,dart"])  # fmt: skip
+    res = CliRunner().invoke(
+        app,
+        [
+            "compare-engines",
+            str(bump_toml),
+            "--out",
+            str(out),
+            "-c",
+            "proposed",
+            "--engines",
+            "embedded,mujoco,dart",
+        ],
+    )
     assert res.exit_code == 0, res.output
     return out
 
@@ -103,8 +115,9 @@ def test_an_engine_asked_for_without_its_extra_is_refused(bump_toml, tmp_path, m
     assert not (tmp_path / "sub").exists()
 
 
-def test_a_defaulted_engine_without_its_extra_is_skipped_with_a_note(bump_toml, tmp_path, monkeypatch,
-                                                                     capsys):
+def test_a_defaulted_engine_without_its_extra_is_skipped_with_a_note(
+    bump_toml, tmp_path, monkeypatch, capsys
+):
     _without_dart(monkeypatch)
     out = tmp_path / "cmp"
     rc, _, err = invoke(["compare-engines", str(bump_toml), "--out", out, "-c", "proposed"], capsys)
@@ -119,10 +132,15 @@ def test_a_defaulted_engine_without_its_extra_is_skipped_with_a_note(bump_toml, 
     assert set(pd.read_csv(out / "contact.csv")["engine"]) == {"mujoco"}
 
 
-@pytest.mark.parametrize(("engines", "words"), [
-    ("embedded", "at least two"), ("embedded,bullet", "accepted: embedded, mujoco, dart"),
-    ("mujoco,mujoco", "twice"), ("embedded,,mujoco", "empty"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("engines", "words"),
+    [
+        ("embedded", "at least two"),
+        ("embedded,bullet", "accepted: embedded, mujoco, dart"),
+        ("mujoco,mujoco", "twice"),
+        ("embedded,,mujoco", "empty"),
+    ],
+)
 def test_bad_engines_give_one_line_and_write_nothing(bump_toml, tmp_path, engines, words, capsys):
     out = tmp_path / "sub" / "cmp"
     rc, _, err = invoke(["compare-engines", str(bump_toml), "--out", out, "--engines", engines], capsys)
@@ -147,8 +165,18 @@ def test_three_engine_page_opens_cleanly(three):
 def test_an_ensemble_puts_each_engines_intervals_side_by_side(bump_toml, tmp_path, capsys):
     """--ensemble 2: Tables I and II over each engine's replicas, mean ± half-width, one column each."""
     out = tmp_path / "ens"
-    args = ["compare-engines", str(bump_toml), "--out", out, "-c", "proposed", "--ensemble", "2",
-            "--engines", "embedded,mujoco,dart"]  # fmt: skip
+    args = [
+        "compare-engines",
+        str(bump_toml),
+        "--out",
+        out,
+        "-c",
+        "proposed",
+        "--ensemble",
+        "2",
+        "--engines",
+        "embedded,mujoco,dart",
+    ]
     rc, printed, err = invoke(args, capsys)
     assert rc in (0, 3), err
     assert "Table I over the ensemble" in printed
@@ -179,11 +207,17 @@ def test_each_engine_has_its_shade_of_the_controller_colour(bump_toml):
     assert shades["embedded"] == tuple(round(v, 6) for v in controller_colour("proposed"))
     assert len(set(shades.values())) == 3
     assert sum(shades["dart"]) < sum(shades["embedded"]) < sum(shades["mujoco"])
-    for fig in (compare.trajectories_figure(world, results, ["proposed"]),
-                compare.errors_figure(world, results, ["proposed"])):  # fmt: skip
+    for fig in (
+        compare.trajectories_figure(world, results, ["proposed"]),
+        compare.errors_figure(world, results, ["proposed"]),
+    ):
         for e in THREE:
-            got = {tuple(round(v, 6) for v in to_rgb(ln.get_color())) for ax in fig.axes for ln in ax.lines
-                   if ln.get_label().endswith(f", {e}")}  # fmt: skip
+            got = {
+                tuple(round(v, 6) for v in to_rgb(ln.get_color()))
+                for ax in fig.axes
+                for ln in ax.lines
+                if ln.get_label().endswith(f", {e}")
+            }
             assert got == {shades[e]}, (e, got)
 
 

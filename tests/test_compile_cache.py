@@ -46,8 +46,9 @@ def clashes(disps: list[CPUDispatcher]) -> list[str]:
     for d in disps:
         key = (d.py_func.__code__.co_filename, d.py_func.__qualname__)
         groups[key].add(repr(sorted(d.targetoptions.items())))
-    return [f"{name} ({file}): {len(opts)} option sets"
-            for (file, name), opts in groups.items() if len(opts) > 1]  # fmt: skip
+    return [
+        f"{name} ({file}): {len(opts)} option sets" for (file, name), opts in groups.items() if len(opts) > 1
+    ]
 
 
 def test_no_two_option_sets_share_a_cache_name() -> None:
@@ -64,8 +65,9 @@ def test_every_cached_function_carries_the_package_stamp() -> None:
     """
     cached = [d for d in dispatchers() if not isinstance(d._cache, NullCache)]
     assert len(cached) > 50
-    other = [d.py_func.__qualname__ for d in cached
-             if not isinstance(d._cache._impl.locator, PackageCacheLocator)]  # fmt: skip
+    other = [
+        d.py_func.__qualname__ for d in cached if not isinstance(d._cache._impl.locator, PackageCacheLocator)
+    ]
     assert not other, other
 
 
@@ -75,8 +77,12 @@ def _numba_decorators(path: Path) -> list[str]:
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.module == "numba":
             found += [a.name for a in node.names if a.name in ("njit", "jit", "generated_jit")]
-        elif (isinstance(node, ast.Attribute) and node.attr in ("njit", "jit")
-              and isinstance(node.value, ast.Name) and node.value.id == "numba"):  # fmt: skip
+        elif (
+            isinstance(node, ast.Attribute)
+            and node.attr in ("njit", "jit")
+            and isinstance(node.value, ast.Name)
+            and node.value.id == "numba"
+        ):
             found.append(f"numba.{node.attr}")
     return found
 
@@ -87,8 +93,11 @@ def test_compiling_modules_take_njit_from_the_jit_module() -> None:
     A module decorating with numba's ``njit`` before that import would get numba's stamp:
     whether it does would depend on which module a process imports first.
     """
-    direct = {str(p.relative_to(PACKAGE_ROOT)): names for p in sorted(PACKAGE_ROOT.rglob("*.py"))
-              if p.name != "jit.py" and (names := _numba_decorators(p))}  # fmt: skip
+    direct = {
+        str(p.relative_to(PACKAGE_ROOT)): names
+        for p in sorted(PACKAGE_ROOT.rglob("*.py"))
+        if p.name != "jit.py" and (names := _numba_decorators(p))
+    }
     assert not direct, direct
 
 
@@ -126,8 +135,14 @@ def test_a_cold_compile_types_each_function_once(tmp_path: Path) -> None:
     was compiled twice that way, a tenth of the cold start.
     """
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
-    proc = subprocess.run([sys.executable, "-c", _COLD_COMPILE], env=env, capture_output=True, text=True,
-                          check=True, timeout=600)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", _COLD_COMPILE],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    )
     compiled = json.loads(proc.stdout.strip().splitlines()[-1])
     assert len(compiled) > 20, "the kernel was loaded, not compiled"
     twice = {name: sigs for name, sigs in compiled.items() if len(sigs) > 1}

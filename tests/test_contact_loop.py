@@ -35,8 +35,18 @@ class Scripted:
         th = th0 + self.omega * t
         R = self.world.robots[r].wheel_radius
         s = self.v / R
-        return (x0 + self.v * t * math.cos(th0), y0 + self.v * t * math.sin(th0), math.atan2(math.sin(th),
-                math.cos(th)), self.v, self.omega, 0.0, 0.0, R, s, s)  # fmt: skip
+        return (
+            x0 + self.v * t * math.cos(th0),
+            y0 + self.v * t * math.sin(th0),
+            math.atan2(math.sin(th), math.cos(th)),
+            self.v,
+            self.omega,
+            0.0,
+            0.0,
+            R,
+            s,
+            s,
+        )
 
     def set_wheel_torques(self, r: int, tau_r: float, tau_l: float) -> None:
         self.torques.append((self.steps, r, tau_r, tau_l))
@@ -97,9 +107,13 @@ def test_the_loop_damps_each_wheel_by_its_zone_and_holds_disturbance_and_payload
     default c = 0.3, so the hinges get c·R² of each (docs/model.md §3.1); d_v = 0.2 N against
     the heading and d_ω = 0.01 N·m are pushed every period; +1 kg at t = 0.2 s is added once."""
     zone = {"name": "right", "x": [-10.0, 300.0], "y": [-5.0, 0.0], "mu": 0.1, "c": 0.9}
-    world = straight_world(duration=0.4, zones=[zone], c=0.3, disturbance={"force": 0.2, "torque": 0.01},
-                           platoon__payload_events=[{"robot": 0, "at": 0.2, "delta_mass": 1.0,
-                                                     "delta_inertia": 0.01}])  # fmt: skip
+    world = straight_world(
+        duration=0.4,
+        zones=[zone],
+        c=0.3,
+        disturbance={"force": 0.2, "torque": 0.01},
+        platoon__payload_events=[{"robot": 0, "at": 0.2, "delta_mass": 1.0, "delta_inertia": 0.01}],
+    )
     tm = world.scenario.timing
     _, plant = _run(world, v=0.5)
     R = world.robots[0].wheel_radius
@@ -136,10 +150,15 @@ def test_contact_engines_report_the_running_sums_of_their_time_series(engine: st
     res = eng.run(world, "proposed")
     path = world.path
     acc = acc_from_log(
-        res.log, gap=float(world.plat_p[PLAT["gap"]]), steady_from=50, zones=world.zones, bumps=world.bumps,
-        bump_window=world.scenario.arena.bump_window, path_length=path.length if path.closed else None,
+        res.log,
+        gap=float(world.plat_p[PLAT["gap"]]),
+        steady_from=50,
+        zones=world.zones,
+        bumps=world.bumps,
+        bump_window=world.scenario.arena.bump_window,
+        path_length=path.length if path.closed else None,
         headway=float(world.plat_p[PLAT["headway"]]),
-    )  # fmt: skip
+    )
     assert res.acc.shape == acc.shape
     np.testing.assert_allclose(res.acc, acc, rtol=1e-12, atol=1e-15)
     assert np.all(res.acc[:, 0] == res.log.shape[1])

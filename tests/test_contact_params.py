@@ -21,8 +21,12 @@ def _data(contact=None, mu=None, heading=0.0, duration=2.0, preset=None):
     """The paper robot alone on a straight path, one zone of μ ``mu`` under everything."""
     data = copy.deepcopy(BUILTINS["paper"][0]())
     c, s = math.cos(heading), math.sin(heading)
-    data["path"] = {"kind": "points", "points": [[-5.0 * c, -5.0 * s], [30.0 * c, 30.0 * s]],
-                    "closed": False, "spacing": 0.05}  # fmt: skip
+    data["path"] = {
+        "kind": "points",
+        "points": [[-5.0 * c, -5.0 * s], [30.0 * c, 30.0 * s]],
+        "closed": False,
+        "spacing": 0.05,
+    }
     data["platoon"].update({"n_robots": 1, "start_s": 2.0, "speed": 0.5})
     if preset is not None:
         data["platoon"]["robot"] = {"preset": preset, "payload": 0.0}
@@ -46,7 +50,12 @@ def test_turtlebot3_profile_resolves_to_gazebos_five_values_and_fields_override_
     # maxVel 0.1 m/s; an explicit field wins; "default" and no table leave every value unset.
     tb3 = resolve_contact(ContactConfig(profile="turtlebot3"))
     assert (tb3.wheel_mu, tb3.stiffness, tb3.damping, tb3.min_depth, tb3.max_velocity) == (
-        0.1, 5e5, 10.0, 0.001, 0.1)  # fmt: skip
+        0.1,
+        5e5,
+        10.0,
+        0.001,
+        0.1,
+    )
     assert tb3.cone == "pyramid" and tb3.explicit == frozenset()
     over = resolve_contact(ContactConfig(profile="turtlebot3", wheel_mu=0.2, cone="round"))
     assert (over.wheel_mu, over.stiffness, over.cone) == (0.2, 5e5, "round")
@@ -55,14 +64,17 @@ def test_turtlebot3_profile_resolves_to_gazebos_five_values_and_fields_override_
         assert (none.wheel_mu, none.stiffness, none.damping, none.min_depth, none.max_velocity) == (None,) * 5
 
 
-@pytest.mark.parametrize(("table", "field", "accepts"), [
-    ({"stiffness": -5e5}, "contact.stiffness", "greater than 0"),
-    ({"cone": "elliptic"}, "contact.cone", "'pyramid' or 'round'"),
-    ({"profile": "turtlebot"}, "contact.profile", "'default' or 'turtlebot3'"),
-    ({"wheel_mu": 0.0}, "contact.wheel_mu", "greater than 0"),
-    ({"damping": -1.0}, "contact.damping", "greater than or equal to 0"),
-    ({"kp": 5e5}, "contact.kp", "unknown key; accepted keys: cone, damping"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("table", "field", "accepts"),
+    [
+        ({"stiffness": -5e5}, "contact.stiffness", "greater than 0"),
+        ({"cone": "elliptic"}, "contact.cone", "'pyramid' or 'round'"),
+        ({"profile": "turtlebot"}, "contact.profile", "'default' or 'turtlebot3'"),
+        ({"wheel_mu": 0.0}, "contact.wheel_mu", "greater than 0"),
+        ({"damping": -1.0}, "contact.damping", "greater than or equal to 0"),
+        ({"kp": 5e5}, "contact.kp", "unknown key; accepted keys: cone, damping"),
+    ],
+)
 def test_bad_contact_values_are_one_line_naming_the_field(table, field, accepts):
     with pytest.raises(ScenarioError) as info:
         validate(_data(table))
@@ -75,11 +87,17 @@ def test_presets_are_the_urdf_totals():
     # axis to the axle centre; the Waffle's camera has no inertial. Summed by hand here.
     w_mass, w_yaw = 2.8498940e-02, 1.1192413e-05
     burger_m = 8.2573504e-01 + 2 * w_mass + 0.005 + 0.114
-    burger_j = (2.0064271e-03 + 2 * (w_yaw + w_mass * 0.08**2) + 0.001 + 0.005 * 0.081**2
-                + 0.001 + 0.114 * 0.032**2)  # fmt: skip
+    burger_j = (
+        2.0064271e-03 + 2 * (w_yaw + w_mass * 0.08**2) + 0.001 + 0.005 * 0.081**2 + 0.001 + 0.114 * 0.032**2
+    )
     waffle_m = 1.3729096 + 2 * w_mass + 2 * 0.005 + 0.114
-    waffle_j = (1.4612727e-02 + 2 * (w_yaw + w_mass * 0.144**2) + 2 * (0.001 + 0.005 * (0.177**2 + 0.064**2))
-                + 0.001 + 0.114 * 0.064**2)  # fmt: skip
+    waffle_j = (
+        1.4612727e-02
+        + 2 * (w_yaw + w_mass * 0.144**2)
+        + 2 * (0.001 + 0.005 * (0.177**2 + 0.064**2))
+        + 0.001
+        + 0.114 * 0.064**2
+    )
     b, w = PRESETS["burger"], PRESETS["waffle"]
     urdf = {"burger": (burger_m, burger_j, 0.080), "waffle": (waffle_m, waffle_j, 0.144)}
     for name, (mass, inertia, half_track) in urdf.items():
@@ -96,9 +114,15 @@ def test_presets_are_the_urdf_totals():
 def test_sweep_dotted_overrides_reach_an_absent_contact_table():
     from platoonlab.sweep import expand, parse_sweep
 
-    spec = parse_sweep({"base": "soft-start", "controllers": ["proposed"], "engine": "embedded",
-                        "fixed": {"contact.profile": "turtlebot3"},
-                        "factors": {"contact.wheel_mu": {"values": [0.1, 0.2]}}})  # fmt: skip
+    spec = parse_sweep(
+        {
+            "base": "soft-start",
+            "controllers": ["proposed"],
+            "engine": "embedded",
+            "fixed": {"contact.profile": "turtlebot3"},
+            "factors": {"contact.wheel_mu": {"values": [0.1, 0.2]}},
+        }
+    )
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         runs = expand(spec).runs

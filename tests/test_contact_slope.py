@@ -38,8 +38,9 @@ def _data(direction=(1.0, 0.0), mu=1.0, slopes=None, duration=1.0):
     d["platoon"].update({"n_robots": 1, "start_s": 2.0})
     if slopes is None:
         slopes = [{"direction": list(direction), "angle_deg": math.degrees(BETA)}]
-    d["arena"].update({"zones": [], "bumps": [], "default": {"mu": mu, "c": 0.0}, "lateral_mu": mu,
-                       "slopes": slopes})  # fmt: skip
+    d["arena"].update(
+        {"zones": [], "bumps": [], "default": {"mu": mu, "c": 0.0}, "lateral_mu": mu, "slopes": slopes}
+    )
     d["timing"].update({"duration": duration, "steady_after": duration / 2})
     d["limits"] = {"max_tracking_error": 1e6}
     d["controllers"] = {"open": {"type": "constant", "force": 0.0}}
@@ -98,10 +99,13 @@ def test_across_the_slope_the_robot_does_not_accelerate_along_its_heading(engine
     assert np.abs(v - pred).max() < 0.1 * np.abs(pred).max() + 1e-4
 
 
-@pytest.mark.parametrize("slopes", [
-    [{"direction": [1.0, 0.0], "angle_deg": 5.0, "length": 1.0, "width": 1.0}],
-    [{"direction": [1.0, 0.0], "angle_deg": 5.0}, {"direction": [0.0, 1.0], "angle_deg": 2.0}],
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "slopes",
+    [
+        [{"direction": [1.0, 0.0], "angle_deg": 5.0, "length": 1.0, "width": 1.0}],
+        [{"direction": [1.0, 0.0], "angle_deg": 5.0}, {"direction": [0.0, 1.0], "angle_deg": 2.0}],
+    ],
+)
 @pytest.mark.parametrize("engine", ["mujoco", "dart"])
 def test_a_partial_slope_or_two_slopes_are_refused_in_one_line(engine, slopes):
     with pytest.raises(ScenarioError, match=f"engine {engine}: the scenario sets arena.slopes") as info:
@@ -125,8 +129,10 @@ def test_the_slope_tilts_both_engines_gravity_and_no_slope_leaves_it_bit_identic
     assert gd == pytest.approx([-0.6 * sb, -0.8 * sb, -cb], abs=1e-12)
     assert f'gravity="{-0.6 * sb:.9g} {-0.8 * sb:.9g} {-cb:.9g}"' in build_mjcf(w)
     # Without slopes: the MJCF text of before (sha256 measured on main before this change).
-    digests = {"paper": "d7ba0c0d7f31e5c86137492b285bcdccc4c6270fcaecf0e0d15cafbc9e59b1bf",
-               "soft-start": "3deba7151af0a01237aa0bc3478e1deafa209d82d1967ff8a15e6a7880ab194a"}  # fmt: skip
+    digests = {
+        "paper": "d7ba0c0d7f31e5c86137492b285bcdccc4c6270fcaecf0e0d15cafbc9e59b1bf",
+        "soft-start": "3deba7151af0a01237aa0bc3478e1deafa209d82d1967ff8a15e6a7880ab194a",
+    }
     for name, digest in digests.items():
         flat = compile_scenario(builtin(name))
         assert hashlib.sha256(build_mjcf(flat).encode()).hexdigest() == digest

@@ -133,8 +133,15 @@ def test_all_six_proposed_gains_follow_the_held_input_closed_form(cross: str) ->
     form K(t+T) = K e^{−αT} + (drive/α)(1 − e^{−αT}), applied period by period.
     """
     # distinct α (the paper's repeat 2.5 and 5.0) so that a swapped α shows
-    cfg = ProposedASMCConfig(cross_adaptation=cross, alpha_v0=1.1, alpha_v1=2.2, alpha_w2=3.3,
-                             alpha_w0=4.4, alpha_w1=5.5, alpha_v2=6.6)  # fmt: skip
+    cfg = ProposedASMCConfig(
+        cross_adaptation=cross,
+        alpha_v0=1.1,
+        alpha_v1=2.2,
+        alpha_w2=3.3,
+        alpha_w0=4.4,
+        alpha_w1=5.5,
+        alpha_v2=6.6,
+    )
     c = build_controller("p", cfg)
     z = c.state0.copy()
     z[:2] = (0.3, -0.2)  # integrals of e_v, e_ω
@@ -149,8 +156,10 @@ def test_all_six_proposed_gains_follow_the_held_input_closed_form(cross: str) ->
         xv, xw = math.hypot(ev, iv), math.hypot(ew, iw)
         cross_w2, cross_v2 = (sw, sv) if cross == "paper" else (sv, sw)
         drives = (sv, sv * xv, cross_w2 * xw, sw, sw * xw, cross_v2 * xv)
-        want = [k * math.exp(-a * T) + u / a * (1 - math.exp(-a * T))
-                for k, u, a in zip(want, drives, alphas, strict=True)]  # fmt: skip
+        want = [
+            k * math.exp(-a * T) + u / a * (1 - math.exp(-a * T))
+            for k, u, a in zip(want, drives, alphas, strict=True)
+        ]
         iv, iw = iv + ev * T, iw + ew * T
         assert z[2:] == pytest.approx(want, rel=1e-13)
     assert (z[0], z[1]) == pytest.approx((iv, iw), rel=1e-13)

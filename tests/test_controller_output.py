@@ -38,9 +38,14 @@ def _bad_after(p, z, inp, dt, out):  # noqa: ANN001, ANN202
 
 
 def _controller(bad: float, slot: int = 0) -> DynamicController:
-    return DynamicController(name="bad", kind="bad_law", law=_bad_after,
-                             params=np.array([20.0, 2.0, float(BAD_FROM), bad, float(slot)]),
-                             state0=np.zeros(1), state_names=("samples",))  # fmt: skip
+    return DynamicController(
+        name="bad",
+        kind="bad_law",
+        law=_bad_after,
+        params=np.array([20.0, 2.0, float(BAD_FROM), bad, float(slot)]),
+        state0=np.zeros(1),
+        state_names=("samples",),
+    )
 
 
 @pytest.fixture(scope="module")
@@ -48,12 +53,15 @@ def world():  # noqa: ANN201
     return world_from(scenario_dict("paper-short", timing__duration=0.5, timing__steady_after=0.1))
 
 
-@pytest.mark.parametrize(("bad", "slot", "words"), [
-    (math.nan, 0, "the controller's torque output is not finite (NaN)"),
-    (math.nan, 1, "the controller's torque output is not finite (NaN)"),
-    (-math.inf, 0, "the controller's torque output is not finite (infinite)"),
-    (math.inf, 4, "the controller's diagnostics (s_v, s_ω, ρ_v, ρ_ω) are not finite"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("bad", "slot", "words"),
+    [
+        (math.nan, 0, "the controller's torque output is not finite (NaN)"),
+        (math.nan, 1, "the controller's torque output is not finite (NaN)"),
+        (-math.inf, 0, "the controller's torque output is not finite (infinite)"),
+        (math.inf, 4, "the controller's diagnostics (s_v, s_ω, ρ_v, ρ_ω) are not finite"),
+    ],
+)
 def test_a_law_returning_nan_is_the_cause(world, bad: float, slot: int, words: str) -> None:  # noqa: ANN001
     res, err = run_keeping_divergence(world, _controller(bad, slot))
     assert err is not None

@@ -37,12 +37,16 @@ def _world(name: str = "paper", **changes):
 def _straight_world(zones=(), bumps=(), duration=10.0, heading=0.0):
     c, s = math.cos(heading), math.sin(heading)
     return _world(
-        path={"kind": "points", "points": [[-5.0 * c, -5.0 * s], [30.0 * c, 30.0 * s]], "closed": False,
-              "spacing": 0.05},
+        path={
+            "kind": "points",
+            "points": [[-5.0 * c, -5.0 * s], [30.0 * c, 30.0 * s]],
+            "closed": False,
+            "spacing": 0.05,
+        },
         platoon={"n_robots": 1, "start_s": 2.0, "speed": 0.5},
         arena={"zones": list(zones), "bumps": list(bumps)},
         timing={"duration": duration},
-    )  # fmt: skip
+    )
 
 
 def _drive(dw: DartWorld, tau: float, c: float, steps: int) -> tuple[np.ndarray, np.ndarray]:
@@ -101,8 +105,9 @@ def test_traction_limit_where_mu_n_r_predicts():
     assert slip_above[-1] > 0.005
 
 
-def _slip_acceleration(cone: str = "pyramid", heading: float = 0.0, mu: float | None = None,
-                       tau: float = 0.1) -> float:
+def _slip_acceleration(
+    cone: str = "pyramid", heading: float = 0.0, mu: float | None = None, tau: float = 0.1
+) -> float:
     zones = [] if mu is None else [{"name": "Z", "x": [-40, 40], "y": [-40, 40], "mu": mu, "c": 0.3}]
     dw = DartWorld(_straight_world(zones=zones, heading=heading), cone=cone)
     rb = dw.robots[0]
@@ -195,8 +200,12 @@ print(h.hexdigest())
 
 
 def test_bit_identical_across_processes():
-    digests = {subprocess.run([sys.executable, "-c", _RUN], capture_output=True, text=True, check=True,
-                              timeout=300).stdout.strip() for _ in range(2)}  # fmt: skip
+    digests = {
+        subprocess.run(
+            [sys.executable, "-c", _RUN], capture_output=True, text=True, check=True, timeout=300
+        ).stdout.strip()
+        for _ in range(2)
+    }
     assert len(digests) == 1 and len(next(iter(digests))) == 64
     w = _world("soft-start", timing={"duration": 2.0, "steady_after": 1.0})
     res = run(w, "proposed")
@@ -211,10 +220,13 @@ def test_constant_disturbance_force_lowers_the_open_loop_speed_by_d_over_2c():
     def steady_speed(d: float) -> float:
         w = _world(
             path={"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False, "spacing": 0.05},
-            platoon={"n_robots": 1, "start_s": 2.0}, arena={"zones": [], "bumps": []},
-            timing={"duration": 15.0}, disturbance={"force": d}, limits={"max_tracking_error": 1e6},
+            platoon={"n_robots": 1, "start_s": 2.0},
+            arena={"zones": [], "bumps": []},
+            timing={"duration": 15.0},
+            disturbance={"force": d},
+            limits={"max_tracking_error": 1e6},
             controllers={"open": {"type": "constant", "force": 0.6}},
-        )  # fmt: skip
+        )
         return float(run(w, "open").channel("v")[0, -1])
 
     free, pushed = steady_speed(0.0), steady_speed(0.3)
@@ -229,9 +241,11 @@ def test_payload_event_changes_the_chassis_mass_on_dart():
         w = _world(
             path={"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False, "spacing": 0.05},
             platoon={"n_robots": 1, "start_s": 2.0, "payload_events": events},
-            arena={"zones": [], "bumps": []}, timing={"duration": 20.0},
-            limits={"max_tracking_error": 1e6}, controllers={"open": {"type": "constant", "force": 0.6}},
-        )  # fmt: skip
+            arena={"zones": [], "bumps": []},
+            timing={"duration": 20.0},
+            limits={"max_tracking_error": 1e6},
+            controllers={"open": {"type": "constant", "force": 0.6}},
+        )
         return run(w, "open").channel("v")[0]
 
     light = speeds([])
@@ -241,9 +255,15 @@ def test_payload_event_changes_the_chassis_mass_on_dart():
     assert heavy[-1] == pytest.approx(light[-1], rel=0.03)
 
 
-@pytest.mark.parametrize(("name", "field"), [
-    ("slope", "arena.ramps"), ("wet-patch", "arena.wet_patches"), ("lugre", "arena.friction_model"),
-    ("rough-road", "arena.rough")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("name", "field"),
+    [
+        ("slope", "arena.ramps"),
+        ("wet-patch", "arena.wet_patches"),
+        ("lugre", "arena.friction_model"),
+        ("rough-road", "arena.rough"),
+    ],
+)
 def test_features_the_dart_engine_does_not_model_are_refused_in_one_line(name: str, field: str) -> None:
     with pytest.raises(ScenarioError, match="engine dart: the scenario sets .* --engine embedded") as info:
         get_engine("dart")(compile_scenario(builtin(name)), "proposed")
@@ -275,13 +295,38 @@ def test_cli_run_on_dart_writes_a_run_folder(tmp_path):
     toml = tmp_path / "short.toml"
     toml.write_text(to_toml(validate(data)))
     out = tmp_path / "dart"
-    p = subprocess.run([sys.executable, "-c", "from platoonlab.cli import main; main()", "run", str(toml),
-                        "--engine", "dart", "--no-figures", "--out", str(out)],
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from platoonlab.cli import main; main()",
+            "run",
+            str(toml),
+            "--engine",
+            "dart",
+            "--no-figures",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     # The files of an embedded run of paper-short with --no-figures, as measured.
     assert sorted(f.name for f in out.iterdir() if not f.name.startswith(".")) == [
-        "bumps.csv", "bumps_summary.csv", "claims.csv", "metrics.json", "scenario.toml", "sensitivity.csv",
-        "sliding.csv", "summary.csv", "table1_tracking.csv", "table2_gap.csv", "timeseries.parquet",
-        "zones.csv", "zones_summary.csv"]  # fmt: skip
+        "bumps.csv",
+        "bumps_summary.csv",
+        "claims.csv",
+        "metrics.json",
+        "scenario.toml",
+        "sensitivity.csv",
+        "sliding.csv",
+        "summary.csv",
+        "table1_tracking.csv",
+        "table2_gap.csv",
+        "timeseries.parquet",
+        "zones.csv",
+        "zones_summary.csv",
+    ]
     assert json.loads((out / "metrics.json").read_text())["engine"] == "dart"

@@ -17,15 +17,23 @@ from platoonlab.metrics import acc_from_log, summarize
 def test_running_metrics_equal_metrics_from_the_time_series(paper_world) -> None:
     res = embedded.run(paper_world, "proposed")
     w = paper_world
-    acc = acc_from_log(res.log, gap=1.0, steady_from=500, zones=w.zones, bumps=w.bumps,
-                       bump_window=1.5, path_length=w.path.length)  # fmt: skip
+    acc = acc_from_log(
+        res.log,
+        gap=1.0,
+        steady_from=500,
+        zones=w.zones,
+        bumps=w.bumps,
+        bump_window=1.5,
+        path_length=w.path.length,
+    )
     assert np.allclose(acc, res.acc, rtol=1e-10, atol=1e-12)
     m = summarize(res)
     ex = res.channel("x_ref") - res.channel("x")
     assert m["robots"][1]["rms_x"] == pytest.approx(float(np.sqrt(np.mean(ex[1] ** 2))), rel=1e-12)
     steady = res.t >= 5.0
     assert m["robots"][2]["rms_x_steady"] == pytest.approx(
-        float(np.sqrt(np.mean(ex[2, steady] ** 2))), rel=1e-12)  # fmt: skip
+        float(np.sqrt(np.mean(ex[2, steady] ** 2))), rel=1e-12
+    )
     # every sample is in exactly one zone region
     assert sum(z["robots"][0]["n"] for z in m["zones"].values()) == res.t.size
 
@@ -50,8 +58,11 @@ def test_batch_equals_single_runs() -> None:
         data = scenario_dict("paper-short", platoon__reference="predecessor_target")
         data["arena"]["zones"][0]["mu"] = mu
         worlds.append(world_from(data))
-    worlds += [world_from(scenario_dict("paper-short", platoon__robot__payload=0.1,
-                                        platoon__reference="predecessor_target"))]
+    worlds += [
+        world_from(
+            scenario_dict("paper-short", platoon__robot__payload=0.1, platoon__reference="predecessor_target")
+        )
+    ]
     ctrls = [w.controller("proposed") for w in worlds]
     batch = embedded.run_batch(worlds, ctrls, log=True)
     for w, b in zip(worlds, batch, strict=True):
@@ -89,8 +100,11 @@ def test_runaway_and_non_finite_states_are_reported() -> None:
 
 def test_seeded_noise_is_reproducible_and_bounded() -> None:
     def run(seed: int):
-        w = world_from(scenario_dict("paper-short", seed=seed, disturbance__force_noise=0.5,
-                                     disturbance__torque_noise=0.05))  # fmt: skip
+        w = world_from(
+            scenario_dict(
+                "paper-short", seed=seed, disturbance__force_noise=0.5, disturbance__torque_noise=0.05
+            )
+        )
         return embedded.run(w, "proposed")
 
     a, b, c = run(1), run(1), run(2)
@@ -102,15 +116,17 @@ def test_seeded_noise_is_reproducible_and_bounded() -> None:
 
 def test_constant_disturbance_shifts_steady_speed() -> None:
     base = embedded.run(straight_world(duration=30.0, force=3.0), "open").channel("v")[0, -1]
-    pushed = embedded.run(straight_world(duration=30.0, force=3.0, disturbance__force=0.6),
-                          "open").channel("v")[0, -1]  # fmt: skip
+    pushed = embedded.run(straight_world(duration=30.0, force=3.0, disturbance__force=0.6), "open").channel(
+        "v"
+    )[0, -1]
     assert base - pushed == pytest.approx(0.6 / (2 * 0.3), rel=1e-4)
 
 
 def test_semi_implicit_euler_agrees_with_rk4() -> None:
     rk = embedded.run(world_from(scenario_dict("paper-short")), "proposed")
-    eu = embedded.run(world_from(scenario_dict("paper-short", timing__integrator="semi_implicit_euler")),
-                      "proposed")  # fmt: skip
+    eu = embedded.run(
+        world_from(scenario_dict("paper-short", timing__integrator="semi_implicit_euler")), "proposed"
+    )
     assert np.max(np.abs(rk.channel("x") - eu.channel("x"))) < 0.01
     assert not np.array_equal(rk.log, eu.log)
 
@@ -137,12 +153,20 @@ def _brake_law(p, z, inp, dt, out):  # noqa: ANN001
 def test_user_controller_plugs_in() -> None:
     if "brake_test" not in CONTROLLER_TYPES:
         register_controller(
-            "brake_test", _BrakeConfig,
-            lambda name, c: DynamicController(name, "brake_test", _brake_law, np.array([c.gain]),
-                                              np.zeros(1), ("calls",)),
-        )  # fmt: skip
-    w = world_from(scenario_dict("paper-short", timing__duration=2.0, timing__steady_after=0.0,
-                                 controllers={"mine": {"type": "brake_test", "gain": 4.0}}))  # fmt: skip
+            "brake_test",
+            _BrakeConfig,
+            lambda name, c: DynamicController(
+                name, "brake_test", _brake_law, np.array([c.gain]), np.zeros(1), ("calls",)
+            ),
+        )
+    w = world_from(
+        scenario_dict(
+            "paper-short",
+            timing__duration=2.0,
+            timing__steady_after=0.0,
+            controllers={"mine": {"type": "brake_test", "gain": 4.0}},
+        )
+    )
     res = embedded.run(w, "mine")
     assert res.channel("calls")[0, -1] == res.t.size - 1  # once per control instant before t_k
     assert np.all(np.isfinite(res.log))

@@ -68,10 +68,27 @@ def test_interval_leaves_out_nan_and_has_none_for_one_value() -> None:
 
 
 def _summary(rms: float, gap: float, chat: float = 1.0) -> dict:
-    robots = [{"name": f"robot{i}", "rms_x": rms * (1 + 0.1 * i), "rms_y": rms, "rms_x_steady": rms / 2,
-               "rms_y_steady": rms / 2, "chattering": chat} for i in range(3)]  # fmt: skip
-    pairs = [{"name": f"p{i}", "rms_gap": gap * (1 + i), "rms_gap_steady": gap, "rms_gap_euclid": gap,
-              "rms_gap_euclid_steady": gap} for i in range(2)]  # fmt: skip
+    robots = [
+        {
+            "name": f"robot{i}",
+            "rms_x": rms * (1 + 0.1 * i),
+            "rms_y": rms,
+            "rms_x_steady": rms / 2,
+            "rms_y_steady": rms / 2,
+            "chattering": chat,
+        }
+        for i in range(3)
+    ]
+    pairs = [
+        {
+            "name": f"p{i}",
+            "rms_gap": gap * (1 + i),
+            "rms_gap_steady": gap,
+            "rms_gap_euclid": gap,
+            "rms_gap_euclid_steady": gap,
+        }
+        for i in range(2)
+    ]
     zone = {"robots": [{"n": 10, "rms_x": rms, "rms_y": rms} for _ in range(3)], "pairs": []}
     return {"robots": robots, "pairs": pairs, "zones": {"Q3": zone}, "bumps": {}}
 
@@ -82,8 +99,10 @@ def _outcomes(advantage: float, n: int = 12, seed: int = 0, diverged: tuple[int,
     noise = 0.002 * rng.standard_normal(n)
     ok, bad = {"status": "completed"}, {"status": "diverged"}
     std = [Outcome(_summary(b, b), ok) for b in base]
-    prop = [Outcome(_summary(b + e - advantage, b + e - advantage), bad if i in diverged else ok)
-            for i, (b, e) in enumerate(zip(base, noise, strict=True))]  # fmt: skip
+    prop = [
+        Outcome(_summary(b + e - advantage, b + e - advantage), bad if i in diverged else ok)
+        for i, (b, e) in enumerate(zip(base, noise, strict=True))
+    ]
     return prop, std
 
 
@@ -182,8 +201,12 @@ def test_experiment_with_an_ensemble_writes_intervals_and_opens_with_the_verdict
     assert {c["n"] for c in m["claims"]} <= {0, 4}
     assert set(m["sensitivity"]) == {"standard", "proposed"}
     values = exp.tables["ensemble_values"]
-    row = values[(values["row"] == "robot1") & (values["quantity"] == "x") & (values["window"] == "whole")
-                 & (values["controller"] == "standard")].iloc[0]  # fmt: skip
+    row = values[
+        (values["row"] == "robot1")
+        & (values["quantity"] == "x")
+        & (values["window"] == "whole")
+        & (values["controller"] == "standard")
+    ].iloc[0]
     # recomputed from the four replicas' own summaries
     own = [o.summary["robots"][0]["rms_x"] for o in exp.answer.outcomes["standard"]]
     assert row["mean"] == pytest.approx(np.mean(own), rel=1e-12) and row["n"] == 4
@@ -249,13 +272,23 @@ def test_verdict_summary_groups_the_claims_by_verdict() -> None:
 def test_a_nominal_run_that_completes_where_replicas_diverge_is_called_fragile() -> None:
     from platoonlab.report.verdict import answer_lines
 
-    ens = {"size": 16, "seed": 0, "start_offset": 0.005, "confidence": 0.95, "method": "t",
-           "runs": {"proposed": {"replicas": 16, "diverged": 13, "nominal_diverged": False},
-                    "standard": {"replicas": 16, "diverged": 2, "nominal_diverged": True}}}  # fmt: skip
+    ens = {
+        "size": 16,
+        "seed": 0,
+        "start_offset": 0.005,
+        "confidence": 0.95,
+        "method": "t",
+        "runs": {
+            "proposed": {"replicas": 16, "diverged": 13, "nominal_diverged": False},
+            "standard": {"replicas": 16, "diverged": 2, "nominal_diverged": True},
+        },
+    }
     lines = answer_lines({"ensemble": ens})
     # a single run of laws that are not the paper's pair has no claims, so no word on their CI
     assert answer_lines({"ensemble": {"size": 1}, "claims": []}) == []
     fragile = [ln for ln in lines if ln.startswith("FRAGILE")]
-    assert fragile == ["FRAGILE: proposed's nominal run completed, but 13 of 16 replicas diverged: "
-                       "the single "
-                       "run's completion is not what the scenario does."]  # fmt: skip
+    assert fragile == [
+        "FRAGILE: proposed's nominal run completed, but 13 of 16 replicas diverged: "
+        "the single "
+        "run's completion is not what the scenario does."
+    ]

@@ -29,9 +29,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "platoonlab"
 #: Where each equation lives: (file under src/platoonlab, function).
-HOMES = {"wheel map": {("model/robot.py", "body_wrench")},
-         "friction law": {("model/friction.py", "coulomb_viscous")},
-         "disturbance": {("model/disturbance.py", "disturbance_law")}}  # fmt: skip
+HOMES = {
+    "wheel map": {("model/robot.py", "body_wrench")},
+    "friction law": {("model/friction.py", "coulomb_viscous")},
+    "disturbance": {("model/disturbance.py", "disturbance_law")},
+}
 SIDE = re.compile(r"_(r|l|right|left)\b|\bt(r|l)\b")
 SIGN_CALLS = ("tanh", "sign", "TANH")
 
@@ -118,8 +120,11 @@ def _disturbance_form(node: ast.AST, sines: set[str]) -> bool:
         return False
     f = _factors(inner.right)
     return len(f) == 2 and any(
-        (isinstance(x, ast.Name) and x.id in sines) or (isinstance(x, ast.Constant) and x.value == 0.0)
-        or _calls(x, "sin") for x in f)  # fmt: skip
+        (isinstance(x, ast.Name) and x.id in sines)
+        or (isinstance(x, ast.Constant) and x.value == 0.0)
+        or _calls(x, "sin")
+        for x in f
+    )
 
 
 def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
@@ -144,8 +149,11 @@ def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
 
 def test_each_equation_is_written_once() -> None:
     found = copies(PACKAGE)
-    wrong = [f"the {eq} written in {sorted(found[eq] - home)}: call {sorted(home)} instead"
-             for eq, home in HOMES.items() if found[eq] - home]  # fmt: skip
+    wrong = [
+        f"the {eq} written in {sorted(found[eq] - home)}: call {sorted(home)} instead"
+        for eq, home in HOMES.items()
+        if found[eq] - home
+    ]
     wrong += [f"the {eq} is no longer in {sorted(h)}" for eq, h in HOMES.items() if not h <= found[eq]]
     assert not wrong, "\n".join(wrong)
 

@@ -57,9 +57,13 @@ def test_mcap_has_one_message_per_sample_on_every_topic(exported) -> None:
     samples = _samples(ts)
     assert len(samples) == 6  # 2 controllers x 3 robots, 1001 samples each (10 s at 100 Hz)
     assert counts.pop("/arena") == 1 and schemas["/arena"] == "foxglove.SceneUpdate"
-    leaves = {"pose": "foxglove.PoseInFrame", "reference": "foxglove.PoseInFrame",
-              "transform": "foxglove.FrameTransform", "tracking": "platoonlab.Tracking",
-              "wheels": "platoonlab.Wheels"}  # fmt: skip
+    leaves = {
+        "pose": "foxglove.PoseInFrame",
+        "reference": "foxglove.PoseInFrame",
+        "transform": "foxglove.FrameTransform",
+        "tracking": "platoonlab.Tracking",
+        "wheels": "platoonlab.Wheels",
+    }
     assert set(counts) == {f"/{c}/{r}/{leaf}" for c, r in samples for leaf in leaves}
     for (c, r), df in samples.items():
         for leaf, schema in leaves.items():
@@ -96,9 +100,13 @@ def test_rosbag2_has_one_message_per_sample_on_every_topic(exported) -> None:
     base, ts = exported
     store = get_typestore(Stores.ROS2_HUMBLE)
     samples = _samples(ts)
-    types = {"odom": "nav_msgs/msg/Odometry", "cmd_vel": "geometry_msgs/msg/Twist",
-             "reference": "geometry_msgs/msg/PoseStamped", "joint_states": "sensor_msgs/msg/JointState",
-             "tracking_error": "std_msgs/msg/Float64MultiArray"}  # fmt: skip
+    types = {
+        "odom": "nav_msgs/msg/Odometry",
+        "cmd_vel": "geometry_msgs/msg/Twist",
+        "reference": "geometry_msgs/msg/PoseStamped",
+        "joint_states": "sensor_msgs/msg/JointState",
+        "tracking_error": "std_msgs/msg/Float64MultiArray",
+    }
     with Reader(base / "bag") as reader:
         conns = {c.topic: c for c in reader.connections}
         assert set(conns) == {"/tf"} | {f"/{c}/{r}/{leaf}" for c, r in samples for leaf in types}

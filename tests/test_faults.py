@@ -25,8 +25,9 @@ KILLS = 2
 
 
 def _kill_after(args: list[str], delay: float, cwd: Path) -> int | None:
-    proc = subprocess.Popen([*CLI, *args], cwd=cwd, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env=ENV)
+    proc = subprocess.Popen(
+        [*CLI, *args], cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV
+    )
     try:
         proc.wait(timeout=delay)
         return proc.returncode  # finished before the kill
@@ -39,9 +40,11 @@ def _kill_after(args: list[str], delay: float, cwd: Path) -> int | None:
 def _commands(root: Path) -> dict[str, list[str]]:
     f = write_toml(root / "s.toml", tiny_scenario(duration=2.0, steady_after=1.0))
     sw = root / "sw.toml"
-    sw.write_text('base = "paper-short"\ncontrollers = ["proposed"]\nbatch_size = 1\n'
-                  '[fixed]\n"timing.duration" = 0.5\n"timing.steady_after" = 0.1\n'
-                  '[factors."platoon.gap"]\nvalues = [1.0, 1.1, 1.2, 1.3]\n')  # fmt: skip
+    sw.write_text(
+        'base = "paper-short"\ncontrollers = ["proposed"]\nbatch_size = 1\n'
+        '[fixed]\n"timing.duration" = 0.5\n"timing.steady_after" = 0.1\n'
+        '[factors."platoon.gap"]\nvalues = [1.0, 1.1, 1.2, 1.3]\n'
+    )
     return {
         "run": ["run", str(f), "--out", "OUT"],
         "paper": ["paper", "--out", "OUT", "--no-figures"],
@@ -74,15 +77,35 @@ def test_sigkill_leaves_nothing_or_a_complete_folder(tmp_path: Path, kind: str) 
             assert _complete(kind, out), f"{kind} killed after {delay:.2f} s left a partial {out}"
     if kind == "sweep":  # a killed sweep resumes to the full result
         for out, _ in outs:
-            done = subprocess.run([*CLI, *[a.replace("OUT", str(out)) for a in args]], cwd=tmp_path,
-                                  capture_output=True, text=True, timeout=300, env=ENV)  # fmt: skip
+            done = subprocess.run(
+                [*CLI, *[a.replace("OUT", str(out)) for a in args]],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+                timeout=300,
+                env=ENV,
+            )
             assert done.returncode == 0, done.stderr
             assert len(load_results(out)) == 4
     # The next run into the same parent removes every scratch folder the kills left.
-    nxt = subprocess.run([*CLI, "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "next"),
-                          "--no-figures", "-c", "proposed"], capture_output=True, text=True, timeout=300,
-                         env=ENV)  # fmt: skip
+    nxt = subprocess.run(
+        [
+            *CLI,
+            "run",
+            str(tmp_path / "s.toml"),
+            "--out",
+            str(tmp_path / "next"),
+            "--no-figures",
+            "-c",
+            "proposed",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=ENV,
+    )
     assert nxt.returncode == 0, nxt.stderr
-    stray = [p.name for p in tmp_path.iterdir()
-             if ".tmp-" in p.name or ".old-" in p.name or p.suffix == ".lock"]  # fmt: skip
+    stray = [
+        p.name for p in tmp_path.iterdir() if ".tmp-" in p.name or ".old-" in p.name or p.suffix == ".lock"
+    ]
     assert not stray, stray

@@ -89,11 +89,19 @@ def test_a_controller_has_one_colour_in_every_figure_and_run(world, runs):
             seen[name].append(_titled(plots.wheel_torques_figure(res), f"wheel τ_r, {name}"))
             zones = plots.zone_rms_figure(res)
             bars = [c for ax in zones.axes for c in ax.containers if c.get_label() == name]
-            seen[name].append({tuple(round(v, 6) for v in to_rgb(b.patches[0].get_facecolor()))
-                               for b in bars})  # fmt: skip
+            seen[name].append(
+                {tuple(round(v, 6) for v in to_rgb(b.patches[0].get_facecolor())) for b in bars}
+            )
     for name in seen:
-        seen[name].append({_rgb(ln) for ax in traj.axes if f", {name}:" in ax.get_title()
-                           for ln in ax.lines if ln.get_label().endswith("embedded")})  # fmt: skip
+        seen[name].append(
+            {
+                _rgb(ln)
+                for ax in traj.axes
+                if f", {name}:" in ax.get_title()
+                for ln in ax.lines
+                if ln.get_label().endswith("embedded")
+            }
+        )
     for name, sets in seen.items():
         assert len(sets[0]) == 1 and all(s == sets[0] for s in sets), (name, sets)
     assert seen["standard"][0] != seen["proposed"][0]
@@ -103,8 +111,13 @@ def test_a_controller_has_one_colour_in_every_figure_and_run(world, runs):
     for name, sets in seen.items():
         assert sets[0] == {tuple(round(v, 6) for v in controller_colour(name))}
         light = tuple(round(v, 6) for v in engine_colour(name, "mujoco"))
-        assert {_rgb(ln) for ax in traj.axes if f", {name}:" in ax.get_title()
-                for ln in ax.lines if ln.get_label().endswith("mujoco")} == {light}  # fmt: skip
+        assert {
+            _rgb(ln)
+            for ax in traj.axes
+            if f", {name}:" in ax.get_title()
+            for ln in ax.lines
+            if ln.get_label().endswith("mujoco")
+        } == {light}
     assert controller_colour("standard") != controller_colour("proposed")
 
 
@@ -123,8 +136,14 @@ def test_sweep_distributions_colour_each_controller_as_the_run_figures_do():
     from platoonlab.report.palette import controller_colour
     from platoonlab.sweep.figures import distributions
 
-    df = pd.DataFrame({"controller": ["super_twisting"] * 4 + ["standard"] * 4, "status": ["ok"] * 8,
-                       "mean_rms_pos": np.linspace(0.1, 0.2, 8), "mean_rms_gap": np.linspace(0.05, 0.1, 8)})
+    df = pd.DataFrame(
+        {
+            "controller": ["super_twisting"] * 4 + ["standard"] * 4,
+            "status": ["ok"] * 8,
+            "mean_rms_pos": np.linspace(0.1, 0.2, 8),
+            "mean_rms_gap": np.linspace(0.05, 0.1, 8),
+        }
+    )
     hist = distributions(df).axes[0].containers
     got = [tuple(round(v, 6) for v in to_rgb(c.patches[0].get_facecolor())) for c in hist]
     assert got == [tuple(round(v, 6) for v in controller_colour(c)) for c in ("super_twisting", "standard")]
@@ -159,7 +178,8 @@ def test_time_headway_gap_error_figure_and_parquet_match_table_ii(tmp_path):
         assert rms == pytest.approx(pairs[k]["rms_gap"], rel=1e-9, abs=1e-12)
         straight = next(ln for ln in ax.lines if ln.get_label() == "proposed, straight line")
         assert float(np.sqrt(np.mean(np.asarray(straight.get_ydata()) ** 2))) == pytest.approx(
-            pairs[k]["rms_gap_euclid"], rel=1e-9, abs=1e-12)
+            pairs[k]["rms_gap_euclid"], rel=1e-9, abs=1e-12
+        )
     df = pd.read_parquet(write_timeseries(res, world, tmp_path / "ts.parquet"))
     for k, pair in enumerate(pairs):
         col = df.loc[df["robot"] == world.names[k + 1], "gap_error"].to_numpy()
@@ -175,9 +195,11 @@ def test_ratio_fraction_and_chattering_headings_carry_their_own_units(run_dir):
     from platoonlab.report.html import report_sections
 
     metrics = json.loads((run_dir / "metrics.json").read_text())
-    tbl = {"table1_tracking": tables.table1(metrics, with_paper=True),
-           "table2_gap": tables.table2(metrics, with_paper=True),
-           "sliding": tables.sliding_table(metrics)}  # fmt: skip
+    tbl = {
+        "table1_tracking": tables.table1(metrics, with_paper=True),
+        "table2_gap": tables.table2(metrics, with_paper=True),
+        "sliding": tables.sliding_table(metrics),
+    }
     tsec = report_sections(metrics, tbl, {}, "")[0]
     blocks = {t.title: t for t in tsec.tables}
     for (key, df), t in zip(tbl.items(), tsec.tables, strict=True):
@@ -217,8 +239,12 @@ def test_bounds_figures_draw_what_they_promise_in_the_controller_colour(checks):
         for ax in fig.axes:
             if not ax.get_visible():
                 continue
-            stars = [ln for ln in ax.lines if ln.get_label() == "a-priori K*" or
-                     (ln.get_linestyle() == "--" and not ln.get_label().startswith("K̂"))]  # fmt: skip
+            stars = [
+                ln
+                for ln in ax.lines
+                if ln.get_label() == "a-priori K*"
+                or (ln.get_linestyle() == "--" and not ln.get_label().startswith("K̂"))
+            ]
             promised = "K*" in ax.get_title() and "no a-priori K*" not in ax.get_title()
             assert promised == bool(stars), (cc.controller, ax.get_title())
             lo, hi = ax.get_ylim()
@@ -255,8 +281,12 @@ def test_check_bounds_out_writes_there_and_leaves_the_run_folder_alone(run_dir, 
 
 @pytest.mark.parametrize("case", ["file", "under-file", "foreign", "run"])
 def test_check_bounds_bad_out_is_one_line_exit_2_and_deletes_nothing(case, run_dir, tmp_path, capsys):
-    target = {"file": tmp_path / "a-file", "under-file": tmp_path / "a-file" / "sub",
-              "foreign": tmp_path / "mine", "run": run_dir}[case]  # fmt: skip
+    target = {
+        "file": tmp_path / "a-file",
+        "under-file": tmp_path / "a-file" / "sub",
+        "foreign": tmp_path / "mine",
+        "run": run_dir,
+    }[case]
     if case in ("file", "under-file"):
         (tmp_path / "a-file").write_text("keep")
     if case == "foreign":
@@ -284,8 +314,10 @@ def test_compare_zoom_panel_is_narrower_than_the_arena_panel(world, runs, shape)
 
     w = world
     if shape == "tall":  # an arena much taller than wide
-        w = dataclasses.replace(world, path=from_waypoints(np.array([[0, 0], [0, 30.0], [2, 30.0], [2, 0]]),
-                                                           closed=True, spacing=0.05))  # fmt: skip
+        w = dataclasses.replace(
+            world,
+            path=from_waypoints(np.array([[0, 0], [0, 30.0], [2, 30.0], [2, 0]]), closed=True, spacing=0.05),
+        )
     both = {(e, c): r for c, r in runs.items() for e in ("embedded", "mujoco")}
     fig = compare.trajectories_figure(w, both, list(runs))
     fig.canvas.draw()

@@ -33,11 +33,14 @@ def test_tune_force_names_the_option_tune_has() -> None:
 def test_scheme_notes_survive_a_string_stability_without_growth() -> None:
     world = compile_scenario(builtin("paper-short"))
     ss = {"worst_l2_gain": 1.2, "worst_follower": "robot3", "growth": None, "verdict": "string unstable"}
-    exp = SimpleNamespace(world=world, metrics={"string_stability": {"standard": ss},
-                                                "runs": {"standard": {"status": "diverged"}}})  # fmt: skip
+    exp = SimpleNamespace(
+        world=world,
+        metrics={"string_stability": {"standard": ss}, "runs": {"standard": {"status": "diverged"}}},
+    )
     notes = _scheme_notes(exp)  # type: ignore[arg-type]
-    assert notes[-1] == ("standard: string unstable (worst l2 gain 1.200 at robot3, last/first pair RMS"
-                         " gap —, diverged)")  # fmt: skip
+    assert notes[-1] == (
+        "standard: string unstable (worst l2 gain 1.200 at robot3, last/first pair RMS gap —, diverged)"
+    )
 
 
 def test_examples_cite_only_what_users_have() -> None:
@@ -62,7 +65,7 @@ def test_readme_names_every_built_in() -> None:
     from platoonlab.scenario.builtins import BUILTINS
 
     text = (ROOT / "README.md").read_text()
-    section = text[text.index("### Built-in scenarios"):]
+    section = text[text.index("### Built-in scenarios") :]
     section = section[: section.index("\n### ", 5)]
     missing = [name for name in BUILTINS if f"`{name}`" not in section]
     assert not missing, f"README's built-in list lacks {missing}"

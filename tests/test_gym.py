@@ -107,8 +107,9 @@ def test_info_has_the_errors_and_the_divergence_record() -> None:
     st, ob = env.core.sb.batch.state, env.core.sb.obs[0, 2]
     assert info["tracking_error"] == pytest.approx(np.hypot(ob[8] - st.x[2, 0], ob[9] - st.y[2, 0]))
     # A tight tracking limit and full reverse torque: robot3 diverges, the record says how.
-    tight = scenario_dict("paper-short", limits={"max_speed": 20.0, "max_yaw_rate": 100.0,
-                                                 "max_tracking_error": 1.0})  # fmt: skip
+    tight = scenario_dict(
+        "paper-short", limits={"max_speed": 20.0, "max_yaw_rate": 100.0, "max_tracking_error": 1.0}
+    )
     env = pg.PlatoonEnv(tight, robot=2)
     _, n, term, info = _episode(env, lambda o: np.array([-1.0, -1.0], np.float32))
     assert term and n < 1000

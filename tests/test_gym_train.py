@@ -38,5 +38,7 @@ def test_trained_residual_policy_beats_the_standard_asmc() -> None:
         base, done = base + r, term or trunc
     assert out.baseline_return == pytest.approx(base, rel=1e-9)
     assert out.trained_return > out.baseline_return + 5.0, (out.trained_return, out.baseline_return)
-    print(f"trained {out.trained_return:.3f} vs standard ASMC {out.baseline_return:.3f}, "
-          f"{out.episodes} episodes, {wall:.1f} s")  # fmt: skip
+    print(
+        f"trained {out.trained_return:.3f} vs standard ASMC {out.baseline_return:.3f}, "
+        f"{out.episodes} episodes, {wall:.1f} s"
+    )

@@ -17,8 +17,14 @@ from platoonlab.scenario import builtin, validate
 from platoonlab.validation import MAX_ERRORS, NAME_MAX
 
 
-def bad_run(tmp_path: Path, capsys: Any, data: dict[str, Any] | None = None, *,
-            text: bytes | None = None, extra: list[str] | None = None) -> str:  # fmt: skip
+def bad_run(
+    tmp_path: Path,
+    capsys: Any,
+    data: dict[str, Any] | None = None,
+    *,
+    text: bytes | None = None,
+    extra: list[str] | None = None,
+) -> str:
     """Run a broken scenario: exit 2, one line naming the problem, nothing written."""
     f = tmp_path / "s.toml"
     if text is not None:
@@ -58,8 +64,11 @@ def test_nesting_on_the_limit_reaches_the_schema(tmp_path: Path) -> None:
     [
         ("controllers", ["pid"], "controllers: must be a table"),
         ("controllers.proposed", [1, 2], "controllers.proposed: must be a table with a 'type' key"),
-        ("controllers.proposed.type", ["proposed_asmc"],
-         "controllers.proposed.type: unknown ['proposed_asmc']"),
+        (
+            "controllers.proposed.type",
+            ["proposed_asmc"],
+            "controllers.proposed.type: unknown ['proposed_asmc']",
+        ),
         ("controllers.proposed.type", {"a": 1}, "controllers.proposed.type: unknown {'a': 1}"),
         ("timing", [1, 2], "timing: Input should be a valid dictionary"),
         ("platoon.names", {"a": "b"}, "platoon.names: Input should be a valid list"),
@@ -73,8 +82,9 @@ def test_nesting_on_the_limit_reaches_the_schema(tmp_path: Path) -> None:
         ("arena.zones", "Q1", "arena.zones: Input should be a valid list"),
     ],
 )
-def test_wrong_types_and_numbers_that_do_not_fit(tmp_path: Path, capsys: Any, where: str, value: Any,
-                                                  expected: str) -> None:  # fmt: skip
+def test_wrong_types_and_numbers_that_do_not_fit(
+    tmp_path: Path, capsys: Any, where: str, value: Any, expected: str
+) -> None:
     data = tiny_scenario()
     *parents, leaf = where.split(".")
     node = data
@@ -98,8 +108,21 @@ def test_many_errors_are_cut_to_a_few(tmp_path: Path, capsys: Any) -> None:
 
 
 @pytest.mark.parametrize(
-    "name", ["../../escaped", "/etc/passwd", "a/b", "[red]x[/red]", "x" * (NAME_MAX + 1), "", ".",
-             "..", "-rf", "a b", "tab\tname", "semi;colon"],
+    "name",
+    [
+        "../../escaped",
+        "/etc/passwd",
+        "a/b",
+        "[red]x[/red]",
+        "x" * (NAME_MAX + 1),
+        "",
+        ".",
+        "..",
+        "-rf",
+        "a b",
+        "tab\tname",
+        "semi;colon",
+    ],
 )
 def test_names_that_cannot_be_file_names(tmp_path: Path, capsys: Any, name: str) -> None:
     for field in ("robot", "zone", "controller"):
@@ -219,8 +242,9 @@ def test_sweep_grid_and_batch_bounds(tmp_path: Path, capsys: Any) -> None:
     assert rc == 2 and "factors: the grid has 1e+12 variants, over the limit of 200000" in err, err
     rc, _, err = invoke(["--max-runs", "2", "sweep", f, "--serial", "--out", tmp_path / "o"], capsys)
     assert rc == 2 and "over the limit of 2;" in err
-    f.write_text('base = "paper-short"\nbatch_size = 100000\ntimeseries = true\n'
-                 '[fixed]\n"timing.duration" = 5000.0\n')  # fmt: skip
+    f.write_text(
+        'base = "paper-short"\nbatch_size = 100000\ntimeseries = true\n[fixed]\n"timing.duration" = 5000.0\n'
+    )
     rc, _, err = invoke(["sweep", f, "--serial", "--out", tmp_path / "o"], capsys)
     assert rc == 2 and "batch_size: a batch of 100000 worlds of 3 robots with time series" in err, err
     assert not (tmp_path / "o").exists()
@@ -229,8 +253,9 @@ def test_sweep_grid_and_batch_bounds(tmp_path: Path, capsys: Any) -> None:
 # ---------------------------------------------------------------- built-in names
 
 
-def test_a_folder_never_shadows_a_builtin(tmp_path: Path, capsys: Any,
-                                          monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_a_folder_never_shadows_a_builtin(
+    tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     args = ["run", "paper-short", "--out", "paper-short", "--no-figures", "-c", "proposed"]
     rc, _, err = invoke(args, capsys)
@@ -240,8 +265,9 @@ def test_a_folder_never_shadows_a_builtin(tmp_path: Path, capsys: Any,
     assert "note: scenario 'paper-short': using the built-in; ./paper-short is a folder" in err
 
 
-def test_a_file_of_a_builtin_name_is_taken_with_a_note(tmp_path: Path, capsys: Any,
-                                                       monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_a_file_of_a_builtin_name_is_taken_with_a_note(
+    tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     data = tiny_scenario()
     data["name"] = "from-file"
@@ -255,8 +281,10 @@ def test_a_file_of_a_builtin_name_is_taken_with_a_note(tmp_path: Path, capsys: A
 def test_a_sweep_base_is_not_shadowed_by_a_folder(tmp_path: Path, capsys: Any) -> None:
     (tmp_path / "paper-short").mkdir()
     f = tmp_path / "sw.toml"
-    f.write_text('base = "paper-short"\ncontrollers = ["proposed"]\n'
-                 '[fixed]\n"timing.duration" = 0.05\n"timing.steady_after" = 0.02\n')  # fmt: skip
+    f.write_text(
+        'base = "paper-short"\ncontrollers = ["proposed"]\n'
+        '[fixed]\n"timing.duration" = 0.05\n"timing.steady_after" = 0.02\n'
+    )
     rc, _, err = invoke(["sweep", f, "--serial", "--out", tmp_path / "o"], capsys)
     assert rc == 0, err
     assert "base 'paper-short': using the built-in" in err

@@ -27,8 +27,15 @@ PACKAGE = ROOT / "src" / "platoonlab"
 #: module belongs to the longest prefix listed (``platoonlab.engine.jit``, the numba options
 #: every compiling module shares, sits below the model that compiles with it).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("platoonlab", "platoonlab.validation", "platoonlab.errors", "platoonlab.columns", "platoonlab.io",
-     "platoonlab.input_files", "platoonlab.engine.jit"),
+    (
+        "platoonlab",
+        "platoonlab.validation",
+        "platoonlab.errors",
+        "platoonlab.columns",
+        "platoonlab.io",
+        "platoonlab.input_files",
+        "platoonlab.engine.jit",
+    ),
     ("platoonlab.model",),
     ("platoonlab.platoon",),
     ("platoonlab.control",),
@@ -44,7 +51,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("platoonlab.findings",),
     ("platoonlab.api",),
     ("platoonlab.cli", "platoonlab.gym"),
-)  # fmt: skip
+)
 #: The imports that still climb a layer: (importing module, imported module) -> why.
 UPWARD: dict[tuple[str, str], str] = {
     ("platoonlab", "platoonlab.control.base"): "lazy re-export of ControllerPlugin on first access",
@@ -162,10 +169,13 @@ def test_the_layer_check_finds_what_it_looks_for(tmp_path: Path) -> None:
     (pkg / "model" / "b.py").write_text("def f():\n    from ..analysis import plant\n")
     (pkg / "analysis" / "c.py").write_text("from platoonlab.model.b import f\nfrom . import plant\n")
     layers = (("platoonlab",), ("platoonlab.model",), ("platoonlab.analysis",))
-    assert upward_imports(pkg, layers) == {("platoonlab.model.b", "platoonlab.analysis.plant"):
-                                           "platoonlab/model/b.py:2"}  # fmt: skip
+    assert upward_imports(pkg, layers) == {
+        ("platoonlab.model.b", "platoonlab.analysis.plant"): "platoonlab/model/b.py:2"
+    }
     assert list(imported_modules(pkg / "analysis" / "c.py", pkg)) == [
-        (1, "platoonlab.model.b"), (2, "platoonlab.analysis.plant")]  # fmt: skip
+        (1, "platoonlab.model.b"),
+        (2, "platoonlab.analysis.plant"),
+    ]
 
 
 def test_no_module_over_the_limit() -> None:
@@ -175,8 +185,12 @@ def test_no_module_over_the_limit() -> None:
 
 
 def test_no_history_in_code() -> None:
-    files = [f for d in ("src", "tests", "scripts") for f in sorted((ROOT / d).rglob("*"))
-             if f.is_file() and f.suffix in (".py", ".sh", ".toml", ".js")]  # fmt: skip
+    files = [
+        f
+        for d in ("src", "tests", "scripts")
+        for f in sorted((ROOT / d).rglob("*"))
+        if f.is_file() and f.suffix in (".py", ".sh", ".toml", ".js")
+    ]
     assert len(files) > 100
     found = history_lines(files)
     assert not found, "\n".join(found)

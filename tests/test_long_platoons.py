@@ -18,8 +18,20 @@ from platoonlab.scenario import builtin
 from platoonlab.scenario.builtins import BUILTINS
 from platoonlab.scenario.compile import compile_scenario
 
-FEATURE_BUILTINS = ["slope", "payload-start", "payload-pickup", "tyre-wear", "wet-patch", "stribeck", "lugre",
-          "noisy-sensing", "lossy-comms", "rough-road", "platoon-10", "long-platoon"]  # fmt: skip
+FEATURE_BUILTINS = [
+    "slope",
+    "payload-start",
+    "payload-pickup",
+    "tyre-wear",
+    "wet-patch",
+    "stribeck",
+    "lugre",
+    "noisy-sensing",
+    "lossy-comms",
+    "rough-road",
+    "platoon-10",
+    "long-platoon",
+]
 
 
 def test_fifty_robot_platoon_runs_and_its_report_comes_from_the_run() -> None:
@@ -45,8 +57,10 @@ def test_fifty_robot_platoon_runs_and_its_report_comes_from_the_run() -> None:
 
 
 def test_string_stability_of_a_hand_made_summary() -> None:
-    pairs = [{"name": f"r{i}-r{i + 1}", "rms_gap": g, "rms_gap_steady": g / 2, "max_gap": 3 * g}
-             for i, g in enumerate([0.1, 0.05, 0.08])]  # fmt: skip
+    pairs = [
+        {"name": f"r{i}-r{i + 1}", "rms_gap": g, "rms_gap_steady": g / 2, "max_gap": 3 * g}
+        for i, g in enumerate([0.1, 0.05, 0.08])
+    ]
     ss = string_stability({"pairs": pairs})
     assert [f["ratio"] for f in ss["followers"]] == pytest.approx([0.5, 1.6])
     assert ss["worst_ratio"] == pytest.approx(1.6) and ss["worst_follower"] == "r3"
@@ -69,8 +83,9 @@ def test_feature_builtins_listed_and_compile() -> None:
 
 
 def test_pipeline_adds_string_stability_and_its_figure(tmp_path) -> None:
-    world = world_from(scenario_dict("platoon-10", timing__duration=2.0, timing__steady_after=0.5,
-                                     platoon__n_robots=4))  # fmt: skip
+    world = world_from(
+        scenario_dict("platoon-10", timing__duration=2.0, timing__steady_after=0.5, platoon__n_robots=4)
+    )
     exp = run_experiment(world)
     ss = exp.metrics["string_stability"]
     assert set(ss) == {"standard", "proposed"}
@@ -79,6 +94,9 @@ def test_pipeline_adds_string_stability_and_its_figure(tmp_path) -> None:
     assert len(fig.axes[0].lines) == 2
     out = write_outputs(exp, tmp_path / "out")
     assert (out / "figures" / "string_stability.png").stat().st_size > 1000
-    two = run_experiment(world_from(scenario_dict("paper-short", timing__duration=1.0,
-                                                  timing__steady_after=0.5, platoon__n_robots=2)))
+    two = run_experiment(
+        world_from(
+            scenario_dict("paper-short", timing__duration=1.0, timing__steady_after=0.5, platoon__n_robots=2)
+        )
+    )
     assert "string_stability" not in two.metrics

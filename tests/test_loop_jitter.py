@@ -39,8 +39,9 @@ def test_jitter_zero_or_absent_changes_no_bit() -> None:
     # with the loop bundle built for another feature, jitter 0 takes the same path as no table
     # (the delay's own checks are tests/test_loop_timing.py's)
     delayed = embedded.run(world_from(_paper(actuation={"delay": 1})), "proposed")
-    assert np.array_equal(embedded.run(world_from(_paper(actuation={"delay": 1, "jitter": 0.0})),
-                                       "proposed").log, delayed.log)  # fmt: skip
+    assert np.array_equal(
+        embedded.run(world_from(_paper(actuation={"delay": 1, "jitter": 0.0})), "proposed").log, delayed.log
+    )
 
 
 @pytest.mark.parametrize("plant", [{}, {"arena__friction_model": "stribeck"}], ids=["block", "point"])
@@ -73,8 +74,11 @@ def test_torques_switch_at_t_k_plus_j_dt_exactly(plant: dict) -> None:
 def test_constant_command_from_rest_is_a_start_late_by_j0_steps() -> None:
     """A robot at rest under a constant command travels, at t_k, what it travels in t_k − j_0·dt."""
     late = embedded.run(straight_world(duration=0.3, actuation={"jitter": JITTER, "seed": 11}), "open")
-    lp = pack([late_world := straight_world(duration=0.3, actuation={"jitter": JITTER, "seed": 11})],
-              [late_world.controller("open")], log=False)[0].loop  # fmt: skip
+    lp = pack(
+        [late_world := straight_world(duration=0.3, actuation={"jitter": JITTER, "seed": 11})],
+        [late_world.controller("open")],
+        log=False,
+    )[0].loop
     j0 = jitter_steps(lp.jitter_seed[0], 9, 0, 0)
     assert j0 > 0
     fine = embedded.run(straight_world(duration=0.3, timing__control_period=0.001), "open")

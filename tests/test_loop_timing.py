@@ -19,8 +19,9 @@ def _stepped(world, controller: str) -> dict[str, np.ndarray]:
     """Step a world period by period: the true state, what the law saw, output and applied torques."""
     eb = embedded.EmbeddedBatch([world], [world.controller(controller)], log=True)
     b = eb.batch
-    rows: dict[str, list] = {k: [] for k in ("x", "y", "theta", "v", "xm", "ym", "thm", "vm", "F", "tau",
-                                             "tq_r", "tq_l")}  # fmt: skip
+    rows: dict[str, list] = {
+        k: [] for k in ("x", "y", "theta", "v", "xm", "ym", "thm", "vm", "F", "tau", "tq_r", "tq_l")
+    }
     while not eb.done:
         st = b.state
         for key, arr in (("x", st.x), ("y", st.y), ("theta", st.theta), ("v", st.v)):
@@ -58,8 +59,9 @@ def test_actuator_delay_shifts_the_commanded_torques_by_d_periods() -> None:
     for k in range(cmd.shape[0]):
         for r in range(R):
             rob = world.robots[r]
-            cmd[k, r] = wheel_torques(s["F"][k, r], s["tau"][k, r], rob.wheel_radius, rob.half_track,
-                                      rob.torque_limit)  # fmt: skip
+            cmd[k, r] = wheel_torques(
+                s["F"][k, r], s["tau"][k, r], rob.wheel_radius, rob.half_track, rob.torque_limit
+            )
     applied = np.stack([s["tq_r"], s["tq_l"]], axis=-1)
     assert np.all(applied[:D] == 0.0)
     assert np.array_equal(applied[D:], cmd[:-D])
@@ -94,16 +96,18 @@ def test_odometry_without_error_is_the_true_pose_to_integration_accuracy() -> No
 def test_odometry_radius_error_grows_linearly_with_distance(eps: float) -> None:
     """ε_r = ε_l = ε on a straight roll: x̂ − x_0 = (1 + ε)(x̂⁰ − x_0), an error ε·s (§5.5)."""
     exact = _stepped(straight_world(duration=2.0, sensing={"odometry": {}}), "open")
-    world = straight_world(duration=2.0, sensing={"odometry": {"right_radius_error": eps,
-                                                               "left_radius_error": eps}})  # fmt: skip
+    world = straight_world(
+        duration=2.0, sensing={"odometry": {"right_radius_error": eps, "left_radius_error": eps}}
+    )
     s = _stepped(world, "open")
     x0 = s["x"][0, 0]
     dist = s["x"][:, 0] - x0
     assert dist[-1] > 1.0
     # the same plant (open loop): the odometry is the error-free one scaled by 1 + ε
     assert np.array_equal(s["x"], exact["x"])
-    np.testing.assert_allclose(s["xm"][:, 0] - x0, (1 + eps) * (exact["xm"][:, 0] - x0), rtol=1e-12,
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        s["xm"][:, 0] - x0, (1 + eps) * (exact["xm"][:, 0] - x0), rtol=1e-12, atol=1e-12
+    )
     # and the error-free one is the true position to the trapezoid's accuracy
     assert np.abs(exact["xm"][:, 0] - s["x"][:, 0]).max() < 5e-5
     err = s["xm"][:, 0] - s["x"][:, 0]
@@ -114,23 +118,27 @@ def test_odometry_radius_error_grows_linearly_with_distance(eps: float) -> None:
 def test_odometry_radius_mismatch_drifts_the_heading_with_distance() -> None:
     """ε_r = −ε_l = ε straight: θ̂ − θ = 2ε s / (2L(1 + ε_b)) = ε s / (L (1 + ε_b)) (§5.5)."""
     eps, eb = 0.01, 0.05
-    world = straight_world(duration=2.0, sensing={"odometry": {"right_radius_error": eps,
-                                                               "left_radius_error": -eps,
-                                                               "track_error": eb}})  # fmt: skip
+    world = straight_world(
+        duration=2.0,
+        sensing={"odometry": {"right_radius_error": eps, "left_radius_error": -eps, "track_error": eb}},
+    )
     s = _stepped(world, "open")
     dist = s["x"][:, 0] - s["x"][0, 0]
     L = world.robots[0].half_track
     np.testing.assert_allclose(s["thm"][:, 0] - s["theta"][:, 0], eps * dist / (L * (1 + eb)), atol=1e-6)
 
 
-@pytest.mark.parametrize(("table", "field"), [
-    ({"sensing": {"rate": 150.0}}, "sensing.rate"),
-    ({"sensing": {"rate": 0.0}}, "sensing.rate"),
-    ({"sensing": {"odometry": {"track_error": 0.9}}}, "sensing.odometry.track_error"),
-    ({"sensing": {"odometry": {"radius": 0.1}}}, "sensing.odometry.radius"),
-    ({"actuation": {"delay": -1}}, "actuation.delay"),
-    ({"actuation": {"delay": 1.5}}, "actuation.delay"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("table", "field"),
+    [
+        ({"sensing": {"rate": 150.0}}, "sensing.rate"),
+        ({"sensing": {"rate": 0.0}}, "sensing.rate"),
+        ({"sensing": {"odometry": {"track_error": 0.9}}}, "sensing.odometry.track_error"),
+        ({"sensing": {"odometry": {"radius": 0.1}}}, "sensing.odometry.radius"),
+        ({"actuation": {"delay": -1}}, "actuation.delay"),
+        ({"actuation": {"delay": 1.5}}, "actuation.delay"),
+    ],
+)
 def test_bad_values_name_the_field_and_exit_2(table: dict, field: str, tmp_path, capsys) -> None:
     from platoonlab.scenario import to_toml, validate
 
@@ -177,10 +185,13 @@ def test_contact_engine_delay_hold_and_odometry(engine: str, needs: str) -> None
     # the robot starts D periods later and then moves as the undelayed one did
     np.testing.assert_allclose(late.channel("x")[0, D:], plain.channel("x")[0, :-D], atol=2e-4)
     eps = 0.02
-    held = eng.run(straight_world(duration=0.3, sensing={"rate": 25.0,
-                                                         "odometry": {"right_radius_error": eps,
-                                                                      "left_radius_error": eps}}),
-                   "open")  # fmt: skip
+    held = eng.run(
+        straight_world(
+            duration=0.3,
+            sensing={"rate": 25.0, "odometry": {"right_radius_error": eps, "left_radius_error": eps}},
+        ),
+        "open",
+    )
     vm = held.channel("e_v")[0] + held.channel("v_c")[0]
     k = np.arange(vm.shape[0])
     np.testing.assert_allclose(vm, (1 + eps) * held.channel("v")[0][4 * (k // 4)], rtol=1e-9, atol=1e-12)

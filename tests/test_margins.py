@@ -129,8 +129,20 @@ def test_gain_ceiling_projects_every_gain() -> None:
 @pytest.fixture(scope="module")
 def paper_margins(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, object]:
     out = tmp_path_factory.mktemp("m") / "paper"
-    args = ["margins", "paper", "--axis", "platoon.robot.payload:0:1", "--axis", "arena.zones.Q3.mu:0.05:0.6",
-            "--map", "payload,arena.zones.Q3.mu", "--map-points", "4", "--out", str(out)]  # fmt: skip
+    args = [
+        "margins",
+        "paper",
+        "--axis",
+        "platoon.robot.payload:0:1",
+        "--axis",
+        "arena.zones.Q3.mu:0.05:0.6",
+        "--map",
+        "payload,arena.zones.Q3.mu",
+        "--map-points",
+        "4",
+        "--out",
+        str(out),
+    ]
     return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=900), out
 
 
@@ -224,9 +236,17 @@ def test_every_kind_of_axis_runs_a_search() -> None:
     from platoonlab.margins.run import margins_study, prepare
 
     sc, base = load_scenario("paper-short")
-    specs = ["payload:0:0.3", "arena.zones.Q3.c:0.1:2", "timing.control_period:0.005:0.03",
-             "sensing.position:0:0.05", "disturbance.force:0:3", "start_offset:0:1",
-             "controllers.proposed.lambda_v:1:12", "delay", "sensing.rate:10:100"]  # fmt: skip
+    specs = [
+        "payload:0:0.3",
+        "arena.zones.Q3.c:0.1:2",
+        "timing.control_period:0.005:0.03",
+        "sensing.position:0:0.05",
+        "disturbance.force:0:3",
+        "start_offset:0:1",
+        "controllers.proposed.lambda_v:1:12",
+        "delay",
+        "sensing.rate:10:100",
+    ]
     setup = prepare(sc, base, specs, ["proposed"], fixes=False, resolution=0.05, points=4)
     plan = margins_study(setup)
     table = plan.study.table()

@@ -36,8 +36,15 @@ def test_speed_rise_matches_an_independent_ode_solution() -> None:
     F, mu, c, eps = 3.0, 0.1, 0.3, 0.01
     res = embedded.run(straight_world(duration=10.0, force=F, mu=mu, c=c), "open")
     m = PRESETS["paper"].mass
-    sol = solve_ivp(lambda t, v: [(F - mu * m * G * math.tanh(v[0] / eps) - 2 * c * v[0]) / m],
-                    (0, 10), [0.0], t_eval=res.t, rtol=1e-11, atol=1e-12, method="DOP853")  # fmt: skip
+    sol = solve_ivp(
+        lambda t, v: [(F - mu * m * G * math.tanh(v[0] / eps) - 2 * c * v[0]) / m],
+        (0, 10),
+        [0.0],
+        t_eval=res.t,
+        rtol=1e-11,
+        atol=1e-12,
+        method="DOP853",
+    )
     assert np.max(np.abs(res.channel("v")[0] - sol.y[0])) < 1e-7
     v_ss = (F - mu * m * G) / (2 * c)
     k = np.searchsorted(res.t, 2.0)
@@ -60,8 +67,25 @@ def test_robot_straddling_two_zones_gets_the_implied_yaw_torque() -> None:
     bumps = np.zeros((0, 7))
     v = 1.5
     half_mg = 0.5 * p.mass * G
-    out = _deriv(0.0, v, 0.0, 0.0, 0.0, 0.0, 0.0, p.mass, p.inertia, p.half_track, half_mg,
-                 0.0, 0.0, zones, surf0, bumps, 0.01)  # fmt: skip
+    out = _deriv(
+        0.0,
+        v,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        p.mass,
+        p.inertia,
+        p.half_track,
+        half_mg,
+        0.0,
+        0.0,
+        zones,
+        surf0,
+        bumps,
+        0.01,
+    )
     tanh = math.tanh(v / 0.01)
     f_r = 0.13 * half_mg * tanh + 0.39 * v
     f_l = 0.10 * half_mg * tanh + 0.30 * v
@@ -106,7 +130,24 @@ def test_uphill_costs_m_g_sin_beta() -> None:
     bumps[0, 2:4] = [0.0, 1.0]
     gx, gy = bump_gradient(0.0, 0.0, bumps)
     tan_b = abs(gx)
-    out = _deriv(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, p.mass, p.inertia, p.half_track, half_mg,
-                 0.0, 0.0, np.zeros((0, 6)), np.array([0.0, 0.0]), bumps, 0.01)  # fmt: skip
+    out = _deriv(
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        p.mass,
+        p.inertia,
+        p.half_track,
+        half_mg,
+        0.0,
+        0.0,
+        np.zeros((0, 6)),
+        np.array([0.0, 0.0]),
+        bumps,
+        0.01,
+    )
     sin_b = tan_b / math.sqrt(1 + tan_b**2)
     assert abs(out[3]) == pytest.approx(G * sin_b, rel=1e-12)

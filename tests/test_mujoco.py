@@ -243,15 +243,14 @@ def test_constant_disturbance_force_lowers_the_open_loop_speed_by_d_over_2c():
     # No Coulomb drag on contact physics: steady v = (F - d) / (2c) with the viscous c·R² damping.
     def steady_speed(d: float) -> float:
         w = _world(
-            path={"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False,
-                  "spacing": 0.05},
+            path={"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False, "spacing": 0.05},
             platoon={"n_robots": 1, "start_s": 2.0},
             arena={"zones": [], "bumps": []},
             timing={"duration": 20.0},
             disturbance={"force": d},
             limits={"max_tracking_error": 1e6},
             controllers={"open": {"type": "constant", "force": 0.6}},
-        )  # fmt: skip
+        )
         return float(run(w, "open").channel("v")[0, -1])
 
     free, pushed = steady_speed(0.0), steady_speed(0.3)
@@ -262,14 +261,13 @@ def test_constant_disturbance_force_lowers_the_open_loop_speed_by_d_over_2c():
 
 def _open_loop(**changes):
     base = {
-        "path": {"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False,
-                 "spacing": 0.05},
+        "path": {"kind": "points", "points": [[-5.0, 0.0], [60.0, 0.0]], "closed": False, "spacing": 0.05},
         "platoon": {"n_robots": 1, "start_s": 2.0},
         "arena": {"zones": [], "bumps": []},
         "timing": {"duration": 20.0},
         "limits": {"max_tracking_error": 1e6},
         "controllers": {"open": {"type": "constant", "force": 0.6}},
-    }  # fmt: skip
+    }
     for key, value in changes.items():
         base[key] = {**base.get(key, {}), **value} if isinstance(value, dict) else value
     return _world(**base)
@@ -289,8 +287,11 @@ def test_payload_event_changes_the_chassis_mass_on_mujoco():
 
 def test_seeded_sensing_noise_on_mujoco_is_reproducible():
     w = _straight_world(duration=6.0)
-    noisy = compile_scenario(validate({**w.scenario.model_dump(mode="json"),
-                                       "sensing": {"position": 0.01, "speed": 0.02, "seed": 3}}))  # fmt: skip
+    noisy = compile_scenario(
+        validate(
+            {**w.scenario.model_dump(mode="json"), "sensing": {"position": 0.01, "speed": 0.02, "seed": 3}}
+        )
+    )
     a, b = run(noisy, "proposed"), run(noisy, "proposed")
     clean = run(w, "proposed")
     assert np.array_equal(a.log, b.log)
@@ -301,7 +302,9 @@ def test_lossy_channel_on_mujoco_changes_only_the_followers():
     base = _straight_world(duration=6.0).scenario.model_dump(mode="json")
     base["platoon"].update(n_robots=2, start_s=3.0, reference="predecessor_position")
     clean = run(compile_scenario(validate(base)), "proposed")
-    lossy = run(compile_scenario(validate({**base, "communication": {"delay": 5, "loss": 0.3,
-                                                                      "seed": 2}})), "proposed")  # fmt: skip
+    lossy = run(
+        compile_scenario(validate({**base, "communication": {"delay": 5, "loss": 0.3, "seed": 2}})),
+        "proposed",
+    )
     assert np.array_equal(clean.channel("x")[0], lossy.channel("x")[0])  # the leader has no channel
     assert not np.array_equal(clean.channel("s_ref")[1], lossy.channel("s_ref")[1])

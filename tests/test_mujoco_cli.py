@@ -48,12 +48,37 @@ def test_compare_engines_writes_report(short_toml, tmp_path):
 def test_render_gif_matplotlib_and_mujoco(short_toml, tmp_path):
     pytest.importorskip("imageio")
     run_dir = tmp_path / "run"
-    res = CliRunner().invoke(app, ["run", str(short_toml), "--engine", "mujoco", "--no-figures",
-                                   "-c", "proposed", "--out", str(run_dir)])  # fmt: skip
+    res = CliRunner().invoke(
+        app,
+        [
+            "run",
+            str(short_toml),
+            "--engine",
+            "mujoco",
+            "--no-figures",
+            "-c",
+            "proposed",
+            "--out",
+            str(run_dir),
+        ],
+    )
     assert res.exit_code == 0, res.output
     gif = tmp_path / "a.gif"
-    res = CliRunner().invoke(app, ["render", str(run_dir), "--video", str(gif), "--backend", "matplotlib",
-                                   "--fps", "5", "--duration", "1"])  # fmt: skip
+    res = CliRunner().invoke(
+        app,
+        [
+            "render",
+            str(run_dir),
+            "--video",
+            str(gif),
+            "--backend",
+            "matplotlib",
+            "--fps",
+            "5",
+            "--duration",
+            "1",
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert gif.stat().st_size > 0
     from platoonlab.engine.render import RenderBackendError, choose_gl_backend
@@ -63,8 +88,10 @@ def test_render_gif_matplotlib_and_mujoco(short_toml, tmp_path):
     except RenderBackendError:
         pytest.skip("no offscreen OpenGL backend")
     gif2 = tmp_path / "b.gif"
-    res = CliRunner().invoke(app, ["render", str(run_dir), "--video", str(gif2), "--follow", "robot2",
-                                   "--fps", "5", "--duration", "1"])  # fmt: skip
+    res = CliRunner().invoke(
+        app,
+        ["render", str(run_dir), "--video", str(gif2), "--follow", "robot2", "--fps", "5", "--duration", "1"],
+    )
     if res.exit_code != 0 and "offscreen context" in str(res.exception or res.output):
         pytest.skip("offscreen OpenGL context unavailable")
     assert res.exit_code == 0, res.output

@@ -95,8 +95,12 @@ def test_a_second_concurrent_writer_fails_fast(tmp_path: Path, capsys: Any) -> N
     data = tiny_scenario(duration=30.0, steady_after=1.0)
     f = write_toml(tmp_path / "s.toml", data)
     out = tmp_path / "o"
-    first = subprocess.Popen([*CLI, "run", str(f), "--out", str(out), "--no-figures", "-c", "proposed"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    first = subprocess.Popen(
+        [*CLI, "run", str(f), "--out", str(out), "--no-figures", "-c", "proposed"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 120
         while not (tmp_path / ".o.lock").exists():
@@ -126,10 +130,11 @@ def test_the_lock_is_reentrant_in_one_process(tmp_path: Path) -> None:
 def sweep_file(tmp_path: Path, extra: str = "", factors: str = "") -> Path:
     f = tmp_path / "sw.toml"
     f.write_text(
-        'base = "paper-short"\ncontrollers = ["proposed"]\nbatch_size = 1\n' + extra
+        'base = "paper-short"\ncontrollers = ["proposed"]\nbatch_size = 1\n'
+        + extra
         + '[fixed]\n"timing.duration" = 0.05\n"timing.steady_after" = 0.02\n'
         + (factors or '[factors."platoon.gap"]\nvalues = [1.0, 1.1, 1.2]\n')
-    )  # fmt: skip
+    )
     return f
 
 
@@ -184,14 +189,14 @@ def test_tune_with_diverged_trials_exits_3(tmp_path: Path, capsys: Any) -> None:
     data = tiny_scenario()
     data["limits"]["max_tracking_error"] = 1e-9
     f = write_toml(tmp_path / "s.toml", data)
-    rc, _, err = invoke(["tune", f, "--trials", "2", "--batch", "2",
-                         "--study", tmp_path / "study"], capsys)  # fmt: skip
+    rc, _, err = invoke(["tune", f, "--trials", "2", "--batch", "2", "--study", tmp_path / "study"], capsys)
     assert rc == 3 and "2 of 2 trials diverged" in err, err
     assert (tmp_path / "study" / MARKER).is_file() and (tmp_path / "study" / "best.toml").is_file()
 
 
-def test_compare_engines_with_diverged_runs_exits_3(tmp_path: Path, capsys: Any,
-                                                    monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+def test_compare_engines_with_diverged_runs_exits_3(
+    tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
     pytest.importorskip("mujoco")
     from platoonlab.cli import compare_cmds
 

@@ -58,8 +58,15 @@ def _open_table(tab):  # noqa: ANN001, ANN202
     """The same waypoints as an open path (no wrap), half of them."""
     n = tab.x.shape[0] // 2
     x, y = tab.x[:n].copy(), tab.y[:n].copy()
-    return tab._replace(x=x, y=y, heading=tab.heading[:n].copy(), curvature=tab.curvature[:n].copy(),
-                        length=(n - 1) * tab.ds, closed=False, reach=chord_reach(x, y, False, tab.window))
+    return tab._replace(
+        x=x,
+        y=y,
+        heading=tab.heading[:n].copy(),
+        curvature=tab.curvature[:n].copy(),
+        length=(n - 1) * tab.ds,
+        closed=False,
+        reach=chord_reach(x, y, False, tab.window),
+    )
 
 
 def test_pruned_nearest_waypoint_is_the_full_scan() -> None:
@@ -106,8 +113,17 @@ def test_pruned_nearest_waypoint_keeps_the_first_of_a_tie() -> None:
     tab = path_table(compile_scenario(builtin("paper")))
     x = np.arange(40) * 0.5
     y = np.zeros(40)
-    t = tab._replace(x=x, y=y, heading=y, curvature=y, ds=0.5, length=19.5, closed=False, window=4,
-                     reach=chord_reach(x, y, False, 4))  # fmt: skip
+    t = tab._replace(
+        x=x,
+        y=y,
+        heading=y,
+        curvature=y,
+        ds=0.5,
+        length=19.5,
+        closed=False,
+        window=4,
+        reach=chord_reach(x, y, False, 4),
+    )
     for hint in (10, 11, 12):
         want = scan_window(5.25, 0.1, hint, t)
         assert want[0] == 10  # waypoints 10 and 11 are equally near: the first is taken

@@ -54,8 +54,13 @@ def _keys() -> list[tuple[str, str]]:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="GLIBC_TUNABLES is glibc's")
 def test_pins_hold_with_another_cpus_math_kernels() -> None:
     env = dict(os.environ, GLIBC_TUNABLES="glibc.cpu.hwcaps=-FMA,-AVX2,-AVX512F")
-    proc = subprocess.run([sys.executable, "-c", SCRIPT.format(tests=str(TESTS), keys=_keys())], env=env,
-                          capture_output=True, text=True, timeout=900)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", SCRIPT.format(tests=str(TESTS), keys=_keys())],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     moved = json.loads(proc.stdout.strip().splitlines()[-1])
     # The emulation does move the bits (else it would test nothing) …

@@ -43,8 +43,14 @@ def test_constant_slope_steady_speed(angle: float, direction: list[float]) -> No
 
 def test_ramp_gradient_and_continuous_height() -> None:
     """A ramp compiles to up and down slopes; integrating ∇h gives 0 → height → 0."""
-    ramp = {"center": [20.0, 0.0], "direction": [1.0, 0.0], "angle_deg": 4.0, "height": 0.3,
-            "top_length": 2.0, "width": 3.0}  # fmt: skip
+    ramp = {
+        "center": [20.0, 0.0],
+        "direction": [1.0, 0.0],
+        "angle_deg": 4.0,
+        "height": 0.3,
+        "top_length": 2.0,
+        "width": 3.0,
+    }
     w = straight_world(duration=1.0, arena__ramps=[ramp])
     tb = math.tan(math.radians(4.0))
     run = 0.3 / tb
@@ -65,7 +71,8 @@ def test_ramp_gradient_and_continuous_height() -> None:
 def test_rough_road_gradient_is_the_analytic_derivative() -> None:
     rough = rough_components(0.01, (0.5, 3.0), 12, seed=4)
     assert np.sqrt(np.mean(rough_height(np.linspace(0, 500, 200_001), 0.3, rough) ** 2)) == (
-        pytest.approx(0.01, rel=0.2))  # fmt: skip
+        pytest.approx(0.01, rel=0.2)
+    )
     for x, y in [(0.3, -1.2), (5.0, 2.0), (-7.5, 0.1)]:
         gx, gy = terrain_gradient(x, y, NO_BUMPS, np.zeros((0, 8)), rough)
         h = 1e-6
@@ -120,8 +127,14 @@ def test_tyre_wear_reaches_its_floor() -> None:
 
 
 def test_wet_patch_ramps_in_time() -> None:
-    wet = {"x": [-1.0, 300.0], "y": [-5.0, 5.0], "mu_scale": 0.5, "c_scale": 0.8, "t_start": 2.0,
-           "t_end": 10.0}  # fmt: skip
+    wet = {
+        "x": [-1.0, 300.0],
+        "y": [-5.0, 5.0],
+        "mu_scale": 0.5,
+        "c_scale": 0.8,
+        "t_start": 2.0,
+        "t_end": 10.0,
+    }
     w = straight_world(duration=30.0, c=1.0, arena__wet_patches=[wet])
     res = embedded.run(w, "open")
     v = res.channel("v")[0]
@@ -131,9 +144,13 @@ def test_wet_patch_ramps_in_time() -> None:
 
 def test_stribeck_reduces_to_coulomb_viscous_bit_for_bit() -> None:
     base = scenario_dict("paper-short", timing__duration=2.0, timing__steady_after=0.5)
-    strib = scenario_dict("paper-short", timing__duration=2.0, timing__steady_after=0.5,
-                          arena__friction_model="stribeck",
-                          arena__stribeck={"static_ratio": 1.0, "speed": 0.1})  # fmt: skip
+    strib = scenario_dict(
+        "paper-short",
+        timing__duration=2.0,
+        timing__steady_after=0.5,
+        arena__friction_model="stribeck",
+        arena__stribeck={"static_ratio": 1.0, "speed": 0.1},
+    )
     a = embedded.run(world_from(base), "proposed")
     b = embedded.run(world_from(strib), "proposed")
     assert np.array_equal(a.log, b.log)
@@ -143,15 +160,24 @@ def test_stribeck_reduces_to_coulomb_viscous_bit_for_bit() -> None:
 
 def _stribeck_root(force: float, mu_c: float, mu_s: float, vs: float, c: float) -> float:
     n = M * G / 2
-    return brentq(lambda v: (mu_c + (mu_s - mu_c) * math.exp(-((v / vs) ** 2))) * n + c * v - force / 2,
-                  1e-3, 10.0, xtol=1e-14)  # fmt: skip
+    return brentq(
+        lambda v: (mu_c + (mu_s - mu_c) * math.exp(-((v / vs) ** 2))) * n + c * v - force / 2,
+        1e-3,
+        10.0,
+        xtol=1e-14,
+    )
 
 
 @pytest.mark.parametrize("model", ["stribeck", "lugre"])
 def test_stribeck_and_lugre_steady_speed(model: str) -> None:
     """Both settle where (μ_c + (μ_s − μ_c) e^{−(v/v_s)²}) N + c v = F/2 (LuGre: ż = 0)."""
-    w = straight_world(duration=40.0, force=4.0, c=1.0, arena__friction_model=model,
-                       arena__stribeck={"static_ratio": 2.0, "speed": 1.0})  # fmt: skip
+    w = straight_world(
+        duration=40.0,
+        force=4.0,
+        c=1.0,
+        arena__friction_model=model,
+        arena__stribeck={"static_ratio": 2.0, "speed": 1.0},
+    )
     want = _stribeck_root(4.0, MU, 2 * MU, 1.0, 1.0)
     assert 0.5 < want < 1.5
     assert _speed(w) == pytest.approx(want, abs=1e-6)
@@ -165,4 +191,3 @@ def test_lugre_steady_sliding_force_is_the_stribeck_curve() -> None:
             z = lugre_advance(z, v, fc, fs, vs, s0, 1e-3)
         strib = stribeck_friction(v, fc, fs, vs, c, 1.0, 1e-9)
         assert lugre_force(v, z, fc, fs, vs, s0, s1, c) == pytest.approx(strib, rel=1e-12)
-

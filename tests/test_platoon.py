@@ -43,9 +43,12 @@ def test_csv_path(tmp_path) -> None:
 
 @pytest.mark.parametrize(
     ("points", "match"),
-    [([[0, 0]], "at least two points"), ([[0, 0], [1, 1], [1, 1], [2, 0]], "repeats point"),
-     ([[0, 0], [float("nan"), 1]], "finite")],
-)  # fmt: skip
+    [
+        ([[0, 0]], "at least two points"),
+        ([[0, 0], [1, 1], [1, 1], [2, 0]], "repeats point"),
+        ([[0, 0], [float("nan"), 1]], "finite"),
+    ],
+)
 def test_bad_paths_are_rejected(points, match) -> None:
     with pytest.raises(ScenarioError, match=match):
         from_points(np.array(points, float), closed=False)
@@ -112,11 +115,14 @@ def test_gap_along_path_and_projection() -> None:
 
 def test_open_path_reference_stops_at_the_end() -> None:
     data = scenario_dict(
-        "paper", timing__duration=12.0, timing__steady_after=1.0,
+        "paper",
+        timing__duration=12.0,
+        timing__steady_after=1.0,
         path={"kind": "points", "points": [[0.0, 0.0], [10.0, 0.0]], "closed": False},
-        platoon__start_s=2.0, arena={"zones": [], "bumps": []},
+        platoon__start_s=2.0,
+        arena={"zones": [], "bumps": []},
         platoon__reference="predecessor_target",
-    )  # fmt: skip
+    )
     res = embedded.run(world_from(data), "proposed")
     # the leader's reference reaches x = 10 m at t = 4 s and stays; the robots stop behind it
     assert res.channel("x_ref")[0, -1] == pytest.approx(10.0, abs=1e-9)

@@ -19,20 +19,36 @@ from platoonlab.metrics.string_stability import HOLDS, STABLE, UNSTABLE, string_
 from platoonlab.pipeline import run_keeping_divergence
 from platoonlab.scenario import validate
 
-PAPER_SCHEME = {"reference": "predecessor_position", "information": "predecessor",
-                "spacing": "constant_spacing", "feed_forward": "none", "gap": 1.0}  # fmt: skip
-HEADWAY_SCHEME = {"reference": "predecessor_position", "information": "predecessor",
-                  "spacing": "time_headway", "gap": 0.5, "headway": 0.25,
-                  "feed_forward": "speed"}  # fmt: skip
+PAPER_SCHEME = {
+    "reference": "predecessor_position",
+    "information": "predecessor",
+    "spacing": "constant_spacing",
+    "feed_forward": "none",
+    "gap": 1.0,
+}
+HEADWAY_SCHEME = {
+    "reference": "predecessor_position",
+    "information": "predecessor",
+    "spacing": "time_headway",
+    "gap": 0.5,
+    "headway": 0.25,
+    "feed_forward": "speed",
+}
 
 
-def straight_platoon(n: int, scheme: dict, *, duration: float = 12.0, speed: float = 2.0,
-                     **changes: object) -> dict:  # fmt: skip
+def straight_platoon(
+    n: int, scheme: dict, *, duration: float = 12.0, speed: float = 2.0, **changes: object
+) -> dict:
     """n robots on a 120 m straight line on uniform ground; the leader's reference steps to speed."""
-    data = scenario_dict("paper", timing__duration=duration, timing__steady_after=0.0,
-                         path={"kind": "points", "points": [[0.0, 0.0], [120.0, 0.0]], "closed": False,
-                               "spacing": 0.05},
-                         arena__zones=[], arena__bumps=[], **changes)  # fmt: skip
+    data = scenario_dict(
+        "paper",
+        timing__duration=duration,
+        timing__steady_after=0.0,
+        path={"kind": "points", "points": [[0.0, 0.0], [120.0, 0.0]], "closed": False, "spacing": 0.05},
+        arena__zones=[],
+        arena__bumps=[],
+        **changes,
+    )
     data["platoon"].update(scheme, n_robots=n, speed=speed, start_s=20.0)
     return data
 
@@ -62,8 +78,7 @@ def test_time_headway_attenuates_a_leader_step_the_paper_scheme_amplifies_it(con
 
 def test_time_headway_steady_gap_is_d0_plus_h_v() -> None:
     # On a straight line at 1 m/s the gap settles at d0 + h·v = 0.5 + 0.25 = 0.75 m.
-    res = embedded.run(world_from(straight_platoon(3, HEADWAY_SCHEME, duration=20.0, speed=1.0)),
-                       "proposed")  # fmt: skip
+    res = embedded.run(world_from(straight_platoon(3, HEADWAY_SCHEME, duration=20.0, speed=1.0)), "proposed")
     s = res.channel("s_path")
     gap = s[:-1, -1] - s[1:, -1]
     assert gap == pytest.approx([0.75, 0.75], abs=5e-3)
@@ -72,31 +87,38 @@ def test_time_headway_steady_gap_is_d0_plus_h_v() -> None:
 
 
 def test_leader_information_through_an_ideal_channel_is_bit_for_bit_the_direct_one() -> None:
-    scheme = dict(HEADWAY_SCHEME, information="predecessor_leader", leader_weight=0.5,
-                  feed_forward="speed_curvature")  # fmt: skip
+    scheme = dict(
+        HEADWAY_SCHEME, information="predecessor_leader", leader_weight=0.5, feed_forward="speed_curvature"
+    )
     base = straight_platoon(5, scheme, duration=4.0)
     direct = embedded.run(world_from(base), "standard")
-    ideal = embedded.run(world_from(dict(base, communication={"delay": 0, "period": 1, "loss": 0.0})),
-                         "standard")  # fmt: skip
+    ideal = embedded.run(
+        world_from(dict(base, communication={"delay": 0, "period": 1, "loss": 0.0})), "standard"
+    )
     np.testing.assert_array_equal(direct.log, ideal.log)
     # A late, lossy channel changes what the followers know, and only the followers.
-    late = embedded.run(world_from(dict(base, communication={"delay": 5, "period": 1, "loss": 0.1,
-                                                             "seed": 1})), "standard")  # fmt: skip
+    late = embedded.run(
+        world_from(dict(base, communication={"delay": 5, "period": 1, "loss": 0.1, "seed": 1})), "standard"
+    )
     np.testing.assert_array_equal(direct.log[0], late.log[0])
     assert not np.array_equal(direct.log[1:], late.log[1:])
 
 
 def test_leader_information_changes_the_followers_references() -> None:
     alone = embedded.run(world_from(straight_platoon(4, PAPER_SCHEME, duration=3.0)), "standard")
-    lead = embedded.run(world_from(straight_platoon(4, dict(PAPER_SCHEME, information="predecessor_leader"),
-                                                    duration=3.0)), "standard")  # fmt: skip
+    lead = embedded.run(
+        world_from(straight_platoon(4, dict(PAPER_SCHEME, information="predecessor_leader"), duration=3.0)),
+        "standard",
+    )
     np.testing.assert_array_equal(alone.log[:2], lead.log[:2])  # robot 1's predecessor is the leader
     assert not np.array_equal(alone.log[2:], lead.log[2:])
 
 
 def test_gains_of_a_hand_made_summary() -> None:
-    pairs = [{"name": f"r{i}-r{i + 1}", "rms_gap": r, "rms_gap_steady": r, "max_gap": m}
-             for i, (r, m) in enumerate([(0.1, 0.4), (0.104, 0.2), (0.1, 0.3)])]  # fmt: skip
+    pairs = [
+        {"name": f"r{i}-r{i + 1}", "rms_gap": r, "rms_gap_steady": r, "max_gap": m}
+        for i, (r, m) in enumerate([(0.1, 0.4), (0.104, 0.2), (0.1, 0.3)])
+    ]
     ss = string_stability({"pairs": pairs})
     assert [f["l2_gain"] for f in ss["followers"]] == pytest.approx([1.04, 0.1 / 0.104])
     assert [f["linf_gain"] for f in ss["followers"]] == pytest.approx([0.5, 1.5])
@@ -106,11 +128,16 @@ def test_gains_of_a_hand_made_summary() -> None:
     assert string_stability({"pairs": pairs})["verdict"] == UNSTABLE
 
 
-@pytest.mark.parametrize(("field", "value", "accepts"), [
-    ("spacing", "gap", "constant_spacing"), ("information", "leader", "predecessor_leader"),
-    ("feed_forward", "yes", "speed_curvature"), ("headway", -0.1, "greater than or equal"),
-    ("leader_weight", 1.5, "less than or equal"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("field", "value", "accepts"),
+    [
+        ("spacing", "gap", "constant_spacing"),
+        ("information", "leader", "predecessor_leader"),
+        ("feed_forward", "yes", "speed_curvature"),
+        ("headway", -0.1, "greater than or equal"),
+        ("leader_weight", 1.5, "less than or equal"),
+    ],
+)
 def test_bad_platoon_options_name_the_field(field: str, value: object, accepts: str) -> None:
     data = scenario_dict("paper")
     data["platoon"][field] = value

@@ -19,7 +19,7 @@ from platoonlab.control.base import CONTROLLER_TYPES, DynamicController, build_c
 from platoonlab.errors import LawFailed, ScenarioError
 from platoonlab.scenario.load import builtin, validate
 
-PLUGIN = '''
+PLUGIN = """
 import numpy as np
 from numba import njit
 from pydantic import BaseModel
@@ -58,7 +58,7 @@ Faulty = ControllerPlugin(law=faulty_law, config=Mode, pack=lambda c: ([float(c.
                           state_names=("t_run",))
 Overrun = ControllerPlugin(law=overrun_law, config=Mode, pack=lambda c: ([0.0], [0.0]))
 Allocating = ControllerPlugin(law=allocating_law, config=Mode, pack=lambda c: ([0.0], [0.0]))
-'''
+"""
 
 
 def _run_api(scen: Path) -> None:
@@ -89,17 +89,27 @@ def plugin_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 @pytest.mark.parametrize(
     ("mode", "expected"),
     [
-        (1, r"controller 'mine' \(law faulty_mod:Faulty\) raised ValueError: gain schedule out of range"
-            r" at \w+, t = 0\.2[0-9]0 s$"),
-        (2, r"controller 'mine' \(law faulty_mod:Faulty\) raised IndexError: index is out of bounds"
+        (
+            1,
+            r"controller 'mine' \(law faulty_mod:Faulty\) raised ValueError: gain schedule out of range"
+            r" at \w+, t = 0\.2[0-9]0 s$",
+        ),
+        (
+            2,
+            r"controller 'mine' \(law faulty_mod:Faulty\) raised IndexError: index is out of bounds"
             r" \(an index past one of the law's arrays, of lengths z 1, p 1, inp 8, out 6\)"
-            r" at \w+, t = 0\.2[0-9]0 s$"),
-        (3, r"controller 'mine' \(law faulty_mod:Faulty\) wrote z\[3\] \(robot1\), past its state of"
-            r" length 1"),
+            r" at \w+, t = 0\.2[0-9]0 s$",
+        ),
+        (
+            3,
+            r"controller 'mine' \(law faulty_mod:Faulty\) wrote z\[3\] \(robot1\), past its state of"
+            r" length 1",
+        ),
     ],
 )
-def test_law_failing_in_a_run_is_one_line(plugin_dir: Path, capsys: pytest.CaptureFixture[str], mode: int,
-                                          expected: str) -> None:  # fmt: skip
+def test_law_failing_in_a_run_is_one_line(
+    plugin_dir: Path, capsys: pytest.CaptureFixture[str], mode: int, expected: str
+) -> None:
     """Raised, indexed past its arrays, wrote past its state: exit 2 and one line, nothing written."""
     scen = plugin_dir / "faulty.toml"
     scen.write_text(tomli_w.dumps(_scenario({"type": "faulty_mod:Faulty", "mode": mode})))
@@ -113,13 +123,15 @@ def test_law_failing_in_a_run_is_one_line(plugin_dir: Path, capsys: pytest.Captu
 
 
 @pytest.mark.parametrize(("engine", "module"), [("mujoco", "mujoco"), ("dart", "dartpy")])
-def test_law_failing_on_the_other_engines_is_one_line(plugin_dir: Path, capsys: pytest.CaptureFixture[str],
-                                                      engine: str, module: str) -> None:  # fmt: skip
+def test_law_failing_on_the_other_engines_is_one_line(
+    plugin_dir: Path, capsys: pytest.CaptureFixture[str], engine: str, module: str
+) -> None:
     pytest.importorskip(module)
     scen = plugin_dir / "faulty.toml"
     scen.write_text(tomli_w.dumps(_scenario({"type": "faulty_mod:Faulty", "mode": 1})))
-    code = cli_exit("run", str(scen), "-c", "mine", "--engine", engine, "--out", str(plugin_dir / "o"),
-                    "--no-figures")  # fmt: skip
+    code = cli_exit(
+        "run", str(scen), "-c", "mine", "--engine", engine, "--out", str(plugin_dir / "o"), "--no-figures"
+    )
     err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ln.startswith("error:")]
     assert code == 2 and len(err) == 1, err
     assert "raised ValueError: gain schedule out of range at robot1, t = 0.240 s" in err[0], err
@@ -143,17 +155,24 @@ def test_compile_error_of_a_user_law_is_one_line() -> None:
     from platoonlab.engine.law_guard import failure
 
     ctrl = DynamicController("mine", "faulty_mod:Faulty", _pd_law, np.zeros(2), np.zeros(1), ("i",))
-    exc = TypingError("Failed in nopython mode pipeline (step: nopython frontend)\n"
-                      "No implementation of function Function(<built-in function zeros>) found\n"
-                      "During: typing of call at faulty_mod.py (12)")  # fmt: skip
+    exc = TypingError(
+        "Failed in nopython mode pipeline (step: nopython frontend)\n"
+        "No implementation of function Function(<built-in function zeros>) found\n"
+        "During: typing of call at faulty_mod.py (12)"
+    )
     err = failure(exc, [ctrl], [["robot1"]], np.zeros((1, 3), dtype=np.int64), 0.01)
-    assert str(err) == ("controller 'mine' (law faulty_mod:Faulty): cannot be compiled into the engine: No"
-                        " implementation of function Function(<built-in function zeros>) found")  # fmt: skip
+    assert str(err) == (
+        "controller 'mine' (law faulty_mod:Faulty): cannot be compiled into the engine: No"
+        " implementation of function Function(<built-in function zeros>) found"
+    )
 
 
 def test_law_writing_past_its_state_on_a_first_call(plugin_dir: Path) -> None:
-    with pytest.raises(ScenarioError, match=r"controllers\.mine: faulty_mod:Overrun: the law writes z\[9\],"
-                       r" past its state of length 1"):  # fmt: skip
+    with pytest.raises(
+        ScenarioError,
+        match=r"controllers\.mine: faulty_mod:Overrun: the law writes z\[9\],"
+        r" past its state of length 1",
+    ):
         validate(_scenario({"type": "faulty_mod:Overrun"}))
 
 

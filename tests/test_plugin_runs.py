@@ -30,10 +30,17 @@ def _env(*paths: Path) -> dict[str, str]:
     return env
 
 
-def _cli(*args: str, cwd: Path, paths: tuple[Path, ...] = (),
-         timeout: float = 600) -> subprocess.CompletedProcess:  # fmt: skip
-    return subprocess.run([sys.executable, "-c", MAIN, *args], cwd=cwd, env=_env(*paths), text=True,
-                          capture_output=True, timeout=timeout)  # fmt: skip
+def _cli(
+    *args: str, cwd: Path, paths: tuple[Path, ...] = (), timeout: float = 600
+) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", MAIN, *args],
+        cwd=cwd,
+        env=_env(*paths),
+        text=True,
+        capture_output=True,
+        timeout=timeout,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -56,8 +63,17 @@ def run_folder(plugin: tuple[Path, Path]) -> Path:
     """A plugin run made in a process where the plugin is importable."""
     mod, scen = plugin
     out = scen.parent / "run"
-    p = _cli("run", str(scen), "-c", "super_twisting", "--out", str(out), "--no-figures", cwd=scen.parent,
-             paths=(mod,))  # fmt: skip
+    p = _cli(
+        "run",
+        str(scen),
+        "-c",
+        "super_twisting",
+        "--out",
+        str(out),
+        "--no-figures",
+        cwd=scen.parent,
+        paths=(mod,),
+    )
     assert p.returncode == 0, p.stderr
     return out
 
@@ -78,18 +94,30 @@ def test_plugin_run_folder_travels(run_folder: Path, tmp_path: Path) -> None:
     shutil.copytree(run_folder, moved)
     p = _cli("export", str(moved), "--mcap", str(tmp_path / "run.mcap"), cwd=tmp_path)
     assert p.returncode == 0 and (tmp_path / "run.mcap").stat().st_size > 0, p.stderr
-    p = _cli("render", str(moved), "--video", str(tmp_path / "run.gif"), "--duration", "0.3", "--fps", "5",
-             cwd=tmp_path)  # fmt: skip
+    p = _cli(
+        "render",
+        str(moved),
+        "--video",
+        str(tmp_path / "run.gif"),
+        "--duration",
+        "0.3",
+        "--fps",
+        "5",
+        cwd=tmp_path,
+    )
     assert p.returncode == 0 and (tmp_path / "run.gif").is_file(), p.stderr
     p = _cli("check-bounds", str(moved), "--no-plots", cwd=tmp_path)
     assert p.returncode in (0, 4) and (moved / "bounds" / "bounds.json").is_file(), p.stderr
-    code = ("import platoonlab as pl\n"
-            f"r = pl.load_run({str(moved)!r})\n"
-            "cfg = r.scenario.controllers['super_twisting']\n"
-            "assert r.kind == 'run' and r.frame is not None and cfg.k1_v == 1.5, r\n"
-            "try:\n    pl.run(r.scenario)\nexcept pl.ScenarioError as exc:\n    print(exc)\n")  # fmt: skip
-    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(), text=True, capture_output=True,
-                       timeout=300)  # fmt: skip
+    code = (
+        "import platoonlab as pl\n"
+        f"r = pl.load_run({str(moved)!r})\n"
+        "cfg = r.scenario.controllers['super_twisting']\n"
+        "assert r.kind == 'run' and r.frame is not None and cfg.k1_v == 1.5, r\n"
+        "try:\n    pl.run(r.scenario)\nexcept pl.ScenarioError as exc:\n    print(exc)\n"
+    )
+    p = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=_env(), text=True, capture_output=True, timeout=300
+    )
     assert p.returncode == 0, p.stderr
     assert "needs its law 'super_twisting:SuperTwisting'" in p.stdout and "sha256" in p.stdout, p.stdout
     p = _cli("run", str(moved / "scenario.toml"), "--out", str(tmp_path / "again"), cwd=tmp_path)
@@ -101,15 +129,25 @@ def test_second_process_compiles_nothing(plugin: tuple[Path, Path], run_folder: 
     """The plugin's kernels are cached on disk: a second process prints no compile note."""
     mod, scen = plugin
     t0 = time.perf_counter()
-    p = _cli("run", str(scen), "-c", "super_twisting", "--out", str(scen.parent / "second"), "--no-figures",
-             cwd=scen.parent, paths=(mod,))  # fmt: skip
+    p = _cli(
+        "run",
+        str(scen),
+        "-c",
+        "super_twisting",
+        "--out",
+        str(scen.parent / "second"),
+        "--no-figures",
+        cwd=scen.parent,
+        paths=(mod,),
+    )
     assert p.returncode == 0, p.stderr
     assert "compiling the engine" not in p.stderr, (p.stderr, time.perf_counter() - t0)
 
 
 def _start(args: list[str], log: Path, env: dict[str, str]) -> subprocess.Popen:
-    return subprocess.Popen(args, stdout=log.open("w"), stderr=subprocess.STDOUT, env=env,
-                            start_new_session=True)  # fmt: skip
+    return subprocess.Popen(
+        args, stdout=log.open("w"), stderr=subprocess.STDOUT, env=env, start_new_session=True
+    )
 
 
 def _stop(procs: list[subprocess.Popen]) -> None:
@@ -136,8 +174,17 @@ def test_plugin_sweep_on_a_dask_cluster(plugin: tuple[Path, Path], run_folder: P
     sched_file = tmp_path / "scheduler.json"
     procs: list[subprocess.Popen] = []
     try:
-        sched = [dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                 "--scheduler-file", str(sched_file)]  # fmt: skip
+        sched = [
+            dask,
+            "scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(sched_file),
+        ]
         procs.append(_start(sched, tmp_path / "scheduler.log", env))
         deadline = time.monotonic() + 60
         while not sched_file.is_file() and time.monotonic() < deadline:
@@ -146,14 +193,38 @@ def test_plugin_sweep_on_a_dask_cluster(plugin: tuple[Path, Path], run_folder: P
         address = json.loads(sched_file.read_text())["address"]
         assert address.startswith("tcp://127.0.0.1:")
         for i in range(2):
-            worker = [dask, "worker", "--scheduler-file", str(sched_file), "--nthreads", "1", "--nworkers",
-                      "1", "--host", "127.0.0.1", "--no-dashboard", "--name", f"w{i}"]  # fmt: skip
+            worker = [
+                dask,
+                "worker",
+                "--scheduler-file",
+                str(sched_file),
+                "--nthreads",
+                "1",
+                "--nworkers",
+                "1",
+                "--host",
+                "127.0.0.1",
+                "--no-dashboard",
+                "--name",
+                f"w{i}",
+            ]
             procs.append(_start(worker, tmp_path / f"worker{i}.log", env))
         sweep = tmp_path / "sweep.toml"
-        sweep.write_text(f'base = "{scen.as_posix()}"\nbatch_size = 1\ncontrollers = ["super_twisting"]\n'
-                         '[factors."controllers.super_twisting.k1_v"]\nvalues = [1.0, 2.0]\n')  # fmt: skip
-        p = _cli("sweep", str(sweep), "--scheduler", address, "--out", str(tmp_path / "sw"), cwd=tmp_path,
-                 paths=(mod,), timeout=240)  # fmt: skip
+        sweep.write_text(
+            f'base = "{scen.as_posix()}"\nbatch_size = 1\ncontrollers = ["super_twisting"]\n'
+            '[factors."controllers.super_twisting.k1_v"]\nvalues = [1.0, 2.0]\n'
+        )
+        p = _cli(
+            "sweep",
+            str(sweep),
+            "--scheduler",
+            address,
+            "--out",
+            str(tmp_path / "sw"),
+            cwd=tmp_path,
+            paths=(mod,),
+            timeout=240,
+        )
         logs = "".join((tmp_path / f"worker{i}.log").read_text() for i in range(2))
         assert p.returncode == 0, (p.stderr, logs[-3000:])
         import platoonlab as pl

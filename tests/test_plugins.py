@@ -12,7 +12,7 @@ from conftest import cli_exit
 
 from platoonlab.scenario.load import builtin, to_toml, validate
 
-PLUGIN = '''
+PLUGIN = """
 import numpy as np
 from numba import njit
 from pydantic import BaseModel, Field
@@ -41,8 +41,7 @@ Mine = ControllerPlugin(law=pd_law, config=Gains, pack=lambda c: ([c.kv, c.kw], 
 Wrong = ControllerPlugin(law=three_args, config=Gains, pack=lambda c: ([c.kv, c.kw], [0.0]))
 NotAPlugin = 3
 Broken = ControllerPlugin(law=untypable, config=Gains, pack=lambda c: ([c.kv], []))
-'''
-
+"""
 
 
 def _scenario(ctrl: dict) -> dict:
@@ -70,11 +69,12 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
     assert cli_exit("run", str(scen), "--out", str(out), "--no-figures") == 0
     m = json.loads((out / "metrics.json").read_text())["controllers"]["mine"]
     assert m["robots"][0]["rms_x"] > 0.0  # a real run of the plugin's law
-    assert "type = \"myctl_mod:Mine\"" in (out / "scenario.toml").read_text()
+    assert 'type = "myctl_mod:Mine"' in (out / "scenario.toml").read_text()
 
     sweep = plugin_dir / "sweep.toml"
-    sweep.write_text('base = "scen.toml"\nbatch_size = 2\n[factors."controllers.mine.kv"]\n'
-                     'values = [10.0, 40.0]\n')  # fmt: skip
+    sweep.write_text(
+        'base = "scen.toml"\nbatch_size = 2\n[factors."controllers.mine.kv"]\nvalues = [10.0, 40.0]\n'
+    )
     assert cli_exit("sweep", str(sweep), "--serial", "--out", str(plugin_dir / "sw")) == 0
     assert any((plugin_dir / "sw").rglob("*.parquet"))
     import platoonlab as pl
@@ -84,8 +84,20 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
     assert pl.load_run(out).kind == "run"
 
     study = plugin_dir / "study"
-    code = cli_exit("tune", str(scen), "-n", "2", "-c", "mine", "--param", "kv=5:50", "--batch", "2",
-                "--study", str(study))  # fmt: skip
+    code = cli_exit(
+        "tune",
+        str(scen),
+        "-n",
+        "2",
+        "-c",
+        "mine",
+        "--param",
+        "kv=5:50",
+        "--batch",
+        "2",
+        "--study",
+        str(study),
+    )
     assert code == 0 and study.exists()
 
 
@@ -102,8 +114,9 @@ def test_plugin_runs_with_run_sweep_and_tune(plugin_dir: Path) -> None:
         ({"type": "mine"}, "controllers.mine.type: unknown 'mine'"),
     ],
 )
-def test_bad_plugin_one_line_exit_2(plugin_dir: Path, capsys: pytest.CaptureFixture[str],
-                                    ctrl: dict, expected: str) -> None:  # fmt: skip
+def test_bad_plugin_one_line_exit_2(
+    plugin_dir: Path, capsys: pytest.CaptureFixture[str], ctrl: dict, expected: str
+) -> None:
     import tomli_w
 
     scen = plugin_dir / "bad.toml"

@@ -21,18 +21,42 @@ from hypothesis import strategies as st
 
 from platoonlab.io import MARKER
 
-PROFILE = settings(max_examples=30, derandomize=True, deadline=None, database=None,
-                   suppress_health_check=[HealthCheck.too_slow])
+PROFILE = settings(
+    max_examples=30,
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 
 scalars = st.one_of(
     st.integers(min_value=-(2**70), max_value=2**70),
     st.floats(allow_nan=True, allow_infinity=True),
-    st.sampled_from([0, -1, 1, 1e-300, 1e308, 2**63, "", "../../x", "[red]x[/red]", "Робот", "a/b",
-                     "x" * 300, True, False]),
+    st.sampled_from(
+        [
+            0,
+            -1,
+            1,
+            1e-300,
+            1e308,
+            2**63,
+            "",
+            "../../x",
+            "[red]x[/red]",
+            "Робот",
+            "a/b",
+            "x" * 300,
+            True,
+            False,
+        ]
+    ),
     st.text(max_size=12),
 )
-values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=3)
-                      | st.dictionaries(st.text(max_size=6), inner, max_size=3), max_leaves=6)  # fmt: skip
+values = st.recursive(
+    scalars,
+    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=6), inner, max_size=3),
+    max_leaves=6,
+)
 
 
 def _paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
@@ -136,10 +160,22 @@ def test_corrupted_scenarios(doc: dict[str, Any]) -> None:
 
 
 #: Where a wrong container or number hurts most: tables, names, kinds, counts.
-STRUCTURAL = [("controllers",), ("controllers", "proposed"), ("controllers", "proposed", "type"),
-              ("timing",), ("timing", "dt"), ("platoon", "names"), ("platoon", "n_robots"),
-              ("arena", "zones"), ("arena", "zones", 0), ("arena", "zones", 0, "name"), ("path",),
-              ("path", "kind"), ("seed",), ("name",)]  # fmt: skip
+STRUCTURAL = [
+    ("controllers",),
+    ("controllers", "proposed"),
+    ("controllers", "proposed", "type"),
+    ("timing",),
+    ("timing", "dt"),
+    ("platoon", "names"),
+    ("platoon", "n_robots"),
+    ("arena", "zones"),
+    ("arena", "zones", 0),
+    ("arena", "zones", 0, "name"),
+    ("path",),
+    ("path", "kind"),
+    ("seed",),
+    ("name",),
+]
 
 
 @settings(PROFILE, max_examples=40)
@@ -177,20 +213,36 @@ def test_corrupted_bytes(data: Any) -> None:
 factor = st.one_of(
     st.fixed_dictionaries({"values": st.lists(values, max_size=3)}),
     st.fixed_dictionaries({"linspace": st.tuples(scalars, scalars, st.integers(-2, 3))}),
-    st.fixed_dictionaries({"dist": st.sampled_from(["uniform", "normal", "loguniform", "x"]),
-                           "low": scalars, "high": scalars, "n": st.integers(-1, 3)}),  # fmt: skip
+    st.fixed_dictionaries(
+        {
+            "dist": st.sampled_from(["uniform", "normal", "loguniform", "x"]),
+            "low": scalars,
+            "high": scalars,
+            "n": st.integers(-1, 3),
+        }
+    ),
     values,
 )
 sweep_docs = st.fixed_dictionaries(
-    {"base": st.sampled_from(["paper-short", "paper", "nope", "../x.toml", "circle"]),
-     "controllers": st.sampled_from([["proposed"], ["nope"], [], "proposed"])},
-    optional={"name": st.one_of(st.just("ok"), scalars), "batch_size": st.one_of(st.integers(-1, 4), scalars),
-              "replicates": st.integers(-1, 2), "expect_divergence": st.booleans(),
-              "factors": st.dictionaries(st.sampled_from(["platoon.gap", "arena.zones.Q3.mu", "nope.x",
-                                                          "limits.max_tracking_error", "seed", ""]),
-                                         factor, max_size=2),
-              "junk": values},
-)  # fmt: skip
+    {
+        "base": st.sampled_from(["paper-short", "paper", "nope", "../x.toml", "circle"]),
+        "controllers": st.sampled_from([["proposed"], ["nope"], [], "proposed"]),
+    },
+    optional={
+        "name": st.one_of(st.just("ok"), scalars),
+        "batch_size": st.one_of(st.integers(-1, 4), scalars),
+        "replicates": st.integers(-1, 2),
+        "expect_divergence": st.booleans(),
+        "factors": st.dictionaries(
+            st.sampled_from(
+                ["platoon.gap", "arena.zones.Q3.mu", "nope.x", "limits.max_tracking_error", "seed", ""]
+            ),
+            factor,
+            max_size=2,
+        ),
+        "junk": values,
+    },
+)
 
 
 @settings(PROFILE, max_examples=25)

@@ -52,8 +52,13 @@ from platoonlab.scenario import validate
 
 RTOL = 1e-9
 #: The ``paper`` robot preset (docs/model.md §2.5) and the wheel torque limit (§2.4).
-PAPER_ROBOT = {"mass": 1.64, "inertia": 0.024, "wheel_radius": 0.033, "half_track": 0.1435,
-               "torque_limit": 10.5}  # fmt: skip
+PAPER_ROBOT = {
+    "mass": 1.64,
+    "inertia": 0.024,
+    "wheel_radius": 0.033,
+    "half_track": 0.1435,
+    "torque_limit": 10.5,
+}
 #: The last robot: +0.3 kg, wheel torques clipped at 0.12 N·m.
 OVERRIDE = {"index": 2, "payload": 0.3, "torque_limit": 0.12}
 #: Just above sample 400: the steady window starts at ⌈t_s/T_c⌉ = 401 (docs/model.md §9.2)
@@ -61,14 +66,41 @@ OVERRIDE = {"index": 2, "payload": 0.3, "torque_limit": 0.12}
 #: wider than 10⁻⁹ samples all give 400).
 STEADY_AFTER = 4.000000005
 
-STANDARD = {"type": "standard_asmc", "phi_v": 0.55, "phi_w": 0.12, "lambda_v": 3.2, "lambda_w": 1.7,
-            "eps_v": 0.07, "eps_w": 0.03, "alpha_v": 2.3, "alpha_w": 4.7,
-            "initial_gains": {"K_v": 0.02, "K_w": 0.6}}  # fmt: skip
-PROPOSED = {"type": "proposed_asmc", "phi_v": 0.45, "phi_w": 0.13, "lambda_v": 3.1, "lambda_w": 1.9,
-            "eps_v": 0.04, "eps_w": 0.05, "alpha_v0": 2.4, "alpha_v1": 2.6, "alpha_w2": 3.1,
-            "alpha_w0": 4.9, "alpha_w1": 5.2, "alpha_v2": 1.4,
-            "initial_gains": {"K_v0": 0.011, "K_v1": 0.013, "K_w2": 0.017, "K_w0": 0.019,
-                              "K_w1": 0.023, "K_v2": 0.029}}  # fmt: skip
+STANDARD = {
+    "type": "standard_asmc",
+    "phi_v": 0.55,
+    "phi_w": 0.12,
+    "lambda_v": 3.2,
+    "lambda_w": 1.7,
+    "eps_v": 0.07,
+    "eps_w": 0.03,
+    "alpha_v": 2.3,
+    "alpha_w": 4.7,
+    "initial_gains": {"K_v": 0.02, "K_w": 0.6},
+}
+PROPOSED = {
+    "type": "proposed_asmc",
+    "phi_v": 0.45,
+    "phi_w": 0.13,
+    "lambda_v": 3.1,
+    "lambda_w": 1.9,
+    "eps_v": 0.04,
+    "eps_w": 0.05,
+    "alpha_v0": 2.4,
+    "alpha_v1": 2.6,
+    "alpha_w2": 3.1,
+    "alpha_w0": 4.9,
+    "alpha_w1": 5.2,
+    "alpha_v2": 1.4,
+    "initial_gains": {
+        "K_v0": 0.011,
+        "K_v1": 0.013,
+        "K_w2": 0.017,
+        "K_w0": 0.019,
+        "K_w1": 0.023,
+        "K_v2": 0.029,
+    },
+}
 #: The adaptive gains of each law, as the time series names them.
 STANDARD_GAINS = ("K_v", "K_w")
 PROPOSED_GAINS = ("K_v0", "K_v1", "K_w2", "K_w0", "K_w1", "K_v2")
@@ -87,20 +119,31 @@ class Output:
 
 @pytest.fixture(scope="module")
 def out(tmp_path_factory: pytest.TempPathFactory) -> Output:
-    data = scenario_dict("paper-short", timing__duration=13.0, timing__steady_after=STEADY_AFTER,
-                         platoon__start_s=50.0)  # fmt: skip
-    data["disturbance"] = {"force": 0.05, "torque": -0.004, "force_amplitude": 0.1,
-                           "torque_amplitude": 0.01, "frequency": 0.7}  # fmt: skip
+    data = scenario_dict(
+        "paper-short", timing__duration=13.0, timing__steady_after=STEADY_AFTER, platoon__start_s=50.0
+    )
+    data["disturbance"] = {
+        "force": 0.05,
+        "torque": -0.004,
+        "force_amplitude": 0.1,
+        "torque_amplitude": 0.01,
+        "frequency": 0.7,
+    }
     data["platoon"]["overrides"] = [OVERRIDE]
-    data["controllers"] = {"standard": STANDARD, "proposed": PROPOSED,
-                           "lyapunov": PROPOSED | {"cross_adaptation": "lyapunov"}}  # fmt: skip
+    data["controllers"] = {
+        "standard": STANDARD,
+        "proposed": PROPOSED,
+        "lyapunov": PROPOSED | {"cross_adaptation": "lyapunov"},
+    }
     world = world_from(data)
-    folder = write_outputs(run_experiment(world), tmp_path_factory.mktemp("recompute") / "out",
-                           figures=False)  # fmt: skip
-    return Output(folder, pd.read_parquet(folder / "timeseries.parquet"),
-                  json.loads((folder / "metrics.json").read_text()),
-                  tomllib.loads((folder / "scenario.toml").read_text()),
-                  float(world.path.length))  # fmt: skip
+    folder = write_outputs(run_experiment(world), tmp_path_factory.mktemp("recompute") / "out", figures=False)
+    return Output(
+        folder,
+        pd.read_parquet(folder / "timeseries.parquet"),
+        json.loads((folder / "metrics.json").read_text()),
+        tomllib.loads((folder / "scenario.toml").read_text()),
+        float(world.path.length),
+    )
 
 
 # ------------------------------------------------------------------ recomputation
@@ -175,8 +218,9 @@ def _terrain_gradient(x: np.ndarray, y: np.ndarray, bumps: list[dict[str, Any]])
     return gx, gy
 
 
-def _lumped_uncertainty(ch: dict[str, np.ndarray], r: int, cfg: dict[str, Any],
-                        ctrl: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def _lumped_uncertainty(
+    ch: dict[str, np.ndarray], r: int, cfg: dict[str, Any], ctrl: dict[str, Any]
+) -> tuple[np.ndarray, np.ndarray]:
     """ε_v, ε_ω of docs/model.md §7.8 for robot r from its logged states and the true plant.
 
     Friction per wheel at its contact point (§2.2, §3.1–§3.3), the bumps' normal force and
@@ -188,8 +232,10 @@ def _lumped_uncertainty(ch: dict[str, np.ndarray], r: int, cfg: dict[str, Any],
     x, y, th, v, w = (ch[k][r] for k in ("x", "y", "theta", "v", "omega"))
     half_mg = m * arena["gravity"] / 2
     f, g = [], []
-    for xw, yw, vw in ((x + L * np.sin(th), y - L * np.cos(th), v + w * L),
-                       (x - L * np.sin(th), y + L * np.cos(th), v - w * L)):  # fmt: skip
+    for xw, yw, vw in (
+        (x + L * np.sin(th), y - L * np.cos(th), v + w * L),
+        (x - L * np.sin(th), y + L * np.cos(th), v - w * L),
+    ):
         zones = arena["zones"]
         z = _zone_of(xw, yw, zones)
         surf = [*zones, arena["default"]]
@@ -242,29 +288,58 @@ def expected_controller(out: Output, controller: str) -> tuple[dict[str, Any], d
     steady = k >= math.ceil(cfg["timing"]["steady_after"] / T_c)  # §9.2
     T = (K - 1) * T_c  # §9.7: T, the run's duration (the span of its samples)
     ex, ey = ch["x_ref"] - ch["x"], ch["y_ref"] - ch["y"]
-    tv = {key: np.abs(np.diff(ch[name], axis=1)).sum(1) / T
-          for key, name in (("tv_F", "F"), ("tv_tau", "tau"), ("tv_tau_r", "tau_r"), ("tv_tau_l", "tau_l"))}
-    rob = [{"name": robots[r], "rms_x": _rms(ex[r]), "rms_y": _rms(ey[r]),
-            "rms_x_steady": _rms(ex[r, steady]), "rms_y_steady": _rms(ey[r, steady]),
+    tv = {
+        key: np.abs(np.diff(ch[name], axis=1)).sum(1) / T
+        for key, name in (("tv_F", "F"), ("tv_tau", "tau"), ("tv_tau_r", "tau_r"), ("tv_tau_l", "tau_l"))
+    }
+    rob = [
+        {
+            "name": robots[r],
+            "rms_x": _rms(ex[r]),
+            "rms_y": _rms(ey[r]),
+            "rms_x_steady": _rms(ex[r, steady]),
+            "rms_y_steady": _rms(ey[r, steady]),
             "max_pos": float(np.hypot(ex[r], ey[r]).max()),
             "effort": _rms(np.sqrt((ch["tau_r"][r] ** 2 + ch["tau_l"][r] ** 2) / 2)),
-            "chattering": float(tv["tv_tau_r"][r] + tv["tv_tau_l"][r])} for r in range(R)]  # fmt: skip
+            "chattering": float(tv["tv_tau_r"][r] + tv["tv_tau_l"][r]),
+        }
+        for r in range(R)
+    ]
     along = gap - _wrap(ch["s_path"][:-1] - ch["s_path"][1:], out.path_length)  # §9.4
     line = gap - np.hypot(ch["x"][:-1] - ch["x"][1:], ch["y"][:-1] - ch["y"][1:])
     np.testing.assert_allclose(ch["gap_error"][1:], along, rtol=RTOL, atol=1e-12)
     np.testing.assert_allclose(ch["gap_error_line"][1:], line, rtol=RTOL, atol=1e-12)
     names = [f"{robots[i - 1]}-{robots[i]}" for i in range(1, R)]
-    pairs = [{"name": names[i], "rms_gap": _rms(along[i]), "rms_gap_euclid": _rms(line[i]),
-              "max_gap": float(np.abs(along[i]).max()), "rms_gap_steady": _rms(along[i, steady]),
-              "rms_gap_euclid_steady": _rms(line[i, steady]), "max_gap_euclid": float(np.abs(line[i]).max())}
-             for i in range(R - 1)]  # fmt: skip
+    pairs = [
+        {
+            "name": names[i],
+            "rms_gap": _rms(along[i]),
+            "rms_gap_euclid": _rms(line[i]),
+            "max_gap": float(np.abs(along[i]).max()),
+            "rms_gap_steady": _rms(along[i, steady]),
+            "rms_gap_euclid_steady": _rms(line[i, steady]),
+            "max_gap_euclid": float(np.abs(line[i]).max()),
+        }
+        for i in range(R - 1)
+    ]
 
     def region(mask: np.ndarray) -> dict[str, Any]:
         # a pair's sample is in the region of its follower (the row that sums its gap)
-        return {"robots": [{"name": robots[r], "n": int(mask[r].sum()), "rms_x": _rms(ex[r, mask[r]]),
-                            "rms_y": _rms(ey[r, mask[r]])} for r in range(R)],
-                "pairs": [{"name": names[i], "n": int(mask[i + 1].sum()),
-                           "rms_gap": _rms(along[i, mask[i + 1]])} for i in range(R - 1)]}  # fmt: skip
+        return {
+            "robots": [
+                {
+                    "name": robots[r],
+                    "n": int(mask[r].sum()),
+                    "rms_x": _rms(ex[r, mask[r]]),
+                    "rms_y": _rms(ey[r, mask[r]]),
+                }
+                for r in range(R)
+            ],
+            "pairs": [
+                {"name": names[i], "n": int(mask[i + 1].sum()), "rms_gap": _rms(along[i, mask[i + 1]])}
+                for i in range(R - 1)
+            ],
+        }
 
     arena = cfg["arena"]
     zone = _zone_of(ch["x"], ch["y"], arena["zones"])
@@ -273,8 +348,10 @@ def expected_controller(out: Output, controller: str) -> tuple[dict[str, Any], d
     df = out.frame[out.frame["controller"] == controller]
     assert list(df["zone_name"].astype(str)) == [zone_names[i] for i in zone.reshape(-1)]
     zones = {nm: region(zone == i) for i, nm in enumerate(zone_names)}
-    bumps = {f"bump{b + 1}": region(_near_bump(ch["x"], ch["y"], bump, arena["bump_window"]))
-             for b, bump in enumerate(arena["bumps"])}  # fmt: skip
+    bumps = {
+        f"bump{b + 1}": region(_near_bump(ch["x"], ch["y"], bump, arena["bump_window"]))
+        for b, bump in enumerate(arena["bumps"])
+    }
 
     sliding_rows = []
     for r in range(R):
@@ -283,9 +360,12 @@ def expected_controller(out: Output, controller: str) -> tuple[dict[str, Any], d
         for j, chn in enumerate(("v", "w")):  # §9.8, each channel with its own ε
             s, rho = ch[f"s_{chn}"][r], ch[f"rho_{chn}"][r]
             inside, reach = np.abs(s) <= ctrl[f"eps_{chn}"], rho >= np.abs(eps_true[j])
-            row |= {f"in_layer_{chn}": inside.mean(), f"reaching_{chn}": reach.mean(),
-                    f"in_layer_{chn}_steady": inside[steady].mean(),
-                    f"reaching_{chn}_steady": reach[steady].mean()}  # fmt: skip
+            row |= {
+                f"in_layer_{chn}": inside.mean(),
+                f"reaching_{chn}": reach.mean(),
+                f"in_layer_{chn}_steady": inside[steady].mean(),
+                f"reaching_{chn}_steady": reach[steady].mean(),
+            }
         sliding_rows.append(row | {key: float(val[r]) for key, val in tv.items()})
 
     # §9.9: gains of pair i+1 over pair i; the ℓ2 norm is √Σe², not the RMS
@@ -297,19 +377,47 @@ def expected_controller(out: Output, controller: str) -> tuple[dict[str, Any], d
     linf = gains(along, lambda a: float(np.abs(a).max()))
     worst = max(range(len(l2)), key=lambda i: l2[i])
     growth = pairs[-1]["rms_gap"] / pairs[0]["rms_gap"]
-    verdict = ("string stable" if max(l2) <= 1 else "holds together" if max(l2) <= 1.05 and growth <= 2
-               else "string unstable")  # fmt: skip
-    ss = {"rms_gap": [p["rms_gap"] for p in pairs], "rms_gap_steady": [p["rms_gap_steady"] for p in pairs],
-          "max_gap": [p["max_gap"] for p in pairs],
-          "followers": [{"name": robots[i + 1], "position": i + 1, "l2_gain": l2[i - 1],
-                         "l2_gain_steady": l2_s[i - 1], "linf_gain": linf[i - 1], "ratio": l2[i - 1],
-                         "ratio_steady": l2_s[i - 1]} for i in range(1, R - 1)],
-          "worst_l2_gain": max(l2), "worst_ratio": max(l2), "worst_follower": robots[worst + 2],
-          "worst_l2_gain_steady": max(l2_s), "worst_ratio_steady": max(l2_s), "worst_linf_gain": max(linf),
-          "growth": growth, "verdict": verdict, "string_stable": max(l2) <= 1,
-          "string_stable_steady": max(l2_s) <= 1}  # fmt: skip
-    summary = {"robots": rob, "pairs": pairs, "zones": zones, "bumps": bumps,
-               "sliding": {"robots": sliding_rows}}  # fmt: skip
+    verdict = (
+        "string stable"
+        if max(l2) <= 1
+        else "holds together"
+        if max(l2) <= 1.05 and growth <= 2
+        else "string unstable"
+    )
+    ss = {
+        "rms_gap": [p["rms_gap"] for p in pairs],
+        "rms_gap_steady": [p["rms_gap_steady"] for p in pairs],
+        "max_gap": [p["max_gap"] for p in pairs],
+        "followers": [
+            {
+                "name": robots[i + 1],
+                "position": i + 1,
+                "l2_gain": l2[i - 1],
+                "l2_gain_steady": l2_s[i - 1],
+                "linf_gain": linf[i - 1],
+                "ratio": l2[i - 1],
+                "ratio_steady": l2_s[i - 1],
+            }
+            for i in range(1, R - 1)
+        ],
+        "worst_l2_gain": max(l2),
+        "worst_ratio": max(l2),
+        "worst_follower": robots[worst + 2],
+        "worst_l2_gain_steady": max(l2_s),
+        "worst_ratio_steady": max(l2_s),
+        "worst_linf_gain": max(linf),
+        "growth": growth,
+        "verdict": verdict,
+        "string_stable": max(l2) <= 1,
+        "string_stable_steady": max(l2_s) <= 1,
+    }
+    summary = {
+        "robots": rob,
+        "pairs": pairs,
+        "zones": zones,
+        "bumps": bumps,
+        "sliding": {"robots": sliding_rows},
+    }
     return summary, ss
 
 
@@ -353,7 +461,9 @@ def test_the_run_covers_bumps_zones_saturation_and_the_paths_closing_point(out: 
         crossed = m["bumps"]["bump1"]["robots"] + m["bumps"]["bump2"]["robots"]
         done = out.metrics["runs"][c]["status"] == "completed"
         assert all(r["n"] > 50 for r in (crossed if done else crossed[::3])), c
-        assert all(sum(r["n"] for r in m["zones"][z]["robots"]) > 0 for z in ("Q1", "Q2", "Q4")[1 - done:]), c
+        assert all(
+            sum(r["n"] for r in m["zones"][z]["robots"]) > 0 for z in ("Q1", "Q2", "Q4")[1 - done :]
+        ), c
         assert (np.abs(ch["tau_r"][2]) == limit).sum() > 50, c
         assert 0.0 < m["sliding"]["robots"][0]["in_layer_v"] < 1.0
     _, ch = _series(out, "standard")
@@ -364,17 +474,36 @@ def test_metrics_json_is_the_recomputation(out: Output, expected) -> None:
     m = out.metrics
     completed = all(r == {"status": "completed"} for r in m["runs"].values())
     assert (m["scenario"], m["engine"], m["platoonlab"], m["status"]) == (
-        "paper-short", "embedded", __version__, "completed" if completed else "diverged")  # fmt: skip
+        "paper-short",
+        "embedded",
+        __version__,
+        "completed" if completed else "diverged",
+    )
     assert m["duration_s"] == out.config["timing"]["duration"]
-    assert set(m) == {"scenario", "engine", "platoonlab", "status", "duration_s", "runs", "controllers",
-                      "string_stability", "claims", "ensemble", "sensitivity"}  # fmt: skip
+    assert set(m) == {
+        "scenario",
+        "engine",
+        "platoonlab",
+        "status",
+        "duration_s",
+        "runs",
+        "controllers",
+        "string_stability",
+        "claims",
+        "ensemble",
+        "sensitivity",
+    }
     assert list(m["controllers"]) == list(out.config["controllers"])
     for c, (summary, ss) in expected.items():
         got = dict(m["controllers"][c])
         got["sliding"] = dict(got["sliding"])
         labels = got["sliding"].pop("labels")
         assert set(labels) == {f"{a}_{chn}" for a in ("in_layer", "reaching") for chn in ("v", "w")} | {
-            "tv_F", "tv_tau", "tv_tau_r", "tv_tau_l"}  # fmt: skip
+            "tv_F",
+            "tv_tau",
+            "tv_tau_r",
+            "tv_tau_l",
+        }
         assert_same(got, summary, c)
         assert_same(m["string_stability"][c], ss, f"string_stability.{c}")
 
@@ -422,8 +551,8 @@ def _check_stopped(out: Output, stem: str, got: pd.DataFrame) -> pd.DataFrame:
             want = [_stopped(diverged[c]) if c in diverged else "" for c in got["controller"]]
             assert list(got[col].fillna("")) == want, (stem, col)
         else:
-            assert (got[col] == _stopped(diverged[col[len("stopped "):]])).all(), (stem, col)
-    named = {c[len("stopped "):] for c in cols if c != "stopped"}
+            assert (got[col] == _stopped(diverged[col[len("stopped ") :]])).all(), (stem, col)
+    named = {c[len("stopped ") :] for c in cols if c != "stopped"}
     assert named <= set(diverged) and (bool(cols) == bool(diverged)), (stem, cols)
     return got.drop(columns=cols)
 
@@ -467,12 +596,18 @@ def test_table1_and_table2_are_the_recomputation(out: Output, expected) -> None:
         row = {"pair": p["name"]}
         for c in ctrls:
             q = expected[c][0]["pairs"][i]
-            row |= {c: q["rms_gap"], f"{c} steady": q["rms_gap_steady"], f"{c} (line)": q["rms_gap_euclid"],
-                    f"{c} (line) steady": q["rms_gap_euclid_steady"]}  # fmt: skip
+            row |= {
+                c: q["rms_gap"],
+                f"{c} steady": q["rms_gap_steady"],
+                f"{c} (line)": q["rms_gap_euclid"],
+                f"{c} (line) steady": q["rms_gap_euclid_steady"],
+            }
         rows.append(row)
     # the last row: each column's growth from the first pair to the last, its ratios ratios of growths
-    rows.append({"pair": f"{rows[-1]['pair']} / {rows[0]['pair']}"}
-                | {k: rows[-1][k] / rows[0][k] for k in rows[0] if k != "pair"})  # fmt: skip
+    rows.append(
+        {"pair": f"{rows[-1]['pair']} / {rows[0]['pair']}"}
+        | {k: rows[-1][k] / rows[0][k] for k in rows[0] if k != "pair"}
+    )
     for row in rows:
         row["proposed/standard"] = row["proposed"] / row["standard"]
         row["proposed/standard steady"] = row["proposed steady"] / row["standard steady"]
@@ -482,8 +617,11 @@ def test_table1_and_table2_are_the_recomputation(out: Output, expected) -> None:
 def test_summary_and_sliding_tables_are_the_recomputation(out: Output, expected) -> None:
     rows = [{"controller": c} | r for c, (m, _) in expected.items() for r in m["robots"]]
     assert_table(out, "summary", rows, ["controller", "name"])
-    rows = [{"controller": c, "robot": r["name"]} | {k: v for k, v in r.items() if k != "name"}
-            for c, (m, _) in expected.items() for r in m["sliding"]["robots"]]  # fmt: skip
+    rows = [
+        {"controller": c, "robot": r["name"]} | {k: v for k, v in r.items() if k != "name"}
+        for c, (m, _) in expected.items()
+        for r in m["sliding"]["robots"]
+    ]
     assert_table(out, "sliding", rows, ["controller", "robot"])
 
 
@@ -492,12 +630,32 @@ def test_region_tables_are_the_recomputation(out: Output, expected, kind: str) -
     rows = []
     for c, (m, _) in expected.items():
         for reg, block in m[kind].items():
-            rows += [{"controller": c, "region": reg, "robot": r["name"], "pair": None, "samples": r["n"],
-                      "rms_x": _nan(r["rms_x"]), "rms_y": _nan(r["rms_y"]), "rms_gap": math.nan}
-                     for r in block["robots"]]  # fmt: skip
-            rows += [{"controller": c, "region": reg, "robot": None, "pair": p["name"], "samples": p["n"],
-                      "rms_x": math.nan, "rms_y": math.nan, "rms_gap": _nan(p["rms_gap"])}
-                     for p in block["pairs"]]  # fmt: skip
+            rows += [
+                {
+                    "controller": c,
+                    "region": reg,
+                    "robot": r["name"],
+                    "pair": None,
+                    "samples": r["n"],
+                    "rms_x": _nan(r["rms_x"]),
+                    "rms_y": _nan(r["rms_y"]),
+                    "rms_gap": math.nan,
+                }
+                for r in block["robots"]
+            ]
+            rows += [
+                {
+                    "controller": c,
+                    "region": reg,
+                    "robot": None,
+                    "pair": p["name"],
+                    "samples": p["n"],
+                    "rms_x": math.nan,
+                    "rms_y": math.nan,
+                    "rms_gap": _nan(p["rms_gap"]),
+                }
+                for p in block["pairs"]
+            ]
     assert_table(out, kind, rows, ["controller", "region", "robot", "pair"])
     rows = []
     first = next(iter(expected.values()))[0]
@@ -508,9 +666,11 @@ def test_region_tables_are_the_recomputation(out: Output, expected, kind: str) -
         row: dict[str, Any] = {"region": reg, "robot-samples": n}
         for c, (m, _) in expected.items():
             block = m[kind][reg]
-            row |= {f"rms_x {c}": _pool(block["robots"], "rms_x"),
-                    f"rms_y {c}": _pool(block["robots"], "rms_y"),
-                    f"rms_gap {c}": _pool(block["pairs"], "rms_gap")}  # fmt: skip
+            row |= {
+                f"rms_x {c}": _pool(block["robots"], "rms_x"),
+                f"rms_y {c}": _pool(block["robots"], "rms_y"),
+                f"rms_gap {c}": _pool(block["pairs"], "rms_gap"),
+            }
         rows.append(row)
     assert len(rows) >= 2
     assert_table(out, f"{kind}_summary", rows, ["region"])
@@ -550,10 +710,14 @@ def test_the_logged_laws_follow_docs_model_7(out: Output, controller: str) -> No
         rho_v = K["K_v0"] + K["K_v1"] * xi_v + K["K_w2"] * xi_w
         rho_w = K["K_w0"] + K["K_w1"] * xi_w + K["K_v2"] * xi_v
         lyap = ctrl["cross_adaptation"] == "lyapunov"
-        drive = {"K_v0": (np.abs(sv), ctrl["alpha_v0"]), "K_v1": (np.abs(sv) * xi_v, ctrl["alpha_v1"]),
-                 "K_w2": (np.abs(sv if lyap else sw) * xi_w, ctrl["alpha_w2"]),
-                 "K_w0": (np.abs(sw), ctrl["alpha_w0"]), "K_w1": (np.abs(sw) * xi_w, ctrl["alpha_w1"]),
-                 "K_v2": (np.abs(sw if lyap else sv) * xi_v, ctrl["alpha_v2"])}  # fmt: skip
+        drive = {
+            "K_v0": (np.abs(sv), ctrl["alpha_v0"]),
+            "K_v1": (np.abs(sv) * xi_v, ctrl["alpha_v1"]),
+            "K_w2": (np.abs(sv if lyap else sw) * xi_w, ctrl["alpha_w2"]),
+            "K_w0": (np.abs(sw), ctrl["alpha_w0"]),
+            "K_w1": (np.abs(sw) * xi_w, ctrl["alpha_w1"]),
+            "K_v2": (np.abs(sw if lyap else sv) * xi_v, ctrl["alpha_v2"]),
+        }
     for n in names:
         assert (K[n][:, 0] == g0[n]).all(), n
         u, a = drive[n]
@@ -602,8 +766,17 @@ def _sat(u: float) -> float:
 
 def test_standard_law_uses_each_channels_own_parameters_and_initial_gain() -> None:
     """docs/model.md §7.6 by hand, every parameter distinct; |s_ω| lies between ε_v and ε_ω."""
-    cfg = StandardASMCConfig(phi_v=0.7, phi_w=0.2, lambda_v=3.5, lambda_w=1.5, eps_v=0.02, eps_w=0.08,
-                             alpha_v=2.0, alpha_w=6.0, initial_gains=StandardGains(K_v=0.3, K_w=0.9))
+    cfg = StandardASMCConfig(
+        phi_v=0.7,
+        phi_w=0.2,
+        lambda_v=3.5,
+        lambda_w=1.5,
+        eps_v=0.02,
+        eps_w=0.08,
+        alpha_v=2.0,
+        alpha_w=6.0,
+        initial_gains=StandardGains(K_v=0.3, K_w=0.9),
+    )
     c = build_controller("s", cfg)
     assert list(c.state0) == [0.0, 0.0, 0.3, 0.9]
     z = c.state0.copy()
@@ -625,9 +798,17 @@ def test_proposed_law_uses_each_channels_own_parameters_and_initial_gains(cross:
     """docs/model.md §7.1–§7.5 by hand, every parameter and K̂(0) distinct."""
     g0 = {"K_v0": 0.11, "K_v1": 0.22, "K_w2": 0.33, "K_w0": 0.44, "K_w1": 0.55, "K_v2": 0.66}
     al = {"K_v0": 1.1, "K_v1": 2.2, "K_w2": 3.3, "K_w0": 4.4, "K_w1": 5.5, "K_v2": 6.6}
-    cfg = ProposedASMCConfig(phi_v=0.7, phi_w=0.2, lambda_v=3.5, lambda_w=1.5, eps_v=0.02, eps_w=0.08,
-                             cross_adaptation=cross, initial_gains=ProposedGains(**g0),
-                             **{f"alpha_{k[2:]}": a for k, a in al.items()})  # fmt: skip
+    cfg = ProposedASMCConfig(
+        phi_v=0.7,
+        phi_w=0.2,
+        lambda_v=3.5,
+        lambda_w=1.5,
+        eps_v=0.02,
+        eps_w=0.08,
+        cross_adaptation=cross,
+        initial_gains=ProposedGains(**g0),
+        **{f"alpha_{k[2:]}": a for k, a in al.items()},
+    )
     c = build_controller("p", cfg)
     assert list(c.state0) == [0.0, 0.0, *g0.values()]
     z = c.state0.copy()
@@ -643,8 +824,14 @@ def test_proposed_law_uses_each_channels_own_parameters_and_initial_gains(cross:
     tau = -1.5 * sw - rho_w * _sat(sw / 0.08)
     assert out == pytest.approx([F, tau, sv, sw, rho_v, rho_w], rel=1e-13)
     cw2, cv2 = (abs(sw), abs(sv)) if cross == "paper" else (abs(sv), abs(sw))
-    drive = {"K_v0": abs(sv), "K_v1": abs(sv) * xv, "K_w2": cw2 * xw, "K_w0": abs(sw),
-             "K_w1": abs(sw) * xw, "K_v2": cv2 * xv}  # fmt: skip
+    drive = {
+        "K_v0": abs(sv),
+        "K_v1": abs(sv) * xv,
+        "K_w2": cw2 * xw,
+        "K_w0": abs(sw),
+        "K_w1": abs(sw) * xw,
+        "K_v2": cv2 * xv,
+    }
     want = [g0[k] * math.exp(-al[k] * T) + drive[k] / al[k] * (1 - math.exp(-al[k] * T)) for k in g0]
     assert list(z) == pytest.approx([0.01 + ev * T, -0.1 + ew * T, *want], rel=1e-13)
 
@@ -652,19 +839,28 @@ def test_proposed_law_uses_each_channels_own_parameters_and_initial_gains(cross:
 # ------------------------------------------------------------------ the verdict on known gains
 
 
-@pytest.mark.parametrize(("gain", "pairs", "verdict"), [
-    (1.0, 3, "string stable"), (1.049, 15, "holds together"),  # growth 1.049^14 = 1.96
-    (1.049, 16, "string unstable"),  # every gain ≤ 1.05 but growth 1.049^15 = 2.05 > 2
-    (1.06, 2, "string unstable"), (1.2, 2, "string unstable"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("gain", "pairs", "verdict"),
+    [
+        (1.0, 3, "string stable"),
+        (1.049, 15, "holds together"),  # growth 1.049^14 = 1.96
+        (1.049, 16, "string unstable"),  # every gain ≤ 1.05 but growth 1.049^15 = 2.05 > 2
+        (1.06, 2, "string unstable"),
+        (1.2, 2, "string unstable"),
+    ],
+)
 def test_string_stability_verdict_follows_docs_model_9_9(gain: float, pairs: int, verdict: str) -> None:
     """Every ℓ2 gain ≤ 1: string stable; ≤ 1.05 with the last pair's RMS gap error at most
     twice the first's: holds together (the arena criterion); otherwise string unstable."""
     from platoonlab.metrics.string_stability import string_stability
 
     rms = [0.01 * gain**i for i in range(pairs)]
-    summary = {"pairs": [{"name": f"robot{i + 1}-robot{i + 2}", "rms_gap": v, "rms_gap_steady": v / 2,
-                          "max_gap": 3 * v} for i, v in enumerate(rms)]}  # fmt: skip
+    summary = {
+        "pairs": [
+            {"name": f"robot{i + 1}-robot{i + 2}", "rms_gap": v, "rms_gap_steady": v / 2, "max_gap": 3 * v}
+            for i, v in enumerate(rms)
+        ]
+    }
     ss = string_stability(summary)
     assert ss["verdict"] == verdict
     assert ss["worst_l2_gain"] == pytest.approx(gain, rel=1e-12)

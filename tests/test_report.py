@@ -45,11 +45,19 @@ def figures(results, world, tmp_path_factory):
 def _synthetic(log: np.ndarray, t: np.ndarray, gap: float = 1.0) -> RunResult:
     R = log.shape[0]
     return RunResult(
-        scenario="synthetic", controller="none", engine="embedded",
-        robots=[f"robot{i + 1}" for i in range(R)], t=t, log=log, acc=np.zeros((R, 1)),
-        zone_names=["Q1", "Q2", "Q3", "Q4"], n_bumps=0, state_names=(), gap=gap,
+        scenario="synthetic",
+        controller="none",
+        engine="embedded",
+        robots=[f"robot{i + 1}" for i in range(R)],
+        t=t,
+        log=log,
+        acc=np.zeros((R, 1)),
+        zone_names=["Q1", "Q2", "Q3", "Q4"],
+        n_bumps=0,
+        state_names=(),
+        gap=gap,
         duration=float(t[-1]),
-    )  # fmt: skip
+    )
 
 
 # ----------------------------------------------------------------------------- figures
@@ -90,8 +98,9 @@ def test_gap_error_series_matches_a_hand_made_two_robot_log():
     # actual gaps along the path: 1.2 each sample (wrapped), so error = 1 - 1.2
     np.testing.assert_allclose(got[0], np.full(K, -0.2), atol=1e-12)
     _Path.closed = False  # open path: no wrapping
-    np.testing.assert_allclose(plots.gap_error_series(res, _World())[0],
-                               1.0 - (log[0, :, CH["s_path"]] - log[1, :, CH["s_path"]]))
+    np.testing.assert_allclose(
+        plots.gap_error_series(res, _World())[0], 1.0 - (log[0, :, CH["s_path"]] - log[1, :, CH["s_path"]])
+    )
 
 
 def test_wrap_arc_keeps_half_open_interval():
@@ -136,8 +145,7 @@ def test_near_bump_mask_uses_the_axis_segment():
     bump = np.array([0.0, 0.0, 1.0, 0.0, 1.0, 0.015, 2.0])  # axis along x, |along| ≤ 2
     x = np.array([0.0, 1.9, 3.0, 3.6, 0.0, 0.0])
     y = np.array([1.4, -1.4, 0.0, 0.0, 1.6, 0.0])
-    assert plots.near_bump_mask(x, y, bump, 1.5).tolist() == [True, True, True, False, False,
-                                                              True]  # fmt: skip
+    assert plots.near_bump_mask(x, y, bump, 1.5).tolist() == [True, True, True, False, False, True]
 
 
 def test_bump_footprint_is_the_chord_of_the_cylinder(world):
@@ -156,8 +164,7 @@ def test_tracking_error_figure_shades_time_in_q3_from_the_log(results, world):
     ax = fig.axes[0]
     lines = {ln.get_label(): ln for ln in ax.lines}
     for name, res in results.items():
-        np.testing.assert_allclose(lines[name].get_ydata(),
-                                   res.channel("x_ref")[0] - res.channel("x")[0])
+        np.testing.assert_allclose(lines[name].get_ydata(), res.channel("x_ref")[0] - res.channel("x")[0])
     shaded = [p for p in ax.patches if p.get_label().startswith("in Q3")]
     assert len(shaded) == 1 and len(spans) == 1
     patch = shaded[0]  # a Rectangle since matplotlib 3.9, a Polygon before
@@ -183,8 +190,11 @@ def test_pooled_region_rms_weights_by_samples(results):
 
 
 def test_write_report_is_self_contained(tmp_path, results, world, figures):
-    metrics = {"scenario": "paper-short", "engine": "embedded",
-               "controllers": {n: summarize(r) for n, r in results.items()}}  # fmt: skip
+    metrics = {
+        "scenario": "paper-short",
+        "engine": "embedded",
+        "controllers": {n: summarize(r) for n, r in results.items()},
+    }
     tables = {"Table I": table1(metrics), "Table II": table2(metrics)}
     toml = to_toml(world.scenario) + '\n# <script>alert("x")</script> & more\n'
     notes = ["Gap error is desired − actual <along the path>."]
@@ -264,16 +274,18 @@ def test_timeseries_parquet_has_units_zone_names_and_gap_errors(results, world, 
     r = results["proposed"]
     sub = df[df["controller"] == "proposed"]
     names = [*world.zone_names, "default"]
-    np.testing.assert_array_equal(sub["zone_name"].astype(str).to_numpy(),
-                                  np.array(names)[sub["zone"].to_numpy()])  # fmt: skip
+    np.testing.assert_array_equal(
+        sub["zone_name"].astype(str).to_numpy(), np.array(names)[sub["zone"].to_numpy()]
+    )
     assert "Q3" in set(sub["zone_name"].astype(str))
     K = r.t.size
     lead = sub["gap_error"].to_numpy()[:K]
     assert np.isnan(lead).all()
     along = sub["gap_error"].to_numpy()[K:].reshape(-1, K)
     np.testing.assert_allclose(along, plots.gap_error_series(r, world))
-    np.testing.assert_allclose(sub["gap_error_line"].to_numpy()[K:].reshape(-1, K),
-                               plots.straight_gap_error_series(r, world))  # fmt: skip
+    np.testing.assert_allclose(
+        sub["gap_error_line"].to_numpy()[K:].reshape(-1, K), plots.straight_gap_error_series(r, world)
+    )
 
 
 def test_figures_in_svg_and_pdf_with_a_png_for_the_page(results, world, tmp_path):
@@ -313,8 +325,9 @@ def test_compare_engines_and_paper_report_bump_tables_use_the_same_window():
     data["arena"]["bump_window"] = 12.0  # wide enough that the robots get near a bump in 3 s
     w = compile_scenario(validate(data))
     r = embedded.run(w, "proposed")
-    r.extra = {k: np.zeros_like(r.channel("x")) for k in ("lateral_slip", "wheel_slip_r", "wheel_slip_l",
-                                                          "pitch")}  # fmt: skip
+    r.extra = {
+        k: np.zeros_like(r.channel("x")) for k in ("lateral_slip", "wheel_slip_r", "wheel_slip_l", "pitch")
+    }
     x, y = r.channel("x"), r.channel("y")
     paper = summarize(r)["bumps"]  # what the paper report's bump table is built from
     for b, bump in enumerate(w.bumps):
@@ -356,14 +369,24 @@ def _stopped_mujoco_stand_in() -> tuple[Any, dict, dict]:
     slip, pitch = zero.copy(), zero.copy()
     slip[1, t >= 1.2], pitch[1, t >= 1.5] = 100.0, -60.0
     slip[0, :], pitch[0, :] = 15.0, 40.0
-    muj.extra = {"lateral_slip": zero, "wheel_slip_r": slip, "wheel_slip_l": -slip, "pitch": pitch,
-                 "z": zero}  # fmt: skip
+    muj.extra = {"lateral_slip": zero, "wheel_slip_r": slip, "wheel_slip_l": -slip, "pitch": pitch, "z": zero}
     end = float(emb.t[-1])
-    info = {("embedded", "proposed"): {"wall_s": 1.0, "simulated_s": end, "real_time_factor": 3.0,
-                                       "diverged": None, "diverged_at_s": None},
-            ("mujoco", "proposed"): {"wall_s": 1.0, "simulated_s": float(t[-1]), "real_time_factor": 2.0,
-                                     "diverged": "simulation diverged: robot2 at t = 2.000 s: speed",
-                                     "diverged_at_s": 2.0}}  # fmt: skip
+    info = {
+        ("embedded", "proposed"): {
+            "wall_s": 1.0,
+            "simulated_s": end,
+            "real_time_factor": 3.0,
+            "diverged": None,
+            "diverged_at_s": None,
+        },
+        ("mujoco", "proposed"): {
+            "wall_s": 1.0,
+            "simulated_s": float(t[-1]),
+            "real_time_factor": 2.0,
+            "diverged": "simulation diverged: robot2 at t = 2.000 s: speed",
+            "diverged_at_s": 2.0,
+        },
+    }
     return w, {("embedded", "proposed"): emb, ("mujoco", "proposed"): muj}, info
 
 
@@ -378,8 +401,9 @@ def test_compare_flags_the_run_that_stopped_early_and_the_flipped_robot():
     contact = cmp["contact"].set_index("robot")
     assert (contact["status"] == "diverged at 2.00 s").all()
     assert contact.loc["robot1", "contact"] == "ok" and np.isnan(contact.loc["robot1", "flipped_at_s"])
-    assert contact.loc["robot2", "contact"] == ("lost at 1.20 s (wheel slip 100 m/s > 20 m/s),"
-                                                " flipped at 1.50 s (pitch 60° > 45°)")  # fmt: skip
+    assert contact.loc["robot2", "contact"] == (
+        "lost at 1.20 s (wheel slip 100 m/s > 20 m/s), flipped at 1.50 s (pitch 60° > 45°)"
+    )
     assert contact.loc["robot2", ["lost_at_s", "flipped_at_s"]].tolist() == pytest.approx([1.2, 1.5])
     assert contact.loc["robot3", "contact"] == "ok"
     warned = " | ".join(cmp["warnings"])
@@ -396,18 +420,19 @@ def test_compare_engines_page_and_printout_carry_the_flags(tmp_path, monkeypatch
     spec.write_text(to_toml(w.scenario))
     # The runner takes the engines since compare-engines compares any two or three of them.
     monkeypatch.setattr(compare_cmds, "run_engines", lambda *a, **k: (results, info))
-    report = compare_cmds.compare_engines(str(spec), ["proposed"], tmp_path / "cmp",
-                                          engines="embedded,mujoco")  # fmt: skip
+    report = compare_cmds.compare_engines(
+        str(spec), ["proposed"], tmp_path / "cmp", engines="embedded,mujoco"
+    )
     printed = capsys.readouterr().out
     assert printed.index("proposed on mujoco diverged at 2.00 s") < printed.index("Table I")
     assert "proposed mujoco [diverged at 2.00 s]" in printed and "flipped at 1.50 s" in printed
     page = html.unescape((tmp_path / "cmp" / "report.html").read_text())
     head = page[: page.index("<main>")]
     assert "1 of 2 runs stopped early" in head and "1 of 3 MuJoCo robots flipped or were lost" in head
-    tables = page[page.index('id="tables"'):page.index('id="table-i')]
+    tables = page[page.index('id="tables"') : page.index('id="table-i')]
     assert "proposed on mujoco diverged at 2.00 s" in tables  # above Table I
     assert page.count("proposed mujoco (m) — diverged at 2.00 s") == 2  # Tables I and II
-    notes = page[page.index('id="notes"'):]
+    notes = page[page.index('id="notes"') :]
     assert "flipped at 1.50 s" in notes
     runs = pd.read_csv(tmp_path / "cmp" / "runs.csv")
     assert list(runs["status"]) == ["completed (3.00 s)", "diverged at 2.00 s"]

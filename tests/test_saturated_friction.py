@@ -36,8 +36,13 @@ def _vector_tanh(x: np.ndarray, out: np.ndarray) -> None:
 
 def test_tanh_is_exactly_one_where_the_plant_says_so() -> None:
     rng = np.random.default_rng(5)
-    x = np.concatenate([np.linspace(scratch.SATURATED, 60.0, 200_001),
-                        scratch.SATURATED + rng.exponential(100.0, 100_000), [1e300, np.inf]])  # fmt: skip
+    x = np.concatenate(
+        [
+            np.linspace(scratch.SATURATED, 60.0, 200_001),
+            scratch.SATURATED + rng.exponential(100.0, 100_000),
+            [1e300, np.inf],
+        ]
+    )
     x = np.concatenate([x, -x])
     assert all(math.tanh(v) == math.copysign(1.0, v) for v in x[::97])
     if not vecmath.SCALAR:
@@ -52,9 +57,14 @@ def _batch(name: str, n: int, sharp: bool, scalar: bool):  # noqa: ANN202
     w = compile_scenario(builtin(name))
     eb = embedded.EmbeddedBatch([w] * n, [w.controller("proposed")] * n, log=True, scalar_math=scalar)
     if not sharp:
-        eb._run = kernel.kernel_for(w.controller("proposed").law, scalar, eb.lanes,
-                                    *scratch.counts(eb.batch.arena), eb.batch.timing.integrator,
-                                    sharp=False)  # fmt: skip
+        eb._run = kernel.kernel_for(
+            w.controller("proposed").law,
+            scalar,
+            eb.lanes,
+            *scratch.counts(eb.batch.arena),
+            eb.batch.timing.integrator,
+            sharp=False,
+        )
     eb.advance()
     return eb.results(raise_on_divergence=False)
 
@@ -114,14 +124,13 @@ def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
     s2[lay["V"] + 3] = 0.0
     s2[lay["OMEGA"] + 3] = 0.0
     assert not try_sharp(s2)
-    s2[lay["X_START"]:lay["X_START"] + 5 * vecmath.LANES] = s2[rows]
+    s2[lay["X_START"] : lay["X_START"] + 5 * vecmath.LANES] = s2[rows]
     before = s2[rows].copy()
     period(s2, b, True)
-    flags = s2[lay["SLOW_WHEEL"]:lay["SLOW_WHEEL"] + vecmath.LANES]
+    flags = s2[lay["SLOW_WHEEL"] : lay["SLOW_WHEEL"] + vecmath.LANES]
     assert flags[3] == 1.0 and flags.sum() == 1.0
     assert undo(s2)
     assert np.array_equal(s2[rows], before)
-
 
 
 _MATH_CALLS = """
@@ -148,8 +157,14 @@ def _math_calls(lanes: int, scalar: bool, cache: Path) -> dict[str, int]:
     has no LLVM IR to read.
     """
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
-    out = subprocess.run([sys.executable, "-c", _MATH_CALLS, str(lanes), "1" if scalar else "0"], env=env,
-                         capture_output=True, text=True, check=True, timeout=300)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", _MATH_CALLS, str(lanes), "1" if scalar else "0"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=300,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

@@ -86,12 +86,19 @@ def test_zone_of_zero_size_and_friction_range() -> None:
 
 def test_bad_paths_in_scenarios() -> None:
     with pytest.raises(ScenarioError, match="at least two points"):
-        compile_scenario(validate(scenario_dict(
-            "paper", path={"kind": "points", "points": [[0, 0]], "closed": False})))  # fmt: skip
+        compile_scenario(
+            validate(scenario_dict("paper", path={"kind": "points", "points": [[0, 0]], "closed": False}))
+        )
     with pytest.raises(ScenarioError, match="repeats point"):
-        compile_scenario(validate(scenario_dict(
-            "paper", path={"kind": "points", "points": [[0, 0], [0, 0], [5, 0]], "closed": False},
-            platoon__start_s=3.0)))  # fmt: skip
+        compile_scenario(
+            validate(
+                scenario_dict(
+                    "paper",
+                    path={"kind": "points", "points": [[0, 0], [0, 0], [5, 0]], "closed": False},
+                    platoon__start_s=3.0,
+                )
+            )
+        )
     with pytest.raises(ScenarioError, match=r"path\.file: required"):
         validate(scenario_dict("paper", path={"kind": "csv"}))
 

@@ -32,8 +32,10 @@ from hypothesis import strategies as st
 FMAX = sys.float_info.max
 #: Sliding-law fields drawn per controller type (K̂(0) is drawn for every gain).
 SLIDING = ("phi_v", "phi_w", "lambda_v", "lambda_w", "eps_v", "eps_w")
-ALPHAS = {"proposed": ("alpha_v0", "alpha_v1", "alpha_w2", "alpha_w0", "alpha_w1", "alpha_v2"),
-          "standard": ("alpha_v", "alpha_w")}  # fmt: skip
+ALPHAS = {
+    "proposed": ("alpha_v0", "alpha_v1", "alpha_w2", "alpha_w0", "alpha_w1", "alpha_v2"),
+    "standard": ("alpha_v", "alpha_w"),
+}
 ROBOT_FIELDS = ("mass", "inertia", "wheel_radius", "half_track", "payload")
 #: Columns that are NaN for the leader by definition.
 LEADER_NAN = ("gap_error", "gap_error_line")
@@ -151,8 +153,13 @@ def _run(doc: dict[str, Any]) -> tuple[int, dict[str, Any]]:
         return rc, metrics
 
 
-@settings(max_examples=50, derandomize=True, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
+@settings(
+    max_examples=50,
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 @given(extreme_changes())
 def test_extreme_scenarios_end_cleanly(changes: dict[str, Any]) -> None:
     _run(scenario_with(changes))
@@ -161,8 +168,10 @@ def test_extreme_scenarios_end_cleanly(changes: dict[str, Any]) -> None:
 # ----------------------------------------------------------- the cases the fuzzer found
 
 
-@pytest.mark.parametrize("override", [{"index": 1, "mass": 1e-300}, {"index": 0, "payload": 1e300},
-                                      {"index": 2, "inertia": 1e-300}])  # fmt: skip
+@pytest.mark.parametrize(
+    "override",
+    [{"index": 1, "mass": 1e-300}, {"index": 0, "payload": 1e300}, {"index": 2, "inertia": 1e-300}],
+)
 def test_a_robot_that_runs_away_at_once_is_measured(override: dict[str, Any]) -> None:
     """Found by the fuzzer: a run that diverges at its second sample keeps one sample, and
     the sliding-mode metrics' derivative of v_c (np.gradient) raised on it."""
@@ -193,8 +202,9 @@ def test_check_bounds_on_a_run_of_one_sample_is_one_line() -> None:
     a traceback; it is now one line naming the controller, exit 2, and nothing written."""
     with tempfile.TemporaryDirectory() as d:
         root = Path(d)
-        (root / "s.toml").write_text(tomli_w.dumps(scenario_with({"platoon.overrides": [
-            {"index": 1, "mass": 1e-300}]})))  # fmt: skip
+        (root / "s.toml").write_text(
+            tomli_w.dumps(scenario_with({"platoon.overrides": [{"index": 1, "mass": 1e-300}]}))
+        )
         assert _invoke(["run", root / "s.toml", "--out", root / "o", "--no-figures"])[0] == 3
         before = {p.name for p in (root / "o").iterdir()}
         rc, out, err = _invoke(["check-bounds", root / "o"])

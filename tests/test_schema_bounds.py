@@ -63,8 +63,12 @@ def collect() -> list[tuple[str, Any, str, float]]:
     models = {m for r in ROOTS for m in _models(r)}
     for model in sorted(models, key=lambda m: m.__name__):
         for name, info in model.model_fields.items():
-            anns = [(Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation,
-                     list(info.metadata))]  # fmt: skip
+            anns = [
+                (
+                    Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation,
+                    list(info.metadata),
+                )
+            ]
             stack = list(get_args(info.annotation))
             while stack:  # bounds inside unions / tuples, e.g. ``PosFloat | None``
                 a = stack.pop()
@@ -99,8 +103,16 @@ def test_every_pinned_bound_is_unchanged() -> None:
 def test_the_schemas_have_the_bounds_we_expect() -> None:
     names = {b[0] for b in BOUNDS}
     assert len(BOUNDS) > 60, len(BOUNDS)
-    for must in ("Timing.dt", "Timing.duration", "PathConfig.spacing", "PlatoonConfig.n_robots",
-                 "Communication.loss", "Slope.angle_deg", "SweepSpec.batch_size", "Stribeck.static_ratio"):
+    for must in (
+        "Timing.dt",
+        "Timing.duration",
+        "PathConfig.spacing",
+        "PlatoonConfig.n_robots",
+        "Communication.loss",
+        "Slope.angle_deg",
+        "SweepSpec.batch_size",
+        "Stribeck.static_ratio",
+    ):
         assert must in names, must
 
 
@@ -128,11 +140,15 @@ def _accepts(ann: Any, value: float) -> bool:
         return False
 
 
-@pytest.mark.parametrize(("field", "ann", "kind", "bound"), BOUNDS,
-                         ids=[f"{b[0]}-{b[2]}{b[3]}" for b in BOUNDS])  # fmt: skip
+@pytest.mark.parametrize(
+    ("field", "ann", "kind", "bound"), BOUNDS, ids=[f"{b[0]}-{b[2]}{b[3]}" for b in BOUNDS]
+)
 def test_each_bound_on_and_one_step_inside(field: str, ann: Any, kind: str, bound: float) -> None:
-    integer = isinstance(bound, int) and _accepts(ann, int(_inside(kind, bound, True))) and not _accepts(
-        ann, float(_inside(kind, bound, True)) + 0.5)
+    integer = (
+        isinstance(bound, int)
+        and _accepts(ann, int(_inside(kind, bound, True)))
+        and not _accepts(ann, float(_inside(kind, bound, True)) + 0.5)
+    )
     on_bound_ok = kind in ("ge", "le")
     assert _accepts(ann, bound) is on_bound_ok, f"{field} {kind} {bound}: on the bound"
     assert _accepts(ann, _inside(kind, bound, integer)), f"{field} {kind} {bound}: one step inside"

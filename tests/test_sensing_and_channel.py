@@ -11,8 +11,13 @@ from platoonlab.metrics import summarize
 
 
 def _paper(duration: float = 3.0, reference: str = "predecessor_position", **changes) -> dict:
-    return scenario_dict("paper-short", timing__duration=duration, timing__steady_after=1.0,
-                         platoon__reference=reference, **changes)  # fmt: skip
+    return scenario_dict(
+        "paper-short",
+        timing__duration=duration,
+        timing__steady_after=1.0,
+        platoon__reference=reference,
+        **changes,
+    )
 
 
 def _run(data: dict, controller: str = "proposed"):
@@ -32,8 +37,9 @@ def test_ideal_channel_is_exactly_the_undelayed_run(reference: str) -> None:
 
 def test_seeded_sensing_noise_is_reproducible_and_batch_invariant() -> None:
     def noisy(seed: int) -> dict:
-        return _paper() | {"sensing": {"position": 0.01, "heading": 0.005, "speed": 0.02,
-                                       "yaw_rate": 0.02, "seed": seed}}  # fmt: skip
+        return _paper() | {
+            "sensing": {"position": 0.01, "heading": 0.005, "speed": 0.02, "yaw_rate": 0.02, "seed": seed}
+        }
 
     a, b, c = _run(noisy(1)), _run(noisy(1)), _run(noisy(2))
     assert np.array_equal(a.log, b.log)

@@ -133,8 +133,10 @@ def test_the_engine_starts_without_pandas() -> None:
     import subprocess
     import sys
 
-    code = ("import sys; import platoonlab.engine.embedded, platoonlab.engine.stepping, "
-            "platoonlab.scenario.compile; print(sorted(m for m in ('pandas', 'pyarrow', 'matplotlib') "
-            "if m in sys.modules))")  # fmt: skip
+    code = (
+        "import sys; import platoonlab.engine.embedded, platoonlab.engine.stepping, "
+        "platoonlab.scenario.compile; print(sorted(m for m in ('pandas', 'pyarrow', 'matplotlib') "
+        "if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

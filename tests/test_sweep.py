@@ -42,8 +42,9 @@ def assert_same(a: pd.DataFrame, b: pd.DataFrame) -> None:
 @pytest.fixture(scope="module")
 def client() -> Any:
     with (
-        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                 dashboard_address=":0") as cluster,  # fmt: skip
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+        ) as cluster,
         distributed.Client(cluster) as cl,
     ):
         yield cl
@@ -66,11 +67,27 @@ def test_grid_counts_and_columns(grid_serial: pd.DataFrame) -> None:
     assert len({r.run_hash for r in plan.runs}) == len(plan.runs)
     df = grid_serial
     assert len(df) == 18 and (df["status"] == "ok").all()
-    for col in ("run_hash", "variant", "arena.zones.Q3.mu", "platoon.robot.payload", "controller",
-                "engine", "status", "message", "robot1.rms_x", "robot2.rms_y_steady", "robot3.chattering",
-                "robot1-robot2.rms_gap", "robot2-robot3.max_gap_euclid", "zone.Q3.robot1.rms_x",
-                "zone.default.robot1-robot2.rms_gap", "bump.bump1.robot2.rms_y", "mean_rms_x",
-                "mean_rms_y", "mean_rms_gap"):  # fmt: skip
+    for col in (
+        "run_hash",
+        "variant",
+        "arena.zones.Q3.mu",
+        "platoon.robot.payload",
+        "controller",
+        "engine",
+        "status",
+        "message",
+        "robot1.rms_x",
+        "robot2.rms_y_steady",
+        "robot3.chattering",
+        "robot1-robot2.rms_gap",
+        "robot2-robot3.max_gap_euclid",
+        "zone.Q3.robot1.rms_x",
+        "zone.default.robot1-robot2.rms_gap",
+        "bump.bump1.robot2.rms_y",
+        "mean_rms_x",
+        "mean_rms_y",
+        "mean_rms_gap",
+    ):
         assert col in df.columns, col
     assert set(df["controller"]) == {"standard", "proposed"}
 
@@ -83,9 +100,11 @@ def test_name_and_index_address_the_same_field() -> None:
 
 
 def test_distributions_are_seeded_and_reproducible() -> None:
-    f = {"platoon.speed": {"dist": "uniform", "low": 1.0, "high": 2.0, "n": 5, "seed": 7},
-         "disturbance.force_noise": {"dist": "loguniform", "low": 0.01, "high": 1.0, "n": 4},
-         "platoon.gap": {"dist": "normal", "mean": 1.0, "sigma": 0.05, "n": 2}}  # fmt: skip
+    f = {
+        "platoon.speed": {"dist": "uniform", "low": 1.0, "high": 2.0, "n": 5, "seed": 7},
+        "disturbance.force_noise": {"dist": "loguniform", "low": 0.01, "high": 1.0, "n": 4},
+        "platoon.gap": {"dist": "normal", "mean": 1.0, "sigma": 0.05, "n": 2},
+    }
     a, b = plan_of(f, controllers=["proposed"]), plan_of(f, controllers=["proposed"])
     assert len(a.runs) == 5 * 4 * 2
     assert [r.run_hash for r in a.runs] == [r.run_hash for r in b.runs]
@@ -101,9 +120,11 @@ def test_distributions_are_seeded_and_reproducible() -> None:
 
 
 def test_groups_zip_and_replicates_set_seeds() -> None:
-    f = {"platoon.speed": {"values": [1.0, 1.5, 2.0], "group": "g"},
-         "platoon.gap": {"values": [0.8, 1.0, 1.2], "group": "g"},
-         "arena.zones.Q3.mu": {"values": [0.1, 0.2]}}  # fmt: skip
+    f = {
+        "platoon.speed": {"values": [1.0, 1.5, 2.0], "group": "g"},
+        "platoon.gap": {"values": [0.8, 1.0, 1.2], "group": "g"},
+        "arena.zones.Q3.mu": {"values": [0.1, 0.2]},
+    }
     plan = plan_of(f, controllers=["standard"], replicates=3)
     assert len(plan.runs) == 3 * 2 * 3
     pairs = {(r.factors["platoon.speed"], r.factors["platoon.gap"]) for r in plan.runs}
@@ -122,19 +143,28 @@ def test_groups_zip_and_replicates_set_seeds() -> None:
         ({"platoon.robott.payload": {"values": [0.1]}}, {}, "valid keys: algorithm, feed_forward, gap"),
         ({"platoon.robot.payload": {"values": []}}, {}, "platoon.robot.payload: empty grid"),
         ({"platoon.robot.payload": {"linspace": [0, 1, 0]}}, {}, "platoon.robot.payload: empty grid"),
-        ({"platoon.speed": {"dist": "loguniform", "low": 0.0, "high": 1.0, "n": 3}}, {},
-         "platoon.speed: invalid distribution: loguniform needs low > 0"),
-        ({"platoon.speed": {"dist": "normal", "mean": 1.0, "sigma": 0.0, "n": 3}}, {},
-         "platoon.speed: invalid distribution: normal needs sigma > 0"),
-        ({"platoon.speed": {"dist": "uniform", "low": 2.0, "high": 1.0, "n": 3}}, {},
-         "high must be above low"),
+        (
+            {"platoon.speed": {"dist": "loguniform", "low": 0.0, "high": 1.0, "n": 3}},
+            {},
+            "platoon.speed: invalid distribution: loguniform needs low > 0",
+        ),
+        (
+            {"platoon.speed": {"dist": "normal", "mean": 1.0, "sigma": 0.0, "n": 3}},
+            {},
+            "platoon.speed: invalid distribution: normal needs sigma > 0",
+        ),
+        (
+            {"platoon.speed": {"dist": "uniform", "low": 2.0, "high": 1.0, "n": 3}},
+            {},
+            "high must be above low",
+        ),
         ({"arena.zones.Q3.mu": {"values": [0.1, 3.0]}}, {}, "arena.zones.Q3.mu = 3.0"),
         ({"platoon.gap": {"values": [1.0, 50.0]}}, {}, "platoon.gap"),
         ({"platoon.speed": {"values": [1.0]}}, {"controllers": ["nope"]}, "controllers: 'nope'"),
         ({"platoon.speed": {"values": [1.0], "n": 3}}, {}, "only for dist factors"),
         ({"platoon": {"values": [1.0]}}, {}, "factors.platoon: is a table"),
     ],
-)  # fmt: skip
+)
 def test_bad_sweeps_fail_before_any_work(factors: dict, kw: dict, needle: str, tmp_path: Path) -> None:
     with pytest.raises(ScenarioError) as err:
         run_sweep(expand(spec(factors, **kw)), tmp_path / "out", serial=True)
@@ -157,10 +187,20 @@ def test_cli_bad_file_exits_2(tmp_path: Path) -> None:
     f = tmp_path / "bad.toml"
     f.write_text('base = "paper-short"\n[factors."arena.zones.Q3.mu"]\nvalues = []\n')
     proc = subprocess.run(
-        [sys.executable, "-c", "from platoonlab.cli import main; main()", "sweep", str(f), "--serial",
-         "--out", str(tmp_path / "o")],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-c",
+            "from platoonlab.cli import main; main()",
+            "sweep",
+            str(f),
+            "--serial",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2, proc.stderr
     assert "arena.zones.Q3.mu: empty grid" in proc.stderr
     assert not (tmp_path / "o").exists()
@@ -185,16 +225,19 @@ def test_dask_equals_serial(client: Any, grid_serial: pd.DataFrame, tmp_path: Pa
 
 
 def test_killed_worker_loses_no_run(tmp_path: Path) -> None:
-    factors = {"arena.zones.Q3.mu": {"values": [0.1, 0.2, 0.3]},
-               "platoon.robot.payload": {"values": [0.0, 0.2]}}  # fmt: skip
+    factors = {
+        "arena.zones.Q3.mu": {"values": [0.1, 0.2, 0.3]},
+        "platoon.robot.payload": {"values": [0.0, 0.2]},
+    }
     kw = {"fixed": {"timing.duration": 30.0}, "batch_size": 2}
     plan = expand(spec(factors, **kw))
     run_sweep(plan, tmp_path / "serial", serial=True)
     killed: list[int] = []
     pids: list[int] = []
     with (
-        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                 dashboard_address=":0") as cluster,  # fmt: skip
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+        ) as cluster,
         distributed.Client(cluster) as cl,
     ):
 
@@ -277,9 +320,16 @@ def test_timeseries_are_kept_when_asked_for(tmp_path: Path) -> None:
     from platoonlab.engine import embedded
     from platoonlab.scenario import validate
     from platoonlab.scenario.compile import compile_scenario
-    spec = parse_sweep({"base": "paper-short", "controllers": ["proposed"], "timeseries": True,
-                        "fixed": {"timing.duration": 1.0, "timing.steady_after": 0.5},
-                        "factors": {"platoon.gap": {"values": [1.0, 1.2]}}})  # fmt: skip
+
+    spec = parse_sweep(
+        {
+            "base": "paper-short",
+            "controllers": ["proposed"],
+            "timeseries": True,
+            "fixed": {"timing.duration": 1.0, "timing.steady_after": 0.5},
+            "factors": {"platoon.gap": {"values": [1.0, 1.2]}},
+        }
+    )
     plan = expand(spec)
     run_sweep(plan, tmp_path, serial=True)
     df = load_results(tmp_path)
@@ -307,11 +357,22 @@ def survivorship_results(out: Path) -> pd.DataFrame:
         for mu in (0.1, 0.2, 0.3):
             for pl in (0.0, 0.1, 0.2):
                 div = c == "proposed" and (pl >= 0.1 or mu == 0.3)
-                err = (5.0 if div else scale * (0.1 + mu + pl))
-                rows.append({"run_hash": f"{c}-{mu}-{pl}", "variant": len(rows) % 9, MU: mu, PAYLOAD: pl,
-                             "controller": c, "engine": "embedded", "status": "diverged" if div else "ok",
-                             "message": "simulation diverged: robot2" if div else "", "mean_rms_pos": err,
-                             "mean_rms_gap": 2 * err, "max_max_gap": 3 * err})  # fmt: skip
+                err = 5.0 if div else scale * (0.1 + mu + pl)
+                rows.append(
+                    {
+                        "run_hash": f"{c}-{mu}-{pl}",
+                        "variant": len(rows) % 9,
+                        MU: mu,
+                        PAYLOAD: pl,
+                        "controller": c,
+                        "engine": "embedded",
+                        "status": "diverged" if div else "ok",
+                        "message": "simulation diverged: robot2" if div else "",
+                        "mean_rms_pos": err,
+                        "mean_rms_gap": 2 * err,
+                        "max_max_gap": 3 * err,
+                    }
+                )
     write_part(out, "b0", rows)
     return load_results(out)
 
@@ -324,9 +385,11 @@ def test_report_first_lines_and_csvs_count_the_diverged_runs(tmp_path: Path) -> 
 
     survivorship_results(tmp_path)
     rep = write_report(tmp_path, dpi=40)
-    expected = ["standard: all 9 runs completed",
-                "proposed: 7 of 9 runs diverged, 2 completed — every run with payload ≥ 0.1 kg;"
-                " every run with Q3 Coulomb μ = 0.3 at payload = 0 kg"]  # fmt: skip
+    expected = [
+        "standard: all 9 runs completed",
+        "proposed: 7 of 9 runs diverged, 2 completed — every run with payload ≥ 0.1 kg;"
+        " every run with Q3 Coulomb μ = 0.3 at payload = 0 kg",
+    ]
     assert rep.lines == expected
     status = pd.read_csv(tmp_path / "sweep_status.csv", index_col="controller")
     assert status.loc["proposed", ["runs", "ok", "diverged", "error"]].tolist() == [9, 2, 7, 0]
@@ -350,10 +413,14 @@ def test_histogram_legend_and_box_labels_state_n(tmp_path: Path) -> None:
 
     fig = distributions(survivorship_results(tmp_path))
     hist, box = fig.axes[0], fig.axes[1]
-    assert [t.get_text() for t in hist.get_legend().get_texts()] == ["standard (n=9)",
-                                                                   "proposed (n=2 of 9; 7 diverged)"]
-    assert [t.get_text() for t in box.get_xticklabels()] == ["standard\n(n=9)",
-                                                             "proposed\n(n=2 of 9; 7 diverged)"]
+    assert [t.get_text() for t in hist.get_legend().get_texts()] == [
+        "standard (n=9)",
+        "proposed (n=2 of 9; 7 diverged)",
+    ]
+    assert [t.get_text() for t in box.get_xticklabels()] == [
+        "standard\n(n=9)",
+        "proposed\n(n=2 of 9; 7 diverged)",
+    ]
     assert "proposed: 2 survivors of 9" in hist.get_title()
 
 
@@ -387,6 +454,7 @@ def test_factor_labels_and_where_few_runs_diverged() -> None:
     assert factor_label("sensing.speed") == "speed noise (m/s)"
     assert factor_label("controllers.proposed.eps_v") == "proposed boundary layer ε_v (m/s)"
     assert factor_label("arena.friction_smoothing") == "arena.friction_smoothing"
-    runs = pd.DataFrame({MU: [0.1, 0.2, 0.1, 0.2], PAYLOAD: [0.0, 0.0, 0.5, 0.5],
-                         "status": ["ok", "diverged", "ok", "ok"]})  # fmt: skip
+    runs = pd.DataFrame(
+        {MU: [0.1, 0.2, 0.1, 0.2], PAYLOAD: [0.0, 0.0, 0.5, 0.5], "status": ["ok", "diverged", "ok", "ok"]}
+    )
     assert diverged_where(runs, [MU, PAYLOAD]) == "Q3 Coulomb μ = 0.2, payload = 0 kg"

@@ -25,8 +25,14 @@ LIMITS = {"limits.max_tracking_error": {"values": [10.0, 0.02]}}
 
 def sweep_data(engine: str) -> dict[str, Any]:
     """paper-short cut to 1 s, the proposed ASMC, the two tracking-error limits."""
-    return {"name": "engines", "base": "paper-short", "engine": engine, "controllers": ["proposed"],
-            "fixed": {"timing.duration": 1.0, "timing.steady_after": 0.5}, "factors": LIMITS}  # fmt: skip
+    return {
+        "name": "engines",
+        "base": "paper-short",
+        "engine": engine,
+        "controllers": ["proposed"],
+        "fixed": {"timing.duration": 1.0, "timing.steady_after": 0.5},
+        "factors": LIMITS,
+    }
 
 
 def rows_of(engine: str, out: Path) -> pd.DataFrame:
@@ -64,8 +70,10 @@ def test_a_sweep_on_an_engine_without_its_extra_is_one_line(tmp_path: Path, monk
     for mod in ("platoonlab.engine.dart_engine", "platoonlab.engine.dart_model"):
         monkeypatch.delitem(sys.modules, mod, raising=False)
     toml = tmp_path / "s.toml"
-    toml.write_text('base = "paper-short"\nengine = "dart"\n[fixed]\n"timing.duration" = 1.0\n'
-                    '"timing.steady_after" = 0.5\n[factors."platoon.gap"]\nvalues = [1.0, 1.2]\n')
+    toml.write_text(
+        'base = "paper-short"\nengine = "dart"\n[fixed]\n"timing.duration" = 1.0\n'
+        '"timing.steady_after" = 0.5\n[factors."platoon.gap"]\nvalues = [1.0, 1.2]\n'
+    )
     out = tmp_path / "out"
     assert cli_exit("sweep", str(toml), "--serial", "--out", str(out)) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -76,20 +84,34 @@ def test_a_sweep_on_an_engine_without_its_extra_is_one_line(tmp_path: Path, monk
 def test_engine_option_overrides_the_file(tmp_path: Path) -> None:
     pytest.importorskip("mujoco")
     toml = tmp_path / "s.toml"
-    toml.write_text('base = "paper-short"\ncontrollers = ["standard"]\n[fixed]\n"timing.duration" = 0.5\n'
-                    '"timing.steady_after" = 0.25\n[factors."platoon.gap"]\nvalues = [1.0, 1.2]\n')
+    toml.write_text(
+        'base = "paper-short"\ncontrollers = ["standard"]\n[fixed]\n"timing.duration" = 0.5\n'
+        '"timing.steady_after" = 0.25\n[factors."platoon.gap"]\nvalues = [1.0, 1.2]\n'
+    )
     out = tmp_path / "out"
     assert cli_exit("sweep", str(toml), "--serial", "--engine", "mujoco", "--out", str(out)) == 0
     df = load_results(out)
     assert len(df) == 2 and (df["engine"] == "mujoco").all() and (df["status"] == "ok").all()
 
 
-def _cells(rms_x: dict[tuple[str, int, float], float], status: dict[Any, str] | None = None,
-           y_over_x: float = 2.0) -> pd.DataFrame:  # fmt: skip
+def _cells(
+    rms_x: dict[tuple[str, int, float], float], status: dict[Any, str] | None = None, y_over_x: float = 2.0
+) -> pd.DataFrame:
     """Synthetic rows of the magnitude-engines sweep, standard ASMC only."""
-    return pd.DataFrame([{"engine": e, "actuation.delay": d, "sensing.rate": r, "controller": "standard",
-                          "status": (status or {}).get((e, d, r), "ok"), "rms_x": v, "rms_y": y_over_x * v}
-                         for (e, d, r), v in rms_x.items()])  # fmt: skip
+    return pd.DataFrame(
+        [
+            {
+                "engine": e,
+                "actuation.delay": d,
+                "sensing.rate": r,
+                "controller": "standard",
+                "status": (status or {}).get((e, d, r), "ok"),
+                "rms_x": v,
+                "rms_y": y_over_x * v,
+            }
+            for (e, d, r), v in rms_x.items()
+        ]
+    )
 
 
 def test_effect_says_which_factor_moves_the_leader_toward_the_paper() -> None:
@@ -111,8 +133,9 @@ def test_effect_says_which_factor_moves_the_leader_toward_the_paper() -> None:
     engine = _effect(df, "engine", "mujoco")
     assert engine["verdict"] == "no change" and engine["toward"] == engine["away"] == 0
     # ×10 with y = 5 x: x comes to 0.1 (closer), y overshoots to 0.5 (farther than 0.05 was)
-    both = _effect(_cells({k: v * (10 if k[1] == 1 else 1) for k, v in grid.items()}, y_over_x=5.0),
-                   "actuation.delay", 1)  # fmt: skip
+    both = _effect(
+        _cells({k: v * (10 if k[1] == 1 else 1) for k, v in grid.items()}, y_over_x=5.0), "actuation.delay", 1
+    )
     assert (both["toward"], both["away"], both["verdict"]) == (4, 4, "both ways")
     # a cell that diverges only with the factor is counted, not compared
     df = _cells(grid, {("mujoco", 0, 30.0): "diverged"})
@@ -131,25 +154,49 @@ def test_the_magnitude_block_adds_the_engines_sentence_only_with_its_section() -
     doc["sections"].pop("sweep_magnitude_engines", None)  # the block as a findings run without it
     before = render_block("magnitude", doc)
     assert "sweep_magnitude_engines" not in before
-    eff = {"label": "DART instead of the embedded engine", "compared": 4, "toward": 3, "away": 1,
-           "ratio": [0.5, 4.0], "median_ratio": 2.0, "verdict": "toward",
-           "diverged_only_here": 1}  # fmt: skip
-    sec = {"command": "platoonlab sweep examples/sweep_magnitude_engines.toml", "runs": 24,
-           "crosses": ["an actuator delay of 0 / 1 control period", "a sensing rate of 100 / 30 Hz"],
-           "duration_s": 30.0, "wall_s": 70.0, "engines": ["embedded", "mujoco", "dart"], "missing": {},
-           "effects": [{"factor": "engine", "level": "dart", **eff},
-                       {"factor": "sensing.rate", "level": 30.0, **eff, "verdict": "no change",
-                        "label": "sensing at 30 Hz instead of 100 Hz"}],
-           "paper_leader": [0.056, 0.063, 0.076, 0.081], "completed": 13, "near_paper": 0,
-           "past_paper": 1}  # fmt: skip
+    eff = {
+        "label": "DART instead of the embedded engine",
+        "compared": 4,
+        "toward": 3,
+        "away": 1,
+        "ratio": [0.5, 4.0],
+        "median_ratio": 2.0,
+        "verdict": "toward",
+        "diverged_only_here": 1,
+    }
+    sec = {
+        "command": "platoonlab sweep examples/sweep_magnitude_engines.toml",
+        "runs": 24,
+        "crosses": ["an actuator delay of 0 / 1 control period", "a sensing rate of 100 / 30 Hz"],
+        "duration_s": 30.0,
+        "wall_s": 70.0,
+        "engines": ["embedded", "mujoco", "dart"],
+        "missing": {},
+        "effects": [
+            {"factor": "engine", "level": "dart", **eff},
+            {
+                "factor": "sensing.rate",
+                "level": 30.0,
+                **eff,
+                "verdict": "no change",
+                "label": "sensing at 30 Hz instead of 100 Hz",
+            },
+        ],
+        "paper_leader": [0.056, 0.063, 0.076, 0.081],
+        "completed": 13,
+        "near_paper": 0,
+        "past_paper": 1,
+    }
     with_engines = copy.deepcopy(doc)
     with_engines["sections"]["sweep_magnitude_engines"] = sec
     text = render_block("magnitude", with_engines)
     assert text.startswith(before.rstrip("\n"))
     assert "On the embedded engine, MuJoCo and DART, `platoonlab sweep" in text
-    assert ("DART instead of the embedded engine **moves the leader's RMS toward the paper** (3 of the 4"
-            " RMS x and y values of completed pairs closer to it, 1 farther; ×2.0 in the median, ×0.50–4.0"
-            " in all; 1 run diverges only with it)") in text  # fmt: skip
+    assert (
+        "DART instead of the embedded engine **moves the leader's RMS toward the paper** (3 of the 4"
+        " RMS x and y values of completed pairs closer to it, 1 farther; ×2.0 in the median, ×0.50–4.0"
+        " in all; 1 run diverges only with it)"
+    ) in text
     assert "sensing at 30 Hz instead of 100 Hz **does not move it**" in text
     crosses = "crosses an actuator delay of 0 / 1 control period × a sensing rate of 100 / 30 Hz for both"
     assert crosses in text
@@ -158,8 +205,11 @@ def test_the_magnitude_block_adds_the_engines_sentence_only_with_its_section() -
 
 def test_an_engine_list_runs_every_variant_on_each_engine_as_one_more_factor(tmp_path: Path) -> None:
     pytest.importorskip("mujoco")
-    data = {**sweep_data("embedded"), "engine": ["embedded", "mujoco"],
-            "factors": {"platoon.gap": {"values": [1.0, 1.2]}}}  # fmt: skip
+    data = {
+        **sweep_data("embedded"),
+        "engine": ["embedded", "mujoco"],
+        "factors": {"platoon.gap": {"values": [1.0, 1.2]}},
+    }
     plan = expand(parse_sweep(data))
     assert plan.factor_values["engine"] == ["embedded", "mujoco"]
     assert [r.engine for r in plan.runs] == ["embedded", "mujoco"] * 2
@@ -176,11 +226,14 @@ def test_an_engine_list_runs_every_variant_on_each_engine_as_one_more_factor(tmp
         assert np.array_equal(got["robot1.rms_x"].to_numpy(), ref["robot1.rms_x"].to_numpy())
 
 
-@pytest.mark.parametrize("engine, needle", [
-    ([], "engine: a list of distinct engines"),
-    (["mujoco", "mujoco"], "engine: a list of distinct engines"),
-    (["embedded", "ode"], "engine"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "engine, needle",
+    [
+        ([], "engine: a list of distinct engines"),
+        (["mujoco", "mujoco"], "engine: a list of distinct engines"),
+        (["embedded", "ode"], "engine"),
+    ],
+)
 def test_a_bad_engine_list_is_one_line_naming_engine(engine: list[str], needle: str) -> None:
     from platoonlab.errors import ScenarioError
 
@@ -197,8 +250,16 @@ def test_a_contact_factor_is_compared_on_the_contact_engines_only() -> None:
         for p in ("default", "turtlebot3"):
             # the embedded engine ignores [contact]: its two profiles are the same run
             v = 0.01 * (4 if p == "turtlebot3" and e != "embedded" else 1)
-            rows.append({"engine": e, "contact.profile": p, "controller": "standard", "status": "ok",
-                         "rms_x": v, "rms_y": 2 * v})  # fmt: skip
+            rows.append(
+                {
+                    "engine": e,
+                    "contact.profile": p,
+                    "controller": "standard",
+                    "status": "ok",
+                    "rms_x": v,
+                    "rms_y": 2 * v,
+                }
+            )
     factors = ["engine", "contact.profile"]
     eff = effect(pd.DataFrame(rows), "contact.profile", "turtlebot3", "default", factors)
     assert (eff["compared"], eff["toward"], eff["verdict"]) == (4, 4, "toward")

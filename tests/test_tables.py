@@ -34,18 +34,29 @@ def _metrics(rms: dict[str, tuple[float, float, float]], gaps: dict[str, tuple[f
     """Hand-made metrics: per controller robot rms (x = y = value) and pair gaps (whole, steady)."""
     out = {}
     for c in ("standard", "proposed"):
-        robots = [{"name": f"robot{i + 1}", "rms_x": v, "rms_y": v, "rms_x_steady": v / 2,
-                   "rms_y_steady": v / 2} for i, v in enumerate(rms[c])]  # fmt: skip
-        pairs = [{"name": f"robot{i + 1}-robot{i + 2}", "rms_gap": g[0], "rms_gap_steady": g[1],
-                  "rms_gap_euclid": g[0], "rms_gap_euclid_steady": g[1]}
-                 for i, g in enumerate(gaps[c])]  # fmt: skip
+        robots = [
+            {"name": f"robot{i + 1}", "rms_x": v, "rms_y": v, "rms_x_steady": v / 2, "rms_y_steady": v / 2}
+            for i, v in enumerate(rms[c])
+        ]
+        pairs = [
+            {
+                "name": f"robot{i + 1}-robot{i + 2}",
+                "rms_gap": g[0],
+                "rms_gap_steady": g[1],
+                "rms_gap_euclid": g[0],
+                "rms_gap_euclid_steady": g[1],
+            }
+            for i, g in enumerate(gaps[c])
+        ]
         out[c] = {"robots": robots, "pairs": pairs}
     return {"controllers": out}
 
 
 def test_ratios_whole_and_steady_beside_the_papers() -> None:
-    m = _metrics({"standard": (0.02, 0.04, 0.08), "proposed": (0.01, 0.04, 0.10)},
-                 {"standard": [(0.02, 0.01), (0.04, 0.03)], "proposed": [(0.01, 0.02), (0.03, 0.03)]})
+    m = _metrics(
+        {"standard": (0.02, 0.04, 0.08), "proposed": (0.01, 0.04, 0.10)},
+        {"standard": [(0.02, 0.01), (0.04, 0.03)], "proposed": [(0.01, 0.02), (0.03, 0.03)]},
+    )
     t1 = tables.table1(m)
     assert list(t1["proposed/standard"]) == pytest.approx([0.5, 0.5, 1.0, 1.0, 1.25, 1.25])
     assert list(t1["proposed/standard steady"]) == pytest.approx([0.5, 0.5, 1.0, 1.0, 1.25, 1.25])

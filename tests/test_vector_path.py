@@ -29,16 +29,22 @@ needs_libmvec = pytest.mark.skipif(vecmath.SCALAR, reason="no vector math librar
 
 
 def _batch_fingerprints(world, ctrl: str, scalar: bool | None = None) -> list[dict]:  # noqa: ANN001
-    runs = embedded.run_batch([world] * LANES, [world.controller(ctrl)] * LANES, log=True,
-                              raise_on_divergence=False, scalar_math=scalar)  # fmt: skip
+    runs = embedded.run_batch(
+        [world] * LANES,
+        [world.controller(ctrl)] * LANES,
+        log=True,
+        raise_on_divergence=False,
+        scalar_math=scalar,
+    )
     return [pins_script.fingerprint(r, r.extra.get("diverged")) for r in runs]
 
 
 def _close(got: dict, want: dict, key: str) -> None:
     assert got["status"] == want["status"], f"{key}: divergence status"
     for field in ("acc", "last_state", "abs_sums"):
-        np.testing.assert_allclose(np.array(got[field]), np.array(want[field]), rtol=RTOL, atol=1e-12,
-                                   err_msg=f"{key}: {field}")  # fmt: skip
+        np.testing.assert_allclose(
+            np.array(got[field]), np.array(want[field]), rtol=RTOL, atol=1e-12, err_msg=f"{key}: {field}"
+        )
 
 
 def _bit_equal(a: dict, b: dict) -> bool:
@@ -46,8 +52,16 @@ def _bit_equal(a: dict, b: dict) -> bool:
 
 
 @needs_libmvec
-@pytest.mark.parametrize("key", ["paper-short/proposed", "paper-short/standard", "paper/proposed",
-                                 "circle/proposed", "payload-start/proposed"])  # fmt: skip
+@pytest.mark.parametrize(
+    "key",
+    [
+        "paper-short/proposed",
+        "paper-short/standard",
+        "paper/proposed",
+        "circle/proposed",
+        "payload-start/proposed",
+    ],
+)
 def test_vector_batch_reproduces_the_scalar_pins(key: str) -> None:
     name, ctrl = key.split("/")
     prints = _batch_fingerprints(compile_scenario(builtin(name)), ctrl)
@@ -68,8 +82,15 @@ def test_scalar_batch_is_the_single_world_bit_for_bit() -> None:
 def test_disturbed_world_vector_and_scalar_agree() -> None:
     """Periodic and noisy disturbances (no built-in has them) on both math paths."""
     data = builtin("paper-short").model_dump(mode="json")
-    data["disturbance"].update(force=0.05, torque=-0.01, force_amplitude=0.2, torque_amplitude=0.02,
-                               frequency=0.7, force_noise=0.05, torque_noise=0.005)  # fmt: skip
+    data["disturbance"].update(
+        force=0.05,
+        torque=-0.01,
+        force_amplitude=0.2,
+        torque_amplitude=0.02,
+        frequency=0.7,
+        force_noise=0.05,
+        torque_noise=0.005,
+    )
     world = compile_scenario(validate(data))
     vector = _batch_fingerprints(world, "proposed")[0]
     scalar = _batch_fingerprints(world, "proposed", scalar=True)[0]

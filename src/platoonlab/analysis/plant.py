@@ -112,9 +112,17 @@ def bump_gradient(x: np.ndarray, y: np.ndarray, bumps: np.ndarray) -> tuple[np.n
 
 
 def wheel_force(
-    xw: np.ndarray, yw: np.ndarray, vw: np.ndarray, cth: np.ndarray, sth: np.ndarray,
-    half_mg: float, zones: np.ndarray, surface0: np.ndarray, bumps: np.ndarray, eps: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    xw: np.ndarray,
+    yw: np.ndarray,
+    vw: np.ndarray,
+    cth: np.ndarray,
+    sth: np.ndarray,
+    half_mg: float,
+    zones: np.ndarray,
+    surface0: np.ndarray,
+    bumps: np.ndarray,
+    eps: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Friction and gravity-along-heading of wheels at contact points (xw, yw).
 
     Vectorised kernel ``_wheel_force``: paper eq. friction_eq per wheel (docs/model.md
@@ -189,9 +197,15 @@ class BodyForces:
 
 
 def body_forces(
-    x: np.ndarray, y: np.ndarray, th: np.ndarray, v: np.ndarray, w: np.ndarray,
-    mass: float | np.ndarray, half_track: float, world: CompiledScenario,
-) -> BodyForces:  # fmt: skip
+    x: np.ndarray,
+    y: np.ndarray,
+    th: np.ndarray,
+    v: np.ndarray,
+    w: np.ndarray,
+    mass: float | np.ndarray,
+    half_track: float,
+    world: CompiledScenario,
+) -> BodyForces:
     """Friction and terrain forces on the body at logged states (kernel ``_deriv``).
 
     The right wheel touches at (x + L sin θ, y − L cos θ) with rim speed v + ωL, the
@@ -223,8 +237,7 @@ def body_forces(
     fl, gl, mul, cl = wheel_force(xl, yl, v - w * L, cth, sth, *args)
     grad_r = np.hypot(*bump_gradient(xr, yr, world.bumps))
     grad_l = np.hypot(*bump_gradient(xl, yl, world.bumps))
-    return BodyForces(fr + fl, (fr - fl) * L, gr + gl, (gr - gl) * L, mur, mul, cr, cl, grad_r,
-                      grad_l)  # fmt: skip
+    return BodyForces(fr + fl, (fr - fl) * L, gr + gl, (gr - gl) * L, mur, mul, cr, cl, grad_r, grad_l)
 
 
 def disturbance(world: CompiledScenario, robot: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -90,17 +90,31 @@ def lumped_uncertainty(
     t = np.asarray(result.t)
     ev, ew = [], []
     for r in range(len(result.robots)):
-        ch = {n: result.channel(n)[r] for n in
-              ("x", "y", "theta", "v", "omega", "v_c", "omega_c", "e_v", "e_omega")}  # fmt: skip
+        ch = {
+            n: result.channel(n)[r]
+            for n in ("x", "y", "theta", "v", "omega", "v_c", "omega_c", "e_v", "e_omega")
+        }
         m, J, _ = mass_timeline(world, r, t, ch["x"], ch["y"])
-        forces = plant.body_forces(ch["x"], ch["y"], ch["theta"], ch["v"], ch["omega"],
-                                   m, world.robots[r].half_track, world)  # fmt: skip
+        forces = plant.body_forces(
+            ch["x"], ch["y"], ch["theta"], ch["v"], ch["omega"], m, world.robots[r].half_track, world
+        )
         d_v, d_w = plant.disturbance(world, r, t)
         e_v, e_w = apriori.uncertainty(
-            mass=m, inertia=J, phi_v=phi_v, phi_w=phi_w, dvc=_rate(ch["v_c"], dt),
-            dwc=_rate(ch["omega_c"], dt), e_v=ch["e_v"], e_w=ch["e_omega"], f_v=forces.f_v,
-            f_w=forces.f_w, g_v=forces.g_v, g_w=forces.g_w, d_v=d_v, d_w=d_w,
-        )  # fmt: skip
+            mass=m,
+            inertia=J,
+            phi_v=phi_v,
+            phi_w=phi_w,
+            dvc=_rate(ch["v_c"], dt),
+            dwc=_rate(ch["omega_c"], dt),
+            e_v=ch["e_v"],
+            e_w=ch["e_omega"],
+            f_v=forces.f_v,
+            f_w=forces.f_w,
+            g_v=forces.g_v,
+            g_w=forces.g_w,
+            d_v=d_v,
+            d_w=d_w,
+        )
         ev.append(e_v)
         ew.append(e_w)
     return np.array(ev), np.array(ew)
@@ -135,11 +149,11 @@ def sliding_metrics(result: RunResult, world: CompiledScenario) -> dict[str, Any
     has_s = hasattr(cfg, "eps_v") and cfg.type in ("proposed_asmc", "standard_asmc")
     t = np.asarray(result.t)
     steady = t >= world.scenario.timing.steady_after - 1e-9
-    tv = {k: total_variation_rate(result.channel(ch), result.duration)
-          for k, (ch, _, _) in TV_CHANNELS.items()}  # fmt: skip
+    tv = {
+        k: total_variation_rate(result.channel(ch), result.duration) for k, (ch, _, _) in TV_CHANNELS.items()
+    }
     if has_s:
-        eps_true = dict(zip(("v", "w"), lumped_uncertainty(result, world, result.controller),
-                            strict=True))  # fmt: skip
+        eps_true = dict(zip(("v", "w"), lumped_uncertainty(result, world, result.controller), strict=True))
         layer = {"v": float(cfg.eps_v), "w": float(cfg.eps_w)}
     robots = []
     for r, name in enumerate(result.robots):
@@ -162,6 +176,7 @@ def sliding_metrics(result: RunResult, world: CompiledScenario) -> dict[str, Any
         "in_layer_w": "fraction of control samples with |s_w| <= eps_w",
         "reaching_v": "fraction with rho_v >= |eps_v true| (reaching condition, model plant)",
         "reaching_w": "fraction with rho_w >= |eps_w true|",
-    } | {k: f"total variation per second of the {what} ({unit})" for k, (_, what, unit) in
-         TV_CHANNELS.items()}  # fmt: skip
+    } | {
+        k: f"total variation per second of the {what} ({unit})" for k, (_, what, unit) in TV_CHANNELS.items()
+    }
     return {"robots": robots, "labels": labels}

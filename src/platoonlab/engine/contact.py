@@ -58,10 +58,11 @@ def unsupported_features(world: CompiledScenario) -> list[str]:
     found = {
         slopes: bool(ar.slopes) and not slope_covers_arena(world),
         "arena.ramps (tilted geometry with edges)": bool(ar.ramps),
-        "arena.rough (tilted geometry with edges)": ar.rough is not None, "arena.wear": ar.wear is not None,
+        "arena.rough (tilted geometry with edges)": ar.rough is not None,
+        "arena.wear": ar.wear is not None,
         "arena.wet_patches": bool(ar.wet_patches),
         "arena.friction_model": ar.friction_model != "coulomb_viscous",
-    }  # fmt: skip
+    }
     return [k for k, v in found.items() if v]
 
 
@@ -100,12 +101,20 @@ def contact_result(
     """
     Tc = world.scenario.timing.control_period
     return RunResult(
-        scenario=world.scenario.name, controller=controller_name, engine=engine,
-        robots=list(world.names), t=np.arange(n) * Tc, log=log[:, :n], acc=acc.copy(),
-        zone_names=list(world.zone_names), n_bumps=world.bumps.shape[0],
-        state_names=state_names, gap=float(world.plat_p[PLAT["gap"]]), duration=(n - 1) * Tc,
+        scenario=world.scenario.name,
+        controller=controller_name,
+        engine=engine,
+        robots=list(world.names),
+        t=np.arange(n) * Tc,
+        log=log[:, :n],
+        acc=acc.copy(),
+        zone_names=list(world.zone_names),
+        n_bumps=world.bumps.shape[0],
+        state_names=state_names,
+        gap=float(world.plat_p[PLAT["gap"]]),
+        duration=(n - 1) * Tc,
         extra={key: a[:, :n] for key, a in extra.items()},
-    )  # fmt: skip
+    )
 
 
 def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) -> tuple[float, float]:
@@ -149,8 +158,14 @@ def disturbance_at(dp: np.ndarray, seed: np.uint64, r: int, k: int, t: float) ->
     return disturbance_law.py_func(f, fa, sa, nv), disturbance_law.py_func(tq, ta, sa, nw)
 
 
-def split_period(lp: Loop | None, k: int, n_sub: int, wheels: Callable[[int, float, float], None],
-                 step: Callable[[int], None], mem: Memory) -> None:  # fmt: skip
+def split_period(
+    lp: Loop | None,
+    k: int,
+    n_sub: int,
+    wheels: Callable[[int, float, float], None],
+    step: Callable[[int], None],
+    mem: Memory,
+) -> None:
     """Advance control period k of a one-world batch, each robot's torques taking effect at its j (§5.6).
 
     The engine has set every robot's wheels to the period's torques (``mem``). Without

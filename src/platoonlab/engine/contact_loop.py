@@ -168,8 +168,12 @@ def refuse_unsupported(world: CompiledScenario, engine: str, label: str) -> None
         )
 
 
-def run_periods(world: CompiledScenario, controller: DynamicController | str,
-                physics: Callable[[CompiledScenario], Physics], engine: str) -> RunResult:  # fmt: skip
+def run_periods(
+    world: CompiledScenario,
+    controller: DynamicController | str,
+    physics: Callable[[CompiledScenario], Physics],
+    engine: str,
+) -> RunResult:
     """Run one scenario with one controller on a contact engine's plant, period by period.
 
     Parameters

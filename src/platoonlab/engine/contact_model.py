@@ -133,8 +133,17 @@ def floor_tiles(world: CompiledScenario, margin: float = MARGIN) -> list[Tile]:
         jj = [j for j in range(len(yb) - 1) if z[2] <= 0.5 * (yb[j] + yb[j + 1]) < z[3]]
         if ii and jj and (owner[np.ix_(jj, ii)] == k).all():
             whole.add(k)
-            tiles.append(Tile(f"tile_{world.zone_names[k]}", max(z[0], x0), min(z[1], x1),
-                              max(z[2], y0), min(z[3], y1), float(z[4]), k))  # fmt: skip
+            tiles.append(
+                Tile(
+                    f"tile_{world.zone_names[k]}",
+                    max(z[0], x0),
+                    min(z[1], x1),
+                    max(z[2], y0),
+                    min(z[3], y1),
+                    float(z[4]),
+                    k,
+                )
+            )
     n_strip: dict[int, int] = {}
     for j in range(len(yb) - 1):
         i = 0

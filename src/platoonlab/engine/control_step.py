@@ -100,8 +100,12 @@ posture_error = _inline(kinematic.posture_error)
 velocity_inputs = _inline(kinematic.velocity_inputs)
 wheel_torques = _inline(_robot.wheel_torques)
 path_point = _inline(query.path_point)
-project = _inline(query.project, nearest_waypoint=_inline(
-    query.nearest_waypoint, reach_steps=_inline(query.reach_steps), scan_window=_inline(query.scan_window)))
+project = _inline(
+    query.project,
+    nearest_waypoint=_inline(
+        query.nearest_waypoint, reach_steps=_inline(query.reach_steps), scan_window=_inline(query.scan_window)
+    ),
+)
 wrap_gap = _inline(query.wrap_gap)
 clamp_arc = _inline(reference.clamp_arc)
 follower_reference = _inline(reference.follower_reference, clamp_arc=clamp_arc)
@@ -116,8 +120,7 @@ def _divergence(st: PlantState, r: int, w: int, pl: Platoon) -> int:
     th = st.theta[r, w]
     v = st.v[r, w]
     om = st.omega[r, w]
-    if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th) and np.isfinite(v)
-            and np.isfinite(om)):  # fmt: skip
+    if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(th) and np.isfinite(v) and np.isfinite(om)):
         return NONFINITE
     if abs(v) > pl.max_speed[w]:
         return SPEED
@@ -126,9 +129,20 @@ def _divergence(st: PlantState, r: int, w: int, pl: Platoon) -> int:
     return OK
 
 
-def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Platoon,
-                mem: Memory, rec: Records, tm: Timing, sensing: Sensing | None,
-                channel: Channel | None, loop: Loop | None) -> int:  # fmt: skip
+def _observe_py(
+    w: int,
+    r: int,
+    k: int,
+    st: PlantState,
+    path: PathTable,
+    pl: Platoon,
+    mem: Memory,
+    rec: Records,
+    tm: Timing,
+    sensing: Sensing | None,
+    channel: Channel | None,
+    loop: Loop | None,
+) -> int:
     """Step 1 of the control step for robot r of world w at instant k (see the module).
 
     In order: the divergence check (``docs/model.md`` §9.10); the projection of the true
@@ -232,8 +246,9 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
             base += lw * wrap_gap(lb - base, path.length, path.closed)
             i_pred = int(math.floor((base % path.length if path.closed else base) / path.ds))
             pv += lw * (lv - pv)
-        sr, idx, snap = follower_reference(base, i_pred, gap, path.ds, n, path.length,
-                                           path.closed, pl.alg_mode == 1)  # fmt: skip
+        sr, idx, snap = follower_reference(
+            base, i_pred, gap, path.ds, n, path.length, path.closed, pl.alg_mode == 1
+        )
         if snap:
             mem.ref_idx[r, w] = idx
         if pl.feed_forward[w] != FF_NONE:
@@ -252,8 +267,7 @@ def _observe_py(w: int, r: int, k: int, st: PlantState, path: PathTable, pl: Pla
         if channel.on[w]:
             send(channel, w, r, k, sr, spm, mem.ref_idx[r, w], vm, kap)
     vc, wc = kinematic_control(e1, e2, e3, vd_r, vd_r * kap_r, pl.k1[w], pl.k2[w], pl.k3[w])
-    velocity_inputs(rec.inp[w, r], vm, omm, vc, wc, mem.vc_prev[r, w], mem.wc_prev[r, w],
-                    tm.period, k == 0)  # fmt: skip
+    velocity_inputs(rec.inp[w, r], vm, omm, vc, wc, mem.vc_prev[r, w], mem.wc_prev[r, w], tm.period, k == 0)
     mem.vc_prev[r, w] = vc
     mem.wc_prev[r, w] = wc
     ob = rec.obs[w, r]
@@ -301,8 +315,9 @@ def actuate(w: int, r: int, force: float, torque: float, rob: Robots, mem: Memor
     mem : Memory
         ``mem.tq_r[r, w]``, ``mem.tq_l[r, w]`` receive the clipped torques (N·m).
     """
-    tq_r, tq_l = wheel_torques(force, torque, rob.wheel_radius[r, w], rob.half_track[r, w],
-                               rob.torque_limit[r, w])  # fmt: skip
+    tq_r, tq_l = wheel_torques(
+        force, torque, rob.wheel_radius[r, w], rob.half_track[r, w], rob.torque_limit[r, w]
+    )
     mem.tq_r[r, w] = tq_r
     mem.tq_l[r, w] = tq_l
 

@@ -103,8 +103,9 @@ class EmbeddedBatch:
         law = controllers[0].law
         self.lanes = kernel.block_width(len(worlds))
         scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
-        self._run = kernel.kernel_for(law, scalar, self.lanes, *scratch.counts(self.batch.arena),
-                                      self.batch.timing.integrator)  # fmt: skip
+        self._run = kernel.kernel_for(
+            law, scalar, self.lanes, *scratch.counts(self.batch.arena), self.batch.timing.integrator
+        )
         self.k = 0
         self.threads = threads
 
@@ -136,8 +137,9 @@ class EmbeddedBatch:
         f, b, tc = self.features, self.batch, self.worlds[0].scenario.timing.control_period
         names = [w.names for w in self.worlds]
         with law_guard.guarded(self.controllers, names, b.rec.status, tc):
-            kernel.run_blocks(self._run, b, self.k, k1, (f.sensing, f.channel, f.payload, f.plant),
-                              self.threads, self.lanes)  # fmt: skip
+            kernel.run_blocks(
+                self._run, b, self.k, k1, (f.sensing, f.channel, f.payload, f.plant), self.threads, self.lanes
+            )
         law_guard.check_state_slots(self.controllers, names, b.ctrl.state)
         self.k = k1 + 1
 
@@ -158,12 +160,19 @@ class EmbeddedBatch:
         out = []
         for i, (w, c) in enumerate(zip(self.worlds, self.controllers, strict=True)):
             res = RunResult(
-                scenario=w.scenario.name, controller=c.name, engine="embedded", robots=w.names,
-                t=t, log=b.rec.log[i] if logged else None, acc=b.rec.acc[i],
-                zone_names=w.zone_names, n_bumps=w.bumps.shape[0],
-                state_names=c.state_names[: c.state0.size], gap=float(w.plat_p[PLAT["gap"]]),
+                scenario=w.scenario.name,
+                controller=c.name,
+                engine="embedded",
+                robots=w.names,
+                t=t,
+                log=b.rec.log[i] if logged else None,
+                acc=b.rec.acc[i],
+                zone_names=w.zone_names,
+                n_bumps=w.bumps.shape[0],
+                state_names=c.state_names[: c.state0.size],
+                gap=float(w.plat_p[PLAT["gap"]]),
                 duration=tm.duration if n == b.timing.n_ctrl + 1 else (n - 1) * tm.control_period,
-            )  # fmt: skip
+            )
             st = b.rec.status[i]
             if st[STATUS_CAUSE] != OK:
                 err = diverged_error(w, st, tm.control_period, i)
@@ -209,8 +218,7 @@ def run_batch(
     return eb.results(raise_on_divergence=raise_on_divergence)
 
 
-def diverged_error(w: CompiledScenario, st: np.ndarray, period: float,
-                   index: int = 0) -> SimulationDiverged:  # fmt: skip
+def diverged_error(w: CompiledScenario, st: np.ndarray, period: float, index: int = 0) -> SimulationDiverged:
     """The :class:`SimulationDiverged` of a world's status row (cause, robot, sample).
 
     Parameters
@@ -228,8 +236,7 @@ def diverged_error(w: CompiledScenario, st: np.ndarray, period: float,
     cause = _CAUSES[int(st[STATUS_CAUSE])].format(
         maxv=lim.max_speed, maxw=lim.max_yaw_rate, maxe=lim.max_tracking_error
     )
-    return SimulationDiverged(w.names[int(st[STATUS_ROBOT])], float(st[STATUS_SAMPLE]) * period, cause,
-                              index)  # fmt: skip
+    return SimulationDiverged(w.names[int(st[STATUS_ROBOT])], float(st[STATUS_SAMPLE]) * period, cause, index)
 
 
 def run(world: CompiledScenario, controller: DynamicController | str, *, log: bool = True) -> RunResult:

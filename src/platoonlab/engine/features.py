@@ -229,8 +229,13 @@ def extended_plant(world: CompiledScenario) -> bool:
         The world: a friction model other than Coulomb + viscous, tyre wear, wet patches,
         slopes or a rough road each count.
     """
-    return bool(world.xi[XI_FMODEL] != COULOMB_VISCOUS or world.xi[XI_WEAR] != 0
-                or world.wet.shape[0] or world.slopes.shape[0] or world.rough.shape[0])  # fmt: skip
+    return bool(
+        world.xi[XI_FMODEL] != COULOMB_VISCOUS
+        or world.xi[XI_WEAR] != 0
+        or world.wet.shape[0]
+        or world.slopes.shape[0]
+        or world.rough.shape[0]
+    )
 
 
 def _pad_world(arrs: list[np.ndarray], wp: int, fill: np.ndarray | None = None) -> np.ndarray:
@@ -238,8 +243,7 @@ def _pad_world(arrs: list[np.ndarray], wp: int, fill: np.ndarray | None = None) 
     width = arrs[0].shape[-1] if arrs[0].ndim > 1 else 0
     if width:
         n = max(a.shape[0] for a in arrs)
-        arrs = [np.vstack([a, np.tile(fill, (n - a.shape[0], 1))]) if a.shape[0] < n else a
-                for a in arrs]  # fmt: skip
+        arrs = [np.vstack([a, np.tile(fill, (n - a.shape[0], 1))]) if a.shape[0] < n else a for a in arrs]
     out = np.stack(arrs)
     if wp > out.shape[0]:
         out = np.concatenate([out, np.repeat(out[:1], wp - out.shape[0], axis=0)])
@@ -273,20 +277,35 @@ def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) ->
     sensing = channel = payload = plant = None
     if np.any(xi[:, XI_SENSE] != 0):
         sensing = Sensing(
-            xi[:, XI_SENSE] != 0, xp[:, XP_SN_POS].copy(), xp[:, XP_SN_TH].copy(),
-            xp[:, XP_SN_V].copy(), xp[:, XP_SN_W].copy(),
-            np.array([_stream(s, int(x), 0xD1B54A32D192ED03) for s, x in zip(seeds, xi[:, XI_SENSE_SEED],
-                                                                             strict=True)]),
-        )  # fmt: skip
+            xi[:, XI_SENSE] != 0,
+            xp[:, XP_SN_POS].copy(),
+            xp[:, XP_SN_TH].copy(),
+            xp[:, XP_SN_V].copy(),
+            xp[:, XP_SN_W].copy(),
+            np.array(
+                [
+                    _stream(s, int(x), 0xD1B54A32D192ED03)
+                    for s, x in zip(seeds, xi[:, XI_SENSE_SEED], strict=True)
+                ]
+            ),
+        )
     if np.any(xi[:, XI_COMM] != 0):
         on = xi[:, XI_COMM] != 0
         delay = np.where(on, xi[:, XI_DELAY], 0)
         channel = Channel(
-            on, delay, np.where(on, xi[:, XI_PERIOD], 1), xp[:, XP_LOSS].copy(),
-            np.array([_stream(s, int(x), 0x8CB92BA72F3D8DD7) for s, x in zip(seeds, xi[:, XI_COMM_SEED],
-                                                                             strict=True)]),
-            np.zeros((wp, n_robots, int(delay.max()) + 1, NMSG)), np.zeros((wp, n_robots, 2 * NMSG)),
-        )  # fmt: skip
+            on,
+            delay,
+            np.where(on, xi[:, XI_PERIOD], 1),
+            xp[:, XP_LOSS].copy(),
+            np.array(
+                [
+                    _stream(s, int(x), 0x8CB92BA72F3D8DD7)
+                    for s, x in zip(seeds, xi[:, XI_COMM_SEED], strict=True)
+                ]
+            ),
+            np.zeros((wp, n_robots, int(delay.max()) + 1, NMSG)),
+            np.zeros((wp, n_robots, 2 * NMSG)),
+        )
     if any(w.payload.shape[0] for w in worlds):
         ev = _pad_world([w.payload.reshape(-1, PAYLOAD_NP) for w in worlds], wp, PAYLOAD_PAD)
         payload = Payload(ev, np.zeros((wp, ev.shape[1], n_robots), dtype=np.bool_))
@@ -296,15 +315,20 @@ def pack_features(worlds: Sequence[CompiledScenario], wp: int, n_robots: int) ->
         rx[:, :, RX_C] = 1.0
         wet = _pad_world([w.wet.reshape(-1, WET_NP) for w in worlds], wp, WET_PAD)
         plant = ExtendedPlant(
-            xi, xp,
-            _pad_world([w.slopes.reshape(-1, SLOPE_NP) for w in worlds], wp,
-                       np.array([0, 0, 1, 0, -1, -1, 0, 0.0])),
+            xi,
+            xp,
+            _pad_world(
+                [w.slopes.reshape(-1, SLOPE_NP) for w in worlds], wp, np.array([0, 0, 1, 0, -1, -1, 0, 0.0])
+            ),
             _pad_world([w.rough.reshape(-1, ROUGH_NP) for w in worlds], wp, np.zeros(ROUGH_NP)),
-            wet, wet.copy(), rx, np.zeros((n_robots, wp)),
+            wet,
+            wet.copy(),
+            rx,
+            np.zeros((n_robots, wp)),
             _pad_world([w.zones.reshape(-1, ZONE_NP) for w in worlds], wp, ZONE_PAD),
             _pad_world([w.bumps.reshape(-1, BUMP_NP) for w in worlds], wp, BUMP_PAD),
             _pad_world([w.surface0 for w in worlds], wp),
-        )  # fmt: skip
+        )
     return Features(sensing, channel, payload, plant)
 
 

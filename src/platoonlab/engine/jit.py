@@ -105,8 +105,9 @@ def package_digest() -> str:
     for folder, subs, names in os.walk(PACKAGE_ROOT):
         subs[:] = [d for d in subs if d != "__pycache__"]
         rel = Path(folder).relative_to(PACKAGE_ROOT).as_posix()
-        files += [(n if rel == "." else f"{rel}/{n}", os.path.join(folder, n))
-                  for n in names if n.endswith(".py")]  # fmt: skip
+        files += [
+            (n if rel == "." else f"{rel}/{n}", os.path.join(folder, n)) for n in names if n.endswith(".py")
+        ]
     h = hashlib.sha1()
     for rel, path in sorted(files):
         with open(path, "rb", buffering=0) as f:  # unbuffered: half the cost of read_bytes
@@ -237,8 +238,9 @@ _LOCATORS: list = _CacheImpl._locator_classes
 _LOCATORS[:] = [PackageCacheLocator, *(c for c in _LOCATORS if c.__qualname__ != "PackageCacheLocator")]
 
 
-def rebind(fn: Callable[..., object], name: str, *, namespace: dict | None = None,
-           **names: object) -> Callable[..., object]:  # fmt: skip
+def rebind(
+    fn: Callable[..., object], name: str, *, namespace: dict | None = None, **names: object
+) -> Callable[..., object]:
     """A copy of ``fn`` named ``name`` whose globals ``names`` are rebound.
 
     One source, several compiled specialisations: numba cannot cache a kernel that takes a

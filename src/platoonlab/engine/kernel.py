@@ -46,8 +46,9 @@ from platoonlab.engine.scratch import layout as scratch_layout
 from platoonlab.engine.vecmath import LANES, SCALAR, WIDTH
 
 
-def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | None,
-                      channel: Channel | None) -> None:  # fmt: skip
+def _control_block_py(
+    b: Batch, lo: int, hi: int, k: int, sensing: Sensing | None, channel: Channel | None
+) -> None:
     """The control step at instant k for worlds lo…hi−1 that have not diverged."""
     rec, ctrl, tm = b.rec, b.ctrl, b.timing
     # Taken out once, not in the loop: each use of the batch loads its whole record, which
@@ -97,9 +98,17 @@ def _control_block_py(b: Batch, lo: int, hi: int, k: int, sensing: Sensing | Non
             record(w, r, k, st, rob, mem, rec, arena, tm)
 
 
-def _run_py(b: Batch, blocks: tuple[int, int], k0: int, k1: int, scratch: np.ndarray,
-            sensing: Sensing | None, channel: Channel | None, payload: Payload | None,
-            ext: ExtendedPlant | None) -> None:  # fmt: skip
+def _run_py(
+    b: Batch,
+    blocks: tuple[int, int],
+    k0: int,
+    k1: int,
+    scratch: np.ndarray,
+    sensing: Sensing | None,
+    channel: Channel | None,
+    payload: Payload | None,
+    ext: ExtendedPlant | None,
+) -> None:
     """Advance blocks [blocks[0], blocks[1]) from sample k0 through sample k1.
 
     The control step at each sample, the plant between samples; with k1 < n_ctrl the
@@ -126,9 +135,11 @@ def _run_py(b: Batch, blocks: tuple[int, int], k0: int, k1: int, scratch: np.nda
 
 #: Built-in laws; each gets its own compiled loop on first use.
 BUILTIN_LAWS: dict[Callable[..., None], str] = {
-    proposed_asmc_law: "proposed", standard_asmc_law: "standard", pid_law: "pid",
+    proposed_asmc_law: "proposed",
+    standard_asmc_law: "standard",
+    pid_law: "pid",
     constant_law: "constant",
-}  # fmt: skip
+}
 _LAW = proposed_asmc_law
 _TRACK = False  # True in the copies that call a user law (a constant: pruned from the others)
 # Rebound by kernel_for: the law's control step and the plant of a block width and math path.
@@ -203,9 +214,15 @@ def block_width(n_worlds: int) -> int:
 
 
 @functools.cache
-def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LANES, n_zones: int = 0,
-               n_bumps: int = 0, integrator: int = RK4,
-               sharp: bool = True) -> Callable[..., None]:  # fmt: skip
+def kernel_for(
+    law: Callable[..., None],
+    scalar: bool = SCALAR,
+    lanes: int = LANES,
+    n_zones: int = 0,
+    n_bumps: int = 0,
+    integrator: int = RK4,
+    sharp: bool = True,
+) -> Callable[..., None]:
     """The compiled run loop for a dynamic law, a block width, an arena shape, a math path and an integrator.
 
     Every loop is cached on disk (compiled once per machine): a built-in law's under the
@@ -253,11 +270,24 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
     control = control_for(law, from_python=False)
     rows = scratch_layout(lanes, n_zones, n_bumps)
-    plant = inner(inline="always")(rebind(
-        period.plant_period, f"_plant_{tag}", _ADVANCE=v.advance, _LOAD=v.load_robot,
-        _LOAD_WORLD=v.load_world, _STORE=v.store_robot, _DISTURB=v.disturbances, _NEAR=near,
-        _POINT=point, _SHARP=v.start_sharp if sharp else _never, _SLOW=v.restore_if_slow,
-        _FORCE=rows["FORCE"], _TORQUE=rows["TORQUE"], LANES=lanes))  # fmt: skip
+    plant = inner(inline="always")(
+        rebind(
+            period.plant_period,
+            f"_plant_{tag}",
+            _ADVANCE=v.advance,
+            _LOAD=v.load_robot,
+            _LOAD_WORLD=v.load_world,
+            _STORE=v.store_robot,
+            _DISTURB=v.disturbances,
+            _NEAR=near,
+            _POINT=point,
+            _SHARP=v.start_sharp if sharp else _never,
+            _SLOW=v.restore_if_slow,
+            _FORCE=rows["FORCE"],
+            _TORQUE=rows["TORQUE"],
+            LANES=lanes,
+        )
+    )
     # No reference counting in the hot loop: the bundles are records of many arrays, and
     # counting each of them at every inlined helper costs more than the arithmetic.
     run = rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
@@ -265,8 +295,15 @@ def kernel_for(law: Callable[..., None], scalar: bool = SCALAR, lanes: int = LAN
     return entry(cache=cache, nogil=True)(run)
 
 
-def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: tuple,
-               threads: int | None = None, lanes: int = LANES) -> None:  # fmt: skip
+def run_blocks(
+    run: Callable[..., None],
+    b: Batch,
+    k0: int,
+    k1: int,
+    features: tuple,
+    threads: int | None = None,
+    lanes: int = LANES,
+) -> None:
     """Run samples k0…k1 of every block of ``lanes`` worlds, split over ``threads`` threads.
 
     Worlds are independent, so the split changes nothing in the results. The default
@@ -297,7 +334,9 @@ def run_blocks(run: Callable[..., None], b: Batch, k0: int, k1: int, features: t
         return
     edges = np.linspace(0, n_blocks, n + 1).round().astype(int)
     with ThreadPoolExecutor(n) as pool:
-        jobs = [pool.submit(run, b, (int(edges[i]), int(edges[i + 1])), k0, k1, scratch, *features)
-                for i in range(n)]  # fmt: skip
+        jobs = [
+            pool.submit(run, b, (int(edges[i]), int(edges[i + 1])), k0, k1, scratch, *features)
+            for i in range(n)
+        ]
         for job in jobs:
             job.result()

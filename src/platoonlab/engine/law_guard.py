@@ -61,8 +61,13 @@ def _compile_reason(exc: BaseException) -> str:
     return (useful or lines or [type(exc).__name__])[0][:200]
 
 
-def failure(exc: BaseException, controllers: Sequence[DynamicController], names: Sequence[Sequence[str]],
-            status: np.ndarray, period: float) -> LawFailed:  # fmt: skip
+def failure(
+    exc: BaseException,
+    controllers: Sequence[DynamicController],
+    names: Sequence[Sequence[str]],
+    status: np.ndarray,
+    period: float,
+) -> LawFailed:
     """The one-line :class:`LawFailed` of an exception raised by running a user's law.
 
     Parameters
@@ -82,14 +87,17 @@ def failure(exc: BaseException, controllers: Sequence[DynamicController], names:
     from numba.core.errors import NumbaError
 
     if isinstance(exc, NumbaError):
-        return LawFailed(f"{law_name(controllers[0])}: cannot be compiled into the engine:"
-                         f" {_compile_reason(exc)}")  # fmt: skip
+        return LawFailed(
+            f"{law_name(controllers[0])}: cannot be compiled into the engine: {_compile_reason(exc)}"
+        )
     text = str(exc).strip().splitlines()
     what = f"{type(exc).__name__}: {text[0][:200]}" if text else type(exc).__name__
     if isinstance(exc, IndexError):
         c = controllers[0]
-        what += (f" (an index past one of the law's arrays, of lengths z {c.state0.size}, p"
-                 f" {c.params.size}, inp 8, out 6)")  # fmt: skip
+        what += (
+            f" (an index past one of the law's arrays, of lengths z {c.state0.size}, p"
+            f" {c.params.size}, inp 8, out 6)"
+        )
     n = min(len(controllers), status.shape[0])
     running = [i for i in range(n) if status[i, STATUS_CAUSE] == OK and status[i, STATUS_SAMPLE] > 0]
     if not running:
@@ -102,8 +110,12 @@ def failure(exc: BaseException, controllers: Sequence[DynamicController], names:
 
 
 @contextlib.contextmanager
-def guarded(controllers: Sequence[DynamicController], names: Sequence[Sequence[str]], status: np.ndarray,
-            period: float) -> Iterator[None]:  # fmt: skip
+def guarded(
+    controllers: Sequence[DynamicController],
+    names: Sequence[Sequence[str]],
+    status: np.ndarray,
+    period: float,
+) -> Iterator[None]:
     """Turn what a user's law raises inside the ``with`` into :class:`LawFailed`.
 
     Nothing is caught for a built-in law, nor platoonlab's own errors.
@@ -130,8 +142,9 @@ def guarded(controllers: Sequence[DynamicController], names: Sequence[Sequence[s
         raise failure(exc, controllers, names, status, period) from None
 
 
-def check_state_slots(controllers: Sequence[DynamicController], names: Sequence[Sequence[str]],
-                      state: np.ndarray) -> None:  # fmt: skip
+def check_state_slots(
+    controllers: Sequence[DynamicController], names: Sequence[Sequence[str]], state: np.ndarray
+) -> None:
     """Refuse a run whose user law wrote a state slot past its own state.
 
     Parameters
@@ -156,5 +169,7 @@ def check_state_slots(controllers: Sequence[DynamicController], names: Sequence[
         hit = np.argwhere(extra != 0.0)
         if hit.size:
             r, q = (int(v) for v in hit[0])
-            raise LawFailed(f"{law_name(c)} wrote z[{c.state0.size + q}] ({names[i][r]}), past its state"
-                            f" of length {c.state0.size}: its pack() must return a longer state")  # fmt: skip
+            raise LawFailed(
+                f"{law_name(c)} wrote z[{c.state0.size + q}] ({names[i][r]}), past its state"
+                f" of length {c.state0.size}: its pack() must return a longer state"
+            )

@@ -11,11 +11,38 @@ from __future__ import annotations
 
 #: Channels logged per robot and control sample (the time series).
 CHANNELS = (
-    "x", "y", "theta", "v", "omega", "x_ref", "y_ref", "theta_ref", "v_c", "omega_c",
-    "e_v", "e_omega", "F", "tau", "tau_r", "tau_l", "s_path", "s_ref", "zone",
-    "s_v", "s_w", "rho_v", "rho_w",
-    "z0", "z1", "z2", "z3", "z4", "z5", "z6", "z7",
-)  # fmt: skip
+    "x",
+    "y",
+    "theta",
+    "v",
+    "omega",
+    "x_ref",
+    "y_ref",
+    "theta_ref",
+    "v_c",
+    "omega_c",
+    "e_v",
+    "e_omega",
+    "F",
+    "tau",
+    "tau_r",
+    "tau_l",
+    "s_path",
+    "s_ref",
+    "zone",
+    "s_v",
+    "s_w",
+    "rho_v",
+    "rho_w",
+    "z0",
+    "z1",
+    "z2",
+    "z3",
+    "z4",
+    "z5",
+    "z6",
+    "z7",
+)
 NCH = len(CHANNELS)
 #: Channel name -> column of the log.
 CH = {name: i for i, name in enumerate(CHANNELS)}
@@ -28,10 +55,24 @@ DIAG0 = CH["s_v"]
 #: Running metric sums per robot: these scalars, then 4 per region (zones, the default
 #: surface, then each bump's window): (n, Σex², Σey², Σgap²).
 ACC_BASE = (
-    "n", "ex2", "ey2", "n_steady", "ex2_steady", "ey2_steady", "max_pos",
-    "effort2", "tv_torque", "prev_tau_r", "prev_tau_l",
-    "gap2", "gap_euclid2", "max_gap", "gap2_steady", "gap_euclid2_steady", "max_gap_euclid",
-)  # fmt: skip
+    "n",
+    "ex2",
+    "ey2",
+    "n_steady",
+    "ex2_steady",
+    "ey2_steady",
+    "max_pos",
+    "effort2",
+    "tv_torque",
+    "prev_tau_r",
+    "prev_tau_l",
+    "gap2",
+    "gap_euclid2",
+    "max_gap",
+    "gap2_steady",
+    "gap_euclid2_steady",
+    "max_gap_euclid",
+)
 NACC_BASE = len(ACC_BASE)
 #: Metric name -> column of the accumulator row.
 ACC = {name: i for i, name in enumerate(ACC_BASE)}

@@ -31,8 +31,9 @@ from platoonlab.engine.jit import inner
 
 
 @inner
-def noisy(x: float, y: float, th: float, v: float, om: float, r: int, w: int, k: int,
-          sn: Sensing) -> tuple[float, float, float, float, float]:  # fmt: skip
+def noisy(
+    x: float, y: float, th: float, v: float, om: float, r: int, w: int, k: int, sn: Sensing
+) -> tuple[float, float, float, float, float]:
     """What robot r's controller measures at sample k: the state plus seeded noise.
 
     Gaussian noise of the ``[sensing]`` standard deviations on position, heading, speed
@@ -71,7 +72,7 @@ def noisy(x: float, y: float, th: float, v: float, om: float, r: int, w: int, k:
         th + sn.heading[w] * gauss(hash_uniform(seed, a0 + 4, nz), hash_uniform(seed, a0 + 5, nz)),
         v + sn.speed[w] * gauss(hash_uniform(seed, a0 + 6, nz), hash_uniform(seed, a0 + 7, nz)),
         om + sn.yaw_rate[w] * gauss(hash_uniform(seed, a0 + 8, nz), hash_uniform(seed, a0 + 9, nz)),
-    )  # fmt: skip
+    )
 
 
 @inner
@@ -157,8 +158,9 @@ def receive(ch: Channel, w: int, r: int, k: int, leader: bool) -> None:
 
 
 @inner
-def heard(w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel | None,
-           leader: bool) -> tuple[float, float, int, float, float, float, float, float]:  # fmt: skip
+def heard(
+    w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel | None, leader: bool
+) -> tuple[float, float, int, float, float, float, float, float]:
     """What follower r knows at k: predecessor (s_ref, s_meas, index, v, κ), leader (s_ref, s_meas, v).
 
     Straight from the senders without a channel (or where the world's channel is off),
@@ -189,8 +191,24 @@ def heard(w: int, r: int, k: int, mem: Memory, rec: Records, channel: Channel | 
         if channel.on[w]:
             receive(channel, w, r, k, leader)
             h = channel.held[w, r]
-            return (h[MSG_SREF], h[MSG_SMEAS], int(h[MSG_INDEX]), h[MSG_SPEED], h[MSG_CURV],
-                    h[NMSG + MSG_SREF], h[NMSG + MSG_SMEAS], h[NMSG + MSG_SPEED])  # fmt: skip
+            return (
+                h[MSG_SREF],
+                h[MSG_SMEAS],
+                int(h[MSG_INDEX]),
+                h[MSG_SPEED],
+                h[MSG_CURV],
+                h[NMSG + MSG_SREF],
+                h[NMSG + MSG_SMEAS],
+                h[NMSG + MSG_SPEED],
+            )
     p = r - 1
-    return (mem.s_ref[p, w], mem.s_meas[p, w], int(mem.ref_idx[p, w]), rec.obs[w, p, OB_VM],
-            rec.obs[w, p, OB_KR], mem.s_ref[0, w], mem.s_meas[0, w], rec.obs[w, 0, OB_VM])  # fmt: skip
+    return (
+        mem.s_ref[p, w],
+        mem.s_meas[p, w],
+        int(mem.ref_idx[p, w]),
+        rec.obs[w, p, OB_VM],
+        rec.obs[w, p, OB_KR],
+        mem.s_ref[0, w],
+        mem.s_meas[0, w],
+        rec.obs[w, 0, OB_VM],
+    )

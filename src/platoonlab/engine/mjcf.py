@@ -78,12 +78,31 @@ from platoonlab.scenario.contact import ContactParams, engine_contact
 DEFAULT_KP, DEFAULT_KD = 2500.0, 100.0
 
 #: With the model geometry of engine/contact_model.py, re-exported for the code that imports it here.
-__all__ = ["CASTER_ARM", "CASTER_LOAD", "CASTER_RADIUS", "COM_HEIGHT", "MARGIN", "STOP_CLEARANCE",
-           "TILE_THICKNESS", "WHEEL_ARMATURE", "WHEEL_MASS", "Tile", "arena_bounds", "build_mjcf",
-           "floor_tiles", "lateral_mu_mismatch"]  # fmt: skip
+__all__ = [
+    "CASTER_ARM",
+    "CASTER_LOAD",
+    "CASTER_RADIUS",
+    "COM_HEIGHT",
+    "MARGIN",
+    "STOP_CLEARANCE",
+    "TILE_THICKNESS",
+    "WHEEL_ARMATURE",
+    "WHEEL_MASS",
+    "Tile",
+    "arena_bounds",
+    "build_mjcf",
+    "floor_tiles",
+    "lateral_mu_mismatch",
+]
 
-_COLORS = ("0.85 0.25 0.2 1", "0.2 0.45 0.85 1", "0.25 0.7 0.3 1", "0.9 0.65 0.1 1",
-           "0.6 0.3 0.75 1", "0.1 0.7 0.7 1")  # fmt: skip
+_COLORS = (
+    "0.85 0.25 0.2 1",
+    "0.2 0.45 0.85 1",
+    "0.25 0.7 0.3 1",
+    "0.9 0.65 0.1 1",
+    "0.6 0.3 0.75 1",
+    "0.1 0.7 0.7 1",
+)
 
 
 def _f(v: float) -> str:

@@ -161,8 +161,11 @@ class MujocoWorld(Physics):
         c, s = math.cos(yaw), math.sin(yaw)
         vx, vy = u[b], u[b + 1]
         # Free joint: angular velocity in the body frame; world z row of the rotation.
-        wz = (2.0 * (qx * qz - qw * qy) * u[b + 3] + 2.0 * (qy * qz + qw * qx) * u[b + 4]
-              + (1.0 - 2.0 * (qx * qx + qy * qy)) * u[b + 5])  # fmt: skip
+        wz = (
+            2.0 * (qx * qz - qw * qy) * u[b + 3]
+            + 2.0 * (qy * qz + qw * qx) * u[b + 4]
+            + (1.0 - 2.0 * (qx * qx + qy * qy)) * u[b + 5]
+        )
         return q[a], q[a + 1], yaw, c * vx + s * vy, wz, -s * vx + c * vy, pitch, q[a + 2]
 
     # The plant protocol (platoonlab.engine.contact_loop.Physics, whose docstrings these

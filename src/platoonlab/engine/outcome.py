@@ -67,5 +67,10 @@ def divergence_record(err: SimulationDiverged | None) -> dict[str, Any]:
     """
     if err is None:
         return {"status": "completed"}
-    return {"status": "diverged", "robot": err.robot, "time_s": err.time, "cause": err.cause,
-            "message": str(err)}  # fmt: skip
+    return {
+        "status": "diverged",
+        "robot": err.robot,
+        "time_s": err.time,
+        "cause": err.cause,
+        "message": str(err),
+    }

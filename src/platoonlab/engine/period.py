@@ -112,8 +112,9 @@ def near_bumps(b: Batch, lo: int, r: int) -> bool:
     return False
 
 
-def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | None,
-                 ext: ExtendedPlant | None) -> None:  # fmt: skip
+def plant_period(
+    b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | None, ext: ExtendedPlant | None
+) -> None:
     """Advance worlds lo…lo+LANES−1 over control period k with the held wheel torques.
 
     Parameters
@@ -168,8 +169,9 @@ def plant_period(b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | 
         keep_applied(b.loop, lo, LANES, r, b.mem)
 
 
-def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant,
-                 scr: np.ndarray) -> None:  # fmt: skip
+def point_period(
+    b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant, scr: np.ndarray
+) -> None:
     """The point-wise plant, world by world: worlds with plant extensions (and their batch).
 
     Tyre wear scales μ and c by the distance travelled (``docs/model.md`` §3.7), wet
@@ -202,8 +204,13 @@ def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: Extend
         wet_factors(ext.wet[w], t, ext.wet_now[w])
         wear = xi[XI_WEAR] != 0
         lugre = xi[XI_FMODEL] == LUGRE
-        plain = (xi[XI_FMODEL] == COULOMB_VISCOUS and not wear and ext.wet.shape[1] == 0
-                 and ext.slopes.shape[1] == 0 and ext.rough.shape[1] == 0)  # fmt: skip
+        plain = (
+            xi[XI_FMODEL] == COULOMB_VISCOUS
+            and not wear
+            and ext.wet.shape[1] == 0
+            and ext.slopes.shape[1] == 0
+            and ext.rough.shape[1] == 0
+        )
         features = (ext.slopes[w], ext.rough[w], ext.wet_now[w], xi, xp)
         seed = b.platoon.seed[w]
         for r in range(st.x.shape[0]):
@@ -239,8 +246,14 @@ def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: Extend
             j, tr0, tl0 = jitter_before(b.loop, w, r, k, b.mem)
             if j > 0:
                 # The first j steps with the torques applied before (docs/model.md §5.6).
-                body = ((tr0 + tl0) / rw, (tr0 - tl0) * L / rw, m, rob.inertia[r, w], L,
-                        0.5 * m * b.arena.gravity[w])  # fmt: skip
+                body = (
+                    (tr0 + tl0) / rw,
+                    (tr0 - tl0) * L / rw,
+                    m,
+                    rob.inertia[r, w],
+                    L,
+                    0.5 * m * b.arena.gravity[w],
+                )
                 steps = (t, tm.dt, j, tm.integrator)
                 if plain:
                     state = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
@@ -251,8 +264,7 @@ def point_period(b: Batch, lo: int, k: int, payload: Payload | None, ext: Extend
             if plain:
                 x, y, th, v, om = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
             else:
-                x, y, th, v, om = pa.advance_extended(state, body, noise, steps, surface, features, rx,
-                                                      lugre)  # fmt: skip
+                x, y, th, v, om = pa.advance_extended(state, body, noise, steps, surface, features, rx, lugre)
             if wear:
                 ext.travelled[r, w] += math.hypot(x - x0, y - y0)
             st.x[r, w] = x

@@ -92,7 +92,7 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     restore_if_slow,
     start_sharp,
     store_robot,
-)  # fmt: skip
+)
 from platoonlab.model.friction import coulomb_viscous
 
 #: The math functions of the world loops; plant_variant.variant() binds libm or libmvec.
@@ -100,8 +100,9 @@ SIN, COS, TANH = vecmath.vsin, vecmath.vcos, vecmath.vtanh
 
 
 @inner(error_model="numpy", forceinline=True)
-def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: float, sn: float,
-                 near: bool, sharp: bool) -> tuple[float, float, bool]:  # fmt: skip
+def wheel_forces(
+    s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: float, sn: float, near: bool, sharp: bool
+) -> tuple[float, float, bool]:
     """Friction and slope force (N) of one wheel of world ``lo + i``.
 
     ``f = μ (N/n) tanh(v_j/ε) + c v_j`` with μ, c of the first zone containing the wheel
@@ -138,8 +139,12 @@ def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: floa
     cc = s[C0 + i]
     for z in range(NZ - 1, -1, -1):
         o = ZONES + NZR * Q * z + i
-        inside = ((s[o + Z_X0 * Q] <= xq) & (xq < s[o + Z_X1 * Q]) & (s[o + Z_Y0 * Q] <= yq)
-                  & (yq < s[o + Z_Y1 * Q]))
+        inside = (
+            (s[o + Z_X0 * Q] <= xq)
+            & (xq < s[o + Z_X1 * Q])
+            & (s[o + Z_Y0 * Q] <= yq)
+            & (yq < s[o + Z_Y1 * Q])
+        )
         # Loaded unconditionally: a load under the condition would stop the vectorizer.
         zone_mu = s[o + Z_MU * Q]
         zone_c = s[o + Z_C * Q]
@@ -176,9 +181,19 @@ def wheel_forces(s: np.ndarray, i: int, xq: float, yq: float, vq: float, c: floa
 
 
 @inner(error_model="numpy", forceinline=True)
-def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, om: float, dv: float,
-               dw: float, near: bool,
-               sharp: bool) -> tuple[float, float, float, float, float, bool]:  # fmt: skip
+def derivative(
+    s: np.ndarray,
+    i: int,
+    x: float,
+    y: float,
+    th: float,
+    v: float,
+    om: float,
+    dv: float,
+    dw: float,
+    near: bool,
+    sharp: bool,
+) -> tuple[float, float, float, float, float, bool]:
     """The right-hand side (ẋ, ẏ, θ̇, v̇, ω̇) of world ``lo + i`` (``docs/model.md`` §2.1, §2.3),
     and whether both wheels' tanh was saturated (see :func:`wheel_forces`).
 
@@ -205,8 +220,14 @@ def derivative(s: np.ndarray, i: int, x: float, y: float, th: float, v: float, o
     fw = (fr - fl) * L
     gv = gr + gl
     gw = (gr - gl) * L
-    return (v * c, v * sn, om, (s[FORCE + i] - fv - dv - gv) / s[MASS + i],
-            (s[TORQUE + i] - fw - dw - gw) / s[INERTIA + i], ok_r & ok_l)  # fmt: skip
+    return (
+        v * c,
+        v * sn,
+        om,
+        (s[FORCE + i] - fv - dv - gv) / s[MASS + i],
+        (s[TORQUE + i] - fw - dw - gw) / s[INERTIA + i],
+        ok_r & ok_l,
+    )
 
 
 @inner(error_model="numpy", forceinline=True)
@@ -218,15 +239,46 @@ def _rk4_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     s6 = dt / 6.0
     for i in range(LANES):
         x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
-        a1, b1, c1, d1, e1, ok1 = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near,
-                                             sharp)  # fmt: skip
-        a2, b2, c2, d2, e2, ok2 = derivative(s, i, x + h * a1, y + h * b1, th + h * c1, v + h * d1,
-                                             om + h * e1, s[DVM + i], s[DWM + i], near, sharp)  # fmt: skip
-        a3, b3, c3, d3, e3, ok3 = derivative(s, i, x + h * a2, y + h * b2, th + h * c2, v + h * d2,
-                                             om + h * e2, s[DVM + i], s[DWM + i], near, sharp)  # fmt: skip
-        a4, b4, c4, d4, e4, ok4 = derivative(s, i, x + dt * a3, y + dt * b3, th + dt * c3,
-                                             v + dt * d3, om + dt * e3, s[DV4 + i], s[DW4 + i],
-                                             near, sharp)  # fmt: skip
+        a1, b1, c1, d1, e1, ok1 = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near, sharp)
+        a2, b2, c2, d2, e2, ok2 = derivative(
+            s,
+            i,
+            x + h * a1,
+            y + h * b1,
+            th + h * c1,
+            v + h * d1,
+            om + h * e1,
+            s[DVM + i],
+            s[DWM + i],
+            near,
+            sharp,
+        )
+        a3, b3, c3, d3, e3, ok3 = derivative(
+            s,
+            i,
+            x + h * a2,
+            y + h * b2,
+            th + h * c2,
+            v + h * d2,
+            om + h * e2,
+            s[DVM + i],
+            s[DWM + i],
+            near,
+            sharp,
+        )
+        a4, b4, c4, d4, e4, ok4 = derivative(
+            s,
+            i,
+            x + dt * a3,
+            y + dt * b3,
+            th + dt * c3,
+            v + dt * d3,
+            om + dt * e3,
+            s[DV4 + i],
+            s[DW4 + i],
+            near,
+            sharp,
+        )
         s[X + i] = x + s6 * (a1 + 2 * a2 + 2 * a3 + a4)
         s[Y + i] = y + s6 * (b1 + 2 * b2 + 2 * b3 + b4)
         s[THETA + i] = th + s6 * (c1 + 2 * c2 + 2 * c3 + c4)
@@ -243,8 +295,7 @@ def _euler_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     vecmath.wide_vectors()
     for i in range(LANES):
         x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
-        _, _, _, dvdt, dwdt, ok = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near,
-                                             sharp)  # fmt: skip
+        _, _, _, dvdt, dwdt, ok = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near, sharp)
         v = v + dt * dvdt
         om = om + dt * dwdt
         th = th + dt * om
@@ -285,8 +336,19 @@ def step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
 
 
 @inner(error_model="numpy")
-def advance(s: np.ndarray, lo: int, near: bool, sharp: bool, t: float, dt: float, j0: int, n_sub: int,
-            periodic: bool, r: int, dist: Disturbance) -> None:  # fmt: skip
+def advance(
+    s: np.ndarray,
+    lo: int,
+    near: bool,
+    sharp: bool,
+    t: float,
+    dt: float,
+    j0: int,
+    n_sub: int,
+    periodic: bool,
+    r: int,
+    dist: Disturbance,
+) -> None:
     """Steps ``j0 … n_sub − 1`` of the period of robot r's state rows in ``s``, by the variant's integrator.
 
     The whole period is ``j0 = 0``; a later ``j0`` continues a period split where the

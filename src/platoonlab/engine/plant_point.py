@@ -63,9 +63,14 @@ def _flat_cos(gx: float, gy: float) -> float:
 
 @njit(cache=True, inline="always")
 def _wheel_surface(
-    xw: float, yw: float, zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray,
-    ext: tuple, rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+    xw: float,
+    yw: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    ext: tuple,
+    rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:
     """(μ, c, ∂h/∂x, ∂h/∂y, cos β) at a wheel's contact point (xw, yw).
 
     μ and c of the zone under it, scaled by the robot's tyre wear (``rx``) and by any
@@ -85,9 +90,17 @@ def _wheel_surface(
 
 @njit(cache=True, inline="always")
 def wheel_force(
-    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-) -> tuple[float, float]:  # fmt: skip
+    xw: float,
+    yw: float,
+    vw: float,
+    cth: float,
+    sth: float,
+    half_mg: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    eps: float,
+) -> tuple[float, float]:
     """(friction, gravity-along-heading) of one wheel at (xw, yw), no plant extension on.
 
     The paper's plant: zone friction (paper eq. friction_eq) and bump slopes only. The
@@ -132,10 +145,20 @@ def wheel_force(
 
 @njit(cache=True, inline="always")
 def _wheel_force_extended(
-    xw: float, yw: float, vw: float, cth: float, sth: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-    ext: tuple, rx: np.ndarray, zb: float,
-) -> tuple[float, float]:  # fmt: skip
+    xw: float,
+    yw: float,
+    vw: float,
+    cth: float,
+    sth: float,
+    half_mg: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    eps: float,
+    ext: tuple,
+    rx: np.ndarray,
+    zb: float,
+) -> tuple[float, float]:
     """(friction, gravity-along-heading) of one wheel at contact point (xw, yw).
 
     The friction model is ``ext[3]`` (``xi`` row): Coulomb + viscous (paper eq.
@@ -153,17 +176,26 @@ def _wheel_force_extended(
             f = stribeck_friction(vw, mu, mu_s, xp[xt.XP_VS], c, half_mg * inv, eps)
         else:
             n = half_mg * inv
-            f = lugre_force(vw, zb, mu * n, mu_s * n, xp[xt.XP_VS], xp[xt.XP_SIGMA0],
-                            xp[xt.XP_SIGMA1], c)  # fmt: skip
+            f = lugre_force(vw, zb, mu * n, mu_s * n, xp[xt.XP_VS], xp[xt.XP_SIGMA0], xp[xt.XP_SIGMA1], c)
     return f, half_mg * (gx * cth + gy * sth) * inv
 
 
 @njit(cache=True)
 def lugre_step(
-    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    v: float,
+    w: float,
+    L: float,
+    half_mg: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    ext: tuple,
+    rx: np.ndarray,
     h: float,
-) -> None:  # fmt: skip
+) -> None:
     """Advance both wheels' LuGre bristle states (``rx``) over one physics step h.
 
     The exact solution of the bristle ODE with the rim speed v_j frozen at the step's
@@ -194,20 +226,36 @@ def lugre_step(
     xp = ext[4]
     for side in range(2):
         sgn = 1.0 if side == 0 else -1.0
-        mu, _c, _gx, _gy, inv = _wheel_surface(x + sgn * L * sth, y - sgn * L * cth, zones,
-                                               surf0, bumps, ext, rx)  # fmt: skip
+        mu, _c, _gx, _gy, inv = _wheel_surface(
+            x + sgn * L * sth, y - sgn * L * cth, zones, surf0, bumps, ext, rx
+        )
         n = half_mg * inv
         q = xt.RX_ZR + side
-        rx[q] = lugre_advance(rx[q], v + sgn * w * L, mu * n, xp[xt.XP_SRATIO] * mu * n,
-                              xp[xt.XP_VS], xp[xt.XP_SIGMA0], h)  # fmt: skip
+        rx[q] = lugre_advance(
+            rx[q], v + sgn * w * L, mu * n, xp[xt.XP_SRATIO] * mu * n, xp[xt.XP_VS], xp[xt.XP_SIGMA0], h
+        )
 
 
 @njit(cache=True)
 def deriv(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+    th: float,
+    v: float,
+    w: float,
+    x: float,
+    y: float,
+    force: float,
+    torque: float,
+    m: float,
+    J: float,
+    L: float,
+    half_mg: float,
+    dv: float,
+    dw: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    eps: float,
+) -> tuple[float, float, float, float, float]:
     """Right-hand side of the model with no plant extension on (the fast path).
 
     Kinematics (paper eq. kin) and eq. dyn (``docs/model.md`` §2.1, §2.3), with the wheels
@@ -246,10 +294,8 @@ def deriv(
     """
     cth = math.cos(th)
     sth = math.sin(th)
-    fr, gr = wheel_force(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps)  # fmt: skip
-    fl, gl = wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps)  # fmt: skip
+    fr, gr = wheel_force(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg, zones, surf0, bumps, eps)
+    fl, gl = wheel_force(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg, zones, surf0, bumps, eps)
     fv, fw = _body_friction(fr, fl, L)
     gv, gw = _body_friction(gr, gl, L)
     return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
@@ -257,11 +303,26 @@ def deriv(
 
 @njit(cache=True)
 def deriv_extended(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float,
-    ext: tuple, rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+    th: float,
+    v: float,
+    w: float,
+    x: float,
+    y: float,
+    force: float,
+    torque: float,
+    m: float,
+    J: float,
+    L: float,
+    half_mg: float,
+    dv: float,
+    dw: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    eps: float,
+    ext: tuple,
+    rx: np.ndarray,
+) -> tuple[float, float, float, float, float]:
     """Right-hand side of the model with the plant extensions: kinematics and eq. dyn.
 
     The equations of :func:`deriv` (``docs/model.md`` §2.1, §2.3), each wheel's force
@@ -290,10 +351,36 @@ def deriv_extended(
     """
     cth = math.cos(th)
     sth = math.sin(th)
-    fr, gr = _wheel_force_extended(x + L * sth, y - L * cth, v + w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps, ext, rx, rx[xt.RX_ZR])  # fmt: skip
-    fl, gl = _wheel_force_extended(x - L * sth, y + L * cth, v - w * L, cth, sth, half_mg,
-                          zones, surf0, bumps, eps, ext, rx, rx[xt.RX_ZL])  # fmt: skip
+    fr, gr = _wheel_force_extended(
+        x + L * sth,
+        y - L * cth,
+        v + w * L,
+        cth,
+        sth,
+        half_mg,
+        zones,
+        surf0,
+        bumps,
+        eps,
+        ext,
+        rx,
+        rx[xt.RX_ZR],
+    )
+    fl, gl = _wheel_force_extended(
+        x - L * sth,
+        y + L * cth,
+        v - w * L,
+        cth,
+        sth,
+        half_mg,
+        zones,
+        surf0,
+        bumps,
+        eps,
+        ext,
+        rx,
+        rx[xt.RX_ZL],
+    )
     fv, fw = _body_friction(fr, fl, L)
     gv, gw = _body_friction(gr, gl, L)
     return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J

@@ -47,9 +47,22 @@ class PlantVariant(NamedTuple):
     restore_if_slow: Callable[..., bool]
 
 
-_HELPERS = ("load_world", "load_robot", "store_robot", "disturbances", "periodic_disturbances",
-            "wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes", "step",
-            "advance", "copy_state", "start_sharp", "restore_if_slow")  # fmt: skip
+_HELPERS = (
+    "load_world",
+    "load_robot",
+    "store_robot",
+    "disturbances",
+    "periodic_disturbances",
+    "wheel_forces",
+    "derivative",
+    "_rk4_lanes",
+    "_euler_lanes",
+    "step",
+    "advance",
+    "copy_state",
+    "start_sharp",
+    "restore_if_slow",
+)
 _INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
 # Inlined in numba's IR, these are no compiled functions of their own (each would be
 # optimised and code-generated for itself, then again inside every caller that links it
@@ -59,8 +72,9 @@ _IR_INLINE = ("advance", "copy_state")
 
 
 @functools.cache
-def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0,
-            integrator: int = RK4) -> PlantVariant:  # fmt: skip
+def variant(
+    lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0, integrator: int = RK4
+) -> PlantVariant:
     """The plant for blocks of ``lanes`` worlds with ``n_zones`` zones and ``n_bumps`` bumps.
 
     One source: every helper is re-created with the constants of :func:`layout` and the
@@ -95,5 +109,14 @@ def variant(lanes: int, scalar: bool, n_zones: int = 0, n_bumps: int = 0,
         opts = {"inline": "always"} if name in _IR_INLINE else {"forceinline": name in _INLINE}
         g[name] = inner(error_model="numpy", **opts)(fn)
     g["_LANES"] = g["_rk4_lanes" if integrator == RK4 else "_euler_lanes"]
-    return PlantVariant(lanes, g["NSCRATCH"], g["load_world"], g["load_robot"], g["store_robot"],
-                        g["disturbances"], g["advance"], g["start_sharp"], g["restore_if_slow"])  # fmt: skip
+    return PlantVariant(
+        lanes,
+        g["NSCRATCH"],
+        g["load_world"],
+        g["load_robot"],
+        g["store_robot"],
+        g["disturbances"],
+        g["advance"],
+        g["start_sharp"],
+        g["restore_if_slow"],
+    )

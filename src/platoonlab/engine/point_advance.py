@@ -30,9 +30,15 @@ from platoonlab.scenario.compile import (
 
 
 def _advance_py(
-    state: tuple, body: tuple, noise: tuple, steps: tuple, surface: tuple, ext: tuple,
-    rxr: np.ndarray, lugre: bool,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+    state: tuple,
+    body: tuple,
+    noise: tuple,
+    steps: tuple,
+    surface: tuple,
+    ext: tuple,
+    rxr: np.ndarray,
+    lugre: bool,
+) -> tuple[float, float, float, float, float]:
     """Integrate one robot over a control period with its wheel torques held.
 
     ``n_sub`` fixed steps of RK4 (``integrator`` 0) or semi-implicit Euler of the plant
@@ -96,18 +102,72 @@ def _advance_py(
             dvm, dwm = disturbance_law(d0v, av, sm, nv), disturbance_law(d0w, aw, sm, nw)
             dv4, dw4 = disturbance_law(d0v, av, se, nv), disturbance_law(d0w, aw, se, nw)
             a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext,
-                rxr)  # fmt: skip
+                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext, rxr
+            )
             h = 0.5 * dt
             a2, b2, c2, d2, e2_ = _RHS(
-                th + h * c1, v + h * d1, om + h * e1_, x + h * a1, y + h * b1, force,
-                torque, m, J, L, half_mg, dvm, dwm, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                th + h * c1,
+                v + h * d1,
+                om + h * e1_,
+                x + h * a1,
+                y + h * b1,
+                force,
+                torque,
+                m,
+                J,
+                L,
+                half_mg,
+                dvm,
+                dwm,
+                zw,
+                sw,
+                bw,
+                eps,
+                ext,
+                rxr,
+            )
             a3, b3, c3, d3, e3_ = _RHS(
-                th + h * c2, v + h * d2, om + h * e2_, x + h * a2, y + h * b2, force,
-                torque, m, J, L, half_mg, dvm, dwm, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                th + h * c2,
+                v + h * d2,
+                om + h * e2_,
+                x + h * a2,
+                y + h * b2,
+                force,
+                torque,
+                m,
+                J,
+                L,
+                half_mg,
+                dvm,
+                dwm,
+                zw,
+                sw,
+                bw,
+                eps,
+                ext,
+                rxr,
+            )
             a4, b4, c4, d4, e4_ = _RHS(
-                th + dt * c3, v + dt * d3, om + dt * e3_, x + dt * a3, y + dt * b3,
-                force, torque, m, J, L, half_mg, dv4, dw4, zw, sw, bw, eps, ext, rxr)  # fmt: skip
+                th + dt * c3,
+                v + dt * d3,
+                om + dt * e3_,
+                x + dt * a3,
+                y + dt * b3,
+                force,
+                torque,
+                m,
+                J,
+                L,
+                half_mg,
+                dv4,
+                dw4,
+                zw,
+                sw,
+                bw,
+                eps,
+                ext,
+                rxr,
+            )
             if lugre:
                 _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
             s6 = dt / 6.0
@@ -120,8 +180,8 @@ def _advance_py(
             sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
             dv1, dw1 = disturbance_law(d0v, av, sa, nv), disturbance_law(d0w, aw, sa, nw)
             a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext,
-                rxr)  # fmt: skip
+                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext, rxr
+            )
             if lugre:
                 _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
             # Semi-implicit (symplectic) Euler: velocities first, then the pose.
@@ -135,33 +195,74 @@ def _advance_py(
 
 @njit(cache=True, inline="always")
 def _rhs_plain(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
+    th: float,
+    v: float,
+    w: float,
+    x: float,
+    y: float,
+    force: float,
+    torque: float,
+    m: float,
+    J: float,
+    L: float,
+    half_mg: float,
+    dv: float,
+    dw: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    eps: float,
+    ext: tuple,
     rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+) -> tuple[float, float, float, float, float]:
     """:func:`~platoonlab.engine.plant_point.deriv`, the extension arguments ignored (never read)."""
     return deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps)
 
 
 @njit(cache=True, inline="always")
 def _rhs_ext(
-    th: float, v: float, w: float, x: float, y: float, force: float, torque: float,
-    m: float, J: float, L: float, half_mg: float, dv: float, dw: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, eps: float, ext: tuple,
+    th: float,
+    v: float,
+    w: float,
+    x: float,
+    y: float,
+    force: float,
+    torque: float,
+    m: float,
+    J: float,
+    L: float,
+    half_mg: float,
+    dv: float,
+    dw: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    eps: float,
+    ext: tuple,
     rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:  # fmt: skip
+) -> tuple[float, float, float, float, float]:
     """:func:`~platoonlab.engine.plant_point.deriv_extended`: the plant with plant extensions."""
-    return deriv_extended(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps,
-                    eps, ext, rx)  # fmt: skip
+    return deriv_extended(
+        th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps, ext, rx
+    )
 
 
 @njit(cache=True, inline="always")
 def _lugre_off(
-    x: float, y: float, th: float, v: float, w: float, L: float, half_mg: float,
-    zones: np.ndarray, surf0: np.ndarray, bumps: np.ndarray, ext: tuple, rx: np.ndarray,
+    x: float,
+    y: float,
+    th: float,
+    v: float,
+    w: float,
+    L: float,
+    half_mg: float,
+    zones: np.ndarray,
+    surf0: np.ndarray,
+    bumps: np.ndarray,
+    ext: tuple,
+    rx: np.ndarray,
     h: float,
-) -> None:  # fmt: skip
+) -> None:
     """No bristle state on the plain plant."""
 
 

@@ -50,8 +50,9 @@ A_N, A_EX2, A_EY2 = _ACC["n"], _ACC["ex2"], _ACC["ey2"]
 A_NS, A_EX2S, A_EY2S = _ACC["n_steady"], _ACC["ex2_steady"], _ACC["ey2_steady"]
 A_MAXPOS, A_EFFORT, A_TV = _ACC["max_pos"], _ACC["effort2"], _ACC["tv_torque"]
 A_PREV_R, A_PREV_L = _ACC["prev_tau_r"], _ACC["prev_tau_l"]
-A_GAP2, A_GAPE2, A_GAP2S, A_GAPE2S = (_ACC[n] for n in ("gap2", "gap_euclid2", "gap2_steady",
-                                                        "gap_euclid2_steady"))  # fmt: skip
+A_GAP2, A_GAPE2, A_GAP2S, A_GAPE2S = (
+    _ACC[n] for n in ("gap2", "gap_euclid2", "gap2_steady", "gap_euclid2_steady")
+)
 A_MAXGAP, A_MAXGAPE = _ACC["max_gap"], _ACC["max_gap_euclid"]
 C_X, C_Y, C_TH, C_V, C_W = CH["x"], CH["y"], CH["theta"], CH["v"], CH["omega"]
 C_XR, C_YR, C_THR, C_VC, C_WC = CH["x_ref"], CH["y_ref"], CH["theta_ref"], CH["v_c"], CH["omega_c"]
@@ -85,8 +86,7 @@ def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
         The zone's index, or −1 outside every zone.
     """
     for z in range(arena.zone_mu.shape[0]):
-        if (arena.zone_x0[z, w] <= x < arena.zone_x1[z, w]
-                and arena.zone_y0[z, w] <= y < arena.zone_y1[z, w]):  # fmt: skip
+        if arena.zone_x0[z, w] <= x < arena.zone_x1[z, w] and arena.zone_y0[z, w] <= y < arena.zone_y1[z, w]:
             return z
     return -1
 
@@ -105,8 +105,9 @@ def _region(acc: np.ndarray, base: int, ex: float, ey: float, gap2: float) -> No
     acc[base + REGION_GAP2] += gap2
 
 
-def _record_py(w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory, rec: Records,
-               arena: Arena, tm: Timing) -> None:  # fmt: skip
+def _record_py(
+    w: int, r: int, k: int, st: PlantState, rob: Robots, mem: Memory, rec: Records, arena: Arena, tm: Timing
+) -> None:
     """Step 4: the time series row (when kept) and the running metric sums of robot r.
 
     With the true position p, the reference p_r and the held wheel torques, it adds to

@@ -76,10 +76,12 @@ class RunResult:
         n = max(int(n), 0)
         dt = float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
         return dataclasses.replace(
-            self, t=self.t[:n], log=None if self.log is None else self.log[:, :n],
+            self,
+            t=self.t[:n],
+            log=None if self.log is None else self.log[:, :n],
             duration=max(n - 1, 0) * dt,
             extra={k: (a[:, :n] if a.ndim == 2 else a) for k, a in self.extra.items()},
-        )  # fmt: skip
+        )
 
     def channel(self, name: str) -> np.ndarray:
         """A logged channel as an (R, K) array (``x``, ``tau_r``, ``K_v0``, …).

@@ -21,8 +21,7 @@ from platoonlab.model.disturbance import disturbance_law
 from platoonlab.model.robot import body_wrench
 
 #: Scratch rows of one robot: its state, then its constants over the period.
-ROBOT_ROWS = ("x", "y", "theta", "v", "omega", "force", "torque", "mass", "inertia", "half_track",
-              "half_mg")  # fmt: skip
+ROBOT_ROWS = ("x", "y", "theta", "v", "omega", "force", "torque", "mass", "inertia", "half_track", "half_mg")
 #: Scratch rows of the block's worlds: the smoothing speed and default surface.
 WORLD_ROWS = ("eps", "mu0", "c0")
 #: Scratch rows of the period's disturbances: d_v, d_ω at t, t + h/2, t + h, and the noise.
@@ -86,7 +85,8 @@ def counts(arena: Arena) -> tuple[int, int]:
 # LANES worlds, no zones, no bumps) make the module's own functions a valid variant.
 _DEFAULT = layout(LANES, 0, 0)
 X, Y, THETA, V, OMEGA, FORCE, TORQUE, MASS, INERTIA, HALF_TRACK, HALF_MG = (
-    _DEFAULT[n.upper()] for n in ROBOT_ROWS)
+    _DEFAULT[n.upper()] for n in ROBOT_ROWS
+)
 EPS, MU0, C0 = (_DEFAULT[n.upper()] for n in WORLD_ROWS)
 DV1, DW1, DVM, DWM, DV4, DW4, NOISE_V, NOISE_W = (_DEFAULT[n.upper()] for n in DIST_ROWS)
 X_START, SLOW_WHEEL = _DEFAULT["X_START"], _DEFAULT["SLOW_WHEEL"]
@@ -133,8 +133,16 @@ def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
 
 
 @inner(error_model="numpy")
-def load_robot(s: np.ndarray, r: int, lo: int, st: PlantState, rob: Robots, tq_r: np.ndarray,
-               tq_l: np.ndarray, gravity: np.ndarray) -> None:  # fmt: skip
+def load_robot(
+    s: np.ndarray,
+    r: int,
+    lo: int,
+    st: PlantState,
+    rob: Robots,
+    tq_r: np.ndarray,
+    tq_l: np.ndarray,
+    gravity: np.ndarray,
+) -> None:
     """Copy robot r's state, held actuation and constants of worlds lo… into ``s``.
 
     The wheel torques become the body force and torque ``F = (τ_r + τ_l)/r_w``,

@@ -46,10 +46,33 @@ from platoonlab.scenario.compile import CompiledScenario
 OBSERVATION_NAMES: tuple[str, ...] = LAW_INPUTS + OBSERVATION
 #: Unit of each feature before normalisation (aligned with :data:`OBSERVATION_NAMES`).
 OBSERVATION_UNITS: tuple[str, ...] = (
-    "m/s", "rad/s", "m/s", "rad/s", "m/s", "rad/s", "m/s²", "rad/s²",  # law inputs
-    "m", "m", "rad", "m", "m", "rad", "m/s", "rad/s",  # e1 e2 e3, measured pose and speeds
-    "m", "m", "rad", "m/s", "rad/s", "m", "m", "m", "m", "1/m",  # reference, arcs, gaps, κ
-)  # fmt: skip
+    "m/s",
+    "rad/s",
+    "m/s",
+    "rad/s",
+    "m/s",
+    "rad/s",
+    "m/s²",
+    "rad/s²",  # law inputs
+    "m",
+    "m",
+    "rad",
+    "m",
+    "m",
+    "rad",
+    "m/s",
+    "rad/s",  # e1 e2 e3, measured pose and speeds
+    "m",
+    "m",
+    "rad",
+    "m/s",
+    "rad/s",
+    "m",
+    "m",
+    "m",
+    "m",
+    "1/m",  # reference, arcs, gaps, κ
+)
 N_FEATURES = len(OBSERVATION_NAMES)
 #: Features that are angles, wrapped to (−π, π] before scaling (e3 already is).
 _WRAPPED_AT = tuple(OBSERVATION_NAMES.index(n) for n in ("theta_meas", "theta_ref"))

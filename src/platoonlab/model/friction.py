@@ -127,9 +127,15 @@ def lugre_level(v_wheel: float, f_c: float, f_s: float, v_s: float) -> float:
 
 @njit(cache=True)
 def lugre_force(
-    v_wheel: float, z: float, f_c: float, f_s: float, v_s: float,
-    sigma0: float, sigma1: float, sigma2: float,
-) -> float:  # fmt: skip
+    v_wheel: float,
+    z: float,
+    f_c: float,
+    f_s: float,
+    v_s: float,
+    sigma0: float,
+    sigma1: float,
+    sigma2: float,
+) -> float:
     """LuGre friction of one wheel (Canudas de Wit et al. 1995), docs/model.md §3.5.
 
     ``ż = v − σ0 |v| z / g(v)``, ``f = σ0 z + σ1 ż + σ2 v``, g from :func:`lugre_level`

@@ -8,10 +8,13 @@ import pandas as pd
 
 #: Paper numbers (Gazebo, RMS in m): (standard, proposed), on the scenario of docs/model.md §11.
 PAPER_TABLE1 = {
-    ("robot1", "x"): (0.081, 0.076), ("robot1", "y"): (0.063, 0.056),
-    ("robot2", "x"): (0.079, 0.076), ("robot2", "y"): (0.062, 0.058),
-    ("robot3", "x"): (0.080, 0.070), ("robot3", "y"): (0.060, 0.056),
-}  # fmt: skip
+    ("robot1", "x"): (0.081, 0.076),
+    ("robot1", "y"): (0.063, 0.056),
+    ("robot2", "x"): (0.079, 0.076),
+    ("robot2", "y"): (0.062, 0.058),
+    ("robot3", "x"): (0.080, 0.070),
+    ("robot3", "y"): (0.060, 0.056),
+}
 PAPER_TABLE2 = {"robot1-robot2": (0.026, 0.014), "robot2-robot3": (0.050, 0.036)}
 PAPER_COLUMNS = {"standard": 0, "proposed": 1}
 #: The paper's comparison: this controller's error over that one's, per row.

@@ -29,9 +29,14 @@ from platoonlab.validation import StrictModel
 #: Named sets of contact values (docs/model.md §10.7); every field not named is None.
 PROFILES: dict[str, dict[str, float]] = {
     "default": {},
-    "turtlebot3": {"wheel_mu": 0.1, "stiffness": 5e5, "damping": 10.0, "min_depth": 0.001,
-                   "max_velocity": 0.1},
-}  # fmt: skip
+    "turtlebot3": {
+        "wheel_mu": 0.1,
+        "stiffness": 5e5,
+        "damping": 10.0,
+        "min_depth": 0.001,
+        "max_velocity": 0.1,
+    },
+}
 #: The fields a profile or the table sets, in table order.
 FIELDS = ("wheel_mu", "stiffness", "damping", "min_depth", "max_velocity", "cone")
 #: Fields each contact engine cannot honour (docs/model.md §10.7) and why, in a few words.
@@ -207,5 +212,7 @@ def embedded_note(table: ContactConfig | None) -> str | None:
     """
     if table is None:
         return None
-    return (f"contact: the [contact] table (profile {table.profile!r}) is read by MuJoCo and DART only;"
-            " the embedded engine has no contact model and ignores it (docs/model.md §10.7)")  # fmt: skip
+    return (
+        f"contact: the [contact] table (profile {table.profile!r}) is read by MuJoCo and DART only;"
+        " the embedded engine has no contact model and ignores it (docs/model.md §10.7)"
+    )

@@ -19,8 +19,13 @@ from platoonlab.scenario.schema import Scenario
 from platoonlab.validation import format_validation_error, shorten
 
 
-def validate(data: dict[str, Any], source: str = "scenario", *, log: bool = True,
-             recorded: dict[str, dict[str, Any]] | None = None) -> Scenario:  # fmt: skip
+def validate(
+    data: dict[str, Any],
+    source: str = "scenario",
+    *,
+    log: bool = True,
+    recorded: dict[str, dict[str, Any]] | None = None,
+) -> Scenario:
     """Validate a scenario mapping; raise :class:`ScenarioError` naming the bad fields.
 
     Also refuses scenarios over the resource budget (:mod:`platoonlab.budget`); ``log``
@@ -115,14 +120,21 @@ def resolve_ref(spec: str | Path, what: str = "scenario") -> Path | None:
     name = str(spec)
     if name in BUILTINS:
         if p.is_file():
-            warnings.warn(PlatoonlabNote(
-                f"{what} {name!r}: using the file ./{name}, not the built-in of that name"
-                f" (use ./{name}.toml or rename the file to run the built-in)"), stacklevel=2)  # fmt: skip
+            warnings.warn(
+                PlatoonlabNote(
+                    f"{what} {name!r}: using the file ./{name}, not the built-in of that name"
+                    f" (use ./{name}.toml or rename the file to run the built-in)"
+                ),
+                stacklevel=2,
+            )
             return p
         if p.exists():
-            warnings.warn(PlatoonlabNote(
-                f"{what} {name!r}: using the built-in; ./{name} is a folder, not a scenario file"),
-                stacklevel=2)  # fmt: skip
+            warnings.warn(
+                PlatoonlabNote(
+                    f"{what} {name!r}: using the built-in; ./{name} is a folder, not a scenario file"
+                ),
+                stacklevel=2,
+            )
         return None
     if p.suffix.lower() == ".toml" or p.exists():
         return p
@@ -131,8 +143,9 @@ def resolve_ref(spec: str | Path, what: str = "scenario") -> Path | None:
     )
 
 
-def load_scenario(spec: str | Path, *, log: bool = True,
-                  recorded: bool = False) -> tuple[Scenario, Path | None]:  # fmt: skip
+def load_scenario(
+    spec: str | Path, *, log: bool = True, recorded: bool = False
+) -> tuple[Scenario, Path | None]:
     """Load a scenario from a TOML file or a built-in name (see :func:`resolve_ref`).
 
     Parameters
