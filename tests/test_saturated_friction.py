@@ -92,7 +92,7 @@ def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
     @njit
     def period(s, b, sharp):  # noqa: ANN001, ANN202
         tm = b.timing
-        advance(s, 0, False, sharp, 0.0, tm.dt, tm.n_sub, False, 0, b.dist)
+        advance(s, 0, False, sharp, 0.0, tm.dt, 0, tm.n_sub, False, 0, b.dist)
 
     @njit
     def try_sharp(s):  # noqa: ANN001, ANN202
