@@ -224,6 +224,18 @@ def test_an_engine_list_runs_every_variant_on_each_engine_as_one_more_factor(tmp
         got = df[df["engine"] == engine].set_index("platoon.gap").sort_index()
         assert list(got["run_hash"]) == list(ref["run_hash"])
         assert np.array_equal(got["robot1.rms_x"].to_numpy(), ref["robot1.rms_x"].to_numpy())
+    # the report never pools the engines: one group per controller and engine, n = 2 each
+    from platoonlab.sweep.report import write_report
+
+    rep = write_report(tmp_path / "out")
+    groups = rep.status.reset_index()
+    assert sorted(groups["controller"]) == ["proposed on embedded", "proposed on mujoco"]
+    assert list(groups["runs"]) == [2, 2]
+    rms = rep.summary[rep.summary["metric"] == "mean_rms_x"].set_index("controller")["mean"]
+    robots = [c for c in df.columns if c.startswith("robot") and c.endswith(".rms_x")]
+    for engine in ("embedded", "mujoco"):  # the mean over this engine's runs of the mean over robots
+        by_hand = df[df["engine"] == engine][robots].mean(axis=1).mean()
+        assert rms[f"proposed on {engine}"] == pytest.approx(by_hand, rel=1e-12)
 
 
 @pytest.mark.parametrize(

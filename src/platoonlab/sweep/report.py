@@ -322,12 +322,18 @@ def write_report(
     out = Path(out) if out is not None else results
     df = load_results(results)
     factors = factor_columns(results, df)
+    engines = list(dict.fromkeys(df["engine"])) if "engine" in df else []
+    if len(engines) > 1:
+        # One group per law and engine: no statistic pools the engines' runs.
+        df = df.assign(controller=df["controller"] + " on " + df["engine"])
     rep = SweepReport(summary_table(df, factors), status_table(df, factors))
     rep.lines = survival_lines(rep.status)
     atomic_write_bytes(out / "sweep_summary.csv", rep.summary.to_csv(index=False).encode())
     atomic_write_bytes(out / "sweep_status.csv", rep.status.to_csv().encode())
     images: dict[str, tuple[bytes, str]] = {}
     notes = [f"{len(df)} runs; factors: {', '.join(f'{f} ({factor_label(f)})' for f in factors) or 'none'}."]
+    if len(engines) > 1:
+        notes.append(f"Runs on {', '.join(engines)}: every group is one controller on one engine.")
     rep.axes = map_axes(df, factors, x, y)
     figs: dict[str, Figure] = {}
     if rep.axes is not None:
