@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
+from platoonlab.engine.layout import CHANNELS
 from platoonlab.errors import ScenarioError
 from platoonlab.scenario.compile import CompiledScenario, compile_scenario
 from platoonlab.scenario.load import load_scenario
@@ -17,28 +18,9 @@ from platoonlab.scenario.load import load_scenario
 if TYPE_CHECKING:
     from platoonlab.model.robot import RobotParams
 
-#: Columns every exporter needs from ``timeseries.parquet``.
-NEEDED = (
-    "controller",
-    "robot",
-    "t",
-    "x",
-    "y",
-    "theta",
-    "v",
-    "omega",
-    "x_ref",
-    "y_ref",
-    "theta_ref",
-    "v_c",
-    "omega_c",
-    "e_v",
-    "e_omega",
-    "F",
-    "tau",
-    "tau_r",
-    "tau_l",
-)
+#: Columns every exporter needs from ``timeseries.parquet``: the run's keys and the logged
+#: channels from the pose through the wheel torques (:data:`platoonlab.engine.layout.CHANNELS`).
+NEEDED = ("controller", "robot", "t", *CHANNELS[: CHANNELS.index("tau_l") + 1])
 
 
 @dataclass(frozen=True)
