@@ -19,6 +19,7 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
+import pytest
 from numba.core.caching import NullCache
 from numba.core.registry import CPUDispatcher
 
@@ -114,6 +115,7 @@ def test_clash_detector_finds_a_shared_name() -> None:
 _COLD_COMPILE = """
 import gc, json, warnings
 warnings.filterwarnings("ignore")
+import pytest
 from numba.core.caching import NullCache
 from numba.core.registry import CPUDispatcher
 from platoonlab.engine import embedded
@@ -122,19 +124,16 @@ from platoonlab.scenario.compile import compile_scenario
 sc = builtin("paper")
 sc = sc.model_copy(update={"timing": sc.timing.model_copy(update={"duration": sc.timing.control_period})})
 embedded.run(compile_scenario(sc), "proposed", log=False)
+embedded.run(compile_scenario(sc), "standard", log=False)
 disps = [o for o in gc.get_objects() if isinstance(o, CPUDispatcher) and o.overloads]
 print(json.dumps({d.py_func.__qualname__: [str(s) for s in d.overloads] for d in disps}))
 """
 
 
-def test_a_cold_compile_types_each_function_once(tmp_path: Path) -> None:
-    """On an empty cache, the paper's kernel compiles each function for one signature only.
-
-    A literal argument (``f(x, False)``) types, and compiles, a callee and everything it
-    calls a second time, beside its run-time ``bool`` signature: the plant's world loop
-    was compiled twice that way, a tenth of the cold start.
-    """
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+@pytest.fixture(scope="module")
+def cold_compile(tmp_path_factory: pytest.TempPathFactory) -> dict[str, list[str]]:
+    """What a cold run of the paper's two laws compiles: qualified name -> signatures."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path_factory.mktemp("numba")))
     proc = subprocess.run(
         [sys.executable, "-c", _COLD_COMPILE],
         env=env,
@@ -145,5 +144,24 @@ def test_a_cold_compile_types_each_function_once(tmp_path: Path) -> None:
     )
     compiled = json.loads(proc.stdout.strip().splitlines()[-1])
     assert len(compiled) > 20, "the kernel was loaded, not compiled"
-    twice = {name: sigs for name, sigs in compiled.items() if len(sigs) > 1}
+    return compiled
+
+
+def test_a_cold_compile_types_each_function_once(cold_compile: dict[str, list[str]]) -> None:
+    """On an empty cache, the paper's kernel compiles each function for one signature only.
+
+    A literal argument (``f(x, False)``) types, and compiles, a callee and everything it
+    calls a second time, beside its run-time ``bool`` signature: the plant's world loop
+    was compiled twice that way, a tenth of the cold start.
+    """
+    twice = {name: sigs for name, sigs in cold_compile.items() if len(sigs) > 1}
     assert not twice, twice
+
+
+def test_the_built_in_laws_share_one_compiled_loop(cold_compile: dict[str, list[str]]) -> None:
+    """The proposed and the standard ASMC run in one compiled loop and one control step.
+
+    Each law compiled into a loop of its own doubled the cold start of ``platoonlab paper``.
+    """
+    loops = sorted(n for n in cold_compile if n.startswith(("run_", "_control_")))
+    assert len(loops) == 2 and all("builtin" in n for n in loops), loops

@@ -24,6 +24,7 @@ import numpy as np
 
 from platoonlab.control.base import MAX_STATE, DynamicController
 from platoonlab.engine import features as ft
+from platoonlab.engine.builtin_laws import law_id
 from platoonlab.engine.layout import NCH, NSTATUS, n_acc
 from platoonlab.engine.loop import Loop, pack_loop
 from platoonlab.engine.vecmath import padded
@@ -163,11 +164,16 @@ class Timing(NamedTuple):
 
 
 class Controllers(NamedTuple):
-    """Law parameters (Wp, R, NP) and states (Wp, R, MAX_STATE); rows are contiguous."""
+    """Law parameters (Wp, R, NP) and states (Wp, R, MAX_STATE); rows are contiguous.
+
+    ``law`` (Wp,) int64 is each world's built-in law number
+    (:data:`platoonlab.engine.builtin_laws.BUILTIN_LAWS`; −1 for a user law).
+    """
 
     params: np.ndarray
     state: np.ndarray
     n_state: int
+    law: np.ndarray
 
 
 class Memory(NamedTuple):
@@ -312,7 +318,7 @@ def pack(
     worlds : sequence of CompiledScenario
         The worlds, world i run with ``controllers[i]``.
     controllers : sequence of DynamicController
-        One per world (one law for the whole batch).
+        One per world (built-in laws in any mix, or one user law for the whole batch).
     log : bool
         Whether to keep time series (W × R × samples × NCH floats).
     """
@@ -345,10 +351,12 @@ def pack(
     n_par = max(c.params.size for c in controllers)
     params = np.zeros((wp, R, max(n_par, 1)))
     z = np.zeros((wp, R, MAX_STATE))
+    laws = np.zeros(wp, dtype=np.int64)
     for i in range(wp):
         c = controllers[min(i, W - 1)]
         params[i, :, : c.params.size] = c.params
         z[i, :, : c.state0.size] = c.state0
+        laws[i] = law_id(c.law)
     path = path_table(w0)
     hint = np.zeros((R, wp), dtype=np.int64)
     s0 = _world_rows([w.s0 for w in worlds], wp)
@@ -367,6 +375,6 @@ def pack(
     )  # fmt: skip
     arena = pack_arena(worlds, wp)
     batch = Batch(W, path, timing, state, robots, arena, dist, platoon,
-                  Controllers(params, z, max(c.state0.size for c in controllers)), mem, rec,
+                  Controllers(params, z, max(c.state0.size for c in controllers), laws), mem, rec,
                   pack_loop(worlds, wp, R))  # fmt: skip
     return batch, ft.pack_features(worlds, wp, R)

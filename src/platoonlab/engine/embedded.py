@@ -49,8 +49,8 @@ def _check_compatible(worlds: Sequence[CompiledScenario], controllers: Sequence[
     w0, c0 = worlds[0], controllers[0]
     tm = w0.scenario.timing
     for w, c in zip(worlds, controllers, strict=True):
-        if c.law is not c0.law:
-            raise ValueError("a batch runs one controller law; split the batch by law")
+        if c.law is not c0.law and (law_guard.is_user_law(c.law) or law_guard.is_user_law(c0.law)):
+            raise ValueError("a batch runs built-in laws or one user law; split the batch by law")
         if (w.path is not w0.path and not np.array_equal(w.path.x, w0.path.x)) or (
             w.n_robots != w0.n_robots
             or w.scenario.timing != tm
@@ -67,7 +67,7 @@ class EmbeddedBatch:
     worlds : sequence of CompiledScenario
         Worlds sharing path, robot count, timing, reference modes and integrator.
     controllers : sequence of DynamicController
-        One per world, all with the same law.
+        One per world: any built-in laws, or one user law for all.
     log : bool
         Keep full time series (memory ∝ worlds × robots × samples × 31 floats).
     scalar_math : bool, optional
@@ -199,7 +199,8 @@ def run_batch(
     worlds : sequence of CompiledScenario
         Worlds sharing path, robot count, timing, reference modes and integrator.
     controllers : sequence of DynamicController
-        One per world, all with the same law (the kernel is compiled per law).
+        One per world: any built-in laws (one compiled loop serves them), or one user law
+        for all (compiled for it).
     log : bool
         Keep full time series (memory ∝ worlds × robots × samples × 31 floats).
     raise_on_divergence : bool

@@ -10,10 +10,11 @@ A batch (:mod:`platoonlab.engine.batch`) is cut into blocks of
    whole block at once (:mod:`platoonlab.engine.plant`), or world by world with the
    point-wise extended plant when a world uses a plant extension.
 
-One source, compiled per specialisation: the dynamic law (built-ins dispatched by a
-rebinding of ``_LAW``, so each law is compiled on first use), the math path (libmvec
-vector calls or libm), and the optional features (``None`` arguments prune their code).
-Nothing is allocated per step.
+One source, compiled per specialisation: the dynamic law (every built-in behind one
+switch on the world's law number, :mod:`platoonlab.engine.builtin_laws`, so one loop serves
+them all; a user law gets a loop of its own), the math path (libmvec vector calls or libm),
+and the optional features (``None`` arguments prune their code). Nothing is allocated per
+step.
 """
 
 from __future__ import annotations
@@ -25,10 +26,9 @@ from concurrent.futures import ThreadPoolExecutor
 import numba
 import numpy as np
 
-from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
-from platoonlab.control.baselines import constant_law, pid_law
 from platoonlab.engine import period
 from platoonlab.engine.batch import RK4, Batch
+from platoonlab.engine.builtin_laws import BUILTIN_LAWS, builtin_law
 from platoonlab.engine.control_step import actuate, fail, observe, output_fault
 from platoonlab.engine.features import (
     Channel,
@@ -58,6 +58,7 @@ def _control_block_py(
     for w in range(lo, hi):
         if rec.status[w, STATUS_CAUSE] != OK:
             continue
+        law = ctrl.law[w]
         # Every robot is observed before any is recorded (the law of instant k changes no
         # observation of instant k): a world that diverges at t_k records no robot at t_k,
         # so its metric sums cover the samples before the divergence (docs/model.md §9.10).
@@ -82,7 +83,7 @@ def _control_block_py(
                 # and the instant (platoonlab.engine.law_guard); cleared when it returns.
                 rec.status[w, STATUS_ROBOT] = r
                 rec.status[w, STATUS_SAMPLE] = k + 1
-            _LAW(ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
+            _LAW(law, ctrl.params[w, r], z, rec.inp[w, r], tm.period, out)
             if _TRACK:
                 rec.status[w, STATUS_SAMPLE] = 0
             cause = output_fault(out)
@@ -133,14 +134,13 @@ def _run_py(
                 _plant_block(b, lo, k, scr, payload, ext)
 
 
-#: Built-in laws; each gets its own compiled loop on first use.
-BUILTIN_LAWS: dict[Callable[..., None], str] = {
-    proposed_asmc_law: "proposed",
-    standard_asmc_law: "standard",
-    pid_law: "pid",
-    constant_law: "constant",
-}
-_LAW = proposed_asmc_law
+def _user_law_py(law: int, p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """A user law called as the step calls :func:`~platoonlab.engine.builtin_laws.builtin_law`."""
+    _USER(p, z, inp, dt, out)
+
+
+_LAW = builtin_law
+_USER = None  # the user law, in the copies of _user_law_py
 _TRACK = False  # True in the copies that call a user law (a constant: pruned from the others)
 # Rebound by kernel_for: the law's control step and the plant of a block width and math path.
 _control_block = _plant_block = None
@@ -164,25 +164,30 @@ def control_for(law: Callable[..., None], from_python: bool = True) -> Callable[
     return _control_for(law, from_python)
 
 
-@functools.cache
 def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., None]:
-    name = BUILTIN_LAWS.get(law)
+    return _control_of(None if law in BUILTIN_LAWS else law, from_python)
+
+
+@functools.cache
+def _control_of(law: Callable[..., None] | None, from_python: bool) -> Callable[..., None]:
+    """The control step of a user law, or of every built-in law (``law`` None)."""
     wrap = entry if from_python else inner
     where = "" if from_python else "_inner"
-    if name is None:
+    if law is not None:
         # A copy of the user's law, bounds-checked (an index past its arrays raises
         # IndexError instead of writing over another robot's state), with numba's runtime
         # (a law may make arrays, or raise with run-time values), inlined into a copy of
         # the step named after the law and stamped with its source (engine/jit.py).
         user = inner(boundscheck=True, forceinline=True, cache=False, _nrt=True)(law.py_func)
         source = _user_source(law)
-        step = rebind(_control_block_py, f"_control_{law_key(law)}{where}", _LAW=user, _TRACK=True)
+        key = law_key(law)
+        call = inner(forceinline=True, cache=False)(rebind(_user_law_py, f"_call_{key}", _USER=user))
+        step = rebind(_control_block_py, f"_control_{key}{where}", _LAW=call, _TRACK=True)
         step.__platoonlab_source__ = source or ""  # type: ignore[attr-defined]
         return wrap(cache=source is not None)(step)
-    # The built-in law inlined into the step (a call through its array arguments costs more
-    # than the law's own arithmetic); its copy is named apart from the one Python calls.
-    step_law = inner(rebind(law.py_func, f"{law.py_func.__name__}_in_step"), forceinline=True)
-    return wrap(rebind(_control_block_py, f"_control_{name}{where}", _LAW=step_law))
+    # The built-in laws inlined into the step behind one switch (a call through their array
+    # arguments costs more than a law's own arithmetic).
+    return wrap(rebind(_control_block_py, f"_control_builtin{where}"))
 
 
 def _user_source(law: Callable[..., None]) -> str | None:
@@ -213,7 +218,6 @@ def block_width(n_worlds: int) -> int:
     return LANES if n_worlds >= LANES else 1
 
 
-@functools.cache
 def kernel_for(
     law: Callable[..., None],
     scalar: bool = SCALAR,
@@ -225,8 +229,9 @@ def kernel_for(
 ) -> Callable[..., None]:
     """The compiled run loop for a dynamic law, a block width, an arena shape, a math path and an integrator.
 
-    Every loop is cached on disk (compiled once per machine): a built-in law's under the
-    package's stamp, a user law's under the package's and its file's
+    Every built-in law shares one loop (it runs the law of each world's number); a user
+    law gets its own. Every loop is cached on disk (compiled once per machine): the
+    built-ins' under the package's stamp, a user law's under the package's and its file's
     (:func:`~platoonlab.engine.jit.source_digest`; a law typed at a prompt is compiled in
     each process). Blocks narrower than the vector width use scalar math.
 
@@ -256,21 +261,73 @@ def kernel_for(
         ``run(batch, (first_block, end_block), k0, k1, scratch, sensing, channel, payload,
         plant)``, compiled (see :func:`_run_py`).
     """
-    name = BUILTIN_LAWS.get(law)
-    source = None if name is not None else _user_source(law)
-    cache = name is not None or source is not None
+    user = None if law in BUILTIN_LAWS else law
+    return _kernel_of(user, scalar, lanes, n_zones, n_bumps, integrator, sharp)
+
+
+@functools.cache
+def _kernel_of(
+    law: Callable[..., None] | None,
+    scalar: bool,
+    lanes: int,
+    n_zones: int,
+    n_bumps: int,
+    integrator: int,
+    sharp: bool,
+) -> Callable[..., None]:
+    """:func:`kernel_for` of a user law, or of every built-in law (``law`` None)."""
+    source = None if law is None else _user_source(law)
+    cache = law is None or source is not None
+    plant = plant_for(scalar, lanes, n_zones, n_bumps, integrator, sharp)
+    control = _control_of(law, False)
+    tag = f"{'builtin' if law is None else law_key(law)}_{plant.py_func.__name__.removeprefix('_plant_')}"
+    # No reference counting in the hot loop: the bundles are records of many arrays, and
+    # counting each of them at every inlined helper costs more than the arithmetic.
+    run = rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
+    run.__platoonlab_source__ = source or ""  # type: ignore[attr-defined]
+    return entry(cache=cache, nogil=True)(run)
+
+
+@functools.cache
+def plant_for(
+    scalar: bool = SCALAR,
+    lanes: int = LANES,
+    n_zones: int = 0,
+    n_bumps: int = 0,
+    integrator: int = RK4,
+    sharp: bool = True,
+) -> Callable[..., None]:
+    """The plant over one control period for a block (:func:`platoonlab.engine.period.plant_period`).
+
+    What :func:`kernel_for` runs between control steps and the step API's act phase runs
+    after the given actuation: ``plant(batch, lo, k, scratch, payload, ext)``, inlined in
+    numba's IR into its caller (not compiled on its own). The parameters are those of
+    :func:`kernel_for`.
+
+    Parameters
+    ----------
+    scalar : bool
+        Use libm's scalar sin, cos and tanh.
+    lanes : int
+        Worlds per block.
+    n_zones, n_bumps : int
+        Friction zones and bumps per world of the batch.
+    integrator : int
+        The batch's ``timing.integrator``.
+    sharp : bool
+        Run a period without tanh where every wheel's tanh is exactly ±1.
+    """
     v = plant_variant(lanes, scalar, n_zones, n_bumps, integrator)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
     method = "rk4" if integrator == RK4 else "euler"
     smooth = "" if sharp else "_smooth"
-    tag = f"{name or law_key(law)}_{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}{smooth}"
+    tag = f"{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}{smooth}"
     # The plant period and near_bumps have one call site each: inlined in numba's IR they
     # are not compiled (optimised, code-generated) once alone and again inside the loop.
     near = inner(inline="always")(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
     point = inner(rebind(period.point_period, f"_plant_point_{lanes}", LANES=lanes))
-    control = control_for(law, from_python=False)
     rows = scratch_layout(lanes, n_zones, n_bumps)
-    plant = inner(inline="always")(
+    return inner(inline="always")(
         rebind(
             period.plant_period,
             f"_plant_{tag}",
@@ -288,11 +345,6 @@ def kernel_for(
             LANES=lanes,
         )
     )
-    # No reference counting in the hot loop: the bundles are records of many arrays, and
-    # counting each of them at every inlined helper costs more than the arithmetic.
-    run = rebind(_run_py, f"run_{tag}", _control_block=control, _plant_block=plant, LANES=lanes)
-    run.__platoonlab_source__ = source or ""  # type: ignore[attr-defined]
-    return entry(cache=cache, nogil=True)(run)
 
 
 def run_blocks(

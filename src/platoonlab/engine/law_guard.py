@@ -38,7 +38,7 @@ def is_user_law(law: object) -> bool:
     law : callable
         A controller's compiled law.
     """
-    from platoonlab.engine.kernel import BUILTIN_LAWS
+    from platoonlab.engine.builtin_laws import BUILTIN_LAWS
 
     return law not in BUILTIN_LAWS
 

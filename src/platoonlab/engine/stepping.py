@@ -155,7 +155,7 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int
     """The compiled :func:`_act_phase_py` for blocks of ``lanes`` worlds and a math path.
 
     Its plant is the very block plant the kernel of that width, arena shape, math path and
-    integrator runs (taken from :func:`platoonlab.engine.kernel.kernel_for`, so the two never differ).
+    integrator runs (:func:`platoonlab.engine.kernel.plant_for`, so the two never differ).
 
     Parameters
     ----------
@@ -170,9 +170,8 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int
         The batch's ``timing.integrator`` (:data:`~platoonlab.engine.batch.RK4` or
         :data:`~platoonlab.engine.batch.EULER`).
     """
-    run = kernel.kernel_for(constant_law, scalar, lanes, n_zones, n_bumps, integrator)
-    plant = run.py_func.__globals__["_plant_block"]
-    tag = plant.py_func.__name__.removeprefix("_plant_constant_")
+    plant = kernel.plant_for(scalar, lanes, n_zones, n_bumps, integrator)
+    tag = plant.py_func.__name__.removeprefix("_plant_")
     return entry(nogil=True)(
         rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))  # fmt: skip
 
