@@ -72,10 +72,17 @@ def test_vector_batch_reproduces_the_scalar_pins(key: str) -> None:
 
 
 def test_scalar_batch_is_the_single_world_bit_for_bit() -> None:
-    """Forced libm, a world gives the same bits in a batch of 16 as alone (the pins)."""
-    key = "paper-short/proposed"
-    prints = _batch_fingerprints(compile_scenario(builtin("paper-short")), "proposed", scalar=True)
-    assert _bit_equal(prints[0], PINS["embedded"][key])
+    """Forced libm, a world gives the same bits in a batch of 16 as alone.
+
+    Compared with a run of the world alone on this machine, not with the pins: those hold
+    to their measured tolerance on any x86-64, not to the bit (another CPU or libm moves
+    the last bits of both alike).
+    """
+    world = compile_scenario(builtin("paper-short"))
+    alone = embedded.run_batch([world], [world.controller("proposed")], log=True)[0]
+    prints = _batch_fingerprints(world, "proposed", scalar=True)
+    for p in prints:
+        assert _bit_equal(p, pins_script.fingerprint(alone, None))
 
 
 @needs_libmvec
