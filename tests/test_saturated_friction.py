@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from platoonlab.engine import embedded, kernel, plant_variant, scratch, vecmath
+from platoonlab.engine import embedded, plant_variant, scratch, vecmath
 from platoonlab.scenario import builtin
 from platoonlab.scenario.compile import compile_scenario
 
@@ -55,16 +55,8 @@ def test_tanh_is_exactly_one_where_the_plant_says_so() -> None:
 
 def _batch(name: str, n: int, sharp: bool, scalar: bool):  # noqa: ANN202
     w = compile_scenario(builtin(name))
-    eb = embedded.EmbeddedBatch([w] * n, [w.controller("proposed")] * n, log=True, scalar_math=scalar)
-    if not sharp:
-        eb._run = kernel.kernel_for(
-            w.controller("proposed").law,
-            scalar,
-            eb.lanes,
-            *scratch.counts(eb.batch.arena),
-            eb.batch.timing.integrator,
-            sharp=False,
-        )
+    ctrl = [w.controller("proposed")] * n
+    eb = embedded.EmbeddedBatch([w] * n, ctrl, log=True, scalar_math=scalar, shortcut=sharp)
     eb.advance()
     return eb.results(raise_on_divergence=False)
 

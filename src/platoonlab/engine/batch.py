@@ -161,6 +161,7 @@ class Timing(NamedTuple):
     n_ctrl: int  # control periods in the run (samples = n_ctrl + 1)
     k_steady: int  # first sample of the steady window
     integrator: int  # RK4 or EULER
+    shortcut: bool  # run a period without tanh where every wheel saturates it (docs/model.md §10.4)
 
 
 class Controllers(NamedTuple):
@@ -329,7 +330,7 @@ def pack(
     n_ctrl = tm.n_control
     timing = Timing(tm.dt, tm.substeps, tm.control_period, n_ctrl,
                     int(np.ceil(tm.steady_after / tm.control_period - 1e-9)),
-                    RK4 if tm.integrator == "rk4" else EULER)  # fmt: skip
+                    RK4 if tm.integrator == "rk4" else EULER, True)  # fmt: skip
     st = _world_rows([w.state0.T for w in worlds], wp)  # (5, R, Wp)
     state = PlantState(*(np.ascontiguousarray(st[i]) for i in range(5)))
     rp = _world_rows([w.robot_p.T for w in worlds], wp)

@@ -75,6 +75,10 @@ class EmbeddedBatch:
         platform's choice, :data:`platoonlab.engine.vecmath.SCALAR`).
     threads : int, optional
         Threads over blocks of worlds (default: numba's thread count).
+    shortcut : bool
+        Run a period without tanh(v_j/ε) where every wheel rolls fast enough that it is
+        exactly ±1 (docs/model.md §10.4; the default); False always evaluates it, which
+        changes no bit (a check of the shortcut).
 
     Attributes
     ----------
@@ -93,6 +97,7 @@ class EmbeddedBatch:
         log: bool = False,
         scalar_math: bool | None = None,
         threads: int | None = None,
+        shortcut: bool = True,
     ) -> None:
         if not worlds:
             raise ValueError("a batch needs at least one world")
@@ -100,6 +105,8 @@ class EmbeddedBatch:
         self.worlds = list(worlds)
         self.controllers = list(controllers)
         self.batch, self.features = bt.pack(worlds, controllers, log=log)
+        if not shortcut:
+            self.batch = self.batch._replace(timing=self.batch.timing._replace(shortcut=False))
         law = controllers[0].law
         self.lanes = kernel.block_width(len(worlds))
         scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR

@@ -201,12 +201,6 @@ def _user_source(law: Callable[..., None]) -> str | None:
     return source_digest(law)
 
 
-@inner
-def _never(s: np.ndarray) -> bool:
-    """A ``start_sharp`` that never tries the period without tanh."""
-    return False
-
-
 def block_width(n_worlds: int) -> int:
     """Worlds per block: :data:`LANES` for batches that fill a block, else one.
 
@@ -225,7 +219,6 @@ def kernel_for(
     n_zones: int = 0,
     n_bumps: int = 0,
     integrator: int = RK4,
-    sharp: bool = True,
 ) -> Callable[..., None]:
     """The compiled run loop for a dynamic law, a block width, an arena shape, a math path and an integrator.
 
@@ -250,10 +243,6 @@ def kernel_for(
     integrator : int
         The batch's ``timing.integrator`` (:data:`~platoonlab.engine.batch.RK4` or
         :data:`~platoonlab.engine.batch.EULER`): only its step is compiled.
-    sharp : bool
-        Run a period without tanh where every wheel's tanh is exactly ±1
-        (:func:`platoonlab.engine.plant.advance`); False always evaluates it, to check that
-        the shortcut changes no bit.
 
     Returns
     -------
@@ -262,7 +251,7 @@ def kernel_for(
         plant)``, compiled (see :func:`_run_py`).
     """
     user = None if law in BUILTIN_LAWS else law
-    return _kernel_of(user, scalar, lanes, n_zones, n_bumps, integrator, sharp)
+    return _kernel_of(user, scalar, lanes, n_zones, n_bumps, integrator)
 
 
 @functools.cache
@@ -273,12 +262,11 @@ def _kernel_of(
     n_zones: int,
     n_bumps: int,
     integrator: int,
-    sharp: bool,
 ) -> Callable[..., None]:
     """:func:`kernel_for` of a user law, or of every built-in law (``law`` None)."""
     source = None if law is None else _user_source(law)
     cache = law is None or source is not None
-    plant = plant_for(scalar, lanes, n_zones, n_bumps, integrator, sharp)
+    plant = plant_for(scalar, lanes, n_zones, n_bumps, integrator)
     control = _control_of(law, False)
     tag = f"{'builtin' if law is None else law_key(law)}_{plant.py_func.__name__.removeprefix('_plant_')}"
     # No reference counting in the hot loop: the bundles are records of many arrays, and
@@ -295,7 +283,6 @@ def plant_for(
     n_zones: int = 0,
     n_bumps: int = 0,
     integrator: int = RK4,
-    sharp: bool = True,
 ) -> Callable[..., None]:
     """The plant over one control period for a block (:func:`platoonlab.engine.period.plant_period`).
 
@@ -314,14 +301,11 @@ def plant_for(
         Friction zones and bumps per world of the batch.
     integrator : int
         The batch's ``timing.integrator``.
-    sharp : bool
-        Run a period without tanh where every wheel's tanh is exactly ±1.
     """
     v = plant_variant(lanes, scalar, n_zones, n_bumps, integrator)
     math_path = "scalar" if scalar or SCALAR or lanes % max(WIDTH, 1) else "vector"
     method = "rk4" if integrator == RK4 else "euler"
-    smooth = "" if sharp else "_smooth"
-    tag = f"{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}{smooth}"
+    tag = f"{lanes}_{n_zones}_{n_bumps}_{math_path}_{method}"
     # The plant period and near_bumps have one call site each: inlined in numba's IR they
     # are not compiled (optimised, code-generated) once alone and again inside the loop.
     near = inner(inline="always")(rebind(period.near_bumps, f"near_bumps_{lanes}", LANES=lanes))
@@ -338,7 +322,7 @@ def plant_for(
             _DISTURB=v.disturbances,
             _NEAR=near,
             _POINT=point,
-            _SHARP=v.start_sharp if sharp else _never,
+            _SHARP=v.start_sharp,
             _SLOW=v.restore_if_slow,
             _FORCE=rows["FORCE"],
             _TORQUE=rows["TORQUE"],

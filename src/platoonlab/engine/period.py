@@ -149,7 +149,7 @@ def plant_period(
         periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
         # Away from bumps and with every wheel rolling fast, tanh(v_j/ε) is exactly ±1: try
         # the period without it, and run it again with it if some wheel was not saturated.
-        sharp = not near and _SHARP(scr)
+        sharp = tm.shortcut and not near and _SHARP(scr)
         # The period in spans of unchanged torques: one span without jitter (docs/model.md §5.6).
         # ``a`` starts as a run-time 0: a literal 0 would type, and compile, jitter_span twice.
         a = k - k
