@@ -77,14 +77,14 @@ def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
 
     # The variant's functions are callable from compiled code only.
     @njit
-    def load(s, b):  # noqa: ANN001, ANN202
-        load_world(s, 0, b.arena)
-        load_robot(s, 0, 0, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena.gravity)
+    def load(s, b, across):  # noqa: ANN001, ANN202
+        load_world(s, 0, across, b.arena)
+        load_robot(s, 0, 0, across, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena.gravity)
 
     @njit
-    def period(s, b, sharp):  # noqa: ANN001, ANN202
+    def period(s, b, sharp, across):  # noqa: ANN001, ANN202
         tm = b.timing
-        advance(s, 0, False, sharp, 0.0, tm.dt, 0, tm.n_sub, False, 0, b.dist)
+        advance(s, 0, across, False, sharp, 0.0, tm.dt, 0, tm.n_sub, False, 0, b.dist)
 
     @njit
     def try_sharp(s):  # noqa: ANN001, ANN202
@@ -101,24 +101,24 @@ def test_the_shortcut_runs_and_is_undone_where_a_wheel_is_slow() -> None:
     lay = scratch.layout(vecmath.LANES, 4, 2)
     rows = slice(lay["X"], lay["OMEGA"] + vecmath.LANES)
     s = np.zeros(v.nscratch)
-    load(s, b)
+    load(s, b, 0)
     start = s[rows].copy()
     smooth = s.copy()
-    period(smooth, b, False)
+    period(smooth, b, False, 0)
     assert try_sharp(s)
-    period(s, b, True)
+    period(s, b, True, 0)
     assert not undo(s)  # every tanh was ±1: the sharp period stands …
     assert np.array_equal(s[rows], smooth[rows])  # … with the same bits
     assert not np.array_equal(s[rows], start)
     # One world at rest: not tried; forced anyway, flagged and undone.
     s2 = np.zeros(v.nscratch)
-    load(s2, b)
+    load(s2, b, 0)
     s2[lay["V"] + 3] = 0.0
     s2[lay["OMEGA"] + 3] = 0.0
     assert not try_sharp(s2)
     s2[lay["X_START"] : lay["X_START"] + 5 * vecmath.LANES] = s2[rows]
     before = s2[rows].copy()
-    period(s2, b, True)
+    period(s2, b, True, 0)
     flags = s2[lay["SLOW_WHEEL"] : lay["SLOW_WHEEL"] + vecmath.LANES]
     assert flags[3] == 1.0 and flags.sum() == 1.0
     assert undo(s2)

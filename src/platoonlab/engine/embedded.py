@@ -14,7 +14,7 @@ import numpy as np
 
 from platoonlab.control.base import DynamicController
 from platoonlab.engine import batch as bt
-from platoonlab.engine import kernel, law_guard, scratch
+from platoonlab.engine import kernel, lanes, law_guard, scratch
 from platoonlab.engine.layout import (
     CONTROL_DIAG,
     CONTROL_INF,
@@ -108,7 +108,8 @@ class EmbeddedBatch:
         if not shortcut:
             self.batch = self.batch._replace(timing=self.batch.timing._replace(shortcut=False))
         law = controllers[0].law
-        self.lanes = kernel.block_width(len(worlds))
+        self.across = lanes.robots_across(len(worlds), worlds[0].n_robots, self.features.plant is not None)
+        self.lanes = lanes.LANES if self.across else lanes.block_width(len(worlds))
         scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
         self._run = kernel.kernel_for(
             law, scalar, self.lanes, *scratch.counts(self.batch.arena), self.batch.timing.integrator
@@ -145,7 +146,14 @@ class EmbeddedBatch:
         names = [w.names for w in self.worlds]
         with law_guard.guarded(self.controllers, names, b.rec.status, tc):
             kernel.run_blocks(
-                self._run, b, self.k, k1, (f.sensing, f.channel, f.payload, f.plant), self.threads, self.lanes
+                self._run,
+                b,
+                self.k,
+                k1,
+                (f.sensing, f.channel, f.payload, f.plant),
+                self.threads,
+                self.lanes,
+                self.across,
             )
         law_guard.check_state_slots(self.controllers, names, b.ctrl.state)
         self.k = k1 + 1

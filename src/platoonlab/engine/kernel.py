@@ -105,6 +105,7 @@ def _run_py(
     k0: int,
     k1: int,
     scratch: np.ndarray,
+    across: int,
     sensing: Sensing | None,
     channel: Channel | None,
     payload: Payload | None,
@@ -116,12 +117,14 @@ def _run_py(
     plant of period k1 runs too, so that a later call can start at k1 + 1:
     ``_run(b, blocks, k, k, …)`` is one control period. Releases the GIL, so that
     threads can run disjoint block ranges (:func:`run_blocks`). ``scratch`` (blocks,
-    NSCRATCH) is the plant's working memory of each block.
+    NSCRATCH) is the plant's working memory of each block. A block is ``LANES`` worlds
+    (``across`` = 0), or one world whose plant runs ``LANES`` robots at a time (1).
     """
     n_ctrl = b.timing.n_ctrl
+    width = 1 if across else LANES
     for blk in range(blocks[0], blocks[1]):
-        lo = blk * LANES
-        hi = min(lo + LANES, b.n_worlds)
+        lo = blk * width
+        hi = min(lo + width, b.n_worlds)
         if lo < hi:
             scr = scratch[blk]
             for k in range(k0, k1 + 1):
@@ -131,7 +134,7 @@ def _run_py(
                     alive = alive or b.rec.status[w, STATUS_CAUSE] == OK
                 if not alive or k == n_ctrl:
                     break
-                _plant_block(b, lo, k, scr, payload, ext)
+                _plant_block(b, lo, across, k, scr, payload, ext)
 
 
 def _user_law_py(law: int, p: np.ndarray, z: np.ndarray, inp: np.ndarray, dt: float, out: np.ndarray) -> None:
@@ -201,17 +204,6 @@ def _user_source(law: Callable[..., None]) -> str | None:
     return source_digest(law)
 
 
-def block_width(n_worlds: int) -> int:
-    """Worlds per block: :data:`LANES` for batches that fill a block, else one.
-
-    Parameters
-    ----------
-    n_worlds : int
-        Worlds in the batch (before padding).
-    """
-    return LANES if n_worlds >= LANES else 1
-
-
 def kernel_for(
     law: Callable[..., None],
     scalar: bool = SCALAR,
@@ -236,7 +228,7 @@ def kernel_for(
         Use libm's scalar sin, cos and tanh (default: the platform's choice,
         :data:`~platoonlab.engine.vecmath.SCALAR`).
     lanes : int
-        Worlds per block (:func:`block_width`).
+        Worlds per block (:func:`platoonlab.engine.lanes.block_width`).
     n_zones, n_bumps : int
         Friction zones and bumps per world of the batch
         (:func:`platoonlab.engine.scratch.counts`): the plant is compiled for them.
@@ -247,8 +239,8 @@ def kernel_for(
     Returns
     -------
     callable
-        ``run(batch, (first_block, end_block), k0, k1, scratch, sensing, channel, payload,
-        plant)``, compiled (see :func:`_run_py`).
+        ``run(batch, (first_block, end_block), k0, k1, scratch, across, sensing, channel,
+        payload, plant)``, compiled (see :func:`_run_py`).
     """
     user = None if law in BUILTIN_LAWS else law
     return _kernel_of(user, scalar, lanes, n_zones, n_bumps, integrator)
@@ -339,6 +331,7 @@ def run_blocks(
     features: tuple,
     threads: int | None = None,
     lanes: int = LANES,
+    across: bool = False,
 ) -> None:
     """Run samples k0…k1 of every block of ``lanes`` worlds, split over ``threads`` threads.
 
@@ -361,17 +354,20 @@ def run_blocks(
         Threads over blocks (default: numba's thread count).
     lanes : int
         Worlds per block, as ``run`` was compiled for.
+    across : bool
+        Run each world as a block of its own, its plant ``lanes`` robots at a time
+        (:func:`platoonlab.engine.lanes.robots_across`).
     """
-    n_blocks = -(-b.n_worlds // lanes)
+    n_blocks = b.n_worlds if across else -(-b.n_worlds // lanes)
     n = min(max(1, threads or numba.get_num_threads()), n_blocks)
     scratch = np.zeros((n_blocks, scratch_layout(lanes, *counts(b.arena))["NSCRATCH"]))
     if n == 1:
-        run(b, (0, n_blocks), k0, k1, scratch, *features)
+        run(b, (0, n_blocks), k0, k1, scratch, int(across), *features)
         return
     edges = np.linspace(0, n_blocks, n + 1).round().astype(int)
     with ThreadPoolExecutor(n) as pool:
         jobs = [
-            pool.submit(run, b, (int(edges[i]), int(edges[i + 1])), k0, k1, scratch, *features)
+            pool.submit(run, b, (int(edges[i]), int(edges[i + 1])), k0, k1, scratch, int(across), *features)
             for i in range(n)
         ]
         for job in jobs:

@@ -30,6 +30,7 @@ import numpy as np
 
 from platoonlab.engine.features import _stream, hash_uniform
 from platoonlab.engine.jit import inner, njit
+from platoonlab.engine.lanes import is_stored, lane
 from platoonlab.model.robot import body_wrench
 
 if TYPE_CHECKING:
@@ -308,11 +309,11 @@ def period_jitter(lp: Loop, w: int, r: int, p: int) -> int:
 
 
 @inner
-def jitter_span(lp: Loop | None, s: np.ndarray, lo: int, lanes: int, r: int, p: int, a: int, n_sub: int,
-                force: int, torque: int, mem: Memory, rob: Robots) -> int:  # fmt: skip
-    """The end of the span of period p, from step a, over which robot r's torques stay the same (§5.6).
+def jitter_span(lp: Loop | None, s: np.ndarray, lo: int, across: int, lanes: int, r: int, p: int, a: int,
+                n_sub: int, force: int, torque: int, mem: Memory, rob: Robots) -> int:  # fmt: skip
+    """The end of the span of period p, from step a, over which the block's torques stay the same (§5.6).
 
-    Each world of the block with jitter gets the span's body force and torque in the
+    Each lane of the block with jitter gets the span's body force and torque in the
     scratch (as :func:`~platoonlab.engine.scratch.load_robot` writes them): those applied
     before (``lp.before``) while a < j, the period's (``mem``) from j on. The span ends at
     the block's next j past a, or ``n_sub``; the whole period when ``lp`` is None (pruned).
@@ -323,8 +324,8 @@ def jitter_span(lp: Loop | None, s: np.ndarray, lo: int, lanes: int, r: int, p: 
         The worlds' loop timing; writes ``lp.drawn`` at a = 0.
     s : ndarray
         The block's scratch; rows ``force`` and ``torque`` are written.
-    lo, lanes, r, p : int
-        The block's first world and its width, the robot and the control period.
+    lo, across, lanes, r, p : int
+        The block (:mod:`platoonlab.engine.lanes`), its width and the control period.
     a, n_sub : int
         The span's first step (0 … n_sub − 1) and the physics steps per period.
     force, torque : int
@@ -343,16 +344,16 @@ def jitter_span(lp: Loop | None, s: np.ndarray, lo: int, lanes: int, r: int, p: 
         return n_sub
     end = n_sub
     for i in range(lanes):
-        w = lo + i
+        q, w = lane(r, lo, i, across, mem.tq_r.shape[0])
         if lp.jitter[w] > 0:
-            j = period_jitter(lp, w, r, p)
+            j = period_jitter(lp, w, q, p)
             if a == 0:
-                lp.drawn[w, r] = j
+                lp.drawn[w, q] = j
             if a < j < end:
                 end = j
-            tr = lp.before[w, r, 0] if j > a else mem.tq_r[r, w]
-            tl = lp.before[w, r, 1] if j > a else mem.tq_l[r, w]
-            s[force + i], s[torque + i] = body_wrench(tr, tl, rob.wheel_radius[r, w], rob.half_track[r, w])
+            tr = lp.before[w, q, 0] if j > a else mem.tq_r[q, w]
+            tl = lp.before[w, q, 1] if j > a else mem.tq_l[q, w]
+            s[force + i], s[torque + i] = body_wrench(tr, tl, rob.wheel_radius[q, w], rob.half_track[q, w])
     return end
 
 
@@ -378,20 +379,22 @@ def jitter_before(lp: Loop | None, w: int, r: int, p: int, mem: Memory) -> tuple
 
 
 @inner
-def keep_applied(lp: Loop | None, lo: int, lanes: int, r: int, mem: Memory) -> None:
-    """After a period: robot r's torques become those applied before the next one (§5.6).
+def keep_applied(lp: Loop | None, lo: int, across: int, lanes: int, r: int, mem: Memory) -> None:
+    """After a period: the block's torques become those applied before the next one (§5.6).
 
     Parameters
     ----------
     lp : Loop or None
         The worlds' loop timing; writes ``lp.before`` (nothing when ``None``).
-    lo, lanes, r : int
-        The first world, the number of worlds and the robot.
+    lo, across, lanes, r : int
+        The block (:mod:`platoonlab.engine.lanes`) and its width.
     mem : Memory
         The period's applied wheel torques (N·m).
     """
     if lp is not None:
+        n_robots = mem.tq_r.shape[0]
         for i in range(lanes):
-            w = lo + i
-            lp.before[w, r, 0] = mem.tq_r[r, w]
-            lp.before[w, r, 1] = mem.tq_l[r, w]
+            if is_stored(r, i, across, n_robots):
+                q, w = lane(r, lo, i, across, n_robots)
+                lp.before[w, q, 0] = mem.tq_r[q, w]
+                lp.before[w, q, 1] = mem.tq_l[q, w]

@@ -33,6 +33,7 @@ from platoonlab.engine.features import (
     hash_uniform,
     wet_factors,
 )
+from platoonlab.engine.lanes import is_stored, lane
 from platoonlab.engine.loop import jitter_before, jitter_span, keep_applied
 from platoonlab.engine.vecmath import LANES
 from platoonlab.model.robot import body_wrench
@@ -52,8 +53,8 @@ from platoonlab.scenario.compile import (
 BUMP_MARGIN = 0.1
 
 
-def near_bumps(b: Batch, lo: int, r: int) -> bool:
-    """Whether any wheel of robot r in worlds lo… can touch a bump during the period.
+def near_bumps(b: Batch, lo: int, across: int, r: int) -> bool:
+    """Whether any wheel of the block's robots can touch a bump during the period.
 
     Conservative: the reach is twice the distance the robot can travel in a period at its
     current speed plus what its wheel torques, friction and disturbance can add, plus the
@@ -73,35 +74,38 @@ def near_bumps(b: Batch, lo: int, r: int) -> bool:
     b : Batch
         The batch; reads the state, robots, arena, disturbances and timing.
     lo : int
-        The block's first world (the block is worlds ``lo`` … ``lo + LANES − 1``).
+        The block's first world.
+    across : int
+        Whether the block is robots r … r + LANES − 1 of world lo (1) or robot r of worlds
+        lo … lo + LANES − 1 (0; :mod:`platoonlab.engine.lanes`).
     r : int
-        The robot.
+        The block's first robot.
 
     Returns
     -------
     bool
-        Whether any world of the block may have a wheel of robot r on a bump this period.
+        Whether any lane of the block may have a wheel on a bump this period.
     """
     st, rob, ar, dist, tm = b.state, b.robots, b.arena, b.dist, b.timing
     tc = tm.period
     for i in range(LANES):
-        w = lo + i
-        m = rob.mass[r, w]
+        rr, w = lane(r, lo, i, across, st.x.shape[0])
+        m = rob.mass[rr, w]
         mu = ar.default_mu[w]
         for z in range(ar.zone_mu.shape[0]):
             mu = max(mu, ar.zone_mu[z, w])
-        drive = 2.0 * rob.torque_limit[r, w] / rob.wheel_radius[r, w]
-        push = abs(dist.force[r, w]) + abs(dist.force_amplitude[r, w]) + abs(dist.force_noise[r, w])
+        drive = 2.0 * rob.torque_limit[rr, w] / rob.wheel_radius[rr, w]
+        push = abs(dist.force[rr, w]) + abs(dist.force_amplitude[rr, w]) + abs(dist.force_noise[rr, w])
         a = (drive + push) / m + 2.0 * mu * ar.gravity[w]
-        reach = 2.0 * (abs(st.v[r, w]) + a * tc) * (tc + tm.dt) + rob.half_track[r, w] + BUMP_MARGIN
-        if not np.isfinite(reach + st.x[r, w] + st.y[r, w]):
+        reach = 2.0 * (abs(st.v[rr, w]) + a * tc) * (tc + tm.dt) + rob.half_track[rr, w] + BUMP_MARGIN
+        if not np.isfinite(reach + st.x[rr, w] + st.y[rr, w]):
             return True
         for q in range(ar.bump_cx.shape[0]):
             half = ar.bump_half_length[q, w]
             if half < 0.0:
                 continue
-            dx = st.x[r, w] - ar.bump_cx[q, w]
-            dy = st.y[r, w] - ar.bump_cy[q, w]
+            dx = st.x[rr, w] - ar.bump_cx[q, w]
+            dy = st.y[rr, w] - ar.bump_cy[q, w]
             along = dx * ar.bump_ax[q, w] + dy * ar.bump_ay[q, w]
             perp = -dx * ar.bump_ay[q, w] + dy * ar.bump_ax[q, w]
             rad = ar.bump_radius[q, w]
@@ -113,9 +117,19 @@ def near_bumps(b: Batch, lo: int, r: int) -> bool:
 
 
 def plant_period(
-    b: Batch, lo: int, k: int, scr: np.ndarray, payload: Payload | None, ext: ExtendedPlant | None
+    b: Batch,
+    lo: int,
+    across: int,
+    k: int,
+    scr: np.ndarray,
+    payload: Payload | None,
+    ext: ExtendedPlant | None,
 ) -> None:
-    """Advance worlds lo…lo+LANES−1 over control period k with the held wheel torques.
+    """Advance the block's worlds over control period k with the held wheel torques.
+
+    A block is worlds lo … lo + LANES − 1, robot by robot (``across`` = 0), or world lo
+    alone, LANES robots at a time (``across`` = 1: a long platoon at the block rate;
+    :mod:`platoonlab.engine.lanes`; never with plant extensions).
 
     Parameters
     ----------
@@ -123,6 +137,8 @@ def plant_period(
         The batch; its plant state is advanced in place (``docs/model.md`` §10.1).
     lo : int
         The block's first world.
+    across : int
+        1: the lanes are robots of world lo; 0: they are worlds.
     k : int
         The control period (from t_k = k·T_c to t_k + T_c).
     scr : ndarray
@@ -137,16 +153,19 @@ def plant_period(
     tm = b.timing
     t = k * tm.period
     if ext is not None:
-        _POINT(b, lo, k, payload, ext, scr)
+        _POINT(b, lo, across, k, payload, ext, scr)
         return
-    _LOAD_WORLD(scr, lo, b.arena)
-    for r in range(b.state.x.shape[0]):
+    _LOAD_WORLD(scr, lo, across, b.arena)
+    n_robots = b.state.x.shape[0]
+    for r in range(0, n_robots, LANES if across else 1):
         if payload is not None:
             for i in range(LANES):
-                apply_payload(payload, lo + i, r, t, b.state, b.robots)
-        near = _NEAR(b, lo, r)
-        _LOAD(scr, r, lo, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena.gravity)
-        periodic = _DISTURB(scr, r, lo, k, b.dist, b.platoon.seed)
+                if is_stored(r, i, across, n_robots):
+                    q, w = lane(r, lo, i, across, n_robots)
+                    apply_payload(payload, w, q, t, b.state, b.robots)
+        near = _NEAR(b, lo, across, r)
+        _LOAD(scr, r, lo, across, b.state, b.robots, b.mem.tq_r, b.mem.tq_l, b.arena.gravity)
+        periodic = _DISTURB(scr, r, lo, across, k, b.dist, b.platoon.seed)
         # Away from bumps and with every wheel rolling fast, tanh(v_j/ε) is exactly ±1: try
         # the period without it, and run it again with it if some wheel was not saturated.
         sharp = tm.shortcut and not near and _SHARP(scr)
@@ -154,23 +173,27 @@ def plant_period(
         # ``a`` starts as a run-time 0: a literal 0 would type, and compile, jitter_span twice.
         a = k - k
         while a < tm.n_sub:
-            e = jitter_span(b.loop, scr, lo, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots)
-            _ADVANCE(scr, lo, near, sharp, t, tm.dt, a, e, periodic, r, b.dist)
+            e = jitter_span(
+                b.loop, scr, lo, across, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots
+            )
+            _ADVANCE(scr, lo, across, near, sharp, t, tm.dt, a, e, periodic, r, b.dist)
             a = e
         if sharp and _SLOW(scr):
             # ``not sharp`` (False here) is a run-time bool: a literal False would type, and
             # compile, the whole world loop a second time.
             a = k - k
             while a < tm.n_sub:
-                e = jitter_span(b.loop, scr, lo, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots)
-                _ADVANCE(scr, lo, near, not sharp, t, tm.dt, a, e, periodic, r, b.dist)
+                e = jitter_span(
+                    b.loop, scr, lo, across, LANES, r, k, a, tm.n_sub, _FORCE, _TORQUE, b.mem, b.robots
+                )
+                _ADVANCE(scr, lo, across, near, not sharp, t, tm.dt, a, e, periodic, r, b.dist)
                 a = e
-        _STORE(scr, r, lo, b.state)
-        keep_applied(b.loop, lo, LANES, r, b.mem)
+        _STORE(scr, r, lo, across, b.state)
+        keep_applied(b.loop, lo, across, LANES, r, b.mem)
 
 
 def point_period(
-    b: Batch, lo: int, k: int, payload: Payload | None, ext: ExtendedPlant, scr: np.ndarray
+    b: Batch, lo: int, across: int, k: int, payload: Payload | None, ext: ExtendedPlant, scr: np.ndarray
 ) -> None:
     """The point-wise plant, world by world: worlds with plant extensions (and their batch).
 
@@ -184,6 +207,9 @@ def point_period(
         The batch; its plant state is advanced in place.
     lo : int
         The block's first world.
+    across : int
+        0 (a block across worlds: the only kind with plant extensions); passed on as the
+        run-time value it is.
     k : int
         The control period.
     payload : Payload or None
@@ -272,7 +298,7 @@ def point_period(
             st.theta[r, w] = th
             st.v[r, w] = v
             st.omega[r, w] = om
-            keep_applied(b.loop, w, 1, r, b.mem)
+            keep_applied(b.loop, w, across, 1, r, b.mem)
 
 
 # Bound by the kernel per plant variant: the block plant's functions, near_bumps and the

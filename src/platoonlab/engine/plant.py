@@ -339,6 +339,7 @@ def step(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
 def advance(
     s: np.ndarray,
     lo: int,
+    across: int,
     near: bool,
     sharp: bool,
     t: float,
@@ -349,24 +350,23 @@ def advance(
     r: int,
     dist: Disturbance,
 ) -> None:
-    """Steps ``j0 … n_sub − 1`` of the period of robot r's state rows in ``s``, by the variant's integrator.
+    """Steps ``j0 … n_sub − 1`` of the period of the block's state rows in ``s``, by the variant's integrator.
 
     The whole period is ``j0 = 0``; a later ``j0`` continues a period split where the
     wheel torques change within it (the jitter, ``docs/model.md`` §5.6), step j at
     t + j·dt as in one call.
 
     The integrator (RK4 or semi-implicit Euler) is part of the variant
-    (:func:`~platoonlab.engine.plant_variant.variant`): only its step is compiled.
-
-    The robot's constants, the worlds' surface and the period's disturbances are already in
+    (:func:`~platoonlab.engine.plant_variant.variant`): only its step is compiled. The
+    robots' constants, the worlds' surface and the period's disturbances are already in
     ``s`` (:func:`load_robot`, :func:`load_world`, :func:`disturbances`).
 
     Parameters
     ----------
     s : ndarray
         The block's scratch; its state rows are advanced in place.
-    lo : int
-        First world of the block.
+    lo, across : int
+        The block's first world, and whether its lanes are robots (:mod:`~platoonlab.engine.lanes`).
     near : bool
         Whether any wheel of the block can reach a bump in the period.
     sharp : bool
@@ -384,14 +384,14 @@ def advance(
     periodic : bool
         Whether some world's disturbance has a sinusoid (then it is evaluated per step).
     r : int
-        Robot index.
+        The block's first robot.
     dist : Disturbance
         Disturbance parameters per robot (R, Wp).
     """
     vecmath.wide_vectors()
     for j in range(j0, n_sub):
         if periodic:
-            periodic_disturbances(s, r, lo, t + j * dt, dt, dist)
+            periodic_disturbances(s, r, lo, across, t + j * dt, dt, dist)
         step(s, dt, near, sharp)
 
 

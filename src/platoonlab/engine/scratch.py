@@ -16,6 +16,7 @@ import numpy as np
 from platoonlab.engine.batch import Arena, Disturbance, PlantState, Robots
 from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.jit import inner
+from platoonlab.engine.lanes import is_stored, lane
 from platoonlab.engine.vecmath import LANES
 from platoonlab.model.disturbance import disturbance_law
 from platoonlab.model.robot import body_wrench
@@ -94,8 +95,8 @@ ZONES, BUMPS, NSCRATCH, Q, NZ, NB = (_DEFAULT[n] for n in ("ZONES", "BUMPS", "NS
 
 
 @inner(error_model="numpy")
-def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
-    """Copy the surface, zones and bumps of worlds lo… into the scratch ``s``.
+def load_world(s: np.ndarray, lo: int, across: int, arena: Arena) -> None:
+    """Copy the surface, zones and bumps of the block's worlds into the scratch ``s``.
 
     Parameters
     ----------
@@ -103,11 +104,14 @@ def load_world(s: np.ndarray, lo: int, arena: Arena) -> None:
         The block's scratch (:func:`layout`).
     lo : int
         First world of the block.
+    across : int
+        1: every lane is a robot of world lo; 0: lane i is world lo + i
+        (:mod:`platoonlab.engine.lanes`).
     arena : Arena
         The batch's arena: zones (Z, Wp), bumps (B, Wp), per-world constants (Wp,).
     """
     for i in range(LANES):
-        w = lo + i
+        w = lo if across else lo + i
         s[EPS + i] = arena.friction_eps[w]
         s[MU0 + i] = arena.default_mu[w]
         s[C0 + i] = arena.default_c[w]
@@ -137,13 +141,14 @@ def load_robot(
     s: np.ndarray,
     r: int,
     lo: int,
+    across: int,
     st: PlantState,
     rob: Robots,
     tq_r: np.ndarray,
     tq_l: np.ndarray,
     gravity: np.ndarray,
 ) -> None:
-    """Copy robot r's state, held actuation and constants of worlds lo… into ``s``.
+    """Copy the block's robots' state, held actuation and constants into ``s``.
 
     The wheel torques become the body force and torque ``F = (τ_r + τ_l)/r_w``,
     ``τ = (τ_r − τ_l) L / r_w`` (``docs/model.md`` §2.4), and the normal load of a wheel
@@ -154,9 +159,12 @@ def load_robot(
     s : ndarray
         The block's scratch (:func:`layout`).
     r : int
-        Robot index (0 is the leader).
+        The block's first robot (0 is the leader).
     lo : int
         First world of the block.
+    across : int
+        Whether the block's lanes are robots r, r + 1, … of world lo (1) or robot r of
+        worlds lo, lo + 1, … (0; :func:`platoonlab.engine.lanes.lane`).
     st : PlantState
         The batch's plant state (R, Wp) arrays (read).
     rob : Robots
@@ -168,47 +176,53 @@ def load_robot(
         whose eighteen arrays would each be an argument of the compiled call.
     """
     for i in range(LANES):
-        w = lo + i
-        s[X + i] = st.x[r, w]
-        s[Y + i] = st.y[r, w]
-        s[THETA + i] = st.theta[r, w]
-        s[V + i] = st.v[r, w]
-        s[OMEGA + i] = st.omega[r, w]
-        rw = rob.wheel_radius[r, w]
-        L = rob.half_track[r, w]
-        s[FORCE + i], s[TORQUE + i] = body_wrench(tq_r[r, w], tq_l[r, w], rw, L)
-        s[MASS + i] = rob.mass[r, w]
-        s[INERTIA + i] = rob.inertia[r, w]
+        q, w = lane(r, lo, i, across, st.x.shape[0])
+        s[X + i] = st.x[q, w]
+        s[Y + i] = st.y[q, w]
+        s[THETA + i] = st.theta[q, w]
+        s[V + i] = st.v[q, w]
+        s[OMEGA + i] = st.omega[q, w]
+        rw = rob.wheel_radius[q, w]
+        L = rob.half_track[q, w]
+        s[FORCE + i], s[TORQUE + i] = body_wrench(tq_r[q, w], tq_l[q, w], rw, L)
+        s[MASS + i] = rob.mass[q, w]
+        s[INERTIA + i] = rob.inertia[q, w]
         s[HALF_TRACK + i] = L
-        s[HALF_MG + i] = 0.5 * rob.mass[r, w] * gravity[w]
+        s[HALF_MG + i] = 0.5 * rob.mass[q, w] * gravity[w]
 
 
 @inner(error_model="numpy")
-def store_robot(s: np.ndarray, r: int, lo: int, st: PlantState) -> None:
-    """Write the advanced state of robot r in worlds lo… back into the batch.
+def store_robot(s: np.ndarray, r: int, lo: int, across: int, st: PlantState) -> None:
+    """Write the advanced state of the block's robots back into the batch.
 
     Parameters
     ----------
     s : ndarray
         The block's scratch (:func:`layout`).
     r : int
-        Robot index.
+        The block's first robot.
     lo : int
         First world of the block.
+    across : int
+        As in :func:`load_robot` (lanes past the last robot are not written).
     st : PlantState
         The batch's plant state (written).
     """
+    n_robots = st.x.shape[0]
     for i in range(LANES):
-        w = lo + i
-        st.x[r, w] = s[X + i]
-        st.y[r, w] = s[Y + i]
-        st.theta[r, w] = s[THETA + i]
-        st.v[r, w] = s[V + i]
-        st.omega[r, w] = s[OMEGA + i]
+        if is_stored(r, i, across, n_robots):
+            q, w = lane(r, lo, i, across, n_robots)
+            st.x[q, w] = s[X + i]
+            st.y[q, w] = s[Y + i]
+            st.theta[q, w] = s[THETA + i]
+            st.v[q, w] = s[V + i]
+            st.omega[q, w] = s[OMEGA + i]
 
 
 @inner(error_model="numpy")
-def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed: np.ndarray) -> bool:
+def disturbances(
+    s: np.ndarray, r: int, lo: int, across: int, k: int, dist: Disturbance, seed: np.ndarray
+) -> bool:
     """Constant part and held noise of d_v, d_ω over period k; whether any is periodic.
 
     ``d = d₀ + A sin(2π f t) + n_k`` (``docs/model.md`` §5.1): the noise ``n_k`` of robot r in
@@ -220,9 +234,11 @@ def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed
     s : ndarray
         The block's scratch (rows DV1 … NOISE_W are written).
     r : int
-        Robot index.
+        The block's first robot.
     lo : int
         First world of the block.
+    across : int
+        As in :func:`load_robot`.
     k : int
         Control period.
     dist : Disturbance
@@ -233,18 +249,18 @@ def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed
     """
     periodic = False
     for i in range(LANES):
-        w = lo + i
+        q, w = lane(r, lo, i, across, dist.force.shape[0])
         nv = 0.0
         nw = 0.0
-        if dist.force_noise[r, w] > 0.0 or dist.torque_noise[r, w] > 0.0:
-            nv = dist.force_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 1), np.uint64(k))
-            nw = dist.torque_noise[r, w] * hash_uniform(seed[w], np.uint64(2 * r + 2), np.uint64(k))
+        if dist.force_noise[q, w] > 0.0 or dist.torque_noise[q, w] > 0.0:
+            nv = dist.force_noise[q, w] * hash_uniform(seed[w], np.uint64(2 * q + 1), np.uint64(k))
+            nw = dist.torque_noise[q, w] * hash_uniform(seed[w], np.uint64(2 * q + 2), np.uint64(k))
         # The same expression as a zero-amplitude sinusoid: d + A·0 + n.
-        s[DV1 + i] = disturbance_law(dist.force[r, w], dist.force_amplitude[r, w], 0.0, nv)
-        s[DW1 + i] = disturbance_law(dist.torque[r, w], dist.torque_amplitude[r, w], 0.0, nw)
+        s[DV1 + i] = disturbance_law(dist.force[q, w], dist.force_amplitude[q, w], 0.0, nv)
+        s[DW1 + i] = disturbance_law(dist.torque[q, w], dist.torque_amplitude[q, w], 0.0, nw)
         s[NOISE_V + i] = nv
         s[NOISE_W + i] = nw
-        if dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0:
+        if dist.force_amplitude[q, w] != 0.0 or dist.torque_amplitude[q, w] != 0.0:
             periodic = True
     if not periodic:
         for i in range(LANES):
@@ -256,7 +272,9 @@ def disturbances(s: np.ndarray, r: int, lo: int, k: int, dist: Disturbance, seed
 
 
 @inner(error_model="numpy")
-def periodic_disturbances(s: np.ndarray, r: int, lo: int, tj: float, h: float, dist: Disturbance) -> None:
+def periodic_disturbances(
+    s: np.ndarray, r: int, lo: int, across: int, tj: float, h: float, dist: Disturbance
+) -> None:
     """d_v, d_ω at t_j, t_j + h/2 and t_j + h for a step of length h (sinusoid + held noise).
 
     Parameters
@@ -264,9 +282,11 @@ def periodic_disturbances(s: np.ndarray, r: int, lo: int, tj: float, h: float, d
     s : ndarray
         The block's scratch (rows DV1 … DW4 are written, NOISE_V/NOISE_W read).
     r : int
-        Robot index.
+        The block's first robot.
     lo : int
         First world of the block.
+    across : int
+        As in :func:`load_robot`.
     tj : float
         Start of the step (s).
     h : float
@@ -275,20 +295,20 @@ def periodic_disturbances(s: np.ndarray, r: int, lo: int, tj: float, h: float, d
         Disturbance parameters per robot (R, Wp).
     """
     for i in range(LANES):
-        w = lo + i
-        periodic = dist.force_amplitude[r, w] != 0.0 or dist.torque_amplitude[r, w] != 0.0
-        f = dist.frequency[r, w]
+        q, w = lane(r, lo, i, across, dist.force.shape[0])
+        periodic = dist.force_amplitude[q, w] != 0.0 or dist.torque_amplitude[q, w] != 0.0
+        f = dist.frequency[q, w]
         sa = math.sin(2.0 * math.pi * f * tj) if periodic else 0.0
         sm = math.sin(2.0 * math.pi * f * (tj + 0.5 * h)) if periodic else 0.0
         se = math.sin(2.0 * math.pi * f * (tj + h)) if periodic else 0.0
-        fa = dist.force_amplitude[r, w]
-        ta = dist.torque_amplitude[r, w]
-        s[DV1 + i] = disturbance_law(dist.force[r, w], fa, sa, s[NOISE_V + i])
-        s[DW1 + i] = disturbance_law(dist.torque[r, w], ta, sa, s[NOISE_W + i])
-        s[DVM + i] = disturbance_law(dist.force[r, w], fa, sm, s[NOISE_V + i])
-        s[DWM + i] = disturbance_law(dist.torque[r, w], ta, sm, s[NOISE_W + i])
-        s[DV4 + i] = disturbance_law(dist.force[r, w], fa, se, s[NOISE_V + i])
-        s[DW4 + i] = disturbance_law(dist.torque[r, w], ta, se, s[NOISE_W + i])
+        fa = dist.force_amplitude[q, w]
+        ta = dist.torque_amplitude[q, w]
+        s[DV1 + i] = disturbance_law(dist.force[q, w], fa, sa, s[NOISE_V + i])
+        s[DW1 + i] = disturbance_law(dist.torque[q, w], ta, sa, s[NOISE_W + i])
+        s[DVM + i] = disturbance_law(dist.force[q, w], fa, sm, s[NOISE_V + i])
+        s[DWM + i] = disturbance_law(dist.torque[q, w], ta, sm, s[NOISE_W + i])
+        s[DV4 + i] = disturbance_law(dist.force[q, w], fa, se, s[NOISE_V + i])
+        s[DW4 + i] = disturbance_law(dist.torque[q, w], ta, se, s[NOISE_W + i])
 
 
 @inner(error_model="numpy")

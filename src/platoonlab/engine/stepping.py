@@ -34,6 +34,7 @@ from platoonlab.engine.control_step import actuate, fail, observe, output_fault
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
 from platoonlab.engine.jit import entry, njit, rebind
+from platoonlab.engine.lanes import block_width
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.loop import delay_actuation
 from platoonlab.engine.recording import record
@@ -142,7 +143,9 @@ def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, d
         for w in range(lo, min(lo + LANES, b.n_worlds)):
             alive = alive or rec.status[w, STATUS_CAUSE] == OK
         if alive:
-            _PLANT(b, lo, k, scratch[blk], payload, ext)
+            # Blocks across worlds: ``mode - mode`` is a run-time 0 (a literal would type, and
+            # compile, the plant's callees a second time).
+            _PLANT(b, lo, mode - mode, k, scratch[blk], payload, ext)
     observe_phase(b, k + 1, sensing, channel)
 
 
@@ -238,7 +241,7 @@ class StepBatch:
         self.worlds = list(worlds)
         self._ctrl = placeholder(name, state_names)
         self._log = log
-        self.lanes = kernel.block_width(len(self.worlds))
+        self.lanes = block_width(len(self.worlds))
         self._scalar = bool(scalar_math) if scalar_math is not None else kernel.SCALAR
         self.n_worlds = len(self.worlds)
         self.n_robots = self.worlds[0].n_robots if self.worlds else 0
