@@ -221,7 +221,8 @@ def test_dask_equals_serial(client: Any, grid_serial: pd.DataFrame, tmp_path: Pa
     res = run_sweep(plan_of(GRID), tmp_path, client=client, batch_size=4)
     assert res.executed_runs == 18 and not res.failed_batches
     assert_same(load_results(tmp_path), grid_serial)
-    assert len(list((tmp_path / "runs").glob("part-*.parquet"))) == res.executed_batches == 6
+    # 9 points × the two built-in laws: one group (one kernel serves both laws) in batches of 4.
+    assert len(list((tmp_path / "runs").glob("part-*.parquet"))) == res.executed_batches == 5
 
 
 def test_killed_worker_loses_no_run(tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ import hashlib
 from dataclasses import dataclass
 from typing import Any
 
+from platoonlab.control.base import BUILTIN_TYPES
 from platoonlab.sweep.expand import Run, canonical_json
 
 
@@ -22,10 +23,14 @@ def compat_key(run: Run) -> str:
     str
         Canonical JSON of the run's engine, path, ``n_robots``, ``timing``, reference
         mode, Algorithm 1 variant and the controller's law type: equal keys, one batch.
+        Every built-in type is one law type here: the embedded engine runs built-in laws
+        of any mix in one batch (:mod:`platoonlab.engine.builtin_laws`); a user's type
+        (a plugin's, a registered one) is a batch of its own.
     """
     s = run.scenario
     pl = s["platoon"]
     law = s["controllers"][run.controller]["type"]
+    law = "built-in" if law in BUILTIN_TYPES else law
     return canonical_json(
         [run.engine, s["path"], pl["n_robots"], s["timing"], pl["reference"], pl["algorithm"], law]
     )
