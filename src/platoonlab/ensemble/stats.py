@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 HOLDS, FAILS, INCONCLUSIVE, SINGLE_HOLDS, SINGLE_FAILS = (
     "holds",
@@ -93,6 +92,8 @@ def mean_ci(values: np.ndarray | list[float], confidence: float = 0.95) -> Inter
     if n == 1:
         return Interval(mean, math.nan, math.nan, 1, math.nan)
     sd = float(v.std(ddof=1))
+    from scipy import stats  # on first use: importing scipy.stats is about a second of every start
+
     half = float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * sd / math.sqrt(n)
     return Interval(mean, mean - half, mean + half, n, sd)
 
