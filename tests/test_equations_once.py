@@ -4,7 +4,8 @@ Every engine and analysis calls the one function instead of repeating its arithm
 a change of the model is one edit and the engines cannot drift apart:
 
 - the body wrench of the wheel torques, ``F = (τ_r + τ_l)/R``, ``τ = (τ_r − τ_l)·L/R``
-  (docs/model.md §2.4): :func:`platoonlab.model.robot.body_wrench`;
+  (docs/model.md §2.4): :func:`platoonlab.model.robot.body_wrench`, and its inverse
+  ``τ_r,l = R (F ± τ/L)/2``: :func:`platoonlab.model.robot.wheel_map_inverse`;
 - the Coulomb + viscous wheel friction, ``f = μ N sgn_ε(v) + c v`` (docs/model.md §3.1):
   :func:`platoonlab.model.friction.coulomb_viscous`;
 - the disturbance, ``d = d_0 + a sin(2π f t) + n_k`` (docs/model.md §5.1):
@@ -12,12 +13,14 @@ a change of the model is one edit and the engines cannot drift apart:
 
 The scan reads the package's syntax trees: a *wheel map* is a division whose numerator
 holds a sum or difference of a right and a left quantity (``tq_r + tq_l``,
-``tau_r[r, w] - tau_l[r, w]``); a *friction law* is a sum of a product of at least three
-factors, one of them a sign (a call of ``tanh`` or ``sign``, a name bound to one or to
-``±1`` in the same function, or a name ``sign``), and a product of two (``c · v``); a
-*disturbance* is a sum of three terms whose middle one is a product with a sine (a call of
-``sin``, a name bound to one in the same function, a name ``sine``, or the literal 0.0 of a
-zero-amplitude sinusoid).
+``tau_r[r, w] - tau_l[r, w]``); an *inverse wheel map* is a function with a product of ½
+and a sum ``a + q`` and one with the difference ``a − q`` of the same terms, q a quotient (or a name
+bound to one in the function): ``½ R (F + τ/L)``, ``½ R (F − τ/L)``; a *friction law* is
+a sum of a product of at least three factors, one of them a sign (a call of ``tanh`` or
+``sign``, a name bound to one or to ``±1`` in the same function, or a name ``sign``), and
+a product of two (``c · v``); a *disturbance* is a sum of three terms whose middle one is
+a product with a sine (a call of ``sin``, a name bound to one in the same function, a
+name ``sine``, or the literal 0.0 of a zero-amplitude sinusoid).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ PACKAGE = ROOT / "src" / "platoonlab"
 #: Where each equation lives: (file under src/platoonlab, function).
 HOMES = {
     "wheel map": {("model/robot.py", "body_wrench")},
+    "inverse wheel map": {("model/robot.py", "wheel_map_inverse")},
     "friction law": {("model/friction.py", "coulomb_viscous")},
     "disturbance": {("model/disturbance.py", "disturbance_law")},
 }
@@ -127,6 +131,41 @@ def _disturbance_form(node: ast.AST, sines: set[str]) -> bool:
     )
 
 
+def _quotient_names(fn: ast.AST) -> set[str]:
+    """Names bound in ``fn`` to a quotient."""
+    names = set()
+    for node in ast.walk(fn):
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.BinOp):
+            if isinstance(node.value.op, ast.Div):
+                names |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+    return names
+
+
+def _halved_terms(fn: ast.AST, quotients: set[str]) -> set[tuple[str, str, str]]:
+    """(op, a, q) of every ``0.5 · … · (a ± q)`` in ``fn`` whose q is a quotient or bound to one."""
+    out = set()
+    for node in ast.walk(fn):
+        if not (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Mult)):
+            continue
+        f = _factors(node)
+        if not any(isinstance(x, ast.Constant) and x.value == 0.5 for x in f):
+            continue
+        for x in f:
+            if isinstance(x, ast.BinOp) and isinstance(x.op, ast.Add | ast.Sub):
+                q = x.right
+                if (isinstance(q, ast.BinOp) and isinstance(q.op, ast.Div)) or (
+                    isinstance(q, ast.Name) and q.id in quotients
+                ):
+                    out.add((type(x.op).__name__, ast.unparse(x.left), ast.unparse(q)))
+    return out
+
+
+def _inverse_form(fn: ast.AST) -> bool:
+    """Whether ``fn`` writes ``½ R (F + τ/L)`` and ``½ R (F − τ/L)``: the same two terms both ways."""
+    terms = _halved_terms(fn, _quotient_names(fn))
+    return any(("Add", a, q) in terms for op, a, q in terms if op == "Sub")
+
+
 def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
     """Where the package writes each equation: name -> {(file, function)}."""
     found: dict[str, set[tuple[str, str]]] = {eq: set() for eq in HOMES}
@@ -136,6 +175,8 @@ def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
         scopes = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)]
         for fn in scopes:
             signs, sines = _sign_names(fn), _sine_names(fn)
+            if _inverse_form(fn):
+                found["inverse wheel map"].add((rel, fn.name))
             for node in ast.walk(fn):
                 if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div):
                     if any(_side_pair(x) for x in _arith(node.left)):
@@ -184,6 +225,8 @@ def test_the_scan_finds_what_it_looks_for(tmp_path: Path) -> None:
         "def f(dp, t, nv):\n    sa = math.sin(6.28 * dp[4] * t)\n    return dp[0] + dp[2] * sa + nv\n"
         "def g(d, a, n):\n    return d + a * 0.0 + n\n"
         "def h(d0, a, f, t, n):\n    return d0 + a * np.sin(2.0 * np.pi * f * t) + n\n"
+        "def i(rw, f, tau, L):\n    return 0.5 * rw * (f + tau / L), 0.5 * rw * (f - tau / L)\n"
+        "def j(rw, f, tau, L):\n    yaw = tau / L\n    return rw * 0.5 * (f - yaw), 0.5 * (f + yaw) * rw\n"
     )
     (pkg / "clean.py").write_text(
         "def speeds(v, w, L, R):\n    return (v + w * L) / R, (v - w * L) / R\n"
@@ -191,8 +234,11 @@ def test_the_scan_finds_what_it_looks_for(tmp_path: Path) -> None:
         "def body(fr, fl, L):\n    return fr + fl, (fr - fl) * L\n"
         "def law(k, s, rho, sw):\n    return k * s + rho * sw\n"
         "def pose(x, L, th, h, a):\n    return x + L * math.sin(th), x + h * a + L\n"
+        "def mid(a, b, h):\n    return 0.5 * (a + b), 0.5 * h * (a + b)\n"
+        "def trapezoid(o, vr, vl, L, h):\n    wh = (vr - vl) / L\n    return 0.5 * h * (o + wh)\n"
     )
     found = copies(pkg)
     assert found["wheel map"] == {("copies.py", "a"), ("copies.py", "b")}
     assert found["friction law"] == {("copies.py", "c"), ("copies.py", "d"), ("copies.py", "e")}
     assert found["disturbance"] == {("copies.py", "f"), ("copies.py", "g"), ("copies.py", "h")}
+    assert found["inverse wheel map"] == {("copies.py", "i"), ("copies.py", "j")}

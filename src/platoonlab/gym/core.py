@@ -20,6 +20,7 @@ from platoonlab.engine.embedded import diverged_error
 from platoonlab.engine.outcome import divergence_record
 from platoonlab.engine.stepping import StepBatch, apply_law
 from platoonlab.gym import spaces as sp
+from platoonlab.model.robot import wheel_map_inverse
 from platoonlab.scenario.compile import CompiledScenario
 
 
@@ -37,8 +38,8 @@ def wheel_torques(sb: StepBatch, out: np.ndarray, n: int) -> tuple[np.ndarray, n
     """
     rob = sb.batch.robots
     rw, L, lim = (a[:, :n].T for a in (rob.wheel_radius, rob.half_track, rob.torque_limit))
-    f, tau = out[..., 0], out[..., 1]
-    return (np.clip(0.5 * rw * (f + tau / L), -lim, lim), np.clip(0.5 * rw * (f - tau / L), -lim, lim), lim)
+    tq_r, tq_l = wheel_map_inverse.py_func(out[..., 0], out[..., 1], rw, L)
+    return np.clip(tq_r, -lim, lim), np.clip(tq_l, -lim, lim), lim
 
 
 class LawRunner:

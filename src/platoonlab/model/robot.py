@@ -91,6 +91,36 @@ PRESETS: dict[str, RobotParams] = {
 
 
 @njit(cache=True)
+def wheel_map_inverse(
+    force: float, torque: float, wheel_radius: float, half_track: float
+) -> tuple[float, float]:
+    """Wheel torques for a body force and torque: the inverse of :func:`body_wrench`.
+
+    ``τ_r = R (F + τ/L)/2``, ``τ_l = R (F − τ/L)/2`` (docs/model.md §2.4), unsaturated.
+    Plain arithmetic: its ``py_func`` takes numpy arrays element by element.
+
+    Parameters
+    ----------
+    force : float
+        Body force F (N).
+    torque : float
+        Yaw torque τ (N·m).
+    wheel_radius : float
+        Wheel radius R (m).
+    half_track : float
+        Half the track width, L (m).
+
+    Returns
+    -------
+    tau_r, tau_l : float
+        Right and left wheel torques (N·m).
+    """
+    return 0.5 * wheel_radius * (force + torque / half_track), 0.5 * wheel_radius * (
+        force - torque / half_track
+    )
+
+
+@njit(cache=True)
 def wheel_torques(
     force: float, torque: float, wheel_radius: float, half_track: float, limit: float
 ) -> tuple[float, float]:
@@ -117,8 +147,7 @@ def wheel_torques(
     tau_r, tau_l : float
         Right and left wheel torques, each within ±limit (N·m).
     """
-    tq_r = 0.5 * wheel_radius * (force + torque / half_track)
-    tq_l = 0.5 * wheel_radius * (force - torque / half_track)
+    tq_r, tq_l = wheel_map_inverse(force, torque, wheel_radius, half_track)
     return min(limit, max(-limit, tq_r)), min(limit, max(-limit, tq_l))
 
 
