@@ -33,6 +33,10 @@ def faulty_law(p, z, inp, dt, out):
     out[0] = -20.0 * inp[0]
     out[1] = -2.0 * inp[1]
     z[0] += dt
+    if p[0] == 5.0:  # makes an array at every call
+        buf = np.zeros(2)
+        buf[1] = -20.0 * inp[0]
+        out[0] = buf[1]
     if z[0] > 0.25:
         if p[0] == 1.0:
             raise ValueError("gain schedule out of range")
@@ -48,16 +52,9 @@ def overrun_law(p, z, inp, dt, out):
     out[0] = -20.0 * inp[0]
     z[9] = 1.0
 
-@njit(cache=False)
-def allocating_law(p, z, inp, dt, out):
-    buf = np.zeros(2)
-    buf[1] = -20.0 * inp[0]
-    out[0] = buf[1]
-
 Faulty = ControllerPlugin(law=faulty_law, config=Mode, pack=lambda c: ([float(c.mode)], [0.0]),
                           state_names=("t_run",))
 Overrun = ControllerPlugin(law=overrun_law, config=Mode, pack=lambda c: ([0.0], [0.0]))
-Allocating = ControllerPlugin(law=allocating_law, config=Mode, pack=lambda c: ([0.0], [0.0]))
 """
 
 
@@ -141,7 +138,8 @@ def test_law_that_makes_arrays_or_raises_with_values_runs(plugin_dir: Path) -> N
     """The kernel's copy of a user law keeps numba's runtime: a law may make arrays (and
     raise with run-time values), as the plugin's own dispatcher allows on its first call."""
     scen = plugin_dir / "alloc.toml"
-    scen.write_text(tomli_w.dumps(_scenario({"type": "faulty_mod:Allocating"})))
+    # One law for every mode, so that the suite compiles one kernel for them.
+    scen.write_text(tomli_w.dumps(_scenario({"type": "faulty_mod:Faulty", "mode": 5})))
     assert cli_exit("run", str(scen), "-c", "mine", "--out", str(plugin_dir / "out"), "--no-figures") == 0
     scen.write_text(tomli_w.dumps(_scenario({"type": "faulty_mod:Faulty", "mode": 4})))
     with pytest.raises(LawFailed, match=r"raised ValueError: \('gain', 0\.2[0-9]*\) at robot1, t = 0\.240 s"):
