@@ -7,8 +7,8 @@ import pytest
 from conftest import cli_exit, scenario_dict, straight_world, world_from
 
 from platoonlab.engine import embedded
-from platoonlab.engine.batch import pack
 from platoonlab.engine.loop import jitter_steps, period_jitter
+from platoonlab.engine.packing import pack
 from platoonlab.engine.stepping import StepBatch
 
 #: 9 of the 10 physics steps of a 10 ms period at dt = 1 ms.

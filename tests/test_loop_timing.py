@@ -40,7 +40,7 @@ def _stepped(world, controller: str) -> dict[str, np.ndarray]:
 def test_defaults_and_neutral_values_build_no_loop_and_change_no_bit() -> None:
     plain = embedded.run(world_from(_paper()), "proposed")
     neutral = world_from(_paper(sensing={"rate": 100.0}, actuation={"delay": 0}))
-    from platoonlab.engine.batch import pack
+    from platoonlab.engine.packing import pack
 
     assert pack([neutral], [neutral.controller("proposed")], log=False)[0].loop is None
     assert np.array_equal(embedded.run(neutral, "proposed").log, plain.log)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from platoonlab.engine.batch import chord_reach, path_table
+from platoonlab.engine.packing import chord_reach, path_table
 from platoonlab.platoon.geometry import wrap_arc
 from platoonlab.platoon.query import nearest_waypoint, project, reach_steps, scan_window, wrap_gap
 from platoonlab.scenario import builtin

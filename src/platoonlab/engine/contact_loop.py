@@ -25,7 +25,6 @@ from collections.abc import Callable
 import numpy as np
 
 from platoonlab.control.base import DynamicController
-from platoonlab.engine import batch as bt
 from platoonlab.engine import law_guard
 from platoonlab.engine.contact import (
     EXTRA,
@@ -37,6 +36,7 @@ from platoonlab.engine.contact import (
 from platoonlab.engine.features import apply_payload
 from platoonlab.engine.kernel import control_for
 from platoonlab.engine.layout import OK, STATUS_CAUSE, STATUS_ROBOT
+from platoonlab.engine.packing import pack
 from platoonlab.engine.recording import zone_at
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
@@ -209,7 +209,7 @@ def run_periods(
     tm = world.scenario.timing
     n_ctrl, n_sub, Tc = tm.n_control, tm.substeps, tm.control_period
     R, K = world.n_robots, tm.n_control + 1
-    b, feats = bt.pack([world], [controller], log=True)
+    b, feats = pack([world], [controller], log=True)
     control = control_for(controller.law)
     st, rob, mem, arena, rec = b.state, b.robots, b.mem, b.arena, b.rec
     extra = {name: np.zeros((R, K)) for name in EXTRA}

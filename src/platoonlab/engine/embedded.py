@@ -13,7 +13,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from platoonlab.control.base import DynamicController
-from platoonlab.engine import batch as bt
 from platoonlab.engine import kernel, lanes, law_guard, scratch
 from platoonlab.engine.layout import (
     CONTROL_DIAG,
@@ -28,6 +27,7 @@ from platoonlab.engine.layout import (
     TRACKING,
     YAW_RATE,
 )
+from platoonlab.engine.packing import pack
 from platoonlab.engine.result import RunResult
 from platoonlab.errors import ScenarioError, SimulationDiverged
 from platoonlab.scenario.compile import PLAT, CompiledScenario
@@ -104,7 +104,7 @@ class EmbeddedBatch:
         _check_compatible(worlds, controllers)
         self.worlds = list(worlds)
         self.controllers = list(controllers)
-        self.batch, self.features = bt.pack(worlds, controllers, log=log)
+        self.batch, self.features = pack(worlds, controllers, log=log)
         if not shortcut:
             self.batch = self.batch._replace(timing=self.batch.timing._replace(shortcut=False))
         law = controllers[0].law

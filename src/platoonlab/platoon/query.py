@@ -138,7 +138,7 @@ def nearest_waypoint(x: float, y: float, hint: int, path: PathTable) -> tuple[in
     hint : int
         Waypoint index the search window is centred on.
     path : PathTable
-        The path tables, with ``reach`` (:func:`platoonlab.engine.batch.path_table`).
+        The path tables, with ``reach`` (:func:`platoonlab.engine.packing.path_table`).
 
     Returns
     -------
