@@ -7,7 +7,7 @@ import pytest
 from conftest import cli_exit, scenario_dict, straight_world, world_from
 
 from platoonlab.engine import embedded
-from platoonlab.engine.loop import jitter_steps, period_jitter
+from platoonlab.engine.jitter import jitter_steps, period_jitter
 from platoonlab.engine.packing import pack
 from platoonlab.engine.stepping import StepBatch
 

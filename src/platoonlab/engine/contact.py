@@ -19,7 +19,8 @@ import numpy as np
 
 from platoonlab.engine.contact_model import slope_covers_arena
 from platoonlab.engine.features import hash_uniform
-from platoonlab.engine.loop import Loop, period_jitter
+from platoonlab.engine.jitter import period_jitter
+from platoonlab.engine.loop import Loop
 from platoonlab.engine.result import RunResult
 from platoonlab.model.disturbance import disturbance_law
 from platoonlab.scenario.compile import PLAT, CompiledScenario
@@ -170,7 +171,7 @@ def split_period(
 
     The engine has set every robot's wheels to the period's torques (``mem``). Without
     jitter this is ``step(n_sub)``. With it, robot r's wheels get back the torques applied
-    before (``lp.before``) for its first j_r = :func:`~platoonlab.engine.loop.period_jitter`
+    before (``lp.before``) for its first j_r = :func:`~platoonlab.engine.jitter.period_jitter`
     steps, the engine steps to each distinct j in turn, and the robots whose j it reached
     get the period's torques; the period's torques are then those applied before the next.
 

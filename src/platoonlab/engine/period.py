@@ -33,8 +33,8 @@ from platoonlab.engine.features import (
     hash_uniform,
     wet_factors,
 )
+from platoonlab.engine.jitter import jitter_before, jitter_span, keep_applied
 from platoonlab.engine.lanes import is_stored, lane
-from platoonlab.engine.loop import jitter_before, jitter_span, keep_applied
 from platoonlab.engine.vecmath import LANES
 from platoonlab.model.robot import body_wrench
 from platoonlab.scenario.compile import (
