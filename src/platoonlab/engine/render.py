@@ -119,8 +119,8 @@ def platoon_box(
     """
     xs = np.array([float(p["x"][k]) for p in poses.values()])
     ys = np.array([float(p["y"][k]) for p in poses.values()])
-    return ((xs.max() + xs.min()) / 2, (ys.max() + ys.min()) / 2, np.ptp(xs) / 2 + margin,
-            np.ptp(ys) / 2 + margin)  # fmt: skip
+    cx, cy = (xs.max() + xs.min()) / 2, (ys.max() + ys.min()) / 2
+    return cx, cy, np.ptp(xs) / 2 + margin, np.ptp(ys) / 2 + margin
 
 
 def _frame_indices(t: np.ndarray, fps: float, duration: float | None) -> np.ndarray:
@@ -130,10 +130,17 @@ def _frame_indices(t: np.ndarray, fps: float, duration: float | None) -> np.ndar
 
 
 def render_mujoco(
-    world: CompiledScenario, poses: dict[str, pd.DataFrame], out: Path, *, follow: str | None = None,
-    fps: float = 30.0, duration: float | None = None, width: int = 960, height: int = 540,
+    world: CompiledScenario,
+    poses: dict[str, pd.DataFrame],
+    out: Path,
+    *,
+    follow: str | None = None,
+    fps: float = 30.0,
+    duration: float | None = None,
+    width: int = 960,
+    height: int = 540,
     arena: bool = False,
-) -> int:  # fmt: skip
+) -> int:
     """Render the replayed run offscreen with MuJoCo; return the number of frames.
 
     The camera follows ``follow`` (a robot name) from behind; without it, it frames the
@@ -212,8 +219,15 @@ def render_mujoco(
                 x, y, th = float(p["x"][k]), float(p["y"][k]), float(p["theta"][k])
                 a = mw.qadr[r]
                 h = float(bump_height(np.array(x), np.array(y), world.bumps))
-                d.qpos[a : a + 7] = (x, y, world.robots[r].wheel_radius + h, math.cos(th / 2), 0, 0,
-                                     math.sin(th / 2))  # fmt: skip
+                d.qpos[a : a + 7] = (
+                    x,
+                    y,
+                    world.robots[r].wheel_radius + h,
+                    math.cos(th / 2),
+                    0,
+                    0,
+                    math.sin(th / 2),
+                )
                 d.qpos[mw.wheel_qadr[r, 0]] = phis[n][0][k]
                 d.qpos[mw.wheel_qadr[r, 1]] = phis[n][1][k]
             mujoco.mj_kinematics(m, d)
@@ -241,9 +255,14 @@ def render_mujoco(
 
 
 def _mpl_frames(
-    world: CompiledScenario, poses: dict[str, pd.DataFrame], idx: np.ndarray, follow: str | None,
-    width: int, height: int, arena: bool = False,
-) -> Iterator[np.ndarray]:  # fmt: skip
+    world: CompiledScenario,
+    poses: dict[str, pd.DataFrame],
+    idx: np.ndarray,
+    follow: str | None,
+    width: int,
+    height: int,
+    arena: bool = False,
+) -> Iterator[np.ndarray]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -257,23 +276,27 @@ def _mpl_frames(
     aspect = width / height
     lo = world.surface0[0]
     for z, name in zip(world.zones, world.zone_names, strict=True):
-        ax.add_patch(Rectangle((z[0], z[2]), z[1] - z[0], z[3] - z[2], alpha=0.12 + 0.8 * (z[4] - lo),
-                               color="tab:brown", lw=0))  # fmt: skip
-        ax.text((z[0] + z[1]) / 2, (z[2] + z[3]) / 2, f"{name} μ={z[4]:g}", ha="center", alpha=0.5,
-                clip_on=True)
+        alpha = 0.12 + 0.8 * (z[4] - lo)
+        ax.add_patch(Rectangle((z[0], z[2]), z[1] - z[0], z[3] - z[2], alpha=alpha, color="tab:brown", lw=0))
+        ax.text(
+            (z[0] + z[1]) / 2, (z[2] + z[3]) / 2, f"{name} μ={z[4]:g}", ha="center", alpha=0.5, clip_on=True
+        )
     for b in world.bumps:
         cx, cy, axx, ayy, rad, h, half = b
         w2 = math.sqrt(max(rad * rad - (rad - h) ** 2, 0.0))
         nx, ny = -ayy, axx
-        corners = [(cx + s * half * axx + q * w2 * nx, cy + s * half * ayy + q * w2 * ny)
-                   for s, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))]  # fmt: skip
+        corners = [
+            (cx + s * half * axx + q * w2 * nx, cy + s * half * ayy + q * w2 * ny)
+            for s, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+        ]
         ax.add_patch(Polygon(corners, color="gold", alpha=0.9))
     ax.plot(world.path.x, world.path.y, "k--", lw=0.7, alpha=0.6)
     names = list(world.names)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     tri = np.array([[0.25, 0.0], [-0.15, 0.15], [-0.15, -0.15]])
-    patches = [ax.add_patch(Polygon(tri, color=colors[i % len(colors)], label=n))
-               for i, n in enumerate(names)]  # fmt: skip
+    patches = [
+        ax.add_patch(Polygon(tri, color=colors[i % len(colors)], label=n)) for i, n in enumerate(names)
+    ]
     trails = [ax.plot([], [], color=colors[i % len(colors)], lw=1)[0] for i in range(len(names))]
     title = ax.set_title("")
     ax.legend(loc="upper right")
@@ -306,10 +329,17 @@ def _mpl_frames(
 
 
 def render_matplotlib(
-    world: CompiledScenario, poses: dict[str, pd.DataFrame], out: Path, *, follow: str | None = None,
-    fps: float = 30.0, duration: float | None = None, width: int = 960, height: int = 540,
+    world: CompiledScenario,
+    poses: dict[str, pd.DataFrame],
+    out: Path,
+    *,
+    follow: str | None = None,
+    fps: float = 30.0,
+    duration: float | None = None,
+    width: int = 960,
+    height: int = 540,
     arena: bool = False,
-) -> int:  # fmt: skip
+) -> int:
     """A top-down matplotlib animation of the run (for runs of the embedded engine).
 
     The view follows ``follow`` (a robot name); without it, it frames the whole platoon
