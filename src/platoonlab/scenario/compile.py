@@ -27,18 +27,25 @@ FEED_FORWARD = {"none": FF_NONE, "speed": FF_SPEED, "speed_curvature": FF_SPEED_
 
 #: Layouts of the packed per-world vectors below (name -> index); the engine's batch
 #: (:mod:`platoonlab.engine.batch`) unpacks them by these names.
-DIST_FIELDS = ("force", "torque", "force_amplitude", "torque_amplitude", "frequency",
-               "force_noise", "torque_noise")  # fmt: skip
+DIST_FIELDS = (
+    "force",
+    "torque",
+    "force_amplitude",
+    "torque_amplitude",
+    "frequency",
+    "force_noise",
+    "torque_noise",
+)
 DIST = {n: i for i, n in enumerate(DIST_FIELDS)}
 DIST_NP = len(DIST_FIELDS)
-(DIST_FORCE, DIST_TORQUE, DIST_FORCE_AMP, DIST_TORQUE_AMP, DIST_FREQ, DIST_FORCE_NOISE,
- DIST_TORQUE_NOISE) = range(DIST_NP)  # fmt: skip
+(DIST_FORCE, DIST_TORQUE, DIST_FORCE_AMP, DIST_TORQUE_AMP, DIST_FREQ, DIST_FORCE_NOISE, DIST_TORQUE_NOISE) = (
+    range(DIST_NP)
+)
 KIN_FIELDS = ("k1", "k2", "k3", "speed")
 KIN = {n: i for i, n in enumerate(KIN_FIELDS)}
 PLAT_FIELDS = ("gap", "start_s", "ramp_up", "headway", "leader_weight", "feed_forward")
 PLAT = {n: i for i, n in enumerate(PLAT_FIELDS)}
-ENV_FIELDS = ("gravity", "friction_eps", "max_speed", "max_yaw_rate", "max_tracking_error",
-              "bump_window")  # fmt: skip
+ENV_FIELDS = ("gravity", "friction_eps", "max_speed", "max_yaw_rate", "max_tracking_error", "bump_window")
 ENV = {n: i for i, n in enumerate(ENV_FIELDS)}
 
 
@@ -177,8 +184,9 @@ def _build_path_cached(config_json: str, file: str, stamp: float) -> paths.Path:
     if pc.kind == "circle":
         return paths.circle(pc.radius, pc.spacing, pc.center)
     if pc.kind == "points":
-        return paths.from_waypoints(np.array(pc.points), closed=pc.closed, spacing=pc.spacing,
-                                    field="path.points")  # fmt: skip
+        return paths.from_waypoints(
+            np.array(pc.points), closed=pc.closed, spacing=pc.spacing, field="path.points"
+        )
     return paths.from_csv(FilePath(file), closed=pc.closed, spacing=pc.spacing)
 
 
@@ -192,8 +200,9 @@ def platoon_vector(pl: PlatoonConfig) -> np.ndarray:
     """
     headway = pl.headway if pl.spacing == "time_headway" else 0.0
     weight = pl.leader_weight if pl.information == "predecessor_leader" else 0.0
-    return np.array([pl.gap, pl.start_s, pl.ramp_up, headway, weight, FEED_FORWARD[pl.feed_forward]],
-                    dtype=float)  # fmt: skip
+    return np.array(
+        [pl.gap, pl.start_s, pl.ramp_up, headway, weight, FEED_FORWARD[pl.feed_forward]], dtype=float
+    )
 
 
 def cruise_gap(pl: PlatoonConfig) -> float:
@@ -246,18 +255,18 @@ def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> Co
     state0 = np.column_stack([x0, y0, th0, np.zeros(n), np.zeros(n)])
 
     ar = scenario.arena
-    zones = np.array(
-        [[z.x[0], z.x[1], z.y[0], z.y[1], z.mu, z.c] for z in ar.zones], dtype=float
-    ).reshape(-1, ZONE_NP)
+    zones = np.array([[z.x[0], z.x[1], z.y[0], z.y[1], z.mu, z.c] for z in ar.zones], dtype=float).reshape(
+        -1, ZONE_NP
+    )
     bumps = []
     for b in ar.bumps:
         norm = math.hypot(*b.axis)
-        bumps.append([b.center[0], b.center[1], b.axis[0] / norm, b.axis[1] / norm, b.radius,
-                      b.height, b.length / 2])  # fmt: skip
+        bumps.append(
+            [b.center[0], b.center[1], b.axis[0] / norm, b.axis[1] / norm, b.radius, b.height, b.length / 2]
+        )
     d = scenario.disturbance
     ext = _extensions(scenario, robots)
-    dist = [d.force, d.torque, d.force_amplitude, d.torque_amplitude, d.frequency,
-            d.force_noise, d.torque_noise]  # fmt: skip
+    dist = [getattr(d, name) for name in DIST_FIELDS]
     lim = scenario.limits
     return CompiledScenario(
         scenario=scenario,
@@ -272,11 +281,18 @@ def compile_scenario(scenario: Scenario, base_dir: FilePath | None = None) -> Co
         surface0=np.array([ar.default.mu, ar.default.c]),
         bumps=np.array(bumps, dtype=float).reshape(-1, BUMP_NP),
         dist_p=np.tile(np.array(dist, dtype=float), (n, 1)),
-        kin_p=np.array([scenario.kinematic.k1, scenario.kinematic.k2, scenario.kinematic.k3,
-                        pl.speed]),  # fmt: skip
+        kin_p=np.array([scenario.kinematic.k1, scenario.kinematic.k2, scenario.kinematic.k3, pl.speed]),
         plat_p=platoon_vector(pl),
-        env_p=np.array([ar.gravity, ar.friction_smoothing, lim.max_speed, lim.max_yaw_rate,
-                        lim.max_tracking_error, ar.bump_window]),  # fmt: skip
+        env_p=np.array(
+            [
+                ar.gravity,
+                ar.friction_smoothing,
+                lim.max_speed,
+                lim.max_yaw_rate,
+                lim.max_tracking_error,
+                ar.bump_window,
+            ]
+        ),
         ref_mode=REF_POSITION if pl.reference == "predecessor_position" else REF_TARGET,
         alg_mode=ALG_INDEX if pl.algorithm == "index" else ALG_INTERPOLATED,
         **ext,
@@ -351,7 +367,11 @@ def _extensions(scenario: Scenario, robots: list[RobotParams]) -> dict[str, np.n
         xi[xt.XI_SENSE] = 1
         xi[xt.XI_SENSE_SEED] = sn.seed
         xp[[xt.XP_SN_POS, xt.XP_SN_TH, xt.XP_SN_V, xt.XP_SN_W]] = [
-            sn.position, sn.heading, sn.speed, sn.yaw_rate]  # fmt: skip
+            sn.position,
+            sn.heading,
+            sn.speed,
+            sn.yaw_rate,
+        ]
     cm = scenario.communication
     if cm is not None:
         xi[[xt.XI_COMM, xt.XI_DELAY, xt.XI_PERIOD, xt.XI_COMM_SEED]] = [1, cm.delay, cm.period, cm.seed]
@@ -361,8 +381,14 @@ def _extensions(scenario: Scenario, robots: list[RobotParams]) -> dict[str, np.n
         rc = ar.rough
         rough = rough_components(rc.amplitude, rc.wavelength, rc.n_waves, rc.seed)
     wet = np.array(
-        [[p.x[0], p.x[1], p.y[0], p.y[1], p.mu_scale, p.c_scale, p.t_start, p.t_end]
-         for p in ar.wet_patches], dtype=float,
-    ).reshape(-1, xt.WET_NP)  # fmt: skip
-    return {"slopes": _slope_rows(scenario), "rough": rough, "wet": wet,
-            "payload": _payload_rows(scenario, robots), "xp": xp, "xi": xi}  # fmt: skip
+        [[p.x[0], p.x[1], p.y[0], p.y[1], p.mu_scale, p.c_scale, p.t_start, p.t_end] for p in ar.wet_patches],
+        dtype=float,
+    ).reshape(-1, xt.WET_NP)
+    return {
+        "slopes": _slope_rows(scenario),
+        "rough": rough,
+        "wet": wet,
+        "payload": _payload_rows(scenario, robots),
+        "xp": xp,
+        "xi": xi,
+    }
