@@ -362,8 +362,10 @@ class Scenario(StrictModel):
         top = 1.0 / self.timing.control_period
         rate = self.sensing.rate if self.sensing is not None else None
         if rate is not None and rate > top * (1 + 1e-9):
-            raise ValueError(f"sensing.rate: at most the control rate 1/timing.control_period = {top:g} Hz,"
-                             f" got {rate:g} Hz")
+            raise ValueError(
+                f"sensing.rate: at most the control rate 1/timing.control_period = {top:g} Hz,"
+                f" got {rate:g} Hz"
+            )
         ac, tm = self.actuation, self.timing
         if ac is not None and ac.jitter_steps(tm.dt) >= tm.substeps:
             top, tc = (tm.substeps - 1) * tm.dt, tm.control_period
