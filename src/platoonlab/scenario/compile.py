@@ -26,7 +26,7 @@ FF_NONE, FF_SPEED, FF_SPEED_CURVATURE = 0, 1, 2
 FEED_FORWARD = {"none": FF_NONE, "speed": FF_SPEED, "speed_curvature": FF_SPEED_CURVATURE}
 
 #: Layouts of the packed per-world vectors below (name -> index); the engine's batch
-#: (:mod:`platoonlab.engine.batch`) unpacks them by these names.
+#: (:mod:`platoonlab.engine.packing`) unpacks them by these names.
 DIST_FIELDS = (
     "force",
     "torque",
