@@ -26,19 +26,18 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from platoonlab.control.base import DynamicController
-from platoonlab.control.baselines import constant_law
 from platoonlab.engine import kernel, scratch
 from platoonlab.engine.batch import RK4, Batch
 from platoonlab.engine.control_step import actuate, fail, observe, output_fault
 from platoonlab.engine.embedded import EmbeddedBatch
 from platoonlab.engine.features import Channel, ExtendedPlant, Payload, Sensing
-from platoonlab.engine.jit import entry, njit, rebind
+from platoonlab.engine.jit import entry, rebind
 from platoonlab.engine.lanes import block_width
 from platoonlab.engine.layout import NZ, OK, STATUS_CAUSE, Z0
 from platoonlab.engine.loop import delay_actuation
 from platoonlab.engine.recording import record
 from platoonlab.engine.result import RunResult
+from platoonlab.engine.step_laws import placeholder
 from platoonlab.engine.vecmath import LANES
 from platoonlab.model.robot import body_wrench
 from platoonlab.scenario.compile import CompiledScenario
@@ -79,16 +78,28 @@ def observe_phase(b: Batch, k: int, sensing: Sensing | None, channel: Channel | 
         if rec.status[w, STATUS_CAUSE] != OK:
             continue
         for r in range(b.state.x.shape[0]):
-            cause = observe(w, r, k, b.state, b.path, b.platoon, b.mem, rec, b.timing, sensing, channel,
-                            b.loop)  # fmt: skip
+            cause = observe(
+                w, r, k, b.state, b.path, b.platoon, b.mem, rec, b.timing, sensing, channel, b.loop
+            )
             if cause != OK:
                 fail(rec, w, r, k, cause)
                 break
 
 
-def _act_phase_py(b: Batch, k: int, u0: np.ndarray, u1: np.ndarray, mode: int, diag: np.ndarray,
-                  z: np.ndarray, scratch: np.ndarray, sensing: Sensing | None, channel: Channel | None,
-                  payload: Payload | None, ext: ExtendedPlant | None) -> None:  # fmt: skip
+def _act_phase_py(
+    b: Batch,
+    k: int,
+    u0: np.ndarray,
+    u1: np.ndarray,
+    mode: int,
+    diag: np.ndarray,
+    z: np.ndarray,
+    scratch: np.ndarray,
+    sensing: Sensing | None,
+    channel: Channel | None,
+    payload: Payload | None,
+    ext: ExtendedPlant | None,
+) -> None:
     """Actuate and record instant k, advance the plant over period k, observe k + 1.
 
     ``u0``, ``u1`` (W, R): (F, τ) for ``mode`` :data:`FORCE_TORQUE`, (τ_r, τ_l) for
@@ -153,8 +164,13 @@ _PLANT = None  # rebound by act_phase_for
 
 
 @functools.cache
-def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int = 0,
-                  n_bumps: int = 0, integrator: int = RK4) -> Callable[..., None]:  # fmt: skip
+def act_phase_for(
+    scalar: bool = kernel.SCALAR,
+    lanes: int = LANES,
+    n_zones: int = 0,
+    n_bumps: int = 0,
+    integrator: int = RK4,
+) -> Callable[..., None]:
     """The compiled :func:`_act_phase_py` for blocks of ``lanes`` worlds and a math path.
 
     Its plant is the very block plant the kernel of that width, arena shape, math path and
@@ -175,35 +191,18 @@ def act_phase_for(scalar: bool = kernel.SCALAR, lanes: int = LANES, n_zones: int
     """
     plant = kernel.plant_for(scalar, lanes, n_zones, n_bumps, integrator)
     tag = plant.py_func.__name__.removeprefix("_plant_")
-    return entry(nogil=True)(
-        rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))  # fmt: skip
-
-
-def placeholder(name: str = "python", state_names: Sequence[str] = ()) -> DynamicController:
-    """The controller record of a Python controller (its law never runs in the kernel).
-
-    Parameters
-    ----------
-    name : str
-        The controller label of the results.
-    state_names : sequence of str
-        Names of the controller state the caller logs (as z0…, at most 8); the record's
-        initial state is that many zeros.
-
-    Returns
-    -------
-    DynamicController
-        Of type ``"python"``, carrying :func:`~platoonlab.control.baselines.constant_law`
-        as a stand-in law.
-    """
-    n = len(state_names)
-    return DynamicController(name, "python", constant_law, np.zeros(2), np.zeros(n), tuple(state_names))
+    return entry(nogil=True)(rebind(_act_phase_py, f"_act_phase_{tag}", _PLANT=plant, LANES=lanes))
 
 
 def _as_field(u: object, shape: tuple[int, ...]) -> np.ndarray:
     """``u`` as a C-contiguous float64 array of ``shape`` (broadcast if need be)."""
-    if isinstance(u, np.ndarray) and u.dtype == np.float64 and u.flags.c_contiguous and u.ndim == len(shape) \
-            and all(n in (-1, m) for n, m in zip(shape, u.shape, strict=True)):  # fmt: skip
+    if (
+        isinstance(u, np.ndarray)
+        and u.dtype == np.float64
+        and u.flags.c_contiguous
+        and u.ndim == len(shape)
+        and all(n in (-1, m) for n, m in zip(shape, u.shape, strict=True))
+    ):
         return u
     arr = np.asarray(u, dtype=np.float64)
     if -1 in shape:
@@ -235,9 +234,15 @@ class StepBatch:
         The instant whose observation is current (the next to actuate).
     """
 
-    def __init__(self, worlds: Sequence[CompiledScenario], *, name: str = "python",
-                 state_names: Sequence[str] = (), log: bool = False,
-                 scalar_math: bool | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        worlds: Sequence[CompiledScenario],
+        *,
+        name: str = "python",
+        state_names: Sequence[str] = (),
+        log: bool = False,
+        scalar_math: bool | None = None,
+    ) -> None:
         self.worlds = list(worlds)
         self._ctrl = placeholder(name, state_names)
         self._log = log
@@ -294,8 +299,15 @@ class StepBatch:
         """(W,) bool: worlds that have not diverged."""
         return self.batch.rec.status[:, STATUS_CAUSE] == OK
 
-    def step(self, u0: np.ndarray, u1: np.ndarray, *, wheels: bool = False,
-             diag: np.ndarray | None = None, state: np.ndarray | None = None) -> None:  # fmt: skip
+    def step(
+        self,
+        u0: np.ndarray,
+        u1: np.ndarray,
+        *,
+        wheels: bool = False,
+        diag: np.ndarray | None = None,
+        state: np.ndarray | None = None,
+    ) -> None:
         """Actuate instant k with (F, τ) (or wheel torques with ``wheels``), advance to k + 1.
 
         Parameters
@@ -337,39 +349,3 @@ class StepBatch:
         """
         self._eb.k = self.k
         return self._eb.results(raise_on_divergence=raise_on_divergence)
-
-
-@njit(cache=True)
-def apply_law(law: Callable[..., None], params: np.ndarray, state: np.ndarray, inp: np.ndarray,
-              period: float, out: np.ndarray, alive: np.ndarray) -> None:  # fmt: skip
-    """A compiled law ``law(p, z, inp, dt, out)`` for every robot of every live world.
-
-    What the kernel does between the two phases, for Python code that drives a
-    :class:`StepBatch` with a built-in law (baseline policies). The law is sampled and
-    held: it runs once per control period (docs/model.md §7.5).
-
-    Parameters
-    ----------
-    law : callable
-        A numba ``@njit`` law ``law(p, z, inp, dt, out)`` (see
-        :mod:`platoonlab.control.asmc`).
-    params : ndarray, shape (W, R, NP)
-        Each robot's packed law parameters.
-    state : ndarray, shape (W, R, ≥ n_state)
-        Each robot's controller state, updated in place.
-    inp : ndarray, shape (W, R, 8)
-        Law inputs of the instant, in the order of ``LAW_INPUTS``:
-        (e_v, e_ω, v, ω, v_c, ω_c, v̇_c, ω̇_c) in m/s, rad/s, m/s², rad/s²
-        (:attr:`StepBatch.inp`).
-    period : float
-        Control period T_c (s).
-    out : ndarray, shape (W, R, 6)
-        Written with (F, τ, s_v, s_ω, ρ_v, ρ_ω): body force (N), torque (N·m) and the
-        law's diagnostics.
-    alive : ndarray of bool, shape (W,)
-        Worlds to compute (:attr:`StepBatch.alive`); the others are left as they are.
-    """
-    for w in range(inp.shape[0]):
-        if alive[w]:
-            for r in range(inp.shape[1]):
-                law(params[w, r], state[w, r], inp[w, r], period, out[w, r])

@@ -18,7 +18,8 @@ from platoonlab.control.base import DynamicController
 from platoonlab.engine.batch import OB_GAP, OB_XR, OB_YR
 from platoonlab.engine.embedded import diverged_error
 from platoonlab.engine.outcome import divergence_record
-from platoonlab.engine.stepping import StepBatch, apply_law
+from platoonlab.engine.step_laws import apply_law
+from platoonlab.engine.stepping import StepBatch
 from platoonlab.gym import spaces as sp
 from platoonlab.model.robot import wheel_map_inverse
 from platoonlab.scenario.compile import CompiledScenario
