@@ -60,9 +60,7 @@ OB_XR, OB_YR, OB_THR, OB_VR, OB_WR = (OB[n] for n in ("x_ref", "y_ref", "theta_r
 OB_SP, OB_SR, OB_GAP, OB_GAPE = OB["s_path"], OB["s_ref"], OB["gap_error"], OB["gap_error_euclid"]
 OB_KR = OB["kappa_ref"]
 
-# Reference modes and Algorithm 1 modes (batch-wide).
-REF_TARGET, REF_POSITION = 0, 1
-ALG_INTERPOLATED, ALG_INDEX = 0, 1
+# Reference modes and Algorithm 1 modes (batch-wide): scenario.compile's REF_* and ALG_*.
 # Integrators.
 RK4, EULER = 0, 1
 

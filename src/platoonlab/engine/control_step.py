@@ -48,7 +48,6 @@ from platoonlab.engine.batch import (
     OB_XR,
     OB_YM,
     OB_YR,
-    REF_TARGET,
     Memory,
     PathTable,
     PlantState,
@@ -79,7 +78,7 @@ from platoonlab.engine.loop import Loop, dead_reckon, hold, keep
 from platoonlab.engine.messages import heard, noisy, send
 from platoonlab.model import robot as _robot
 from platoonlab.platoon import query, reference
-from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE
+from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE, REF_TARGET
 
 
 def _inline(f, **names):  # noqa: ANN001, ANN003, ANN202
