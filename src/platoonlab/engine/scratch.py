@@ -71,15 +71,22 @@ def layout(lanes: int, n_zones: int, n_bumps: int) -> dict[str, int]:
     return out
 
 
+#: The fewest zones and bumps a plant variant is built for: the paper arena's 4 and 2, so
+#: that every arena with no more (a straight road, one patch of ice) runs the plant the
+#: paper's runs compiled and cached. The rows past an arena's own are never-matching pads
+#: (a zone of zero area, a bump of negative half length), which change no bit.
+MIN_ZONES, MIN_BUMPS = 4, 2
+
+
 def counts(arena: Arena) -> tuple[int, int]:
-    """(zones, bumps) per world of a packed arena: the shape a plant variant is built for.
+    """(zones, bumps) a plant variant is built for: the arena's, at least (MIN_ZONES, MIN_BUMPS).
 
     Parameters
     ----------
     arena : Arena
         The batch's arena bundle.
     """
-    return int(arena.zone_mu.shape[0]), int(arena.bump_cx.shape[0])
+    return max(int(arena.zone_mu.shape[0]), MIN_ZONES), max(int(arena.bump_cx.shape[0]), MIN_BUMPS)
 
 
 # The names the helpers use, bound per variant by plant_variant.variant(); these defaults (blocks of
@@ -110,6 +117,7 @@ def load_world(s: np.ndarray, lo: int, across: int, arena: Arena) -> None:
     arena : Arena
         The batch's arena: zones (Z, Wp), bumps (B, Wp), per-world constants (Wp,).
     """
+    n_zones, n_bumps = arena.zone_mu.shape[0], arena.bump_cx.shape[0]
     for i in range(LANES):
         w = lo if across else lo + i
         s[EPS + i] = arena.friction_eps[w]
@@ -117,23 +125,35 @@ def load_world(s: np.ndarray, lo: int, across: int, arena: Arena) -> None:
         s[C0 + i] = arena.default_c[w]
         for z in range(NZ):
             o = ZONES + NZR * Q * z + i
-            s[o + Z_X0 * Q] = arena.zone_x0[z, w]
-            s[o + Z_X1 * Q] = arena.zone_x1[z, w]
-            s[o + Z_Y0 * Q] = arena.zone_y0[z, w]
-            s[o + Z_Y1 * Q] = arena.zone_y1[z, w]
-            s[o + Z_MU * Q] = arena.zone_mu[z, w]
-            s[o + Z_C * Q] = arena.zone_c[z, w]
+            real = z < n_zones
+            # A pad (z past the arena's zones) is the empty rectangle [0, 0) × [0, 0).
+            s[o + Z_X0 * Q] = arena.zone_x0[z, w] if real else 0.0
+            s[o + Z_X1 * Q] = arena.zone_x1[z, w] if real else 0.0
+            s[o + Z_Y0 * Q] = arena.zone_y0[z, w] if real else 0.0
+            s[o + Z_Y1 * Q] = arena.zone_y1[z, w] if real else 0.0
+            s[o + Z_MU * Q] = arena.zone_mu[z, w] if real else 0.0
+            s[o + Z_C * Q] = arena.zone_c[z, w] if real else 0.0
         for b in range(NB):
             o = BUMPS + NBR * Q * b + i
-            r = arena.bump_radius[b, w]
-            sink = r - arena.bump_height[b, w]
-            s[o + B_CX * Q] = arena.bump_cx[b, w]
-            s[o + B_CY * Q] = arena.bump_cy[b, w]
-            s[o + B_AX * Q] = arena.bump_ax[b, w]
-            s[o + B_AY * Q] = arena.bump_ay[b, w]
-            s[o + B_HALF * Q] = arena.bump_half_length[b, w]
-            s[o + B_R2 * Q] = r * r
-            s[o + B_SINK2 * Q] = sink * sink
+            if b < n_bumps:
+                r = arena.bump_radius[b, w]
+                sink = r - arena.bump_height[b, w]
+                s[o + B_CX * Q] = arena.bump_cx[b, w]
+                s[o + B_CY * Q] = arena.bump_cy[b, w]
+                s[o + B_AX * Q] = arena.bump_ax[b, w]
+                s[o + B_AY * Q] = arena.bump_ay[b, w]
+                s[o + B_HALF * Q] = arena.bump_half_length[b, w]
+                s[o + B_R2 * Q] = r * r
+                s[o + B_SINK2 * Q] = sink * sink
+            else:
+                # A pad: no point is within a negative half length of its axis.
+                s[o + B_CX * Q] = 0.0
+                s[o + B_CY * Q] = 0.0
+                s[o + B_AX * Q] = 1.0
+                s[o + B_AY * Q] = 0.0
+                s[o + B_HALF * Q] = -1.0
+                s[o + B_R2 * Q] = 1.0
+                s[o + B_SINK2 * Q] = 1.0
 
 
 @inner(error_model="numpy")
