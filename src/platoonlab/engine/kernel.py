@@ -164,10 +164,6 @@ def control_for(law: Callable[..., None], from_python: bool = True) -> Callable[
         Whether Python calls it (the MuJoCo engine; the default) or only compiled code
         (the embedded kernel, which then skips compiling the Python wrapper).
     """
-    return _control_for(law, from_python)
-
-
-def _control_for(law: Callable[..., None], from_python: bool) -> Callable[..., None]:
     return _control_of(None if law in BUILTIN_LAWS else law, from_python)
 
 
