@@ -18,6 +18,7 @@ from platoonlab.engine.features import hash_uniform
 from platoonlab.engine.jit import inner
 from platoonlab.engine.lanes import is_stored, lane
 from platoonlab.engine.vecmath import LANES
+from platoonlab.model import terrain as tr
 from platoonlab.model.disturbance import disturbance_law
 from platoonlab.model.robot import body_wrench
 
@@ -125,35 +126,26 @@ def load_world(s: np.ndarray, lo: int, across: int, arena: Arena) -> None:
         s[C0 + i] = arena.default_c[w]
         for z in range(NZ):
             o = ZONES + NZR * Q * z + i
+            # Past the arena's zones and bumps: the terrain's inert pad rows (ZONE_PAD, BUMP_PAD).
             real = z < n_zones
-            # A pad (z past the arena's zones) is the empty rectangle [0, 0) × [0, 0).
-            s[o + Z_X0 * Q] = arena.zone_x0[z, w] if real else 0.0
-            s[o + Z_X1 * Q] = arena.zone_x1[z, w] if real else 0.0
-            s[o + Z_Y0 * Q] = arena.zone_y0[z, w] if real else 0.0
-            s[o + Z_Y1 * Q] = arena.zone_y1[z, w] if real else 0.0
-            s[o + Z_MU * Q] = arena.zone_mu[z, w] if real else 0.0
-            s[o + Z_C * Q] = arena.zone_c[z, w] if real else 0.0
+            s[o + Z_X0 * Q] = arena.zone_x0[z, w] if real else tr.ZONE_PAD[tr.ZONE_X0]
+            s[o + Z_X1 * Q] = arena.zone_x1[z, w] if real else tr.ZONE_PAD[tr.ZONE_X1]
+            s[o + Z_Y0 * Q] = arena.zone_y0[z, w] if real else tr.ZONE_PAD[tr.ZONE_Y0]
+            s[o + Z_Y1 * Q] = arena.zone_y1[z, w] if real else tr.ZONE_PAD[tr.ZONE_Y1]
+            s[o + Z_MU * Q] = arena.zone_mu[z, w] if real else tr.ZONE_PAD[tr.ZONE_MU]
+            s[o + Z_C * Q] = arena.zone_c[z, w] if real else tr.ZONE_PAD[tr.ZONE_C]
         for b in range(NB):
             o = BUMPS + NBR * Q * b + i
-            if b < n_bumps:
-                r = arena.bump_radius[b, w]
-                sink = r - arena.bump_height[b, w]
-                s[o + B_CX * Q] = arena.bump_cx[b, w]
-                s[o + B_CY * Q] = arena.bump_cy[b, w]
-                s[o + B_AX * Q] = arena.bump_ax[b, w]
-                s[o + B_AY * Q] = arena.bump_ay[b, w]
-                s[o + B_HALF * Q] = arena.bump_half_length[b, w]
-                s[o + B_R2 * Q] = r * r
-                s[o + B_SINK2 * Q] = sink * sink
-            else:
-                # A pad: no point is within a negative half length of its axis.
-                s[o + B_CX * Q] = 0.0
-                s[o + B_CY * Q] = 0.0
-                s[o + B_AX * Q] = 1.0
-                s[o + B_AY * Q] = 0.0
-                s[o + B_HALF * Q] = -1.0
-                s[o + B_R2 * Q] = 1.0
-                s[o + B_SINK2 * Q] = 1.0
+            real = b < n_bumps
+            r = arena.bump_radius[b, w] if real else tr.BUMP_PAD[tr.BUMP_RADIUS]
+            sink = r - (arena.bump_height[b, w] if real else tr.BUMP_PAD[tr.BUMP_HEIGHT])
+            s[o + B_CX * Q] = arena.bump_cx[b, w] if real else tr.BUMP_PAD[tr.BUMP_CX]
+            s[o + B_CY * Q] = arena.bump_cy[b, w] if real else tr.BUMP_PAD[tr.BUMP_CY]
+            s[o + B_AX * Q] = arena.bump_ax[b, w] if real else tr.BUMP_PAD[tr.BUMP_AX]
+            s[o + B_AY * Q] = arena.bump_ay[b, w] if real else tr.BUMP_PAD[tr.BUMP_AY]
+            s[o + B_HALF * Q] = arena.bump_half_length[b, w] if real else tr.BUMP_PAD[tr.BUMP_HALF]
+            s[o + B_R2 * Q] = r * r
+            s[o + B_SINK2 * Q] = sink * sink
 
 
 @inner(error_model="numpy")
