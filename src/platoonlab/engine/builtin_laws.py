@@ -16,7 +16,7 @@ import numpy as np
 
 from platoonlab.control.asmc import proposed_asmc_law, standard_asmc_law
 from platoonlab.control.baselines import constant_law, pid_law
-from platoonlab.engine.jit import inner, rebind
+from platoonlab.engine.jit import copy_for, inner
 
 #: The built-in laws and their numbers in ``batch.ctrl.law``.
 BUILTIN_LAWS: dict[Callable[..., None], int] = {
@@ -40,19 +40,11 @@ def law_id(law: Callable[..., None]) -> int:
     return BUILTIN_LAWS.get(law, USER_LAW)
 
 
-def _step_copy(law: Callable[..., None]) -> Callable[..., None]:
-    """A copy of a built-in law for the step: inlined by LLVM, no wrappers, named apart.
-
-    numba's disk cache keys a function by its name and file, so the copy Python calls (with
-    its wrapper) and this one keep separate entries.
-    """
-    return inner(rebind(law.py_func, f"{law.py_func.__name__}_in_step"), forceinline=True)
-
-
-_proposed = _step_copy(proposed_asmc_law)
-_standard = _step_copy(standard_asmc_law)
-_pid = _step_copy(pid_law)
-_constant = _step_copy(constant_law)
+# The step's copies of the laws (inlined, no wrappers; the ones Python calls keep theirs).
+_proposed = copy_for(proposed_asmc_law, "in_step")
+_standard = copy_for(standard_asmc_law, "in_step")
+_pid = copy_for(pid_law, "in_step")
+_constant = copy_for(constant_law, "in_step")
 
 
 @inner(forceinline=True)

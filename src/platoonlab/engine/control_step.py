@@ -60,7 +60,7 @@ from platoonlab.engine.features import (
     Channel,
     Sensing,
 )
-from platoonlab.engine.jit import inner, rebind
+from platoonlab.engine.jit import copy_for, inner
 from platoonlab.engine.layout import (
     CONTROL_DIAG,
     CONTROL_INF,
@@ -82,14 +82,8 @@ from platoonlab.scenario.compile import FF_NONE, FF_SPEED_CURVATURE, REF_TARGET
 
 
 def _inline(f, **names):  # noqa: ANN001, ANN003, ANN202
-    """A copy of a compiled helper for the step: inlined, no reference counting, no wrappers.
-
-    The copy gets a name of its own: numba's disk cache keys a function by its name and
-    file, not by its options, so a same-named copy would share (and overwrite) the cache
-    entry of the original, which Python calls and which needs its wrapper. ``names`` rebinds
-    the helpers it calls to their step copies.
-    """
-    return inner(rebind(f.py_func, f"{f.py_func.__name__}_in_step", **names), forceinline=True)
+    """The step's copy of a compiled helper (inlined, no wrappers); ``names``: its callees' copies."""
+    return copy_for(f, "in_step", **names)
 
 
 # The step's helpers, compiled without reference counting: the bundles passed around are

@@ -238,6 +238,31 @@ _LOCATORS: list = _CacheImpl._locator_classes
 _LOCATORS[:] = [PackageCacheLocator, *(c for c in _LOCATORS if c.__qualname__ != "PackageCacheLocator")]
 
 
+def copy_for(
+    f: Callable[..., object], where: str, *, compiler: Callable[..., Any] | None = None, **names: object
+) -> Callable[..., object]:
+    """A compiled copy of the compiled helper ``f`` for one caller: ``<name>_<where>``.
+
+    A caller that inlines a helper the package also calls from Python (with its wrapper)
+    needs a copy of its own: numba's disk cache keys a function by its name and file, not
+    by its options, so a same-named copy would share (and overwrite) the original's entry.
+
+    Parameters
+    ----------
+    f : numba dispatcher
+        The helper.
+    where : str
+        The caller's suffix (``in_step``, ``in_point``, ``in_record``).
+    compiler : callable, optional
+        What compiles the copy (default: :func:`inner` with ``forceinline=True``).
+    **names : object
+        Globals of the copy rebound (the copies of the helpers it calls).
+    """
+    py = f.py_func  # type: ignore[attr-defined]
+    copy = rebind(py, f"{py.__name__}_{where}", **names)
+    return (compiler or inner(forceinline=True))(copy)
+
+
 def rebind(
     fn: Callable[..., object], name: str, *, namespace: dict | None = None, **names: object
 ) -> Callable[..., object]:

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from platoonlab.engine import features as xt
-from platoonlab.engine.jit import njit, rebind
+from platoonlab.engine.jit import copy_for, njit
 from platoonlab.model.friction import (
     body_friction,
     lugre_advance,
@@ -386,12 +386,10 @@ def deriv_extended(
     return v * cth, v * sth, w, (force - fv - dv - gv) / m, (torque - fw - dw - gw) / J
 
 
-def _inline_copy(f):  # noqa: ANN001, ANN202
-    return njit(cache=True, inline="always")(rebind(f.py_func, f"{f.py_func.__name__}_in_point"))
-
-
-_zone_index = _inline_copy(zone_index)
-_terrain_gradient = _inline_copy(terrain_gradient)
-_wheel_friction = _inline_copy(wheel_friction)
-_body_friction = _inline_copy(body_friction)
-_bump_gradient = _inline_copy(bump_gradient)
+# The point plant's copies of the terrain and friction helpers, inlined in numba's IR.
+_IR = njit(cache=True, inline="always")
+_zone_index = copy_for(zone_index, "in_point", compiler=_IR)
+_terrain_gradient = copy_for(terrain_gradient, "in_point", compiler=_IR)
+_wheel_friction = copy_for(wheel_friction, "in_point", compiler=_IR)
+_body_friction = copy_for(body_friction, "in_point", compiler=_IR)
+_bump_gradient = copy_for(bump_gradient, "in_point", compiler=_IR)

@@ -31,7 +31,7 @@ from platoonlab.engine.batch import (
     Robots,
     Timing,
 )
-from platoonlab.engine.jit import entry, inner, rebind
+from platoonlab.engine.jit import copy_for, entry, inner
 from platoonlab.engine.layout import ACC as _ACC
 from platoonlab.engine.layout import (
     CH,
@@ -93,7 +93,7 @@ def zone_at(x: float, y: float, w: int, arena: Arena) -> int:
 
 # The step's own copy (no Python wrapper to compile, no call): zone_at keeps its wrapper for
 # the MuJoCo engine, which calls it from Python.
-_zone_at = inner(inline="always")(rebind(zone_at.py_func, "zone_at_in_record"))
+_zone_at = copy_for(zone_at, "in_record", compiler=inner(inline="always"))
 
 
 @inner
