@@ -9,7 +9,9 @@ a change of the model is one edit and the engines cannot drift apart:
 - the Coulomb + viscous wheel friction, ``f = μ N sgn_ε(v) + c v`` (docs/model.md §3.1):
   :func:`platoonlab.model.friction.coulomb_viscous`;
 - the disturbance, ``d = d_0 + a sin(2π f t) + n_k`` (docs/model.md §5.1):
-  :func:`platoonlab.model.disturbance.disturbance_law`.
+  :func:`platoonlab.model.disturbance.disturbance_law`;
+- the classical RK4 step, ``q + (h/6)(k1 + 2 k2 + 2 k3 + k4)`` (docs/model.md §10.1):
+  :func:`platoonlab.model.integration.rk4_step`.
 
 The scan reads the package's syntax trees: a *wheel map* is a division whose numerator
 holds a sum or difference of a right and a left quantity (``tq_r + tq_l``,
@@ -20,7 +22,8 @@ a sum of a product of at least three factors, one of them a sign (a call of ``ta
 ``sign``, a name bound to one or to ``±1`` in the same function, or a name ``sign``), and
 a product of two (``c · v``); a *disturbance* is a sum of three terms whose middle one is
 a product with a sine (a call of ``sin``, a name bound to one in the same function, a
-name ``sine``, or the literal 0.0 of a zero-amplitude sinusoid).
+name ``sine``, or the literal 0.0 of a zero-amplitude sinusoid); an *RK4 step* is a sum of
+four terms whose middle two are products with the factor 2 (``k1 + 2 k2 + 2 k3 + k4``).
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ HOMES = {
     "inverse wheel map": {("model/robot.py", "wheel_map_inverse")},
     "friction law": {("model/friction.py", "coulomb_viscous")},
     "disturbance": {("model/disturbance.py", "disturbance_law")},
+    "RK4 step": {("model/integration.py", "rk4_step")},
 }
 SIDE = re.compile(r"_(r|l|right|left)\b|\bt(r|l)\b")
 SIGN_CALLS = ("tanh", "sign", "TANH")
@@ -166,6 +170,22 @@ def _inverse_form(fn: ast.AST) -> bool:
     return any(("Add", a, q) in terms for op, a, q in terms if op == "Sub")
 
 
+def _terms(node: ast.AST) -> list[ast.AST]:
+    """The terms of a sum chain (``a + b + c`` -> [a, b, c]); [node] if not a sum."""
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add):
+        return _terms(node.left) + _terms(node.right)
+    return [node]
+
+
+def _rk4_form(node: ast.AST) -> bool:
+    """Whether ``node`` is ``k1 + 2·k2 + 2·k3 + k4``: RK4's weights 1, 2, 2, 1."""
+    t = _terms(node)
+    if len(t) != 4 or not (isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add)):
+        return False
+    two = [any(isinstance(x, ast.Constant) and x.value == 2 for x in _factors(term)) for term in t]
+    return two == [False, True, True, False]
+
+
 def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
     """Where the package writes each equation: name -> {(file, function)}."""
     found: dict[str, set[tuple[str, str]]] = {eq: set() for eq in HOMES}
@@ -185,6 +205,8 @@ def copies(package: Path) -> dict[str, set[tuple[str, str]]]:
                     found["friction law"].add((rel, fn.name))
                 if _disturbance_form(node, sines):
                     found["disturbance"].add((rel, fn.name))
+                if _rk4_form(node):
+                    found["RK4 step"].add((rel, fn.name))
     return found
 
 
@@ -227,6 +249,8 @@ def test_the_scan_finds_what_it_looks_for(tmp_path: Path) -> None:
         "def h(d0, a, f, t, n):\n    return d0 + a * np.sin(2.0 * np.pi * f * t) + n\n"
         "def i(rw, f, tau, L):\n    return 0.5 * rw * (f + tau / L), 0.5 * rw * (f - tau / L)\n"
         "def j(rw, f, tau, L):\n    yaw = tau / L\n    return rw * 0.5 * (f - yaw), 0.5 * (f + yaw) * rw\n"
+        "def k(x, s6, a1, a2, a3, a4):\n    return x + s6 * (a1 + 2 * a2 + 2 * a3 + a4)\n"
+        "def m(q, h, k1, k2, k3, k4):\n    return q + h / 6.0 * (k1 + 2.0 * k2 + k3 * 2 + k4)\n"
     )
     (pkg / "clean.py").write_text(
         "def speeds(v, w, L, R):\n    return (v + w * L) / R, (v - w * L) / R\n"
@@ -236,9 +260,12 @@ def test_the_scan_finds_what_it_looks_for(tmp_path: Path) -> None:
         "def pose(x, L, th, h, a):\n    return x + L * math.sin(th), x + h * a + L\n"
         "def mid(a, b, h):\n    return 0.5 * (a + b), 0.5 * h * (a + b)\n"
         "def trapezoid(o, vr, vl, L, h):\n    wh = (vr - vl) / L\n    return 0.5 * h * (o + wh)\n"
+        "def simpson(h, f0, f1, f2):\n    return h / 3.0 * (f0 + 4 * f1 + f2)\n"
+        "def weights(a, b, c, d):\n    return 2 * a + b + c + 2 * d\n"
     )
     found = copies(pkg)
     assert found["wheel map"] == {("copies.py", "a"), ("copies.py", "b")}
     assert found["friction law"] == {("copies.py", "c"), ("copies.py", "d"), ("copies.py", "e")}
     assert found["disturbance"] == {("copies.py", "f"), ("copies.py", "g"), ("copies.py", "h")}
     assert found["inverse wheel map"] == {("copies.py", "i"), ("copies.py", "j")}
+    assert found["RK4 step"] == {("copies.py", "k"), ("copies.py", "m")}

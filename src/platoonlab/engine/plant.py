@@ -1,4 +1,4 @@
-"""The embedded plant over a block of worlds: the model's right-hand side and RK4, once.
+"""The embedded plant over a block of worlds: the model's right-hand side, once, and its RK4 step.
 
 For one robot and a block of ``LANES`` consecutive worlds ``lo … lo+LANES−1`` of a
 :class:`~platoonlab.engine.batch.Batch`, :func:`advance` integrates the model of
@@ -94,6 +94,7 @@ from platoonlab.engine.scratch import (  # noqa: F401  (the layout names the hel
     store_robot,
 )
 from platoonlab.model.friction import coulomb_viscous
+from platoonlab.model.integration import State, rk4_step
 
 #: The math functions of the world loops; plant_variant.variant() binds libm or libmvec.
 SIN, COS, TANH = vecmath.vsin, vecmath.vcos, vecmath.vtanh
@@ -231,61 +232,35 @@ def derivative(
 
 
 @inner(error_model="numpy", forceinline=True)
+def stage(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
+    """:func:`derivative` of one lane, as :func:`~platoonlab.model.integration.rk4_step` calls it.
+
+    Parameters
+    ----------
+    q : tuple of float
+        The stage's state (x, y, θ, v, ω) (m, m, rad, m/s, rad/s).
+    ctx : tuple
+        (scratch, lane, near, sharp), held over the step (see :func:`derivative`).
+    d : tuple of float
+        The stage's disturbance force (N) and torque (N·m).
+    """
+    s, i, near, sharp = ctx
+    a, b, c, dv, dw, ok = derivative(s, i, q[0], q[1], q[2], q[3], q[4], d[0], d[1], near, sharp)
+    return (a, b, c, dv, dw), ok
+
+
+@inner(error_model="numpy", forceinline=True)
 def _rk4_lanes(s: np.ndarray, dt: float, near: bool, sharp: bool) -> None:
     """One classical RK4 step of every world of the block (``docs/model.md`` §10.1); with
     ``sharp``, flags ``SLOW_WHEEL`` where tanh was not saturated."""
     vecmath.wide_vectors()
-    h = 0.5 * dt
-    s6 = dt / 6.0
     for i in range(LANES):
-        x, y, th, v, om = s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i]
-        a1, b1, c1, d1, e1, ok1 = derivative(s, i, x, y, th, v, om, s[DV1 + i], s[DW1 + i], near, sharp)
-        a2, b2, c2, d2, e2, ok2 = derivative(
-            s,
-            i,
-            x + h * a1,
-            y + h * b1,
-            th + h * c1,
-            v + h * d1,
-            om + h * e1,
-            s[DVM + i],
-            s[DWM + i],
-            near,
-            sharp,
-        )
-        a3, b3, c3, d3, e3, ok3 = derivative(
-            s,
-            i,
-            x + h * a2,
-            y + h * b2,
-            th + h * c2,
-            v + h * d2,
-            om + h * e2,
-            s[DVM + i],
-            s[DWM + i],
-            near,
-            sharp,
-        )
-        a4, b4, c4, d4, e4, ok4 = derivative(
-            s,
-            i,
-            x + dt * a3,
-            y + dt * b3,
-            th + dt * c3,
-            v + dt * d3,
-            om + dt * e3,
-            s[DV4 + i],
-            s[DW4 + i],
-            near,
-            sharp,
-        )
-        s[X + i] = x + s6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        s[Y + i] = y + s6 * (b1 + 2 * b2 + 2 * b3 + b4)
-        s[THETA + i] = th + s6 * (c1 + 2 * c2 + 2 * c3 + c4)
-        s[V + i] = v + s6 * (d1 + 2 * d2 + 2 * d3 + d4)
-        s[OMEGA + i] = om + s6 * (e1 + 2 * e2 + 2 * e3 + e4)
+        q = (s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i])
+        start, mid, end = (s[DV1 + i], s[DW1 + i]), (s[DVM + i], s[DWM + i]), (s[DV4 + i], s[DW4 + i])
+        q, ok = rk4_step(stage, q, dt, (s, i, near, sharp), start, mid, end)
+        s[X + i], s[Y + i], s[THETA + i], s[V + i], s[OMEGA + i] = q
         if sharp:
-            s[SLOW_WHEEL + i] = s[SLOW_WHEEL + i] if ok1 & ok2 & ok3 & ok4 else 1.0
+            s[SLOW_WHEEL + i] = s[SLOW_WHEEL + i] if ok else 1.0
 
 
 @inner(error_model="numpy", forceinline=True)

@@ -55,6 +55,7 @@ _HELPERS = (
     "periodic_disturbances",
     "wheel_forces",
     "derivative",
+    "stage",
     "_rk4_lanes",
     "_euler_lanes",
     "step",
@@ -63,7 +64,7 @@ _HELPERS = (
     "start_sharp",
     "restore_if_slow",
 )
-_INLINE = ("wheel_forces", "derivative", "_rk4_lanes", "_euler_lanes")
+_INLINE = ("wheel_forces", "derivative", "stage", "_rk4_lanes", "_euler_lanes")
 # Inlined in numba's IR, these are no compiled functions of their own (each would be
 # optimised and code-generated for itself, then again inside every caller that links it
 # in): advance, called once by the plant period; copy_state, called with literal row

@@ -20,6 +20,7 @@ import numpy as np
 from platoonlab.engine.jit import njit, rebind
 from platoonlab.engine.plant_point import deriv, deriv_extended, lugre_step
 from platoonlab.model.disturbance import disturbance_law
+from platoonlab.model.integration import State, rk4_step
 from platoonlab.scenario.compile import (
     DIST_FORCE,
     DIST_FORCE_AMP,
@@ -41,13 +42,12 @@ def _advance_py(
 ) -> tuple[float, float, float, float, float]:
     """Integrate one robot over a control period with its wheel torques held.
 
-    ``n_sub`` fixed steps of RK4 (``integrator`` 0) or semi-implicit Euler of the plant
+    ``n_sub`` fixed steps of RK4 (``integrator`` 0,
+    :func:`~platoonlab.model.integration.rk4_step`) or semi-implicit Euler of the plant
     ``_RHS``, with q = (x, y, θ, v, ω), h = dt and t_j = t + j·dt (``docs/model.md``
     §10.1, §10.2):
 
-        RK4:    k1 = f(t_j, q),  k2 = f(t_j + h/2, q + (h/2) k1),
-                k3 = f(t_j + h/2, q + (h/2) k2),  k4 = f(t_j + h, q + h k3),
-                q ← q + (h/6)(k1 + 2 k2 + 2 k3 + k4);
+        RK4:    the stages at t_j, t_j + h/2 (twice) and t_j + h;
         Euler:  v ← v + h v̇,  ω ← ω + h ω̇,  θ ← θ + h ω,  x ← x + h v cos θ,
                 y ← y + h v sin θ  (the new values);
 
@@ -92,6 +92,7 @@ def _advance_py(
     t, dt, n_sub, integrator = steps
     zw, sw, bw, eps = surface
     d0v, av, d0w, aw = dp[DIST_FORCE], dp[DIST_FORCE_AMP], dp[DIST_TORQUE], dp[DIST_TORQUE_AMP]
+    ctx = (force, torque, m, J, L, half_mg, zw, sw, bw, eps, ext, rxr)
     for j in range(n_sub):
         tj = t + j * dt
         if integrator == 0:
@@ -101,87 +102,14 @@ def _advance_py(
             dv1, dw1 = disturbance_law(d0v, av, sa, nv), disturbance_law(d0w, aw, sa, nw)
             dvm, dwm = disturbance_law(d0v, av, sm, nv), disturbance_law(d0w, aw, sm, nw)
             dv4, dw4 = disturbance_law(d0v, av, se, nv), disturbance_law(d0w, aw, se, nw)
-            a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext, rxr
-            )
-            h = 0.5 * dt
-            a2, b2, c2, d2, e2_ = _RHS(
-                th + h * c1,
-                v + h * d1,
-                om + h * e1_,
-                x + h * a1,
-                y + h * b1,
-                force,
-                torque,
-                m,
-                J,
-                L,
-                half_mg,
-                dvm,
-                dwm,
-                zw,
-                sw,
-                bw,
-                eps,
-                ext,
-                rxr,
-            )
-            a3, b3, c3, d3, e3_ = _RHS(
-                th + h * c2,
-                v + h * d2,
-                om + h * e2_,
-                x + h * a2,
-                y + h * b2,
-                force,
-                torque,
-                m,
-                J,
-                L,
-                half_mg,
-                dvm,
-                dwm,
-                zw,
-                sw,
-                bw,
-                eps,
-                ext,
-                rxr,
-            )
-            a4, b4, c4, d4, e4_ = _RHS(
-                th + dt * c3,
-                v + dt * d3,
-                om + dt * e3_,
-                x + dt * a3,
-                y + dt * b3,
-                force,
-                torque,
-                m,
-                J,
-                L,
-                half_mg,
-                dv4,
-                dw4,
-                zw,
-                sw,
-                bw,
-                eps,
-                ext,
-                rxr,
-            )
+            q, _ = rk4_step(_RHS, (x, y, th, v, om), dt, ctx, (dv1, dw1), (dvm, dwm), (dv4, dw4))
             if lugre:
                 _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
-            s6 = dt / 6.0
-            x += s6 * (a1 + 2 * a2 + 2 * a3 + a4)
-            y += s6 * (b1 + 2 * b2 + 2 * b3 + b4)
-            th += s6 * (c1 + 2 * c2 + 2 * c3 + c4)
-            v += s6 * (d1 + 2 * d2 + 2 * d3 + d4)
-            om += s6 * (e1_ + 2 * e2_ + 2 * e3_ + e4_)
+            x, y, th, v, om = q
         else:
             sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
             dv1, dw1 = disturbance_law(d0v, av, sa, nv), disturbance_law(d0w, aw, sa, nw)
-            a1, b1, c1, d1, e1_ = _RHS(
-                th, v, om, x, y, force, torque, m, J, L, half_mg, dv1, dw1, zw, sw, bw, eps, ext, rxr
-            )
+            (_, _, _, d1, e1_), _ = _RHS((x, y, th, v, om), ctx, (dv1, dw1))
             if lugre:
                 _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
             # Semi-implicit (symplectic) Euler: velocities first, then the pose.
@@ -193,58 +121,28 @@ def _advance_py(
     return x, y, th, v, om
 
 
-@njit(cache=True, inline="always")
-def _rhs_plain(
-    th: float,
-    v: float,
-    w: float,
-    x: float,
-    y: float,
-    force: float,
-    torque: float,
-    m: float,
-    J: float,
-    L: float,
-    half_mg: float,
-    dv: float,
-    dw: float,
-    zones: np.ndarray,
-    surf0: np.ndarray,
-    bumps: np.ndarray,
-    eps: float,
-    ext: tuple,
-    rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:
-    """:func:`~platoonlab.engine.plant_point.deriv`, the extension arguments ignored (never read)."""
-    return deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps)
+@njit(cache=True, forceinline=True)
+def _rhs_plain(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
+    """:func:`~platoonlab.engine.plant_point.deriv` at the state ``q`` = (x, y, θ, v, ω) with
+    the stage's disturbances ``d``, as :func:`~platoonlab.model.integration.rk4_step` calls
+    it; ``ctx`` is the step's held (F, τ, m, J, L, m g/2, zones, surface, bumps, ε, ext,
+    rx), the extension arguments ignored (never read)."""
+    force, torque, m, J, L, half_mg, zones, surf0, bumps, eps, _, _ = ctx
+    x, y, th, v, w = q
+    k = deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, d[0], d[1], zones, surf0, bumps, eps)
+    return k, True
 
 
-@njit(cache=True, inline="always")
-def _rhs_ext(
-    th: float,
-    v: float,
-    w: float,
-    x: float,
-    y: float,
-    force: float,
-    torque: float,
-    m: float,
-    J: float,
-    L: float,
-    half_mg: float,
-    dv: float,
-    dw: float,
-    zones: np.ndarray,
-    surf0: np.ndarray,
-    bumps: np.ndarray,
-    eps: float,
-    ext: tuple,
-    rx: np.ndarray,
-) -> tuple[float, float, float, float, float]:
-    """:func:`~platoonlab.engine.plant_point.deriv_extended`: the plant with plant extensions."""
-    return deriv_extended(
-        th, v, w, x, y, force, torque, m, J, L, half_mg, dv, dw, zones, surf0, bumps, eps, ext, rx
+@njit(cache=True, forceinline=True)
+def _rhs_ext(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
+    """:func:`~platoonlab.engine.plant_point.deriv_extended` (the plant with plant extensions)
+    at the state ``q`` with the stage's disturbances ``d``; ``ctx`` as for :func:`_rhs_plain`."""
+    force, torque, m, J, L, half_mg, zones, surf0, bumps, eps, ext, rx = ctx
+    x, y, th, v, w = q
+    k = deriv_extended(
+        th, v, w, x, y, force, torque, m, J, L, half_mg, d[0], d[1], zones, surf0, bumps, eps, ext, rx
     )
+    return k, True
 
 
 @njit(cache=True, inline="always")
