@@ -89,8 +89,14 @@ def test_pins_see_a_one_percent_change_of_a_gain() -> None:
     assert want["mode"] == "exact"
     world = pb.embedded_world("paper-short")
     cfg = world.scenario.controllers["standard"]
-    sc = world.scenario.model_copy(update={"controllers": {
-        **world.scenario.controllers, "standard": cfg.model_copy(update={"lambda_v": cfg.lambda_v * 1.01})}})
+    sc = world.scenario.model_copy(
+        update={
+            "controllers": {
+                **world.scenario.controllers,
+                "standard": cfg.model_copy(update={"lambda_v": cfg.lambda_v * 1.01}),
+            }
+        }
+    )
     import dataclasses
 
     from platoonlab.scenario.compile import compile_scenario
