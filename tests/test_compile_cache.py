@@ -72,6 +72,30 @@ def test_every_cached_function_carries_the_package_stamp() -> None:
     assert not other, other
 
 
+def test_a_function_that_cannot_be_cached_is_a_warning_naming_its_file() -> None:
+    """numba warns that a function cannot be cached (one that keeps a compiled function as a
+    value) by naming the locator's file; the package's locator must have one to name."""
+    import warnings
+
+    from numba import NumbaWarning
+
+    from platoonlab.engine.jit import njit
+
+    code = "def keeps(f):\n    return f\n\ndef caller():\n    return keeps(helper)\n"
+    src = Path(platoonlab.engine.jit.__file__)
+    ns: dict = {}
+    exec(compile(code, str(src), "exec"), ns)  # noqa: S102  (a function "of" the package)
+    ns["helper"] = njit(cache=False)(lambda: 1)
+    ns["keeps"] = njit(cache=False)(ns["keeps"])
+    caller = njit(cache=True)(ns["caller"])
+    assert isinstance(caller._cache._impl.locator, PackageCacheLocator)
+    assert caller._cache._impl.locator._py_file == str(src)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        caller()
+    assert any(issubclass(w.category, NumbaWarning) and "Cannot cache" in str(w.message) for w in seen)
+
+
 def _numba_decorators(path: Path) -> list[str]:
     """``njit``/``jit`` taken from numba itself in a source (rather than from ``engine/jit.py``)."""
     found = []

@@ -198,6 +198,11 @@ class PackageCacheLocator(_CacheLocator):
         self._base = base
         self._source = source
 
+    @property
+    def _py_file(self) -> str:
+        """The defining file (numba names it when it warns that a function cannot be cached)."""
+        return self._base._py_file
+
     def ensure_cache_path(self) -> None:
         self._base.ensure_cache_path()
 
