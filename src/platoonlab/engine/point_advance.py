@@ -1,23 +1,23 @@
 """One robot over a control period: the point-wise plant's fixed-step integrator.
 
-:func:`_advance_py` integrates one robot of one world over a control period with its
+:func:`advance` integrates one robot of one world over a control period with its
 wheel torques held, ``n_sub`` fixed steps of RK4 or semi-implicit Euler
-(``docs/model.md`` §10.1, §10.2) of a right-hand side of
-:mod:`platoonlab.engine.plant_point`. It is compiled twice: :data:`advance_plain` with
-the paper's plant (:func:`~platoonlab.engine.plant_point.deriv`) and
-:data:`advance_extended` with the plant extensions
-(:func:`~platoonlab.engine.plant_point.deriv_extended`) and the LuGre bristle step. The
-embedded kernel calls them for the worlds of a batch that use a plant extension
+(``docs/model.md`` §10.1, §10.2) of the right-hand side it is given: :func:`rhs_plain`,
+the paper's plant (:func:`~platoonlab.engine.plant_point.deriv`), or :func:`rhs_extended`,
+the plant extensions (:func:`~platoonlab.engine.plant_point.deriv_extended`) with the
+LuGre bristle step. The embedded kernel calls :func:`advance_plain` or :func:`advance_extended`
+for the worlds of a batch that use a plant extension
 (:func:`platoonlab.engine.period.point_period`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
-from platoonlab.engine.jit import njit, rebind
+from platoonlab.engine.jit import njit
 from platoonlab.engine.plant_point import deriv, deriv_extended, lugre_step
 from platoonlab.model.disturbance import disturbance_law
 from platoonlab.model.integration import State, rk4_step
@@ -30,7 +30,10 @@ from platoonlab.scenario.compile import (
 )
 
 
-def _advance_py(
+@njit(cache=False, forceinline=True)
+def advance(
+    rhs: Callable[..., tuple],
+    bristles: Callable[..., None],
     state: tuple,
     body: tuple,
     noise: tuple,
@@ -44,7 +47,7 @@ def _advance_py(
 
     ``n_sub`` fixed steps of RK4 (``integrator`` 0,
     :func:`~platoonlab.model.integration.rk4_step`) or semi-implicit Euler of the plant
-    ``_RHS``, with q = (x, y, θ, v, ω), h = dt and t_j = t + j·dt (``docs/model.md``
+    ``rhs``, with q = (x, y, θ, v, ω), h = dt and t_j = t + j·dt (``docs/model.md``
     §10.1, §10.2):
 
         RK4:    the stages at t_j, t_j + h/2 (twice) and t_j + h;
@@ -54,11 +57,20 @@ def _advance_py(
     the time enters f through the disturbance d = d_0 + a sin(2π f t) + n (§5.1). With
     ``lugre`` the bristle states advance once per step
     (:func:`~platoonlab.engine.plant_point.lugre_step`), held through the stages.
-    Compiled twice, as :data:`advance_plain` and :data:`advance_extended`, with ``_RHS``
-    bound to the fast or the extended right-hand side.
+    Compiled once per right-hand side it is given, into :func:`advance_plain`
+    (:func:`rhs_plain`, :func:`no_bristles`) and :func:`advance_extended`
+    (:func:`rhs_extended`, :func:`~platoonlab.engine.plant_point.lugre_step`): reading the
+    extension arrays in every RK4 stage costs ~1.5x, so the plain plant never touches them.
+    (Inlined there, so that the functions it is given are no values the compiled code
+    keeps: a cached function may not hold one.)
 
     Parameters
     ----------
+    rhs : numba dispatcher
+        The right-hand side :func:`rhs_plain` or :func:`rhs_extended`.
+    bristles : numba dispatcher
+        The bristle step (:func:`~platoonlab.engine.plant_point.lugre_step`, or
+        :func:`no_bristles`).
     state : tuple
         (x, y, θ, v, ω) at the start of the period (m, m, rad, m/s, rad/s).
     body : tuple
@@ -102,16 +114,16 @@ def _advance_py(
             dv1, dw1 = disturbance_law(d0v, av, sa, nv), disturbance_law(d0w, aw, sa, nw)
             dvm, dwm = disturbance_law(d0v, av, sm, nv), disturbance_law(d0w, aw, sm, nw)
             dv4, dw4 = disturbance_law(d0v, av, se, nv), disturbance_law(d0w, aw, se, nw)
-            q, _ = rk4_step(_RHS, (x, y, th, v, om), dt, ctx, (dv1, dw1), (dvm, dwm), (dv4, dw4))
+            q, _ = rk4_step(rhs, (x, y, th, v, om), dt, ctx, (dv1, dw1), (dvm, dwm), (dv4, dw4))
             if lugre:
-                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
+                bristles(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
             x, y, th, v, om = q
         else:
             sa = math.sin(2.0 * math.pi * dp[DIST_FREQ] * tj) if periodic else 0.0
             dv1, dw1 = disturbance_law(d0v, av, sa, nv), disturbance_law(d0w, aw, sa, nw)
-            (_, _, _, d1, e1_), _ = _RHS((x, y, th, v, om), ctx, (dv1, dw1))
+            (_, _, _, d1, e1_), _ = rhs((x, y, th, v, om), ctx, (dv1, dw1))
             if lugre:
-                _LUGRE(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
+                bristles(x, y, th, v, om, L, half_mg, zw, sw, bw, ext, rxr, dt)
             # Semi-implicit (symplectic) Euler: velocities first, then the pose.
             v += dt * d1
             om += dt * e1_
@@ -122,11 +134,20 @@ def _advance_py(
 
 
 @njit(cache=True, forceinline=True)
-def _rhs_plain(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
-    """:func:`~platoonlab.engine.plant_point.deriv` at the state ``q`` = (x, y, θ, v, ω) with
-    the stage's disturbances ``d``, as :func:`~platoonlab.model.integration.rk4_step` calls
-    it; ``ctx`` is the step's held (F, τ, m, J, L, m g/2, zones, surface, bumps, ε, ext,
-    rx), the extension arguments ignored (never read)."""
+def rhs_plain(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
+    """:func:`~platoonlab.engine.plant_point.deriv` at a stage, as
+    :func:`~platoonlab.model.integration.rk4_step` calls it (the extensions never read).
+
+    Parameters
+    ----------
+    q : tuple of float
+        The stage's state (x, y, θ, v, ω) (m, m, rad, m/s, rad/s).
+    ctx : tuple
+        Held over the step: (F, τ, m, J, L, m g/2, zones, surface, bumps, ε, ext, rx), as
+        :func:`advance` takes them apart.
+    d : tuple of float
+        The stage's disturbance force (N) and torque (N·m).
+    """
     force, torque, m, J, L, half_mg, zones, surf0, bumps, eps, _, _ = ctx
     x, y, th, v, w = q
     k = deriv(th, v, w, x, y, force, torque, m, J, L, half_mg, d[0], d[1], zones, surf0, bumps, eps)
@@ -134,9 +155,19 @@ def _rhs_plain(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, boo
 
 
 @njit(cache=True, forceinline=True)
-def _rhs_ext(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
-    """:func:`~platoonlab.engine.plant_point.deriv_extended` (the plant with plant extensions)
-    at the state ``q`` with the stage's disturbances ``d``; ``ctx`` as for :func:`_rhs_plain`."""
+def rhs_extended(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
+    """:func:`~platoonlab.engine.plant_point.deriv_extended` (the plant with its extensions)
+    at a stage; as :func:`rhs_plain`.
+
+    Parameters
+    ----------
+    q : tuple of float
+        The stage's state (x, y, θ, v, ω) (m, m, rad, m/s, rad/s).
+    ctx : tuple
+        Held over the step (see :func:`rhs_plain`); its ext and rx are read.
+    d : tuple of float
+        The stage's disturbance force (N) and torque (N·m).
+    """
     force, torque, m, J, L, half_mg, zones, surf0, bumps, eps, ext, rx = ctx
     x, y, th, v, w = q
     k = deriv_extended(
@@ -146,7 +177,7 @@ def _rhs_ext(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]
 
 
 @njit(cache=True, inline="always")
-def _lugre_off(
+def no_bristles(
     x: float,
     y: float,
     th: float,
@@ -161,14 +192,52 @@ def _lugre_off(
     rx: np.ndarray,
     h: float,
 ) -> None:
-    """No bristle state on the plain plant."""
+    """No bristle state on the plain plant: the bristle step of :func:`advance_plain`.
+
+    Parameters
+    ----------
+    x, y, th, v, w, L, half_mg, zones, surf0, bumps, ext, rx, h
+        Those of :func:`~platoonlab.engine.plant_point.lugre_step`, never read.
+    """
 
 
-# _advance_py's plant and bristle step; each compiled copy rebinds them.
-_RHS = _rhs_ext
-_LUGRE = lugre_step
+@njit(cache=True)
+def advance_plain(
+    state: tuple,
+    body: tuple,
+    noise: tuple,
+    steps: tuple,
+    surface: tuple,
+    ext: tuple,
+    rxr: np.ndarray,
+    lugre: bool,
+) -> tuple[float, float, float, float, float]:
+    """:func:`advance` of the paper's plant (the extension arguments never read).
 
-# Reading the extension arrays inside every RK4 stage costs ~1.5x, so the plain plant
-# gets its own integrator in which they are never touched.
-advance_plain = njit(cache=True)(rebind(_advance_py, "advance_plain", _RHS=_rhs_plain, _LUGRE=_lugre_off))
-advance_extended = njit(cache=True)(rebind(_advance_py, "advance_extended", _RHS=_rhs_ext, _LUGRE=lugre_step))
+    Parameters
+    ----------
+    state, body, noise, steps, surface, ext, rxr, lugre
+        As for :func:`advance`.
+    """
+    return advance(rhs_plain, no_bristles, state, body, noise, steps, surface, ext, rxr, lugre)
+
+
+@njit(cache=True)
+def advance_extended(
+    state: tuple,
+    body: tuple,
+    noise: tuple,
+    steps: tuple,
+    surface: tuple,
+    ext: tuple,
+    rxr: np.ndarray,
+    lugre: bool,
+) -> tuple[float, float, float, float, float]:
+    """:func:`advance` of the plant with its extensions and the LuGre bristle step.
+
+    Parameters
+    ----------
+    state, body, noise, steps, surface, ext, rxr, lugre
+        As for :func:`advance`.
+    """
+    return advance(rhs_extended, lugre_step, state, body, noise, steps, surface, ext, rxr, lugre)
