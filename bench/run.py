@@ -136,6 +136,7 @@ def measure(quick: bool, log: Any = print) -> dict[str, Any]:
     log("platoonlab paper …")
     figures = importlib.util.find_spec("platoonlab.report.plots") is not None
     res["cli_paper"] = startup.cli_paper(figures)
+    res["cli_help"] = startup.cli_help()
     log("platoonlab paper --ensemble 32 against platoonlab paper …")
     res["ensemble_cost"] = _guard(ensemble_cost.measure, 1 if quick else 3, 32)
     res.update(measure_step(quick, log))
@@ -304,6 +305,9 @@ def summary_lines(res: dict[str, Any]) -> list[str]:
             else f"failed: {cli.get('error')}"
         ),
     ]
+    if res.get("cli_help"):
+        h = res["cli_help"]
+        lines.append(f"platoonlab --help: {h['median_s']:.2f} s wall (median of {h['rounds']} processes)")
     if res.get("mujoco"):
         lines.append(f"'mujoco' in the JSON and the ≥ 20× target: {res['mujoco']['kind']}")
     lines.append("targets:")

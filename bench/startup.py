@@ -118,3 +118,23 @@ def cli_paper(figures: bool) -> dict[str, Any]:
         finally:
             shutil.rmtree(out, ignore_errors=True)
     return {"wall_s": min(walls), "first_wall_s": walls[0], "figures": figures}
+
+
+def cli_help(rounds: int = 5) -> dict[str, Any]:
+    """Wall time of ``platoonlab --help`` in a fresh process: median and best of ``rounds``.
+
+    What a user waits for before any command answers (help, a bad option, a missing file).
+
+    Parameters
+    ----------
+    rounds : int
+        Fresh processes timed.
+    """
+    exe = shutil.which("platoonlab") or str(Path(sys.executable).with_name("platoonlab"))
+    walls = []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        subprocess.run([exe, "--help"], capture_output=True, text=True)
+        walls.append(time.perf_counter() - t0)
+    walls.sort()
+    return {"median_s": walls[len(walls) // 2], "best_s": walls[0], "rounds": rounds}

@@ -53,6 +53,17 @@ def test_shell_completion_completes_commands() -> None:
     assert p.returncode == 0 and "_PLATOONLAB_COMPLETE" in p.stdout and "complete " in p.stdout
 
 
+def test_the_command_line_starts_without_the_numeric_stack() -> None:
+    """``platoonlab --help`` and a bad option answer before numpy, pandas, numba or
+    matplotlib is imported: each command imports what it runs."""
+    heavy = ("numpy", "pandas", "numba", "matplotlib", "scipy")
+    code = (
+        f"import sys\nfrom platoonlab import cli\nprint(','.join(m for m in {heavy!r} if m in sys.modules))"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout.strip() == "", (p.stdout, p.stderr)
+
+
 def test_help_lists_choices_and_keeps_brackets() -> None:
     assert "embedded|mujoco" in cli("run", "--help").stdout
     assert "embedded|mujoco" in cli("paper", "--help").stdout

@@ -198,7 +198,7 @@ def test_compare_engines_with_diverged_runs_exits_3(
     tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     pytest.importorskip("mujoco")
-    from platoonlab.cli import compare_cmds
+    from platoonlab.cli import engine_runs
 
     data = tiny_scenario()
     data["limits"]["max_tracking_error"] = 0.03  # the references start at speed: diverges at ~0.02 s
@@ -210,7 +210,7 @@ def test_compare_engines_with_diverged_runs_exits_3(
     assert rc == 3 and "2 of 2 runs diverged" in err, err
     assert (tmp_path / "o" / "compare.json").is_file()
     # A MuJoCo run that diverges keeps its samples and the report is written: still exit 3.
-    real = compare_cmds.run_engines
+    real = engine_runs.run_engines
 
     def mujoco_diverges(*a: Any, **k: Any) -> Any:
         results, info = real(*a, **k)
@@ -219,7 +219,7 @@ def test_compare_engines_with_diverged_runs_exits_3(
                 row["diverged"] = "simulation diverged: robot2 at t = 0.030 s: test"
         return results, info
 
-    monkeypatch.setattr(compare_cmds, "run_engines", mujoco_diverges)
+    monkeypatch.setattr(engine_runs, "run_engines", mujoco_diverges)
     f = write_toml(tmp_path / "s.toml", tiny_scenario())
     rc, _, err = invoke(["compare-engines", f, "-c", "proposed", "--out", tmp_path / "o", *two], capsys)
     assert rc == 3 and "1 of 2 runs diverged" in err, err

@@ -10,9 +10,8 @@ import traceback
 import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
-import pandas as pd
 import typer
 from rich.console import Console
 from rich.markup import escape
@@ -26,8 +25,11 @@ from platoonlab.errors import (
     ScenarioError,
     SimulationDiverged,
 )
-from platoonlab.scenario.compile import CompiledScenario, compile_scenario
-from platoonlab.scenario.load import load_scenario
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from platoonlab.scenario.compile import CompiledScenario
 
 #: Options several commands share.
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Output folder.")]
@@ -360,6 +362,9 @@ def load_world(spec: str) -> CompiledScenario:
     CompiledScenario
         The validated, compiled scenario; bad input raises ScenarioError.
     """
+    from platoonlab.scenario.compile import compile_scenario
+    from platoonlab.scenario.load import load_scenario
+
     scenario, base = load_scenario(spec)
     return compile_scenario(scenario, base)
 

@@ -11,10 +11,8 @@ import json
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
-import pandas as pd
 import typer
 
 from platoonlab.cli.common import (
@@ -33,21 +31,17 @@ from platoonlab.cli.common import (
     status,
 )
 from platoonlab.cli.engine_choice import EnginesOpt, choose_engines
-from platoonlab.cli.engine_runs import engine_answers, ensemble_tables, run_engines
-from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.errors import PlatoonlabNote
 from platoonlab.io import atomic_dir
-from platoonlab.metrics.engines import CONTACT_ENGINES, ENGINE_LABELS, build_comparison, engine_words
-from platoonlab.report.compare import write_comparison_page
-from platoonlab.report.compare_figures import write_comparison_figures
-from platoonlab.report.figstyle import DPI, check_format
-from platoonlab.report.verdict import claims_frame, verdict_section
-from platoonlab.scenario.compile import CompiledScenario
-from platoonlab.scenario.contact import embedded_note
+
+if TYPE_CHECKING:
+    from platoonlab.scenario.compile import CompiledScenario
 
 
 def _json_safe(obj: Any) -> Any:
     """NaN (e.g. no sample near a bump) becomes JSON null."""
+    import numpy as np
+
     if isinstance(obj, dict):
         return {k: _json_safe(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
@@ -60,6 +54,8 @@ def _json_safe(obj: Any) -> Any:
 def _notes(world: CompiledScenario, engines: list[str], skipped: list[str], warned: list[str]) -> list[str]:
     """The report's notes: what each engine is, isotropic friction, skipped engines, warnings."""
     from platoonlab.engine.mjcf import lateral_mu_mismatch
+    from platoonlab.metrics.engines import CONTACT_ENGINES, engine_words
+    from platoonlab.scenario.contact import embedded_note
 
     touching = [e for e in engines if e in CONTACT_ENGINES]
     mism = lateral_mu_mismatch(world)
@@ -129,6 +125,16 @@ def compare_engines(
         (engine -> its ``ensemble``, ``claims`` and ``sensitivity``), ``contact`` (one row
         per contact engine, controller and robot) and ``notes``.
     """
+    import pandas as pd
+
+    from platoonlab.cli.engine_runs import engine_answers, ensemble_tables, run_engines
+    from platoonlab.cli.verdict_print import print_verdict
+    from platoonlab.metrics.engines import CONTACT_ENGINES, ENGINE_LABELS, build_comparison, engine_words
+    from platoonlab.report.compare import write_comparison_page
+    from platoonlab.report.compare_figures import write_comparison_figures
+    from platoonlab.report.figstyle import DPI, check_format
+    from platoonlab.report.verdict import claims_frame, verdict_section
+
     dpi = DPI if dpi is None else dpi
     check_format(figure_format, dpi)
     engines, skipped = choose_engines(engines)

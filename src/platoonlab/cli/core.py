@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
-import pandas as pd
 import typer
 from rich import box
 from rich.table import Table
@@ -26,18 +25,20 @@ from platoonlab.cli.common import (
     out_dir,
     status,
 )
-from platoonlab.cli.verdict_print import print_verdict
 from platoonlab.errors import ScenarioError
 from platoonlab.io import claim_output
-from platoonlab.outputs import write_outputs
-from platoonlab.pipeline import Experiment, run_experiment
-from platoonlab.scenario.builtins import BUILTINS
-from platoonlab.scenario.load import builtin, to_toml
 from platoonlab.validation import NAME_RE, shorten
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from platoonlab.pipeline import Experiment
 
 
 def _views(df: pd.DataFrame, steady_after: float) -> list[tuple[str, pd.DataFrame]]:
     """The whole-run and the steady columns of a paper table, each beside the paper's."""
+    import pandas as pd
+
     # "stopped <controller>" columns (a diverged run) are said once below the tables instead
     df = df[[c for c in df.columns if not str(c).startswith("stopped ")]]
     keys = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
@@ -81,6 +82,8 @@ def _print_ensemble_tables(exp: Experiment) -> None:
 
 
 def _print_tables(exp: Experiment) -> None:
+    import pandas as pd
+
     if "ensemble_values" in exp.tables:
         _print_ensemble_tables(exp)
         return
@@ -137,6 +140,10 @@ def _experiment(
     dpi: float | None = None,
     ensemble: int | None = None,
 ) -> Experiment:
+    from platoonlab.cli.verdict_print import print_verdict
+    from platoonlab.outputs import write_outputs
+    from platoonlab.pipeline import run_experiment
+
     world = load_world(spec)
     t0 = time.perf_counter()
     with claim_output(out, force=force), status(f"running {world.scenario.name} ({engine})…") as update:
@@ -211,6 +218,8 @@ def register(app: typer.Typer) -> None:
     @scen.command("list")
     def scenario_list() -> None:
         """List the built-in scenarios, one per line with a description."""
+        from platoonlab.scenario.builtins import BUILTINS
+
         for name, (_, desc) in BUILTINS.items():
             console.print(f"{name:<18} {desc}", soft_wrap=True)
 
@@ -223,6 +232,7 @@ def register(app: typer.Typer) -> None:
         built-in leaves them to their defaults.
         """
         from platoonlab.scenario.ensemble import EnsembleConfig
+        from platoonlab.scenario.load import builtin, to_toml
         from platoonlab.scenario.sensing import Actuation
         from platoonlab.scenario.uncertainty import UncertaintySet
 

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from platoonlab.engine import get_engine
 from platoonlab.errors import MissingExtra, ScenarioError
-from platoonlab.metrics.engines import CONTACT_ENGINES, ENGINES
+
+if TYPE_CHECKING:
+    pass
 
 EnginesOpt = Annotated[
     str | None,
@@ -45,6 +46,9 @@ def choose_engines(requested: str | Sequence[str] | None) -> tuple[list[str], li
         engines, an engine asked for whose extra is missing, or no contact engine
         installed when defaulted.
     """
+    from platoonlab.engine import get_engine
+    from platoonlab.metrics.engines import CONTACT_ENGINES, ENGINES
+
     if requested is None:
         engines, skipped = ["embedded"], []
         for eng in CONTACT_ENGINES:

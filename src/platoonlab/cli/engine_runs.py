@@ -10,15 +10,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
+if TYPE_CHECKING:
+    import pandas as pd
 
-from platoonlab.engine import get_engine
-from platoonlab.engine.result import RunResult
-from platoonlab.pipeline import run_keeping_divergence
-from platoonlab.report.verdict import ensemble_display
-from platoonlab.scenario.compile import CompiledScenario
+    from platoonlab.engine.result import RunResult
+    from platoonlab.scenario.compile import CompiledScenario
 
 
 def run_engines(
@@ -56,6 +54,9 @@ def run_engines(
     SimulationDiverged
         When a run diverged before its second sample (nothing to report).
     """
+    from platoonlab.engine import get_engine
+    from platoonlab.pipeline import run_keeping_divergence
+
     results: dict[tuple[str, str], RunResult] = {}
     info: dict[tuple[str, str], dict[str, Any]] = {}
     for eng in engines:
@@ -140,6 +141,8 @@ def ensemble_tables(answers: dict[str, Any], tables: Sequence[str]) -> dict[str,
         controller and engine (whole run, docs/model.md §12.3); empty when every
         ensemble has one replica.
     """
+    from platoonlab.report.verdict import ensemble_display
+
     if all(st.config.size <= 1 for st in answers.values()):
         return {}
     out = {}

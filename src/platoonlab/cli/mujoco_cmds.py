@@ -10,16 +10,16 @@ from __future__ import annotations
 import enum
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from platoonlab.cli.common import console, status
-from platoonlab.cli.compare_cmds import compare_engines
-from platoonlab.cli.engine_runs import engine_answers, run_engines
 from platoonlab.errors import ScenarioError
-from platoonlab.scenario.compile import compile_scenario
-from platoonlab.scenario.load import load_scenario
+
+if TYPE_CHECKING:
+    from platoonlab.cli.compare_cmds import compare_engines
+    from platoonlab.cli.engine_runs import engine_answers, run_engines
 
 
 class RenderBackend(enum.StrEnum):
@@ -82,6 +82,8 @@ def render_run(
         Number of frames written.
     """
     from platoonlab.engine import render
+    from platoonlab.scenario.compile import compile_scenario
+    from platoonlab.scenario.load import load_scenario
 
     run_dir = Path(run_dir)
     scen = run_dir / "scenario.toml"

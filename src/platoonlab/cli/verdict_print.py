@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 from rich import box
 from rich.table import Table
 
 from platoonlab.cli.common import console
-from platoonlab.report.verdict import answer_lines
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def print_verdict(claims: pd.DataFrame, metrics: dict[str, Any], heading: str = "") -> None:
@@ -25,6 +26,8 @@ def print_verdict(claims: pd.DataFrame, metrics: dict[str, Any], heading: str = 
     heading : str
         Words after the title (the engine, on a comparison).
     """
+    from platoonlab.report.verdict import answer_lines
+
     if len(claims):
         t = Table(
             title=f"The paper's claims{heading}, proposed vs standard ASMC (prop − std < 0: proposed "
