@@ -50,7 +50,7 @@ def pages(tmp_path_factory) -> dict[str, Path]:
     try:
         import mujoco  # noqa: F401
 
-        from platoonlab.cli.mujoco_cmds import compare_engines
+        from platoonlab.cli.compare_cmds import compare_engines
 
         scen = root / "slow.toml"
         scen.write_text(to_toml(validate(_short("paper-slow", 2.0))))

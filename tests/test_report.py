@@ -413,13 +413,13 @@ def test_compare_flags_the_run_that_stopped_early_and_the_flipped_robot():
 
 
 def test_compare_engines_page_and_printout_carry_the_flags(tmp_path, monkeypatch, capsys):
-    from platoonlab.cli import compare_cmds
+    from platoonlab.cli import compare_cmds, engine_runs
 
     w, results, info = _stopped_mujoco_stand_in()
     spec = tmp_path / "short3.toml"
     spec.write_text(to_toml(w.scenario))
     # The runner takes the engines since compare-engines compares any two or three of them.
-    monkeypatch.setattr(compare_cmds, "run_engines", lambda *a, **k: (results, info))
+    monkeypatch.setattr(engine_runs, "run_engines", lambda *a, **k: (results, info))
     report = compare_cmds.compare_engines(
         str(spec), ["proposed"], tmp_path / "cmp", engines="embedded,mujoco"
     )
