@@ -96,6 +96,29 @@ def test_a_function_that_cannot_be_cached_is_a_warning_naming_its_file() -> None
     assert any(issubclass(w.category, NumbaWarning) and "Cannot cache" in str(w.message) for w in seen)
 
 
+def test_no_jitter_is_a_run_time_zero() -> None:
+    """Without a loop, jitter_before's j is an int64, not the literal 0.
+
+    A literal j typed the point plant's integrators (advance_plain, advance_extended) a
+    second time for the branch that integrates the first j steps: ~1 s more of every cold
+    compile of a plant-extension kernel.
+    """
+    import numpy as np
+    from numba import njit, types
+
+    from platoonlab.engine.batch import Memory
+    from platoonlab.engine.jitter import jitter_before
+
+    @njit(cache=False)
+    def call(mem: Memory) -> tuple:
+        return jitter_before(None, 0, 0, 0, mem)
+
+    mem = Memory(*(np.zeros((1, 1)) for _ in Memory._fields))
+    assert call(mem) == (0, 0.0, 0.0)
+    j_type = call.nopython_signatures[0].return_type[0]
+    assert j_type == types.int64 and not isinstance(j_type, types.Literal), j_type
+
+
 def _numba_decorators(path: Path) -> list[str]:
     """``njit``/``jit`` taken from numba itself in a source (rather than from ``engine/jit.py``)."""
     found = []

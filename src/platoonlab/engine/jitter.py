@@ -147,7 +147,9 @@ def jitter_before(lp: Loop | None, w: int, r: int, p: int, mem: Memory) -> tuple
             j = period_jitter(lp, w, r, p)
             lp.drawn[w, r] = j
             return j, lp.before[w, r, 0], lp.before[w, r, 1]
-    return 0, mem.tq_r[r, w], mem.tq_l[r, w]
+    # A run-time 0, not a literal: a literal j would type the point plant's callees a
+    # second time for the (dead) branch that integrates the first j steps.
+    return np.int64(0), mem.tq_r[r, w], mem.tq_l[r, w]
 
 
 @inner
