@@ -99,7 +99,7 @@ def test_a_function_that_cannot_be_cached_is_a_warning_naming_its_file() -> None
 def test_no_jitter_is_a_run_time_zero() -> None:
     """Without a loop, jitter_before's j is an int64, not the literal 0.
 
-    A literal j typed the point plant's integrators (advance_plain, advance_extended) a
+    A literal j typed the point plant's integrator (point_advance.advance_robot) a
     second time for the branch that integrates the first j steps: ~1 s more of every cold
     compile of a plant-extension kernel.
     """

@@ -199,7 +199,7 @@ def point_period(
 
     Tyre wear scales μ and c by the distance travelled (``docs/model.md`` §3.7), wet
     patches by their time profile (§3.6); the robot is then integrated by
-    :func:`platoonlab.engine.point_advance.advance_plain` or ``advance_extended``.
+    :func:`platoonlab.engine.point_advance.advance_robot`.
 
     Parameters
     ----------
@@ -281,16 +281,10 @@ def point_period(
                     0.5 * m * b.arena.gravity[w],
                 )
                 steps = (t, tm.dt, j, tm.integrator)
-                if plain:
-                    state = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
-                else:
-                    state = pa.advance_extended(state, body, noise, steps, surface, features, rx, lugre)
+                state = pa.advance_robot(plain, state, body, noise, steps, surface, features, rx, lugre)
             body = (force, torque, m, rob.inertia[r, w], L, 0.5 * m * b.arena.gravity[w])
             steps = (t + j * tm.dt, tm.dt, tm.n_sub - j, tm.integrator)
-            if plain:
-                x, y, th, v, om = pa.advance_plain(state, body, noise, steps, surface, features, rx, lugre)
-            else:
-                x, y, th, v, om = pa.advance_extended(state, body, noise, steps, surface, features, rx, lugre)
+            x, y, th, v, om = pa.advance_robot(plain, state, body, noise, steps, surface, features, rx, lugre)
             if wear:
                 ext.travelled[r, w] += math.hypot(x - x0, y - y0)
             st.x[r, w] = x

@@ -5,9 +5,8 @@ wheel torques held, ``n_sub`` fixed steps of RK4 or semi-implicit Euler
 (``docs/model.md`` §10.1, §10.2) of the right-hand side it is given: :func:`rhs_plain`,
 the paper's plant (:func:`~platoonlab.engine.plant_point.deriv`), or :func:`rhs_extended`,
 the plant extensions (:func:`~platoonlab.engine.plant_point.deriv_extended`) with the
-LuGre bristle step. The embedded kernel calls :func:`advance_plain` or :func:`advance_extended`
-for the worlds of a batch that use a plant extension
-(:func:`platoonlab.engine.period.point_period`).
+LuGre bristle step. The embedded kernel calls :func:`advance_robot` for the worlds of a
+batch that use a plant extension (:func:`platoonlab.engine.period.point_period`).
 """
 
 from __future__ import annotations
@@ -30,7 +29,7 @@ from platoonlab.scenario.compile import (
 )
 
 
-@njit(cache=False, forceinline=True)
+@njit(cache=False, inline="always")
 def advance(
     rhs: Callable[..., tuple],
     bristles: Callable[..., None],
@@ -57,12 +56,13 @@ def advance(
     the time enters f through the disturbance d = d_0 + a sin(2π f t) + n (§5.1). With
     ``lugre`` the bristle states advance once per step
     (:func:`~platoonlab.engine.plant_point.lugre_step`), held through the stages.
-    Compiled once per right-hand side it is given, into :func:`advance_plain`
-    (:func:`rhs_plain`, :func:`no_bristles`) and :func:`advance_extended`
-    (:func:`rhs_extended`, :func:`~platoonlab.engine.plant_point.lugre_step`): reading the
+    Compiled once per right-hand side it is given, both into :func:`advance_robot`:
+    (:func:`rhs_plain`, :func:`no_bristles`) and (:func:`rhs_extended`,
+    :func:`~platoonlab.engine.plant_point.lugre_step`): reading the
     extension arrays in every RK4 stage costs ~1.5x, so the plain plant never touches them.
-    (Inlined there, so that the functions it is given are no values the compiled code
-    keeps: a cached function may not hold one.)
+    (Inlined there in numba's IR, so that the functions it is given are no values the
+    compiled code keeps, a cached function may not hold one, and so that it and they are
+    compiled once, inside it.)
 
     Parameters
     ----------
@@ -133,7 +133,7 @@ def advance(
     return x, y, th, v, om
 
 
-@njit(cache=True, forceinline=True)
+@njit(cache=True, inline="always")
 def rhs_plain(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
     """:func:`~platoonlab.engine.plant_point.deriv` at a stage, as
     :func:`~platoonlab.model.integration.rk4_step` calls it (the extensions never read).
@@ -154,7 +154,7 @@ def rhs_plain(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool
     return k, True
 
 
-@njit(cache=True, forceinline=True)
+@njit(cache=True, inline="always")
 def rhs_extended(q: State, ctx: tuple, d: tuple[float, float]) -> tuple[State, bool]:
     """:func:`~platoonlab.engine.plant_point.deriv_extended` (the plant with its extensions)
     at a stage; as :func:`rhs_plain`.
@@ -192,7 +192,7 @@ def no_bristles(
     rx: np.ndarray,
     h: float,
 ) -> None:
-    """No bristle state on the plain plant: the bristle step of :func:`advance_plain`.
+    """No bristle state on the plain plant: its bristle step in :func:`advance_robot`.
 
     Parameters
     ----------
@@ -202,7 +202,8 @@ def no_bristles(
 
 
 @njit(cache=True)
-def advance_plain(
+def advance_robot(
+    plain: bool,
     state: tuple,
     body: tuple,
     noise: tuple,
@@ -212,32 +213,16 @@ def advance_plain(
     rxr: np.ndarray,
     lugre: bool,
 ) -> tuple[float, float, float, float, float]:
-    """:func:`advance` of the paper's plant (the extension arguments never read).
+    """:func:`advance` of the paper's plant (``plain``: the extension arguments never read)
+    or of the plant with its extensions and the LuGre bristle step.
 
     Parameters
     ----------
+    plain : bool
+        Whether the world uses no plant extension.
     state, body, noise, steps, surface, ext, rxr, lugre
         As for :func:`advance`.
     """
-    return advance(rhs_plain, no_bristles, state, body, noise, steps, surface, ext, rxr, lugre)
-
-
-@njit(cache=True)
-def advance_extended(
-    state: tuple,
-    body: tuple,
-    noise: tuple,
-    steps: tuple,
-    surface: tuple,
-    ext: tuple,
-    rxr: np.ndarray,
-    lugre: bool,
-) -> tuple[float, float, float, float, float]:
-    """:func:`advance` of the plant with its extensions and the LuGre bristle step.
-
-    Parameters
-    ----------
-    state, body, noise, steps, surface, ext, rxr, lugre
-        As for :func:`advance`.
-    """
+    if plain:
+        return advance(rhs_plain, no_bristles, state, body, noise, steps, surface, ext, rxr, lugre)
     return advance(rhs_extended, lugre_step, state, body, noise, steps, surface, ext, rxr, lugre)

@@ -16,13 +16,13 @@ from platoonlab.engine.jit import inner
 State = tuple[float, float, float, float, float]
 
 
-@inner(forceinline=True, cache=False, error_model="numpy")
+@inner(inline="always", cache=False)
 def _along(q: State, h: float, k: State) -> State:
     """``q + h·k``, component by component: the state a stage evaluates at."""
     return (q[0] + h * k[0], q[1] + h * k[1], q[2] + h * k[2], q[3] + h * k[3], q[4] + h * k[4])
 
 
-@inner(forceinline=True, cache=False, error_model="numpy")
+@inner(inline="always", cache=False)
 def rk4_step(
     f: Callable[..., tuple[State, bool]],
     q: State,
@@ -40,7 +40,8 @@ def rk4_step(
 
     in this order of operations. ``d`` is what the right-hand side holds per stage time
     (the disturbances at t, t + dt/2 and t + dt, §5.1); ``ctx`` what it holds over the
-    step. Compiled into its callers only (``f`` is a compiled function their code passes).
+    step. Inlined in numba's IR into each caller (``f`` is a compiled function the caller
+    passes), so it is compiled there only, not on its own and again inside the caller.
 
     Parameters
     ----------
